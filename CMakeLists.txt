@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.25)
+project(mcpc VERSION 0.1.0 LANGUAGES C CXX)
+
+# Layers (see ARCHITECTURE.md); each is one library target and may only use the layers listed
+# before it: mcpc_model -> mcpc_taylor -> mcpc_planner -> mcpc_mpc; mcpc_hardware; mcpc_bridge.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(MCPC_WERROR "Treat warnings as errors" ON)
+option(MCPC_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+add_library(mcpc_warnings INTERFACE)
+target_compile_options(mcpc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                                               -Wnon-virtual-dtor -Wconversion-null)
+if(MCPC_WERROR)
+  target_compile_options(mcpc_warnings INTERFACE -Werror)
+endif()
+if(MCPC_SANITIZE)
+  target_compile_options(mcpc_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(mcpc_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+
+set(MCPC_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+set(MCPC_CONFIG_DIR ${CMAKE_CURRENT_SOURCE_DIR}/config)
+
+enable_testing()
+include(GoogleTest)
+
+# Layers in dependency order; a folder joins the build as soon as it has a CMakeLists.txt.
+foreach(layer planner/model planner/taylor planner mpc idl hardware bridge app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
+    add_subdirectory(${layer})
+  endif()
+endforeach()
+
+add_subdirectory(tests)

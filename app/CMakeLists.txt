@@ -1,0 +1,12 @@
+# The one program, mcpc. Every app/cmd_*.cpp registers a subcommand; a layer's commands link it.
+file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(mcpc main.cpp ${command_sources})
+target_include_directories(mcpc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(mcpc PRIVATE mcpc_warnings nlohmann_json::nlohmann_json Threads::Threads)
+foreach(layer mcpc_model mcpc_taylor mcpc_planner mcpc_mpc mcpc_hardware mcpc_bridge)
+  if(TARGET ${layer})
+    target_link_libraries(mcpc PRIVATE ${layer})
+  endif()
+endforeach()
+target_compile_definitions(mcpc PRIVATE MCPC_CONFIG_DIR="${MCPC_CONFIG_DIR}")
+set_target_properties(mcpc PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

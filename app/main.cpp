@@ -1,0 +1,71 @@
+// mcpc: multi-contact preview controller. One program, one subcommand per job.
+#include <algorithm>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "command.hpp"
+
+namespace mcpc::app {
+namespace {
+
+std::vector<Command>& registry() {
+  static std::vector<Command> all;
+  return all;
+}
+
+void print_help(std::ostream& out) {
+  out << "mcpc — multi-contact preview controller for humanoid robots\n\n"
+         "usage: mcpc COMMAND [ARGS...]\n       mcpc COMMAND --help\n\ncommands:\n";
+  for (const Command& command : commands()) {
+    out << "  " << command.name << std::string(10 - std::min<std::size_t>(9, command.name.size()), ' ')
+        << command.summary << "\n";
+  }
+}
+
+}  // namespace
+
+const std::vector<Command>& commands() { return registry(); }
+
+CommandRegistrar::CommandRegistrar(const Command& command) {
+  auto& all = registry();
+  all.push_back(command);
+  std::sort(all.begin(), all.end(),
+            [](const Command& a, const Command& b) { return a.name < b.name; });
+}
+
+bool wants_help(int argc, char** argv) {
+  for (int i = 0; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg == "--help" || arg == "-h") return true;
+  }
+  return false;
+}
+
+}  // namespace mcpc::app
+
+int main(int argc, char** argv) {
+  using mcpc::app::commands;
+  if (argc < 2 || std::string_view(argv[1]) == "--help" || std::string_view(argv[1]) == "-h" ||
+      std::string_view(argv[1]) == "help") {
+    mcpc::app::print_help(argc < 2 ? std::cerr : std::cout);
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string_view name = argv[1];
+  for (const auto& command : commands()) {
+    if (command.name != name) continue;
+    if (mcpc::app::wants_help(argc - 2, argv + 2)) {
+      std::cout << command.usage;
+      return 0;
+    }
+    try {
+      return command.run(argc - 2, argv + 2);
+    } catch (const std::exception& error) {
+      std::cerr << "mcpc " << name << ": error: " << error.what() << "\n";
+      return 1;
+    }
+  }
+  std::cerr << "mcpc: unknown command '" << name << "' (see mcpc --help)\n";
+  return 2;
+}

@@ -1,0 +1,35 @@
+# Test suites per layer, and the benchmarks. Each folder joins when it has a CMakeLists.txt.
+add_library(mcpc_bench_support STATIC bench/bench_support.cpp)
+target_include_directories(mcpc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+target_link_libraries(mcpc_bench_support PUBLIC benchmark::benchmark nlohmann_json::nlohmann_json
+                                                PRIVATE mcpc_warnings)
+
+# mcpc_add_bench(NAME SOURCES... LIBS ...) builds the Google Benchmark program mcpc_bench_NAME that
+# `mcpc bench NAME` runs; it lands beside the mcpc executable.
+function(mcpc_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(mcpc_bench_${name} ${ARG_SOURCES})
+  target_link_libraries(mcpc_bench_${name} PRIVATE mcpc_bench_support mcpc_warnings ${ARG_LIBS})
+  set_target_properties(mcpc_bench_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+endfunction()
+
+# mcpc_add_test(NAME SOURCES... LIBS ... [LABELS ...]) builds one GoogleTest program and registers
+# its tests with ctest.
+function(mcpc_add_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gmock mcpc_warnings ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE MCPC_CONFIG_DIR="${MCPC_CONFIG_DIR}"
+                                             MCPC_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT}
+                       LABELS "${ARG_LABELS}")
+endfunction()
+
+foreach(suite model taylor planner mpc hardware bridge app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
+    add_subdirectory(${suite})
+  endif()
+endforeach()
