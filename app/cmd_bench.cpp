@@ -2,6 +2,7 @@
 // was built beside mcpc (tests/bench) and passes the arguments on; it prints the figures.
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -54,7 +55,8 @@ int run_bench(int argc, char** argv) {
 
 }  // namespace
 
-MCPC_REGISTER_COMMAND(bench, "bench", "run a benchmark (model, taylor, dds, bridge) and print its figures",
+MCPC_REGISTER_COMMAND(bench, "bench",
+                      "run a benchmark (model, taylor, dds, bridge) and print its figures",
                       "usage: mcpc bench NAME [--json] [ARGS...]\n\n"
                       "Runs the Google Benchmark program built for NAME (tests/bench) and prints\n"
                       "medians and worst cases; --json prints the summary as one JSON object.\n"

@@ -27,5 +27,9 @@ bool wants_help(int argc, char** argv);
 
 }  // namespace mcpc::app
 
-#define MCPC_REGISTER_COMMAND(identifier, ...) \
-  static const ::mcpc::app::CommandRegistrar mcpc_command_##identifier{::mcpc::app::Command{__VA_ARGS__}}
+#define MCPC_REGISTER_COMMAND(identifier, ...)                           \
+  static const ::mcpc::app::CommandRegistrar mcpc_command_##identifier { \
+    ::mcpc::app::Command {                                               \
+      __VA_ARGS__                                                        \
+    }                                                                    \
+  }

@@ -19,14 +19,17 @@ void print_help(std::ostream& out) {
   out << "mcpc — multi-contact preview controller for humanoid robots\n\n"
          "usage: mcpc COMMAND [ARGS...]\n       mcpc COMMAND --help\n\ncommands:\n";
   for (const Command& command : commands()) {
-    out << "  " << command.name << std::string(10 - std::min<std::size_t>(9, command.name.size()), ' ')
-        << command.summary << "\n";
+    out << "  " << command.name
+        << std::string(10 - std::min<std::size_t>(9, command.name.size()), ' ') << command.summary
+        << "\n";
   }
 }
 
 }  // namespace
 
-const std::vector<Command>& commands() { return registry(); }
+const std::vector<Command>& commands() {
+  return registry();
+}
 
 CommandRegistrar::CommandRegistrar(const Command& command) {
   auto& all = registry();

@@ -1,0 +1,278 @@
+// Templated implementations of algorithms.hpp (included from there; do not include directly).
+#pragma once
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+namespace mcpc::model {
+namespace detail {
+
+// Pose of body i in its parent at joint position q (see forward_kinematics).
+template <typename S>
+inline void joint_transform(const Body& body, const S& q, Matrix3<S>& liRi, Vector3<S>& liPi) {
+  if (body.joint_type == JointType::revolute) {
+    liRi = times(body.parent_R_joint, axis_angle(body.axis, q));
+    liPi = constant<S>(body.parent_p_joint);
+  } else {
+    liRi = body.parent_R_joint.template cast<S>();
+    liPi = constant<S>(body.parent_p_joint) + times(body.parent_R_joint, along(body.axis, q));
+  }
+}
+
+}  // namespace detail
+
+template <typename S>
+void forward_kinematics(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
+                        const ConstVectorRefArg<S>& q) {
+  assert(q.size() == model.joint_count());
+  data.oRi[0] = base.R;
+  data.oPi[0] = base.p;
+  const int body_count = static_cast<int>(model.bodies.size());
+  for (int i = 1; i < body_count; ++i) {
+    const Body& body = model.bodies[i];
+    const int parent = body.parent;
+    detail::joint_transform(body, q(i - 1), data.liRi[i], data.liPi[i]);
+    data.oRi[i] = times(data.oRi[parent], data.liRi[i]);
+    data.oPi[i] = data.oPi[parent] + times(data.oRi[parent], data.liPi[i]);
+  }
+}
+
+template <typename S>
+void frame_pose(const Model& model, const DataTpl<S>& data, int frame, Matrix3<S>& oRf,
+                Vector3<S>& oPf) {
+  const Frame& f = model.frames[frame];
+  oRf = times_constant(data.oRi[f.body], f.body_R_frame);
+  oPf = data.oPi[f.body] + times(data.oRi[f.body], constant<S>(f.body_p_frame));
+}
+
+template <typename S>
+void frame_jacobian(const Model& model, const DataTpl<S>& data, int frame, MatrixX<S>& J) {
+  assert(J.rows() == 6 && J.cols() == model.velocity_dimension());
+  const Frame& f = model.frames[frame];
+  const Vector3<S> p_frame =
+      data.oPi[f.body] + times(data.oRi[f.body], constant<S>(f.body_p_frame));
+  J.setZero();
+  const int offset = model.floating_base ? 6 : 0;
+  if (model.floating_base) {
+    // ṗ_frame = v_base + ω_base × (p_frame − p_base)  ⇒  linear rows [I, −[r]×].
+    const Vector3<S> r = p_frame - data.oPi[0];
+    for (int k = 0; k < 3; ++k) {
+      J(k, k) = S(1.0);
+      J(3 + k, 3 + k) = S(1.0);
+    }
+    J(0, 4) = r(2);
+    J(0, 5) = -r(1);
+    J(1, 3) = -r(2);
+    J(1, 5) = r(0);
+    J(2, 3) = r(1);
+    J(2, 4) = -r(0);
+  }
+  for (int i = f.body; i > 0; i = model.bodies[i].parent) {
+    const Body& body = model.bodies[i];
+    const Vector3<S> axis_world = times(data.oRi[i], constant<S>(body.axis));
+    const int column = offset + i - 1;
+    if (body.joint_type == JointType::revolute) {
+      J.col(column).template head<3>() = cross<S>(axis_world, p_frame - data.oPi[i]);
+      J.col(column).template tail<3>() = axis_world;
+    } else {
+      J.col(column).template head<3>() = axis_world;
+    }
+  }
+}
+
+template <typename S>
+const Vector3<S>& center_of_mass(const Model& model, DataTpl<S>& data) {
+  Vector3<S> weighted = Vector3<S>::Zero();
+  double mass = 0.0;
+  for (std::size_t i = 0; i < model.bodies.size(); ++i) {
+    const Inertia& inertia = model.bodies[i].inertia;
+    const Vector3<S> com = data.oPi[i] + times(data.oRi[i], constant<S>(inertia.com));
+    weighted += scaled(inertia.mass, com);
+    mass += inertia.mass;
+  }
+  data.com_world = scaled(1.0 / mass, weighted);
+  return data.com_world;
+}
+
+template <typename S>
+void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
+          const ConstVectorRefArg<S>& q, const ConstVectorRefArg<S>& dq,
+          const ConstVectorRefArg<S>& ddq,
+          std::type_identity_t<std::span<const PointForceTpl<S>>> external) {
+  assert(q.size() == model.joint_count() && dq.size() == q.size() && ddq.size() == q.size());
+  // Base: gravity enters as an upward acceleration of the base, a₀ = a − g (Featherstone).
+  // Spatial (not classical) acceleration in body coordinates: v̇ = Rᵀa − ω × v.
+  data.oRi[0] = base.R;
+  data.oPi[0] = base.p;
+  const Vector3<S> minus_g = constant<S>(-model.gravity);
+  if (model.floating_base) {
+    const Vector3<S> w0 = transpose_times(base.R, base.w);
+    const Vector3<S> v0 = transpose_times(base.R, base.v);
+    data.v[0] << w0, v0;
+    data.a[0] << transpose_times(base.R, base.dw),
+        transpose_times(base.R, Vector3<S>(base.a + minus_g)) - cross<S>(w0, v0);
+  } else {
+    data.v[0].setZero();
+    data.a[0] << Vector3<S>::Zero(), transpose_times(base.R, minus_g);
+  }
+
+  const int body_count = static_cast<int>(model.bodies.size());
+  for (int i = 0; i < body_count; ++i) {
+    const Body& body = model.bodies[i];
+    Vector3<S> w, v, dw, dv;
+    if (i == 0) {
+      w = data.v[0].template head<3>();
+      v = data.v[0].template tail<3>();
+      dw = data.a[0].template head<3>();
+      dv = data.a[0].template tail<3>();
+    } else {
+      const int parent = body.parent;
+      const int j = i - 1;
+      detail::joint_transform(body, q(j), data.liRi[i], data.liPi[i]);
+      const Matrix3<S>& R = data.liRi[i];
+      const Vector3<S>& p = data.liPi[i];
+      data.oRi[i] = times(data.oRi[parent], R);
+      data.oPi[i] = data.oPi[parent] + times(data.oRi[parent], p);
+
+      const Vector3<S> w_parent = data.v[parent].template head<3>();
+      const Vector3<S> v_parent = data.v[parent].template tail<3>();
+      const Vector3<S> dw_parent = data.a[parent].template head<3>();
+      const Vector3<S> dv_parent = data.a[parent].template tail<3>();
+      w = transpose_times(R, w_parent);
+      v = transpose_times(R, Vector3<S>(v_parent + cross<S>(w_parent, p)));
+      dw = transpose_times(R, dw_parent);
+      dv = transpose_times(R, Vector3<S>(dv_parent + cross<S>(dw_parent, p)));
+      const Vector3<S> s_dq = along(body.axis, dq(j));  // joint velocity along its axis
+      const Vector3<S> s_ddq = along(body.axis, ddq(j));
+      if (body.joint_type == JointType::revolute) {
+        w += s_dq;
+        dw += s_ddq + cross<S>(w, s_dq);
+        dv += cross<S>(v, s_dq);
+      } else {
+        v += s_dq;
+        dv += s_ddq + cross<S>(w, s_dq);
+      }
+      data.v[i] << w, v;
+      data.a[i] << dw, dv;
+    }
+    // f = I a + v ×* I v, with the inertia about the body origin written through the centre of
+    // mass c: linear momentum h = m (v + ω × c), angular momentum L = I_c ω + c × h.
+    const Inertia& inertia = body.inertia;
+    const double m = inertia.mass;
+    const Vector3<S> c = constant<S>(inertia.com);
+    const Vector3<S> h = scaled(m, Vector3<S>(v + cross<S>(w, c)));
+    const Vector3<S> L = times(inertia.inertia_com, w) + cross<S>(c, h);
+    const Vector3<S> m_a = scaled(m, Vector3<S>(dv + cross<S>(dw, c)));
+    const Vector3<S> f_lin = m_a + cross<S>(w, h);
+    const Vector3<S> n =
+        times(inertia.inertia_com, dw) + cross<S>(c, m_a) + cross<S>(w, L) + cross<S>(v, h);
+    data.f[i] << n, f_lin;
+  }
+
+  for (const PointForceTpl<S>& force : external) {
+    const Frame& frame = model.frames[force.frame];
+    const Vector3<S> f_body = transpose_times(data.oRi[frame.body], force.f_world);
+    data.f[frame.body].template head<3>() -= cross<S>(constant<S>(frame.body_p_frame), f_body);
+    data.f[frame.body].template tail<3>() -= f_body;
+  }
+
+  for (int i = body_count - 1; i > 0; --i) {
+    const Body& body = model.bodies[i];
+    const int j = i - 1;
+    const Vector3<S> n = data.f[i].template head<3>();
+    const Vector3<S> f_lin = data.f[i].template tail<3>();
+    const Vector3<S>& axis_source = body.joint_type == JointType::revolute ? n : f_lin;
+    data.tau(j) = body.axis.x() * axis_source(0) + body.axis.y() * axis_source(1) +
+                  body.axis.z() * axis_source(2);
+    const Matrix3<S>& R = data.liRi[i];
+    const Vector3<S> f_parent = times(R, f_lin);
+    data.f[body.parent].template head<3>() += times(R, n) + cross<S>(data.liPi[i], f_parent);
+    data.f[body.parent].template tail<3>() += f_parent;
+  }
+  data.base_moment_world = times(base.R, Vector3<S>(data.f[0].template head<3>()));
+  data.base_force_world = times(base.R, Vector3<S>(data.f[0].template tail<3>()));
+}
+
+template <typename S>
+bool distribute_contact_forces(std::type_identity_t<std::span<const ContactPointTpl<S>>> contacts,
+                               const Vector3<S>& reference, const Vector3<S>& force,
+                               const Vector3<S>& moment,
+                               std::type_identity_t<std::span<Vector3<S>>> forces_local) {
+  assert(forces_local.size() == contacts.size());
+  // Ω = Σ Gᵢ Wᵢ⁻¹ Gᵢᵀ with Gᵢ = [Aᵢ; [rᵢ]× Aᵢ]; with Kᵢ = Aᵢ Wᵢ⁻¹ Aᵢᵀ the blocks are
+  // [K, K[r]×ᵀ; [r]×K, [r]×K[r]×ᵀ]. Only the lower triangle is accumulated.
+  S omega[6][6];
+  for (auto& row : omega)
+    for (auto& entry : row) entry = S(0.0);
+  for (const ContactPointTpl<S>& contact : contacts) {
+    const S tangential = S(1.0) / (contact.beta * contact.alpha);
+    const S normal = S(1.0) / contact.beta;
+    const Matrix3<S>& A = contact.R_world;
+    Matrix3<S> K;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c <= r; ++c) {
+        K(r, c) =
+            tangential * (A(r, 0) * A(c, 0) + A(r, 1) * A(c, 1)) + normal * (A(r, 2) * A(c, 2));
+        K(c, r) = K(r, c);
+      }
+    const Vector3<S> r = contact.p_world - reference;
+    // [r]× K and [r]× K [r]×ᵀ = −[r]× K [r]×.
+    Matrix3<S> rK;
+    for (int c = 0; c < 3; ++c) {
+      const Vector3<S> column = cross<S>(r, Vector3<S>(K.col(c)));
+      rK.col(c) = column;
+    }
+    Matrix3<S> rKr;
+    for (int row = 0; row < 3; ++row) {
+      const Vector3<S> rk_row(rK(row, 0), rK(row, 1), rK(row, 2));
+      const Vector3<S> product = cross<S>(r, rk_row);  // (x [r]×ᵀ) = (r × xᵀ)ᵀ for a row x
+      rKr.row(row) = product.transpose();
+    }
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b <= a; ++b) {
+        omega[a][b] += K(a, b);
+        omega[3 + a][3 + b] += rKr(a, b);
+      }
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) omega[3 + a][b] += rK(a, b);
+  }
+
+  // LDLᵀ of Ω without pivoting, then Ω λ = [force; moment].
+  S L[6][6];
+  S D[6];
+  double scale = 0.0;
+  for (int k = 0; k < 6; ++k) scale = std::max(scale, std::abs(value_of(omega[k][k])));
+  for (int j = 0; j < 6; ++j) {
+    S d = omega[j][j];
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k] * D[k];
+    if (!(value_of(d) > 1e-12 * scale)) return false;
+    D[j] = d;
+    for (int i = j + 1; i < 6; ++i) {
+      S s = omega[i][j];
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k] * D[k];
+      L[i][j] = s / d;
+    }
+  }
+  S lambda[6] = {force(0), force(1), force(2), moment(0), moment(1), moment(2)};
+  for (int i = 0; i < 6; ++i)
+    for (int k = 0; k < i; ++k) lambda[i] -= L[i][k] * lambda[k];
+  for (int i = 0; i < 6; ++i) lambda[i] = lambda[i] / D[i];
+  for (int i = 5; i >= 0; --i)
+    for (int k = i + 1; k < 6; ++k) lambda[i] -= L[k][i] * lambda[k];
+
+  // Fᵢ = Wᵢ⁻¹ Gᵢᵀ λ = Wᵢ⁻¹ Aᵢᵀ (λ_f + λ_m × rᵢ).
+  const Vector3<S> lambda_f(lambda[0], lambda[1], lambda[2]);
+  const Vector3<S> lambda_m(lambda[3], lambda[4], lambda[5]);
+  for (std::size_t i = 0; i < contacts.size(); ++i) {
+    const ContactPointTpl<S>& contact = contacts[i];
+    const Vector3<S> r = contact.p_world - reference;
+    const Vector3<S> g =
+        transpose_times(contact.R_world, Vector3<S>(lambda_f + cross<S>(lambda_m, r)));
+    forces_local[i] = Vector3<S>(g(0) / (contact.beta * contact.alpha),
+                                 g(1) / (contact.beta * contact.alpha), g(2) / contact.beta);
+  }
+  return true;
+}
+
+}  // namespace mcpc::model
