@@ -286,6 +286,10 @@ class Flattener {
       next.axis.normalize();
       next.parent_R_joint = body_R_joint;
       next.parent_p_joint = body_p_joint;
+      next.unrotated_joint = body_R_joint == Eigen::Matrix3d::Identity();
+      for (int k = 0; k < 3; ++k) {
+        if (next.axis == Eigen::Vector3d::Unit(k)) next.axis_index = k;
+      }
       JointLimits limits;
       if (joint->limits) {
         if (joint->type != urdf::Joint::CONTINUOUS) {

@@ -9,10 +9,35 @@ namespace mcpc::model {
 namespace detail {
 
 // Pose of body i in its parent at joint position q (see forward_kinematics).
+// Rotation by θ about +x, +y or +z (index 0, 1, 2): only sin and cos, no products.
+template <typename S>
+inline Matrix3<S> principal_rotation(int index, const S& theta) {
+  using std::cos;
+  using std::sin;
+  const S s = sin(theta);
+  const S c = cos(theta);
+  const S zero(0.0), one(1.0);
+  Matrix3<S> R;
+  switch (index) {
+    case 0:
+      R << one, zero, zero, zero, c, -s, zero, s, c;
+      break;
+    case 1:
+      R << c, zero, s, zero, one, zero, -s, zero, c;
+      break;
+    default:
+      R << c, -s, zero, s, c, zero, zero, zero, one;
+      break;
+  }
+  return R;
+}
+
 template <typename S>
 inline void joint_transform(const Body& body, const S& q, Matrix3<S>& liRi, Vector3<S>& liPi) {
   if (body.joint_type == JointType::revolute) {
-    liRi = times(body.parent_R_joint, axis_angle(body.axis, q));
+    const Matrix3<S> rotation =
+        body.axis_index >= 0 ? principal_rotation(body.axis_index, q) : axis_angle(body.axis, q);
+    liRi = body.unrotated_joint ? rotation : times(body.parent_R_joint, rotation);
     liPi = constant<S>(body.parent_p_joint);
   } else {
     liRi = body.parent_R_joint.template cast<S>();

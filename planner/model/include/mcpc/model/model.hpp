@@ -51,6 +51,10 @@ struct Body {
   // the poses of fixed links merged on the way).
   Eigen::Matrix3d parent_R_joint = Eigen::Matrix3d::Identity();
   Eigen::Vector3d parent_p_joint = Eigen::Vector3d::Zero();
+  // Structure the algorithms exploit (derived at load): the joint frame is not rotated in its
+  // parent, and the axis is +x, +y or +z (0, 1, 2) or general (−1).
+  bool unrotated_joint = false;
+  int axis_index = -1;
   Inertia inertia;  // including merged fixed children, in the body frame
 };
 
