@@ -23,7 +23,7 @@ if(MCPC_WERROR)
   target_compile_options(mcpc_warnings INTERFACE -Werror)
 endif()
 if(MCPC_SANITIZE)
-  target_compile_options(mcpc_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_compile_options(mcpc_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   target_link_options(mcpc_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

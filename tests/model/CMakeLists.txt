@@ -1,5 +1,7 @@
 find_package(mujoco REQUIRED)
 mcpc_add_test(mcpc_model_tests
-  SOURCES test_dynamics.cpp test_loading.cpp test_allocation.cpp
+  SOURCES test_dynamics.cpp test_loading.cpp
   LIBS mcpc_model mujoco::mujoco)
+# Its own program: it replaces the global operator new to count allocations.
+mcpc_add_test(mcpc_model_allocation_tests SOURCES test_allocation.cpp LIBS mcpc_model)
 mcpc_add_bench(model SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_model.cpp LIBS mcpc_model)

@@ -1,8 +1,9 @@
-// The algorithms allocate nothing once the Data exists: a global operator new that counts.
+// The algorithms allocate nothing once the Data exists: a malloc that counts.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
+#include <memory>
 #include <new>
 #include <random>
 
@@ -13,44 +14,52 @@ namespace {
 std::atomic<long> allocations{0};
 }
 
-void* operator new(std::size_t size) {
+// Every heap allocation of the process goes through malloc and its relatives (operator new and
+// Eigen's aligned allocator included): interpose them and count, on top of glibc's own.
+// AddressSanitizer owns the allocator, so there counting is left to the ordinary build.
+#ifndef __SANITIZE_ADDRESS__
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+
+void* malloc(std::size_t size) {
   allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
+  return __libc_malloc(size);
 }
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void* operator new(std::size_t size, std::align_val_t alignment) {
+void* calloc(std::size_t count, std::size_t size) {
   allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(alignment);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
+  return __libc_calloc(count, size);
 }
-void operator delete(void* p) noexcept {
-  std::free(p);
+void* realloc(void* pointer, std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(pointer, size);
 }
-void operator delete[](void* p) noexcept {
-  std::free(p);
+void* aligned_alloc(std::size_t alignment, std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, size);
 }
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
+void* memalign(std::size_t alignment, std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, size);
 }
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
+int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+  *out = __libc_memalign(alignment, size);
+  return *out ? 0 : 12;  // ENOMEM
 }
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
 }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
+#endif  // __SANITIZE_ADDRESS__
 
 namespace {
 
 using namespace mcpc::model;
 
 TEST(Allocation, AlgorithmsAllocateNothingAfterDataIsMade) {
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "allocation counting needs the ordinary allocator (not under AddressSanitizer)";
+#endif
   const Robot robot = load_robot(std::string(MCPC_CONFIG_DIR) + "/robots/hrp2/hrp2.yaml");
   const Model& model = robot.model;
   Data data(model);
@@ -82,6 +91,18 @@ TEST(Allocation, AlgorithmsAllocateNothingAfterDataIsMade) {
     ASSERT_TRUE(ok);
   }
   EXPECT_EQ(allocations.load() - before, 0);
+}
+
+TEST(Allocation, TheCounterSeesEigenAndOperatorNew) {
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "allocation counting needs the ordinary allocator (not under AddressSanitizer)";
+#endif
+  const long before = allocations.load();
+  Eigen::VectorXd x = Eigen::VectorXd::Random(100);
+  auto owned = std::make_unique<int>(3);
+  EXPECT_GE(allocations.load() - before, 2);
+  EXPECT_NE(x.data(), nullptr);
+  EXPECT_EQ(*owned, 3);
 }
 
 }  // namespace
