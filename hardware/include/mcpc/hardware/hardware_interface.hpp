@@ -21,15 +21,15 @@ namespace mcpc::hardware {
 
 enum class LifecycleState : std::uint8_t { unconfigured, inactive, active, error, finalized };
 
-enum class [[nodiscard]] Result : std::uint8_t {
-  ok,
-  wrong_state,      // operation not allowed in the current lifecycle state
-  invalid_command,  // wrong size, NaN, outside position or velocity limits
-  alarm,            // an alarm is latched: commands refused until clear_alarms()
-  stale_state,      // state frames missing or late
-  drive_fault,      // a drive reported a fault (EMCY, statusword fault bit, heartbeat loss)
-  bus_error,        // CAN error frame, bus-off, ENOBUFS
-  deadline_missed,  // wait_for_period woke after the next deadline had passed
+enum class [[nodiscard]] Result : std::uint8_t{
+    ok,
+    wrong_state,      // operation not allowed in the current lifecycle state
+    invalid_command,  // wrong size, NaN, outside position or velocity limits
+    alarm,            // an alarm is latched: commands refused until clear_alarms()
+    stale_state,      // state frames missing or late
+    drive_fault,      // a drive reported a fault (EMCY, statusword fault bit, heartbeat loss)
+    bus_error,        // CAN error frame, bus-off, ENOBUFS
+    deadline_missed,  // wait_for_period woke after the next deadline had passed
 };
 
 std::string_view to_string(Result result);
@@ -103,6 +103,130 @@ class HardwareBackend {
   virtual void clear_alarms() = 0;
   // Sleeps to the next absolute period deadline.
   virtual Result wait_for_period() = 0;
+  // The absolute CLOCK_MONOTONIC deadline (ns) the last wait_for_period() slept to, or 0 when the
+  // backend does not keep one; the wrapper measures wake-up lateness against it.
+  virtual std::uint64_t last_deadline_ns() const { return 0; }
+  // When the last wait_for_period() woke up (before any I/O it does), or 0 when not kept.
+  virtual std::uint64_t last_wake_ns() const { return 0; }
 };
+
+// ---------------------------------------------------------------------------------------------
+// The non-virtual wrapper.
+
+// Safety settings shared by every backend (hrpsys `robot.cpp` practice, see FACTS.md).
+struct SafetyConfig {
+  double servo_on_ramp_s = 5.0;         // gains ramp linearly from 0 to 1 over this time
+  double tracking_error_max_rad = 0.2;  // |q - q_cmd| above this on any joint -> stop + alarm
+  // The tracking check starts once the servo-on ramp passes this fraction: at the first gains of
+  // the ramp a joint cannot hold against gravity by design (it is pulled back as gains rise).
+  double tracking_check_from_ramp = 0.5;
+  double velocity_margin = 1.0;  // commands may move at margin * velocity_max_rad_s
+  int stale_state_periods = 3;   // state stamps not advancing this many periods -> alarm
+};
+
+// Durations of one kind of call, in nanoseconds (CLOCK_MONOTONIC). No allocation.
+struct TimingStats {
+  std::uint64_t count = 0;
+  std::uint64_t last_ns = 0;
+  std::uint64_t max_ns = 0;
+  double mean_ns = 0.0;  // running mean
+  void add(std::uint64_t duration_ns);
+};
+
+// What the wrapper measured: durations of read/write, wake-up lateness of wait_for_period (the
+// cycle jitter: wake time minus the absolute deadline) and missed deadlines.
+struct CycleStats {
+  TimingStats read;
+  TimingStats write;
+  TimingStats wake_latency;
+  std::uint64_t missed_deadlines = 0;
+  std::uint64_t refused_commands = 0;
+  std::uint64_t controlled_stops = 0;
+};
+
+// Lifecycle (ros2_control manner):
+//   unconfigured --configure()--> inactive --activate()--> active --deactivate()--> inactive
+//   any --alarm--> error --clear_alarms()--> inactive;  any --shutdown()--> finalized
+// inactive: powered, states readable, servos off. active: servos on, commands accepted.
+// error: an alarm is latched; servos were brought to a controlled stop; read() still works.
+//
+// Safety rules, the same for every backend:
+// - activate(): the command is set to the measured angle and the gain scale ramps from 0 to 1
+//   over SafetyConfig::servo_on_ramp_s, counted in servo periods (the caller's gain_scale
+//   multiplies it). The tracking check starts once the ramp passes tracking_check_from_ramp.
+// - write(): every command is checked (size, finite, position limits, |v_cmd| and the step
+//   |q_cmd - q_cmd_prev| / period against the velocity limit). A violation raises an alarm.
+// - read(): tracking error, stale state (backend result or stamps not advancing) and the
+//   backend's own alarms (drive fault, heartbeat, EMCY, bus errors) raise an alarm.
+// - An alarm calls HardwareBackend::controlled_stop() once, moves to `error` and stays latched
+//   until clear_alarms(). It is no substitute for the hard-wired emergency stop.
+class HardwareInterface {
+ public:
+  explicit HardwareInterface(std::unique_ptr<HardwareBackend> backend, SafetyConfig safety = {});
+  ~HardwareInterface();
+  HardwareInterface(const HardwareInterface&) = delete;
+  HardwareInterface& operator=(const HardwareInterface&) = delete;
+  HardwareInterface(HardwareInterface&&) = delete;
+  HardwareInterface& operator=(HardwareInterface&&) = delete;
+
+  // Configuration time (may throw std::runtime_error naming what is wrong).
+  void configure();  // unconfigured -> inactive: backend configured and powered
+  // Real-time safe transitions.
+  Result activate();      // inactive -> active: servo on with the gain ramp
+  Result deactivate();    // active -> inactive: controlled stop, servo off
+  Result shutdown();      // any -> finalized: servo off, power off
+  Result clear_alarms();  // error -> inactive (servos stay off; activate() again)
+  // Requests a controlled stop from outside (watchdog, operator): latches alarm_controlled_stop.
+  void request_stop();
+
+  // Cycle: wait_for_period(); read(state); ...; write(command).
+  Result read(JointState& state);
+  Result write(const JointCommand& command);
+  Result wait_for_period();
+
+  LifecycleState state() const { return state_; }
+  std::uint32_t alarms() const { return alarms_; }  // wrapper + backend bits, latched
+  std::size_t joint_count() const { return joint_count_; }
+  const std::vector<std::string>& joint_names() const { return backend_->joint_names(); }
+  const std::vector<JointLimits>& limits() const { return backend_->limits(); }
+  double period_s() const { return backend_->period_s(); }
+  double gain_ramp() const { return ramp_; }  // current servo-on ramp factor in [0, 1]
+  int first_bad_joint() const { return first_bad_joint_; }  // joint of the last alarm, or -1
+  const CycleStats& stats() const { return stats_; }
+  const SafetyConfig& safety() const { return safety_; }
+  HardwareBackend& backend() { return *backend_; }
+  const HardwareBackend& backend() const { return *backend_; }
+  // Configured PD gains (full scale); set once before activate() (not during the cycle).
+  void set_gains(const std::vector<PdGains>& gains);
+  const std::vector<PdGains>& gains() const { return gains_; }
+
+  // Helpers sized for this interface (configuration time).
+  JointState make_state() const;
+  JointCommand make_command() const;
+
+ private:
+  void raise(std::uint32_t bits, int joint);
+  bool check_command(const JointCommand& command);
+
+  std::unique_ptr<HardwareBackend> backend_;
+  SafetyConfig safety_;
+  LifecycleState state_ = LifecycleState::unconfigured;
+  std::uint32_t alarms_ = alarm_none;
+  int first_bad_joint_ = -1;
+  std::size_t joint_count_ = 0;
+  std::vector<PdGains> gains_;         // configured, full scale
+  std::vector<PdGains> scaled_gains_;  // sent this cycle
+  JointCommand command_;               // last accepted command (sent again if none is written)
+  std::vector<double> measured_rad_;   // last measured positions
+  std::uint64_t last_stamp_ns_ = 0;
+  int stale_periods_ = 0;
+  bool have_measurement_ = false;
+  double ramp_ = 0.0;
+  std::uint64_t ramp_periods_ = 0;
+  CycleStats stats_;
+};
+
+// CLOCK_MONOTONIC in nanoseconds.
+std::uint64_t monotonic_ns();
 
 }  // namespace mcpc::hardware

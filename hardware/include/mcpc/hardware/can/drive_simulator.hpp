@@ -1,0 +1,119 @@
+// Simulated CiA 402 drives on the far end of the bus file descriptors (tests, benchmarks, and
+// the mock robot behind the CAN layer). Each drive runs the CiA 402 power state machine, answers
+// NMT, applies RPDOs at SYNC (cyclic synchronous position), runs its joint's PD loop on a plant,
+// and replies with TPDO1/TPDO2; it produces heartbeats and consumes the master's.
+//
+// Fault injection: dropped and late state frames, heartbeat loss, EMCY, bus-off error frames,
+// following error, and a stalled bus (the master's send queue fills up).
+//
+// Run it synchronously (process(): handle everything pending, from the test's thread, so tests
+// are deterministic) or on its own thread (start()/stop()).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <span>
+#include <thread>
+#include <vector>
+
+#include "mcpc/hardware/can/can_config.hpp"
+#include "mcpc/hardware/can/canopen.hpp"
+
+namespace mcpc::hardware::can {
+
+// What a drive's position loop asks of the joint, and what the joint does. Joint units.
+struct DriveTarget {
+  double position_rad = 0.0;
+  double velocity_rad_s = 0.0;
+  double torque_ff_nm = 0.0;
+  double kp = 0.0;
+  double kd = 0.0;
+  bool enabled = false;  // operation enabled; a disabled drive applies no torque
+};
+struct DriveMeasurement {
+  double position_rad = 0.0;
+  double velocity_rad_s = 0.0;
+  double torque_nm = 0.0;
+};
+
+// The mechanics behind the drives. The default is one rigid inertia per joint (reflected rotor
+// inertia plus a link inertia) with viscous friction; the mock robot supplies rigid-body physics.
+class DrivePlant {
+ public:
+  virtual ~DrivePlant() = default;
+  // Advances by dt_s with the given targets (one per joint, in configuration order) and writes
+  // the measurement of every joint.
+  virtual void step(std::span<const DriveTarget> targets, double dt_s,
+                    std::span<DriveMeasurement> measured) = 0;
+};
+
+class DriveSimulator {
+ public:
+  // `bus_fds`: the simulator's end of each bus, in configuration order; owned. `plant` may be
+  // null (independent joints). The plant is stepped once per SYNC on bus 0.
+  DriveSimulator(const CanConfig& config, std::vector<int> bus_fds, DrivePlant* plant = nullptr);
+  ~DriveSimulator();
+  DriveSimulator(const DriveSimulator&) = delete;
+  DriveSimulator& operator=(const DriveSimulator&) = delete;
+
+  // Handles every frame pending on every bus (and due late frames); returns frames handled.
+  int process();
+  // Runs process() on a thread woken by poll(); at SCHED_FIFO `rt_priority` when > 0 and
+  // permitted (silently normal priority otherwise).
+  void start(int rt_priority = 0);
+  void stop();
+
+  // Initial joint positions (before NMT start).
+  void set_positions(std::span<const double> q_rad);
+  std::vector<DriveMeasurement> measurements() const;
+  std::vector<DriveTarget> targets() const;
+  DriveState drive_state(std::size_t joint) const;
+  std::uint64_t syncs_seen() const { return syncs_.load(); }
+
+  // Fault injection (thread-safe).
+  void drop_state_frames(std::size_t joint, int cycles);
+  void delay_state_frames(std::size_t joint, int cycles, std::uint64_t delay_ns);
+  void set_heartbeat(std::size_t joint, bool producing);
+  void emergency(std::size_t joint, std::uint16_t error_code);
+  void bus_off(std::size_t bus);      // error frame with CAN_ERR_BUSOFF; bus goes silent
+  void bus_restart(std::size_t bus);  // error frame with CAN_ERR_RESTARTED; bus answers again
+  void stall_bus(std::size_t bus, bool stalled);       // stop reading: the master's queue fills
+  void disturb(std::size_t joint, double offset_rad);  // shifts the joint: following error
+  double following_error_window_rad = 0.1;             // 0x6065: statusword bit 13 beyond it
+  double heartbeat_period_s = 0.1;
+  double master_heartbeat_timeout_s = 0.5;  // drive faults (EMCY 0x8130) beyond it
+
+ private:
+  struct Drive;
+  struct Delayed {
+    std::size_t bus;
+    std::uint64_t release_ns;
+    can_frame frame;
+  };
+  void handle(std::size_t bus, const can_frame& frame, std::uint64_t now);
+  void on_sync(std::size_t bus, std::uint64_t now);
+  void apply_controlword(Drive& drive, std::uint16_t controlword);
+  void fault(std::size_t joint, std::uint16_t code, std::uint64_t now);
+  void emit(std::size_t bus, const can_frame& frame);
+  void periodic(std::uint64_t now);
+
+  const CanConfig config_;
+  std::vector<int> fds_;
+  DrivePlant* plant_;
+  mutable std::mutex mutex_;
+  std::vector<Drive> drives_;
+  std::vector<DriveTarget> targets_;
+  std::vector<DriveMeasurement> measured_;
+  std::vector<Delayed> delayed_;
+  std::vector<bool> bus_silent_;
+  std::vector<bool> bus_stalled_;
+  std::vector<bool> sync_pending_;
+  std::uint64_t last_step_ns_ = 0;
+  std::vector<std::uint64_t> master_heartbeat_ns_;  // per bus
+  std::atomic<std::uint64_t> syncs_{0};
+  std::atomic<bool> running_{false};
+  std::thread thread_;
+};
+
+}  // namespace mcpc::hardware::can

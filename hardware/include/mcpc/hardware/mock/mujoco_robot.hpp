@@ -1,0 +1,197 @@
+// The mock robot: MuJoCo rigid-body physics with contacts, built from the project's own model
+// (the URDF through mcpc::model::urdf_to_mjcf), a floating base, the floor and any obstacles,
+// and joint PD servos at the physics rate (1 kHz) with the configured gains, clamped at the
+// effort limits and applied as generalised joint forces (qfrc_applied).
+//
+// Like the real robot at servo-on, it starts hanging from a crane: a soft spring-damper on the
+// base (a force, not a weld), lowered over `crane_lower_s` once released. Nothing holds the base
+// after that.
+//
+// MockBackend exposes it as a HardwareBackend (what the bridge drives); MujocoPlant exposes it to
+// the CAN drive simulator so the path CAN -> drives -> robot runs on the same physics.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "mcpc/hardware/can/can_config.hpp"
+#include "mcpc/hardware/can/drive_simulator.hpp"
+#include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/hardware/realtime.hpp"
+
+struct mjModel_;
+struct mjData_;
+
+namespace mcpc::hardware::mock {
+
+struct MockOptions {
+  std::string source;               // file loaded from, for messages
+  std::string robot_yaml;           // config/robots/hrp2/hrp2.yaml: URDF, half-sitting, base pose
+  std::string servo_map;            // config/hardware/hrp2.yaml: joints, gains, limits, armature
+  double rate_hz = 200.0;           // interface period (the bridge's servo rate)
+  double physics_rate_hz = 1000.0;  // physics step and PD servo rate
+  bool realtime = false;            // wait_for_period sleeps to absolute deadlines
+  double floor_friction = 1.0;
+  std::string extra_worldbody;         // obstacles (MJCF)
+  bool crane = true;                   // start hanging from the crane
+  double crane_release_after_s = 5.5;  // after servo-on (ramp + margin), start lowering
+  double crane_lower_s = 1.0;          // the crane's force fades out over this time
+  double fall_height_m = 0.35;         // base below this: fallen
+  double fall_tilt_rad = 0.6;          // base tilted beyond this: fallen
+};
+
+// Loads config/hardware/mock.yaml (relative paths resolved against the file's directory).
+MockOptions load_mock_options(const std::string& path);
+
+struct FootTruth {
+  std::string name;                     // contact name from the robot file (right_foot, ...)
+  int body = -1;                        // MuJoCo body id
+  std::array<double, 3> force_world{};  // total contact force on the foot, world frame, N
+  std::array<double, 3> position{};     // foot body origin, world frame
+  bool in_contact = false;
+};
+
+struct GroundTruth {
+  double time_s = 0.0;
+  std::array<double, 3> base_position{};
+  std::array<double, 4> base_quaternion{1, 0, 0, 0};  // w x y z
+  std::array<double, 3> base_linear_velocity{};       // world frame
+  std::array<double, 3> base_angular_velocity{};      // world frame
+  std::vector<FootTruth> feet;
+  bool other_contact = false;  // a link other than the feet touches the floor or an obstacle
+  bool fallen = false;
+  double crane_force_n = 0.0;  // |force| the crane applies now
+};
+
+// One PD servo per joint: torque = kp (q_ref - q) + kd (v_ref - v) + tau_ff, clamped at the
+// effort limit; zero torque when disabled.
+struct ServoTarget {
+  double position_rad = 0.0;
+  double velocity_rad_s = 0.0;
+  double torque_ff_nm = 0.0;
+  double kp = 0.0;
+  double kd = 0.0;
+  bool enabled = false;
+};
+
+class MujocoRobot {
+ public:
+  explicit MujocoRobot(const MockOptions& options);
+  ~MujocoRobot();
+  MujocoRobot(const MujocoRobot&) = delete;
+  MujocoRobot& operator=(const MujocoRobot&) = delete;
+
+  const std::vector<std::string>& joint_names() const { return names_; }
+  const std::vector<JointLimits>& limits() const { return limits_; }
+  const std::vector<PdGains>& gains() const { return gains_; }
+  const std::vector<double>& half_sitting() const { return half_sitting_; }
+  const can::CanConfig& servo_map() const { return servo_map_; }
+  std::size_t joint_count() const { return names_.size(); }
+  double physics_dt_s() const;
+
+  // Puts the robot in half-sitting at rest, on the crane if options.crane.
+  void reset();
+  // Advances by `duration_s` (whole physics steps) with the servo targets held.
+  void advance(std::span<const ServoTarget> targets, double duration_s);
+  void joint_state(std::span<double> q, std::span<double> v, std::span<double> tau) const;
+  const GroundTruth& ground_truth() const { return truth_; }
+  bool finite() const;
+
+  // The crane: engaged holds the base at its reset pose; release() starts lowering it.
+  void engage_crane();
+  void release_crane();
+  bool crane_engaged() const { return crane_weight_ > 0.0; }
+  // Shifts a joint's angle instantly (tests: a knock on the robot).
+  void disturb(std::size_t joint, double offset_rad);
+
+ private:
+  void step_once(std::span<const ServoTarget> targets);
+  void update_truth();
+
+  MockOptions options_;
+  can::CanConfig servo_map_;
+  mjModel_* model_ = nullptr;
+  mjData_* data_ = nullptr;
+  std::vector<std::string> names_;
+  std::vector<JointLimits> limits_;
+  std::vector<PdGains> gains_;
+  std::vector<double> half_sitting_;
+  std::array<double, 7> base_reset_{};
+  std::vector<int> qpos_address_;
+  std::vector<int> dof_address_;
+  std::vector<double> applied_torque_;
+  std::vector<int> foot_of_body_;  // body id -> foot index, -1 otherwise
+  int base_body_ = -1;
+  int floor_geom_ = -1;
+  double crane_weight_ = 0.0;  // 1 engaged, fading to 0 while lowering
+  bool crane_lowering_ = false;
+  GroundTruth truth_;
+};
+
+// The mock robot as a HardwareBackend. Physics advances in wait_for_period() by one period with
+// the last written command (PD at the physics rate inside). Alarms: none of its own but
+// alarm_drive_fault if the simulation diverges.
+class MockBackend final : public HardwareBackend {
+ public:
+  explicit MockBackend(const MockOptions& options);
+  ~MockBackend() override;
+
+  std::string_view name() const override { return "mock"; }
+  const std::vector<std::string>& joint_names() const override { return robot_->joint_names(); }
+  const std::vector<JointLimits>& limits() const override { return robot_->limits(); }
+  double period_s() const override { return 1.0 / options_.rate_hz; }
+
+  void configure() override;
+  Result power(bool on) override;
+  Result servo(bool on) override;
+  Result read(JointState& state) override;
+  Result write(const JointCommand& command, const std::vector<PdGains>& gains) override;
+  Result controlled_stop() override;
+  std::uint32_t alarms() const override { return alarms_; }
+  void clear_alarms() override { alarms_ = alarm_none; }
+  Result wait_for_period() override;
+  std::uint64_t last_deadline_ns() const override {
+    return options_.realtime ? timer_.deadline_ns() : 0;
+  }
+  std::uint64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
+
+  MujocoRobot& robot() { return *robot_; }
+  const GroundTruth& ground_truth() const { return robot_->ground_truth(); }
+  double sim_time_s() const { return robot_->ground_truth().time_s; }
+  const std::vector<ServoTarget>& servo_targets() const { return targets_; }
+  // Tests: the next `periods` reads return the same stamp (a frozen state stream).
+  void freeze_state(int periods) { frozen_periods_ = periods; }
+
+ private:
+  MockOptions options_;
+  std::unique_ptr<MujocoRobot> robot_;
+  PeriodicTimer timer_;
+  std::vector<ServoTarget> targets_;
+  std::vector<double> q_, v_, tau_;  // scratch for the controlled stop
+  bool powered_ = false;
+  bool servo_on_ = false;
+  int stop_periods_left_ = 0;
+  double servo_on_time_s_ = -1.0;
+  std::uint32_t alarms_ = alarm_none;
+  std::uint64_t stamp_ns_ = 0;
+  int frozen_periods_ = 0;
+};
+
+// The mock robot behind the CAN drive simulator: each SYNC advances the physics by the period.
+class MujocoPlant final : public can::DrivePlant {
+ public:
+  explicit MujocoPlant(MujocoRobot& robot) : robot_(robot), targets_(robot.joint_count()) {}
+  void step(std::span<const can::DriveTarget> targets, double dt_s,
+            std::span<can::DriveMeasurement> measured) override;
+
+ private:
+  MujocoRobot& robot_;
+  std::vector<ServoTarget> targets_;
+  std::vector<double> q_, v_, tau_;
+};
+
+}  // namespace mcpc::hardware::mock

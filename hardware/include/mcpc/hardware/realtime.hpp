@@ -1,0 +1,49 @@
+// Real-time hygiene for the servo thread: locked memory, a real-time priority when permitted,
+// and absolute-deadline periodic sleeps (clock_nanosleep TIMER_ABSTIME on CLOCK_MONOTONIC).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace mcpc::hardware {
+
+struct RealtimeSetup {
+  bool memory_locked = false;  // mlockall(MCL_CURRENT | MCL_FUTURE) succeeded
+  bool priority_set = false;   // SCHED_FIFO at the requested priority succeeded
+  std::string warning;         // empty when both succeeded; otherwise why not (not an error)
+};
+
+// Locks memory and sets SCHED_FIFO `priority` on the calling thread when permitted. Never
+// throws: without the privilege (CAP_SYS_NICE / RLIMIT_RTPRIO / RLIMIT_MEMLOCK) the thread runs
+// as it is and `warning` says what could not be done. Configuration time only (allocates).
+RealtimeSetup setup_realtime(int priority);
+
+// Absolute-deadline periodic timer. The deadlines are start + k * period; a wake-up after the
+// following deadline counts as a missed deadline and the schedule skips ahead (no burst of
+// catch-up cycles).
+class PeriodicTimer {
+ public:
+  explicit PeriodicTimer(std::uint64_t period_ns = 5'000'000) : period_ns_(period_ns) {}
+  void set_period(std::uint64_t period_ns) { period_ns_ = period_ns; }
+  // Sleeps to `spin_ns` before each deadline and polls the clock for the rest: trades CPU time
+  // for wake-up jitter where the kernel's timer wake-up is slow (a loaded VM). 0: sleep only.
+  void set_spin(std::uint64_t spin_ns) { spin_ns_ = spin_ns; }
+  std::uint64_t period_ns() const { return period_ns_; }
+  // Starts the schedule: the first deadline is one period from now.
+  void start();
+  // Sleeps until the next deadline. Returns false when the wake-up came after the deadline
+  // following it (a missed deadline). Lazily starts the schedule on first use.
+  bool wait();
+  std::uint64_t deadline_ns() const { return deadline_ns_; }  // the deadline last slept to
+  std::uint64_t wake_ns() const { return wake_ns_; }          // when the last wait() returned
+  std::uint64_t missed() const { return missed_; }
+
+ private:
+  std::uint64_t period_ns_;
+  std::uint64_t spin_ns_ = 0;
+  std::uint64_t deadline_ns_ = 0;
+  std::uint64_t wake_ns_ = 0;
+  std::uint64_t missed_ = 0;
+};
+
+}  // namespace mcpc::hardware

@@ -1,0 +1,457 @@
+#include "mcpc/hardware/mock/mujoco_robot.hpp"
+
+#include <mujoco/mujoco.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include "mcpc/model/mjcf.hpp"
+
+namespace mcpc::hardware::mock {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Crane: a soft harness on the base (N/m, N·s/m, N·m/rad, N·m·s/rad). 58 kg sags about 3 cm.
+constexpr double crane_k = 20'000.0;
+constexpr double crane_c = 3'000.0;
+constexpr double crane_kr = 3'000.0;
+constexpr double crane_cr = 300.0;
+
+std::string resolve(const fs::path& base, const std::string& path) {
+  if (path.empty()) return path;
+  const fs::path p(path);
+  return p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
+}
+
+std::array<double, 4> quaternion_from_rpy(double roll, double pitch, double yaw) {
+  const double cr = std::cos(roll / 2), sr = std::sin(roll / 2);
+  const double cp = std::cos(pitch / 2), sp = std::sin(pitch / 2);
+  const double cy = std::cos(yaw / 2), sy = std::sin(yaw / 2);
+  return {cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+          cr * cp * sy - sr * sp * cy};
+}
+
+}  // namespace
+
+MockOptions load_mock_options(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(path + ": cannot read: " + e.what());
+  }
+  const fs::path dir = fs::path(path).parent_path();
+  MockOptions o;
+  o.source = path;
+  auto get = [&](const char* key, auto fallback) {
+    using T = decltype(fallback);
+    if (!root[key]) return fallback;
+    try {
+      return root[key].as<T>();
+    } catch (const YAML::Exception& e) {
+      throw std::runtime_error(path + ": field '" + key + "': " + e.what());
+    }
+  };
+  o.robot_yaml = resolve(dir, get("robot", std::string()));
+  o.servo_map = resolve(dir, get("servo_map", std::string()));
+  if (o.robot_yaml.empty() || o.servo_map.empty()) {
+    throw std::runtime_error(path + ": 'robot' and 'servo_map' are required");
+  }
+  o.rate_hz = get("rate_hz", o.rate_hz);
+  o.physics_rate_hz = get("physics_rate_hz", o.physics_rate_hz);
+  o.realtime = get("realtime", o.realtime);
+  o.floor_friction = get("floor_friction", o.floor_friction);
+  o.extra_worldbody = get("obstacles_mjcf", std::string());
+  o.crane = get("crane", o.crane);
+  o.crane_release_after_s = get("crane_release_after_s", o.crane_release_after_s);
+  o.crane_lower_s = get("crane_lower_s", o.crane_lower_s);
+  o.fall_height_m = get("fall_height_m", o.fall_height_m);
+  o.fall_tilt_rad = get("fall_tilt_rad", o.fall_tilt_rad);
+  const double ratio = o.physics_rate_hz / o.rate_hz;
+  if (!(o.rate_hz > 0.0) || !(o.physics_rate_hz >= o.rate_hz) ||
+      std::abs(ratio - std::round(ratio)) > 1e-9) {
+    throw std::runtime_error(path +
+                             ": physics_rate_hz must be a whole multiple of rate_hz (both > 0)");
+  }
+  return o;
+}
+
+MujocoRobot::MujocoRobot(const MockOptions& options) : options_(options) {
+  servo_map_ = can::load_can_config(options_.servo_map);
+  YAML::Node robot;
+  try {
+    robot = YAML::LoadFile(options_.robot_yaml);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(options_.robot_yaml + ": cannot read: " + e.what());
+  }
+  const fs::path robot_dir = fs::path(options_.robot_yaml).parent_path();
+  if (!robot["urdf"]) throw std::runtime_error(options_.robot_yaml + ": missing field 'urdf'");
+  const std::string urdf = resolve(robot_dir, robot["urdf"].as<std::string>());
+
+  model::MjcfOptions mjcf;
+  mjcf.floating_base = true;
+  mjcf.timestep_s = 1.0 / options_.physics_rate_hz;
+  if (robot["capsules"]) mjcf.capsule_links = robot["capsules"].as<std::vector<std::string>>();
+  std::array<double, 3> base_xyz{0, 0, 0};
+  std::array<double, 3> base_rpy{0, 0, 0};
+  if (const YAML::Node hs = robot["half_sitting_base"]) {
+    if (hs["position"]) {
+      const auto p = hs["position"].as<std::vector<double>>();
+      if (p.size() == 3) base_xyz = {p[0], p[1], p[2]};
+    }
+    if (hs["rpy"]) {
+      const auto r = hs["rpy"].as<std::vector<double>>();
+      if (r.size() == 3) base_rpy = {r[0], r[1], r[2]};
+    }
+  }
+  mjcf.base_position = Eigen::Vector3d(base_xyz[0], base_xyz[1], base_xyz[2]);
+  // The robot's geoms collide with the floor and obstacles, not with each other (the planner
+  // handles self-collision); friction on every geom.
+  const std::string friction = std::to_string(options_.floor_friction) + " 0.005 0.0001";
+  mjcf.geom_defaults = "contype=\"1\" conaffinity=\"0\" condim=\"3\" friction=\"" + friction + "\"";
+  mjcf.extra_worldbody =
+      "    <geom name=\"floor\" type=\"plane\" size=\"20 20 0.1\" contype=\"1\" "
+      "conaffinity=\"1\" friction=\"" +
+      friction + "\"/>\n" + options_.extra_worldbody;
+  const std::string xml = model::urdf_to_mjcf(urdf, mjcf);
+
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* file = "mcpc_mock.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), file, static_cast<int>(xml.size())) != 0) {
+    throw std::runtime_error("mock: MuJoCo virtual file system full");
+  }
+  const int index = mj_findFileVFS(vfs.get(), file);
+  std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs->filedata[index]));
+  char error[1000] = "";
+  model_ = mj_loadXML(file, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  if (model_ == nullptr) {
+    throw std::runtime_error("mock: MuJoCo rejected the model from " + urdf + ": " + error);
+  }
+  data_ = mj_makeData(model_);
+
+  // Joints in the servo map's order.
+  const auto armature = robot["armature"];
+  const auto half_sitting = robot["half_sitting"];
+  for (const auto& joint : servo_map_.joints) {
+    const int id = mj_name2id(model_, mjOBJ_JOINT, joint.name.c_str());
+    if (id < 0) {
+      throw std::runtime_error(options_.servo_map + ": joint '" + joint.name + "' is not in " +
+                               urdf);
+    }
+    names_.push_back(joint.name);
+    limits_.push_back(joint.limits);
+    gains_.push_back(joint.gains);
+    qpos_address_.push_back(model_->jnt_qposadr[id]);
+    const int dof = model_->jnt_dofadr[id];
+    dof_address_.push_back(dof);
+    // Reflected rotor inertia: the robot file's armature, else rotor inertia x gear ratio^2.
+    model_->dof_armature[dof] =
+        armature && armature[joint.name]
+            ? armature[joint.name].as<double>()
+            : joint.rotor_inertia_kgm2 * joint.gear_ratio * joint.gear_ratio;
+    half_sitting_.push_back(
+        half_sitting && half_sitting[joint.name] ? half_sitting[joint.name].as<double>() : 0.0);
+  }
+  applied_torque_.assign(names_.size(), 0.0);
+  const auto q = quaternion_from_rpy(base_rpy[0], base_rpy[1], base_rpy[2]);
+  base_reset_ = {base_xyz[0], base_xyz[1], base_xyz[2], q[0], q[1], q[2], q[3]};
+  const std::string root_link = robot["root_link"] ? robot["root_link"].as<std::string>() : "BODY";
+  base_body_ = mj_name2id(model_, mjOBJ_BODY, root_link.c_str());
+  if (base_body_ < 0) throw std::runtime_error(options_.robot_yaml + ": no root link " + root_link);
+  floor_geom_ = mj_name2id(model_, mjOBJ_GEOM, "floor");
+
+  // Feet: the planar contacts on leg links of the robot file.
+  foot_of_body_.assign(static_cast<std::size_t>(model_->nbody), -1);
+  if (const YAML::Node contacts = robot["contacts"]) {
+    for (const auto& c : contacts) {
+      const auto link = c["link"].as<std::string>();
+      if (c["type"].as<std::string>() != "planar" || link.find("LEG") == std::string::npos)
+        continue;
+      const int body = mj_name2id(model_, mjOBJ_BODY, link.c_str());
+      if (body < 0) continue;
+      foot_of_body_[static_cast<std::size_t>(body)] = static_cast<int>(truth_.feet.size());
+      FootTruth foot;
+      foot.name = c["name"].as<std::string>();
+      foot.body = body;
+      truth_.feet.push_back(foot);
+    }
+  }
+  reset();
+}
+
+MujocoRobot::~MujocoRobot() {
+  if (data_ != nullptr) mj_deleteData(data_);
+  if (model_ != nullptr) mj_deleteModel(model_);
+}
+
+double MujocoRobot::physics_dt_s() const {
+  return model_->opt.timestep;
+}
+
+void MujocoRobot::reset() {
+  mj_resetData(model_, data_);
+  for (int i = 0; i < 7; ++i) data_->qpos[i] = base_reset_[static_cast<std::size_t>(i)];
+  for (std::size_t j = 0; j < names_.size(); ++j) data_->qpos[qpos_address_[j]] = half_sitting_[j];
+  mj_forward(model_, data_);
+  crane_weight_ = options_.crane ? 1.0 : 0.0;
+  crane_lowering_ = false;
+  update_truth();
+}
+
+void MujocoRobot::engage_crane() {
+  crane_weight_ = 1.0;
+  crane_lowering_ = false;
+}
+
+void MujocoRobot::release_crane() {
+  if (crane_weight_ > 0.0) crane_lowering_ = true;
+}
+
+void MujocoRobot::disturb(std::size_t joint, double offset_rad) {
+  data_->qpos[qpos_address_.at(joint)] += offset_rad;
+  mj_forward(model_, data_);
+}
+
+bool MujocoRobot::finite() const {
+  for (int i = 0; i < model_->nq; ++i) {
+    if (!std::isfinite(data_->qpos[i])) return false;
+  }
+  return true;
+}
+
+void MujocoRobot::step_once(std::span<const ServoTarget> targets) {
+  for (std::size_t j = 0; j < names_.size(); ++j) {
+    const ServoTarget& t = targets[j];
+    double tau = 0.0;
+    if (t.enabled) {
+      const double q = data_->qpos[qpos_address_[j]];
+      const double v = data_->qvel[dof_address_[j]];
+      tau = t.kp * (t.position_rad - q) + t.kd * (t.velocity_rad_s - v) + t.torque_ff_nm;
+      tau = std::clamp(tau, -limits_[j].effort_max_nm, limits_[j].effort_max_nm);
+    }
+    applied_torque_[j] = tau;
+    data_->qfrc_applied[dof_address_[j]] = tau;
+  }
+  // Crane: spring-damper on the base towards its reset pose, fading out while lowered.
+  double* wrench = data_->xfrc_applied + 6 * base_body_;
+  for (int i = 0; i < 6; ++i) wrench[i] = 0.0;
+  if (crane_weight_ > 0.0) {
+    const double* p = data_->qpos;
+    const double* v = data_->qvel;  // free joint: linear velocity (world), angular (local)
+    for (int i = 0; i < 3; ++i) {
+      wrench[i] = crane_weight_ *
+                  (-crane_k * (p[i] - base_reset_[static_cast<std::size_t>(i)]) - crane_c * v[i]);
+    }
+    // Orientation error as a rotation vector: 2 * vec(q * q0^-1), small angles.
+    const double w0 = base_reset_[3], x0 = -base_reset_[4], y0 = -base_reset_[5],
+                 z0 = -base_reset_[6];
+    const double w = p[3], x = p[4], y = p[5], z = p[6];
+    const double ew = w * w0 - x * x0 - y * y0 - z * z0;
+    std::array<double, 3> e{w * x0 + x * w0 + y * z0 - z * y0, w * y0 - x * z0 + y * w0 + z * x0,
+                            w * z0 + x * y0 - y * x0 + z * w0};
+    const double sign = ew < 0.0 ? -1.0 : 1.0;
+    // Angular velocity of the free joint is in the body frame: rotate to world with xmat.
+    const double* R = data_->xmat + 9 * base_body_;
+    for (int i = 0; i < 3; ++i) {
+      const double omega_world = R[3 * i] * v[3] + R[3 * i + 1] * v[4] + R[3 * i + 2] * v[5];
+      wrench[3 + i] = crane_weight_ * (-crane_kr * 2.0 * sign * e[static_cast<std::size_t>(i)] -
+                                       crane_cr * omega_world);
+    }
+    if (crane_lowering_) {
+      crane_weight_ = std::max(0.0, crane_weight_ - model_->opt.timestep / options_.crane_lower_s);
+    }
+  }
+  mj_step(model_, data_);
+}
+
+void MujocoRobot::advance(std::span<const ServoTarget> targets, double duration_s) {
+  const auto steps = std::max<long>(1, std::lround(duration_s / model_->opt.timestep));
+  for (long s = 0; s < steps; ++s) step_once(targets);
+  update_truth();
+}
+
+void MujocoRobot::joint_state(std::span<double> q, std::span<double> v,
+                              std::span<double> tau) const {
+  for (std::size_t j = 0; j < names_.size(); ++j) {
+    q[j] = data_->qpos[qpos_address_[j]];
+    v[j] = data_->qvel[dof_address_[j]];
+    tau[j] = applied_torque_[j];
+  }
+}
+
+void MujocoRobot::update_truth() {
+  GroundTruth& t = truth_;
+  t.time_s = data_->time;
+  for (int i = 0; i < 3; ++i) t.base_position[static_cast<std::size_t>(i)] = data_->qpos[i];
+  for (int i = 0; i < 4; ++i) t.base_quaternion[static_cast<std::size_t>(i)] = data_->qpos[3 + i];
+  const double* R = data_->xmat + 9 * base_body_;
+  for (int i = 0; i < 3; ++i) {
+    t.base_linear_velocity[static_cast<std::size_t>(i)] = data_->qvel[i];
+    t.base_angular_velocity[static_cast<std::size_t>(i)] =
+        R[3 * i] * data_->qvel[3] + R[3 * i + 1] * data_->qvel[4] + R[3 * i + 2] * data_->qvel[5];
+  }
+  for (auto& foot : t.feet) {
+    foot.force_world = {0, 0, 0};
+    foot.in_contact = false;
+    for (int i = 0; i < 3; ++i)
+      foot.position[static_cast<std::size_t>(i)] = data_->xpos[3 * foot.body + i];
+  }
+  t.other_contact = false;
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& contact = data_->contact[c];
+    const int b1 = model_->geom_bodyid[contact.geom1];
+    const int b2 = model_->geom_bodyid[contact.geom2];
+    // Contacts between the world (floor, obstacles) and a robot body.
+    if ((b1 == 0) == (b2 == 0)) continue;
+    const int robot_body = b1 == 0 ? b2 : b1;
+    const int foot = foot_of_body_[static_cast<std::size_t>(robot_body)];
+    if (foot < 0) {
+      t.other_contact = true;
+      continue;
+    }
+    mjtNum local[6];
+    mj_contactForce(model_, data_, c, local);
+    // The force geom1 exerts on geom2, in the contact frame (rows: normal, tangents).
+    const double sign = robot_body == b2 ? 1.0 : -1.0;
+    FootTruth& f = t.feet[static_cast<std::size_t>(foot)];
+    for (int k = 0; k < 3; ++k) {
+      f.force_world[static_cast<std::size_t>(k)] +=
+          sign * (contact.frame[k] * local[0] + contact.frame[3 + k] * local[1] +
+                  contact.frame[6 + k] * local[2]);
+    }
+    f.in_contact = true;
+  }
+  const double qx = t.base_quaternion[1], qy = t.base_quaternion[2];
+  const double up_z = 1.0 - 2.0 * (qx * qx + qy * qy);  // world z of the base's z axis
+  const double tilt = std::acos(std::clamp(up_z, -1.0, 1.0));
+  const double* wrench = data_->xfrc_applied + 6 * base_body_;
+  t.crane_force_n =
+      std::sqrt(wrench[0] * wrench[0] + wrench[1] * wrench[1] + wrench[2] * wrench[2]);
+  t.fallen = t.base_position[2] < options_.fall_height_m || tilt > options_.fall_tilt_rad ||
+             (t.other_contact && crane_weight_ == 0.0);
+}
+
+// ------------------------------------------------------------------------------------------------
+
+MockBackend::MockBackend(const MockOptions& options)
+    : options_(options), robot_(std::make_unique<MujocoRobot>(options)) {}
+
+MockBackend::~MockBackend() = default;
+
+void MockBackend::configure() {
+  robot_->reset();
+  targets_.assign(robot_->joint_count(), ServoTarget{});
+  q_.assign(robot_->joint_count(), 0.0);
+  v_.assign(robot_->joint_count(), 0.0);
+  tau_.assign(robot_->joint_count(), 0.0);
+  timer_.set_period(static_cast<std::uint64_t>(std::llround(1e9 / options_.rate_hz)));
+  stamp_ns_ = 1;
+}
+
+Result MockBackend::power(bool on) {
+  powered_ = on;
+  if (!on) {
+    servo_on_ = false;
+    for (auto& t : targets_) t.enabled = false;
+  }
+  return Result::ok;
+}
+
+Result MockBackend::servo(bool on) {
+  if (!powered_) return Result::wrong_state;
+  servo_on_ = on;
+  stop_periods_left_ = 0;
+  for (auto& t : targets_) {
+    t.enabled = on;
+    t.torque_ff_nm = 0.0;
+    t.velocity_rad_s = 0.0;
+  }
+  if (on) servo_on_time_s_ = robot_->ground_truth().time_s;
+  return Result::ok;
+}
+
+Result MockBackend::write(const JointCommand& command, const std::vector<PdGains>& gains) {
+  if (!servo_on_) return Result::wrong_state;
+  if (stop_periods_left_ > 0) return Result::alarm;
+  const std::size_t n = targets_.size();
+  if (command.position_rad.size() != n || gains.size() != n) return Result::invalid_command;
+  for (std::size_t j = 0; j < n; ++j) {
+    ServoTarget& t = targets_[j];
+    t.position_rad = command.position_rad[j];
+    t.velocity_rad_s = command.velocity_rad_s[j];
+    t.torque_ff_nm = command.torque_ff_nm[j];
+    t.kp = gains[j].kp;
+    t.kd = gains[j].kd;
+  }
+  return alarms_ != alarm_none ? Result::alarm : Result::ok;
+}
+
+Result MockBackend::controlled_stop() {
+  if (!servo_on_) return Result::ok;
+  // Hold the measured angles with the gains in use and no feed-forward, then servo off.
+  robot_->joint_state(q_, v_, tau_);
+  for (std::size_t j = 0; j < targets_.size(); ++j) {
+    targets_[j].position_rad = q_[j];
+    targets_[j].velocity_rad_s = 0.0;
+    targets_[j].torque_ff_nm = 0.0;
+  }
+  stop_periods_left_ = std::max(
+      1, static_cast<int>(std::lround(robot_->servo_map().stop_hold_s * options_.rate_hz)));
+  return Result::ok;
+}
+
+Result MockBackend::wait_for_period() {
+  if (!powered_) return Result::wrong_state;
+  const bool on_time = options_.realtime ? timer_.wait() : true;
+  robot_->advance(targets_, 1.0 / options_.rate_hz);
+  if (stop_periods_left_ > 0 && --stop_periods_left_ == 0) {
+    servo_on_ = false;
+    for (auto& t : targets_) t.enabled = false;
+  }
+  if (robot_->crane_engaged() && servo_on_ && servo_on_time_s_ >= 0.0 &&
+      robot_->ground_truth().time_s >= servo_on_time_s_ + options_.crane_release_after_s) {
+    robot_->release_crane();
+  }
+  if (!robot_->finite()) alarms_ |= alarm_drive_fault;
+  return on_time ? Result::ok : Result::deadline_missed;
+}
+
+Result MockBackend::read(JointState& state) {
+  if (!powered_) return Result::wrong_state;
+  const std::size_t n = targets_.size();
+  if (state.position_rad.size() != n) return Result::invalid_command;
+  robot_->joint_state(state.position_rad, state.velocity_rad_s, state.torque_nm);
+  if (frozen_periods_ > 0) {
+    --frozen_periods_;
+  } else {
+    stamp_ns_ = static_cast<std::uint64_t>(std::llround(robot_->ground_truth().time_s * 1e9)) + 1;
+  }
+  state.stamp_ns = stamp_ns_;
+  return alarms_ != alarm_none ? Result::drive_fault : Result::ok;
+}
+
+void MujocoPlant::step(std::span<const can::DriveTarget> targets, double dt_s,
+                       std::span<can::DriveMeasurement> measured) {
+  const std::size_t n = robot_.joint_count();
+  for (std::size_t j = 0; j < n && j < targets.size(); ++j) {
+    targets_[j] = ServoTarget{targets[j].position_rad, targets[j].velocity_rad_s,
+                              targets[j].torque_ff_nm, targets[j].kp,
+                              targets[j].kd,           targets[j].enabled};
+  }
+  robot_.advance(targets_, dt_s);
+  q_.resize(n);
+  v_.resize(n);
+  tau_.resize(n);
+  robot_.joint_state(q_, v_, tau_);
+  for (std::size_t j = 0; j < n && j < measured.size(); ++j) {
+    measured[j] = can::DriveMeasurement{q_[j], v_[j], tau_[j]};
+  }
+}
+
+}  // namespace mcpc::hardware::mock

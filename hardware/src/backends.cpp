@@ -1,0 +1,125 @@
+#include "mcpc/hardware/backends.hpp"
+
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <stdexcept>
+
+#include "mcpc/hardware/can/can_backend.hpp"
+#include "mcpc/hardware/can/drive_simulator.hpp"
+#if defined(MCPC_HARDWARE_HAS_MOCK)
+#include "mcpc/hardware/mock/mujoco_robot.hpp"
+#endif
+
+namespace mcpc::hardware {
+namespace {
+
+std::string default_config(const std::string& file) {
+  return std::string(MCPC_CONFIG_DIR) + "/hardware/" + file;
+}
+
+#if defined(MCPC_HARDWARE_HAS_MOCK)
+// The CAN backend whose buses end in simulated drives that move the mock robot. Owns the whole
+// chain; the drives run on their own thread, as real drives would on the far side of the bus.
+class SimulatedCanBackend final : public HardwareBackend {
+ public:
+  explicit SimulatedCanBackend(const mock::MockOptions& options)
+      : robot_(std::make_unique<mock::MujocoRobot>(options)), plant_(*robot_) {
+    const can::CanConfig& config = robot_->servo_map();
+    std::vector<int> master, drives;
+    for (std::size_t b = 0; b < config.buses.size(); ++b) {
+      int pair[2];
+      if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair) != 0) {
+        for (int fd : master) ::close(fd);
+        for (int fd : drives) ::close(fd);
+        throw std::runtime_error("hrp2-sim: socketpair failed");
+      }
+      master.push_back(pair[0]);
+      drives.push_back(pair[1]);
+    }
+    simulator_ = std::make_unique<can::DriveSimulator>(config, drives, &plant_);
+    simulator_->set_positions(robot_->half_sitting());
+    can_ = std::make_unique<can::CanBackend>(config, master);
+  }
+  ~SimulatedCanBackend() override { simulator_->stop(); }
+
+  std::string_view name() const override { return "hrp2-sim"; }
+  const std::vector<std::string>& joint_names() const override { return can_->joint_names(); }
+  const std::vector<JointLimits>& limits() const override { return can_->limits(); }
+  double period_s() const override { return can_->period_s(); }
+  void configure() override {
+    can_->configure();
+    simulator_->start();
+  }
+  Result power(bool on) override { return can_->power(on); }
+  Result servo(bool on) override { return can_->servo(on); }
+  Result read(JointState& state) override { return can_->read(state); }
+  Result write(const JointCommand& command, const std::vector<PdGains>& gains) override {
+    return can_->write(command, gains);
+  }
+  Result controlled_stop() override { return can_->controlled_stop(); }
+  std::uint32_t alarms() const override { return can_->alarms(); }
+  void clear_alarms() override { can_->clear_alarms(); }
+  Result wait_for_period() override { return can_->wait_for_period(); }
+  std::uint64_t last_deadline_ns() const override { return can_->last_deadline_ns(); }
+  std::uint64_t last_wake_ns() const override { return can_->last_wake_ns(); }
+
+ private:
+  std::unique_ptr<mock::MujocoRobot> robot_;
+  mock::MujocoPlant plant_;
+  std::unique_ptr<can::DriveSimulator> simulator_;
+  std::unique_ptr<can::CanBackend> can_;
+};
+#endif
+
+}  // namespace
+
+std::vector<std::string> backend_names() {
+#if defined(MCPC_HARDWARE_HAS_MOCK)
+  return {"hrp2", "hrp2-sim", "mock"};
+#else
+  return {"hrp2"};
+#endif
+}
+
+BackendSetup make_backend(const std::string& name, const std::string& config_path) {
+  BackendSetup setup;
+  if (name == "hrp2") {
+    can::CanConfig config =
+        can::load_can_config(config_path.empty() ? default_config("hrp2.yaml") : config_path);
+    setup.safety = config.safety;
+    setup.gains = config.joint_gains();
+    setup.backend = can::CanBackend::open(std::move(config));
+    return setup;
+  }
+#if defined(MCPC_HARDWARE_HAS_MOCK)
+  if (name == "mock" || name == "hrp2-sim") {
+    mock::MockOptions options =
+        mock::load_mock_options(config_path.empty() ? default_config("mock.yaml") : config_path);
+    const can::CanConfig map = can::load_can_config(options.servo_map);
+    setup.safety = map.safety;
+    setup.gains = map.joint_gains();
+    if (name == "mock") {
+      options.realtime = true;
+      setup.backend = std::make_unique<mock::MockBackend>(options);
+    } else {
+      setup.backend = std::make_unique<SimulatedCanBackend>(options);
+    }
+    return setup;
+  }
+#endif
+  std::string known;
+  for (const auto& n : backend_names()) known += " " + n;
+  throw std::runtime_error("unknown hardware backend '" + name + "' (known:" + known + ")");
+}
+
+std::unique_ptr<HardwareInterface> make_interface(const std::string& name,
+                                                  const std::string& config_path) {
+  BackendSetup setup = make_backend(name, config_path);
+  auto iface = std::make_unique<HardwareInterface>(std::move(setup.backend), setup.safety);
+  iface->set_gains(setup.gains);
+  iface->configure();
+  return iface;
+}
+
+}  // namespace mcpc::hardware

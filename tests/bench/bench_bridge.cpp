@@ -1,0 +1,128 @@
+// `mcpc bench bridge [--json] [--seconds N]`: cycle jitter of the bridge's servo loop through
+// HardwareInterface and the HRP-2 CAN layer, over one socket pair per bus with the simulated
+// CiA 402 drives answering on their own thread, at 200 Hz and 1 kHz.
+//
+// Each cycle: wait_for_period (absolute deadline; RPDOs + SYNC out), read (state PDOs in),
+// a reference step, write. Jitter = wake-up time (taken before any frame is sent) minus the
+// deadline. A missed deadline is a cycle
+// whose work ended after the next deadline, or a wake-up after it.
+//
+// The 1 kHz run skips the bus-load check: socket pairs have no bit rate, and 30 drives at 1 kHz
+// would need about 3.3 Mbit/s per bus (CAN FD); that figure measures the software path only.
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "can_rig.hpp"
+#include "mcpc/hardware/realtime.hpp"
+
+namespace {
+
+using mcpc::hardware::LifecycleState;
+using mcpc::hardware::monotonic_ns;
+using mcpc::hardware::Result;
+
+struct Figures {
+  double rate_hz = 0.0;
+  double p50_us = 0.0;
+  double p99_us = 0.0;
+  double max_us = 0.0;
+  long missed = 0;
+  long cycles = 0;
+  long faulted_cycles = 0;  // cycles that did not return ok (stale state on a loaded machine)
+  double read_p99_us = 0.0;
+};
+
+Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_ns) {
+  auto config = mcpc::hardware::testing::test_config(0.2);
+  config.rate_hz = rate_hz;
+  const bool real_bus_rate = rate_hz <= 200.0;
+  mcpc::hardware::testing::CanRig rig(config, /*threaded=*/false, /*check_bus_load=*/real_bus_rate);
+  // The drives are hardware on the far side of the bus: their simulator runs at a real-time
+  // priority just below the servo loop's, so the machine's other load does not delay them.
+  rig.simulator->start(rt_priority - 1);
+  rig.threaded_ = true;
+  if (spin_ns > 0) rig.can_backend->set_wake_spin(spin_ns);
+  rig.bring_up();
+  const auto cycles = static_cast<std::size_t>(seconds * rate_hz);
+  std::vector<double> jitter_us(cycles, 0.0);
+  std::vector<double> read_us(cycles, 0.0);
+  const auto period_ns = static_cast<std::uint64_t>(std::llround(1e9 / rate_hz));
+  auto& hw = *rig.iface;
+  auto& backend = hw.backend();
+  Figures f;
+  f.rate_hz = rate_hz;
+  const double q3 = rig.command.position_rad[3];
+  for (std::size_t k = 0; k < cycles; ++k) {
+    const Result waited = hw.wait_for_period();
+    const std::uint64_t wake = backend.last_wake_ns();  // before the SYNC and RPDOs went out
+    const std::uint64_t deadline = backend.last_deadline_ns();
+    const Result read = hw.read(rig.state);
+    const std::uint64_t after_read = monotonic_ns();
+    rig.command.position_rad[3] =
+        q3 + 0.05 * std::sin(2.0 * M_PI * 0.5 * static_cast<double>(k) / rate_hz);
+    const Result written = hw.write(rig.command);
+    const std::uint64_t end = monotonic_ns();
+    jitter_us[k] = static_cast<double>(wake - deadline) * 1e-3;
+    read_us[k] = static_cast<double>(after_read - wake) * 1e-3;  // frames out + state PDOs in
+    if (waited == Result::deadline_missed || end >= deadline + period_ns) ++f.missed;
+    if (read != Result::ok || written != Result::ok) ++f.faulted_cycles;
+    if (hw.state() == LifecycleState::error) {
+      // Keep measuring the loop; a stale cycle under load must not end the benchmark.
+      (void)hw.clear_alarms();
+      (void)hw.activate();
+    }
+  }
+  f.cycles = static_cast<long>(cycles);
+  f.p50_us = mcpc::bench::percentile(jitter_us, 0.50);
+  f.p99_us = mcpc::bench::percentile(jitter_us, 0.99);
+  f.max_us = mcpc::bench::percentile(jitter_us, 1.0);
+  f.read_p99_us = mcpc::bench::percentile(read_us, 0.99);
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const bool json = mcpc::bench::take_flag(argc, argv, "--json");
+  const double seconds = std::stod(mcpc::bench::take_option(argc, argv, "--seconds", "30"));
+  // --spin-us N: sleep to N µs before each deadline and poll the clock for the rest.
+  const auto spin_ns = static_cast<std::uint64_t>(
+      1000.0 * std::stod(mcpc::bench::take_option(argc, argv, "--spin-us", "0")));
+  if (!(seconds > 0.0)) {
+    std::cerr << "mcpc bench bridge: --seconds must be positive\n";
+    return 2;
+  }
+  const int rt_priority = 80;
+  const auto rt = mcpc::hardware::setup_realtime(rt_priority);
+  if (!rt.warning.empty()) std::cerr << "mcpc bench bridge: warning: " << rt.warning << "\n";
+  std::vector<Figures> all;
+  for (double rate : {200.0, 1000.0}) all.push_back(run(rate, seconds, rt_priority, spin_ns));
+  if (json) {
+    std::printf("{\"results\": [");
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      const Figures& f = all[i];
+      std::printf(
+          "%s{\"rate_hz\": %.0f, \"jitter_p50_us\": %.1f, \"jitter_p99_us\": %.1f, "
+          "\"jitter_max_us\": %.1f, \"missed\": %ld, \"cycles\": %ld, \"faulted_cycles\": %ld, "
+          "\"read_p99_us\": %.1f, \"seconds\": %.1f, \"spin_us\": %.0f, \"memory_locked\": %s, "
+          "\"rt_priority\": %s}",
+          i == 0 ? "" : ", ", f.rate_hz, f.p50_us, f.p99_us, f.max_us, f.missed, f.cycles,
+          f.faulted_cycles, f.read_p99_us, seconds, static_cast<double>(spin_ns) * 1e-3,
+          rt.memory_locked ? "true" : "false", rt.priority_set ? "true" : "false");
+    }
+    std::printf("]}\n");
+  } else {
+    std::printf("%8s %10s %10s %10s %8s %8s %10s\n", "rate_hz", "p50_us", "p99_us", "max_us",
+                "missed", "faulted", "read_p99");
+    for (const Figures& f : all) {
+      std::printf("%8.0f %10.1f %10.1f %10.1f %8ld %8ld %10.1f\n", f.rate_hz, f.p50_us, f.p99_us,
+                  f.max_us, f.missed, f.faulted_cycles, f.read_p99_us);
+    }
+  }
+  return 0;
+}
