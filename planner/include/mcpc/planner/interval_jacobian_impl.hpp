@@ -1,0 +1,259 @@
+// Implementation of interval_jacobian.hpp (included from there).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace mcpc::planner {
+
+template <int N, int K>
+IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
+                                           const std::vector<ContactSurfacePoints>& surfaces,
+                                           TaylorExpansion expansion)
+    : coordinates_(kBaseCoordinates + model.joint_count()),
+      surfaces_(static_cast<int>(surfaces.size())),
+      centre_(expansion == TaylorExpansion::interval_midpoint ? 0.5 : 0.0),
+      // p(s) = p̃(s − c): the σ-series shifted by −c.
+      to_s_(taylor::shift_matrix<N>(-centre_)),
+      to_rho_(taylor::monomial_to_bernstein<N>().transpose() * to_s_),
+      values_(model, surfaces),
+      duals_(model, surfaces),
+      reference_(model, surfaces),
+      x_ref_(coordinates_),
+      dx_ref_(coordinates_),
+      ddx_ref_(coordinates_),
+      beta_ref_(surfaces.size()),
+      sigma_coefficients_(values_.output_count(), N + 1),
+      x_(coordinates_),
+      dx_(coordinates_),
+      ddx_(coordinates_),
+      beta_(surfaces.size()),
+      x_d_(coordinates_),
+      dx_d_(coordinates_),
+      ddx_d_(coordinates_),
+      beta_d_(surfaces.size()),
+      coefficient_jacobian_(Eigen::MatrixXd::Zero(values_.output_count() * (N + 1),
+                                                  4 * coordinates_ + 1 + 2 * surfaces_)) {
+  static_assert(N >= 3, "the cubic segments need Taylor order N >= 3 to be represented exactly");
+  derive_dependence(model, surfaces);
+}
+
+template <int N, int K>
+void IntervalEvaluator<N, K>::derive_dependence(const model::Model& model,
+                                                const std::vector<ContactSurfacePoints>& surfaces) {
+  const int n = model.joint_count();
+  const int bodies = static_cast<int>(model.bodies.size());
+  // ancestor(a, b): a is b or one of its ancestors.
+  auto ancestor = [&](int a, int b) {
+    for (int i = b; i >= 0; i = model.bodies[static_cast<std::size_t>(i)].parent)
+      if (i == a) return true;
+    return false;
+  };
+  std::vector<bool> contact_below(static_cast<std::size_t>(bodies), false);
+  for (const ContactSurfacePoints& surface : surfaces)
+    for (int frame : surface.frames)
+      for (int i = model.frames[static_cast<std::size_t>(frame)].body; i >= 0;
+           i = model.bodies[static_cast<std::size_t>(i)].parent)
+        contact_below[static_cast<std::size_t>(i)] = true;
+
+  dependence_ = DependenceMatrix::Constant(output_count(), parameter_count(), true);
+  for (int j = 0; j < n; ++j) {
+    const int body = j + 1;
+    if (contact_below[static_cast<std::size_t>(body)]) continue;  // coupled through the forces
+    for (int s = 0; s < surfaces_; ++s) {
+      dependence_(j, beta_start_column(s)) = false;
+      dependence_(j, beta_end_column(s)) = false;
+    }
+    for (int other = 0; other < n; ++other) {
+      const int other_body = other + 1;
+      const bool related = ancestor(other_body, body) || ancestor(body, other_body);
+      if (!related)
+        for (int k = 0; k < 4; ++k)
+          dependence_(j, control_point_column(kBaseCoordinates + other, k)) = false;
+    }
+  }
+}
+
+template <int N, int K>
+void IntervalEvaluator<N, K>::load_inputs(const IntervalParameters& in) {
+  const double h = in.phase_s / kIntervalsPerPhase;
+  for (int c = 0; c < coordinates_; ++c) {
+    const SegmentPolynomials seg = segment(in.interval, in.local.row(c).transpose(), h);
+    P q, dq, ddq;
+    for (int m = 0; m < 4; ++m) {
+      q[m] = seg.q(m);
+      dq[m] = seg.dq(m);
+      ddq[m] = seg.ddq(m);
+    }
+    // Series in σ = s − c: q̃(σ) = q(σ + c).
+    x_(c) = taylor::shifted(q, centre_);
+    dx_(c) = taylor::shifted(dq, centre_);
+    ddx_(c) = taylor::shifted(ddq, centre_);
+  }
+  for (int s = 0; s < surfaces_; ++s) {
+    const auto us = static_cast<std::size_t>(s);
+    const double slope = (in.beta_end[us] - in.beta_start[us]) / kIntervalsPerPhase;
+    beta_[us] = P::variable(in.beta_start[us] + slope * (in.interval + centre_), slope);
+  }
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::evaluate(const IntervalParameters& in, Eigen::MatrixXd& coefficients,
+                                       Eigen::MatrixXd& rho) {
+  load_inputs(in);
+  if (!values_.evaluate(x_, dx_, ddx_, beta_)) return false;
+  coefficients.resize(output_count(), N + 1);
+  rho.resize(output_count(), N + 1);
+  for (int o = 0; o < output_count(); ++o) {
+    const Eigen::Map<const Eigen::Matrix<double, N + 1, 1>> a(
+        values_.output(o).coefficients().data());
+    coefficients.row(o) = (to_s_ * a).transpose();
+    rho.row(o) = (to_rho_ * a).transpose();
+  }
+  return true;
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& in,
+                                                     Eigen::MatrixXd& coefficients,
+                                                     Eigen::MatrixXd& rho,
+                                                     Eigen::MatrixXd& jacobian) {
+  load_inputs(in);
+  const int nc = coordinates_;
+  const int directions = 3 * nc + surfaces_;
+  const double T = in.phase_s;
+  const double h = T / kIntervalsPerPhase;
+  const int i = in.interval;
+
+  // N_k, N_k'/h, N_k''/h² of this interval as polynomials, and the β weights of eq. (3.7) over
+  // the phase: β(s) = β_start (1 − (i+s)/6) + β_end (i+s)/6.
+  std::array<std::array<P, 4>, 3> basis;
+  for (int r = 0; r < 3; ++r) {
+    const Eigen::Matrix4d b = segment_basis(i, r, h);
+    for (int k = 0; k < 4; ++k) {
+      P poly;
+      for (int m = 0; m < 4; ++m) poly[m] = b(k, m);
+      basis[static_cast<std::size_t>(r)][static_cast<std::size_t>(k)] =
+          taylor::shifted(poly, centre_);
+    }
+  }
+  const P weight_end = P::variable((i + centre_) / kIntervalsPerPhase, 1.0 / kIntervalsPerPhase);
+  const P weight_start = 1.0 - weight_end;
+
+  coefficient_jacobian_.setZero();
+  auto add = [&](int o, int column, const P& poly) {
+    for (int m = 0; m <= N; ++m) coefficient_jacobian_(o * (N + 1) + m, column) += poly[m];
+  };
+
+  Eigen::MatrixXd& sigma_coefficients = sigma_coefficients_;
+  // Directions g: all x_c (kind 0), then all ẋ_c (1), then all ẍ_c (2), then β per surface (3);
+  // a chunk never mixes kinds, so in a ẋ or ẍ chunk the kinematics (poses, Ω and its factors) stays
+  // inactive, and in an ẍ chunk the velocity recursion too.
+  for (int block = 0; block < 4; ++block) {
+    const int block_end = block < 3 ? (block + 1) * nc : directions;
+    for (int first = block * nc; first < block_end; first += K) {
+      for (int c = 0; c < nc; ++c) {
+        x_d_(c) = D(x_(c));
+        dx_d_(c) = D(dx_(c));
+        ddx_d_(c) = D(ddx_(c));
+      }
+      for (int s = 0; s < surfaces_; ++s)
+        beta_d_[static_cast<std::size_t>(s)] = D(beta_[static_cast<std::size_t>(s)]);
+      const int last = std::min(block_end, first + K);
+      for (int g = first; g < last; ++g) {
+        const int slot = g - first;
+        if (g < 3 * nc) {
+          const int c = g % nc;
+          switch (g / nc) {
+            case 0:
+              x_d_(c) = D::seeded(x_(c), slot);
+              break;
+            case 1:
+              dx_d_(c) = D::seeded(dx_(c), slot);
+              break;
+            default:
+              ddx_d_(c) = D::seeded(ddx_(c), slot);
+              break;
+          }
+        } else {
+          const auto s = static_cast<std::size_t>(g - 3 * nc);
+          beta_d_[s] = D::seeded(beta_[s], slot);
+        }
+      }
+      if (!duals_.evaluate(x_d_, dx_d_, ddx_d_, beta_d_)) return false;
+      if (first == 0)
+        for (int o = 0; o < output_count(); ++o)
+          for (int m = 0; m <= N; ++m) sigma_coefficients(o, m) = duals_.output(o).value()[m];
+
+      for (int o = 0; o < output_count(); ++o) {
+        const D& out = duals_.output(o);
+        if (!out.active()) continue;
+        for (int g = first; g < last; ++g) {
+          const P& partial = out.tangent_ref(g - first);
+          if (g < 3 * nc) {
+            const int c = g % nc;
+            if (!dependence_(o, control_point_column(c, 0))) continue;
+            const int kind = g / nc;
+            for (int k = 0; k < 4; ++k)
+              add(o, control_point_column(c, k),
+                  partial * basis[static_cast<std::size_t>(kind)][static_cast<std::size_t>(k)]);
+            // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time).
+            if (kind == 1) add(o, duration_column(), partial * dx_(c) * (-1.0 / T));
+            if (kind == 2) add(o, duration_column(), partial * ddx_(c) * (-2.0 / T));
+          } else {
+            const int s = g - 3 * nc;
+            if (!dependence_(o, beta_start_column(s))) continue;
+            add(o, beta_start_column(s), partial * weight_start);
+            add(o, beta_end_column(s), partial * weight_end);
+          }
+        }
+      }
+    }
+  }
+  coefficients.resize(output_count(), N + 1);
+  rho.resize(output_count(), N + 1);
+  jacobian.resize(row_count(), parameter_count());
+  for (int o = 0; o < output_count(); ++o) {
+    coefficients.row(o) = sigma_coefficients.row(o) * to_s_.transpose();
+    rho.row(o) = sigma_coefficients.row(o) * to_rho_.transpose();
+    jacobian.middleRows<N + 1>(o * (N + 1)).noalias() =
+        to_rho_ * coefficient_jacobian_.middleRows<N + 1>(o * (N + 1));
+  }
+  return true;
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::truncation_margin(const IntervalParameters& in,
+                                                const Eigen::MatrixXd& coefficients,
+                                                Eigen::VectorXd& margin, double safety) {
+  const double h = in.phase_s / kIntervalsPerPhase;
+  margin.setZero(output_count());
+  // The remainder grows like (s − c)^(N+1) away from the expansion point c, so the check points
+  // reach the far end(s): s = 1/4, 1/2, 3/4, 1 for c = 0 and s = 0, 1/4, 3/4, 1 for c = 1/2.
+  const std::array<double, 4> start_points = {0.25, 0.5, 0.75, 1.0};
+  const std::array<double, 4> midpoint_points = {0.0, 0.25, 0.75, 1.0};
+  for (const double s : centre_ > 0.0 ? midpoint_points : start_points) {
+    for (int c = 0; c < coordinates_; ++c) {
+      const SegmentPolynomials seg = segment(in.interval, in.local.row(c).transpose(), h);
+      auto at = [s](const Cubic& p) { return p(0) + s * (p(1) + s * (p(2) + s * p(3))); };
+      x_ref_(c) = at(seg.q);
+      dx_ref_(c) = at(seg.dq);
+      ddx_ref_(c) = at(seg.ddq);
+    }
+    for (int j = 0; j < surfaces_; ++j) {
+      const auto uj = static_cast<std::size_t>(j);
+      const double fraction = (in.interval + s) / kIntervalsPerPhase;
+      beta_ref_[uj] = in.beta_start[uj] + (in.beta_end[uj] - in.beta_start[uj]) * fraction;
+    }
+    if (!reference_.evaluate(x_ref_, dx_ref_, ddx_ref_, beta_ref_)) return false;
+    for (int o = 0; o < output_count(); ++o) {
+      double polynomial = coefficients(o, N);
+      for (int m = N - 1; m >= 0; --m) polynomial = polynomial * s + coefficients(o, m);
+      margin(o) = std::max(margin(o), safety * std::abs(reference_.output(o) - polynomial));
+    }
+  }
+  return true;
+}
+
+}  // namespace mcpc::planner

@@ -1,0 +1,12 @@
+mcpc_add_test(mcpc_planner_tests
+  SOURCES test_bspline.cpp test_interval_dynamics.cpp test_interval_jacobian.cpp test_truncation.cpp
+  LIBS mcpc_planner
+  LABELS planner
+  TIMEOUT 180)
+
+# A separate program: it interposes the C allocator to count allocations.
+mcpc_add_test(mcpc_planner_allocation_tests
+  SOURCES test_planner_allocation.cpp
+  LIBS mcpc_planner
+  LABELS planner
+  TIMEOUT 60)

@@ -1,0 +1,136 @@
+// The exact Jacobian of the interval control points ρ (torques and contact forces of HRP-2 in
+// two-foot contact) with respect to the 4 local control points of every coordinate, the phase
+// duration and the force weights β, against finite differences on seeded random intervals; and the
+// structural sparsity derived from the kinematic tree.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "mcpc/planner/interval_jacobian.hpp"
+#include "planner_test_support.hpp"
+
+namespace mcpc::planner {
+namespace {
+
+IntervalParameters parameters_of(const test::RandomInterval& r) {
+  return {r.interval, r.phase_s, r.local, r.beta_start, r.beta_end};
+}
+
+// Perturbs parameter `column` of `p` by `delta` (layout of IntervalEvaluator).
+template <typename E>
+IntervalParameters perturbed(const E& evaluator, IntervalParameters p, int column, double delta) {
+  if (column < evaluator.duration_column()) {
+    p.local(column / 4, column % 4) += delta;
+  } else if (column == evaluator.duration_column()) {
+    p.phase_s += delta;
+  } else {
+    const int s = (column - evaluator.duration_column() - 1) / 2;
+    auto& beta = (column - evaluator.duration_column() - 1) % 2 == 0 ? p.beta_start : p.beta_end;
+    beta[static_cast<std::size_t>(s)] += delta;
+  }
+  return p;
+}
+
+template <int N>
+void check_jacobian(std::uint64_t seed,
+                    TaylorExpansion expansion = TaylorExpansion::interval_start) {
+  const test::Hrp2Fixture& hrp2 = test::hrp2();
+  IntervalEvaluator<N, 12> evaluator(hrp2.robot.model, hrp2.feet, expansion);
+  const test::RandomInterval interval = test::random_interval(hrp2, seed, 0.8 + 0.1 * seed);
+  const IntervalParameters p = parameters_of(interval);
+  Eigen::MatrixXd a, rho, jacobian, a_check, rho_check;
+  ASSERT_TRUE(evaluator.evaluate_with_jacobian(p, a, rho, jacobian));
+  ASSERT_TRUE(evaluator.evaluate(p, a_check, rho_check));
+  // The dual pass's values are the plain Taylor pass's values (same operations on the values).
+  EXPECT_LT((a - a_check).cwiseAbs().maxCoeff(), 1e-12 * (1 + a.cwiseAbs().maxCoeff()));
+
+  // Fourth-order central differences, f' ≈ (8(f₊ − f₋) − (f₊₊ − f₋₋)) / 12δ: truncation
+  // δ⁴ |f⁽⁵⁾| / 30 and rounding ~ 1.5 e_f / δ, where e_f is the evaluation's rounding level, set by
+  // the LDLᵀ of Ω (κ ε ≲ 1e-10 relative, see test_interval_dynamics). With δ = 1e-3 (rad, s, or
+  // unit weight): rounding ≲ 1.5e-10 |ρ| / 1e-3 = 1.5e-7 |ρ|; truncation ≲ 1e-12/30 · |f⁽⁵⁾|
+  // with |f⁽⁵⁾| ≲ 5!/T⁵ |ρ| ≈ 10³ |ρ| for T ≥ 0.9 s (ρ ∝ T⁻² through ẍ), i.e. ≲ 4e-11 |ρ|.
+  // Tolerance: 1e-6 of the output's largest |ρ| plus 1e-6 of the row's largest entry.
+  const double delta = 1e-3;
+  Eigen::MatrixXd fd(evaluator.row_count(), evaluator.parameter_count());
+  for (int column = 0; column < evaluator.parameter_count(); ++column) {
+    Eigen::MatrixXd rho_p, rho_m, rho_pp, rho_mm, unused;
+    ASSERT_TRUE(evaluator.evaluate(perturbed(evaluator, p, column, delta), unused, rho_p));
+    ASSERT_TRUE(evaluator.evaluate(perturbed(evaluator, p, column, -delta), unused, rho_m));
+    ASSERT_TRUE(evaluator.evaluate(perturbed(evaluator, p, column, 2 * delta), unused, rho_pp));
+    ASSERT_TRUE(evaluator.evaluate(perturbed(evaluator, p, column, -2 * delta), unused, rho_mm));
+    const Eigen::MatrixXd d = (8.0 * (rho_p - rho_m) - (rho_pp - rho_mm)) / (12.0 * delta);
+    for (int o = 0; o < evaluator.output_count(); ++o)
+      for (int m = 0; m <= N; ++m) fd(o * (N + 1) + m, column) = d(o, m);
+  }
+  int checked = 0, structural_zeros = 0;
+  double worst = 0.0;  // largest |error| / tolerance, reported
+  for (int o = 0; o < evaluator.output_count(); ++o) {
+    const double output_scale = rho.row(o).cwiseAbs().maxCoeff();
+    for (int m = 0; m <= N; ++m) {
+      const int row = o * (N + 1) + m;
+      const double row_scale = jacobian.row(row).cwiseAbs().maxCoeff();
+      const double tol = 1e-6 * (1.0 + output_scale) + 1e-6 * row_scale;
+      for (int column = 0; column < evaluator.parameter_count(); ++column) {
+        ++checked;
+        if (!evaluator.dependence()(o, column)) {
+          ++structural_zeros;
+          EXPECT_EQ(jacobian(row, column), 0.0)
+              << "structural zero, output " << o << " column " << column;
+        }
+        worst = std::fmax(worst, std::fabs(jacobian(row, column) - fd(row, column)) / tol);
+        ASSERT_NEAR(jacobian(row, column), fd(row, column), tol)
+            << "seed " << seed << " order " << N << " output " << o << " rho " << m << " column "
+            << column << " (duration column " << evaluator.duration_column() << ")";
+      }
+    }
+  }
+  EXPECT_GT(structural_zeros, 0);
+  std::printf("order %d seed %llu: %d entries, %d structural zeros, worst |error|/tolerance %.3g\n",
+              N, static_cast<unsigned long long>(seed), checked, structural_zeros, worst);
+  EXPECT_EQ(checked, evaluator.row_count() * evaluator.parameter_count());
+}
+
+TEST(IntervalJacobian, Order5MatchesFiniteDifferences) {
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) check_jacobian<5>(seed);
+}
+
+TEST(IntervalJacobian, Orders3And7MatchFiniteDifferences) {
+  check_jacobian<3>(4);
+  check_jacobian<7>(5);
+}
+
+TEST(IntervalJacobian, MidpointExpansionMatchesFiniteDifferences) {
+  check_jacobian<5>(6, TaylorExpansion::interval_midpoint);
+}
+
+TEST(IntervalJacobian, SparsityFollowsTheKinematicTree) {
+  const test::Hrp2Fixture& hrp2 = test::hrp2();
+  const IntervalEvaluator<5, 12> evaluator(hrp2.robot.model, hrp2.feet);
+  const model::Model& model = hrp2.robot.model;
+  const int head = model.joint_index("HEAD_JOINT1");
+  const int rarm = model.joint_index("RARM_JOINT3");
+  const int rleg = model.joint_index("RLEG_JOINT3");
+  const int larm = model.joint_index("LARM_JOINT0");
+  ASSERT_GE(head, 0);
+  ASSERT_GE(rarm, 0);
+  auto column = [&](int joint) {
+    return IntervalEvaluator<5, 12>::control_point_column(kBaseCoordinates + joint, 0);
+  };
+  // An arm torque does not depend on the other arm or the legs, nor on β; a foot is below a leg
+  // joint, so leg torques depend on everything through the contact forces.
+  EXPECT_FALSE(evaluator.dependence()(rarm, column(larm)));
+  EXPECT_FALSE(evaluator.dependence()(rarm, column(rleg)));
+  EXPECT_FALSE(evaluator.dependence()(rarm, evaluator.beta_start_column(0)));
+  EXPECT_TRUE(evaluator.dependence()(rarm, column(model.joint_index("RARM_JOINT0"))));
+  EXPECT_TRUE(evaluator.dependence()(rarm, column(model.joint_index("CHEST_JOINT1"))));
+  EXPECT_FALSE(evaluator.dependence()(head, column(rarm)));
+  EXPECT_TRUE(evaluator.dependence()(rleg, column(larm)));
+  EXPECT_TRUE(evaluator.dependence()(rleg, evaluator.beta_end_column(1)));
+  const int force = model.joint_count();  // first contact-force output
+  EXPECT_TRUE(evaluator.dependence().row(force).all());
+}
+
+}  // namespace
+}  // namespace mcpc::planner
