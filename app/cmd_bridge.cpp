@@ -1,0 +1,247 @@
+// `mcpc bridge`: the robot-side process. Subscribes to joint references over DDS, drives the
+// hardware backend at its servo period and publishes joint states and the bridge status.
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+
+#include "command.hpp"
+#include "mcpc/bridge/bridge.hpp"
+#include "mcpc/bridge/log.hpp"
+#include "mcpc/bridge/loopback_backend.hpp"
+#include "mcpc/bridge/realtime.hpp"
+#if defined(MCPC_HAVE_HARDWARE)
+#include "mcpc/bridge/guarded_backend.hpp"
+#include "mcpc/hardware/can/can_backend.hpp"
+#include "mcpc/hardware/can/can_config.hpp"
+#endif
+
+namespace mcpc::app {
+namespace {
+
+std::atomic<bool> stop_requested{false};
+
+extern "C" void request_stop(int /*signal*/) {
+  stop_requested.store(true);
+}
+
+struct Options {
+  std::string backend = "loopback";
+  std::string config_path = std::string(MCPC_CONFIG_DIR) + "/dds/bridge.yaml";
+  double duration_s = 0.0;
+  bool guarded = false;
+  bool quiet = false;
+};
+
+std::string need_value(int& i, int argc, char** argv) {
+  const std::string name = argv[i];
+  if (i + 1 >= argc) throw std::invalid_argument(name + " needs a value");
+  return argv[++i];
+}
+
+nlohmann::json to_json(const bridge::BridgeStatusMessage& s) {
+  return {{"mode", bridge::to_string(s.mode)},
+          {"plan_id", s.plan_id},
+          {"last_reference_seq", s.last_reference_seq},
+          {"references_received", s.references_received},
+          {"references_applied", s.references_applied},
+          {"references_superseded", s.references_superseded},
+          {"sequence_gaps", s.sequence_gaps},
+          {"rejected",
+           {{"stale_sequence", s.rejected_stale},
+            {"joint_count", s.rejected_joint_count},
+            {"non_finite", s.rejected_non_finite},
+            {"position_limit", s.rejected_position_limit},
+            {"velocity_limit", s.rejected_velocity_limit},
+            {"torque_limit", s.rejected_torque_limit},
+            {"gain_scale", s.rejected_gain_scale}}},
+          {"controllers_matched", s.controllers_matched},
+          {"incompatible_qos", s.incompatible_qos},
+          {"last_incompatible_policy", s.last_incompatible_policy},
+          {"watchdog_holds", s.watchdog_holds},
+          {"watchdog_stops", s.watchdog_stops},
+          {"resumes", s.resumes},
+          {"hardware_errors", s.hardware_errors},
+          {"hardware_alarms", s.hardware_alarms},
+          {"servo_ticks", s.servo_ticks},
+          {"deadline_misses", s.deadline_misses},
+          {"last_event", s.last_event}};
+}
+
+// The backend the bridge drives, and what it needs kept alive: real hardware always goes through
+// the hardware layer's HardwareInterface (safety rules), the loopback stand-in on request.
+struct BackendStack {
+  std::unique_ptr<hardware::HardwareBackend> bare;
+#if defined(MCPC_HAVE_HARDWARE)
+  std::unique_ptr<hardware::HardwareInterface> guard;
+  std::unique_ptr<bridge::GuardedBackend> guarded;
+#endif
+  hardware::HardwareBackend* top = nullptr;
+};
+
+BackendStack make_backend(const std::string& name, bool guarded, const std::string& config_path,
+                          const bridge::BridgeConfig& config,
+                          const bridge::LoopbackOptions& loopback) {
+  BackendStack stack;
+#if defined(MCPC_HAVE_HARDWARE)
+  hardware::SafetyConfig safety;
+  std::vector<hardware::PdGains> gains;
+#endif
+  if (name == "loopback" || name == "mock") {
+    // The MuJoCo mock robot of the hardware layer is not wired in yet: mock uses the stand-in.
+    if (name == "mock")
+      bridge::log_line("backend 'mock' is not wired yet; using the loopback stand-in");
+    stack.bare = std::make_unique<bridge::LoopbackBackend>(loopback);
+  } else if (name == "hrp2") {
+#if defined(MCPC_HAVE_HARDWARE)
+    if (config.hardware_config.empty()) {
+      throw std::runtime_error(config_path + ": hardware_config must name the hrp2 CAN map");
+    }
+    hardware::can::CanConfig can = hardware::can::load_can_config(config.hardware_config);
+    safety = can.safety;
+    gains = can.joint_gains();
+    stack.bare = hardware::can::CanBackend::open(std::move(can));
+    guarded = true;
+#else
+    throw std::runtime_error("backend 'hrp2' needs the hardware layer (mcpc_hardware), not built");
+#endif
+  } else {
+    throw std::invalid_argument("--backend must be loopback, mock or hrp2, not '" + name + "'");
+  }
+  if (!guarded) {
+    stack.bare->configure();
+    stack.top = stack.bare.get();
+    return stack;
+  }
+#if defined(MCPC_HAVE_HARDWARE)
+  stack.guard = std::make_unique<hardware::HardwareInterface>(std::move(stack.bare), safety);
+  stack.guard->configure();
+  stack.guard->set_gains(
+      gains.empty() ? std::vector<hardware::PdGains>(stack.guard->joint_count(), config.gains)
+                    : gains);
+  stack.guarded = std::make_unique<bridge::GuardedBackend>(*stack.guard);
+  stack.top = stack.guarded.get();
+  return stack;
+#else
+  throw std::runtime_error("--guarded needs the hardware layer (mcpc_hardware), not built");
+#endif
+}
+
+int run_bridge(int argc, char** argv) {
+  Options options;
+  // The configuration file first, so that the other options override it.
+  for (int i = 0; i + 1 < argc; ++i) {
+    if (std::string_view(argv[i]) == "--config") options.config_path = argv[i + 1];
+  }
+  bridge::BridgeConfig config;
+  bridge::LoopbackOptions loopback;
+  bridge::load_bridge_config(options.config_path, config);
+  bridge::load_loopback_options(options.config_path, loopback);
+
+  for (int i = 0; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    if (arg == "--config") {
+      ++i;
+    } else if (arg == "--backend") {
+      options.backend = need_value(i, argc, argv);
+    } else if (arg == "--domain") {
+      config.domain_id = static_cast<dds_domainid_t>(std::stoul(need_value(i, argc, argv)));
+    } else if (arg == "--topic-suffix") {
+      config.topic_suffix = need_value(i, argc, argv);
+    } else if (arg == "--reliability") {
+      config.reliability = bridge::parse_reliability(need_value(i, argc, argv));
+    } else if (arg == "--duration") {
+      options.duration_s = std::stod(need_value(i, argc, argv));
+    } else if (arg == "--stop-after") {
+      config.stop_after_s = std::stod(need_value(i, argc, argv));
+    } else if (arg == "--hold-after") {
+      config.hold_after_missed_periods = std::stoi(need_value(i, argc, argv));
+    } else if (arg == "--joints") {
+      loopback.joint_count = std::stoul(need_value(i, argc, argv));
+    } else if (arg == "--period-ms") {
+      loopback.period_s = std::stod(need_value(i, argc, argv)) * 1e-3;
+    } else if (arg == "--tick") {
+      config.tick = bridge::parse_tick_source(need_value(i, argc, argv));
+    } else if (arg == "--receive") {
+      config.receive = bridge::parse_receive_mode(need_value(i, argc, argv));
+    } else if (arg == "--realtime-priority") {
+      config.realtime_priority = std::stoi(need_value(i, argc, argv));
+    } else if (arg == "--guarded") {
+      options.guarded = true;
+    } else if (arg == "--quiet") {
+      options.quiet = true;
+    } else {
+      throw std::invalid_argument("unknown option '" + std::string(arg) +
+                                  "' (see mcpc bridge --help)");
+    }
+  }
+  if (std::getenv("CYCLONEDDS_URI") == nullptr && !config.dds_profile.empty()) {
+    const std::string uri = "file://" + std::filesystem::absolute(config.dds_profile).string();
+    setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+  }
+  if (options.quiet) bridge::set_log_enabled(false);
+
+  if (config.realtime_priority > 0) {
+    // Cyclone DDS creates its own threads (receive, timed events) with the domain; they inherit
+    // the creating thread's policy, so they get a real-time priority below the bridge's threads.
+    // The servo loop raises this thread to realtime_priority when it starts.
+    if (!bridge::set_fifo_priority(pthread_self(), std::max(1, config.realtime_priority - 3))) {
+      bridge::log_line("SCHED_FIFO refused; running with the default scheduler");
+    }
+  }
+  BackendStack stack =
+      make_backend(options.backend, options.guarded, options.config_path, config, loopback);
+  hardware::HardwareBackend* backend = stack.top;
+  bridge::Bridge bridge(*backend, config);
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
+  bridge::log_line("bridge up: backend " + std::string(backend->name()) + ", " +
+                   std::to_string(backend->joint_names().size()) + " joints, period " +
+                   std::to_string(backend->period_s() * 1e3) + " ms, topics suffix '" +
+                   config.topic_suffix + "', " +
+                   std::string(bridge::to_string(config.reliability)));
+  bridge.run(stop_requested, options.duration_s);
+  std::cout << to_json(bridge.status()).dump() << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+MCPC_REGISTER_COMMAND(
+    bridge, "bridge", "robot-side DDS bridge: references in, joint states out",
+    "usage: mcpc bridge [--backend loopback|mock|hrp2] [--config FILE]\n"
+    "                   [--domain N] [--topic-suffix S] [--reliability R]\n"
+    "                   [--duration S] [--stop-after S] [--hold-after N]\n"
+    "                   [--joints N] [--period-ms MS] [--tick period|reference]\n"
+    "                   [--receive waitset|listener] [--realtime-priority P]\n"
+    "                   [--guarded] [--quiet]\n\n"
+    "Subscribes to rt/mcpc/joint_reference, drives the backend at its servo\n"
+    "period and publishes rt/joint_states (ROS 2 sensor_msgs/JointState) and\n"
+    "rt/mcpc/bridge_status. References are validated (joint count, NaN,\n"
+    "limits); rejected ones never reach the hardware. Watchdog: after\n"
+    "--hold-after missed periods (3) it holds the last position with zero\n"
+    "feed-forward, after --stop-after seconds (0.5) it stops the robot, and it\n"
+    "resumes on a fresh reference. Runs until SIGINT/SIGTERM or --duration,\n"
+    "then prints its final status as one JSON line.\n\n"
+    "  --config FILE   bridge YAML (default config/dds/bridge.yaml); its\n"
+    "                  dds_profile is used when CYCLONEDDS_URI is unset\n"
+    "  --backend       loopback: in-process stand-in echoing commands;\n"
+    "                  mock: MuJoCo robot (until built: loopback);\n"
+    "                  hrp2: SocketCAN servos (hardware_config in FILE)\n"
+    "  --guarded       loopback behind the hardware layer's HardwareInterface\n"
+    "                  (hrp2 always is): servo-on ramp, command checks, alarms\n"
+    "  --joints, --period-ms   loopback joint count and servo period\n"
+    "  --tick reference        tick on each reference (benchmark only)\n"
+    "  --receive       listener (default): references taken on Cyclone's receive\n"
+    "                  thread; waitset: on the bridge's own waitset thread\n"
+    "  --realtime-priority P   SCHED_FIFO priority of the servo thread (DDS\n"
+    "                  threads just below it); 0: default scheduler\n",
+    run_bridge);
+
+}  // namespace mcpc::app

@@ -1,0 +1,93 @@
+// The robot-side bridge: DDS joint references in, HardwareBackend at the servo period, joint
+// states and the bridge's status out.
+//
+// Threads: the servo loop runs on the thread that calls run(); a receive thread (Subscriber)
+// validates references and hands the newest over; sender threads (Publisher) write states and
+// status; a status thread publishes the status every status_period_s and logs the servo loop's
+// events. The servo loop only touches LatestSlots, atomics and an event ring: it never waits on
+// DDS, takes no lock and allocates nothing after set-up.
+//
+// Reference watchdog, counted in servo periods and seconds since the last fresh reference:
+//   streaming --(hold_after_missed_periods periods without one)--> holding: last reference's
+//     position, zero velocity and feed-forward;
+//   holding --(stop_after_s without one)--> stopped: backend.controlled_stop(), no more writes;
+//   holding or stopped --(a fresh valid reference)--> streaming (after a stop: clear the alarm
+//     and servo on again, provided the reference is within resume_max_position_error_rad of the
+//     measured position; otherwise it stays stopped and says why).
+// Before the first reference the bridge is `waiting` and holds the measured start position; the
+// first reference, like the one after a stop, must be within resume_max_position_error_rad.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mcpc/bridge/dds.hpp"
+#include "mcpc/bridge/endpoint.hpp"
+#include "mcpc/bridge/messages.hpp"
+#include "mcpc/hardware/hardware_interface.hpp"
+
+namespace mcpc::bridge {
+
+// What drives the servo tick. `period` is the robot's: backend.wait_for_period(). `reference`
+// ticks as soon as a reference arrives (or after one period without); it exists so that the
+// benchmark can time the full reference -> hardware -> state path without the wait for the next
+// period in the middle. Never use it with real hardware.
+enum class TickSource : std::uint8_t { period, reference };
+
+struct BridgeConfig {
+  dds_domainid_t domain_id = DDS_DOMAIN_DEFAULT;
+  std::string topic_suffix;  // appended to every topic name (tests)
+  Reliability reliability = Reliability::reliable;
+  int hold_after_missed_periods = 3;
+  double stop_after_s = 0.5;
+  // The robot starts or restarts only on a reference this close to its measured position: about one
+  // period of motion at the velocity limit, which the hardware wrapper's step check also allows.
+  double resume_max_position_error_rad = 0.05;
+  double status_period_s = 0.1;
+  hardware::PdGains gains{1000.0, 10.0};  // every joint; the reference's gain_scale multiplies them
+  std::string frame_id = "base_link";     // of the published joint states
+  TickSource tick = TickSource::period;
+  // How references are taken (endpoint.hpp). `listener` by default: with KEEP_LAST(1) a waitset
+  // thread loses a reference now and then when Cyclone delivers two before the thread takes the
+  // first (docs/bridge.md); the listener takes each one on the delivering thread.
+  ReceiveMode receive = ReceiveMode::listener;
+  // SCHED_FIFO priority of the servo thread (the receive thread gets one less, the sender
+  // threads two less); 0 keeps the default scheduler. Refusal by the system is logged, not fatal.
+  int realtime_priority = 0;
+  // Process settings that `mcpc bridge` uses and Bridge ignores (paths resolved against the
+  // configuration file's folder): the Cyclone DDS profile used when CYCLONEDDS_URI is unset,
+  // and the hardware backend's own configuration file.
+  std::string dds_profile;
+  std::string hardware_config;
+};
+
+// Reads a bridge configuration (YAML, see config/dds/README.md) into `config`, keeping the
+// values of `config` for keys that are absent. Throws std::runtime_error naming the file and key.
+void load_bridge_config(const std::string& path, BridgeConfig& config);
+TickSource parse_tick_source(const std::string& text);  // "period" | "reference"; throws
+
+class Bridge {
+ public:
+  // Creates the DDS entities and the threads around the servo loop; `backend` must be configured
+  // already and outlive the bridge. Throws on DDS or configuration errors.
+  Bridge(hardware::HardwareBackend& backend, BridgeConfig config);
+  ~Bridge();
+  Bridge(const Bridge&) = delete;
+  Bridge& operator=(const Bridge&) = delete;
+
+  // Powers the backend, turns its servos on and runs the servo loop on the calling thread until
+  // `stop` becomes true or `duration_s` (> 0) has passed. Leaves the robot in a controlled stop.
+  void run(const std::atomic<bool>& stop, double duration_s = 0.0);
+
+  // A snapshot of the counters (any thread).
+  BridgeStatusMessage status() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mcpc::bridge

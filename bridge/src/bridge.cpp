@@ -1,0 +1,558 @@
+#include "mcpc/bridge/bridge.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "mcpc/bridge/endpoint.hpp"
+#include "mcpc/bridge/log.hpp"
+#include "mcpc/bridge/realtime.hpp"
+#include "mcpc/bridge/reference_validator.hpp"
+
+namespace mcpc::bridge {
+
+using hardware::Result;
+
+const char* to_string(BridgeMode mode) {
+  switch (mode) {
+    case BridgeMode::waiting:
+      return "waiting";
+    case BridgeMode::streaming:
+      return "streaming";
+    case BridgeMode::holding:
+      return "holding";
+    case BridgeMode::stopped:
+      return "stopped";
+    case BridgeMode::fault:
+      return "fault";
+  }
+  return "unknown";
+}
+
+namespace {
+
+const char* result_name(Result result) {
+  switch (result) {
+    case Result::ok:
+      return "ok";
+    case Result::wrong_state:
+      return "wrong_state";
+    case Result::invalid_command:
+      return "invalid_command";
+    case Result::alarm:
+      return "alarm";
+    case Result::stale_state:
+      return "stale_state";
+    case Result::drive_fault:
+      return "drive_fault";
+    case Result::bus_error:
+      return "bus_error";
+    case Result::deadline_missed:
+      return "deadline_missed";
+  }
+  return "unknown";
+}
+
+// What the servo loop wants logged; the status thread turns it into text.
+struct ServoEvent {
+  enum class Kind : std::uint8_t {
+    started,
+    streaming,
+    hold,
+    stop,
+    resume,
+    resume_refused,
+    hardware_error,
+    finished,
+  };
+  Kind kind = Kind::started;
+  std::int64_t time_ns = 0;
+  std::uint64_t seq = 0;
+  double value = 0.0;  // seconds since the last reference, or the position error
+  Result result = Result::ok;
+  const char* call = "";
+};
+
+std::string describe(const ServoEvent& event) {
+  std::ostringstream text;
+  switch (event.kind) {
+    case ServoEvent::Kind::started:
+      text << "servo loop started, holding the measured position until a reference arrives";
+      break;
+    case ServoEvent::Kind::streaming:
+      text << "streaming: first reference seq " << event.seq;
+      break;
+    case ServoEvent::Kind::hold:
+      text << "watchdog: no reference for " << event.value * 1e3
+           << " ms, holding last position (seq " << event.seq << ") with zero feed-forward";
+      break;
+    case ServoEvent::Kind::stop:
+      text << "watchdog: no reference for " << event.value << " s, controlled stop requested";
+      break;
+    case ServoEvent::Kind::resume:
+      text << "resumed streaming on fresh reference seq " << event.seq;
+      break;
+    case ServoEvent::Kind::resume_refused:
+      text << "reference seq " << event.seq << " is " << event.value
+           << " rad from the measured position: not starting or resuming from it";
+      break;
+    case ServoEvent::Kind::hardware_error:
+      text << "hardware " << event.call << " returned " << result_name(event.result);
+      break;
+    case ServoEvent::Kind::finished:
+      text << "servo loop finished, controlled stop";
+      break;
+  }
+  return text.str();
+}
+
+}  // namespace
+
+struct Bridge::Impl {
+  Impl(hardware::HardwareBackend& robot, BridgeConfig settings)
+      : backend(robot),
+        config(std::move(settings)),
+        joint_count(backend.joint_names().size()),
+        period_ns(static_cast<std::int64_t>(backend.period_s() * 1e9)),
+        validator(backend.limits()),
+        participant(config.domain_id),
+        states(participant, topics::joint_states(config.topic_suffix), config.reliability,
+               state_prototype()),
+        status_out(participant, topics::bridge_status(config.topic_suffix), config.reliability,
+                   BridgeStatusMessage{}),
+        references(
+            participant, topics::joint_reference(config.topic_suffix), config.reliability,
+            reference_prototype(),
+            [this](const JointReference& reference, const SampleMeta& meta) {
+              return intake(reference, meta);
+            },
+            config.receive) {
+    if (joint_count == 0) throw std::runtime_error("bridge: the backend has no joints");
+    if (backend.limits().size() != joint_count) {
+      throw std::runtime_error("bridge: the backend has " + std::to_string(joint_count) +
+                               " joints but " + std::to_string(backend.limits().size()) +
+                               " limits");
+    }
+    if (period_ns <= 0) throw std::runtime_error("bridge: the backend's period must be > 0");
+    if (config.hold_after_missed_periods < 1) {
+      throw std::runtime_error("bridge: watchdog.hold_after_missed_periods must be >= 1");
+    }
+    if (!(config.stop_after_s > 0.0))
+      throw std::runtime_error("bridge: watchdog.stop_after_s must be > 0");
+    measured.position_rad.assign(joint_count, 0.0);
+    measured.velocity_rad_s.assign(joint_count, 0.0);
+    measured.torque_nm.assign(joint_count, 0.0);
+    command.position_rad.assign(joint_count, 0.0);
+    command.velocity_rad_s.assign(joint_count, 0.0);
+    command.torque_ff_nm.assign(joint_count, 0.0);
+    hold_position.assign(joint_count, 0.0);
+    current = reference_prototype();
+    incoming = reference_prototype();
+    state_message = state_prototype();
+    gains.assign(joint_count, config.gains);
+    if (config.realtime_priority > 0) {
+      const int p = config.realtime_priority;
+      const bool ok = references.set_thread_priority(std::max(1, p - 1)) &&
+                      states.set_thread_priority(std::max(1, p - 2)) &&
+                      status_out.set_thread_priority(std::max(1, p - 2));
+      if (!ok) log_line("SCHED_FIFO refused for the DDS threads; they keep the default scheduler");
+    }
+    status_thread = std::thread([this] { run_status(); });
+  }
+
+  ~Impl() {
+    status_stopping.store(true, std::memory_order_release);
+    status_wake.notify();
+    status_thread.join();
+  }
+
+  JointReference reference_prototype() const {
+    JointReference reference;
+    reference.resize_joints(joint_count);
+    return reference;
+  }
+
+  JointStateMessage state_prototype() const {
+    JointStateMessage state;
+    state.resize_joints(joint_count);
+    state.name = backend.joint_names();
+    state.frame_id = config.frame_id;
+    return state;
+  }
+
+  // ---- receive thread ------------------------------------------------------------------------
+
+  // Sequence tracking per controller (its writer) and validation; false keeps the reference
+  // from the servo loop.
+  bool intake(const JointReference& reference, const SampleMeta& meta) {
+    received.fetch_add(1, std::memory_order_relaxed);
+    if (meta.publication_handle != last_writer) {
+      log_line("reference stream from a new controller (writer " +
+               std::to_string(meta.publication_handle) + "), first seq " +
+               std::to_string(reference.seq) + ", plan " + std::to_string(reference.plan_id));
+      last_writer = meta.publication_handle;
+      have_seq = false;
+    }
+    if (have_seq && reference.seq <= last_seq) {
+      return reject(Rejection{RejectReason::stale, 0, static_cast<double>(reference.seq)},
+                    reference);
+    }
+    if (have_seq && reference.seq > last_seq + 1) {
+      const std::uint64_t missing = reference.seq - last_seq - 1;
+      const std::uint64_t total = gaps.fetch_add(missing, std::memory_order_relaxed) + missing;
+      if (++gap_logs <= 10 || gap_logs % 1000 == 0) {
+        log_line("sequence gap: " + std::to_string(missing) + " reference(s) before seq " +
+                 std::to_string(reference.seq) + " never arrived [" + std::to_string(total) +
+                 " so far]");
+      }
+    }
+    last_seq = reference.seq;
+    have_seq = true;
+    if (const auto rejection = validator.check(reference)) return reject(*rejection, reference);
+    return true;
+  }
+
+  bool reject(const Rejection& rejection, const JointReference& reference) {
+    const auto index = static_cast<std::size_t>(rejection.reason);
+    const std::uint64_t count = rejected[index].fetch_add(1, std::memory_order_relaxed) + 1;
+    // Every rejection is counted; the first ten of each reason and then every thousandth are
+    // logged.
+    if (count <= 10 || count % 1000 == 0) {
+      log_line(describe(rejection, reference) + " [" + std::to_string(count) + " " +
+               std::string(to_string(rejection.reason)) + " so far]");
+    }
+    return false;
+  }
+
+  // ---- servo thread --------------------------------------------------------------------------
+
+  void event(ServoEvent::Kind kind, std::uint64_t seq = 0, double value = 0.0,
+             Result result = Result::ok, const char* call = "") noexcept {
+    ServoEvent e;
+    e.kind = kind;
+    e.time_ns = monotonic_ns();
+    e.seq = seq;
+    e.value = value;
+    e.result = result;
+    e.call = call;
+    events.push(e);
+    status_wake.notify();
+  }
+
+  void hardware_result(Result result, const char* call) noexcept {
+    if (result == Result::ok) {
+      last_error = Result::ok;
+      return;
+    }
+    hardware_errors.fetch_add(1, std::memory_order_relaxed);
+    // Logged when it starts or changes, not at every period.
+    if (result != last_error) event(ServoEvent::Kind::hardware_error, 0, 0.0, result, call);
+    last_error = result;
+  }
+
+  void set_mode(BridgeMode next) noexcept { mode.store(next, std::memory_order_relaxed); }
+  BridgeMode get_mode() const noexcept { return mode.load(std::memory_order_relaxed); }
+
+  void on_fresh_reference(std::int64_t now_ns) noexcept {
+    const BridgeMode before = get_mode();
+    // Starting or restarting: the reference must be close to where the robot is.
+    if (before == BridgeMode::stopped || before == BridgeMode::waiting) {
+      double error = 0.0;
+      for (std::size_t j = 0; j < joint_count; ++j) {
+        error = std::max(error, std::abs(incoming.position_rad[j] - measured.position_rad[j]));
+      }
+      if (error > config.resume_max_position_error_rad) {
+        ++ticks_since_fresh;
+        if (!resume_refused_reported) event(ServoEvent::Kind::resume_refused, incoming.seq, error);
+        resume_refused_reported = true;
+        return;
+      }
+    }
+    if (before == BridgeMode::stopped) {
+      backend.clear_alarms();
+      const Result result = backend.servo(true);
+      hardware_result(result, "servo(on)");
+      if (result != Result::ok) {
+        ++ticks_since_fresh;
+        return;
+      }
+    }
+    resume_refused_reported = false;
+    current = incoming;  // same shape: no allocation
+    ticks_since_fresh = 0;
+    last_fresh_ns = now_ns;
+    fresh_this_tick = true;
+    plan_id.store(current.plan_id, std::memory_order_relaxed);
+    last_applied_seq.store(current.seq, std::memory_order_relaxed);
+    if (before == BridgeMode::streaming) return;
+    if (before == BridgeMode::waiting) {
+      event(ServoEvent::Kind::streaming, current.seq);
+    } else {
+      resumes.fetch_add(1, std::memory_order_relaxed);
+      event(ServoEvent::Kind::resume, current.seq);
+    }
+    set_mode(BridgeMode::streaming);
+  }
+
+  void watchdog(std::int64_t now_ns) noexcept {
+    const double age_s = static_cast<double>(now_ns - last_fresh_ns) * 1e-9;
+    if (get_mode() == BridgeMode::streaming &&
+        ticks_since_fresh >= static_cast<std::uint64_t>(config.hold_after_missed_periods)) {
+      std::copy(current.position_rad.begin(), current.position_rad.end(), hold_position.begin());
+      hold_gain_scale = current.gain_scale;
+      set_mode(BridgeMode::holding);
+      holds.fetch_add(1, std::memory_order_relaxed);
+      event(ServoEvent::Kind::hold, current.seq, age_s);
+    }
+    if (get_mode() == BridgeMode::holding && age_s >= config.stop_after_s) {
+      hardware_result(backend.controlled_stop(), "controlled_stop");
+      set_mode(BridgeMode::stopped);
+      stops.fetch_add(1, std::memory_order_relaxed);
+      event(ServoEvent::Kind::stop, current.seq, age_s);
+    }
+  }
+
+  void write_command() noexcept {
+    const BridgeMode now_mode = get_mode();
+    if (now_mode == BridgeMode::stopped) return;
+    if (now_mode == BridgeMode::streaming) {
+      std::copy(current.position_rad.begin(), current.position_rad.end(),
+                command.position_rad.begin());
+      std::copy(current.velocity_rad_s.begin(), current.velocity_rad_s.end(),
+                command.velocity_rad_s.begin());
+      std::copy(current.torque_ff_nm.begin(), current.torque_ff_nm.end(),
+                command.torque_ff_nm.begin());
+      command.gain_scale = current.gain_scale;
+    } else {
+      std::copy(hold_position.begin(), hold_position.end(), command.position_rad.begin());
+      std::fill(command.velocity_rad_s.begin(), command.velocity_rad_s.end(), 0.0);
+      std::fill(command.torque_ff_nm.begin(), command.torque_ff_nm.end(), 0.0);
+      command.gain_scale = hold_gain_scale;
+    }
+    const Result result = backend.write(command, gains);
+    hardware_result(result, "write");
+    if (result == Result::ok && now_mode == BridgeMode::streaming && fresh_this_tick) {
+      applied.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+
+  void publish_state() noexcept {
+    state_message.stamp_ns = system_ns();
+    std::copy(measured.position_rad.begin(), measured.position_rad.end(),
+              state_message.position_rad.begin());
+    std::copy(measured.velocity_rad_s.begin(), measured.velocity_rad_s.end(),
+              state_message.velocity_rad_s.begin());
+    std::copy(measured.torque_nm.begin(), measured.torque_nm.end(),
+              state_message.effort_nm.begin());
+    states.publish(state_message);
+  }
+
+  bool read_measured() noexcept {
+    const Result result = backend.read(measured);
+    hardware_result(result, "read");
+    return result == Result::ok && measured.position_rad.size() == joint_count;
+  }
+
+  void run(const std::atomic<bool>& stop, double duration_s) {
+    // Set-up: errors here are configuration errors and throw.
+    if (const Result result = backend.power(true); result != Result::ok) {
+      throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
+                               " power(on) failed: " + result_name(result));
+    }
+    backend.clear_alarms();
+    // The measured position first: the hold before the first reference starts from it, and the
+    // hardware wrapper's servo-on needs it.
+    if (!read_measured()) throw std::runtime_error("bridge: the first state read failed");
+    if (const Result result = backend.servo(true); result != Result::ok) {
+      throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
+                               " servo(on) failed: " + result_name(result));
+    }
+    std::copy(measured.position_rad.begin(), measured.position_rad.end(), hold_position.begin());
+    if (config.realtime_priority > 0 &&
+        !set_fifo_priority(pthread_self(), std::clamp(config.realtime_priority, 1, 99))) {
+      log_line("SCHED_FIFO refused for the servo thread; it keeps the default scheduler");
+    }
+    set_mode(BridgeMode::waiting);
+    event(ServoEvent::Kind::started);
+
+    const std::int64_t start_ns = monotonic_ns();
+    const std::int64_t end_ns = duration_s > 0.0
+                                    ? start_ns + static_cast<std::int64_t>(duration_s * 1e9)
+                                    : std::numeric_limits<std::int64_t>::max();
+    last_fresh_ns = start_ns;
+    // Each tick: take the newest reference, run the watchdog, write, then read and publish the
+    // state, so the state published is the newest measurement (with the loopback stand-in it
+    // already reflects this tick's command), then wait for the next tick.
+    while (!stop.load(std::memory_order_relaxed)) {
+      const std::int64_t now_ns = monotonic_ns();
+      if (now_ns >= end_ns) break;
+      ticks.fetch_add(1, std::memory_order_relaxed);
+      const std::uint32_t arrivals_seen = references.arrivals().value();
+      fresh_this_tick = false;
+      if (references.take_latest(incoming)) {
+        on_fresh_reference(now_ns);
+      } else {
+        ++ticks_since_fresh;
+      }
+      watchdog(now_ns);
+      write_command();
+      if (read_measured()) publish_state();
+      alarms.store(backend.alarms(), std::memory_order_relaxed);
+
+      if (config.tick == TickSource::reference) {
+        references.arrivals().wait_until(arrivals_seen, monotonic_ns() + period_ns);
+      } else {
+        const Result result = backend.wait_for_period();
+        if (result == Result::deadline_missed) {
+          deadline_misses.fetch_add(1, std::memory_order_relaxed);
+        } else {
+          hardware_result(result, "wait_for_period");
+        }
+      }
+    }
+    if (get_mode() != BridgeMode::stopped)
+      hardware_result(backend.controlled_stop(), "controlled_stop");
+    set_mode(BridgeMode::stopped);
+    alarms.store(backend.alarms(), std::memory_order_relaxed);
+    event(ServoEvent::Kind::finished);
+  }
+
+  // ---- status thread -------------------------------------------------------------------------
+
+  void run_status() {
+    const auto period = static_cast<std::int64_t>(config.status_period_s * 1e9);
+    std::uint32_t seen = status_wake.value();
+    std::int64_t next_publish = monotonic_ns();
+    while (!status_stopping.load(std::memory_order_acquire)) {
+      seen = status_wake.wait_until(seen, next_publish);
+      bool changed = false;
+      while (const auto e = events.pop()) {
+        const std::string text = describe(*e);
+        log_line(text);
+        const std::lock_guard lock(event_mutex);
+        last_event = text;
+        changed = true;
+      }
+      const std::int64_t now = monotonic_ns();
+      if (changed || now >= next_publish) {
+        status_out.publish(snapshot());
+        if (now >= next_publish) next_publish = now + period;
+      }
+    }
+    while (const auto e = events.pop()) log_line(describe(*e));
+  }
+
+  BridgeStatusMessage snapshot() const {
+    BridgeStatusMessage s;
+    s.stamp_ns = system_ns();
+    s.mode = get_mode();
+    s.plan_id = plan_id.load(std::memory_order_relaxed);
+    s.last_reference_seq = last_applied_seq.load(std::memory_order_relaxed);
+    s.references_received = received.load(std::memory_order_relaxed);
+    s.references_applied = applied.load(std::memory_order_relaxed);
+    s.references_superseded = references.superseded();
+    s.sequence_gaps = gaps.load(std::memory_order_relaxed);
+    const auto count = [this](RejectReason reason) {
+      return rejected[static_cast<std::size_t>(reason)].load(std::memory_order_relaxed);
+    };
+    s.rejected_stale = count(RejectReason::stale);
+    s.rejected_joint_count = count(RejectReason::joint_count);
+    s.rejected_non_finite = count(RejectReason::non_finite);
+    s.rejected_position_limit = count(RejectReason::position_limit);
+    s.rejected_velocity_limit = count(RejectReason::velocity_limit);
+    s.rejected_torque_limit = count(RejectReason::torque_limit);
+    s.rejected_gain_scale = count(RejectReason::gain_scale);
+    const EndpointStatus& endpoint = references.status();
+    s.controllers_matched = endpoint.matched.load(std::memory_order_relaxed);
+    s.incompatible_qos = endpoint.incompatible_qos.load(std::memory_order_relaxed);
+    s.last_incompatible_policy = endpoint.last_incompatible_policy.load(std::memory_order_relaxed);
+    s.watchdog_holds = holds.load(std::memory_order_relaxed);
+    s.watchdog_stops = stops.load(std::memory_order_relaxed);
+    s.resumes = resumes.load(std::memory_order_relaxed);
+    s.hardware_errors = hardware_errors.load(std::memory_order_relaxed);
+    s.hardware_alarms = alarms.load(std::memory_order_relaxed);
+    s.servo_ticks = ticks.load(std::memory_order_relaxed);
+    s.deadline_misses = deadline_misses.load(std::memory_order_relaxed);
+    const std::lock_guard lock(event_mutex);
+    s.last_event = last_event;
+    return s;
+  }
+
+  hardware::HardwareBackend& backend;
+  BridgeConfig config;
+  std::size_t joint_count;
+  std::int64_t period_ns;
+  ReferenceValidator validator;
+
+  // Counters: written by one thread each, read by the status thread.
+  std::atomic<BridgeMode> mode{BridgeMode::waiting};
+  std::atomic<std::uint64_t> received{0};
+  std::atomic<std::uint64_t> applied{0};
+  std::atomic<std::uint64_t> gaps{0};
+  std::array<std::atomic<std::uint64_t>, kRejectReasonCount> rejected{};
+  std::atomic<std::uint64_t> plan_id{0};
+  std::atomic<std::uint64_t> last_applied_seq{0};
+  std::atomic<std::uint32_t> holds{0};
+  std::atomic<std::uint32_t> stops{0};
+  std::atomic<std::uint32_t> resumes{0};
+  std::atomic<std::uint32_t> hardware_errors{0};
+  std::atomic<std::uint32_t> alarms{0};
+  std::atomic<std::uint64_t> ticks{0};
+  std::atomic<std::uint64_t> deadline_misses{0};
+
+  // Receive thread only.
+  dds_instance_handle_t last_writer = 0;
+  std::uint64_t last_seq = 0;
+  bool have_seq = false;
+  std::uint64_t gap_logs = 0;
+
+  // Servo thread only, sized once.
+  hardware::JointState measured;
+  hardware::JointCommand command;
+  std::vector<hardware::PdGains> gains;
+  std::vector<double> hold_position;
+  double hold_gain_scale = 1.0;
+  JointReference current;
+  JointReference incoming;
+  JointStateMessage state_message;
+  std::uint64_t ticks_since_fresh = 0;
+  std::int64_t last_fresh_ns = 0;
+  bool fresh_this_tick = false;
+  bool resume_refused_reported = false;
+  Result last_error = Result::ok;
+
+  // Servo -> status thread.
+  SpscRing<ServoEvent, 256> events;
+  EventCounter status_wake;
+  std::atomic<bool> status_stopping{false};
+  mutable std::mutex event_mutex;  // status thread and snapshot() callers, never the servo thread
+  std::string last_event;
+
+  // DDS, after everything the receive thread's filter uses; destroyed first.
+  Participant participant;
+  Publisher<JointStateMessage> states;
+  Publisher<BridgeStatusMessage> status_out;
+  Subscriber<JointReference> references;
+  std::thread status_thread;
+};
+
+Bridge::Bridge(hardware::HardwareBackend& backend, BridgeConfig config)
+    : impl_(std::make_unique<Impl>(backend, std::move(config))) {}
+
+Bridge::~Bridge() = default;
+
+void Bridge::run(const std::atomic<bool>& stop, double duration_s) {
+  impl_->run(stop, duration_s);
+}
+
+BridgeStatusMessage Bridge::status() const {
+  return impl_->snapshot();
+}
+
+}  // namespace mcpc::bridge

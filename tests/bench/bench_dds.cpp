@@ -1,0 +1,322 @@
+// `mcpc bench dds [--json] [--seconds N] [--rates 200,1000]`: DDS round trips over the loopback
+// profile, for the bridge and for Cyclone's own ddsperf, at each rate.
+//
+// bridge:  this process publishes a joint reference (mcpc_bridge Publisher: slot + sender
+//          thread) -> a real `mcpc bridge --backend loopback --tick reference` process (receive
+//          thread, validation, slot, servo tick, loopback write/read, state publisher) -> the
+//          sensor_msgs JointState comes back to this process's receive thread. The loopback backend
+//          echoes the commanded position, so joint 0 carries the sequence number and every state
+//          is matched to its reference; a reference without its state is lost. Percentiles are
+//          exact over all round trips.
+// ddsperf: `ddsperf ping R Hz` against `ddsperf pong` on the same profile (its KS topic, minimal
+//          payload). ddsperf prints percentiles per second only, so its p50/p99 are the medians
+//          of the per-second values and its max the largest per-second max; lost = pings that
+//          timed out. For a like-for-like view the bridge's per-second figures are computed the
+//          same way and printed as p50_us_1s / p99_us_1s beside its exact ones.
+//
+// --receive selects how the bridge and this controller take samples (listener: the bridge's
+// default, on Cyclone's receive threads; waitset: their own waitset threads; see endpoint.hpp).
+//
+// stdout: {"bridge": [...], "ddsperf": [...]}, each entry {"rate_hz", "p50_us", "p99_us",
+// "max_us", "lost", "sent", "p50_us_1s", "p99_us_1s"}. Timings are never asserted anywhere.
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "bridge_test_support.hpp"
+#include "mcpc/bridge/endpoint.hpp"
+#include "mcpc/bridge/log.hpp"
+#include "mcpc/bridge/messages.hpp"
+
+namespace mcpc::bench {
+namespace {
+
+using bridge::JointReference;
+using bridge::JointStateMessage;
+using bridge::monotonic_ns;
+
+constexpr std::size_t kJoints = 30;        // config/dds/bridge.yaml's loopback robot
+constexpr double kSeqScale = 1e-6;         // joint 0 position = seq * kSeqScale rad
+constexpr double kWarmupPosition = -0.01;  // never a measured index; near the start position
+constexpr double kWarmupSeconds = 1.0;
+
+struct Figures {
+  double rate_hz = 0.0;
+  double p50_us = 0.0;
+  double p99_us = 0.0;
+  double max_us = 0.0;
+  std::uint64_t lost = 0;
+  std::uint64_t sent = 0;
+  double p50_us_1s = 0.0;
+  double p99_us_1s = 0.0;
+};
+
+nlohmann::json to_json(const Figures& f) {
+  return {{"rate_hz", f.rate_hz},     {"p50_us", f.p50_us},      {"p99_us", f.p99_us},
+          {"max_us", f.max_us},       {"lost", f.lost},          {"sent", f.sent},
+          {"p50_us_1s", f.p50_us_1s}, {"p99_us_1s", f.p99_us_1s}};
+}
+
+double median(std::vector<double> values) {
+  return percentile(values, 0.5);
+}
+
+std::filesystem::path program_directory() {
+  return std::filesystem::read_symlink("/proc/self/exe").parent_path();
+}
+
+Figures bridge_round_trips(double rate_hz, double seconds, dds_domainid_t domain,
+                           const std::string& suffix, bridge::ReceiveMode receive) {
+  bridge::testing::ChildProcess robot(
+      {(program_directory() / "mcpc").string(), "bridge", "--backend", "loopback", "--tick",
+       "reference", "--joints", std::to_string(kJoints), "--domain", std::to_string(domain),
+       "--topic-suffix", suffix, "--receive", bridge::to_string(receive), "--quiet"});
+  const auto count = static_cast<std::size_t>(std::llround(rate_hz * seconds));
+  std::vector<std::atomic<std::int64_t>> sent_ns(count + 1);
+  std::vector<std::atomic<std::int64_t>> round_trip_ns(count + 1);
+  // Return leg: the bridge's dds_write of the state (its source timestamp, system clock, same
+  // machine) to this process's receive thread.
+  std::vector<std::atomic<std::int64_t>> return_leg_ns(count + 1);
+
+  bridge::Participant controller(domain);
+  JointReference reference;
+  reference.resize_joints(kJoints);
+  bridge::Publisher<JointReference> references(controller, bridge::topics::joint_reference(suffix),
+                                               bridge::Reliability::reliable, reference);
+  JointStateMessage state_prototype;
+  state_prototype.resize_joints(kJoints);
+  // Runs on the receive thread as each state arrives: that is where the round trip ends.
+  bridge::Subscriber<JointStateMessage> states(
+      controller, bridge::topics::joint_states(suffix), bridge::Reliability::reliable,
+      state_prototype,
+      [&](const JointStateMessage& state, const bridge::SampleMeta& meta) {
+        const std::int64_t now = monotonic_ns();
+        const std::int64_t now_system = bridge::system_ns();
+        if (state.position_rad.empty()) return false;
+        const long long seq = std::llround(state.position_rad[0] / kSeqScale);
+        if (seq < 1 || static_cast<std::size_t>(seq) > count) return false;
+        const auto index = static_cast<std::size_t>(seq);
+        const std::int64_t sent = sent_ns[index].load(std::memory_order_acquire);
+        if (sent != 0 && round_trip_ns[index].load(std::memory_order_relaxed) == 0) {
+          round_trip_ns[index].store(now - sent, std::memory_order_relaxed);
+          return_leg_ns[index].store(now_system - meta.source_timestamp_ns,
+                                     std::memory_order_relaxed);
+        }
+        return false;
+      },
+      receive);
+  if (!references.wait_for_matched(1, 30.0) || !states.wait_for_matched(1, 30.0)) {
+    throw std::runtime_error("the bridge process did not match within 30 s");
+  }
+
+  const auto period_ns = static_cast<std::int64_t>(1e9 / rate_hz);
+  std::int64_t next = monotonic_ns();
+  // The sequence number on the wire increases across warm-up and measurement; joint 0 carries
+  // the measurement index (0: warm-up, not measured).
+  std::uint64_t wire_seq = 0;
+  const auto send = [&](std::size_t index) {
+    reference.seq = ++wire_seq;
+    reference.stamp_ns = bridge::system_ns();
+    reference.position_rad[0] =
+        index == 0 ? kWarmupPosition : static_cast<double>(index) * kSeqScale;
+    if (index != 0) sent_ns[index].store(monotonic_ns(), std::memory_order_release);
+    references.publish(reference);
+    // After a stall of this thread the next reference goes out one period after this one rather
+    // than in a catch-up burst, which the writer's slot would collapse to its newest reference.
+    next = std::max(next + period_ns, monotonic_ns() + period_ns / 2);
+    bridge::sleep_until_ns(next);
+  };
+  // Warm-up: both sides matched, caches and threads hot; not measured.
+  const auto warmup = static_cast<std::size_t>(rate_hz * kWarmupSeconds);
+  for (std::size_t i = 0; i < warmup; ++i) send(0);
+  for (std::size_t index = 1; index <= count; ++index) send(index);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto [robot_exit, robot_output] = robot.stop();
+  // Where the lost ones went, from the bridge's own final status.
+  try {
+    const auto status = nlohmann::json::parse(robot_output);
+    std::fprintf(stderr,
+                 "bridge  %6.0f Hz  bridge: %llu references received, %llu sequence gaps, %llu "
+                 "superseded before the servo tick took them\n",
+                 rate_hz, status["references_received"].get<unsigned long long>(),
+                 status["sequence_gaps"].get<unsigned long long>(),
+                 status["references_superseded"].get<unsigned long long>());
+  } catch (const nlohmann::json::exception&) {
+    std::fprintf(stderr, "bench dds: the bridge exited with %d without its status\n", robot_exit);
+  }
+  std::fprintf(stderr,
+               "bridge  %6.0f Hz  controller writer: %llu written, %llu superseded in its slot\n",
+               rate_hz, static_cast<unsigned long long>(references.written()),
+               static_cast<unsigned long long>(references.superseded()));
+
+  Figures figures;
+  figures.rate_hz = rate_hz;
+  figures.sent = count;
+  std::vector<double> all_us;
+  std::vector<double> return_us;
+  std::vector<double> window_us;
+  std::vector<double> p50_per_second, p99_per_second;
+  const auto per_window = static_cast<std::size_t>(rate_hz);
+  for (std::size_t i = 1; i <= count; ++i) {
+    const std::int64_t rtt = round_trip_ns[i].load();
+    if (rtt == 0) {
+      ++figures.lost;
+    } else {
+      all_us.push_back(static_cast<double>(rtt) * 1e-3);
+      return_us.push_back(static_cast<double>(return_leg_ns[i].load()) * 1e-3);
+      window_us.push_back(all_us.back());
+    }
+    if (i % per_window == 0 && !window_us.empty()) {
+      p50_per_second.push_back(percentile(window_us, 0.5));
+      p99_per_second.push_back(percentile(window_us, 0.99));
+      window_us.clear();
+    }
+  }
+  if (!all_us.empty()) {
+    figures.p50_us = percentile(all_us, 0.5);
+    figures.p99_us = percentile(all_us, 0.99);
+    figures.max_us = all_us.back();  // sorted by percentile()
+  }
+  if (!return_us.empty()) {
+    const double return_p50 = percentile(return_us, 0.5);
+    std::fprintf(stderr,
+                 "bridge  %6.0f Hz  legs: reference -> state written p50 %.1f us, state written "
+                 "-> received p50 %.1f us\n",
+                 rate_hz, figures.p50_us - return_p50, return_p50);
+  }
+  if (!p50_per_second.empty()) {
+    figures.p50_us_1s = median(p50_per_second);
+    figures.p99_us_1s = median(p99_per_second);
+  }
+  return figures;
+}
+
+std::string find_program(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::stringstream folders(path != nullptr ? path : "/usr/bin");
+  std::string folder;
+  while (std::getline(folders, folder, ':')) {
+    const auto candidate = std::filesystem::path(folder) / name;
+    if (access(candidate.c_str(), X_OK) == 0) return candidate.string();
+  }
+  throw std::runtime_error(name + " not found on PATH (Debian package cyclonedds-tools)");
+}
+
+Figures ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seconds,
+                            dds_domainid_t domain) {
+  const std::string duration = std::to_string(static_cast<int>(std::ceil(seconds)));
+  bridge::testing::ChildProcess pong({ddsperf, "-i", std::to_string(domain), "-D",
+                                      std::to_string(static_cast<int>(std::ceil(seconds)) + 30),
+                                      "pong"});
+  bridge::testing::ChildProcess ping({ddsperf, "-i", std::to_string(domain), "-D", duration,
+                                      "-Qminmatch:1", "-Qinitwait:20", "ping",
+                                      std::to_string(static_cast<int>(rate_hz)) + "Hz"});
+  const auto [code, output] = ping.finish();
+  static_cast<void>(pong.stop());
+  if (code != 0) std::cerr << "bench dds: ddsperf ping exited with " << code << "\n";
+
+  // "... size 12 mean 27.778us min 13.089us 50% 19.717us 90% 36.784us 99% 69.015us
+  //  max 720.614us cnt 999" once per second; "ping timed out (total N times)".
+  const std::regex line(R"(50% ([0-9.]+)us .*99% ([0-9.]+)us max ([0-9.]+)us cnt ([0-9]+))");
+  const std::regex timeouts(R"(timed out \(total ([0-9]+) times\))");
+  Figures figures;
+  figures.rate_hz = rate_hz;
+  std::vector<double> p50_per_second, p99_per_second;
+  std::uint64_t received = 0;
+  std::istringstream lines(output);
+  for (std::string text; std::getline(lines, text);) {
+    std::smatch match;
+    if (std::regex_search(text, match, line)) {
+      p50_per_second.push_back(std::stod(match[1].str()));
+      p99_per_second.push_back(std::stod(match[2].str()));
+      figures.max_us = std::max(figures.max_us, std::stod(match[3].str()));
+      received += std::stoull(match[4].str());
+    } else if (std::regex_search(text, match, timeouts)) {
+      figures.lost = std::stoull(match[1].str());
+    }
+  }
+  if (p50_per_second.empty()) {
+    std::cerr << "bench dds: no ddsperf statistics in its output:\n" << output;
+    return figures;
+  }
+  figures.sent = received + figures.lost;
+  figures.p50_us = figures.p50_us_1s = median(p50_per_second);
+  figures.p99_us = figures.p99_us_1s = median(p99_per_second);
+  return figures;
+}
+
+std::vector<double> parse_rates(const std::string& text) {
+  std::vector<double> rates;
+  std::stringstream items(text);
+  for (std::string item; std::getline(items, item, ',');) rates.push_back(std::stod(item));
+  return rates;
+}
+
+int run(int argc, char** argv) {
+  const bool json_only = take_flag(argc, argv, "--json");
+  const double seconds = std::stod(take_option(argc, argv, "--seconds", "30"));
+  const std::vector<double> rates = parse_rates(take_option(argc, argv, "--rates", "200,1000"));
+  const std::string ddsperf = take_option(argc, argv, "--ddsperf", "");
+  const bridge::ReceiveMode receive =
+      bridge::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
+  if (argc > 1) {
+    std::cerr
+        << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n";
+    return 2;
+  }
+  if (!(seconds > 0.0) || rates.empty())
+    throw std::invalid_argument("--seconds and --rates must be > 0");
+  bridge::testing::use_loopback_profile();
+  bridge::set_log_enabled(false);
+  const std::string ddsperf_path = ddsperf.empty() ? find_program("ddsperf") : ddsperf;
+
+  nlohmann::json result = {{"bridge", nlohmann::json::array()},
+                           {"ddsperf", nlohmann::json::array()}};
+  int offset = 0;
+  for (const double rate : rates) {
+    const Figures over_bridge =
+        bridge_round_trips(rate, seconds, bridge::testing::unique_domain(offset++),
+                           bridge::testing::unique_suffix("bench"), receive);
+    result["bridge"].push_back(to_json(over_bridge));
+    const Figures over_ddsperf =
+        ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++));
+    result["ddsperf"].push_back(to_json(over_ddsperf));
+    if (!json_only) {
+      for (const auto& [name, f] :
+           {std::pair{"bridge ", over_bridge}, std::pair{"ddsperf", over_ddsperf}}) {
+        std::fprintf(stderr,
+                     "%s %6.0f Hz  p50 %8.1f us  p99 %8.1f us  max %8.1f us  lost %llu/%llu"
+                     "  (1 s windows: p50 %.1f, p99 %.1f)\n",
+                     name, f.rate_hz, f.p50_us, f.p99_us, f.max_us,
+                     static_cast<unsigned long long>(f.lost),
+                     static_cast<unsigned long long>(f.sent), f.p50_us_1s, f.p99_us_1s);
+      }
+    }
+  }
+  std::cout << result.dump() << std::endl;
+  return 0;
+}
+
+}  // namespace
+}  // namespace mcpc::bench
+
+int main(int argc, char** argv) {
+  try {
+    return mcpc::bench::run(argc, argv);
+  } catch (const std::exception& error) {
+    std::cerr << "mcpc bench dds: " << error.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,26 @@
+# Bridge tests: primitives and validation; the bridge loop in one process; two processes over the
+# loopback profile (this test process as the controller, the real `mcpc bridge` as the robot).
+mcpc_add_test(test_bridge_realtime
+  SOURCES test_realtime.cpp
+  LIBS mcpc_bridge GTest::gtest_main
+  TIMEOUT 60)
+
+mcpc_add_test(test_bridge_inprocess
+  SOURCES test_bridge_inprocess.cpp alloc_counter.cpp
+  LIBS mcpc_bridge GTest::gtest_main
+  TIMEOUT 60)
+
+if(TARGET mcpc AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_two_processes.cpp)
+  mcpc_add_test(test_bridge_processes
+    SOURCES test_two_processes.cpp
+    LIBS mcpc_bridge nlohmann_json::nlohmann_json GTest::gtest_main
+    TIMEOUT 90)
+  add_dependencies(test_bridge_processes mcpc)
+endif()
+
+mcpc_add_bench(dds SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_dds.cpp
+               LIBS mcpc_bridge nlohmann_json::nlohmann_json)
+target_include_directories(mcpc_bench_dds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(TARGET mcpc)
+  add_dependencies(mcpc_bench_dds mcpc)
+endif()

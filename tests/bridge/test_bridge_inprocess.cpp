@@ -1,0 +1,294 @@
+// The bridge loop with the loopback stand-in backend in this process, a controller on its own
+// DDS participant: watchdog (hold, controlled stop, resume), the resume guard, rejected references
+// never reaching the hardware, and no allocation on the servo thread.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <thread>
+
+#include "bridge_test_support.hpp"
+#include "mcpc/bridge/bridge.hpp"
+#include "mcpc/bridge/endpoint.hpp"
+#include "mcpc/bridge/guarded_backend.hpp"
+#include "mcpc/bridge/loopback_backend.hpp"
+
+#include "alloc_counter.hpp"
+
+namespace mcpc::bridge {
+namespace {
+
+using testing::wait_for;
+
+constexpr std::size_t kJoints = 12;
+
+class InProcessBridge : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    testing::use_loopback_profile();
+    config.domain_id = testing::unique_domain(static_cast<int>(
+        std::hash<std::string>{}(::testing::UnitTest::GetInstance()->current_test_info()->name()) %
+        50));
+    config.topic_suffix = testing::unique_suffix("inprocess");
+    config.stop_after_s = 0.3;
+    config.status_period_s = 0.05;
+    backend.configure();
+    bridge = std::make_unique<Bridge>(backend, config);
+    servo = std::thread([this] {
+      mcpc::testing::count_allocations_on_this_thread(true);
+      bridge->run(stop);
+      mcpc::testing::count_allocations_on_this_thread(false);
+    });
+    controller = std::make_unique<Participant>(config.domain_id);
+    JointReference prototype;
+    prototype.resize_joints(kJoints);
+    references = std::make_unique<Publisher<JointReference>>(
+        *controller, topics::joint_reference(config.topic_suffix), config.reliability, prototype);
+    JointStateMessage state_prototype;
+    state_prototype.resize_joints(kJoints);
+    states = std::make_unique<Subscriber<JointStateMessage>>(
+        *controller, topics::joint_states(config.topic_suffix), config.reliability,
+        state_prototype);
+    ASSERT_TRUE(references->wait_for_matched(1, 10.0));
+    ASSERT_TRUE(states->wait_for_matched(1, 10.0));
+    // The bridge's reader must have matched too, or the first references may never arrive.
+    ASSERT_TRUE(wait_for([&] { return bridge->status().controllers_matched == 1; }, 10.0));
+    // The first references after matching can be dropped while the reliable protocol settles
+    // (VOLATILE): send until the bridge has one, and count from there.
+    ASSERT_TRUE(wait_for(
+        [&] {
+          references->publish(reference(++primed_seq, 0.0));
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+          return bridge->status().references_received > 0;
+        },
+        10.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    primed_received = bridge->status().references_received;
+  }
+
+  void TearDown() override {
+    stop = true;
+    if (servo.joinable()) servo.join();
+    states.reset();
+    references.reset();
+    controller.reset();
+    bridge.reset();
+  }
+
+  JointReference reference(std::uint64_t seq, double position) const {
+    JointReference r;
+    r.resize_joints(kJoints);
+    r.seq = seq;
+    r.plan_id = 7;
+    r.stamp_ns = system_ns();
+    std::fill(r.position_rad.begin(), r.position_rad.end(), position);
+    std::fill(r.torque_ff_nm.begin(), r.torque_ff_nm.end(), 5.0);
+    r.gain_scale = 1.0;
+    return r;
+  }
+
+  // Streams references at the servo rate for `seconds`.
+  void stream(std::uint64_t& seq, double position, double seconds) {
+    const auto period_ns = static_cast<std::int64_t>(backend.period_s() * 1e9);
+    std::int64_t next = monotonic_ns();
+    const std::int64_t end = next + static_cast<std::int64_t>(seconds * 1e9);
+    while (next < end) {
+      references->publish(reference(++seq, position));
+      next += period_ns;
+      sleep_until_ns(next);
+    }
+  }
+
+  // The newest joint state the bridge published after this call.
+  JointStateMessage next_state() {
+    JointStateMessage state;
+    state.resize_joints(kJoints);
+    const std::uint32_t seen = states->arrivals().value();
+    static_cast<void>(states->arrivals().wait_until(seen, monotonic_ns() + 2'000'000'000));
+    EXPECT_TRUE(states->take_latest(state));
+    return state;
+  }
+
+  std::uint64_t primed_seq = 0;       // the last sequence number used for priming
+  std::uint64_t primed_received = 0;  // references the bridge had received after priming
+  BridgeConfig config;
+  LoopbackBackend backend{LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}}};
+  std::unique_ptr<Bridge> bridge;
+  std::atomic<bool> stop{false};
+  std::thread servo;
+  std::unique_ptr<Participant> controller;
+  std::unique_ptr<Publisher<JointReference>> references;
+  std::unique_ptr<Subscriber<JointStateMessage>> states;
+};
+
+TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
+  std::uint64_t seq = primed_seq;
+  stream(seq, 0.01, 0.5);
+  ASSERT_TRUE(wait_for([&] { return bridge->status().references_applied > 0; }, 2.0));
+  const BridgeStatusMessage before = bridge->status();  // priming may have held once already
+  EXPECT_EQ(before.mode, BridgeMode::streaming);
+  const JointStateMessage streaming = next_state();
+  EXPECT_DOUBLE_EQ(streaming.position_rad[0], 0.01);
+  EXPECT_DOUBLE_EQ(streaming.effort_nm[0], 5.0);  // the feed-forward is applied
+
+  // The controller goes quiet: hold (last position, zero feed-forward), then a controlled stop.
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::holding; }, 1.0));
+  const JointStateMessage holding = next_state();
+  EXPECT_DOUBLE_EQ(holding.position_rad[kJoints - 1], 0.01);
+  EXPECT_DOUBLE_EQ(holding.effort_nm[0], 0.0);
+  EXPECT_DOUBLE_EQ(holding.velocity_rad_s[0], 0.0);
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::stopped; }, 2.0));
+  EXPECT_EQ(backend.controlled_stops(), 1u);
+  EXPECT_FALSE(backend.servo_on());
+  const std::uint64_t writes_when_stopped = backend.writes();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(backend.writes(), writes_when_stopped) << "nothing is written after the stop";
+
+  // A fresh reference near the measured position restarts the servos.
+  stream(seq, 0.04, 0.3);
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::streaming; }, 2.0));
+  EXPECT_TRUE(backend.servo_on());
+  EXPECT_GT(backend.writes(), writes_when_stopped);
+  const BridgeStatusMessage status = bridge->status();
+  EXPECT_EQ(status.watchdog_holds - before.watchdog_holds, 1u);
+  EXPECT_EQ(status.watchdog_stops - before.watchdog_stops, 1u);
+  EXPECT_EQ(status.resumes - before.resumes, 1u);
+  EXPECT_EQ(status.hardware_errors, 0u);
+
+  stop = true;
+  servo.join();
+  EXPECT_EQ(mcpc::testing::counted_allocations(), 0u) << "the servo thread allocated";
+}
+
+TEST(AllocationCounter, CountsThisThreadOnly) {
+  mcpc::testing::count_allocations_on_this_thread(true);
+  const std::uint64_t before = mcpc::testing::counted_allocations();
+  auto allocated = std::make_unique<std::vector<double>>(100);
+  EXPECT_GE(mcpc::testing::counted_allocations(), before + 2);
+  mcpc::testing::count_allocations_on_this_thread(false);
+}
+
+TEST_F(InProcessBridge, StoppedRobotDoesNotJumpToAFarReference) {
+  std::uint64_t seq = primed_seq;
+  stream(seq, 0.0, 0.2);
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::stopped; }, 3.0));
+  const BridgeStatusMessage stopped = bridge->status();
+  stream(seq, 1.0, 0.2);  // 1 rad from the measured position, the guard is 0.05 rad
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const BridgeStatusMessage status = bridge->status();
+  EXPECT_EQ(status.mode, BridgeMode::stopped);
+  EXPECT_EQ(status.resumes, stopped.resumes);
+  EXPECT_NE(status.last_event.find("not starting or resuming"), std::string::npos)
+      << status.last_event;
+  EXPECT_FALSE(backend.servo_on());
+}
+
+TEST_F(InProcessBridge, RejectedReferencesNeverReachTheHardware) {
+  std::uint64_t seq = primed_seq;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto period = std::chrono::milliseconds(15);
+  int bad = 0;
+  for (int i = 0; i < 140; ++i) {
+    JointReference r = reference(++seq, 0.02);
+    switch (i % 7) {
+      case 1:
+        r.position_rad.resize(kJoints - 1);
+        break;
+      case 2:
+        r.velocity_rad_s[3] = nan;
+        break;
+      case 3:
+        r.position_rad[4] = 2.5;
+        break;
+      case 4:
+        r.velocity_rad_s[0] = 6.0;
+        break;
+      case 5:
+        r.torque_ff_nm[0] = -101.0;
+        break;
+      case 6:
+        r.gain_scale = -0.1;
+        break;
+      default:
+        break;
+    }
+    if (i % 7 != 0) ++bad;
+    references->publish(r);
+    // Give the receive thread time to take each one (KEEP_LAST(1) keeps only the newest), even
+    // on a loaded machine: the counts below are exact.
+    std::this_thread::sleep_for(period);
+  }
+  ASSERT_TRUE(
+      wait_for([&] { return bridge->status().references_received >= primed_received + 140; }, 3.0))
+      << bridge->status().references_received - primed_received;
+  const BridgeStatusMessage status = bridge->status();
+  EXPECT_EQ(status.rejected_joint_count, 20u);
+  EXPECT_EQ(status.rejected_non_finite, 20u);
+  EXPECT_EQ(status.rejected_position_limit, 20u);
+  EXPECT_EQ(status.rejected_velocity_limit, 20u);
+  EXPECT_EQ(status.rejected_torque_limit, 20u);
+  EXPECT_EQ(status.rejected_gain_scale, 20u);
+  EXPECT_EQ(bad, 120);
+  EXPECT_EQ(backend.invalid_writes(), 0u);
+  EXPECT_GT(backend.writes(), 0u);
+}
+
+#if defined(MCPC_HAVE_HARDWARE)
+// The loopback robot behind the hardware layer's HardwareInterface, as real hardware always is:
+// the bridge streams through the wrapper, its watchdog stop latches the wrapper's alarm, and a
+// fresh reference clears it and activates the servos again.
+TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
+  testing::use_loopback_profile();
+  auto owned =
+      std::make_unique<LoopbackBackend>(LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}});
+  LoopbackBackend& robot = *owned;
+  hardware::SafetyConfig safety;
+  safety.servo_on_ramp_s = 0.05;
+  hardware::HardwareInterface hardware(std::move(owned), safety);
+  hardware.configure();
+  hardware.set_gains(std::vector<hardware::PdGains>(kJoints, {100.0, 1.0}));
+  GuardedBackend guarded(hardware);
+
+  BridgeConfig config;
+  config.domain_id = testing::unique_domain(60);
+  config.topic_suffix = testing::unique_suffix("guarded");
+  config.stop_after_s = 0.2;
+  config.status_period_s = 0.05;
+  Bridge bridge(guarded, config);
+  std::atomic<bool> stop{false};
+  std::thread servo([&] { bridge.run(stop); });
+
+  Participant controller(config.domain_id);
+  JointReference reference;
+  reference.resize_joints(kJoints);
+  Publisher<JointReference> references(controller, topics::joint_reference(config.topic_suffix),
+                                       config.reliability, reference);
+  ASSERT_TRUE(references.wait_for_matched(1, 10.0));
+  ASSERT_TRUE(wait_for([&] { return bridge.status().controllers_matched == 1; }, 10.0));
+  const auto stream = [&](std::uint64_t first, int count) {
+    for (int i = 0; i < count; ++i) {
+      reference.seq = first + static_cast<std::uint64_t>(i);
+      references.publish(reference);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  };
+  stream(1, 60);
+  EXPECT_EQ(hardware.state(), hardware::LifecycleState::active);
+  EXPECT_GT(robot.writes(), 0u);
+  ASSERT_TRUE(wait_for([&] { return bridge.status().mode == BridgeMode::stopped; }, 3.0));
+  EXPECT_NE(hardware.alarms() & hardware::alarm_controlled_stop, 0u);
+  EXPECT_NE(hardware.state(), hardware::LifecycleState::active);
+  stream(61, 60);
+  ASSERT_TRUE(wait_for([&] { return bridge.status().resumes == 1; }, 3.0));
+  EXPECT_EQ(hardware.state(), hardware::LifecycleState::active);
+  EXPECT_EQ(bridge.status().watchdog_stops, 1u);
+  stop = true;
+  servo.join();
+  EXPECT_EQ(robot.invalid_writes(), 0u);
+}
+#endif
+
+}  // namespace
+}  // namespace mcpc::bridge
