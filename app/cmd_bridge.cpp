@@ -18,7 +18,7 @@
 #include "mcpc/bridge/realtime.hpp"
 #if defined(MCPC_HAVE_HARDWARE)
 #include "mcpc/bridge/guarded_backend.hpp"
-#include "mcpc/hardware/can/can_backend.hpp"
+#include "mcpc/hardware/backends.hpp"
 #include "mcpc/hardware/can/can_config.hpp"
 #endif
 
@@ -93,26 +93,24 @@ BackendStack make_backend(const std::string& name, bool guarded, const std::stri
   hardware::SafetyConfig safety;
   std::vector<hardware::PdGains> gains;
 #endif
-  if (name == "loopback" || name == "mock") {
-    // The MuJoCo mock robot of the hardware layer is not wired in yet: mock uses the stand-in.
-    if (name == "mock")
-      bridge::log_line("backend 'mock' is not wired yet; using the loopback stand-in");
+  if (name == "loopback") {
     stack.bare = std::make_unique<bridge::LoopbackBackend>(loopback);
-  } else if (name == "hrp2") {
+  } else {
 #if defined(MCPC_HAVE_HARDWARE)
-    if (config.hardware_config.empty()) {
+    // The hardware layer's backends (hrp2 over SocketCAN, the MuJoCo mock, the mock behind the
+    // simulated CAN drives), always behind its HardwareInterface and its safety rules.
+    const std::string hardware_config = name == "hrp2" ? config.hardware_config : "";
+    if (name == "hrp2" && hardware_config.empty()) {
       throw std::runtime_error(config_path + ": hardware_config must name the hrp2 CAN map");
     }
-    hardware::can::CanConfig can = hardware::can::load_can_config(config.hardware_config);
-    safety = can.safety;
-    gains = can.joint_gains();
-    stack.bare = hardware::can::CanBackend::open(std::move(can));
+    hardware::BackendSetup setup = hardware::make_backend(name, hardware_config);
+    safety = setup.safety;
+    gains = std::move(setup.gains);
+    stack.bare = std::move(setup.backend);
     guarded = true;
 #else
-    throw std::runtime_error("backend 'hrp2' needs the hardware layer (mcpc_hardware), not built");
+    throw std::runtime_error("backend '" + name + "' needs the hardware layer (mcpc_hardware)");
 #endif
-  } else {
-    throw std::invalid_argument("--backend must be loopback, mock or hrp2, not '" + name + "'");
   }
   if (!guarded) {
     stack.bare->configure();
@@ -215,7 +213,7 @@ int run_bridge(int argc, char** argv) {
 
 MCPC_REGISTER_COMMAND(
     bridge, "bridge", "robot-side DDS bridge: references in, joint states out",
-    "usage: mcpc bridge [--backend loopback|mock|hrp2] [--config FILE]\n"
+    "usage: mcpc bridge [--backend loopback|mock|hrp2-sim|hrp2] [--config FILE]\n"
     "                   [--domain N] [--topic-suffix S] [--reliability R]\n"
     "                   [--duration S] [--stop-after S] [--hold-after N]\n"
     "                   [--joints N] [--period-ms MS] [--tick period|reference]\n"
@@ -232,10 +230,13 @@ MCPC_REGISTER_COMMAND(
     "  --config FILE   bridge YAML (default config/dds/bridge.yaml); its\n"
     "                  dds_profile is used when CYCLONEDDS_URI is unset\n"
     "  --backend       loopback: in-process stand-in echoing commands;\n"
-    "                  mock: MuJoCo robot (until built: loopback);\n"
-    "                  hrp2: SocketCAN servos (hardware_config in FILE)\n"
+    "                  mock: the simulated robot (MuJoCo, config/hardware/mock.yaml);\n"
+    "                  hrp2-sim: the same behind the CAN layer and simulated\n"
+    "                  CiA 402 drives; hrp2: SocketCAN servos (hardware_config\n"
+    "                  in FILE). All but loopback run behind the hardware\n"
+    "                  layer's HardwareInterface and its safety rules\n"
     "  --guarded       loopback behind the hardware layer's HardwareInterface\n"
-    "                  (hrp2 always is): servo-on ramp, command checks, alarms\n"
+    "                  (the others always are): servo-on ramp, command checks\n"
     "  --joints, --period-ms   loopback joint count and servo period\n"
     "  --tick reference        tick on each reference (benchmark only)\n"
     "  --receive       listener (default): references taken on Cyclone's receive\n"

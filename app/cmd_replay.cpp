@@ -17,6 +17,7 @@
 #include "command.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
 #include "mcpc/hardware/motion.hpp"
+#include "replay_report.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include <sys/socket.h>
 
@@ -32,8 +33,8 @@ namespace fs = std::filesystem;
 namespace hw = mcpc::hardware;
 
 constexpr const char* usage_text =
-    "usage: mcpc replay MOTION.csv --backend mock|hrp2-sim --inproc [-o DIR] [--config FILE]\n"
-    "                   [--no-plots]\n"
+    "usage: mcpc replay MOTION.csv --backend mock|hrp2-sim [--inproc] [-o DIR] [--config FILE]\n"
+    "                   [--domain N] [--topic-suffix S] [--settle S] [--no-plots]\n"
     "\n"
     "Streams a motion (CSV of timed joint references: t_s, q_<JOINT>, optional v_<JOINT> and\n"
     "tau_<JOINT>; see config/motions/README.md) at the servo rate to the mock robot (MuJoCo\n"
@@ -48,24 +49,18 @@ constexpr const char* usage_text =
     "  --backend mock   the simulated robot, driven directly\n"
     "  --backend hrp2-sim  the HRP-2 CAN layer over socket pairs, simulated CiA 402 drives\n"
     "                   moving the same simulated robot (whole path; runs in real time)\n"
-    "  --inproc         run the robot in this process (over DDS to `mcpc bridge --backend mock`\n"
-    "                   needs the bridge; not wired in this build)\n"
+    "  --inproc         run the robot in this process. Without it the references go over DDS\n"
+    "                   to a running `mcpc bridge --backend mock` (same --domain and\n"
+    "                   --topic-suffix), which publishes the robot's joint states and its base\n"
+    "                   state (the mock's ground truth); the replay first holds the measured\n"
+    "                   posture for --settle seconds (8) while the bridge's robot comes up\n"
     "  -o DIR           output directory (default: replay_out)\n"
     "  --config FILE    mock robot configuration (default: config/hardware/mock.yaml)\n"
     "  --no-plots       skip replay.png\n";
 
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 
-struct Sample {
-  double t_s, base_x, base_y, base_z, tilt_rad, tracking_rad, drift_m;
-  int worst_joint;
-  double force_z[2], slip_m[2];
-};
-
-double tilt_of(const std::array<double, 4>& q) {
-  const double up_z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
-  return std::acos(std::max(-1.0, std::min(1.0, up_z)));
-}
+using Sample = ReplaySample;
 
 // The robot replay drives: the mock backend directly, or (hrp2-sim) the CAN backend over socket
 // pairs with the simulated drives, pumped from this thread, moving the same physics.
@@ -236,21 +231,6 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
     }
   }
 
-  fs::create_directories(out_dir);
-  {
-    std::ofstream csv(out_dir / "replay.csv");
-    csv << "t_s,base_x_m,base_y_m,base_z_m,base_tilt_rad,base_drift_m,tracking_error_rad,"
-           "worst_joint,right_foot_fz_n,left_foot_fz_n,right_foot_slip_m,left_foot_slip_m\n";
-    csv << std::setprecision(7);
-    for (const Sample& s : samples) {
-      csv << s.t_s << ',' << s.base_x << ',' << s.base_y << ',' << s.base_z << ',' << s.tilt_rad
-          << ',' << s.drift_m << ',' << s.tracking_rad << ','
-          << (s.worst_joint >= 0 ? robot.joint_names()[static_cast<std::size_t>(s.worst_joint)]
-                                 : "")
-          << ',' << s.force_z[0] << ',' << s.force_z[1] << ',' << s.slip_m[0] << ',' << s.slip_m[1]
-          << '\n';
-    }
-  }
   const auto& stats = robot.stats();
   nlohmann::json report = {
       {"motion", motion_path},
@@ -275,16 +255,7 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
       {"read_mean_us", stats.read.mean_ns * 1e-3},
       {"write_mean_us", stats.write.mean_ns * 1e-3},
   };
-  std::ofstream(out_dir / "replay.json") << report.dump(2) << "\n";
-  std::cout << report.dump(2) << "\n";
-  if (plots) {
-    const fs::path script = fs::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_replay.py";
-    // The Debian interpreter has python3-matplotlib; a python3 earlier in PATH may not.
-    const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-    const std::string cmd = python + " '" + script.string() + "' '" + out_dir.string() + "'";
-    if (std::system(cmd.c_str()) != 0)
-      std::cerr << "mcpc replay: plotting failed (" << cmd << ")\n";
-  }
+  write_replay_outputs(out_dir, samples, robot.joint_names(), report, plots);
   (void)robot.shutdown();
   return !fell && completed ? 0 : 1;
 }
@@ -299,6 +270,9 @@ int run_replay(int argc, char** argv) {
   std::string motion, backend = "mock", out = "replay_out";
   std::string config = std::string(MCPC_CONFIG_DIR) + "/hardware/mock.yaml";
   bool inproc = false, plots = true;
+  int domain = -1;
+  std::string topic_suffix;
+  double settle_s = -1.0;
   for (int i = 0; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -313,6 +287,12 @@ int run_replay(int argc, char** argv) {
       config = value("--config");
     } else if (arg == "--inproc") {
       inproc = true;
+    } else if (arg == "--domain") {
+      domain = std::stoi(value("--domain"));
+    } else if (arg == "--topic-suffix") {
+      topic_suffix = value("--topic-suffix");
+    } else if (arg == "--settle") {
+      settle_s = std::stod(value("--settle"));
     } else if (arg == "--no-plots") {
       plots = false;
     } else if (!arg.empty() && arg[0] == '-') {
@@ -335,9 +315,26 @@ int run_replay(int argc, char** argv) {
     return 2;
   }
   if (!inproc) {
-    std::cerr << "mcpc replay: over DDS (to `mcpc bridge --backend mock`) is not wired in this "
-                 "build; use --inproc\n";
+#if defined(MCPC_HAVE_BRIDGE)
+    DdsReplayOptions dds;
+    dds.motion_path = motion;
+    dds.out_dir = out;
+    dds.mock_config = config;
+    dds.domain = domain;
+    dds.topic_suffix = topic_suffix;
+    dds.plots = plots;
+    if (settle_s >= 0.0) dds.settle_s = settle_s;
+    try {
+      return replay_over_dds(dds);
+    } catch (const std::exception& e) {
+      std::cerr << "mcpc replay: " << e.what() << "\n";
+      return 1;
+    }
+#else
+    std::cerr << "mcpc replay: over DDS needs the bridge layer (mcpc_bridge), not in this build; "
+                 "use --inproc\n";
     return 2;
+#endif
   }
 #if defined(MCPC_HARDWARE_HAS_MOCK)
   try {

@@ -126,6 +126,9 @@ struct Bridge::Impl {
                state_prototype()),
         status_out(participant, topics::bridge_status(config.topic_suffix), config.reliability,
                    BridgeStatusMessage{}),
+        has_base_state(backend.base_state(base_sample)),
+        base_out(participant, topics::base_state(config.topic_suffix), config.reliability,
+                 base_prototype()),
         references(
             participant, topics::joint_reference(config.topic_suffix), config.reliability,
             reference_prototype(),
@@ -155,6 +158,7 @@ struct Bridge::Impl {
     current = reference_prototype();
     incoming = reference_prototype();
     state_message = state_prototype();
+    base_message = base_prototype();
     gains.assign(joint_count, config.gains);
     if (config.realtime_priority > 0) {
       const int p = config.realtime_priority;
@@ -176,6 +180,18 @@ struct Bridge::Impl {
     JointReference reference;
     reference.resize_joints(joint_count);
     return reference;
+  }
+
+  // The base state message, shaped by the backend's first BaseSample (empty when it has none).
+  BaseStateMessage base_prototype() const {
+    BaseStateMessage message;
+    message.frame_id = "world";
+    for (const auto& contact : base_sample.contacts) {
+      ContactWrench wrench;
+      wrench.frame_id = contact.name;
+      message.contacts.push_back(wrench);
+    }
+    return message;
   }
 
   JointStateMessage state_prototype() const {
@@ -351,6 +367,20 @@ struct Bridge::Impl {
     std::copy(measured.torque_nm.begin(), measured.torque_nm.end(),
               state_message.effort_nm.begin());
     states.publish(state_message);
+    if (has_base_state && backend.base_state(base_sample)) {
+      base_message.stamp_ns = state_message.stamp_ns;
+      base_message.position_m = base_sample.position_m;
+      const auto& q = base_sample.orientation_wxyz;
+      base_message.orientation_xyzw = {q[1], q[2], q[3], q[0]};
+      base_message.linear_velocity_m_s = base_sample.linear_velocity_m_s;
+      base_message.angular_velocity_rad_s = base_sample.angular_velocity_rad_s;
+      const std::size_t count = std::min(base_message.contacts.size(), base_sample.contacts.size());
+      for (std::size_t i = 0; i < count; ++i) {
+        base_message.contacts[i].position_m = base_sample.contacts[i].position_world_m;
+        base_message.contacts[i].force_n = base_sample.contacts[i].force_world_n;
+      }
+      base_out.publish(base_message);
+    }
   }
 
   bool read_measured() noexcept {
@@ -521,6 +551,7 @@ struct Bridge::Impl {
   JointReference current;
   JointReference incoming;
   JointStateMessage state_message;
+  BaseStateMessage base_message;
   std::uint64_t ticks_since_fresh = 0;
   std::int64_t last_fresh_ns = 0;
   bool fresh_this_tick = false;
@@ -538,6 +569,9 @@ struct Bridge::Impl {
   Participant participant;
   Publisher<JointStateMessage> states;
   Publisher<BridgeStatusMessage> status_out;
+  hardware::BaseSample base_sample;  // filled by the backend; sized at construction
+  bool has_base_state = false;
+  Publisher<BaseStateMessage> base_out;
   Subscriber<JointReference> references;
   std::thread status_thread;
 };

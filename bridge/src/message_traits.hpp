@@ -150,6 +150,7 @@ struct Traits<BaseStateMessage> {
     for (std::size_t i = 0; i < m.contacts.size(); ++i) {
       const ContactWrench& c = m.contacts[i];
       scratch.contacts[i].frame_id = c_string(c.frame_id);
+      scratch.contacts[i].position = {c.position_m[0], c.position_m[1], c.position_m[2]};
       scratch.contacts[i].wrench.force = {c.force_n[0], c.force_n[1], c.force_n[2]};
       scratch.contacts[i].wrench.torque = {c.torque_nm[0], c.torque_nm[1], c.torque_nm[2]};
     }
@@ -170,6 +171,7 @@ struct Traits<BaseStateMessage> {
     for (std::uint32_t i = 0; i < s.contacts._length; ++i) {
       const auto& c = s.contacts._buffer[i];
       copy_string(c.frame_id, m.contacts[i].frame_id);
+      m.contacts[i].position_m = {c.position.x, c.position.y, c.position.z};
       copy_vector3(c.wrench.force, m.contacts[i].force_n);
       copy_vector3(c.wrench.torque, m.contacts[i].torque_nm);
     }

@@ -406,6 +406,27 @@ Result MockBackend::controlled_stop() {
   return Result::ok;
 }
 
+bool MockBackend::base_state(BaseSample& sample) const {
+  const GroundTruth& truth = robot_->ground_truth();
+  sample.stamp_ns = stamp_ns_;
+  sample.position_m = truth.base_position;
+  sample.orientation_wxyz = truth.base_quaternion;
+  sample.linear_velocity_m_s = truth.base_linear_velocity;
+  sample.angular_velocity_rad_s = truth.base_angular_velocity;
+  // Sized on the first call (configuration time); afterwards only numbers are copied.
+  if (sample.contacts.size() != truth.feet.size()) {
+    sample.contacts.resize(truth.feet.size());
+    for (std::size_t i = 0; i < truth.feet.size(); ++i)
+      sample.contacts[i].name = truth.feet[i].name;
+  }
+  for (std::size_t i = 0; i < truth.feet.size(); ++i) {
+    sample.contacts[i].force_world_n = truth.feet[i].force_world;
+    sample.contacts[i].position_world_m = truth.feet[i].position;
+    sample.contacts[i].in_contact = truth.feet[i].in_contact;
+  }
+  return true;
+}
+
 Result MockBackend::wait_for_period() {
   if (!powered_) return Result::wrong_state;
   const bool on_time = options_.realtime ? timer_.wait() : true;

@@ -24,3 +24,10 @@ target_include_directories(mcpc_bench_dds PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 if(TARGET mcpc)
   add_dependencies(mcpc_bench_dds mcpc)
 endif()
+
+# `mcpc replay` over DDS to `mcpc bridge --backend mock`: two real processes.
+if(TARGET mcpc_hardware AND TARGET mcpc)
+  add_test(NAME ReplayOverDds.MockRobotStaysStandingAndTracks
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_over_dds.sh $<TARGET_FILE:mcpc> ${MCPC_CONFIG_DIR})
+  set_tests_properties(ReplayOverDds.MockRobotStaysStandingAndTracks PROPERTIES TIMEOUT 120)
+endif()

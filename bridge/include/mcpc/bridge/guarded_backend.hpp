@@ -38,6 +38,9 @@ class GuardedBackend final : public hardware::HardwareBackend {
   hardware::Result controlled_stop() override;
   std::uint32_t alarms() const override { return hardware_.alarms(); }
   void clear_alarms() override { static_cast<void>(hardware_.clear_alarms()); }
+  bool base_state(hardware::BaseSample& sample) const override {
+    return hardware_.base_state(sample);
+  }
   hardware::Result wait_for_period() override { return hardware_.wait_for_period(); }
 
  private:

@@ -39,6 +39,7 @@ struct JointStateMessage {
 
 struct ContactWrench {
   std::string frame_id;
+  std::array<double, 3> position_m{};  // where the wrench acts (world frame)
   std::array<double, 3> force_n{};
   std::array<double, 3> torque_nm{};
 };

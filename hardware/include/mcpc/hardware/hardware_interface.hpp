@@ -11,6 +11,7 @@
 // beyond the period, never throw, and return a Result. configure() throws on bad configuration.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -74,6 +75,25 @@ struct JointLimits {
   double effort_max_nm = 0.0;
 };
 
+// Where a backend knows them: the floating base's pose and twist and, per contact surface, its
+// force and position, all in the world frame. The mock robot fills it from its ground truth; a
+// real robot would from its IMU, estimator and force sensors. Sized once (configuration time).
+struct ContactSample {
+  std::string name;  // contact surface (right_foot, ...)
+  std::array<double, 3> force_world_n{};
+  std::array<double, 3> position_world_m{};
+  bool in_contact = false;
+};
+
+struct BaseSample {
+  std::uint64_t stamp_ns = 0;
+  std::array<double, 3> position_m{};
+  std::array<double, 4> orientation_wxyz{1.0, 0.0, 0.0, 0.0};
+  std::array<double, 3> linear_velocity_m_s{};
+  std::array<double, 3> angular_velocity_rad_s{};
+  std::vector<ContactSample> contacts;
+};
+
 struct PdGains {
   double kp = 0.0;  // N·m/rad
   double kd = 0.0;  // N·m·s/rad
@@ -108,6 +128,12 @@ class HardwareBackend {
   virtual std::uint64_t last_deadline_ns() const { return 0; }
   // When the last wait_for_period() woke up (before any I/O it does), or 0 when not kept.
   virtual std::uint64_t last_wake_ns() const { return 0; }
+  // Fills `sample` and returns true when the backend knows the base state (see BaseSample);
+  // false, writing nothing, otherwise. Real-time safe once `sample` has been filled once.
+  virtual bool base_state(BaseSample& sample) const {
+    static_cast<void>(sample);
+    return false;
+  }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -194,6 +220,8 @@ class HardwareInterface {
   int first_bad_joint() const { return first_bad_joint_; }  // joint of the last alarm, or -1
   const CycleStats& stats() const { return stats_; }
   const SafetyConfig& safety() const { return safety_; }
+  // The backend's base state where it has one (HardwareBackend::base_state).
+  bool base_state(BaseSample& sample) const { return backend_->base_state(sample); }
   HardwareBackend& backend() { return *backend_; }
   const HardwareBackend& backend() const { return *backend_; }
   // Configured PD gains (full scale); set once before activate() (not during the cycle).

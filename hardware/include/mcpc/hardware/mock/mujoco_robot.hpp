@@ -158,6 +158,7 @@ class MockBackend final : public HardwareBackend {
     return options_.realtime ? timer_.deadline_ns() : 0;
   }
   std::uint64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
+  bool base_state(BaseSample& sample) const override;  // the ground truth
 
   MujocoRobot& robot() { return *robot_; }
   const GroundTruth& ground_truth() const { return robot_->ground_truth(); }

@@ -1,0 +1,192 @@
+// `mcpc replay MOTION --backend mock` without --inproc: the controller side of the bridge. It
+// streams the motion's joint references at the servo rate over DDS to a running
+// `mcpc bridge --backend mock`, and measures from what the bridge publishes: tracking error from
+// rt/joint_states, base drift, falls and contact slip from rt/mcpc/base_state (the mock robot's
+// ground truth).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <stdexcept>
+#include <thread>
+
+#include "mcpc/bridge/endpoint.hpp"
+#include "mcpc/bridge/messages.hpp"
+#include "mcpc/hardware/mock/mujoco_robot.hpp"
+#include "mcpc/hardware/motion.hpp"
+#include "mcpc/hardware/realtime.hpp"
+#include "replay_report.hpp"
+
+namespace mcpc::app {
+
+int replay_over_dds(const DdsReplayOptions& options) {
+  namespace hw = mcpc::hardware;
+  using namespace mcpc::bridge;
+  const hw::mock::MockOptions mock = hw::mock::load_mock_options(options.mock_config);
+  const double dt = 1.0 / mock.rate_hz;
+
+  Participant participant(options.domain < 0 ? DDS_DOMAIN_DEFAULT
+                                             : static_cast<dds_domainid_t>(options.domain));
+  const Reliability reliability = Reliability::reliable;
+  JointStateMessage state;
+  BaseStateMessage base;
+  Subscriber<JointStateMessage> states(participant, topics::joint_states(options.topic_suffix),
+                                       reliability, state);
+  Subscriber<BaseStateMessage> bases(participant, topics::base_state(options.topic_suffix),
+                                     reliability, base);
+
+  // The bridge's first joint state names the joints and gives the posture to hold.
+  std::cerr << "mcpc replay: waiting for `mcpc bridge` on "
+            << topics::joint_states(options.topic_suffix) << "\n";
+  bool have_state = false, have_base = false;
+  for (double waited = 0.0; waited < options.wait_bridge_s && !(have_state && have_base);
+       waited += 0.01) {
+    have_state = states.take_latest(state) || have_state;
+    have_base = bases.take_latest(base) || have_base;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (!have_state) {
+    throw std::runtime_error("no joint states on " + topics::joint_states(options.topic_suffix) +
+                             " within " + std::to_string(options.wait_bridge_s) +
+                             " s: is `mcpc bridge --backend mock` running on the same domain?");
+  }
+  if (!have_base || base.contacts.size() < 2) {
+    throw std::runtime_error("no base state with two feet on " +
+                             topics::base_state(options.topic_suffix) +
+                             ": the bridge's backend must be the mock robot (--backend mock)");
+  }
+  const std::vector<std::string> joints = state.name;
+  const std::size_t n = joints.size();
+  const hw::Motion motion = hw::load_motion(options.motion_path, joints);
+
+  JointReference reference;
+  reference.resize_joints(n);
+  Publisher<JointReference> references(participant, topics::joint_reference(options.topic_suffix),
+                                       reliability, reference);
+  if (!references.wait_for_matched(1, options.wait_bridge_s)) {
+    throw std::runtime_error("the bridge did not subscribe to " +
+                             topics::joint_reference(options.topic_suffix));
+  }
+
+  hw::PeriodicTimer timer(static_cast<std::uint64_t>(std::llround(dt * 1e9)));
+  std::uint64_t seq = 0;
+  auto send = [&](const std::vector<double>& q, const std::vector<double>& v,
+                  const std::vector<double>& tau) {
+    reference.seq = ++seq;
+    reference.plan_id = 1;
+    reference.stamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count();
+    reference.position_rad = q;
+    reference.velocity_rad_s = v;
+    reference.torque_ff_nm = tau;
+    reference.gain_scale = 1.0;
+    references.publish(reference);
+  };
+
+  // The bridge holds its robot's posture by itself while it comes up (servo-on gain ramp, crane
+  // lowered); the first reference then starts from the settled, measured posture, so that it is
+  // one small step from what the bridge was holding.
+  for (double t = 0.0; t < options.settle_s; t += dt) {
+    timer.wait();
+    states.take_latest(state);
+    bases.take_latest(base);
+  }
+  const std::vector<double> hold = state.position_rad;
+
+  // Blend to the first sample when needed, the motion, 1 s hold (as in the in-process mode).
+  std::vector<double> q0 = hold, v0(n), tau0(n);
+  hw::sample_motion(motion, 0.0, q0, v0, tau0);
+  double gap = 0.0;
+  for (std::size_t j = 0; j < n; ++j) gap = std::max(gap, std::abs(q0[j] - hold[j]));
+  const double blend_s = gap > 0.01 ? 2.0 : 0.0;
+  const double total_s = blend_s + motion.duration_s() + 1.0;
+
+  const double base_x0 = base.position_m[0], base_y0 = base.position_m[1];
+  std::array<std::array<double, 3>, 2> feet0{base.contacts[0].position_m,
+                                             base.contacts[1].position_m};
+  std::vector<ReplaySample> samples;
+  samples.reserve(static_cast<std::size_t>(total_s / dt) + 2);
+  double max_tracking = 0.0, max_drift = 0.0, max_slip = 0.0;
+  int max_tracking_joint = -1;
+  bool fell = false;
+  std::uint64_t stale_cycles = 0;
+  std::vector<double> q_ref = hold, v_ref(n), tau_ref(n);
+  std::vector<double> sent = hold;  // what the last joint state answers to
+  for (double t = 0.0; t < total_s; t += dt) {
+    if (t < blend_s) {
+      const double s = 0.5 - 0.5 * std::cos(M_PI * t / blend_s);
+      const double ds = 0.5 * M_PI * std::sin(M_PI * t / blend_s) / blend_s;
+      for (std::size_t j = 0; j < n; ++j) {
+        q_ref[j] = hold[j] + s * (q0[j] - hold[j]);
+        v_ref[j] = ds * (q0[j] - hold[j]);
+        tau_ref[j] = 0.0;
+      }
+    } else {
+      q_ref = hold;
+      hw::sample_motion(motion, t - blend_s, q_ref, v_ref, tau_ref);
+    }
+    timer.wait();
+    const bool fresh = states.take_latest(state);
+    bases.take_latest(base);
+    send(q_ref, v_ref, tau_ref);
+    if (!fresh) ++stale_cycles;
+
+    ReplaySample s;
+    s.t_s = t;
+    s.base_x = base.position_m[0];
+    s.base_y = base.position_m[1];
+    s.base_z = base.position_m[2];
+    const auto& q = base.orientation_xyzw;
+    s.tilt_rad = tilt_of({q[3], q[0], q[1], q[2]});
+    s.drift_m = std::hypot(s.base_x - base_x0, s.base_y - base_y0);
+    for (std::size_t j = 0; j < n; ++j) {
+      const double e = std::abs(state.position_rad[j] - sent[j]);
+      if (e > s.tracking_rad) {
+        s.tracking_rad = e;
+        s.worst_joint = static_cast<int>(j);
+      }
+    }
+    for (std::size_t f = 0; f < 2; ++f) {
+      const auto& contact = base.contacts[f];
+      s.force_z[f] = contact.force_n[2];
+      s.slip_m[f] =
+          std::hypot(contact.position_m[0] - feet0[f][0], contact.position_m[1] - feet0[f][1]);
+      if (contact.force_n[2] > 1.0) max_slip = std::max(max_slip, s.slip_m[f]);
+    }
+    sent = q_ref;
+    samples.push_back(s);
+    if (s.tracking_rad > max_tracking) {
+      max_tracking = s.tracking_rad;
+      max_tracking_joint = s.worst_joint;
+    }
+    max_drift = std::max(max_drift, s.drift_m);
+    fell = fell || s.base_z < mock.fall_height_m || s.tilt_rad > mock.fall_tilt_rad;
+  }
+
+  nlohmann::json report = {
+      {"motion", options.motion_path},
+      {"backend", "mock"},
+      {"mode", "dds"},
+      {"fell", fell},
+      {"completed", true},
+      {"max_tracking_error_rad", max_tracking},
+      {"max_tracking_error_joint",
+       max_tracking_joint >= 0 ? joints[static_cast<std::size_t>(max_tracking_joint)] : ""},
+      {"max_base_drift_m", max_drift},
+      {"max_contact_slip_m", max_slip},
+      {"final_base_height_m", base.position_m[2]},
+      {"motion_duration_s", motion.duration_s()},
+      {"blend_s", blend_s},
+      {"servo_rate_hz", 1.0 / dt},
+      {"cycles", samples.size()},
+      {"cycles_without_fresh_state", stale_cycles},
+      {"references_sent", seq},
+      {"references_superseded", references.superseded()},
+      {"missed_deadlines", timer.missed()},
+  };
+  write_replay_outputs(options.out_dir, samples, joints, report, options.plots);
+  return fell ? 1 : 0;
+}
+
+}  // namespace mcpc::app

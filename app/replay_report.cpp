@@ -1,0 +1,49 @@
+#include "replay_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+
+namespace mcpc::app {
+
+double tilt_of(const std::array<double, 4>& q) {
+  const double up_z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+  return std::acos(std::max(-1.0, std::min(1.0, up_z)));
+}
+
+void write_replay_outputs(const std::filesystem::path& out_dir,
+                          const std::vector<ReplaySample>& samples,
+                          const std::vector<std::string>& joint_names, const nlohmann::json& report,
+                          bool plots) {
+  std::filesystem::create_directories(out_dir);
+  {
+    std::ofstream csv(out_dir / "replay.csv");
+    csv << "t_s,base_x_m,base_y_m,base_z_m,base_tilt_rad,base_drift_m,tracking_error_rad,"
+           "worst_joint,right_foot_fz_n,left_foot_fz_n,right_foot_slip_m,left_foot_slip_m\n";
+    csv << std::setprecision(7);
+    for (const ReplaySample& s : samples) {
+      csv << s.t_s << ',' << s.base_x << ',' << s.base_y << ',' << s.base_z << ',' << s.tilt_rad
+          << ',' << s.drift_m << ',' << s.tracking_rad << ','
+          << (s.worst_joint >= 0 ? joint_names[static_cast<std::size_t>(s.worst_joint)] : "") << ','
+          << s.force_z[0] << ',' << s.force_z[1] << ',' << s.slip_m[0] << ',' << s.slip_m[1]
+          << '\n';
+    }
+  }
+  std::ofstream(out_dir / "replay.json") << report.dump(2) << "\n";
+  std::cout << report.dump(2) << "\n";
+  if (plots) {
+    const auto script =
+        std::filesystem::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_replay.py";
+    // The Debian interpreter has python3-matplotlib; a python3 earlier in PATH may not.
+    const std::string python =
+        std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+    const std::string cmd = python + " '" + script.string() + "' '" + out_dir.string() + "'";
+    if (std::system(cmd.c_str()) != 0)
+      std::cerr << "mcpc replay: plotting failed (" << cmd << ")\n";
+  }
+}
+
+}  // namespace mcpc::app

@@ -1,0 +1,45 @@
+// What `mcpc replay` measures and writes, shared by its in-process and its over-DDS modes:
+// the time series (replay.csv), the summary (replay.json) and the plots (replay.png).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace mcpc::app {
+
+struct ReplaySample {
+  double t_s = 0.0, base_x = 0.0, base_y = 0.0, base_z = 0.0, tilt_rad = 0.0;
+  double tracking_rad = 0.0, drift_m = 0.0;
+  int worst_joint = -1;
+  double force_z[2] = {0.0, 0.0}, slip_m[2] = {0.0, 0.0};
+};
+
+// Angle between the base's z axis and the world's, from a unit quaternion (w, x, y, z).
+double tilt_of(const std::array<double, 4>& wxyz);
+
+// Writes DIR/replay.csv and DIR/replay.json (and prints the summary), then DIR/replay.png with
+// scripts/plot_replay.py unless `plots` is false.
+void write_replay_outputs(const std::filesystem::path& out_dir,
+                          const std::vector<ReplaySample>& samples,
+                          const std::vector<std::string>& joint_names, const nlohmann::json& report,
+                          bool plots);
+
+struct DdsReplayOptions {
+  std::string motion_path;
+  std::filesystem::path out_dir;
+  std::string mock_config;  // the bridge's mock robot configuration (fall criteria)
+  int domain = -1;          // −1: the domain of CYCLONEDDS_URI
+  std::string topic_suffix;
+  double settle_s = 8.0;      // hold while the bridge's robot comes up (servo-on, crane)
+  double wait_bridge_s = 20;  // for the bridge's first joint state
+  bool plots = true;
+};
+
+// Streams the motion over DDS to a running `mcpc bridge` (defined when the bridge is built).
+int replay_over_dds(const DdsReplayOptions& options);
+
+}  // namespace mcpc::app
