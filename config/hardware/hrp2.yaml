@@ -25,8 +25,10 @@ stop_hold_s: 0.2            # controlled stop: hold the measured angle this long
 max_bus_load: 0.70
 # Sleep to this long before each deadline, then poll the clock: cuts wake-up jitter on a kernel
 # whose timer wake-ups are slow, for the CPU time spent polling (200 Hz: 300 us = 6 % of a core).
-# 0 on a PREEMPT_RT kernel with an isolated core. See docs/deployment.md.
-wake_spin_us: 0
+# 300 us keeps the 99th-percentile jitter of the servo loop far under 200 us on a stock kernel
+# (`mcpc bench bridge`); on a PREEMPT_RT kernel with an isolated core 0 suffices. See
+# docs/deployment.md.
+wake_spin_us: 300
 safety:
   servo_on_ramp_s: 5.0          # hrpsys practice: gains ramp from 0 over about 5 s
   tracking_error_max_rad: 0.2   # |q - q_ref| beyond this on any joint: stop all servos, alarm

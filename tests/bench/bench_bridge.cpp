@@ -46,7 +46,7 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
   // priority just below the servo loop's, so the machine's other load does not delay them.
   rig.simulator->start(rt_priority - 1);
   rig.threaded_ = true;
-  if (spin_ns > 0) rig.can_backend->set_wake_spin(spin_ns);
+  rig.can_backend->set_wake_spin(spin_ns);
   rig.bring_up();
   const auto cycles = static_cast<std::size_t>(seconds * rate_hz);
   std::vector<double> jitter_us(cycles, 0.0);
@@ -90,9 +90,14 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
 int main(int argc, char** argv) {
   const bool json = mcpc::bench::take_flag(argc, argv, "--json");
   const double seconds = std::stod(mcpc::bench::take_option(argc, argv, "--seconds", "30"));
-  // --spin-us N: sleep to N µs before each deadline and poll the clock for the rest.
-  const auto spin_ns = static_cast<std::uint64_t>(
-      1000.0 * std::stod(mcpc::bench::take_option(argc, argv, "--spin-us", "0")));
+  // --spin-us N: sleep to N µs before each deadline and poll the clock for the rest; without it
+  // the configuration's wake_spin_us (config/hardware/hrp2.yaml) applies.
+  const std::string spin_option = mcpc::bench::take_option(argc, argv, "--spin-us", "");
+  const std::uint64_t spin_ns =
+      spin_option.empty()
+          ? static_cast<std::uint64_t>(
+                std::llround(1000.0 * mcpc::hardware::testing::test_config().wake_spin_us))
+          : static_cast<std::uint64_t>(std::llround(1000.0 * std::stod(spin_option)));
   if (!(seconds > 0.0)) {
     std::cerr << "mcpc bench bridge: --seconds must be positive\n";
     return 2;
