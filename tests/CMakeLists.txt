@@ -4,6 +4,11 @@ target_include_directories(mcpc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
 target_link_libraries(mcpc_bench_support PUBLIC benchmark::benchmark nlohmann_json::nlohmann_json
                                                 PRIVATE mcpc_warnings)
 
+# The allocation counter of the tests that check a path allocates nothing (tests/support).
+add_library(mcpc_test_alloc_counter STATIC support/alloc_counter.cpp)
+target_include_directories(mcpc_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(mcpc_test_alloc_counter PRIVATE mcpc_warnings)
+
 # mcpc_add_bench(NAME SOURCES... LIBS ...) builds the Google Benchmark program mcpc_bench_NAME that
 # `mcpc bench NAME` runs; it lands beside the mcpc executable.
 function(mcpc_add_bench name)

@@ -6,8 +6,8 @@ mcpc_add_test(test_bridge_realtime
   TIMEOUT 60)
 
 mcpc_add_test(test_bridge_inprocess
-  SOURCES test_bridge_inprocess.cpp alloc_counter.cpp
-  LIBS mcpc_bridge GTest::gtest_main
+  SOURCES test_bridge_inprocess.cpp
+  LIBS mcpc_bridge mcpc_test_alloc_counter
   TIMEOUT 60)
 
 if(TARGET mcpc AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_two_processes.cpp)

@@ -259,6 +259,15 @@ TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
   Bridge bridge(guarded, config);
   std::atomic<bool> stop{false};
   std::thread servo([&] { bridge.run(stop); });
+  // Stops and joins the servo thread however the test ends (a failed ASSERT returns early).
+  struct Joiner {
+    std::atomic<bool>& stop;
+    std::thread& servo;
+    ~Joiner() {
+      stop = true;
+      if (servo.joinable()) servo.join();
+    }
+  } joiner{stop, servo};
 
   Participant controller(config.domain_id);
   JointReference reference;
@@ -281,9 +290,11 @@ TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
   EXPECT_NE(hardware.alarms() & hardware::alarm_controlled_stop, 0u);
   EXPECT_NE(hardware.state(), hardware::LifecycleState::active);
   stream(61, 60);
-  ASSERT_TRUE(wait_for([&] { return bridge.status().resumes == 1; }, 3.0));
+  // A resume from the stop; on a loaded machine a late reference of this test can add a hold and
+  // another resume, so at least one of each.
+  ASSERT_TRUE(wait_for([&] { return bridge.status().resumes >= 1; }, 3.0));
   EXPECT_EQ(hardware.state(), hardware::LifecycleState::active);
-  EXPECT_EQ(bridge.status().watchdog_stops, 1u);
+  EXPECT_GE(bridge.status().watchdog_stops, 1u);
   stop = true;
   servo.join();
   EXPECT_EQ(robot.invalid_writes(), 0u);

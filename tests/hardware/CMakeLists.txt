@@ -8,7 +8,7 @@ target_include_directories(test_hardware_can PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 
 mcpc_add_test(test_hardware_alloc
   SOURCES test_alloc.cpp
-  LIBS mcpc_hardware GTest::gtest_main
+  LIBS mcpc_hardware mcpc_test_alloc_counter
   TIMEOUT 60)
 target_include_directories(test_hardware_alloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 

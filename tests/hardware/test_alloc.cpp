@@ -1,5 +1,5 @@
-// The servo cycle allocates nothing: global operator new is replaced with a counter that counts
-// only on the thread and in the span under test (the drive simulator's own work is excluded).
+// The servo cycle allocates nothing: tests/support/alloc_counter.hpp counts the heap allocations
+// of this thread in the span under test (the drive simulator's own thread is not counted).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -7,82 +7,64 @@
 #include <new>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "can_rig.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #endif
 
-namespace {
-thread_local bool counting = false;
-std::atomic<long> allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (counting) allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-
 namespace mcpc::hardware {
 namespace {
 
+using ::mcpc::testing::CountAllocations;
+
 TEST(Allocation, CounterWorks) {
-  counting = true;
-  std::vector<int>* volatile p = new std::vector<int>(3);
-  counting = false;
-  delete p;
-  EXPECT_EQ(allocations.exchange(0), 2);  // the vector and its buffer
+  MCPC_SKIP_WITHOUT_ALLOCATION_COUNTING();
+  std::uint64_t counted = 0;
+  {
+    CountAllocations counter;
+    std::vector<int>* volatile p = new std::vector<int>(3);
+    counted = counter.allocations();
+    delete p;
+  }
+  EXPECT_EQ(counted, 2u);  // the vector and its buffer
 }
 
 TEST(Allocation, CanServoCycleAllocatesNothing) {
+  MCPC_SKIP_WITHOUT_ALLOCATION_COUNTING();
   testing::CanRig rig(testing::test_config(0.05), /*threaded=*/true);
   rig.bring_up();
   ASSERT_EQ(rig.iface->state(), LifecycleState::active);
-  allocations = 0;
   long cycles = 0;
+  std::uint64_t in_cycles = 0;
   for (int k = 0; k < 200; ++k) {
-    counting = true;
+    CountAllocations counter;  // only this thread, only the cycle (not the drive simulator)
     const Result waited = rig.iface->wait_for_period();
     const Result read = rig.iface->read(rig.state);
     rig.command.position_rad[3] = rig.state.position_rad[3];
     const Result written = rig.iface->write(rig.command);
-    counting = false;
+    in_cycles += counter.allocations();
     (void)waited;
     (void)read;
     (void)written;
     ++cycles;
   }
   EXPECT_EQ(cycles, 200);
-  EXPECT_EQ(allocations.load(), 0) << "allocations in 200 servo cycles";
+  EXPECT_EQ(in_cycles, 0u) << "allocations in 200 servo cycles";
   // The error path allocates nothing either.
-  counting = true;
+  CountAllocations stop_counter;
   rig.iface->request_stop();
   for (int k = 0; k < 50; ++k) {
     (void)rig.iface->wait_for_period();
     (void)rig.iface->read(rig.state);
     (void)rig.iface->write(rig.command);
   }
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0) << "allocations on the controlled-stop path";
+  EXPECT_EQ(stop_counter.allocations(), 0u) << "allocations on the controlled-stop path";
 }
 
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 TEST(Allocation, MockServoCycleAllocatesNothing) {
+  MCPC_SKIP_WITHOUT_ALLOCATION_COUNTING();
   auto options = mock::load_mock_options(std::string(MCPC_CONFIG_DIR) + "/hardware/mock.yaml");
   auto owner = std::make_unique<mock::MockBackend>(options);
   mock::MockBackend& backend = *owner;
@@ -102,16 +84,18 @@ TEST(Allocation, MockServoCycleAllocatesNothing) {
     (void)hw.read(state);
     (void)hw.write(command);
   }
-  allocations = 0;
-  counting = true;
-  for (int k = 0; k < 200; ++k) {
-    (void)hw.wait_for_period();  // 5 physics steps with the PD servos
-    (void)hw.read(state);
-    (void)hw.write(command);
+  std::uint64_t counted = 0;
+  {
+    CountAllocations counter;
+    for (int k = 0; k < 200; ++k) {
+      (void)hw.wait_for_period();  // 5 physics steps with the PD servos
+      (void)hw.read(state);
+      (void)hw.write(command);
+    }
+    counted = counter.allocations();
   }
-  counting = false;
   EXPECT_EQ(hw.state(), LifecycleState::active);
-  EXPECT_EQ(allocations.load(), 0) << "allocations in 200 mock servo cycles";
+  EXPECT_EQ(counted, 0u) << "allocations in 200 mock servo cycles";
 }
 #endif
 

@@ -2,6 +2,6 @@ find_package(mujoco REQUIRED)
 mcpc_add_test(mcpc_model_tests
   SOURCES test_dynamics.cpp test_loading.cpp
   LIBS mcpc_model mujoco::mujoco)
-# Its own program: it replaces the global operator new to count allocations.
-mcpc_add_test(mcpc_model_allocation_tests SOURCES test_allocation.cpp LIBS mcpc_model)
+# Its own program: it counts allocations (tests/support/alloc_counter.hpp).
+mcpc_add_test(mcpc_model_allocation_tests SOURCES test_allocation.cpp LIBS mcpc_model mcpc_test_alloc_counter)
 mcpc_add_bench(model SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_model.cpp LIBS mcpc_model)

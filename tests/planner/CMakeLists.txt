@@ -4,9 +4,9 @@ mcpc_add_test(mcpc_planner_tests
   LABELS planner
   TIMEOUT 180)
 
-# A separate program: it interposes the C allocator to count allocations.
+# A separate program: it counts allocations (tests/support/alloc_counter.hpp).
 mcpc_add_test(mcpc_planner_allocation_tests
   SOURCES test_planner_allocation.cpp
-  LIBS mcpc_planner
+  LIBS mcpc_planner mcpc_test_alloc_counter
   LABELS planner
   TIMEOUT 60)
