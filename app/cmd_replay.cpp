@@ -162,12 +162,9 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
   const std::vector<double> hold = state.position_rad;
 
   // Blend to the first sample when the robot is not already there.
-  std::vector<double> q0 = hold, v0(n), tau0(n);
-  hw::sample_motion(motion, 0.0, q0, v0, tau0);
-  double gap = 0.0;
-  for (std::size_t j = 0; j < n; ++j) gap = std::max(gap, std::abs(q0[j] - hold[j]));
-  const double blend_s = gap > 0.01 ? 2.0 : 0.0;
-  const double total_s = blend_s + motion.duration_s() + 1.0;
+  const ReplayTrajectory trajectory(motion, hold);
+  const double blend_s = trajectory.blend_s();
+  const double total_s = trajectory.total_s();
 
   std::vector<Sample> samples;
   samples.reserve(static_cast<std::size_t>(total_s / dt) + 2);
@@ -178,18 +175,7 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
   std::vector<double> sent = state.position_rad;  // the reference the last state answers to
   std::string stop_reason;
   for (double t = 0.0; t < total_s; t += dt) {
-    if (t < blend_s) {
-      const double s = 0.5 - 0.5 * std::cos(M_PI * t / blend_s);
-      const double ds = 0.5 * M_PI * std::sin(M_PI * t / blend_s) / blend_s;
-      for (std::size_t j = 0; j < n; ++j) {
-        q_ref[j] = hold[j] + s * (q0[j] - hold[j]);
-        v_ref[j] = ds * (q0[j] - hold[j]);
-        tau_ref[j] = 0.0;
-      }
-    } else {
-      q_ref = hold;
-      hw::sample_motion(motion, t - blend_s, q_ref, v_ref, tau_ref);
-    }
+    trajectory.sample(t, q_ref, v_ref, tau_ref);
     command.position_rad = q_ref;
     command.velocity_rad_s = v_ref;
     command.torque_ff_nm = tau_ref;

@@ -95,12 +95,9 @@ int replay_over_dds(const DdsReplayOptions& options) {
   const std::vector<double> hold = state.position_rad;
 
   // Blend to the first sample when needed, the motion, 1 s hold (as in the in-process mode).
-  std::vector<double> q0 = hold, v0(n), tau0(n);
-  hw::sample_motion(motion, 0.0, q0, v0, tau0);
-  double gap = 0.0;
-  for (std::size_t j = 0; j < n; ++j) gap = std::max(gap, std::abs(q0[j] - hold[j]));
-  const double blend_s = gap > 0.01 ? 2.0 : 0.0;
-  const double total_s = blend_s + motion.duration_s() + 1.0;
+  const ReplayTrajectory trajectory(motion, hold);
+  const double blend_s = trajectory.blend_s();
+  const double total_s = trajectory.total_s();
 
   const double base_x0 = base.position_m[0], base_y0 = base.position_m[1];
   std::array<std::array<double, 3>, 2> feet0{base.contacts[0].position_m,
@@ -114,18 +111,7 @@ int replay_over_dds(const DdsReplayOptions& options) {
   std::vector<double> q_ref = hold, v_ref(n), tau_ref(n);
   std::vector<double> sent = hold;  // what the last joint state answers to
   for (double t = 0.0; t < total_s; t += dt) {
-    if (t < blend_s) {
-      const double s = 0.5 - 0.5 * std::cos(M_PI * t / blend_s);
-      const double ds = 0.5 * M_PI * std::sin(M_PI * t / blend_s) / blend_s;
-      for (std::size_t j = 0; j < n; ++j) {
-        q_ref[j] = hold[j] + s * (q0[j] - hold[j]);
-        v_ref[j] = ds * (q0[j] - hold[j]);
-        tau_ref[j] = 0.0;
-      }
-    } else {
-      q_ref = hold;
-      hw::sample_motion(motion, t - blend_s, q_ref, v_ref, tau_ref);
-    }
+    trajectory.sample(t, q_ref, v_ref, tau_ref);
     timer.wait();
     const bool fresh = states.take_latest(state);
     bases.take_latest(base);

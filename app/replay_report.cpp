@@ -9,6 +9,33 @@
 
 namespace mcpc::app {
 
+ReplayTrajectory::ReplayTrajectory(const hardware::Motion& motion, std::vector<double> hold)
+    : motion_(motion), hold_(std::move(hold)), first_(hold_) {
+  std::vector<double> v(hold_.size()), tau(hold_.size());
+  hardware::sample_motion(motion_, 0.0, first_, v, tau);
+  double gap = 0.0;
+  for (std::size_t j = 0; j < hold_.size(); ++j)
+    gap = std::max(gap, std::abs(first_[j] - hold_[j]));
+  blend_s_ = gap > 0.01 ? 2.0 : 0.0;
+  total_s_ = blend_s_ + motion_.duration_s() + 1.0;
+}
+
+void ReplayTrajectory::sample(double t_s, std::vector<double>& q, std::vector<double>& v,
+                              std::vector<double>& tau) const {
+  if (t_s < blend_s_) {
+    const double s = 0.5 - 0.5 * std::cos(M_PI * t_s / blend_s_);
+    const double ds = 0.5 * M_PI * std::sin(M_PI * t_s / blend_s_) / blend_s_;
+    for (std::size_t j = 0; j < hold_.size(); ++j) {
+      q[j] = hold_[j] + s * (first_[j] - hold_[j]);
+      v[j] = ds * (first_[j] - hold_[j]);
+      tau[j] = 0.0;
+    }
+    return;
+  }
+  q = hold_;
+  hardware::sample_motion(motion_, t_s - blend_s_, q, v, tau);
+}
+
 double tilt_of(const std::array<double, 4>& q) {
   const double up_z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
   return std::acos(std::max(-1.0, std::min(1.0, up_z)));

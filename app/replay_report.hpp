@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "mcpc/hardware/motion.hpp"
+
 namespace mcpc::app {
 
 struct ReplaySample {
@@ -16,6 +18,24 @@ struct ReplaySample {
   double tracking_rad = 0.0, drift_m = 0.0;
   int worst_joint = -1;
   double force_z[2] = {0.0, 0.0}, slip_m[2] = {0.0, 0.0};
+};
+
+// The references a replay streams, from the settled posture `hold`: a 2 s cosine blend to the
+// motion's first sample when the robot is more than 0.01 rad away from it, the motion, then 1 s
+// holding its last sample. Joints the motion does not list keep their `hold` value.
+class ReplayTrajectory {
+ public:
+  ReplayTrajectory(const hardware::Motion& motion, std::vector<double> hold);
+  double blend_s() const { return blend_s_; }
+  double total_s() const { return total_s_; }
+  // q, v, tau at time t from the start (sized like hold).
+  void sample(double t_s, std::vector<double>& q, std::vector<double>& v,
+              std::vector<double>& tau) const;
+
+ private:
+  const hardware::Motion& motion_;
+  std::vector<double> hold_, first_;
+  double blend_s_ = 0.0, total_s_ = 0.0;
 };
 
 // Angle between the base's z axis and the world's, from a unit quaternion (w, x, y, z).
