@@ -37,28 +37,6 @@ const char* to_string(BridgeMode mode) {
 
 namespace {
 
-const char* result_name(Result result) {
-  switch (result) {
-    case Result::ok:
-      return "ok";
-    case Result::wrong_state:
-      return "wrong_state";
-    case Result::invalid_command:
-      return "invalid_command";
-    case Result::alarm:
-      return "alarm";
-    case Result::stale_state:
-      return "stale_state";
-    case Result::drive_fault:
-      return "drive_fault";
-    case Result::bus_error:
-      return "bus_error";
-    case Result::deadline_missed:
-      return "deadline_missed";
-  }
-  return "unknown";
-}
-
 // What the servo loop wants logged; the status thread turns it into text.
 struct ServoEvent {
   enum class Kind : std::uint8_t {
@@ -103,7 +81,7 @@ std::string describe(const ServoEvent& event) {
            << " rad from the measured position: not starting or resuming from it";
       break;
     case ServoEvent::Kind::hardware_error:
-      text << "hardware " << event.call << " returned " << result_name(event.result);
+      text << "hardware " << event.call << " returned " << hardware::to_string(event.result);
       break;
     case ServoEvent::Kind::finished:
       text << "servo loop finished, controlled stop";
@@ -393,7 +371,7 @@ struct Bridge::Impl {
     // Set-up: errors here are configuration errors and throw.
     if (const Result result = backend.power(true); result != Result::ok) {
       throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
-                               " power(on) failed: " + result_name(result));
+                               " power(on) failed: " + std::string(hardware::to_string(result)));
     }
     backend.clear_alarms();
     // The measured position first: the hold before the first reference starts from it, and the
@@ -401,7 +379,7 @@ struct Bridge::Impl {
     if (!read_measured()) throw std::runtime_error("bridge: the first state read failed");
     if (const Result result = backend.servo(true); result != Result::ok) {
       throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
-                               " servo(on) failed: " + result_name(result));
+                               " servo(on) failed: " + std::string(hardware::to_string(result)));
     }
     std::copy(measured.position_rad.begin(), measured.position_rad.end(), hold_position.begin());
     if (config.realtime_priority > 0 &&

@@ -7,28 +7,6 @@
 
 namespace mcpc::hardware {
 
-std::string_view to_string(Result result) {
-  switch (result) {
-    case Result::ok:
-      return "ok";
-    case Result::wrong_state:
-      return "wrong_state";
-    case Result::invalid_command:
-      return "invalid_command";
-    case Result::alarm:
-      return "alarm";
-    case Result::stale_state:
-      return "stale_state";
-    case Result::drive_fault:
-      return "drive_fault";
-    case Result::bus_error:
-      return "bus_error";
-    case Result::deadline_missed:
-      return "deadline_missed";
-  }
-  return "unknown";
-}
-
 std::string_view to_string(LifecycleState state) {
   switch (state) {
     case LifecycleState::unconfigured:
