@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <sstream>
 
@@ -56,13 +57,15 @@ BaseState random_base(std::mt19937& rng) {
 
 // Compares mcpc's RNEA with MuJoCo's on `samples` random states; relative agreement 1e-9 of the
 // largest generalised force (both are exact up to rounding; 1e-9 leaves ~1e6 ulps for 40 bodies).
-void expect_matches_mujoco(const std::string& urdf, const Model& model, unsigned seed,
-                           int samples) {
-  if (model.velocity_dimension() == 0) return;  // a lone fixed body has no dynamics to compare
+// Returns the largest relative difference seen.
+double expect_matches_mujoco(const std::string& urdf, const Model& model, unsigned seed,
+                             int samples) {
+  if (model.velocity_dimension() == 0) return 0.0;  // a lone fixed body has nothing to compare
   mcpc::test::MujocoReference mujoco(urdf, model);
   Data data(model);
   std::mt19937 rng(seed);
   const int n = model.joint_count();
+  double worst = 0.0;
   for (int sample = 0; sample < samples; ++sample) {
     // A fixed base is the world frame itself (MuJoCo's root is welded at the origin).
     const BaseState base = model.floating_base ? random_base(rng) : BaseState{};
@@ -79,22 +82,28 @@ void expect_matches_mujoco(const std::string& urdf, const Model& model, unsigned
     const Eigen::VectorXd reference = mujoco.inverse_dynamics(base, q, dq, ddq);
     const double scale = std::max(1.0, reference.cwiseAbs().maxCoeff());
     const double error = (ours - reference).cwiseAbs().maxCoeff() / scale;
-    ASSERT_LT(error, 1e-9) << model.name << " seed " << seed << " sample " << sample
+    worst = std::max(worst, error);
+    EXPECT_LT(error, 1e-9) << model.name << " seed " << seed << " sample " << sample
                            << (model.floating_base ? " floating" : " fixed")
                            << "\nours:   " << ours.transpose()
                            << "\nmujoco: " << reference.transpose();
+    if (error >= 1e-9) break;  // one failing state printed is enough
   }
+  return worst;
 }
 
 TEST(DynamicsAgainstMujoco, RandomTreesFixedAndFloatingBase) {
+  double worst = 0.0;
   for (unsigned seed = 1; seed <= 40; ++seed) {
     const int bodies = 1 + static_cast<int>(seed - 1) % 40;
     const std::string urdf = mcpc::test::random_urdf(seed, bodies);
     for (bool floating : {false, true}) {
       const Model model = load_urdf_string(urdf, "random" + std::to_string(seed), {floating, {}});
-      expect_matches_mujoco(urdf, model, 1000 + seed, 20);
+      worst = std::max(worst, expect_matches_mujoco(urdf, model, 1000 + seed, 20));
     }
   }
+  std::cout << "random trees (1-40 bodies, 1600 states): largest relative difference to MuJoCo "
+            << worst << "\n";
 }
 
 TEST(DynamicsAgainstMujoco, Hrp2FixedAndFloatingBase) {
@@ -106,7 +115,9 @@ TEST(DynamicsAgainstMujoco, Hrp2FixedAndFloatingBase) {
     const Robot robot =
         load_robot(std::string(MCPC_CONFIG_DIR) + "/robots/hrp2/hrp2.yaml", options);
     ASSERT_EQ(robot.model.joint_count(), 30);
-    expect_matches_mujoco(urdf, robot.model, 7, 200);
+    const double worst = expect_matches_mujoco(urdf, robot.model, 7, 200);
+    std::cout << "HRP-2 " << (floating ? "floating" : "fixed")
+              << " base (200 states): largest relative difference to MuJoCo " << worst << "\n";
   }
 }
 
