@@ -11,10 +11,14 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
-
 option(MCPC_WERROR "Treat warnings as errors" ON)
 option(MCPC_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+if(MCPC_SANITIZE)
+  # -O1 keeps sanitizer builds of the template-heavy planner quick to compile and readable.
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -DNDEBUG")
+else()
+  set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+endif()
 
 add_library(mcpc_warnings INTERFACE)
 target_compile_options(mcpc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
