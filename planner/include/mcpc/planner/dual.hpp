@@ -10,48 +10,125 @@
 // a body outside the seeded joints' subtree, a model constant) is flagged inactive and its tangent
 // arithmetic is skipped, so directions seeded on one limb cost little in the other limbs. The
 // flag is exact bookkeeping of structural zeros, never a test on values.
+//
+// Layout: the tangents are stored coefficient-major, t[m][d] (coefficient m of the polynomial
+// tangent in direction d), so every tangent operation is a loop over the K directions with a fixed
+// trip count on contiguous doubles, which the compiler vectorises; a truncated product of a tangent
+// with a value polynomial v is t'_k[·] = Σ_{i≤k} v_i t_{k−i}[·] (broadcast v_i, stream t).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <new>
 #include <type_traits>
 
 #include <Eigen/Core>
 
 #include "mcpc/model/spatial.hpp"
+#include "mcpc/taylor/taylor.hpp"
 
 namespace mcpc::planner::ad {
+
+// A scalar seen as its M contiguous coefficients: a double is a polynomial of degree 0, a
+// Taylor<double, N> has N + 1 coefficients (products truncated at degree N).
+template <typename S>
+struct Coefficients;
+template <>
+struct Coefficients<double> {
+  static constexpr int size = 1;
+  static const double* data(const double& x) { return &x; }
+  static double* data(double& x) { return &x; }
+};
+template <int N>
+struct Coefficients<taylor::Taylor<double, N>> {
+  static constexpr int size = N + 1;
+  static const double* data(const taylor::Taylor<double, N>& x) { return x.coefficients().data(); }
+  static double* data(taylor::Taylor<double, N>& x) { return x.coefficients().data(); }
+};
+
+namespace kernel {
+
+// r = v · t (truncated product per direction); r and t do not alias.
+template <int M, int K>
+inline void times_value(const double* v, const double* __restrict t, double* __restrict r) {
+  for (int k = 0; k < M; ++k) {
+    double* __restrict rk = r + k * K;
+    const double* __restrict tk = t + k * K;
+    const double v0 = v[0];
+    for (int d = 0; d < K; ++d) rk[d] = v0 * tk[d];
+    for (int i = 1; i <= k; ++i) {
+      const double vi = v[i];
+      const double* __restrict ti = t + (k - i) * K;
+      for (int d = 0; d < K; ++d) rk[d] += vi * ti[d];
+    }
+  }
+}
+
+// r = v · t + w · u (the product rule); no aliasing with r.
+template <int M, int K>
+inline void times_value_sum(const double* v, const double* __restrict t, const double* w,
+                            const double* __restrict u, double* __restrict r) {
+  for (int k = 0; k < M; ++k) {
+    double* __restrict rk = r + k * K;
+    const double v0 = v[0], w0 = w[0];
+    const double* __restrict tk = t + k * K;
+    const double* __restrict uk = u + k * K;
+    for (int d = 0; d < K; ++d) rk[d] = v0 * tk[d] + w0 * uk[d];
+    for (int i = 1; i <= k; ++i) {
+      const double vi = v[i], wi = w[i];
+      const double* __restrict ti = t + (k - i) * K;
+      const double* __restrict ui = u + (k - i) * K;
+      for (int d = 0; d < K; ++d) rk[d] += vi * ti[d] + wi * ui[d];
+    }
+  }
+}
+
+// In place, per direction: q ← q / b (truncated series division, q_k = (q_k − Σ_{i≥1} b_i
+// q_{k−i}) / b_0, in increasing k so that q_{k−i} is already the quotient).
+template <int M, int K>
+inline void divide_in_place(double* __restrict q, const double* b) {
+  const double inv_b0 = 1.0 / b[0];
+  for (int k = 0; k < M; ++k) {
+    double* __restrict qk = q + k * K;
+    for (int i = 1; i <= k; ++i) {
+      const double bi = b[i];
+      const double* __restrict qi = q + (k - i) * K;
+      for (int d = 0; d < K; ++d) qk[d] -= bi * qi[d];
+    }
+    for (int d = 0; d < K; ++d) qk[d] *= inv_b0;
+  }
+}
+
+}  // namespace kernel
 
 // Storage of K tangents that is left uninitialised on construction and copied only by its owner:
 // most duals in a pass are inactive, and zeroing or copying K polynomial tangents for them would
 // dominate the cost. A Dual reads its tangents only while active, after writing all of them.
-template <typename S, int K>
+template <int M, int K>
 class TangentStorage {
-  static_assert(std::is_trivially_copyable_v<S> && std::is_trivially_destructible_v<S>,
-                "tangents are copied as bytes");
-
  public:
-  TangentStorage() {}  // NOLINT: deliberately uninitialised (objects are created implicitly)
-  S& operator[](std::size_t d) { return std::launder(reinterpret_cast<S*>(bytes_))[d]; }
-  const S& operator[](std::size_t d) const {
-    return std::launder(reinterpret_cast<const S*>(bytes_))[d];
-  }
+  static constexpr int count = M * K;
+  TangentStorage() {}  // NOLINT: deliberately uninitialised
+  double* data() { return values_; }
+  const double* data() const { return values_; }
   // Called only when `other` is active, i.e. fully written; GCC cannot see that invariant.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
   void copy_from(const TangentStorage& other) {
-    std::memcpy(bytes_, other.bytes_, sizeof(bytes_));
+    std::memcpy(values_, other.values_, sizeof(values_));
   }
 #pragma GCC diagnostic pop
 
  private:
-  alignas(S) std::byte bytes_[static_cast<std::size_t>(K) * sizeof(S)];
+  alignas(64) double values_[count];
 };
 
 template <typename S, int K>
 class Dual {
+  using C = Coefficients<S>;
+  static constexpr int M = C::size;
+  static constexpr int L = M * K;  // doubles of tangent storage
+
  public:
   using value_type = S;
   static constexpr int directions = K;
@@ -77,7 +154,7 @@ class Dual {
   static Dual seeded(const S& value, int d) {
     Dual x(value);
     x.activate();
-    x.tangent_[static_cast<std::size_t>(d)] = S(1.0);
+    x.tangent_.data()[d] = 1.0;  // coefficient 0 of direction d
     return x;
   }
 
@@ -85,14 +162,21 @@ class Dual {
   S& value() { return value_; }
   bool active() const { return active_; }
   // The tangent in direction d (zero when inactive).
-  S tangent(int d) const { return active_ ? tangent_[static_cast<std::size_t>(d)] : S(0.0); }
-  S& tangent_ref(int d) { return tangent_[static_cast<std::size_t>(d)]; }
-  // The stored tangent; meaningful only when active().
-  const S& tangent_ref(int d) const { return tangent_[static_cast<std::size_t>(d)]; }
+  S tangent(int d) const {
+    S r(0.0);
+    if (active_) {
+      double* out = C::data(r);
+      for (int m = 0; m < M; ++m) out[m] = tangent_.data()[m * K + d];
+    }
+    return r;
+  }
+  // Coefficient m of the stored tangent in direction d; meaningful only when active().
+  double tangent_coefficient(int m, int d) const { return tangent_.data()[m * K + d]; }
   // Makes the tangents explicit zeros so they can be written.
   void activate() {
     if (!active_) {
-      for (int d = 0; d < K; ++d) tangent_[idx(d)] = S(0.0);
+      double* t = tangent_.data();
+      for (int e = 0; e < L; ++e) t[e] = 0.0;
       active_ = true;
     }
   }
@@ -101,7 +185,9 @@ class Dual {
     value_ += b.value_;
     if (b.active_) {
       if (active_) {
-        for (int d = 0; d < K; ++d) tangent_[idx(d)] += b.tangent_[idx(d)];
+        double* __restrict t = tangent_.data();
+        const double* __restrict u = b.tangent_.data();
+        for (int e = 0; e < L; ++e) t[e] += u[e];
       } else {
         tangent_.copy_from(b.tangent_);
         active_ = true;
@@ -112,10 +198,12 @@ class Dual {
   Dual& operator-=(const Dual& b) {
     value_ -= b.value_;
     if (b.active_) {
+      double* __restrict t = tangent_.data();
+      const double* __restrict u = b.tangent_.data();
       if (active_) {
-        for (int d = 0; d < K; ++d) tangent_[idx(d)] -= b.tangent_[idx(d)];
+        for (int e = 0; e < L; ++e) t[e] -= u[e];
       } else {
-        for (int d = 0; d < K; ++d) tangent_[idx(d)] = -b.tangent_[idx(d)];
+        for (int e = 0; e < L; ++e) t[e] = -u[e];
         active_ = true;
       }
     }
@@ -125,8 +213,10 @@ class Dual {
   Dual& operator/=(const Dual& b) { return *this = *this / b; }
   Dual& operator*=(double b) {
     value_ *= b;
-    if (active_)
-      for (int d = 0; d < K; ++d) tangent_[idx(d)] *= b;
+    if (active_) {
+      double* t = tangent_.data();
+      for (int e = 0; e < L; ++e) t[e] *= b;
+    }
     return *this;
   }
 
@@ -136,12 +226,41 @@ class Dual {
     r.value_ = -a.value_;
     if (a.active_) {
       r.active_ = true;
-      for (int d = 0; d < K; ++d) r.tangent_[idx(d)] = -a.tangent_[idx(d)];
+      double* __restrict t = r.tangent_.data();
+      const double* __restrict u = a.tangent_.data();
+      for (int e = 0; e < L; ++e) t[e] = -u[e];
     }
     return r;
   }
-  friend Dual operator+(Dual a, const Dual& b) { return a += b; }
-  friend Dual operator-(Dual a, const Dual& b) { return a -= b; }
+  // Binary operations write their result once (no copy of an operand followed by an update).
+  friend Dual operator+(const Dual& a, const Dual& b) {
+    if (!a.active_) return add_to_inactive(a.value_, b, 1.0);
+    if (!b.active_) return add_to_inactive(b.value_, a, 1.0);
+    Dual r;
+    r.value_ = a.value_ + b.value_;
+    r.active_ = true;
+    double* __restrict t = r.tangent_.data();
+    const double* __restrict u = a.tangent_.data();
+    const double* __restrict w = b.tangent_.data();
+    for (int e = 0; e < L; ++e) t[e] = u[e] + w[e];
+    return r;
+  }
+  friend Dual operator-(const Dual& a, const Dual& b) {
+    if (!a.active_) return add_to_inactive(a.value_, b, -1.0);
+    if (!b.active_) {
+      Dual r(a);
+      r.value_ -= b.value_;
+      return r;
+    }
+    Dual r;
+    r.value_ = a.value_ - b.value_;
+    r.active_ = true;
+    double* __restrict t = r.tangent_.data();
+    const double* __restrict u = a.tangent_.data();
+    const double* __restrict w = b.tangent_.data();
+    for (int e = 0; e < L; ++e) t[e] = u[e] - w[e];
+    return r;
+  }
   friend Dual operator+(Dual a, double b) {
     a.value_ += b;
     return a;
@@ -159,23 +278,33 @@ class Dual {
     r.value_ += a;
     return r;
   }
-  friend Dual operator*(Dual a, double b) { return a *= b; }
-  friend Dual operator*(double a, Dual b) { return b *= a; }
-  friend Dual operator/(Dual a, double b) { return a *= (1.0 / b); }
+  friend Dual operator*(const Dual& a, double b) {
+    Dual r;
+    r.value_ = a.value_ * b;
+    if (a.active_) {
+      r.active_ = true;
+      double* __restrict t = r.tangent_.data();
+      const double* __restrict u = a.tangent_.data();
+      for (int e = 0; e < L; ++e) t[e] = u[e] * b;
+    }
+    return r;
+  }
+  friend Dual operator*(double a, const Dual& b) { return b * a; }
+  friend Dual operator/(const Dual& a, double b) { return a * (1.0 / b); }
 
   friend Dual operator*(const Dual& a, const Dual& b) {
     Dual r;
     r.value_ = a.value_ * b.value_;
     if (a.active_ && b.active_) {
       r.active_ = true;
-      for (int d = 0; d < K; ++d)
-        r.tangent_[idx(d)] = a.tangent_[idx(d)] * b.value_ + a.value_ * b.tangent_[idx(d)];
+      kernel::times_value_sum<M, K>(C::data(b.value_), a.tangent_.data(), C::data(a.value_),
+                                    b.tangent_.data(), r.tangent_.data());
     } else if (a.active_) {
       r.active_ = true;
-      for (int d = 0; d < K; ++d) r.tangent_[idx(d)] = a.tangent_[idx(d)] * b.value_;
+      kernel::times_value<M, K>(C::data(b.value_), a.tangent_.data(), r.tangent_.data());
     } else if (b.active_) {
       r.active_ = true;
-      for (int d = 0; d < K; ++d) r.tangent_[idx(d)] = a.value_ * b.tangent_[idx(d)];
+      kernel::times_value<M, K>(C::data(a.value_), b.tangent_.data(), r.tangent_.data());
     }
     return r;
   }
@@ -185,11 +314,22 @@ class Dual {
     if (!a.active_ && !b.active_) return r;
     r.active_ = true;
     // (a/b)' = (a' − r b') / b
-    for (int d = 0; d < K; ++d) {
-      S numerator = a.active_ ? a.tangent_[idx(d)] : S(0.0);
-      if (b.active_) numerator -= r.value_ * b.tangent_[idx(d)];
-      r.tangent_[idx(d)] = numerator / b.value_;
+    double* __restrict t = r.tangent_.data();
+    if (b.active_) {
+      const S minus_r = -r.value_;
+      if (a.active_) {
+        // t = a' − r b': the product rule kernel with v = 1.
+        S one(1.0);
+        kernel::times_value_sum<M, K>(C::data(one), a.tangent_.data(), C::data(minus_r),
+                                      b.tangent_.data(), t);
+      } else {
+        kernel::times_value<M, K>(C::data(minus_r), b.tangent_.data(), t);
+      }
+    } else {
+      const double* __restrict u = a.tangent_.data();
+      for (int e = 0; e < L; ++e) t[e] = u[e];
     }
+    kernel::divide_in_place<M, K>(t, C::data(b.value_));
     return r;
   }
   friend Dual operator/(double a, const Dual& b) { return Dual(a) / b; }
@@ -200,18 +340,32 @@ class Dual {
     r.value_ = f;
     if (a.active_) {
       r.active_ = true;
-      for (int d = 0; d < K; ++d) r.tangent_[idx(d)] = df * a.tangent_[idx(d)];
+      kernel::times_value<M, K>(C::data(df), a.tangent_.data(), r.tangent_.data());
     }
     return r;
   }
 
  private:
-  static constexpr std::size_t idx(int d) { return static_cast<std::size_t>(d); }
+  // c + sign · b for an inactive left operand with value c.
+  static Dual add_to_inactive(const S& c, const Dual& b, double sign) {
+    Dual r;
+    r.value_ = sign > 0.0 ? c + b.value_ : c - b.value_;
+    if (b.active_) {
+      r.active_ = true;
+      double* __restrict t = r.tangent_.data();
+      const double* __restrict u = b.tangent_.data();
+      if (sign > 0.0)
+        for (int e = 0; e < L; ++e) t[e] = u[e];
+      else
+        for (int e = 0; e < L; ++e) t[e] = -u[e];
+    }
+    return r;
+  }
+
   S value_;
-  TangentStorage<S, K> tangent_;
+  TangentStorage<M, K> tangent_;
   bool active_;
 };
-
 // The value at the expansion point, for the model's value decisions (found by ADL).
 template <typename S, int K>
 double value_of(const Dual<S, K>& x) {

@@ -190,7 +190,7 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
         const D& out = duals_.output(o);
         if (!out.active()) continue;
         for (int g = first; g < last; ++g) {
-          const P& partial = out.tangent_ref(g - first);
+          const P partial = out.tangent(g - first);
           if (g < 3 * nc) {
             const int c = g % nc;
             if (!dependence_(o, control_point_column(c, 0))) continue;
