@@ -15,6 +15,19 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 option(MCPC_WERROR "Treat warnings as errors" ON)
 option(MCPC_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+# Code generation for the build machine's CPU (AVX2/AVX-512 for the Taylor and dual kernels). ON
+# by default: CI builds and runs on the same machine. Turn it OFF for binaries that must run on
+# other CPUs.
+option(MCPC_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+if(MCPC_NATIVE)
+  add_compile_options(-march=native)
+  # GCC 12 reports false -W(maybe-)uninitialized inside its own AVX-512 intrinsics
+  # (_mm256_undefined_pd in avx512fintrin.h, GCC PR 105593, fixed in GCC 13) wherever Eigen's
+  # AVX-512 paths are inlined; it cannot be silenced locally.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-maybe-uninitialized -Wno-uninitialized)
+  endif()
+endif()
 
 add_library(mcpc_warnings INTERFACE)
 target_compile_options(mcpc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
