@@ -20,7 +20,7 @@ option(MCPC_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF
 # other CPUs.
 option(MCPC_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 if(MCPC_NATIVE)
-  add_compile_options(-march=native)
+  add_compile_options(-march=native -ffp-contract=off)
   # GCC 12 reports false -W(maybe-)uninitialized inside its own AVX-512 intrinsics
   # (_mm256_undefined_pd in avx512fintrin.h, GCC PR 105593, fixed in GCC 13) wherever Eigen's
   # AVX-512 paths are inlined; it cannot be silenced locally.

@@ -17,6 +17,7 @@
 //      the tests check that — at a fraction of its cost).
 #pragma once
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -85,6 +86,8 @@ class IntervalDynamicsTpl {
   std::vector<model::ContactPointTpl<S>> contacts_;  // one per point, surface order
   std::vector<int> point_frames_;                    // frame of each point
   std::vector<int> point_surfaces_;                  // surface of each point
+  std::vector<int> point_groups_;                    // index in group_bodies_ of each point
+  std::vector<int> group_bodies_;                    // distinct bodies carrying contact points
   std::vector<model::Vector3<S>> forces_local_;      // distributed forces, contact frames
   std::vector<model::PointForceTpl<S>> external_;    // the same in world coordinates
   model::Vector3<S> base_p_;                         // base origin of the last evaluation
@@ -147,6 +150,12 @@ IntervalDynamicsTpl<S>::IntervalDynamicsTpl(const model::Model& model,
       point_frames_.push_back(frame);
       point_surfaces_.push_back(static_cast<int>(surface));
     }
+  for (const int frame : point_frames_) {
+    const int body = model.frames[static_cast<std::size_t>(frame)].body;
+    const auto found = std::find(group_bodies_.begin(), group_bodies_.end(), body);
+    point_groups_.push_back(static_cast<int>(found - group_bodies_.begin()));
+    if (found == group_bodies_.end()) group_bodies_.push_back(body);
+  }
   contacts_.resize(point_frames_.size());
   forces_local_.assign(point_frames_.size(), model::Vector3<S>::Zero());
   external_.resize(point_frames_.size());
@@ -176,24 +185,35 @@ bool IntervalDynamicsTpl<S>::evaluate(const VectorXs& x, const VectorXs& dx, con
   base_p_ = base.p;
   // Γ = τ₀ − Σᵢ Jᵢᵀ fᵢ. Column j of Jᵢ (linear part) is aⱼ × (pᵢ − oⱼ) for a revolute joint and aⱼ
   // for a prismatic one (aⱼ the world axis, oⱼ the joint origin); it is non-zero only for the
-  // ancestors of the point's body.
-  for (std::size_t i = 0; i < contacts_.size(); ++i) {
-    const model::Vector3<S>& f = external_[i].f_world;
-    const int body_of_point = model_->frames[static_cast<std::size_t>(point_frames_[i])].body;
-    for (int b = body_of_point; b > 0; b = model_->bodies[static_cast<std::size_t>(b)].parent) {
+  // ancestors of the point's body. The points of one body are summed first: with its origin o,
+  // F = Σᵢ fᵢ and M = Σᵢ (pᵢ − o) × fᵢ, joint j receives aⱼ · (M + (o − oⱼ) × F) (revolute) or
+  // aⱼ · F (prismatic).
+  for (std::size_t g = 0; g < group_bodies_.size(); ++g) {
+    const int body_of_points = group_bodies_[g];
+    const model::Vector3<S>& origin = data_.oPi[static_cast<std::size_t>(body_of_points)];
+    model::Vector3<S> F = model::Vector3<S>::Zero(), M = model::Vector3<S>::Zero();
+    for (std::size_t i = 0; i < contacts_.size(); ++i) {
+      if (point_groups_[i] != static_cast<int>(g)) continue;
+      const model::Vector3<S>& f = external_[i].f_world;
+      F += f;
+      M += model::cross<S>(model::Vector3<S>(contacts_[i].p_world - origin), f);
+    }
+    for (int b = body_of_points; b > 0; b = model_->bodies[static_cast<std::size_t>(b)].parent) {
       const model::Body& body = model_->bodies[static_cast<std::size_t>(b)];
-      const model::Vector3<S> axis =
-          model::times(data_.oRi[static_cast<std::size_t>(b)], model::constant<S>(body.axis));
-      S work;
+      const model::Matrix3<S>& oRb = data_.oRi[static_cast<std::size_t>(b)];
+      const model::Vector3<S> axis = body.axis_index >= 0
+                                         ? model::Vector3<S>(oRb.col(body.axis_index))
+                                         : model::times_constant_vector(oRb, body.axis);
+      const model::Vector3<S>* load = &F;
+      model::Vector3<S> lever_moment;
       if (body.joint_type == model::JointType::revolute) {
-        const model::Vector3<S> lever =
-            contacts_[i].p_world - data_.oPi[static_cast<std::size_t>(b)];
-        const model::Vector3<S> lever_moment = model::cross<S>(lever, f);
-        work = axis(0) * lever_moment(0) + axis(1) * lever_moment(1) + axis(2) * lever_moment(2);
-      } else {
-        work = axis(0) * f(0) + axis(1) * f(1) + axis(2) * f(2);
+        lever_moment = M;
+        if (b != body_of_points)
+          lever_moment += model::cross<S>(
+              model::Vector3<S>(origin - data_.oPi[static_cast<std::size_t>(b)]), F);
+        load = &lever_moment;
       }
-      data_.tau(b - 1) -= work;
+      data_.tau(b - 1) -= axis(0) * (*load)(0) + axis(1) * (*load)(1) + axis(2) * (*load)(2);
     }
   }
   return true;

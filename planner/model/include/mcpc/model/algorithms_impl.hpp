@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <type_traits>
 
 namespace mcpc::model {
 namespace detail {
@@ -45,6 +46,90 @@ inline void joint_transform(const Body& body, const S& q, Matrix3<S>& liRi, Vect
   }
 }
 
+// Joint fast paths. A revolute joint about a principal axis k without a fixed rotation has
+// liRi = Rot(e_k, q): row and column k are e_k, so products with it touch only the 2×2 block of
+// the other two axes a, b (4 scalar products for R·x instead of 9, 12 for A·R instead of 27). The
+// joint axis of such a joint is e_k, so axis·s and x × (axis·s) need no products with zeros.
+// For plain arithmetic scalars the dense fixed-index products are faster (no run-time indexing),
+// so the fast paths apply only to polynomial and derivative scalars.
+template <typename S>
+inline constexpr bool sparse_joint_products = !std::is_arithmetic_v<S>;
+
+template <typename S>
+inline bool principal_joint(const Body& body) {
+  return sparse_joint_products<S> && body.joint_type == JointType::revolute &&
+         body.unrotated_joint && body.axis_index >= 0;
+}
+
+// liRi · x.
+template <typename S>
+inline Vector3<S> joint_rotate(const Body& body, const Matrix3<S>& R, const Vector3<S>& x) {
+  if (!principal_joint<S>(body)) return times(R, x);
+  const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
+  Vector3<S> r;
+  r(k) = x(k);
+  r(a) = R(a, a) * x(a) + R(a, b) * x(b);
+  r(b) = R(b, a) * x(a) + R(b, b) * x(b);
+  return r;
+}
+
+// liRiᵀ · x.
+template <typename S>
+inline Vector3<S> joint_rotate_transpose(const Body& body, const Matrix3<S>& R,
+                                         const Vector3<S>& x) {
+  if (!principal_joint<S>(body)) return transpose_times(R, x);
+  const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
+  Vector3<S> r;
+  r(k) = x(k);
+  r(a) = R(a, a) * x(a) + R(b, a) * x(b);
+  r(b) = R(a, b) * x(a) + R(b, b) * x(b);
+  return r;
+}
+
+// A · liRi.
+template <typename S>
+inline Matrix3<S> times_joint_rotation(const Body& body, const Matrix3<S>& A, const Matrix3<S>& R) {
+  if (!principal_joint<S>(body)) return times(A, R);
+  const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
+  Matrix3<S> C;
+  for (int i = 0; i < 3; ++i) {
+    C(i, k) = A(i, k);
+    C(i, a) = A(i, a) * R(a, a) + A(i, b) * R(b, a);
+    C(i, b) = A(i, a) * R(a, b) + A(i, b) * R(b, b);
+  }
+  return C;
+}
+
+// axis · s.
+template <typename S>
+inline Vector3<S> along_axis(const Body& body, const S& s) {
+  if (!sparse_joint_products<S> || body.axis_index < 0) return along(body.axis, s);
+  Vector3<S> r(S(0.0), S(0.0), S(0.0));
+  r(body.axis_index) = s;
+  return r;
+}
+
+// x × (axis · s).
+template <typename S>
+inline Vector3<S> cross_along_axis(const Body& body, const Vector3<S>& x, const S& s) {
+  if (!sparse_joint_products<S> || body.axis_index < 0) return cross<S>(x, along(body.axis, s));
+  const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
+  // x × e_k: component a is x_b, component b is −x_a (e_a × e_k = −e_b, e_b × e_k = e_a).
+  Vector3<S> r;
+  r(k) = S(0.0);
+  r(a) = x(b) * s;
+  r(b) = -(x(a) * s);
+  return r;
+}
+
+// World direction of a joint axis, oRi · axis.
+template <typename S>
+inline Vector3<S> world_axis(const Body& body, const Matrix3<S>& oRi) {
+  if (!sparse_joint_products<S> || body.axis_index < 0)
+    return times_constant_vector(oRi, body.axis);
+  return oRi.col(body.axis_index);
+}
+
 }  // namespace detail
 
 template <typename S>
@@ -58,7 +143,7 @@ void forward_kinematics(const Model& model, DataTpl<S>& data, const BaseStateTpl
     const Body& body = model.bodies[i];
     const int parent = body.parent;
     detail::joint_transform(body, q(i - 1), data.liRi[i], data.liPi[i]);
-    data.oRi[i] = times(data.oRi[parent], data.liRi[i]);
+    data.oRi[i] = detail::times_joint_rotation(body, data.oRi[parent], data.liRi[i]);
     data.oPi[i] = data.oPi[parent] + times(data.oRi[parent], data.liPi[i]);
   }
 }
@@ -68,7 +153,7 @@ void frame_pose(const Model& model, const DataTpl<S>& data, int frame, Matrix3<S
                 Vector3<S>& oPf) {
   const Frame& f = model.frames[frame];
   oRf = times_constant(data.oRi[f.body], f.body_R_frame);
-  oPf = data.oPi[f.body] + times(data.oRi[f.body], constant<S>(f.body_p_frame));
+  oPf = data.oPi[f.body] + times_constant_vector(data.oRi[f.body], f.body_p_frame);
 }
 
 template <typename S>
@@ -76,7 +161,7 @@ void frame_jacobian(const Model& model, const DataTpl<S>& data, int frame, Matri
   assert(J.rows() == 6 && J.cols() == model.velocity_dimension());
   const Frame& f = model.frames[frame];
   const Vector3<S> p_frame =
-      data.oPi[f.body] + times(data.oRi[f.body], constant<S>(f.body_p_frame));
+      data.oPi[f.body] + times_constant_vector(data.oRi[f.body], f.body_p_frame);
   J.setZero();
   const int offset = model.floating_base ? 6 : 0;
   if (model.floating_base) {
@@ -95,7 +180,7 @@ void frame_jacobian(const Model& model, const DataTpl<S>& data, int frame, Matri
   }
   for (int i = f.body; i > 0; i = model.bodies[i].parent) {
     const Body& body = model.bodies[i];
-    const Vector3<S> axis_world = times(data.oRi[i], constant<S>(body.axis));
+    const Vector3<S> axis_world = detail::world_axis(body, data.oRi[i]);
     const int column = offset + i - 1;
     if (body.joint_type == JointType::revolute) {
       J.col(column).template head<3>() = cross<S>(axis_world, p_frame - data.oPi[i]);
@@ -157,26 +242,35 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
       detail::joint_transform(body, q(j), data.liRi[i], data.liPi[i]);
       const Matrix3<S>& R = data.liRi[i];
       const Vector3<S>& p = data.liPi[i];
-      data.oRi[i] = times(data.oRi[parent], R);
-      data.oPi[i] = data.oPi[parent] + times(data.oRi[parent], p);
+      data.oRi[i] = detail::times_joint_rotation(body, data.oRi[parent], R);
+      // The offset of a revolute joint is the constant parent_p_joint (products with doubles).
+      const bool constant_offset = body.joint_type == JointType::revolute;
+      data.oPi[i] = data.oPi[parent] +
+                    (constant_offset ? times_constant_vector(data.oRi[parent], body.parent_p_joint)
+                                     : times(data.oRi[parent], p));
 
       const Vector3<S> w_parent = data.v[parent].template head<3>();
       const Vector3<S> v_parent = data.v[parent].template tail<3>();
       const Vector3<S> dw_parent = data.a[parent].template head<3>();
       const Vector3<S> dv_parent = data.a[parent].template tail<3>();
-      w = transpose_times(R, w_parent);
-      v = transpose_times(R, Vector3<S>(v_parent + cross<S>(w_parent, p)));
-      dw = transpose_times(R, dw_parent);
-      dv = transpose_times(R, Vector3<S>(dv_parent + cross<S>(dw_parent, p)));
-      const Vector3<S> s_dq = along(body.axis, dq(j));  // joint velocity along its axis
-      const Vector3<S> s_ddq = along(body.axis, ddq(j));
+      w = detail::joint_rotate_transpose(body, R, w_parent);
+      const Vector3<S> w_p = constant_offset ? cross_constant<S>(w_parent, body.parent_p_joint)
+                                             : cross<S>(w_parent, p);
+      v = detail::joint_rotate_transpose(body, R, Vector3<S>(v_parent + w_p));
+      dw = detail::joint_rotate_transpose(body, R, dw_parent);
+      const Vector3<S> dw_p = constant_offset ? cross_constant<S>(dw_parent, body.parent_p_joint)
+                                              : cross<S>(dw_parent, p);
+      dv = detail::joint_rotate_transpose(body, R, Vector3<S>(dv_parent + dw_p));
+      // Joint velocity and acceleration along the axis s: ω += s q̇ (revolute) or v += s q̇
+      // (prismatic), ω̇ or v̇ += s q̈ + ω × s q̇, and v̇ += v × s q̇ (revolute).
+      const Vector3<S> s_ddq = detail::along_axis(body, ddq(j));
       if (body.joint_type == JointType::revolute) {
-        w += s_dq;
-        dw += s_ddq + cross<S>(w, s_dq);
-        dv += cross<S>(v, s_dq);
+        w += detail::along_axis(body, dq(j));
+        dw += s_ddq + detail::cross_along_axis(body, w, dq(j));
+        dv += detail::cross_along_axis(body, v, dq(j));
       } else {
-        v += s_dq;
-        dv += s_ddq + cross<S>(w, s_dq);
+        v += detail::along_axis(body, dq(j));
+        dv += s_ddq + detail::cross_along_axis(body, w, dq(j));
       }
       data.v[i] << w, v;
       data.a[i] << dw, dv;
@@ -185,20 +279,20 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
     // mass c: linear momentum h = m (v + ω × c), angular momentum L = I_c ω + c × h.
     const Inertia& inertia = body.inertia;
     const double m = inertia.mass;
-    const Vector3<S> c = constant<S>(inertia.com);
-    const Vector3<S> h = scaled(m, Vector3<S>(v + cross<S>(w, c)));
-    const Vector3<S> L = times(inertia.inertia_com, w) + cross<S>(c, h);
-    const Vector3<S> m_a = scaled(m, Vector3<S>(dv + cross<S>(dw, c)));
+    const Eigen::Vector3d& c = inertia.com;
+    const Vector3<S> h = scaled(m, Vector3<S>(v + cross_constant<S>(w, c)));
+    const Vector3<S> L = times(inertia.inertia_com, w) + constant_cross<S>(c, h);
+    const Vector3<S> m_a = scaled(m, Vector3<S>(dv + cross_constant<S>(dw, c)));
     const Vector3<S> f_lin = m_a + cross<S>(w, h);
-    const Vector3<S> n =
-        times(inertia.inertia_com, dw) + cross<S>(c, m_a) + cross<S>(w, L) + cross<S>(v, h);
+    const Vector3<S> n = times(inertia.inertia_com, dw) + constant_cross<S>(c, m_a) +
+                         cross<S>(w, L) + cross<S>(v, h);
     data.f[i] << n, f_lin;
   }
 
   for (const PointForceTpl<S>& force : external) {
     const Frame& frame = model.frames[force.frame];
     const Vector3<S> f_body = transpose_times(data.oRi[frame.body], force.f_world);
-    data.f[frame.body].template head<3>() -= cross<S>(constant<S>(frame.body_p_frame), f_body);
+    data.f[frame.body].template head<3>() -= constant_cross<S>(frame.body_p_frame, f_body);
     data.f[frame.body].template tail<3>() -= f_body;
   }
 
@@ -211,8 +305,11 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
     data.tau(j) = body.axis.x() * axis_source(0) + body.axis.y() * axis_source(1) +
                   body.axis.z() * axis_source(2);
     const Matrix3<S>& R = data.liRi[i];
-    const Vector3<S> f_parent = times(R, f_lin);
-    data.f[body.parent].template head<3>() += times(R, n) + cross<S>(data.liPi[i], f_parent);
+    const Vector3<S> f_parent = detail::joint_rotate(body, R, f_lin);
+    const Vector3<S> p_f = body.joint_type == JointType::revolute
+                               ? constant_cross<S>(body.parent_p_joint, f_parent)
+                               : cross<S>(data.liPi[i], f_parent);
+    data.f[body.parent].template head<3>() += detail::joint_rotate(body, R, n) + p_f;
     data.f[body.parent].template tail<3>() += f_parent;
   }
   data.base_moment_world = times(base.R, Vector3<S>(data.f[0].template head<3>()));

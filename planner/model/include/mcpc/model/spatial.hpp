@@ -105,6 +105,26 @@ inline Vector3<S> scaled(double s, const Vector3<S>& x) {
   return Vector3<S>(s * x(0), s * x(1), s * x(2));
 }
 
+// a × k and k × a for a constant double vector k: only S × double products (a polynomial or
+// derivative scalar multiplied by a double costs a fraction of a product of two scalars).
+template <typename S, typename A>
+inline Vector3<S> cross_constant(const A& a, const Eigen::Vector3d& k) {
+  return Vector3<S>(a(1) * k(2) - a(2) * k(1), a(2) * k(0) - a(0) * k(2),
+                    a(0) * k(1) - a(1) * k(0));
+}
+template <typename S, typename B>
+inline Vector3<S> constant_cross(const Eigen::Vector3d& k, const B& b) {
+  return Vector3<S>(k(1) * b(2) - k(2) * b(1), k(2) * b(0) - k(0) * b(2),
+                    k(0) * b(1) - k(1) * b(0));
+}
+// A·k for a scalar-S matrix A and a constant double vector k.
+template <typename S>
+inline Vector3<S> times_constant_vector(const Matrix3<S>& A, const Eigen::Vector3d& k) {
+  return Vector3<S>(A(0, 0) * k(0) + A(0, 1) * k(1) + A(0, 2) * k(2),
+                    A(1, 0) * k(0) + A(1, 1) * k(1) + A(1, 2) * k(2),
+                    A(2, 0) * k(0) + A(2, 1) * k(1) + A(2, 2) * k(2));
+}
+
 // Constant double vector lifted to S.
 template <typename S>
 inline Vector3<S> constant(const Eigen::Vector3d& k) {
