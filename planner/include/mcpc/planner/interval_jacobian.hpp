@@ -17,12 +17,14 @@
 //     polynomials and N_k the interval's cubic basis (bspline.hpp). The truncated products give
 //     the exact derivatives of the computed coefficients a_o up to order N.
 //   * The pointwise partials come from one pass of the same templated model on Dual<Taylor, K>
-//     scalars per chunk of K seeded inputs (3 per coordinate, 1 per surface): 3·36 + 2 = 110
-//     directions for HRP-2 in two-foot contact, instead of 4·36 + 1 + 4 = 149 parameters.
-//   * Chunks hold inputs of one kind (all x, then all ẋ, then all ẍ, then β) in coordinate order,
-//     i.e. by limb; a quantity that does not depend on the chunk's inputs carries an inactive dual
-//     (no tangent arithmetic): a leg's directions cost little in the arms, and ẋ and ẍ chunks leave
-//     the kinematics and the contact geometry (Ω and its factorisation) inactive.
+//     scalars per chunk of K seeded inputs (3 per coordinate, 1 per surface, less the base
+//     translation, to which every output is invariant): 3·36 − 3 + 2 = 107 directions for HRP-2
+//     in two-foot contact, instead of 4·36 + 1 + 4 = 149 parameters.
+//   * Chunks hold the positions x with the weights β, then the velocities ẋ, then the
+//     accelerations ẍ, in coordinate order (i.e. by limb); a quantity that does not depend on the
+//     chunk's inputs carries an inactive dual (no tangent arithmetic): a leg's directions cost
+//     little in the arms, and ẋ and ẍ chunks leave the kinematics and the contact geometry (Ω and
+//     its factorisation) inactive. With K = 36 that is 3 passes.
 //   * ρ is linear in a: ∂ρ/∂P = B⁻ᵀ ∂a/∂P.
 // The sparsity (which outputs depend on which parameters) is derived once from the kinematic tree
 // and the contact set, never from values: a torque depends on its joint's ancestors, its subtree
@@ -56,8 +58,9 @@ struct IntervalParameters {
 // 2^(N+1) times smaller; docs/taylor.md). Coefficients and ρ are always reported in s ∈ [0, 1].
 enum class TaylorExpansion { interval_start, interval_midpoint };
 
-// K: directions per dual pass (chunk); 24 measured fastest on HRP-2 (tests/bench/bench_taylor.cpp).
-template <int N = 5, int K = 24>
+// K: directions per dual pass (chunk); 36 (3 passes on HRP-2) measured fastest
+// (tests/bench/bench_taylor.cpp).
+template <int N = 5, int K = 36>
 class IntervalEvaluator {
  public:
   using P = taylor::Taylor<double, N>;
@@ -106,6 +109,7 @@ class IntervalEvaluator {
   void load_inputs(const IntervalParameters& in);
   void derive_dependence(const model::Model& model,
                          const std::vector<ContactSurfacePoints>& surfaces);
+  void schedule_directions();
 
   int coordinates_;
   int surfaces_;
@@ -124,6 +128,8 @@ class IntervalEvaluator {
   std::vector<D> beta_d_;
   Eigen::MatrixXd coefficient_jacobian_;  // ∂a/∂P, row_count × parameter_count
   DependenceMatrix dependence_;
+  std::vector<int> schedule_;     // seeded directions in pass order (see schedule_directions)
+  std::vector<int> chunk_begin_;  // chunk k seeds schedule_[chunk_begin_[k] .. chunk_begin_[k+1])
 };
 
 }  // namespace mcpc::planner

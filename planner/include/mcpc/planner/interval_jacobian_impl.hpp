@@ -37,6 +37,31 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
                                                   4 * coordinates_ + 1 + 2 * surfaces_)) {
   static_assert(N >= 3, "the cubic segments need Taylor order N >= 3 to be represented exactly");
   derive_dependence(model, surfaces);
+  schedule_directions();
+}
+
+template <int N, int K>
+void IntervalEvaluator<N, K>::schedule_directions() {
+  const int nc = coordinates_;
+  // Groups of directions that leave the same parts of a pass inactive: (1) the positions x_c with
+  // the weights β (the positions activate everything anyway), (2) the velocities ẋ_c (kinematics
+  // and contact geometry inactive), (3) the accelerations ẍ_c (the velocity recursion too). The
+  // base translation x_0..x_2 is not seeded: every output is invariant to a translation of the
+  // base (uniform gravity; the base wrench, the contact distribution and the lever arms use
+  // positions relative to the base or to the bodies only), so ∂o/∂x_c = 0 for c < 3 exactly.
+  // Each group is cut into chunks of at most K.
+  std::vector<std::vector<int>> groups(3);
+  for (int c = 3; c < nc; ++c) groups[0].push_back(c);
+  for (int s = 0; s < surfaces_; ++s) groups[0].push_back(3 * nc + s);
+  for (int c = 0; c < nc; ++c) groups[1].push_back(nc + c);
+  for (int c = 0; c < nc; ++c) groups[2].push_back(2 * nc + c);
+  schedule_.clear();
+  chunk_begin_.assign(1, 0);
+  for (const std::vector<int>& group : groups)
+    for (std::size_t e = 0; e < group.size(); e += K) {
+      for (std::size_t f = e; f < std::min(group.size(), e + K); ++f) schedule_.push_back(group[f]);
+      chunk_begin_.push_back(static_cast<int>(schedule_.size()));
+    }
 }
 
 template <int N, int K>
@@ -121,7 +146,6 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
                                                      Eigen::MatrixXd& jacobian) {
   load_inputs(in);
   const int nc = coordinates_;
-  const int directions = 3 * nc + surfaces_;
   const double T = in.phase_s;
   const double h = T / kIntervalsPerPhase;
   const int i = in.interval;
@@ -147,66 +171,66 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
   };
 
   Eigen::MatrixXd& sigma_coefficients = sigma_coefficients_;
-  // Directions g: all x_c (kind 0), then all ẋ_c (1), then all ẍ_c (2), then β per surface (3);
-  // a chunk never mixes kinds, so in a ẋ or ẍ chunk the kinematics (poses, Ω and its factors) stays
-  // inactive, and in an ẍ chunk the velocity recursion too.
-  for (int block = 0; block < 4; ++block) {
-    const int block_end = block < 3 ? (block + 1) * nc : directions;
-    for (int first = block * nc; first < block_end; first += K) {
-      for (int c = 0; c < nc; ++c) {
-        x_d_(c) = D(x_(c));
-        dx_d_(c) = D(dx_(c));
-        ddx_d_(c) = D(ddx_(c));
+  // Directions g (0..nc−1: x_c, nc..2nc−1: ẋ_c, 2nc..3nc−1: ẍ_c, then β per surface) in the chunk
+  // order of schedule_directions().
+  const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
+  for (int chunk = 0; chunk < chunk_count; ++chunk) {
+    const int first = chunk_begin_[static_cast<std::size_t>(chunk)];
+    const int last = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
+    for (int c = 0; c < nc; ++c) {
+      x_d_(c) = D(x_(c));
+      dx_d_(c) = D(dx_(c));
+      ddx_d_(c) = D(ddx_(c));
+    }
+    for (int s = 0; s < surfaces_; ++s)
+      beta_d_[static_cast<std::size_t>(s)] = D(beta_[static_cast<std::size_t>(s)]);
+    for (int e = first; e < last; ++e) {
+      const int g = schedule_[static_cast<std::size_t>(e)];
+      const int slot = e - first;
+      if (g < 3 * nc) {
+        const int c = g % nc;
+        switch (g / nc) {
+          case 0:
+            x_d_(c) = D::seeded(x_(c), slot);
+            break;
+          case 1:
+            dx_d_(c) = D::seeded(dx_(c), slot);
+            break;
+          default:
+            ddx_d_(c) = D::seeded(ddx_(c), slot);
+            break;
+        }
+      } else {
+        const auto s = static_cast<std::size_t>(g - 3 * nc);
+        beta_d_[s] = D::seeded(beta_[s], slot);
       }
-      for (int s = 0; s < surfaces_; ++s)
-        beta_d_[static_cast<std::size_t>(s)] = D(beta_[static_cast<std::size_t>(s)]);
-      const int last = std::min(block_end, first + K);
-      for (int g = first; g < last; ++g) {
-        const int slot = g - first;
+    }
+    if (!duals_.evaluate(x_d_, dx_d_, ddx_d_, beta_d_)) return false;
+    if (chunk == 0)
+      for (int o = 0; o < output_count(); ++o)
+        for (int m = 0; m <= N; ++m) sigma_coefficients(o, m) = duals_.output(o).value()[m];
+
+    for (int o = 0; o < output_count(); ++o) {
+      const D& out = duals_.output(o);
+      if (!out.active()) continue;
+      for (int e = first; e < last; ++e) {
+        const int g = schedule_[static_cast<std::size_t>(e)];
+        const P partial = out.tangent(e - first);
         if (g < 3 * nc) {
           const int c = g % nc;
-          switch (g / nc) {
-            case 0:
-              x_d_(c) = D::seeded(x_(c), slot);
-              break;
-            case 1:
-              dx_d_(c) = D::seeded(dx_(c), slot);
-              break;
-            default:
-              ddx_d_(c) = D::seeded(ddx_(c), slot);
-              break;
-          }
+          if (!dependence_(o, control_point_column(c, 0))) continue;
+          const int kind = g / nc;
+          for (int k = 0; k < 4; ++k)
+            add(o, control_point_column(c, k),
+                partial * basis[static_cast<std::size_t>(kind)][static_cast<std::size_t>(k)]);
+          // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time).
+          if (kind == 1) add(o, duration_column(), partial * dx_(c) * (-1.0 / T));
+          if (kind == 2) add(o, duration_column(), partial * ddx_(c) * (-2.0 / T));
         } else {
-          const auto s = static_cast<std::size_t>(g - 3 * nc);
-          beta_d_[s] = D::seeded(beta_[s], slot);
-        }
-      }
-      if (!duals_.evaluate(x_d_, dx_d_, ddx_d_, beta_d_)) return false;
-      if (first == 0)
-        for (int o = 0; o < output_count(); ++o)
-          for (int m = 0; m <= N; ++m) sigma_coefficients(o, m) = duals_.output(o).value()[m];
-
-      for (int o = 0; o < output_count(); ++o) {
-        const D& out = duals_.output(o);
-        if (!out.active()) continue;
-        for (int g = first; g < last; ++g) {
-          const P partial = out.tangent(g - first);
-          if (g < 3 * nc) {
-            const int c = g % nc;
-            if (!dependence_(o, control_point_column(c, 0))) continue;
-            const int kind = g / nc;
-            for (int k = 0; k < 4; ++k)
-              add(o, control_point_column(c, k),
-                  partial * basis[static_cast<std::size_t>(kind)][static_cast<std::size_t>(k)]);
-            // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time).
-            if (kind == 1) add(o, duration_column(), partial * dx_(c) * (-1.0 / T));
-            if (kind == 2) add(o, duration_column(), partial * ddx_(c) * (-2.0 / T));
-          } else {
-            const int s = g - 3 * nc;
-            if (!dependence_(o, beta_start_column(s))) continue;
-            add(o, beta_start_column(s), partial * weight_start);
-            add(o, beta_end_column(s), partial * weight_end);
-          }
+          const int s = g - 3 * nc;
+          if (!dependence_(o, beta_start_column(s))) continue;
+          add(o, beta_start_column(s), partial * weight_start);
+          add(o, beta_end_column(s), partial * weight_end);
         }
       }
     }
