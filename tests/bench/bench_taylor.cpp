@@ -4,11 +4,21 @@
 //   rnea_taylor       the same templated rnea on Taylor<double, 5> (values only; bar ≤ 20× double)
 //   interval_values   one interval: torques + contact forces as order-5 polynomials and their ρ
 //   interval_jacobian the same with the exact Jacobian of every ρ (bar ≤ 1 ms); chunk sizes
-//                     K = 24 (the default, reported), 12, 18, 36 for comparison
+//                     K = 36 (the default, reported), 12, 18, 24 for comparison
+//   window            a receding-horizon window of 20 independent intervals with their Jacobians,
+//                     once on one thread and once on a pool of 2 threads (one evaluator each);
+//                     reported as wall time per interval beside the single-thread figure, which
+//                     stays the headline
 #include <benchmark/benchmark.h>
 
+#include <atomic>
+#include <condition_variable>
 #include <cstdio>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "../planner/planner_test_support.hpp"
 #include "bench_support.hpp"
@@ -91,10 +101,113 @@ void BM_IntervalJacobian(benchmark::State& state) {
     benchmark::DoNotOptimize(jacobian.data());
   }
 }
-BENCHMARK(BM_IntervalJacobian<24>)->MinTime(0.05);
+BENCHMARK(BM_IntervalJacobian<36>)->MinTime(0.05);
 BENCHMARK(BM_IntervalJacobian<12>)->MinTime(0.05);
 BENCHMARK(BM_IntervalJacobian<18>)->MinTime(0.05);
-BENCHMARK(BM_IntervalJacobian<36>)->MinTime(0.05);
+BENCHMARK(BM_IntervalJacobian<24>)->MinTime(0.05);
+
+constexpr int kWindowIntervals = 20;
+
+std::vector<planner::IntervalParameters> window_parameters() {
+  std::vector<planner::IntervalParameters> window;
+  for (int k = 0; k < kWindowIntervals; ++k) {
+    const planner::test::RandomInterval r =
+        planner::test::random_interval(hrp2(), 100 + static_cast<std::uint64_t>(k), 1.0);
+    window.push_back({r.interval, r.phase_s, r.local, r.beta_start, r.beta_end});
+  }
+  return window;
+}
+
+// A fixed pool of worker threads, each with its own evaluator and outputs; run() hands out the
+// window's intervals through an atomic counter, the calling thread working as the last worker.
+class WindowPool {
+ public:
+  explicit WindowPool(int threads) : workers_(static_cast<std::size_t>(threads)) {
+    for (Worker& w : workers_)
+      w.evaluator =
+          std::make_unique<planner::IntervalEvaluator<5>>(hrp2().robot.model, hrp2().feet);
+    for (int t = 0; t + 1 < threads; ++t)
+      threads_.emplace_back([this, t] { loop(workers_[static_cast<std::size_t>(t)]); });
+  }
+  ~WindowPool() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : threads_) t.join();
+  }
+  WindowPool(const WindowPool&) = delete;
+  WindowPool& operator=(const WindowPool&) = delete;
+
+  // Evaluates every interval of `window`; returns whether all succeeded.
+  bool run(const std::vector<planner::IntervalParameters>& window) {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      window_ = &window;
+      next_.store(0);
+      pending_ = static_cast<int>(threads_.size());
+      ok_.store(true);
+      ++generation_;
+    }
+    wake_.notify_all();
+    work(workers_.back());
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_ == 0; });
+    return ok_.load();
+  }
+
+ private:
+  struct Worker {
+    std::unique_ptr<planner::IntervalEvaluator<5>> evaluator;
+    Eigen::MatrixXd a, rho, jacobian;
+  };
+  void work(Worker& w) {
+    for (int k = next_.fetch_add(1); k < static_cast<int>(window_->size()); k = next_.fetch_add(1))
+      if (!w.evaluator->evaluate_with_jacobian((*window_)[static_cast<std::size_t>(k)], w.a, w.rho,
+                                               w.jacobian))
+        ok_.store(false);
+  }
+  void loop(Worker& w) {
+    long seen = 0;
+    for (;;) {
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
+        if (stop_) return;
+        seen = generation_;
+      }
+      work(w);
+      {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        --pending_;
+      }
+      done_.notify_one();
+    }
+  }
+
+  std::vector<Worker> workers_;
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::vector<planner::IntervalParameters>* window_ = nullptr;
+  std::atomic<int> next_{0};
+  std::atomic<bool> ok_{true};
+  int pending_ = 0;
+  long generation_ = 0;
+  bool stop_ = false;
+};
+
+// Wall time of one whole window (divide by 20 for the time per interval).
+void BM_Window(benchmark::State& state) {
+  const std::vector<planner::IntervalParameters> window = window_parameters();
+  WindowPool pool(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    const bool ok = pool.run(window);
+    benchmark::DoNotOptimize(ok);
+  }
+}
+BENCHMARK(BM_Window)->Arg(1)->Arg(2)->MinTime(0.2)->UseRealTime();
 
 }  // namespace
 
@@ -106,13 +219,24 @@ int main(int argc, char** argv) {
     const auto& rnea_double = results.at("BM_RneaDouble");
     const auto& rnea_taylor = results.at("BM_RneaTaylor");
     const auto& values = results.at("BM_IntervalValues");
-    const auto& jacobian = results.at("BM_IntervalJacobian<24>");
+    const auto& jacobian = results.at("BM_IntervalJacobian<36>");
+    // Per-interval wall time of the 20-interval window (absent when filtered out).
+    auto per_interval = [&](const char* name) {
+      const auto found = results.find(name);
+      return found == results.end() ? 0.0 : found->second.median_ns / kWindowIntervals;
+    };
+    const double window_serial = per_interval("BM_Window/1");
+    const double window_parallel = per_interval("BM_Window/2");
     if (json) {
       std::printf(
           "{\"rnea_double_ns\": %.1f, \"rnea_taylor_ns\": %.1f, \"interval_jacobian_ns\": %.1f, "
-          "\"interval_values_ns\": %.1f, \"rnea_taylor_ratio\": %.2f, \"repetitions\": %d}\n",
+          "\"interval_values_ns\": %.1f, \"rnea_taylor_ratio\": %.2f, "
+          "\"window20_1thread_ns_per_interval\": %.1f, \"window20_2threads_ns_per_interval\": "
+          "%.1f, "
+          "\"repetitions\": %d}\n",
           rnea_double.median_ns, rnea_taylor.median_ns, jacobian.median_ns, values.median_ns,
-          rnea_taylor.median_ns / rnea_double.median_ns, rnea_double.repetitions);
+          rnea_taylor.median_ns / rnea_double.median_ns, window_serial, window_parallel,
+          rnea_double.repetitions);
       return 0;
     }
     const planner::IntervalEvaluator<5> evaluator(hrp2().robot.model, hrp2().feet);
@@ -127,10 +251,14 @@ int main(int argc, char** argv) {
     row("RNEA, double", rnea_double, "");
     row("RNEA, Taylor<double, 5> (values only)", rnea_taylor, "bar: <= 20x");
     row("interval: torques+forces rho, values", values, "");
-    row("interval: rho + full Jacobian (K = 24)", jacobian, "bar: <= 1e6 ns");
+    row("interval: rho + full Jacobian (K = 36)", jacobian, "bar: <= 1e6 ns");
     row("interval: rho + full Jacobian (K = 12)", results.at("BM_IntervalJacobian<12>"), "");
     row("interval: rho + full Jacobian (K = 18)", results.at("BM_IntervalJacobian<18>"), "");
-    row("interval: rho + full Jacobian (K = 36)", results.at("BM_IntervalJacobian<36>"), "");
+    row("interval: rho + full Jacobian (K = 24)", results.at("BM_IntervalJacobian<24>"), "");
+    std::printf(
+        "  window of %d intervals with Jacobians, wall time per interval: %.1f ns on 1 thread, "
+        "%.1f ns on a pool of 2 threads (not the headline figure)\n",
+        kWindowIntervals, window_serial, window_parallel);
     std::printf("  Jacobian: %d x %d, %d structurally non-zero entries\n", evaluator.row_count(),
                 evaluator.parameter_count(), evaluator.structural_nonzeros());
   } catch (const std::exception& e) {
