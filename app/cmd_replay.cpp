@@ -60,8 +60,6 @@ constexpr const char* usage_text =
 
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 
-using Sample = ReplaySample;
-
 // The robot replay drives: the mock backend directly, or (hrp2-sim) the CAN backend over socket
 // pairs with the simulated drives, pumped from this thread, moving the same physics.
 struct ReplayRobot {
@@ -156,20 +154,23 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
   }
 
   const auto& truth = rig.physics->ground_truth();
-  const double base_x0 = truth.base_position[0], base_y0 = truth.base_position[1];
-  std::vector<std::array<double, 3>> feet0;
-  for (const auto& foot : truth.feet) feet0.push_back(foot.position);
+  if (truth.feet.size() < 2) throw std::runtime_error("the mock robot has fewer than two feet");
   const std::vector<double> hold = state.position_rad;
+  auto feet_now = [&truth] {
+    std::array<ReplayRecorder::Foot, 2> feet;
+    for (std::size_t f = 0; f < 2; ++f) {
+      feet[f] = {truth.feet[f].position, truth.feet[f].force_world[2], truth.feet[f].in_contact};
+    }
+    return feet;
+  };
 
   // Blend to the first sample when the robot is not already there.
   const ReplayTrajectory trajectory(motion, hold);
   const double blend_s = trajectory.blend_s();
   const double total_s = trajectory.total_s();
 
-  std::vector<Sample> samples;
-  samples.reserve(static_cast<std::size_t>(total_s / dt) + 2);
-  double max_tracking = 0.0, max_drift = 0.0, max_slip = 0.0;
-  int max_tracking_joint = -1;
+  ReplayRecorder recorder(truth.base_position, {truth.feet[0].position, truth.feet[1].position},
+                          static_cast<std::size_t>(total_s / dt) + 2);
   bool fell = false, completed = true;
   std::vector<double> q_ref = hold, v_ref(n), tau_ref(n);
   std::vector<double> sent = state.position_rad;  // the reference the last state answers to
@@ -180,34 +181,9 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
     command.velocity_rad_s = v_ref;
     command.torque_ff_nm = tau_ref;
     const hw::Result r = cycle();
-    Sample s{};
-    s.t_s = t;
-    s.base_x = truth.base_position[0];
-    s.base_y = truth.base_position[1];
-    s.base_z = truth.base_position[2];
-    s.tilt_rad = tilt_of(truth.base_quaternion);
-    s.drift_m = std::hypot(s.base_x - base_x0, s.base_y - base_y0);
-    s.worst_joint = -1;
-    for (std::size_t j = 0; j < n; ++j) {
-      const double e = std::abs(state.position_rad[j] - sent[j]);
-      if (e > s.tracking_rad) {
-        s.tracking_rad = e;
-        s.worst_joint = static_cast<int>(j);
-      }
-    }
-    for (std::size_t f = 0; f < truth.feet.size() && f < 2; ++f) {
-      s.force_z[f] = truth.feet[f].force_world[2];
-      s.slip_m[f] = std::hypot(truth.feet[f].position[0] - feet0[f][0],
-                               truth.feet[f].position[1] - feet0[f][1]);
-      if (truth.feet[f].in_contact) max_slip = std::max(max_slip, s.slip_m[f]);
-    }
+    recorder.record(t, truth.base_position, truth.base_quaternion, feet_now(), state.position_rad,
+                    sent);
     sent = q_ref;
-    samples.push_back(s);
-    if (s.tracking_rad > max_tracking) {
-      max_tracking = s.tracking_rad;
-      max_tracking_joint = s.worst_joint;
-    }
-    max_drift = std::max(max_drift, s.drift_m);
     fell = fell || truth.fallen;
     if (r != hw::Result::ok) {
       completed = false;
@@ -225,23 +201,24 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
       {"fell", fell},
       {"completed", completed},
       {"stop_reason", stop_reason},
-      {"max_tracking_error_rad", max_tracking},
+      {"max_tracking_error_rad", recorder.max_tracking_rad()},
       {"max_tracking_error_joint",
-       max_tracking_joint >= 0 ? robot.joint_names()[static_cast<std::size_t>(max_tracking_joint)]
-                               : ""},
-      {"max_base_drift_m", max_drift},
-      {"max_contact_slip_m", max_slip},
+       recorder.max_tracking_joint() >= 0
+           ? robot.joint_names()[static_cast<std::size_t>(recorder.max_tracking_joint())]
+           : ""},
+      {"max_base_drift_m", recorder.max_drift_m()},
+      {"max_contact_slip_m", recorder.max_slip_m()},
       {"final_base_height_m", truth.base_position[2]},
       {"motion_duration_s", motion.duration_s()},
       {"blend_s", blend_s},
       {"servo_rate_hz", 1.0 / dt},
       {"physics_rate_hz", options.physics_rate_hz},
       {"alarms", robot.alarms()},
-      {"cycles", samples.size()},
+      {"cycles", recorder.samples().size()},
       {"read_mean_us", stats.read.mean_ns * 1e-3},
       {"write_mean_us", stats.write.mean_ns * 1e-3},
   };
-  write_replay_outputs(out_dir, samples, robot.joint_names(), report, plots);
+  write_replay_outputs(out_dir, recorder.samples(), robot.joint_names(), report, plots);
   (void)robot.shutdown();
   return !fell && completed ? 0 : 1;
 }

@@ -99,13 +99,9 @@ int replay_over_dds(const DdsReplayOptions& options) {
   const double blend_s = trajectory.blend_s();
   const double total_s = trajectory.total_s();
 
-  const double base_x0 = base.position_m[0], base_y0 = base.position_m[1];
-  std::array<std::array<double, 3>, 2> feet0{base.contacts[0].position_m,
-                                             base.contacts[1].position_m};
-  std::vector<ReplaySample> samples;
-  samples.reserve(static_cast<std::size_t>(total_s / dt) + 2);
-  double max_tracking = 0.0, max_drift = 0.0, max_slip = 0.0;
-  int max_tracking_joint = -1;
+  ReplayRecorder recorder(base.position_m,
+                          {base.contacts[0].position_m, base.contacts[1].position_m},
+                          static_cast<std::size_t>(total_s / dt) + 2);
   bool fell = false;
   std::uint64_t stale_cycles = 0;
   std::vector<double> q_ref = hold, v_ref(n), tau_ref(n);
@@ -118,35 +114,15 @@ int replay_over_dds(const DdsReplayOptions& options) {
     send(q_ref, v_ref, tau_ref);
     if (!fresh) ++stale_cycles;
 
-    ReplaySample s;
-    s.t_s = t;
-    s.base_x = base.position_m[0];
-    s.base_y = base.position_m[1];
-    s.base_z = base.position_m[2];
-    const auto& q = base.orientation_xyzw;
-    s.tilt_rad = tilt_of({q[3], q[0], q[1], q[2]});
-    s.drift_m = std::hypot(s.base_x - base_x0, s.base_y - base_y0);
-    for (std::size_t j = 0; j < n; ++j) {
-      const double e = std::abs(state.position_rad[j] - sent[j]);
-      if (e > s.tracking_rad) {
-        s.tracking_rad = e;
-        s.worst_joint = static_cast<int>(j);
-      }
-    }
+    std::array<ReplayRecorder::Foot, 2> feet;
     for (std::size_t f = 0; f < 2; ++f) {
       const auto& contact = base.contacts[f];
-      s.force_z[f] = contact.force_n[2];
-      s.slip_m[f] =
-          std::hypot(contact.position_m[0] - feet0[f][0], contact.position_m[1] - feet0[f][1]);
-      if (contact.force_n[2] > 1.0) max_slip = std::max(max_slip, s.slip_m[f]);
+      feet[f] = {contact.position_m, contact.force_n[2], contact.force_n[2] > 1.0};
     }
+    const auto& q = base.orientation_xyzw;
+    const ReplaySample& s = recorder.record(t, base.position_m, {q[3], q[0], q[1], q[2]}, feet,
+                                            state.position_rad, sent);
     sent = q_ref;
-    samples.push_back(s);
-    if (s.tracking_rad > max_tracking) {
-      max_tracking = s.tracking_rad;
-      max_tracking_joint = s.worst_joint;
-    }
-    max_drift = std::max(max_drift, s.drift_m);
     fell = fell || s.base_z < mock.fall_height_m || s.tilt_rad > mock.fall_tilt_rad;
   }
 
@@ -156,22 +132,24 @@ int replay_over_dds(const DdsReplayOptions& options) {
       {"mode", "dds"},
       {"fell", fell},
       {"completed", true},
-      {"max_tracking_error_rad", max_tracking},
+      {"max_tracking_error_rad", recorder.max_tracking_rad()},
       {"max_tracking_error_joint",
-       max_tracking_joint >= 0 ? joints[static_cast<std::size_t>(max_tracking_joint)] : ""},
-      {"max_base_drift_m", max_drift},
-      {"max_contact_slip_m", max_slip},
+       recorder.max_tracking_joint() >= 0
+           ? joints[static_cast<std::size_t>(recorder.max_tracking_joint())]
+           : ""},
+      {"max_base_drift_m", recorder.max_drift_m()},
+      {"max_contact_slip_m", recorder.max_slip_m()},
       {"final_base_height_m", base.position_m[2]},
       {"motion_duration_s", motion.duration_s()},
       {"blend_s", blend_s},
       {"servo_rate_hz", 1.0 / dt},
-      {"cycles", samples.size()},
+      {"cycles", recorder.samples().size()},
       {"cycles_without_fresh_state", stale_cycles},
       {"references_sent", seq},
       {"references_superseded", references.superseded()},
       {"missed_deadlines", timer.missed()},
   };
-  write_replay_outputs(options.out_dir, samples, joints, report, options.plots);
+  write_replay_outputs(options.out_dir, recorder.samples(), joints, report, options.plots);
   return fell ? 1 : 0;
 }
 

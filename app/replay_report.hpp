@@ -20,6 +20,42 @@ struct ReplaySample {
   double force_z[2] = {0.0, 0.0}, slip_m[2] = {0.0, 0.0};
 };
 
+// The measurements of a replay: one sample per servo period from the base pose, the two feet and
+// the joint tracking, and the running maxima that go into replay.json.
+class ReplayRecorder {
+ public:
+  struct Foot {
+    std::array<double, 3> position_m{};
+    double force_z_n = 0.0;
+    bool in_contact = false;  // slip counts only while the foot carries load
+  };
+
+  // Drift and slip are measured from this base position and these feet positions.
+  ReplayRecorder(const std::array<double, 3>& base_position_m,
+                 const std::array<std::array<double, 3>, 2>& feet_position_m,
+                 std::size_t expected_samples);
+
+  // One period: base pose (orientation w, x, y, z), feet, and the tracking error of `measured`
+  // against `sent` (the reference it answers to).
+  const ReplaySample& record(double t_s, const std::array<double, 3>& base_position_m,
+                             const std::array<double, 4>& base_wxyz,
+                             const std::array<Foot, 2>& feet, const std::vector<double>& measured,
+                             const std::vector<double>& sent);
+
+  const std::vector<ReplaySample>& samples() const { return samples_; }
+  double max_tracking_rad() const { return max_tracking_rad_; }
+  int max_tracking_joint() const { return max_tracking_joint_; }
+  double max_drift_m() const { return max_drift_m_; }
+  double max_slip_m() const { return max_slip_m_; }
+
+ private:
+  std::array<double, 3> base0_;
+  std::array<std::array<double, 3>, 2> feet0_;
+  std::vector<ReplaySample> samples_;
+  double max_tracking_rad_ = 0.0, max_drift_m_ = 0.0, max_slip_m_ = 0.0;
+  int max_tracking_joint_ = -1;
+};
+
 // The references a replay streams, from the settled posture `hold`: a 2 s cosine blend to the
 // motion's first sample when the robot is more than 0.01 rad away from it, the motion, then 1 s
 // holding its last sample. Joints the motion does not list keep their `hold` value.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <optional>
@@ -240,14 +241,21 @@ struct Bridge::Impl {
   }
 
   void hardware_result(Result result, const char* call) noexcept {
-    if (result == Result::ok) {
-      last_error = Result::ok;
-      return;
+    // The last result of each hardware call, so that an error is logged when it starts or
+    // changes, not at every period (nor again after another call succeeded in between).
+    Result* last = nullptr;
+    for (auto& [name, previous] : last_results) {
+      if (name == nullptr) name = call;
+      if (std::strcmp(name, call) == 0) {
+        last = &previous;
+        break;
+      }
     }
-    hardware_errors.fetch_add(1, std::memory_order_relaxed);
-    // Logged when it starts or changes, not at every period.
-    if (result != last_error) event(ServoEvent::Kind::hardware_error, 0, 0.0, result, call);
-    last_error = result;
+    if (result != Result::ok) hardware_errors.fetch_add(1, std::memory_order_relaxed);
+    if (result != Result::ok && (last == nullptr || result != *last)) {
+      event(ServoEvent::Kind::hardware_error, 0, 0.0, result, call);
+    }
+    if (last != nullptr) *last = result;
   }
 
   void set_mode(BridgeMode next) noexcept { mode.store(next, std::memory_order_relaxed); }
@@ -534,7 +542,8 @@ struct Bridge::Impl {
   std::int64_t last_fresh_ns = 0;
   bool fresh_this_tick = false;
   bool resume_refused_reported = false;
-  Result last_error = Result::ok;
+  // Per hardware call (name, last result); five calls are made, slots to spare.
+  std::array<std::pair<const char*, Result>, 8> last_results{};
 
   // Servo -> status thread.
   SpscRing<ServoEvent, 256> events;
