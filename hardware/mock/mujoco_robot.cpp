@@ -461,9 +461,7 @@ void MujocoPlant::step(std::span<const can::DriveTarget> targets, double dt_s,
                        std::span<can::DriveMeasurement> measured) {
   const std::size_t n = robot_.joint_count();
   for (std::size_t j = 0; j < n && j < targets.size(); ++j) {
-    targets_[j] = ServoTarget{targets[j].position_rad, targets[j].velocity_rad_s,
-                              targets[j].torque_ff_nm, targets[j].kp,
-                              targets[j].kd,           targets[j].enabled};
+    targets_[j] = targets[j];
   }
   robot_.advance(targets_, dt_s);
   q_.resize(n);

@@ -68,15 +68,8 @@ struct GroundTruth {
 };
 
 // One PD servo per joint: torque = kp (q_ref - q) + kd (v_ref - v) + tau_ff, clamped at the
-// effort limit; zero torque when disabled.
-struct ServoTarget {
-  double position_rad = 0.0;
-  double velocity_rad_s = 0.0;
-  double torque_ff_nm = 0.0;
-  double kp = 0.0;
-  double kd = 0.0;
-  bool enabled = false;
-};
+// effort limit; zero torque when disabled. The same target a simulated CiA 402 drive receives.
+using ServoTarget = can::DriveTarget;
 
 class MujocoRobot {
  public:
