@@ -152,9 +152,12 @@ TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
   EXPECT_TRUE(backend.servo_on());
   EXPECT_GT(backend.writes(), writes_when_stopped);
   const BridgeStatusMessage status = bridge->status();
-  EXPECT_EQ(status.watchdog_holds - before.watchdog_holds, 1u);
+  // One hold that ended in the stop, one stop, one resume from it; on a loaded machine a late
+  // reference of this test's own stream can add a hold that a resume ends, never more stops.
+  EXPECT_GE(status.watchdog_holds - before.watchdog_holds, 1u);
+  EXPECT_EQ(status.watchdog_holds - before.watchdog_holds, status.resumes - before.resumes)
+      << "every hold ends in a resume";
   EXPECT_EQ(status.watchdog_stops - before.watchdog_stops, 1u);
-  EXPECT_EQ(status.resumes - before.resumes, 1u);
   EXPECT_EQ(status.hardware_errors, 0u);
 
   stop = true;
