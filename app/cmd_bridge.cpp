@@ -168,6 +168,8 @@ int run_bridge(int argc, char** argv) {
       config.tick = bridge::parse_tick_source(need_value(i, argc, argv));
     } else if (arg == "--receive") {
       config.receive = bridge::parse_receive_mode(need_value(i, argc, argv));
+    } else if (arg == "--cpu") {
+      config.cpu_affinity = bridge::parse_cpu_list(need_value(i, argc, argv));
     } else if (arg == "--realtime-priority") {
       config.realtime_priority = std::stoi(need_value(i, argc, argv));
     } else if (arg == "--guarded") {
@@ -184,6 +186,13 @@ int run_bridge(int argc, char** argv) {
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   }
   if (options.quiet) bridge::set_log_enabled(false);
+  // Before any thread exists (Cyclone's included), so that all of them inherit it.
+  try {
+    bridge::set_cpu_affinity(config.cpu_affinity);
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(std::string("cpu_affinity (") + options.config_path +
+                                " or --cpu): " + error.what());
+  }
 
   if (config.realtime_priority > 0) {
     // Cyclone DDS creates its own threads (receive, timed events) with the domain; they inherit
@@ -218,6 +227,7 @@ MCPC_REGISTER_COMMAND(
     "                   [--duration S] [--stop-after S] [--hold-after N]\n"
     "                   [--joints N] [--period-ms MS] [--tick period|reference]\n"
     "                   [--receive waitset|listener] [--realtime-priority P]\n"
+    "                   [--cpu LIST]\n"
     "                   [--guarded] [--quiet]\n\n"
     "Subscribes to rt/mcpc/joint_reference, drives the backend at its servo\n"
     "period and publishes rt/joint_states (ROS 2 sensor_msgs/JointState) and\n"
@@ -242,7 +252,10 @@ MCPC_REGISTER_COMMAND(
     "  --receive       listener (default): references taken on Cyclone's receive\n"
     "                  thread; waitset: on the bridge's own waitset thread\n"
     "  --realtime-priority P   SCHED_FIFO priority of the servo thread (DDS\n"
-    "                  threads just below it); 0: default scheduler\n",
+    "                  threads just below it); 0: default scheduler\n"
+    "  --cpu LIST      CPUs the whole process runs on, e.g. 1 or 0,2 (config\n"
+    "                  cpu_affinity; default: all). One CPU keeps the reference ->\n"
+    "                  state hand-overs on an awake CPU (docs/bridge.md)\n",
     run_bridge);
 
 }  // namespace mcpc::app

@@ -82,6 +82,10 @@ void load_bridge_config(const std::string& path, BridgeConfig& config) {
   if (config.realtime_priority < 0 || config.realtime_priority > 99) {
     throw std::runtime_error(where + "realtime_priority must be in [0, 99]");
   }
+  read_key(root, "cpu_affinity", where, config.cpu_affinity);
+  for (const int cpu : config.cpu_affinity) {
+    if (cpu < 0) throw std::runtime_error(where + "cpu_affinity: CPU numbers are >= 0");
+  }
   read_key(root, "dds_profile", where, config.dds_profile);
   config.dds_profile = resolve(path, config.dds_profile);
   read_key(root, "hardware_config", where, config.hardware_config);

@@ -1,5 +1,6 @@
 #include "mcpc/bridge/endpoint.hpp"
 
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -114,41 +115,45 @@ struct Publisher<Message>::Impl {
   using Traits = detail::Traits<Message>;
 
   Impl(const Participant& participant, const std::string& topic_name, Reliability reliability,
-       const Message& prototype)
+       const Message& prototype, SendMode send_mode)
       : monitor{topic_name, {}},
         listener(writer_listener(monitor)),
         qos(control_qos(reliability)),
         topic(participant, Traits::descriptor(), topic_name, qos),
         writer(participant, topic, qos, &listener),
         slot(prototype),
-        scratch(prototype),
-        sender([this] { run(); }) {}
+        scratch(prototype) {
+    if (send_mode == SendMode::decoupled) sender = std::thread([this] { run(); });
+  }
 
   ~Impl() {
     stopping.store(true, std::memory_order_release);
     wake.notify();
-    sender.join();
+    if (sender.joinable()) sender.join();
   }
 
   // The sender thread: waits for a published message and writes the newest one.
   void run() {
     std::uint32_t seen = wake.value();
-    typename Traits::Sample sample{};
     while (!stopping.load(std::memory_order_acquire)) {
       seen = wake.wait_until(seen, monotonic_ns() + kSenderPollNs);
-      if (!slot.take()) continue;
-      Traits::to_sample(slot.front(), sample, scratch);
-      const std::int64_t start = monotonic_ns();
-      const dds_return_t result = dds_write(writer.get(), &sample);
-      const std::int64_t duration = monotonic_ns() - start;
-      if (duration > max_write_ns.load(std::memory_order_relaxed)) {
-        max_write_ns.store(duration, std::memory_order_relaxed);
-      }
-      if (result == DDS_RETCODE_OK) {
-        written.fetch_add(1, std::memory_order_relaxed);
-      } else if (write_errors.fetch_add(1, std::memory_order_relaxed) < 10) {
-        log_line(monitor.topic + ": dds_write failed: " + dds_strretcode(result));
-      }
+      if (slot.take()) write(slot.front());
+    }
+  }
+
+  // Converts and writes one message; the sender thread's, or the caller's in direct mode.
+  void write(const Message& message) noexcept {
+    Traits::to_sample(message, sample, scratch);
+    const std::int64_t start = monotonic_ns();
+    const dds_return_t result = dds_write(writer.get(), &sample);
+    const std::int64_t duration = monotonic_ns() - start;
+    if (duration > max_write_ns.load(std::memory_order_relaxed)) {
+      max_write_ns.store(duration, std::memory_order_relaxed);
+    }
+    if (result == DDS_RETCODE_OK) {
+      written.fetch_add(1, std::memory_order_relaxed);
+    } else if (write_errors.fetch_add(1, std::memory_order_relaxed) < 10) {
+      log_line(monitor.topic + ": dds_write failed: " + dds_strretcode(result));
     }
   }
 
@@ -159,25 +164,30 @@ struct Publisher<Message>::Impl {
   Writer writer;
   LatestSlot<Message> slot;
   typename Traits::Scratch scratch;
+  typename Traits::Sample sample{};  // points into the message being written
   EventCounter wake;
   std::atomic<bool> stopping{false};
   std::atomic<std::uint64_t> written{0};
   std::atomic<std::uint64_t> write_errors{0};
   std::atomic<std::uint64_t> superseded{0};
   std::atomic<std::int64_t> max_write_ns{0};
-  std::thread sender;  // last: starts once everything it uses exists
+  std::thread sender;  // decoupled mode only; last: starts once everything it uses exists
 };
 
 template <class Message>
 Publisher<Message>::Publisher(const Participant& participant, const std::string& topic_name,
-                              Reliability reliability, const Message& prototype)
-    : impl_(std::make_unique<Impl>(participant, topic_name, reliability, prototype)) {}
+                              Reliability reliability, const Message& prototype, SendMode send_mode)
+    : impl_(std::make_unique<Impl>(participant, topic_name, reliability, prototype, send_mode)) {}
 
 template <class Message>
 Publisher<Message>::~Publisher() = default;
 
 template <class Message>
 void Publisher<Message>::publish(const Message& message) noexcept {
+  if (!impl_->sender.joinable()) {
+    impl_->write(message);
+    return;
+  }
   impl_->slot.back() = message;
   if (impl_->slot.publish()) impl_->superseded.fetch_add(1, std::memory_order_relaxed);
   impl_->wake.notify();
@@ -190,6 +200,7 @@ bool Publisher<Message>::wait_for_matched(std::uint32_t count, double timeout_s)
 
 template <class Message>
 bool Publisher<Message>::set_thread_priority(int priority) {
+  if (!impl_->sender.joinable()) return false;
   return set_fifo_priority(impl_->sender.native_handle(), priority);
 }
 
@@ -277,17 +288,20 @@ struct Subscriber<Message>::Impl {
     }
   }
 
-  // Takes every sample on loan, converts and filters it, and hands the accepted ones over.
+  // Takes every sample into `samples` (our own memory: after the first samples Cyclone reuses
+  // their sequence and string buffers instead of allocating, which a loan cannot), converts and
+  // filters it, and hands the accepted ones over.
   void drain() {
     for (;;) {
-      void* samples[kBatch] = {};
+      void* buffers[kBatch];
+      for (std::int32_t i = 0; i < kBatch; ++i) buffers[i] = &samples[static_cast<std::size_t>(i)];
       dds_sample_info_t infos[kBatch];
-      const dds_return_t count = dds_take(reader.get(), samples, infos, kBatch, kBatch);
+      const dds_return_t count = dds_take(reader.get(), buffers, infos, kBatch, kBatch);
       if (count <= 0) return;
       for (dds_return_t i = 0; i < count; ++i) {
         if (!infos[i].valid_data) continue;  // disposal or unregistration of the writer
         received.fetch_add(1, std::memory_order_relaxed);
-        const auto& sample = *static_cast<const typename Traits::Sample*>(samples[i]);
+        const auto& sample = samples[static_cast<std::size_t>(i)];
         if (!Traits::from_sample(sample, staging)) {
           if (oversized++ < 10)
             log_line(monitor.topic + ": sample with oversized sequences dropped");
@@ -300,13 +314,23 @@ struct Subscriber<Message>::Impl {
         if (slot.publish()) superseded.fetch_add(1, std::memory_order_relaxed);
         arrivals.notify();
       }
-      static_cast<void>(dds_return_loan(reader.get(), samples, count));
       if (count < kBatch) return;
     }
   }
 
+  // Frees what Cyclone allocated inside the samples (the samples themselves are ours).
+  struct SampleBuffers : std::array<typename Traits::Sample, kBatch> {
+    SampleBuffers() : std::array<typename Traits::Sample, kBatch>{} {}
+    ~SampleBuffers() {
+      for (auto& sample : *this) dds_sample_free(&sample, &Traits::descriptor(), DDS_FREE_CONTENTS);
+    }
+    SampleBuffers(const SampleBuffers&) = delete;
+    SampleBuffers& operator=(const SampleBuffers&) = delete;
+  };
+
   // Everything drain() uses comes before the reader, whose listener may call it.
   Monitor monitor;
+  SampleBuffers samples;
   Message staging;
   LatestSlot<Message> slot;
   Filter filter;

@@ -6,9 +6,13 @@
 
 #include <sched.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <climits>
+#include <cstring>
 #include <ctime>
+#include <stdexcept>
+#include <string>
 
 namespace mcpc::bridge {
 namespace {
@@ -55,6 +59,45 @@ bool set_fifo_priority(pthread_t thread, int priority) noexcept {
   sched_param parameters{};
   parameters.sched_priority = priority;
   return pthread_setschedparam(thread, SCHED_FIFO, &parameters) == 0;
+}
+
+void set_cpu_affinity(const std::vector<int>& cpus) {
+  if (cpus.empty()) return;
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
+    throw std::runtime_error(std::string("sched_getaffinity failed: ") + std::strerror(errno));
+  }
+  cpu_set_t wanted;
+  CPU_ZERO(&wanted);
+  for (const int cpu : cpus) {
+    if (cpu < 0 || cpu >= CPU_SETSIZE || !CPU_ISSET(cpu, &allowed)) {
+      throw std::invalid_argument("CPU " + std::to_string(cpu) +
+                                  " is not one this process may run on (" +
+                                  std::to_string(CPU_COUNT(&allowed)) + " allowed)");
+    }
+    CPU_SET(cpu, &wanted);
+  }
+  if (sched_setaffinity(0, sizeof wanted, &wanted) != 0) {
+    throw std::runtime_error(std::string("sched_setaffinity failed: ") + std::strerror(errno));
+  }
+}
+
+std::vector<int> parse_cpu_list(const std::string& text) {
+  std::vector<int> cpus;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, comma - start);
+    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos ||
+        item.size() > 4) {
+      throw std::invalid_argument("CPU list '" + text + "': '" + item +
+                                  "' is not a CPU number (expected e.g. 1 or 0,2)");
+    }
+    cpus.push_back(std::stoi(item));
+    start = comma + 1;
+  }
+  return cpus;
 }
 
 void EventCounter::notify() noexcept {

@@ -36,3 +36,7 @@ hardware_config: ../hardware/hrp2.yaml
 # SCHED_FIFO priority of the servo thread; the DDS receive thread runs one below, the sender
 # threads two below. 0 keeps the default scheduler. Needs CAP_SYS_NICE (refusal is logged).
 realtime_priority: 0
+
+# CPUs the whole bridge process (servo, DDS and sender threads, Cyclone's own) runs on; empty:
+# all. On the robot, one isolated CPU (isolcpus) for the bridge is the usual choice (docs/bridge.md).
+cpu_affinity: []

@@ -24,6 +24,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -46,6 +47,7 @@ namespace {
 using bridge::JointReference;
 using bridge::JointStateMessage;
 using bridge::monotonic_ns;
+using bridge::testing::ChildProcess;
 
 constexpr std::size_t kJoints = 30;        // config/dds/bridge.yaml's loopback robot
 constexpr double kSeqScale = 1e-6;         // joint 0 position = seq * kSeqScale rad
@@ -77,12 +79,26 @@ std::filesystem::path program_directory() {
   return std::filesystem::read_symlink("/proc/self/exe").parent_path();
 }
 
-Figures bridge_round_trips(double rate_hz, double seconds, dds_domainid_t domain,
-                           const std::string& suffix, bridge::ReceiveMode receive) {
-  bridge::testing::ChildProcess robot(
-      {(program_directory() / "mcpc").string(), "bridge", "--backend", "loopback", "--tick",
-       "reference", "--joints", std::to_string(kJoints), "--domain", std::to_string(domain),
-       "--topic-suffix", suffix, "--receive", bridge::to_string(receive), "--quiet"});
+// The far end of a round trip: the real bridge, or the echo (this program with --echo: a
+// ddsperf-pong-style responder that writes a JointState from its listener for every reference,
+// with our message types and no servo thread).
+enum class Responder : std::uint8_t { bridge, echo };
+
+ChildProcess start_responder(Responder responder, dds_domainid_t domain, const std::string& suffix,
+                             bridge::ReceiveMode receive) {
+  if (responder == Responder::echo) {
+    return ChildProcess({std::filesystem::read_symlink("/proc/self/exe").string(), "--echo",
+                         std::to_string(domain), suffix});
+  }
+  return ChildProcess({(program_directory() / "mcpc").string(), "bridge", "--backend", "loopback",
+                       "--tick", "reference", "--joints", std::to_string(kJoints), "--domain",
+                       std::to_string(domain), "--topic-suffix", suffix, "--receive",
+                       bridge::to_string(receive), "--quiet"});
+}
+
+Figures round_trips(Responder responder, double rate_hz, double seconds, dds_domainid_t domain,
+                    const std::string& suffix, bridge::ReceiveMode receive, bridge::SendMode send) {
+  ChildProcess robot = start_responder(responder, domain, suffix, receive);
   const auto count = static_cast<std::size_t>(std::llround(rate_hz * seconds));
   std::vector<std::atomic<std::int64_t>> sent_ns(count + 1);
   std::vector<std::atomic<std::int64_t>> round_trip_ns(count + 1);
@@ -94,7 +110,7 @@ Figures bridge_round_trips(double rate_hz, double seconds, dds_domainid_t domain
   JointReference reference;
   reference.resize_joints(kJoints);
   bridge::Publisher<JointReference> references(controller, bridge::topics::joint_reference(suffix),
-                                               bridge::Reliability::reliable, reference);
+                                               bridge::Reliability::reliable, reference, send);
   JointStateMessage state_prototype;
   state_prototype.resize_joints(kJoints);
   // Runs on the receive thread as each state arrives: that is where the round trip ends.
@@ -126,7 +142,7 @@ Figures bridge_round_trips(double rate_hz, double seconds, dds_domainid_t domain
   // The sequence number on the wire increases across warm-up and measurement; joint 0 carries
   // the measurement index (0: warm-up, not measured).
   std::uint64_t wire_seq = 0;
-  const auto send = [&](std::size_t index) {
+  const auto send_reference = [&](std::size_t index) {
     reference.seq = ++wire_seq;
     reference.stamp_ns = bridge::system_ns();
     reference.position_rad[0] =
@@ -140,24 +156,25 @@ Figures bridge_round_trips(double rate_hz, double seconds, dds_domainid_t domain
   };
   // Warm-up: both sides matched, caches and threads hot; not measured.
   const auto warmup = static_cast<std::size_t>(rate_hz * kWarmupSeconds);
-  for (std::size_t i = 0; i < warmup; ++i) send(0);
-  for (std::size_t index = 1; index <= count; ++index) send(index);
+  for (std::size_t i = 0; i < warmup; ++i) send_reference(0);
+  for (std::size_t index = 1; index <= count; ++index) send_reference(index);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto [robot_exit, robot_output] = robot.stop();
+  const char* name = responder == Responder::bridge ? "bridge " : "echo   ";
   // Where the lost ones went, from the bridge's own final status.
-  try {
-    const auto status = nlohmann::json::parse(robot_output);
-    std::fprintf(stderr,
-                 "bridge  %6.0f Hz  bridge: %llu references received, %llu sequence gaps, %llu "
-                 "superseded before the servo tick took them\n",
-                 rate_hz, status["references_received"].get<unsigned long long>(),
-                 status["sequence_gaps"].get<unsigned long long>(),
-                 status["references_superseded"].get<unsigned long long>());
-  } catch (const nlohmann::json::exception&) {
-    std::fprintf(stderr, "bench dds: the bridge exited with %d without its status\n", robot_exit);
-  }
+  if (responder == Responder::bridge) try {
+      const auto status = nlohmann::json::parse(robot_output);
+      std::fprintf(stderr,
+                   "bridge  %6.0f Hz  bridge: %llu references received, %llu sequence gaps, %llu "
+                   "superseded before the servo tick took them\n",
+                   rate_hz, status["references_received"].get<unsigned long long>(),
+                   status["sequence_gaps"].get<unsigned long long>(),
+                   status["references_superseded"].get<unsigned long long>());
+    } catch (const nlohmann::json::exception&) {
+      std::fprintf(stderr, "bench dds: the bridge exited with %d without its status\n", robot_exit);
+    }
   std::fprintf(stderr,
-               "bridge  %6.0f Hz  controller writer: %llu written, %llu superseded in its slot\n",
+               "%s %6.0f Hz  controller writer: %llu written, %llu superseded in its slot\n", name,
                rate_hz, static_cast<unsigned long long>(references.written()),
                static_cast<unsigned long long>(references.superseded()));
 
@@ -192,15 +209,46 @@ Figures bridge_round_trips(double rate_hz, double seconds, dds_domainid_t domain
   if (!return_us.empty()) {
     const double return_p50 = percentile(return_us, 0.5);
     std::fprintf(stderr,
-                 "bridge  %6.0f Hz  legs: reference -> state written p50 %.1f us, state written "
+                 "%s %6.0f Hz  legs: reference -> state written p50 %.1f us, state written "
                  "-> received p50 %.1f us\n",
-                 rate_hz, figures.p50_us - return_p50, return_p50);
+                 name, rate_hz, figures.p50_us - return_p50, return_p50);
   }
   if (!p50_per_second.empty()) {
     figures.p50_us_1s = median(p50_per_second);
     figures.p99_us_1s = median(p99_per_second);
   }
   return figures;
+}
+
+std::atomic<bool> echo_stop{false};
+
+// --echo DOMAIN SUFFIX: answers every reference with a JointState (joint 0 = the reference's
+// joint 0) written directly from the reference listener, until SIGTERM.
+int run_echo(dds_domainid_t domain, const std::string& suffix) {
+  std::signal(SIGTERM, [](int) { echo_stop.store(true); });
+  bridge::Participant participant(domain);
+  JointStateMessage state;
+  state.resize_joints(kJoints);
+  for (std::size_t j = 0; j < kJoints; ++j) state.name[j] = "JOINT" + std::to_string(j);
+  state.frame_id = "base_link";
+  bridge::Publisher<JointStateMessage> states(participant, bridge::topics::joint_states(suffix),
+                                              bridge::Reliability::reliable, state,
+                                              bridge::SendMode::direct);
+  JointReference prototype;
+  prototype.resize_joints(kJoints);
+  bridge::Subscriber<JointReference> references(
+      participant, bridge::topics::joint_reference(suffix), bridge::Reliability::reliable,
+      prototype,
+      [&](const JointReference& reference, const bridge::SampleMeta&) {
+        state.stamp_ns = bridge::system_ns();
+        std::copy(reference.position_rad.begin(), reference.position_rad.end(),
+                  state.position_rad.begin());
+        states.publish(state);
+        return false;
+      },
+      bridge::ReceiveMode::listener);
+  while (!echo_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  return 0;
 }
 
 std::string find_program(const std::string& name) {
@@ -265,37 +313,58 @@ std::vector<double> parse_rates(const std::string& text) {
 }
 
 int run(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--echo") {
+    return run_echo(static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3]);
+  }
   const bool json_only = take_flag(argc, argv, "--json");
   const double seconds = std::stod(take_option(argc, argv, "--seconds", "30"));
   const std::vector<double> rates = parse_rates(take_option(argc, argv, "--rates", "200,1000"));
   const std::string ddsperf = take_option(argc, argv, "--ddsperf", "");
   const bridge::ReceiveMode receive =
       bridge::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
+  const std::string cpu_text = take_option(argc, argv, "--cpu", "");
+  const std::string send_text = take_option(argc, argv, "--send", "direct");
+  if (send_text != "direct" && send_text != "decoupled")
+    throw std::invalid_argument("--send must be 'direct' or 'decoupled', not '" + send_text + "'");
+  const bridge::SendMode send =
+      send_text == "direct" ? bridge::SendMode::direct : bridge::SendMode::decoupled;
   if (argc > 1) {
     std::cerr
-        << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n";
+        << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n"
+           "                      [--cpu LIST] [--send direct|decoupled] [--receive "
+           "listener|waitset]\n";
     return 2;
   }
   if (!(seconds > 0.0) || rates.empty())
     throw std::invalid_argument("--seconds and --rates must be > 0");
+  // Pins this process before any thread exists; the bridge, the echo and ddsperf inherit it.
+  if (!cpu_text.empty()) bridge::set_cpu_affinity(bridge::parse_cpu_list(cpu_text));
   bridge::testing::use_loopback_profile();
   bridge::set_log_enabled(false);
   const std::string ddsperf_path = ddsperf.empty() ? find_program("ddsperf") : ddsperf;
 
   nlohmann::json result = {{"bridge", nlohmann::json::array()},
-                           {"ddsperf", nlohmann::json::array()}};
+                           {"ddsperf", nlohmann::json::array()},
+                           {"echo", nlohmann::json::array()},
+                           {"cpu", cpu_text.empty() ? "all" : cpu_text},
+                           {"controller_send", send_text}};
   int offset = 0;
   for (const double rate : rates) {
     const Figures over_bridge =
-        bridge_round_trips(rate, seconds, bridge::testing::unique_domain(offset++),
-                           bridge::testing::unique_suffix("bench"), receive);
+        round_trips(Responder::bridge, rate, seconds, bridge::testing::unique_domain(offset++),
+                    bridge::testing::unique_suffix("bench"), receive, send);
     result["bridge"].push_back(to_json(over_bridge));
     const Figures over_ddsperf =
         ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++));
     result["ddsperf"].push_back(to_json(over_ddsperf));
+    const Figures over_echo =
+        round_trips(Responder::echo, rate, seconds, bridge::testing::unique_domain(offset++),
+                    bridge::testing::unique_suffix("echo"), receive, send);
+    result["echo"].push_back(to_json(over_echo));
     if (!json_only) {
       for (const auto& [name, f] :
-           {std::pair{"bridge ", over_bridge}, std::pair{"ddsperf", over_ddsperf}}) {
+           {std::pair{"bridge ", over_bridge}, std::pair{"ddsperf", over_ddsperf},
+            std::pair{"echo   ", over_echo}}) {
         std::fprintf(stderr,
                      "%s %6.0f Hz  p50 %8.1f us  p99 %8.1f us  max %8.1f us  lost %llu/%llu"
                      "  (1 s windows: p50 %.1f, p99 %.1f)\n",

@@ -5,6 +5,11 @@ mcpc_add_test(test_bridge_realtime
   LIBS mcpc_bridge GTest::gtest_main
   TIMEOUT 60)
 
+mcpc_add_test(test_bridge_config
+  SOURCES test_bridge_config.cpp
+  LIBS mcpc_bridge GTest::gtest_main
+  TIMEOUT 60)
+
 mcpc_add_test(test_bridge_inprocess
   SOURCES test_bridge_inprocess.cpp
   LIBS mcpc_bridge mcpc_test_alloc_counter

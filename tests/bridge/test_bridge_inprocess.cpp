@@ -165,6 +165,50 @@ TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
   EXPECT_EQ(mcpc::testing::counted_allocations(), 0u) << "the servo thread allocated";
 }
 
+// A direct publisher writes before publish() returns and has no thread; the subscriber takes into
+// its own reused samples, so messages whose names and sequences change length between samples
+// arrive intact, one after the other, in both receive modes.
+TEST(Endpoints, DirectPublisherAndReusedSamplesCarryChangingShapes) {
+  testing::use_loopback_profile();
+  for (const ReceiveMode mode : {ReceiveMode::listener, ReceiveMode::waitset}) {
+    SCOPED_TRACE(to_string(mode));
+    const dds_domainid_t domain = testing::unique_domain(60 + static_cast<int>(mode));
+    const std::string topic = topics::joint_states(testing::unique_suffix("direct"));
+    Participant participant(domain);
+    JointStateMessage prototype;
+    prototype.resize_joints(2);
+    Publisher<JointStateMessage> writer(participant, topic, Reliability::reliable, prototype,
+                                        SendMode::direct);
+    Subscriber<JointStateMessage> reader(participant, topic, Reliability::reliable, prototype, {},
+                                         mode);
+    ASSERT_TRUE(writer.wait_for_matched(1, 10.0));
+    ASSERT_TRUE(reader.wait_for_matched(1, 10.0));
+    EXPECT_FALSE(writer.set_thread_priority(1)) << "a direct publisher has no thread";
+    JointStateMessage received;
+    for (std::size_t n = 0; n < 40; ++n) {
+      const std::size_t joints = 1 + (n * 7) % 13;
+      JointStateMessage sent;
+      sent.resize_joints(joints);
+      sent.stamp_ns = static_cast<std::int64_t>(n);
+      sent.frame_id = n % 2 == 0 ? "b" : "a_much_longer_frame_name_than_before";
+      for (std::size_t j = 0; j < joints; ++j) {
+        sent.name[j] = std::string(1 + (n + j) % 20, static_cast<char>('a' + j % 26));
+        sent.position_rad[j] = static_cast<double>(n) + 0.01 * static_cast<double>(j);
+      }
+      const std::uint32_t seen = reader.arrivals().value();
+      writer.publish(sent);
+      EXPECT_EQ(writer.written(), n + 1) << "direct: written before publish() returns";
+      reader.arrivals().wait_until(seen, monotonic_ns() + 2'000'000'000);
+      ASSERT_TRUE(reader.take_latest(received)) << "message " << n;
+      EXPECT_EQ(received.stamp_ns, sent.stamp_ns);
+      EXPECT_EQ(received.frame_id, sent.frame_id);
+      EXPECT_EQ(received.name, sent.name);
+      EXPECT_EQ(received.position_rad, sent.position_rad);
+    }
+    EXPECT_EQ(writer.write_errors(), 0u);
+  }
+}
+
 TEST(AllocationCounter, CountsThisThreadOnly) {
   mcpc::testing::count_allocations_on_this_thread(true);
   const std::uint64_t before = mcpc::testing::counted_allocations();

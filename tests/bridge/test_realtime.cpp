@@ -1,11 +1,15 @@
 // The hand-over primitives and the reference validator, in one process without DDS traffic.
 #include <gtest/gtest.h>
 
+#include <sched.h>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "mcpc/bridge/realtime.hpp"
 #include "mcpc/bridge/reference_validator.hpp"
@@ -146,6 +150,44 @@ TEST_F(Validator, AgreesWithTheLimitsOnRandomReferences) {
     }
     EXPECT_EQ(!validator.check(reference).has_value(), expected_ok) << "trial " << trial;
   }
+}
+
+TEST(CpuList, ParsesNumbersAndNamesWhatIsWrong) {
+  EXPECT_EQ(parse_cpu_list("1"), (std::vector<int>{1}));
+  EXPECT_EQ(parse_cpu_list("0,2"), (std::vector<int>{0, 2}));
+  for (const char* bad : {"", "1,", ",1", "a", "-1", "1.5", "0 1", "99999"}) {
+    try {
+      parse_cpu_list(bad);
+      ADD_FAILURE() << "'" << bad << "' was accepted";
+    } catch (const std::invalid_argument& error) {
+      EXPECT_NE(std::string(error.what()).find("CPU list"), std::string::npos) << error.what();
+    }
+  }
+}
+
+TEST(CpuAffinity, PinsTheThreadAndRefusesCpusItMayNotUse) {
+  // On a thread of its own, so the test process keeps its affinity.
+  std::thread([] {
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    ASSERT_EQ(sched_getaffinity(0, sizeof allowed, &allowed), 0);
+    int last = -1;
+    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+      if (CPU_ISSET(cpu, &allowed)) last = cpu;
+    }
+    ASSERT_GE(last, 0);
+    EXPECT_THROW(set_cpu_affinity({CPU_SETSIZE}), std::invalid_argument);
+    EXPECT_THROW(set_cpu_affinity({last + 1}), std::invalid_argument);
+    set_cpu_affinity({});  // nothing changes
+    set_cpu_affinity({last});
+    cpu_set_t now;
+    CPU_ZERO(&now);
+    ASSERT_EQ(sched_getaffinity(0, sizeof now, &now), 0);
+    EXPECT_EQ(CPU_COUNT(&now), 1);
+    EXPECT_TRUE(CPU_ISSET(last, &now));
+    // A thread created now inherits it.
+    std::thread([last] { EXPECT_EQ(sched_getcpu(), last); }).join();
+  }).join();
 }
 
 }  // namespace

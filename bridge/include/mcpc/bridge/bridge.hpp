@@ -57,6 +57,10 @@ struct BridgeConfig {
   // SCHED_FIFO priority of the servo thread (the receive thread gets one less, the sender
   // threads two less); 0 keeps the default scheduler. Refusal by the system is logged, not fatal.
   int realtime_priority = 0;
+  // CPUs the whole bridge process runs on (empty: all). `mcpc bridge` applies it before any
+  // thread exists, so Cyclone's threads inherit it; one CPU keeps every hand-over of the
+  // reference -> state path on a CPU that is already awake (docs/bridge.md).
+  std::vector<int> cpu_affinity;
   // Process settings that `mcpc bridge` uses and Bridge ignores (paths resolved against the
   // configuration file's folder): the Cyclone DDS profile used when CYCLONEDDS_URI is unset,
   // and the hardware backend's own configuration file.

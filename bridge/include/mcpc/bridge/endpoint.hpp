@@ -35,21 +35,30 @@ struct SampleMeta {
   std::int64_t source_timestamp_ns = 0;
 };
 
+// Who calls dds_write for a Publisher. `decoupled` (the default, and what real-time threads
+// use): publish() fills a slot and the publisher's own sender thread writes. `direct`: publish()
+// converts and writes on the caller's thread, one thread hand-over less; for threads that may
+// block for the duration of a dds_write (a controller's planning loop, a benchmark's pinger),
+// never for the servo thread.
+enum class SendMode : std::uint8_t { decoupled, direct };
+
 template <class Message>
 class Publisher {
  public:
   // `prototype` gives the shape (vector sizes) of every message published.
   Publisher(const Participant& participant, const std::string& topic_name, Reliability reliability,
-            const Message& prototype);
+            const Message& prototype, SendMode send_mode = SendMode::decoupled);
   ~Publisher();
   Publisher(const Publisher&) = delete;
   Publisher& operator=(const Publisher&) = delete;
 
-  // Real-time safe: copies `message` into the slot and wakes the sender thread. A message not yet
-  // sent when the next arrives is superseded (KEEP_LAST 1 semantics) and counted.
+  // Decoupled: real-time safe; copies `message` into the slot and wakes the sender thread. A
+  // message not yet sent when the next arrives is superseded (KEEP_LAST 1 semantics) and counted.
+  // Direct: writes `message` before returning (allocation-free; takes Cyclone's locks).
   void publish(const Message& message) noexcept;
 
-  // Gives the sender thread SCHED_FIFO at `priority`; false when the system refuses.
+  // Gives the sender thread SCHED_FIFO at `priority`; false when the system refuses or the
+  // publisher is direct (it has no thread).
   bool set_thread_priority(int priority);
 
   // Set-up helper (blocks): waits until `count` readers are matched or `timeout_s` passes.

@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace mcpc::bridge {
 
@@ -21,6 +23,13 @@ void sleep_until_ns(std::int64_t deadline_ns) noexcept;
 // Gives `thread` the SCHED_FIFO policy at `priority` (1..99). Returns false, leaving the thread as
 // it was, when the system refuses (no CAP_SYS_NICE / RT budget). Set-up time only.
 bool set_fifo_priority(pthread_t thread, int priority) noexcept;
+
+// Restricts the calling thread, and every thread it creates afterwards, to `cpus`. Throws
+// std::invalid_argument naming a CPU that does not exist or that this process may not use, and
+// std::runtime_error when the system refuses. Set-up time only; an empty list changes nothing.
+void set_cpu_affinity(const std::vector<int>& cpus);
+// "1" or "0,2" -> {1} or {0, 2}; throws std::invalid_argument on anything else.
+std::vector<int> parse_cpu_list(const std::string& text);
 
 // A counter one thread bumps and other threads wait on (a futex). notify() never blocks and makes
 // a system call only when someone waits.
