@@ -1,24 +1,34 @@
-// `mcpc bench dds [--json] [--seconds N] [--rates 200,1000]`: DDS round trips over the loopback
-// profile, for the bridge and for Cyclone's own ddsperf, at each rate.
+// `mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--cpu LIST] [--send direct|decoupled]
+// [--receive listener|waitset]`: DDS round trips over the loopback profile at each rate, for the
+// bridge and, in the same run, for three references that take parts of it away.
 //
-// bridge:  this process publishes a joint reference (mcpc_bridge Publisher: slot + sender
-//          thread) -> a real `mcpc bridge --backend loopback --tick reference` process (receive
-//          thread, validation, slot, servo tick, loopback write/read, state publisher) -> the
-//          sensor_msgs JointState comes back to this process's receive thread. The loopback backend
-//          echoes the commanded position, so joint 0 carries the sequence number and every state
-//          is matched to its reference; a reference without its state is lost. Percentiles are
-//          exact over all round trips.
+// bridge:  this process (the controller) writes a joint reference -> a real
+//          `mcpc bridge --backend loopback --tick reference` process (receive on Cyclone's thread,
+//          validation, slot, servo tick, loopback write/read, slot, state sender thread) -> the
+//          sensor_msgs JointState comes back to this process's receive thread. The loopback
+//          backend echoes the commanded position, so joint 0 carries the sequence number and every
+//          state is matched to its reference; a reference without its state is lost. Percentiles
+//          are exact over all round trips.
+// echo:    the same two messages, but the far end (this program with --echo) writes the state
+//          from its reference listener, as ddsperf's pong does: no servo thread, no hand-over.
+//          bridge - echo is what the bridge's decoupled servo path costs.
 // ddsperf: `ddsperf ping R Hz` against `ddsperf pong` on the same profile (its KS topic, minimal
-//          payload). ddsperf prints percentiles per second only, so its p50/p99 are the medians
+//          payload); ddsperf_sized: the same with a 1 kB payload, about the size of our
+//          messages. ddsperf prints percentiles per second only, so its p50/p99 are the medians
 //          of the per-second values and its max the largest per-second max; lost = pings that
 //          timed out. For a like-for-like view the bridge's per-second figures are computed the
 //          same way and printed as p50_us_1s / p99_us_1s beside its exact ones.
 //
+// --send: how the controller writes its references: `direct` (default; on its own sending thread,
+// as ddsperf's ping does) or `decoupled` (through a Publisher's sender thread, as a real-time
+// reference sampler would). --cpu pins this process before any thread exists, and with it every
+// process it starts (bridge, echo, ddsperf): all four measurements on the same CPUs.
 // --receive selects how the bridge and this controller take samples (listener: the bridge's
 // default, on Cyclone's receive threads; waitset: their own waitset threads; see endpoint.hpp).
 //
-// stdout: {"bridge": [...], "ddsperf": [...]}, each entry {"rate_hz", "p50_us", "p99_us",
-// "max_us", "lost", "sent", "p50_us_1s", "p99_us_1s"}. Timings are never asserted anywhere.
+// stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...], "cpu",
+// "controller_send"}, each entry {"rate_hz", "p50_us", "p99_us", "max_us", "lost", "sent",
+// "p50_us_1s", "p99_us_1s"}. Timings are never asserted anywhere.
 #include <unistd.h>
 
 #include <algorithm>
@@ -53,6 +63,9 @@ constexpr std::size_t kJoints = 30;        // config/dds/bridge.yaml's loopback 
 constexpr double kSeqScale = 1e-6;         // joint 0 position = seq * kSeqScale rad
 constexpr double kWarmupPosition = -0.01;  // never a measured index; near the start position
 constexpr double kWarmupSeconds = 1.0;
+// ddsperf_sized: about the mean serialized size of our two messages with 30 joints (a reference
+// is about 0.8 kB, a joint state with its 30 names about 1.25 kB, RTPS headers excluded).
+constexpr int kSizedPayload = 1024;
 
 struct Figures {
   double rate_hz = 0.0;
@@ -84,21 +97,29 @@ std::filesystem::path program_directory() {
 // with our message types and no servo thread).
 enum class Responder : std::uint8_t { bridge, echo };
 
+// How both ends use DDS, the same for every measurement of a run.
+struct Setup {
+  bridge::ReceiveMode receive = bridge::ReceiveMode::listener;
+  bridge::SendMode send = bridge::SendMode::direct;
+  bridge::Reliability reliability = bridge::Reliability::reliable;
+};
+
 ChildProcess start_responder(Responder responder, dds_domainid_t domain, const std::string& suffix,
-                             bridge::ReceiveMode receive) {
+                             const Setup& setup) {
+  const std::string reliability(bridge::to_string(setup.reliability));
   if (responder == Responder::echo) {
     return ChildProcess({std::filesystem::read_symlink("/proc/self/exe").string(), "--echo",
-                         std::to_string(domain), suffix});
+                         std::to_string(domain), suffix, reliability});
   }
   return ChildProcess({(program_directory() / "mcpc").string(), "bridge", "--backend", "loopback",
                        "--tick", "reference", "--joints", std::to_string(kJoints), "--domain",
                        std::to_string(domain), "--topic-suffix", suffix, "--receive",
-                       bridge::to_string(receive), "--quiet"});
+                       bridge::to_string(setup.receive), "--reliability", reliability, "--quiet"});
 }
 
 Figures round_trips(Responder responder, double rate_hz, double seconds, dds_domainid_t domain,
-                    const std::string& suffix, bridge::ReceiveMode receive, bridge::SendMode send) {
-  ChildProcess robot = start_responder(responder, domain, suffix, receive);
+                    const std::string& suffix, const Setup& setup) {
+  ChildProcess robot = start_responder(responder, domain, suffix, setup);
   const auto count = static_cast<std::size_t>(std::llround(rate_hz * seconds));
   std::vector<std::atomic<std::int64_t>> sent_ns(count + 1);
   std::vector<std::atomic<std::int64_t>> round_trip_ns(count + 1);
@@ -110,13 +131,12 @@ Figures round_trips(Responder responder, double rate_hz, double seconds, dds_dom
   JointReference reference;
   reference.resize_joints(kJoints);
   bridge::Publisher<JointReference> references(controller, bridge::topics::joint_reference(suffix),
-                                               bridge::Reliability::reliable, reference, send);
+                                               setup.reliability, reference, setup.send);
   JointStateMessage state_prototype;
   state_prototype.resize_joints(kJoints);
   // Runs on the receive thread as each state arrives: that is where the round trip ends.
   bridge::Subscriber<JointStateMessage> states(
-      controller, bridge::topics::joint_states(suffix), bridge::Reliability::reliable,
-      state_prototype,
+      controller, bridge::topics::joint_states(suffix), setup.reliability, state_prototype,
       [&](const JointStateMessage& state, const bridge::SampleMeta& meta) {
         const std::int64_t now = monotonic_ns();
         const std::int64_t now_system = bridge::system_ns();
@@ -132,7 +152,7 @@ Figures round_trips(Responder responder, double rate_hz, double seconds, dds_dom
         }
         return false;
       },
-      receive);
+      setup.receive);
   if (!references.wait_for_matched(1, 30.0) || !states.wait_for_matched(1, 30.0)) {
     throw std::runtime_error("the bridge process did not match within 30 s");
   }
@@ -224,7 +244,7 @@ std::atomic<bool> echo_stop{false};
 
 // --echo DOMAIN SUFFIX: answers every reference with a JointState (joint 0 = the reference's
 // joint 0) written directly from the reference listener, until SIGTERM.
-int run_echo(dds_domainid_t domain, const std::string& suffix) {
+int run_echo(dds_domainid_t domain, const std::string& suffix, bridge::Reliability reliability) {
   std::signal(SIGTERM, [](int) { echo_stop.store(true); });
   bridge::Participant participant(domain);
   JointStateMessage state;
@@ -232,13 +252,11 @@ int run_echo(dds_domainid_t domain, const std::string& suffix) {
   for (std::size_t j = 0; j < kJoints; ++j) state.name[j] = "JOINT" + std::to_string(j);
   state.frame_id = "base_link";
   bridge::Publisher<JointStateMessage> states(participant, bridge::topics::joint_states(suffix),
-                                              bridge::Reliability::reliable, state,
-                                              bridge::SendMode::direct);
+                                              reliability, state, bridge::SendMode::direct);
   JointReference prototype;
   prototype.resize_joints(kJoints);
   bridge::Subscriber<JointReference> references(
-      participant, bridge::topics::joint_reference(suffix), bridge::Reliability::reliable,
-      prototype,
+      participant, bridge::topics::joint_reference(suffix), reliability, prototype,
       [&](const JointReference& reference, const bridge::SampleMeta&) {
         state.stamp_ns = bridge::system_ns();
         std::copy(reference.position_rad.begin(), reference.position_rad.end(),
@@ -262,15 +280,30 @@ std::string find_program(const std::string& name) {
   throw std::runtime_error(name + " not found on PATH (Debian package cyclonedds-tools)");
 }
 
+// `payload_bytes` 0: ddsperf's minimal KS sample; otherwise its octet sequence has that size.
 Figures ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seconds,
-                            dds_domainid_t domain) {
+                            dds_domainid_t domain, int payload_bytes,
+                            bridge::Reliability reliability) {
+  const bool best_effort = reliability == bridge::Reliability::best_effort;
   const std::string duration = std::to_string(static_cast<int>(std::ceil(seconds)));
-  bridge::testing::ChildProcess pong({ddsperf, "-i", std::to_string(domain), "-D",
-                                      std::to_string(static_cast<int>(std::ceil(seconds)) + 30),
-                                      "pong"});
-  bridge::testing::ChildProcess ping({ddsperf, "-i", std::to_string(domain), "-D", duration,
-                                      "-Qminmatch:1", "-Qinitwait:20", "ping",
-                                      std::to_string(static_cast<int>(rate_hz)) + "Hz"});
+  std::vector<std::string> pong_arguments{
+      ddsperf, "-i", std::to_string(domain), "-D",
+      std::to_string(static_cast<int>(std::ceil(seconds)) + 30)};
+  if (best_effort) pong_arguments.push_back("-u");
+  pong_arguments.push_back("pong");
+  bridge::testing::ChildProcess pong(pong_arguments);
+  std::vector<std::string> ping_arguments{ddsperf,  "-i",           std::to_string(domain), "-D",
+                                          duration, "-Qminmatch:1", "-Qinitwait:20"};
+  if (best_effort) ping_arguments.push_back("-u");
+  for (const std::string& word :
+       {std::string("ping"), std::to_string(static_cast<int>(rate_hz)) + "Hz"}) {
+    ping_arguments.push_back(word);
+  }
+  if (payload_bytes > 0) {
+    ping_arguments.push_back("size");
+    ping_arguments.push_back(std::to_string(payload_bytes));
+  }
+  bridge::testing::ChildProcess ping(ping_arguments);
   const auto [code, output] = ping.finish();
   static_cast<void>(pong.stop());
   if (code != 0) std::cerr << "bench dds: ddsperf ping exited with " << code << "\n";
@@ -313,26 +346,29 @@ std::vector<double> parse_rates(const std::string& text) {
 }
 
 int run(int argc, char** argv) {
-  if (argc == 4 && std::string(argv[1]) == "--echo") {
-    return run_echo(static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3]);
+  if (argc == 5 && std::string(argv[1]) == "--echo") {
+    return run_echo(static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3],
+                    bridge::parse_reliability(argv[4]));
   }
   const bool json_only = take_flag(argc, argv, "--json");
   const double seconds = std::stod(take_option(argc, argv, "--seconds", "30"));
   const std::vector<double> rates = parse_rates(take_option(argc, argv, "--rates", "200,1000"));
   const std::string ddsperf = take_option(argc, argv, "--ddsperf", "");
-  const bridge::ReceiveMode receive =
-      bridge::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
+  Setup setup;
+  setup.receive = bridge::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
+  setup.reliability =
+      bridge::parse_reliability(take_option(argc, argv, "--reliability", "reliable"));
   const std::string cpu_text = take_option(argc, argv, "--cpu", "");
   const std::string send_text = take_option(argc, argv, "--send", "direct");
   if (send_text != "direct" && send_text != "decoupled")
     throw std::invalid_argument("--send must be 'direct' or 'decoupled', not '" + send_text + "'");
-  const bridge::SendMode send =
-      send_text == "direct" ? bridge::SendMode::direct : bridge::SendMode::decoupled;
+  setup.send = send_text == "direct" ? bridge::SendMode::direct : bridge::SendMode::decoupled;
   if (argc > 1) {
     std::cerr
         << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n"
            "                      [--cpu LIST] [--send direct|decoupled] [--receive "
-           "listener|waitset]\n";
+           "listener|waitset]\n"
+           "                      [--reliability reliable|best_effort]\n";
     return 2;
   }
   if (!(seconds > 0.0) || rates.empty())
@@ -345,26 +381,34 @@ int run(int argc, char** argv) {
 
   nlohmann::json result = {{"bridge", nlohmann::json::array()},
                            {"ddsperf", nlohmann::json::array()},
+                           {"ddsperf_sized", nlohmann::json::array()},
                            {"echo", nlohmann::json::array()},
                            {"cpu", cpu_text.empty() ? "all" : cpu_text},
-                           {"controller_send", send_text}};
+                           {"controller_send", send_text},
+                           {"reliability", std::string(bridge::to_string(setup.reliability))}};
   int offset = 0;
   for (const double rate : rates) {
     const Figures over_bridge =
         round_trips(Responder::bridge, rate, seconds, bridge::testing::unique_domain(offset++),
-                    bridge::testing::unique_suffix("bench"), receive, send);
+                    bridge::testing::unique_suffix("bench"), setup);
     result["bridge"].push_back(to_json(over_bridge));
     const Figures over_ddsperf =
-        ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++));
+        ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++),
+                            0, setup.reliability);
     result["ddsperf"].push_back(to_json(over_ddsperf));
+    const Figures over_ddsperf_sized =
+        ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++),
+                            kSizedPayload, setup.reliability);
+    result["ddsperf_sized"].push_back(to_json(over_ddsperf_sized));
     const Figures over_echo =
         round_trips(Responder::echo, rate, seconds, bridge::testing::unique_domain(offset++),
-                    bridge::testing::unique_suffix("echo"), receive, send);
+                    bridge::testing::unique_suffix("echo"), setup);
     result["echo"].push_back(to_json(over_echo));
     if (!json_only) {
       for (const auto& [name, f] :
-           {std::pair{"bridge ", over_bridge}, std::pair{"ddsperf", over_ddsperf},
-            std::pair{"echo   ", over_echo}}) {
+           {std::pair{"bridge       ", over_bridge}, std::pair{"ddsperf      ", over_ddsperf},
+            std::pair{"ddsperf_1kB  ", over_ddsperf_sized},
+            std::pair{"echo         ", over_echo}}) {
         std::fprintf(stderr,
                      "%s %6.0f Hz  p50 %8.1f us  p99 %8.1f us  max %8.1f us  lost %llu/%llu"
                      "  (1 s windows: p50 %.1f, p99 %.1f)\n",
