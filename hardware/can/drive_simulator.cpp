@@ -304,6 +304,8 @@ void DriveSimulator::on_sync(std::size_t, std::uint64_t now) {
     emit(cfg.bus, encode_tpdo2(cfg.node, pdo));
   }
   std::fill(sync_pending_.begin(), sync_pending_.end(), false);
+  last_sync_ns_.store(now);
+  last_sync_cpu_.store(::sched_getcpu());
   syncs_.fetch_add(1);
 }
 
@@ -372,6 +374,7 @@ int DriveSimulator::process() {
 void DriveSimulator::start(int rt_priority) {
   if (running_.exchange(true)) return;
   thread_ = std::thread([this, rt_priority] {
+    thread_id_.store(static_cast<int>(::gettid()));
     if (rt_priority > 0) {
       sched_param param{};
       param.sched_priority = rt_priority;

@@ -49,7 +49,17 @@ bool PeriodicTimer::wait() {
   while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
   }
   wake_ns_ = monotonic_ns();
-  while (wake_ns_ < deadline_ns_) wake_ns_ = monotonic_ns();
+  sleep_return_ns_ = wake_ns_;
+  spin_max_gap_ns_ = 0;
+  spin_max_gap_end_ns_ = 0;
+  while (wake_ns_ < deadline_ns_) {
+    const std::uint64_t now = monotonic_ns();
+    if (now - wake_ns_ > spin_max_gap_ns_) {
+      spin_max_gap_ns_ = now - wake_ns_;
+      spin_max_gap_end_ns_ = now;
+    }
+    wake_ns_ = now;
+  }
   if (wake_ns_ >= deadline_ns_ + period_ns_) {
     ++missed_;
     // Skip the deadlines already passed so the loop does not run a burst of late cycles.

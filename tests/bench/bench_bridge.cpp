@@ -9,9 +9,15 @@
 //
 // The 1 kHz run skips the bus-load check: socket pairs have no bit rate, and 30 drives at 1 kHz
 // would need about 3.3 Mbit/s per bus (CAN FD); that figure measures the software path only.
+#include <fcntl.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -37,7 +43,64 @@ struct Figures {
   double read_p99_us = 0.0;
 };
 
-Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_ns) {
+// The kernel's per-thread scheduler accounting (/proc/<pid>/task/<tid>/schedstat): time on a
+// CPU, time runnable but waiting for one, and timeslices run. Read with one pread per cycle.
+struct SchedStat {
+  std::uint64_t run_ns = 0;
+  std::uint64_t wait_ns = 0;
+  std::uint64_t slices = 0;
+};
+
+class SchedStatReader {
+ public:
+  explicit SchedStatReader(int tid) {
+    const std::string path = "/proc/self/task/" + std::to_string(tid) + "/schedstat";
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  }
+  ~SchedStatReader() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  SchedStatReader(const SchedStatReader&) = delete;
+  SchedStatReader& operator=(const SchedStatReader&) = delete;
+  SchedStat read() const {
+    SchedStat s;
+    char buffer[96];
+    if (fd_ < 0) return s;
+    const ssize_t got = ::pread(fd_, buffer, sizeof(buffer) - 1, 0);
+    if (got <= 0) return s;
+    buffer[got] = '\0';
+    char* end = buffer;
+    s.run_ns = std::strtoull(end, &end, 10);
+    s.wait_ns = std::strtoull(end, &end, 10);
+    s.slices = std::strtoull(end, &end, 10);
+    return s;
+  }
+
+ private:
+  int fd_ = -1;
+};
+
+// One cycle as seen from both threads, for --trace (all times CLOCK_MONOTONIC ns).
+struct CycleTrace {
+  std::uint64_t deadline = 0;
+  std::uint64_t sleep_return = 0;  // clock_nanosleep returned (target: deadline - spin)
+  std::uint64_t wake = 0;
+  std::uint64_t spin_gap = 0;  // longest gap between two clock reads while polling
+  std::uint64_t spin_gap_end = 0;
+  std::uint64_t after_read = 0;
+  std::uint64_t end = 0;
+  SchedStat servo;  // at `end`
+  SchedStat drives;
+  long servo_voluntary = 0;  // context switches of the servo thread, at `end`
+  long servo_involuntary = 0;
+  int servo_cpu = -1;   // at `end`
+  int drives_cpu = -1;  // where the simulator answered this cycle's SYNC
+  std::uint64_t drives_sync = 0;
+  bool missed = false;
+};
+
+Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_ns,
+            std::FILE* trace) {
   auto config = mcpc::hardware::testing::test_config(0.2);
   config.rate_hz = rate_hz;
   const bool real_bus_rate = rate_hz <= 200.0;
@@ -57,6 +120,10 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
   Figures f;
   f.rate_hz = rate_hz;
   const double q3 = rig.command.position_rad[3];
+  const auto& timer = rig.can_backend->timer();
+  std::vector<CycleTrace> traces(trace != nullptr ? cycles : 0);
+  const SchedStatReader servo_stat(static_cast<int>(::gettid()));
+  const SchedStatReader drives_stat(rig.simulator->thread_id());
   for (std::size_t k = 0; k < cycles; ++k) {
     const Result waited = hw.wait_for_period();
     const std::uint64_t wake = backend.last_wake_ns();  // before the SYNC and RPDOs went out
@@ -69,13 +136,52 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
     const std::uint64_t end = monotonic_ns();
     jitter_us[k] = static_cast<double>(wake - deadline) * 1e-3;
     read_us[k] = static_cast<double>(after_read - wake) * 1e-3;  // frames out + state PDOs in
-    if (waited == Result::deadline_missed || end >= deadline + period_ns) ++f.missed;
+    const bool missed = waited == Result::deadline_missed || end >= deadline + period_ns;
+    if (missed) ++f.missed;
+    if (trace != nullptr) {
+      CycleTrace& t = traces[k];
+      t.deadline = deadline;
+      t.sleep_return = timer.sleep_return_ns();
+      t.wake = wake;
+      t.spin_gap = timer.spin_max_gap_ns();
+      t.spin_gap_end = timer.spin_max_gap_end_ns();
+      t.after_read = after_read;
+      t.end = end;
+      t.servo = servo_stat.read();
+      t.drives = drives_stat.read();
+      rusage usage{};
+      (void)::getrusage(RUSAGE_THREAD, &usage);
+      t.servo_voluntary = usage.ru_nvcsw;
+      t.servo_involuntary = usage.ru_nivcsw;
+      t.servo_cpu = ::sched_getcpu();
+      t.drives_cpu = rig.simulator->last_sync_cpu();
+      t.drives_sync = rig.simulator->last_sync_ns();
+      t.missed = missed;
+    }
     if (read != Result::ok || written != Result::ok) ++f.faulted_cycles;
     if (hw.state() == LifecycleState::error) {
       // Keep measuring the loop; a stale cycle under load must not end the benchmark.
       (void)hw.clear_alarms();
       (void)hw.activate();
     }
+  }
+  for (const CycleTrace& t : traces) {
+    std::fprintf(
+        trace,
+        "%.0f,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%ld,%ld,%d,"
+        "%d,%llu,%d,%llu\n",
+        rate_hz, static_cast<unsigned long long>(t.deadline),
+        static_cast<unsigned long long>(t.sleep_return), static_cast<unsigned long long>(t.wake),
+        static_cast<unsigned long long>(t.spin_gap), static_cast<unsigned long long>(t.after_read),
+        static_cast<unsigned long long>(t.end), static_cast<unsigned long long>(t.servo.run_ns),
+        static_cast<unsigned long long>(t.servo.wait_ns),
+        static_cast<unsigned long long>(t.servo.slices),
+        static_cast<unsigned long long>(t.drives.run_ns),
+        static_cast<unsigned long long>(t.drives.wait_ns),
+        static_cast<unsigned long long>(t.drives.slices), static_cast<unsigned long long>(spin_ns),
+        t.servo_voluntary, t.servo_involuntary, t.servo_cpu, t.drives_cpu,
+        static_cast<unsigned long long>(t.drives_sync), t.missed ? 1 : 0,
+        static_cast<unsigned long long>(t.spin_gap_end));
   }
   f.cycles = static_cast<long>(cycles);
   f.p50_us = mcpc::bench::percentile(jitter_us, 0.50);
@@ -102,11 +208,31 @@ int main(int argc, char** argv) {
     std::cerr << "mcpc bench bridge: --seconds must be positive\n";
     return 2;
   }
+  // --trace FILE: one CSV line per measured cycle (timestamps, scheduler accounting of the servo
+  // and simulator threads), to attribute every late cycle afterwards.
+  const std::string trace_path = mcpc::bench::take_option(argc, argv, "--trace", "");
+  // --rate HZ: only this rate (default both 200 and 1000).
+  const std::string rate_option = mcpc::bench::take_option(argc, argv, "--rate", "");
+  std::FILE* trace = nullptr;
+  if (!trace_path.empty()) {
+    trace = std::fopen(trace_path.c_str(), "w");
+    if (trace == nullptr) {
+      std::cerr << "mcpc bench bridge: cannot write " << trace_path << "\n";
+      return 2;
+    }
+    std::fprintf(trace,
+                 "rate_hz,deadline,sleep_return,wake,spin_gap,after_read,end,servo_run,servo_wait,"
+                 "servo_slices,drives_run,drives_wait,drives_slices,spin_ns,servo_nvcsw,"
+                 "servo_nivcsw,servo_cpu,drives_cpu,drives_sync,missed,spin_gap_end\n");
+  }
+  std::vector<double> rates = {200.0, 1000.0};
+  if (!rate_option.empty()) rates = {std::stod(rate_option)};
   const int rt_priority = 80;
   const auto rt = mcpc::hardware::setup_realtime(rt_priority);
   if (!rt.warning.empty()) std::cerr << "mcpc bench bridge: warning: " << rt.warning << "\n";
   std::vector<Figures> all;
-  for (double rate : {200.0, 1000.0}) all.push_back(run(rate, seconds, rt_priority, spin_ns));
+  for (double rate : rates) all.push_back(run(rate, seconds, rt_priority, spin_ns, trace));
+  if (trace != nullptr) std::fclose(trace);
   if (json) {
     std::printf("{\"results\": [");
     for (std::size_t i = 0; i < all.size(); ++i) {

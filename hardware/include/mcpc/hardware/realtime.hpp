@@ -37,6 +37,13 @@ class PeriodicTimer {
   std::uint64_t deadline_ns() const { return deadline_ns_; }  // the deadline last slept to
   std::uint64_t wake_ns() const { return wake_ns_; }          // when the last wait() returned
   std::uint64_t missed() const { return missed_; }
+  // Diagnostics of the last wait(): when the kernel's sleep returned (its target was
+  // deadline_ns() - spin), and the longest gap between two consecutive clock reads while polling
+  // (tens of ns when the thread keeps its CPU; an interrupt, a preemption or a virtual CPU the
+  // host did not run shows as a gap).
+  std::uint64_t sleep_return_ns() const { return sleep_return_ns_; }
+  std::uint64_t spin_max_gap_ns() const { return spin_max_gap_ns_; }
+  std::uint64_t spin_max_gap_end_ns() const { return spin_max_gap_end_ns_; }  // clock read after it
 
  private:
   std::uint64_t period_ns_;
@@ -44,6 +51,9 @@ class PeriodicTimer {
   std::uint64_t deadline_ns_ = 0;
   std::uint64_t wake_ns_ = 0;
   std::uint64_t missed_ = 0;
+  std::uint64_t sleep_return_ns_ = 0;
+  std::uint64_t spin_max_gap_ns_ = 0;
+  std::uint64_t spin_max_gap_end_ns_ = 0;
 };
 
 }  // namespace mcpc::hardware

@@ -82,6 +82,7 @@ class CanBackend final : public HardwareBackend {
   void set_bus_load_check(bool enabled) { check_bus_load_ = enabled; }
   // See PeriodicTimer::set_spin (default: the configuration's wake_spin_us).
   void set_wake_spin(std::uint64_t spin_ns) { timer_.set_spin(spin_ns); }
+  const PeriodicTimer& timer() const { return timer_; }  // its diagnostics of the last wait
   // Diagnostics (not for the servo thread of another process: read from the owner thread).
   const CanConfig& config() const { return config_; }
   const std::vector<BusCounters>& bus_counters() const { return bus_counters_; }

@@ -70,6 +70,11 @@ class DriveSimulator {
   std::vector<DriveTarget> targets() const;
   DriveState drive_state(std::size_t joint) const;
   std::uint64_t syncs_seen() const { return syncs_.load(); }
+  // Diagnostics of the thread started by start(): its kernel thread id (0 before start), and
+  // for the last SYNC it answered, when it began (CLOCK_MONOTONIC ns) and on which CPU.
+  int thread_id() const { return thread_id_.load(); }
+  std::uint64_t last_sync_ns() const { return last_sync_ns_.load(); }
+  int last_sync_cpu() const { return last_sync_cpu_.load(); }
 
   // Fault injection (thread-safe).
   void drop_state_frames(std::size_t joint, int cycles);
@@ -112,6 +117,9 @@ class DriveSimulator {
   std::uint64_t last_step_ns_ = 0;
   std::vector<std::uint64_t> master_heartbeat_ns_;  // per bus
   std::atomic<std::uint64_t> syncs_{0};
+  std::atomic<int> thread_id_{0};
+  std::atomic<std::uint64_t> last_sync_ns_{0};
+  std::atomic<int> last_sync_cpu_{-1};
   std::atomic<bool> running_{false};
   std::thread thread_;
 };
