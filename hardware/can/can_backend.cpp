@@ -9,6 +9,7 @@
 #include <array>
 #include <cerrno>
 #include <cmath>
+#include <ctime>
 #include <stdexcept>
 
 namespace mcpc::hardware::can {
@@ -380,8 +381,12 @@ Result CanBackend::read(JointState& state) {
     const std::uint64_t now = monotonic_ns();
     if (complete || sync_ns_ == 0 || now >= give_up_ns) break;
     for (std::size_t b = 0; b < fds_.size(); ++b) polls[b] = pollfd{fds_[b], POLLIN, 0};
-    const auto timeout_ms = static_cast<int>((give_up_ns - now + 999'999) / 1'000'000);
-    if (::poll(polls.data(), fds_.size(), timeout_ms) <= 0) {
+    // ppoll, not poll: a timeout in whole milliseconds rounded up could hold the cycle up to
+    // 1 ms past the state-wait budget.
+    const std::uint64_t timeout_ns = give_up_ns - now;
+    const timespec timeout{static_cast<time_t>(timeout_ns / 1'000'000'000ull),
+                           static_cast<long>(timeout_ns % 1'000'000'000ull)};
+    if (::ppoll(polls.data(), fds_.size(), &timeout, nullptr) <= 0) {
       drain(false);
       break;
     }
