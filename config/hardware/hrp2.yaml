@@ -29,6 +29,10 @@ max_bus_load: 0.70
 # (`mcpc bench bridge`); on a PREEMPT_RT kernel with an isolated core 0 suffices. See
 # docs/deployment.md.
 wake_spin_us: 300
+# CPU the servo thread is pinned to (-1: not pinned). On the robot: the core isolated for it
+# (isolcpus=N nohz_full=N rcu_nocbs=N), with nothing else pinned there; see docs/deployment.md.
+# `mcpc bench bridge` pins its servo loop here and the simulated drives to another CPU.
+servo_cpu: 1
 safety:
   servo_on_ramp_s: 5.0          # hrpsys practice: gains ramp from 0 over about 5 s
   tracking_error_max_rad: 0.2   # |q - q_ref| beyond this on any joint: stop all servos, alarm

@@ -1,5 +1,6 @@
 #include "mcpc/hardware/can/can_config.hpp"
 
+#include <sched.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -114,6 +115,11 @@ CanConfig load_can_config(const std::string& path) {
   config.wake_spin_us = optional<double>(root, "wake_spin_us", 0.0, path, "top level");
   if (!(config.wake_spin_us >= 0.0) || config.wake_spin_us * 2e-6 > 1.0 / config.rate_hz) {
     fail(path, "wake_spin_us must be in [0, half the period]");
+  }
+  config.servo_cpu = optional<int>(root, "servo_cpu", -1, path, "top level");
+  if (config.servo_cpu < -1 || config.servo_cpu >= CPU_SETSIZE) {
+    fail(path, "servo_cpu must be -1 (not pinned) or a CPU id in [0, " +
+                   std::to_string(CPU_SETSIZE - 1) + "], got " + std::to_string(config.servo_cpu));
   }
   if (const YAML::Node safety = root["safety"]) {
     config.safety.servo_on_ramp_s =

@@ -8,8 +8,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 
 #include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/hardware/realtime.hpp"
 
 namespace mcpc::hardware::can {
 
@@ -371,10 +373,13 @@ int DriveSimulator::process() {
   return handled;
 }
 
-void DriveSimulator::start(int rt_priority) {
-  if (running_.exchange(true)) return;
-  thread_ = std::thread([this, rt_priority] {
+std::string DriveSimulator::start(int rt_priority, int cpu) {
+  if (running_.exchange(true)) return {};
+  std::promise<std::string> pinned;
+  std::future<std::string> pin_error = pinned.get_future();
+  thread_ = std::thread([this, rt_priority, cpu, &pinned] {
     thread_id_.store(static_cast<int>(::gettid()));
+    pinned.set_value(pin_thread_to_cpu(cpu));
     if (rt_priority > 0) {
       sched_param param{};
       param.sched_priority = rt_priority;
@@ -393,6 +398,7 @@ void DriveSimulator::start(int rt_priority) {
       process();
     }
   });
+  return pin_error.get();
 }
 
 void DriveSimulator::stop() {

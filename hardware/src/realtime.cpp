@@ -13,10 +13,22 @@
 
 namespace mcpc::hardware {
 
-RealtimeSetup setup_realtime(int priority) {
+namespace {
+
+// Touches `bytes` below the current stack frame so those pages are mapped (and, after mlockall,
+// locked) before the first cycle.
+[[gnu::noinline]] void prefault_stack(std::size_t bytes) {
+  auto* stack = static_cast<volatile unsigned char*>(__builtin_alloca(bytes));
+  for (std::size_t i = 0; i < bytes; i += 4096) stack[i] = 0;
+}
+
+}  // namespace
+
+RealtimeSetup setup_realtime(int priority, std::size_t stack_prefault_bytes) {
   RealtimeSetup setup;
   if (::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     setup.memory_locked = true;
+    prefault_stack(stack_prefault_bytes);
   } else {
     setup.warning += std::string("mlockall failed (") + std::strerror(errno) +
                      "): memory may page; raise RLIMIT_MEMLOCK (LimitMEMLOCK=infinity). ";
@@ -32,6 +44,41 @@ RealtimeSetup setup_realtime(int priority) {
                      "): running at normal priority; grant CAP_SYS_NICE or RLIMIT_RTPRIO.";
   }
   return setup;
+}
+
+std::vector<int> allowed_cpus() {
+  std::vector<int> cpus;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (::sched_getaffinity(0, sizeof(set), &set) != 0) return cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  }
+  return cpus;
+}
+
+std::string pin_thread_to_cpu(int cpu) {
+  if (cpu < 0) return {};
+  const std::vector<int> allowed = allowed_cpus();
+  std::string list;
+  for (int c : allowed) {
+    if (!list.empty()) list += ',';
+    list += std::to_string(c);
+  }
+  if (cpu >= CPU_SETSIZE) {
+    return "CPU " + std::to_string(cpu) + " is out of range (allowed: " + list + ")";
+  }
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  // pthread_setaffinity_np on the calling thread only; sched_setaffinity(0) would be the same
+  // thread, but the pthread form says so.
+  const int rc = ::pthread_setaffinity_np(::pthread_self(), sizeof(set), &set);
+  if (rc != 0) {
+    return "cannot pin to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) +
+           "): not online or not in this process's cpuset (allowed: " + list + ")";
+  }
+  return {};
 }
 
 void PeriodicTimer::start() {

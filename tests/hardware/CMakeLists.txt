@@ -1,7 +1,7 @@
 # Hardware layer: lifecycle and safety rules on both backends, CiA 402 framing, configuration,
 # fault injection through the drive simulator, allocation-free cycle, and the bridge benchmark.
 mcpc_add_test(test_hardware_can
-  SOURCES test_canopen.cpp test_can_backend.cpp
+  SOURCES test_canopen.cpp test_can_backend.cpp test_realtime.cpp
   LIBS mcpc_hardware yaml-cpp GTest::gtest_main
   TIMEOUT 120)
 target_include_directories(test_hardware_can PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

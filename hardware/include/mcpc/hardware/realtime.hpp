@@ -2,8 +2,10 @@
 // and absolute-deadline periodic sleeps (clock_nanosleep TIMER_ABSTIME on CLOCK_MONOTONIC).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace mcpc::hardware {
 
@@ -13,10 +15,21 @@ struct RealtimeSetup {
   std::string warning;         // empty when both succeeded; otherwise why not (not an error)
 };
 
-// Locks memory and sets SCHED_FIFO `priority` on the calling thread when permitted. Never
-// throws: without the privilege (CAP_SYS_NICE / RLIMIT_RTPRIO / RLIMIT_MEMLOCK) the thread runs
-// as it is and `warning` says what could not be done. Configuration time only (allocates).
-RealtimeSetup setup_realtime(int priority);
+// Locks memory, touches `stack_prefault_bytes` of the calling thread's stack (so the cycle never
+// takes a page fault growing it) and sets SCHED_FIFO `priority` on the calling thread when
+// permitted. Never throws: without the privilege (CAP_SYS_NICE / RLIMIT_RTPRIO /
+// RLIMIT_MEMLOCK) the thread runs as it is and `warning` says what could not be done.
+// Configuration time only (allocates).
+RealtimeSetup setup_realtime(int priority, std::size_t stack_prefault_bytes = 256 * 1024);
+
+// Pins the calling thread to CPU `cpu` (sched_setaffinity): on the robot, the core isolated for
+// the servo thread (isolcpus). Returns an empty string on success, otherwise why not (no such
+// CPU, or not in this process's cpuset), naming the CPU and the CPUs that are allowed.
+// `cpu` < 0 leaves the affinity as it is. Configuration time only (allocates on error).
+std::string pin_thread_to_cpu(int cpu);
+
+// CPUs the calling thread may run on (its affinity mask), in increasing order.
+std::vector<int> allowed_cpus();
 
 // Absolute-deadline periodic timer. The deadlines are start + k * period; a wake-up after the
 // following deadline counts as a missed deadline and the schedule skips ahead (no burst of

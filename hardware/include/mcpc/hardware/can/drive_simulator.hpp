@@ -60,8 +60,10 @@ class DriveSimulator {
   // Handles every frame pending on every bus (and due late frames); returns frames handled.
   int process();
   // Runs process() on a thread woken by poll(); at SCHED_FIFO `rt_priority` when > 0 and
-  // permitted (silently normal priority otherwise).
-  void start(int rt_priority = 0);
+  // permitted (silently normal priority otherwise), pinned to CPU `cpu` when >= 0 (the drives
+  // are hardware of their own: in benchmarks they must not share the servo thread's CPU).
+  // Returns an empty string, or why the thread could not be pinned (it then runs unpinned).
+  std::string start(int rt_priority = 0, int cpu = -1);
   void stop();
 
   // Initial joint positions (before NMT start).
