@@ -14,6 +14,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -40,8 +41,26 @@ struct Figures {
   long missed = 0;
   long cycles = 0;
   long faulted_cycles = 0;  // cycles that did not return ok (stale state on a loaded machine)
+  double read_p50_us = 0.0;
   double read_p99_us = 0.0;
+  int servo_cpu = -1;   // pinned to, or -1
+  int drives_cpu = -1;  // simulator pinned to, or -1
+  // Where the late cycles (missed, or woken more than late_threshold_us after the deadline) lost
+  // their time, from the servo thread's own accounting; every late cycle counts once, under the
+  // first cause that applies (see attribute()).
+  struct Causes {
+    long runnable_wait = 0;  // runnable, but the guest ran something else on the CPU
+    long clock_gap = 0;      // on the CPU polling the clock, and time jumped: vCPU not running
+    long timer_late = 0;     // sleep ended late while not runnable: the wake-up itself came late
+    long work = 0;           // none of those: the cycle's own work (read waiting for the drives)
+  };
+  Causes missed_causes;
+  long late_cycles = 0;
+  Causes late_causes;
 };
+
+constexpr double late_threshold_us = 200.0;  // issue 5's bar for the 99th percentile
+constexpr double cause_threshold_us = 100.0;
 
 // The kernel's per-thread scheduler accounting (/proc/<pid>/task/<tid>/schedstat): time on a
 // CPU, time runnable but waiting for one, and timeslices run. Read with one pread per cycle.
@@ -99,15 +118,49 @@ struct CycleTrace {
   bool missed = false;
 };
 
-Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_ns,
-            std::FILE* trace) {
+// Which cause a late cycle is counted under, from the deltas since the previous cycle's end
+// (one sleep + one cycle of the servo thread), checked in this order:
+//  - runnable_wait: the kernel kept the thread runnable but not running for more than
+//    cause_threshold_us (another thread at equal or higher priority, or a lower-priority task in
+//    a non-preemptible kernel section) — the guest's scheduler;
+//  - clock_gap: while polling the clock before the deadline (user mode, on its CPU, no
+//    involuntary context switch) two consecutive reads were more than cause_threshold_us apart:
+//    the guest ran nothing else there, so the virtual CPU itself was not running — the host;
+//  - timer_late: clock_nanosleep returned more than cause_threshold_us after its target while
+//    the thread was not runnable: the timer interrupt came late (on this machine the perf traces
+//    show a halted vCPU not resumed in time — the host);
+//  - work: none of those; the cycle's own work (mostly read() waiting for the state PDOs).
+template <typename Trace>
+long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint64_t spin_ns,
+                                 std::uint64_t period_ns) {
+  const double wait_us = static_cast<double>(t.servo.wait_ns - before.servo.wait_ns) * 1e-3;
+  const long involuntary = t.servo_involuntary - before.servo_involuntary;
+  const std::uint64_t sleep_target = t.deadline - std::min(spin_ns, period_ns / 2);
+  const double sleep_late_us = t.sleep_return > sleep_target
+                                   ? static_cast<double>(t.sleep_return - sleep_target) * 1e-3
+                                   : 0.0;
+  if (wait_us > cause_threshold_us) return &Figures::Causes::runnable_wait;
+  if (static_cast<double>(t.spin_gap) * 1e-3 > cause_threshold_us && involuntary == 0) {
+    return &Figures::Causes::clock_gap;
+  }
+  if (sleep_late_us > cause_threshold_us) return &Figures::Causes::timer_late;
+  return &Figures::Causes::work;
+}
+
+Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_ns, int servo_cpu,
+            int drives_cpu, std::FILE* trace) {
   auto config = mcpc::hardware::testing::test_config(0.2);
   config.rate_hz = rate_hz;
   const bool real_bus_rate = rate_hz <= 200.0;
   mcpc::hardware::testing::CanRig rig(config, /*threaded=*/false, /*check_bus_load=*/real_bus_rate);
   // The drives are hardware on the far side of the bus: their simulator runs at a real-time
-  // priority just below the servo loop's, so the machine's other load does not delay them.
-  rig.simulator->start(rt_priority - 1);
+  // priority just below the servo loop's, so the machine's other load does not delay them, and
+  // on another CPU than the servo thread's, so the two do not take turns on one CPU (a context
+  // switch pair per state PDO).
+  const std::string pin_error = rig.simulator->start(rt_priority - 1, drives_cpu);
+  if (!pin_error.empty()) {
+    std::cerr << "mcpc bench bridge: warning: drive simulator: " << pin_error << "\n";
+  }
   rig.threaded_ = true;
   rig.can_backend->set_wake_spin(spin_ns);
   rig.bring_up();
@@ -121,7 +174,7 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
   f.rate_hz = rate_hz;
   const double q3 = rig.command.position_rad[3];
   const auto& timer = rig.can_backend->timer();
-  std::vector<CycleTrace> traces(trace != nullptr ? cycles : 0);
+  std::vector<CycleTrace> traces(cycles);
   const SchedStatReader servo_stat(static_cast<int>(::gettid()));
   const SchedStatReader drives_stat(rig.simulator->thread_id());
   for (std::size_t k = 0; k < cycles; ++k) {
@@ -138,7 +191,7 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
     read_us[k] = static_cast<double>(after_read - wake) * 1e-3;  // frames out + state PDOs in
     const bool missed = waited == Result::deadline_missed || end >= deadline + period_ns;
     if (missed) ++f.missed;
-    if (trace != nullptr) {
+    {
       CycleTrace& t = traces[k];
       t.deadline = deadline;
       t.sleep_return = timer.sleep_return_ns();
@@ -165,7 +218,17 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
       (void)hw.activate();
     }
   }
+  for (std::size_t k = 1; k < traces.size(); ++k) {
+    const CycleTrace& t = traces[k];
+    const bool late = static_cast<double>(t.wake - t.deadline) * 1e-3 > late_threshold_us;
+    if (!late && !t.missed) continue;
+    const auto cause = attribute(t, traces[k - 1], spin_ns, period_ns);
+    if (t.missed) ++(f.missed_causes.*cause);
+    ++f.late_cycles;
+    ++(f.late_causes.*cause);
+  }
   for (const CycleTrace& t : traces) {
+    if (trace == nullptr) break;
     std::fprintf(
         trace,
         "%.0f,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%llu,%ld,%ld,%d,"
@@ -187,8 +250,18 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
   f.p50_us = mcpc::bench::percentile(jitter_us, 0.50);
   f.p99_us = mcpc::bench::percentile(jitter_us, 0.99);
   f.max_us = mcpc::bench::percentile(jitter_us, 1.0);
+  f.read_p50_us = mcpc::bench::percentile(read_us, 0.50);
   f.read_p99_us = mcpc::bench::percentile(read_us, 0.99);
+  f.servo_cpu = servo_cpu;
+  f.drives_cpu = pin_error.empty() ? drives_cpu : -1;
   return f;
+}
+
+std::string causes_json(const Figures::Causes& c) {
+  return "{\"runnable_wait\": " + std::to_string(c.runnable_wait) +
+         ", \"clock_gap\": " + std::to_string(c.clock_gap) +
+         ", \"timer_late\": " + std::to_string(c.timer_late) +
+         ", \"work\": " + std::to_string(c.work) + "}";
 }
 
 }  // namespace
@@ -227,11 +300,32 @@ int main(int argc, char** argv) {
   }
   std::vector<double> rates = {200.0, 1000.0};
   if (!rate_option.empty()) rates = {std::stod(rate_option)};
+  // The servo thread runs on the configuration's servo_cpu (--servo-cpu N overrides it; -1: not
+  // pinned); the drive simulator on --drives-cpu N, by default the first other CPU this process
+  // may use.
+  const auto config = mcpc::hardware::testing::test_config();
+  const std::string servo_option = mcpc::bench::take_option(argc, argv, "--servo-cpu", "");
+  const int servo_cpu = servo_option.empty() ? config.servo_cpu : std::stoi(servo_option);
+  const std::vector<int> cpus = mcpc::hardware::allowed_cpus();
+  int drives_cpu = -1;
+  for (int cpu : cpus) {
+    if (servo_cpu >= 0 && cpu != servo_cpu && drives_cpu < 0) drives_cpu = cpu;
+  }
+  drives_cpu =
+      std::stoi(mcpc::bench::take_option(argc, argv, "--drives-cpu", std::to_string(drives_cpu)));
+  if (const std::string error = mcpc::hardware::pin_thread_to_cpu(servo_cpu); !error.empty()) {
+    std::cerr << "mcpc bench bridge: "
+              << (servo_option.empty() ? config.source + ": servo_cpu: " : "--servo-cpu: ") << error
+              << "\n";
+    return 2;
+  }
   const int rt_priority = 80;
   const auto rt = mcpc::hardware::setup_realtime(rt_priority);
   if (!rt.warning.empty()) std::cerr << "mcpc bench bridge: warning: " << rt.warning << "\n";
   std::vector<Figures> all;
-  for (double rate : rates) all.push_back(run(rate, seconds, rt_priority, spin_ns, trace));
+  for (double rate : rates) {
+    all.push_back(run(rate, seconds, rt_priority, spin_ns, servo_cpu, drives_cpu, trace));
+  }
   if (trace != nullptr) std::fclose(trace);
   if (json) {
     std::printf("{\"results\": [");
@@ -239,20 +333,25 @@ int main(int argc, char** argv) {
       const Figures& f = all[i];
       std::printf(
           "%s{\"rate_hz\": %.0f, \"jitter_p50_us\": %.1f, \"jitter_p99_us\": %.1f, "
-          "\"jitter_max_us\": %.1f, \"missed\": %ld, \"cycles\": %ld, \"faulted_cycles\": %ld, "
-          "\"read_p99_us\": %.1f, \"seconds\": %.1f, \"spin_us\": %.0f, \"memory_locked\": %s, "
-          "\"rt_priority\": %s}",
-          i == 0 ? "" : ", ", f.rate_hz, f.p50_us, f.p99_us, f.max_us, f.missed, f.cycles,
-          f.faulted_cycles, f.read_p99_us, seconds, static_cast<double>(spin_ns) * 1e-3,
+          "\"jitter_max_us\": %.1f, \"missed\": %ld, \"missed_causes\": %s, "
+          "\"late_cycles\": %ld, \"late_causes\": %s, \"cycles\": %ld, "
+          "\"faulted_cycles\": %ld, \"read_p50_us\": %.1f, \"read_p99_us\": %.1f, "
+          "\"seconds\": %.1f, \"spin_us\": %.0f, \"servo_cpu\": %d, \"drives_cpu\": %d, "
+          "\"memory_locked\": %s, \"rt_priority\": %s}",
+          i == 0 ? "" : ", ", f.rate_hz, f.p50_us, f.p99_us, f.max_us, f.missed,
+          causes_json(f.missed_causes).c_str(), f.late_cycles, causes_json(f.late_causes).c_str(),
+          f.cycles, f.faulted_cycles, f.read_p50_us, f.read_p99_us, seconds,
+          static_cast<double>(spin_ns) * 1e-3, f.servo_cpu, f.drives_cpu,
           rt.memory_locked ? "true" : "false", rt.priority_set ? "true" : "false");
     }
     std::printf("]}\n");
   } else {
-    std::printf("%8s %10s %10s %10s %8s %8s %10s\n", "rate_hz", "p50_us", "p99_us", "max_us",
-                "missed", "faulted", "read_p99");
+    std::printf("%8s %10s %10s %10s %8s %8s %10s  %s\n", "rate_hz", "p50_us", "p99_us", "max_us",
+                "missed", "faulted", "read_p99", "missed causes");
     for (const Figures& f : all) {
-      std::printf("%8.0f %10.1f %10.1f %10.1f %8ld %8ld %10.1f\n", f.rate_hz, f.p50_us, f.p99_us,
-                  f.max_us, f.missed, f.faulted_cycles, f.read_p99_us);
+      std::printf("%8.0f %10.1f %10.1f %10.1f %8ld %8ld %10.1f  %s\n", f.rate_hz, f.p50_us,
+                  f.p99_us, f.max_us, f.missed, f.faulted_cycles, f.read_p99_us,
+                  causes_json(f.missed_causes).c_str());
     }
   }
   return 0;
