@@ -25,8 +25,9 @@ stop_hold_s: 0.2            # controlled stop: hold the measured angle this long
 max_bus_load: 0.70
 # Sleep to this long before each deadline, then poll the clock: cuts wake-up jitter on a kernel
 # whose timer wake-ups are slow, for the CPU time spent polling (200 Hz: 300 us = 6 % of a core).
-# 300 us keeps the 99th-percentile jitter of the servo loop far under 200 us on a stock kernel
-# (`mcpc bench bridge`); on a PREEMPT_RT kernel with an isolated core 0 suffices. See
+# 300 us absorbs wake-up delays up to 300 us; it cannot absorb the millisecond stalls of a shared
+# virtual machine or of a non-preemptible kernel (`mcpc bench bridge` reports their causes beside
+# missed deadlines). On a PREEMPT_RT kernel with an isolated core 0 suffices. See
 # docs/deployment.md.
 wake_spin_us: 300
 # CPU the servo thread is pinned to (-1: not pinned). On the robot: the core isolated for it

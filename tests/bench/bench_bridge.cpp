@@ -51,7 +51,7 @@ struct Figures {
   struct Causes {
     long runnable_wait = 0;  // runnable, but the guest ran something else on the CPU
     long clock_gap = 0;      // on the CPU polling the clock, and time jumped: vCPU not running
-    long timer_late = 0;     // sleep ended late while not runnable: the wake-up itself came late
+    long woke_late = 0;      // sleep ended late, no runnable wait seen: timer or CPU came late
     long work = 0;           // none of those: the cycle's own work (read waiting for the drives)
   };
   Causes missed_causes;
@@ -120,15 +120,17 @@ struct CycleTrace {
 
 // Which cause a late cycle is counted under, from the deltas since the previous cycle's end
 // (one sleep + one cycle of the servo thread), checked in this order:
-//  - runnable_wait: the kernel kept the thread runnable but not running for more than
+//  - runnable_wait: the kernel accounted the thread runnable but not running for more than
 //    cause_threshold_us (another thread at equal or higher priority, or a lower-priority task in
 //    a non-preemptible kernel section) — the guest's scheduler;
 //  - clock_gap: while polling the clock before the deadline (user mode, on its CPU, no
 //    involuntary context switch) two consecutive reads were more than cause_threshold_us apart:
 //    the guest ran nothing else there, so the virtual CPU itself was not running — the host;
-//  - timer_late: clock_nanosleep returned more than cause_threshold_us after its target while
-//    the thread was not runnable: the timer interrupt came late (on this machine the perf traces
-//    show a halted vCPU not resumed in time — the host);
+//  - woke_late: clock_nanosleep returned more than cause_threshold_us after its target with no
+//    runnable wait accounted: the timer interrupt came late (a vCPU the host did not resume), or
+//    the CPU was held by a task in a non-preemptible kernel section whose wait the kernel's
+//    accounting did not see (on PREEMPT_NONE the wake-up and the switch can share one stale
+//    runqueue clock). Only a kernel trace tells these apart (hardware/README.md);
 //  - work: none of those; the cycle's own work (mostly read() waiting for the state PDOs).
 template <typename Trace>
 long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint64_t spin_ns,
@@ -143,7 +145,7 @@ long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint6
   if (static_cast<double>(t.spin_gap) * 1e-3 > cause_threshold_us && involuntary == 0) {
     return &Figures::Causes::clock_gap;
   }
-  if (sleep_late_us > cause_threshold_us) return &Figures::Causes::timer_late;
+  if (sleep_late_us > cause_threshold_us) return &Figures::Causes::woke_late;
   return &Figures::Causes::work;
 }
 
@@ -260,7 +262,7 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
 std::string causes_json(const Figures::Causes& c) {
   return "{\"runnable_wait\": " + std::to_string(c.runnable_wait) +
          ", \"clock_gap\": " + std::to_string(c.clock_gap) +
-         ", \"timer_late\": " + std::to_string(c.timer_late) +
+         ", \"woke_late\": " + std::to_string(c.woke_late) +
          ", \"work\": " + std::to_string(c.work) + "}";
 }
 
