@@ -52,7 +52,8 @@ struct Figures {
     long runnable_wait = 0;  // runnable, but the guest ran something else on the CPU
     long clock_gap = 0;      // on the CPU polling the clock, and time jumped: vCPU not running
     long woke_late = 0;      // sleep ended late, no runnable wait seen: timer or CPU came late
-    long work = 0;           // none of those: the cycle's own work (read waiting for the drives)
+    long drives_late = 0;    // the simulated drives answered the SYNC late (or not at all)
+    long work = 0;           // none of those: the cycle's own work
   };
   Causes missed_causes;
   long late_cycles = 0;
@@ -61,6 +62,7 @@ struct Figures {
 
 constexpr double late_threshold_us = 200.0;  // issue 5's bar for the 99th percentile
 constexpr double cause_threshold_us = 100.0;
+constexpr double drives_late_us = 1000.0;  // they normally begin about 250 µs after the wake-up
 
 // The kernel's per-thread scheduler accounting (/proc/<pid>/task/<tid>/schedstat): time on a
 // CPU, time runnable but waiting for one, and timeslices run. Read with one pread per cycle.
@@ -131,7 +133,9 @@ struct CycleTrace {
 //    the CPU was held by a task in a non-preemptible kernel section whose wait the kernel's
 //    accounting did not see (on PREEMPT_NONE the wake-up and the switch can share one stale
 //    runqueue clock). Only a kernel trace tells these apart (hardware/README.md);
-//  - work: none of those; the cycle's own work (mostly read() waiting for the state PDOs).
+//  - drives_late: the drive simulator (the test harness, on its own CPU) began answering this
+//    cycle's SYNC more than drives_late_us after the wake-up, or not before the cycle ended;
+//  - work: none of those; the cycle's own work.
 template <typename Trace>
 long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint64_t spin_ns,
                                  std::uint64_t period_ns) {
@@ -146,6 +150,10 @@ long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint6
     return &Figures::Causes::clock_gap;
   }
   if (sleep_late_us > cause_threshold_us) return &Figures::Causes::woke_late;
+  if (t.drives_sync < t.wake ||
+      static_cast<double>(t.drives_sync - t.wake) * 1e-3 > drives_late_us) {
+    return &Figures::Causes::drives_late;
+  }
   return &Figures::Causes::work;
 }
 
@@ -263,6 +271,7 @@ std::string causes_json(const Figures::Causes& c) {
   return "{\"runnable_wait\": " + std::to_string(c.runnable_wait) +
          ", \"clock_gap\": " + std::to_string(c.clock_gap) +
          ", \"woke_late\": " + std::to_string(c.woke_late) +
+         ", \"drives_late\": " + std::to_string(c.drives_late) +
          ", \"work\": " + std::to_string(c.work) + "}";
 }
 
