@@ -124,7 +124,8 @@ struct CycleTrace {
 // (one sleep + one cycle of the servo thread), checked in this order:
 //  - runnable_wait: the kernel accounted the thread runnable but not running for more than
 //    cause_threshold_us (another thread at equal or higher priority, or a lower-priority task in
-//    a non-preemptible kernel section) — the guest's scheduler;
+//    a non-preemptible kernel section) — the guest's scheduler, or on a VM a vCPU the host
+//    stopped while the thread was queued on it;
 //  - clock_gap: while polling the clock before the deadline (user mode, on its CPU, no
 //    involuntary context switch) two consecutive reads were more than cause_threshold_us apart:
 //    the guest ran nothing else there, so the virtual CPU itself was not running — the host;
