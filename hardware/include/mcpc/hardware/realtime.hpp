@@ -2,8 +2,10 @@
 // and absolute-deadline periodic sleeps (clock_nanosleep TIMER_ABSTIME on CLOCK_MONOTONIC).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace mcpc::hardware {
 
@@ -13,10 +15,21 @@ struct RealtimeSetup {
   std::string warning;         // empty when both succeeded; otherwise why not (not an error)
 };
 
-// Locks memory and sets SCHED_FIFO `priority` on the calling thread when permitted. Never
-// throws: without the privilege (CAP_SYS_NICE / RLIMIT_RTPRIO / RLIMIT_MEMLOCK) the thread runs
-// as it is and `warning` says what could not be done. Configuration time only (allocates).
-RealtimeSetup setup_realtime(int priority);
+// Locks memory, touches `stack_prefault_bytes` of the calling thread's stack (so the cycle never
+// takes a page fault growing it) and sets SCHED_FIFO `priority` on the calling thread when
+// permitted. Never throws: without the privilege (CAP_SYS_NICE / RLIMIT_RTPRIO /
+// RLIMIT_MEMLOCK) the thread runs as it is and `warning` says what could not be done.
+// Configuration time only (allocates).
+RealtimeSetup setup_realtime(int priority, std::size_t stack_prefault_bytes = 256 * 1024);
+
+// Pins the calling thread to CPU `cpu` (sched_setaffinity): on the robot, the core isolated for
+// the servo thread (isolcpus). Returns an empty string on success, otherwise why not (no such
+// CPU, or not in this process's cpuset), naming the CPU and the CPUs that are allowed.
+// `cpu` < 0 leaves the affinity as it is. Configuration time only (allocates on error).
+std::string pin_thread_to_cpu(int cpu);
+
+// CPUs the calling thread may run on (its affinity mask), in increasing order.
+std::vector<int> allowed_cpus();
 
 // Absolute-deadline periodic timer. The deadlines are start + k * period; a wake-up after the
 // following deadline counts as a missed deadline and the schedule skips ahead (no burst of
@@ -37,6 +50,13 @@ class PeriodicTimer {
   std::uint64_t deadline_ns() const { return deadline_ns_; }  // the deadline last slept to
   std::uint64_t wake_ns() const { return wake_ns_; }          // when the last wait() returned
   std::uint64_t missed() const { return missed_; }
+  // Diagnostics of the last wait(): when the kernel's sleep returned (its target was
+  // deadline_ns() - spin), and the longest gap between two consecutive clock reads while polling
+  // (tens of ns when the thread keeps its CPU; an interrupt, a preemption or a virtual CPU the
+  // host did not run shows as a gap).
+  std::uint64_t sleep_return_ns() const { return sleep_return_ns_; }
+  std::uint64_t spin_max_gap_ns() const { return spin_max_gap_ns_; }
+  std::uint64_t spin_max_gap_end_ns() const { return spin_max_gap_end_ns_; }  // clock read after it
 
  private:
   std::uint64_t period_ns_;
@@ -44,6 +64,9 @@ class PeriodicTimer {
   std::uint64_t deadline_ns_ = 0;
   std::uint64_t wake_ns_ = 0;
   std::uint64_t missed_ = 0;
+  std::uint64_t sleep_return_ns_ = 0;
+  std::uint64_t spin_max_gap_ns_ = 0;
+  std::uint64_t spin_max_gap_end_ns_ = 0;
 };
 
 }  // namespace mcpc::hardware
