@@ -86,8 +86,7 @@ struct BackendStack {
 };
 
 BackendStack make_backend(const std::string& name, bool guarded, const std::string& config_path,
-                          const bridge::BridgeConfig& config,
-                          const bridge::LoopbackOptions& loopback) {
+                          bridge::BridgeConfig& config, const bridge::LoopbackOptions& loopback) {
   BackendStack stack;
 #if defined(MCPC_HAVE_HARDWARE)
   hardware::SafetyConfig safety;
@@ -106,6 +105,7 @@ BackendStack make_backend(const std::string& name, bool guarded, const std::stri
     hardware::BackendSetup setup = hardware::make_backend(name, hardware_config);
     safety = setup.safety;
     gains = std::move(setup.gains);
+    config.servo_cpu = setup.servo_cpu;
     stack.bare = std::move(setup.backend);
     guarded = true;
 #else

@@ -15,6 +15,7 @@
 #include "mcpc/bridge/log.hpp"
 #include "mcpc/bridge/realtime.hpp"
 #include "mcpc/bridge/reference_validator.hpp"
+#include "mcpc/hardware/realtime.hpp"
 
 namespace mcpc::bridge {
 
@@ -384,12 +385,32 @@ struct Bridge::Impl {
     backend.clear_alarms();
     // The measured position first: the hold before the first reference starts from it, and the
     // hardware wrapper's servo-on needs it.
-    if (!read_measured()) throw std::runtime_error("bridge: the first state read failed");
+    // A bus backend has state only after a period's SYNC, and drives may need a few periods
+    // after power-on: wait periods until a read succeeds, for at most kFirstStateS.
+    constexpr double kFirstStateS = 1.0;
+    const auto first_state_periods =
+        static_cast<int>(std::ceil(kFirstStateS / std::max(backend.period_s(), 1e-4)));
+    bool have_state = false;
+    Result last_read = Result::ok;
+    for (int k = 0; k < first_state_periods && !have_state; ++k) {
+      static_cast<void>(backend.wait_for_period());
+      last_read = backend.read(measured);
+      have_state = last_read == Result::ok && measured.position_rad.size() == joint_count;
+    }
+    if (!have_state) {
+      throw std::runtime_error(
+          std::string("bridge: no state from ") + std::string(backend.name()) + " within " +
+          std::to_string(kFirstStateS) +
+          " s of power-on (last read: " + std::string(hardware::to_string(last_read)) + ")");
+    }
     if (const Result result = backend.servo(true); result != Result::ok) {
       throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
                                " servo(on) failed: " + std::string(hardware::to_string(result)));
     }
     std::copy(measured.position_rad.begin(), measured.position_rad.end(), hold_position.begin());
+    if (const std::string error = hardware::pin_thread_to_cpu(config.servo_cpu); !error.empty()) {
+      log_line("servo_cpu refused for the servo thread, which stays unpinned: " + error);
+    }
     if (config.realtime_priority > 0 &&
         !set_fifo_priority(pthread_self(), std::clamp(config.realtime_priority, 1, 99))) {
       log_line("SCHED_FIFO refused for the servo thread; it keeps the default scheduler");

@@ -1,5 +1,7 @@
 #include "mcpc/bridge/realtime.hpp"
 
+#include "mcpc/hardware/realtime.hpp"
+
 #include <linux/futex.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -62,24 +64,8 @@ bool set_fifo_priority(pthread_t thread, int priority) noexcept {
 }
 
 void set_cpu_affinity(const std::vector<int>& cpus) {
-  if (cpus.empty()) return;
-  cpu_set_t allowed;
-  CPU_ZERO(&allowed);
-  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
-    throw std::runtime_error(std::string("sched_getaffinity failed: ") + std::strerror(errno));
-  }
-  cpu_set_t wanted;
-  CPU_ZERO(&wanted);
-  for (const int cpu : cpus) {
-    if (cpu < 0 || cpu >= CPU_SETSIZE || !CPU_ISSET(cpu, &allowed)) {
-      throw std::invalid_argument("CPU " + std::to_string(cpu) +
-                                  " is not one this process may run on (" +
-                                  std::to_string(CPU_COUNT(&allowed)) + " allowed)");
-    }
-    CPU_SET(cpu, &wanted);
-  }
-  if (sched_setaffinity(0, sizeof wanted, &wanted) != 0) {
-    throw std::runtime_error(std::string("sched_setaffinity failed: ") + std::strerror(errno));
+  if (const std::string error = hardware::pin_thread_to_cpus(cpus); !error.empty()) {
+    throw std::invalid_argument(error);
   }
 }
 

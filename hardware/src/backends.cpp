@@ -7,6 +7,7 @@
 
 #include "mcpc/hardware/can/can_backend.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
+#include "mcpc/hardware/realtime.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #endif
@@ -49,7 +50,17 @@ class SimulatedCanBackend final : public HardwareBackend {
   double period_s() const override { return can_->period_s(); }
   void configure() override {
     can_->configure();
-    simulator_->start();
+    // The drives are the far side of the bus: not on the servo thread's CPU, when there is another.
+    int drives_cpu = -1;
+    const int servo_cpu = robot_->servo_map().servo_cpu;
+    for (const int cpu : allowed_cpus()) {
+      if (servo_cpu >= 0 && cpu != servo_cpu) {
+        drives_cpu = cpu;
+        break;
+      }
+    }
+    // A CPU that cannot be had leaves the simulator unpinned, which only costs speed.
+    static_cast<void>(simulator_->start(0, drives_cpu));
   }
   Result power(bool on) override { return can_->power(on); }
   Result servo(bool on) override { return can_->servo(on); }
@@ -89,6 +100,7 @@ BackendSetup make_backend(const std::string& name, const std::string& config_pat
         can::load_can_config(config_path.empty() ? default_config("hrp2.yaml") : config_path);
     setup.safety = config.safety;
     setup.gains = config.joint_gains();
+    setup.servo_cpu = config.servo_cpu;
     setup.backend = can::CanBackend::open(std::move(config));
     return setup;
   }
@@ -99,6 +111,7 @@ BackendSetup make_backend(const std::string& name, const std::string& config_pat
     const can::CanConfig map = can::load_can_config(options.servo_map);
     setup.safety = map.safety;
     setup.gains = map.joint_gains();
+    setup.servo_cpu = map.servo_cpu;
     if (name == "mock") {
       options.realtime = true;
       setup.backend = std::make_unique<mock::MockBackend>(options);

@@ -59,23 +59,35 @@ std::vector<int> allowed_cpus() {
 
 std::string pin_thread_to_cpu(int cpu) {
   if (cpu < 0) return {};
+  return pin_thread_to_cpus({cpu});
+}
+
+std::string pin_thread_to_cpus(const std::vector<int>& cpus) {
+  if (cpus.empty()) return {};
   const std::vector<int> allowed = allowed_cpus();
   std::string list;
   for (int c : allowed) {
     if (!list.empty()) list += ',';
     list += std::to_string(c);
   }
-  if (cpu >= CPU_SETSIZE) {
-    return "CPU " + std::to_string(cpu) + " is out of range (allowed: " + list + ")";
-  }
   cpu_set_t set;
   CPU_ZERO(&set);
-  CPU_SET(cpu, &set);
+  for (const int cpu : cpus) {
+    if (cpu < 0 || cpu >= CPU_SETSIZE) {
+      return "CPU " + std::to_string(cpu) + " is out of range (allowed: " + list + ")";
+    }
+    CPU_SET(cpu, &set);
+  }
   // pthread_setaffinity_np on the calling thread only; sched_setaffinity(0) would be the same
   // thread, but the pthread form says so.
   const int rc = ::pthread_setaffinity_np(::pthread_self(), sizeof(set), &set);
   if (rc != 0) {
-    return "cannot pin to CPU " + std::to_string(cpu) + " (" + std::strerror(rc) +
+    std::string wanted;
+    for (int c : cpus) {
+      if (!wanted.empty()) wanted += ',';
+      wanted += std::to_string(c);
+    }
+    return "cannot pin to CPU " + wanted + " (" + std::strerror(rc) +
            "): not online or not in this process's cpuset (allowed: " + list + ")";
   }
   return {};

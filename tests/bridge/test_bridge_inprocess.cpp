@@ -209,6 +209,76 @@ TEST(Endpoints, DirectPublisherAndReusedSamplesCarryChangingShapes) {
   }
 }
 
+// A bus-like robot: like the loopback stand-in, but it has state only once `periods_to_state`
+// periods have passed since power-on (a CAN bus answers a SYNC; drives boot), and none at all
+// with a negative count.
+class LateStateBackend final : public hardware::HardwareBackend {
+ public:
+  explicit LateStateBackend(int periods_to_state)
+      : robot_(LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}}),
+        periods_to_state_(periods_to_state) {}
+  std::string_view name() const override { return "late-state"; }
+  const std::vector<std::string>& joint_names() const override { return robot_.joint_names(); }
+  const std::vector<hardware::JointLimits>& limits() const override { return robot_.limits(); }
+  double period_s() const override { return robot_.period_s(); }
+  void configure() override { robot_.configure(); }
+  hardware::Result power(bool on) override {
+    periods_ = 0;
+    return robot_.power(on);
+  }
+  hardware::Result servo(bool on) override { return robot_.servo(on); }
+  hardware::Result read(hardware::JointState& state) override {
+    if (periods_to_state_ < 0 || periods_ < periods_to_state_) {
+      return hardware::Result::stale_state;
+    }
+    return robot_.read(state);
+  }
+  hardware::Result write(const hardware::JointCommand& command,
+                         const std::vector<hardware::PdGains>& gains) override {
+    return robot_.write(command, gains);
+  }
+  hardware::Result controlled_stop() override { return robot_.controlled_stop(); }
+  std::uint32_t alarms() const override { return robot_.alarms(); }
+  void clear_alarms() override { robot_.clear_alarms(); }
+  hardware::Result wait_for_period() override {
+    ++periods_;
+    return robot_.wait_for_period();
+  }
+
+ private:
+  LoopbackBackend robot_;
+  int periods_to_state_;
+  int periods_ = 0;
+};
+
+TEST(BridgeStartup, WaitsPeriodsForTheFirstStateAndNamesTheBackendWhenNoneComes) {
+  testing::use_loopback_profile();
+  BridgeConfig config;
+  config.domain_id = testing::unique_domain(70);
+  config.topic_suffix = testing::unique_suffix("startup");
+  {
+    LateStateBackend robot(3);
+    robot.configure();
+    Bridge bridge(robot, config);
+    std::atomic<bool> stop{false};
+    EXPECT_NO_THROW(bridge.run(stop, 0.05));
+    EXPECT_GT(bridge.status().servo_ticks, 0u);
+  }
+  {
+    LateStateBackend robot(-1);
+    robot.configure();
+    Bridge bridge(robot, config);
+    std::atomic<bool> stop{false};
+    try {
+      bridge.run(stop, 0.05);
+      ADD_FAILURE() << "a robot without state must not start";
+    } catch (const std::runtime_error& error) {
+      EXPECT_NE(std::string(error.what()).find("late-state"), std::string::npos) << error.what();
+      EXPECT_NE(std::string(error.what()).find("stale"), std::string::npos) << error.what();
+    }
+  }
+}
+
 TEST(AllocationCounter, CountsThisThreadOnly) {
   mcpc::testing::count_allocations_on_this_thread(true);
   const std::uint64_t before = mcpc::testing::counted_allocations();

@@ -61,6 +61,9 @@ struct BridgeConfig {
   // thread exists, so Cyclone's threads inherit it; one CPU keeps every hand-over of the
   // reference -> state path on a CPU that is already awake (docs/bridge.md).
   std::vector<int> cpu_affinity;
+  // CPU the servo thread is pinned to when run() starts (-1: not pinned). `mcpc bridge` takes it
+  // from the hardware backend's servo map (servo_cpu in config/hardware/hrp2.yaml).
+  int servo_cpu = -1;
   // Process settings that `mcpc bridge` uses and Bridge ignores (paths resolved against the
   // configuration file's folder): the Cyclone DDS profile used when CYCLONEDDS_URI is unset,
   // and the hardware backend's own configuration file.

@@ -24,9 +24,9 @@ void sleep_until_ns(std::int64_t deadline_ns) noexcept;
 // it was, when the system refuses (no CAP_SYS_NICE / RT budget). Set-up time only.
 bool set_fifo_priority(pthread_t thread, int priority) noexcept;
 
-// Restricts the calling thread, and every thread it creates afterwards, to `cpus`. Throws
-// std::invalid_argument naming a CPU that does not exist or that this process may not use, and
-// std::runtime_error when the system refuses. Set-up time only; an empty list changes nothing.
+// Restricts the calling thread, and every thread it creates afterwards, to `cpus`
+// (hardware::pin_thread_to_cpus). Throws std::invalid_argument naming a CPU that does not exist
+// or that this process may not use. Set-up time only; an empty list changes nothing.
 void set_cpu_affinity(const std::vector<int>& cpus);
 // "1" or "0,2" -> {1} or {0, 2}; throws std::invalid_argument on anything else.
 std::vector<int> parse_cpu_list(const std::string& text);

@@ -22,6 +22,7 @@ struct BackendSetup {
   std::unique_ptr<HardwareBackend> backend;
   SafetyConfig safety;         // from the configuration
   std::vector<PdGains> gains;  // configured gains, for HardwareInterface::set_gains
+  int servo_cpu = -1;          // the servo map's servo_cpu: where the servo thread belongs
 };
 
 // Names accepted by make_backend.

@@ -27,6 +27,9 @@ RealtimeSetup setup_realtime(int priority, std::size_t stack_prefault_bytes = 25
 // CPU, or not in this process's cpuset), naming the CPU and the CPUs that are allowed.
 // `cpu` < 0 leaves the affinity as it is. Configuration time only (allocates on error).
 std::string pin_thread_to_cpu(int cpu);
+// The same for a set of CPUs (empty: leaves the affinity as it is). Threads the calling thread
+// creates afterwards inherit the set.
+std::string pin_thread_to_cpus(const std::vector<int>& cpus);
 
 // CPUs the calling thread may run on (its affinity mask), in increasing order.
 std::vector<int> allowed_cpus();
