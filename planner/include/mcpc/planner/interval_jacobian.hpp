@@ -25,7 +25,9 @@
 //     chunk's inputs carries an inactive dual (no tangent arithmetic): a leg's directions cost
 //     little in the arms, and ẋ and ẍ chunks leave the kinematics and the contact geometry (Ω and
 //     its factorisation) inactive. With K = 36 that is 3 passes.
-//   * ρ is linear in a: ∂ρ/∂P = B⁻ᵀ ∂a/∂P.
+//   * ρ is linear in a: ∂ρ/∂P = B⁻ᵀ ∂a/∂P. The truncated products by N_k, N_k', N_k'' and the
+//     map to ρ are folded into one (4(N+1))×(3(N+1)) matrix per evaluation, so the four ρ columns
+//     of a coordinate are one matrix-vector product with its stacked partials (A_c; B_c; C_c).
 // The sparsity (which outputs depend on which parameters) is derived once from the kinematic tree
 // and the contact set, never from values: a torque depends on its joint's ancestors, its subtree
 // and the base, and on everything (through the contact forces) when a contact point is in its
@@ -126,7 +128,11 @@ class IntervalEvaluator {
   std::vector<P> beta_;
   model::VectorX<D> x_d_, dx_d_, ddx_d_;
   std::vector<D> beta_d_;
-  Eigen::MatrixXd coefficient_jacobian_;  // ∂a/∂P, row_count × parameter_count
+  // Pointwise partials in σ of output o w.r.t. coordinate c: column o·coordinates + c holds
+  // ∂a_o/∂x_c, ∂a_o/∂ẋ_c, ∂a_o/∂ẍ_c (N+1 coefficients each); ∂a_o/∂x_c = 0 for the base
+  // translation c < 3 (never seeded). beta_partials_: column o·surfaces + s holds ∂a_o/∂β_s.
+  Eigen::MatrixXd partials_;
+  Eigen::MatrixXd beta_partials_;
   DependenceMatrix dependence_;
   std::vector<int> schedule_;     // seeded directions in pass order (see schedule_directions)
   std::vector<int> chunk_begin_;  // chunk k seeds schedule_[chunk_begin_[k] .. chunk_begin_[k+1])

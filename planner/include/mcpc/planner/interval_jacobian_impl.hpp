@@ -7,6 +7,18 @@
 
 namespace mcpc::planner {
 
+namespace detail {
+// The truncated product by b as a matrix on the other factor's coefficients:
+// (p b)_m = Σ_{i≤m} b_{m−i} p_i.
+template <int N>
+Eigen::Matrix<double, N + 1, N + 1> product_matrix(const taylor::Taylor<double, N>& b) {
+  Eigen::Matrix<double, N + 1, N + 1> product = Eigen::Matrix<double, N + 1, N + 1>::Zero();
+  for (int m = 0; m <= N; ++m)
+    for (int i = 0; i <= m; ++i) product(m, i) = b[m - i];
+  return product;
+}
+}  // namespace detail
+
 template <int N, int K>
 IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
                                            const std::vector<ContactSurfacePoints>& surfaces,
@@ -33,8 +45,8 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
       dx_d_(coordinates_),
       ddx_d_(coordinates_),
       beta_d_(surfaces.size()),
-      coefficient_jacobian_(Eigen::MatrixXd::Zero(values_.output_count() * (N + 1),
-                                                  4 * coordinates_ + 1 + 2 * surfaces_)) {
+      partials_(Eigen::MatrixXd::Zero(3 * (N + 1), values_.output_count() * coordinates_)),
+      beta_partials_(Eigen::MatrixXd::Zero(N + 1, values_.output_count() * surfaces_)) {
   static_assert(N >= 3, "the cubic segments need Taylor order N >= 3 to be represented exactly");
   derive_dependence(model, surfaces);
   schedule_directions();
@@ -150,27 +162,27 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
   const double h = T / kIntervalsPerPhase;
   const int i = in.interval;
 
-  // N_k, N_k'/h, N_k''/h² of this interval as polynomials, and the β weights of eq. (3.7) over
-  // the phase: β(s) = β_start (1 − (i+s)/6) + β_end (i+s)/6.
-  std::array<std::array<P, 4>, 3> basis;
+  // N_k, N_k'/h, N_k''/h² of this interval as σ-polynomials, folded with the map to ρ: block
+  // (k, r) of basis_rho is to_rho · Π(N_k^(r)), Π(b) being the matrix of the truncated product by b
+  // ((p b)_m = Σ_{i≤m} b_{m−i} p_i). The four ρ columns of coordinate c are then one product,
+  //   ∂ρ_o/∂p_{c,k} = Σ_r to_rho Π(N_k^(r)) ∂a_o/∂(x, ẋ, ẍ)_c.
+  constexpr int M = N + 1;
+  Eigen::Matrix<double, 4 * M, 3 * M> basis_rho;
   for (int r = 0; r < 3; ++r) {
     const Eigen::Matrix4d b = segment_basis(i, r, h);
     for (int k = 0; k < 4; ++k) {
       P poly;
       for (int m = 0; m < 4; ++m) poly[m] = b(k, m);
-      basis[static_cast<std::size_t>(r)][static_cast<std::size_t>(k)] =
-          taylor::shifted(poly, centre_);
+      basis_rho.template block<M, M>(k * M, r * M).noalias() =
+          to_rho_ * detail::product_matrix(taylor::shifted(poly, centre_));
     }
   }
+  // The β weights of eq. (3.7) over the phase: β(s) = β_start (1 − (i+s)/6) + β_end (i+s)/6.
   const P weight_end = P::variable((i + centre_) / kIntervalsPerPhase, 1.0 / kIntervalsPerPhase);
-  const P weight_start = 1.0 - weight_end;
+  const Eigen::Matrix<double, M, M> weight_end_rho = to_rho_ * detail::product_matrix(weight_end);
+  const Eigen::Matrix<double, M, M> weight_start_rho =
+      to_rho_ * detail::product_matrix(P(1.0 - weight_end));
 
-  coefficient_jacobian_.setZero();
-  auto add = [&](int o, int column, const P& poly) {
-    for (int m = 0; m <= N; ++m) coefficient_jacobian_(o * (N + 1) + m, column) += poly[m];
-  };
-
-  Eigen::MatrixXd& sigma_coefficients = sigma_coefficients_;
   // Directions g (0..nc−1: x_c, nc..2nc−1: ẋ_c, 2nc..3nc−1: ẍ_c, then β per surface) in the chunk
   // order of schedule_directions().
   const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
@@ -208,41 +220,67 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
     if (!duals_.evaluate(x_d_, dx_d_, ddx_d_, beta_d_)) return false;
     if (chunk == 0)
       for (int o = 0; o < output_count(); ++o)
-        for (int m = 0; m <= N; ++m) sigma_coefficients(o, m) = duals_.output(o).value()[m];
+        for (int m = 0; m <= N; ++m) sigma_coefficients_(o, m) = duals_.output(o).value()[m];
 
+    // Gather the pointwise partials; structural zeros (dependence_) and inactive outputs are
+    // written as zeros, so every seeded entry is overwritten in each evaluation.
     for (int o = 0; o < output_count(); ++o) {
       const D& out = duals_.output(o);
-      if (!out.active()) continue;
       for (int e = first; e < last; ++e) {
         const int g = schedule_[static_cast<std::size_t>(e)];
-        const P partial = out.tangent(e - first);
+        const int slot = e - first;
+        double* partial;
+        bool depends;
         if (g < 3 * nc) {
           const int c = g % nc;
-          if (!dependence_(o, control_point_column(c, 0))) continue;
-          const int kind = g / nc;
-          for (int k = 0; k < 4; ++k)
-            add(o, control_point_column(c, k),
-                partial * basis[static_cast<std::size_t>(kind)][static_cast<std::size_t>(k)]);
-          // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time).
-          if (kind == 1) add(o, duration_column(), partial * dx_(c) * (-1.0 / T));
-          if (kind == 2) add(o, duration_column(), partial * ddx_(c) * (-2.0 / T));
+          partial = &partials_(g / nc * M, o * nc + c);
+          depends = dependence_(o, control_point_column(c, 0));
         } else {
           const int s = g - 3 * nc;
-          if (!dependence_(o, beta_start_column(s))) continue;
-          add(o, beta_start_column(s), partial * weight_start);
-          add(o, beta_end_column(s), partial * weight_end);
+          partial = &beta_partials_(0, o * surfaces_ + s);
+          depends = dependence_(o, beta_start_column(s));
         }
+        if (out.active() && depends)
+          for (int m = 0; m < M; ++m) partial[m] = out.tangent_coefficient(m, slot);
+        else
+          for (int m = 0; m < M; ++m) partial[m] = 0.0;
       }
     }
   }
-  coefficients.resize(output_count(), N + 1);
-  rho.resize(output_count(), N + 1);
+
+  coefficients.resize(output_count(), M);
+  rho.resize(output_count(), M);
   jacobian.resize(row_count(), parameter_count());
+  using Column = Eigen::Matrix<double, M, 1>;
   for (int o = 0; o < output_count(); ++o) {
-    coefficients.row(o) = sigma_coefficients.row(o) * to_s_.transpose();
-    rho.row(o) = sigma_coefficients.row(o) * to_rho_.transpose();
-    jacobian.middleRows<N + 1>(o * (N + 1)).noalias() =
-        to_rho_ * coefficient_jacobian_.middleRows<N + 1>(o * (N + 1));
+    coefficients.row(o) = sigma_coefficients_.row(o) * to_s_.transpose();
+    rho.row(o) = sigma_coefficients_.row(o) * to_rho_.transpose();
+    // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time), so
+    // ∂a_o/∂T = Σ_c −B_c ẋ_c/T − 2 C_c ẍ_c/T (truncated products).
+    P duration;
+    for (int c = 0; c < nc; ++c) {
+      const double* partial = &partials_(0, o * nc + c);
+      Eigen::Matrix<double, 4 * M, 1> by_point;
+      by_point.noalias() = basis_rho * Eigen::Map<const Eigen::Matrix<double, 3 * M, 1>>(partial);
+      for (int k = 0; k < 4; ++k)
+        jacobian.template block<M, 1>(o * M, control_point_column(c, k)) =
+            by_point.template segment<M>(k * M);
+      P velocity_partial, acceleration_partial;
+      for (int m = 0; m < M; ++m) {
+        velocity_partial[m] = partial[M + m];
+        acceleration_partial[m] = partial[2 * M + m];
+      }
+      duration +=
+          velocity_partial * dx_(c) * (-1.0 / T) + acceleration_partial * ddx_(c) * (-2.0 / T);
+    }
+    jacobian.template block<M, 1>(o * M, duration_column()).noalias() =
+        to_rho_ * Eigen::Map<const Column>(duration.coefficients().data());
+    for (int s = 0; s < surfaces_; ++s) {
+      const Eigen::Map<const Column> partial(&beta_partials_(0, o * surfaces_ + s));
+      jacobian.template block<M, 1>(o * M, beta_start_column(s)).noalias() =
+          weight_start_rho * partial;
+      jacobian.template block<M, 1>(o * M, beta_end_column(s)).noalias() = weight_end_rho * partial;
+    }
   }
   return true;
 }
