@@ -17,6 +17,7 @@
 // with a value polynomial v is t'_k[·] = Σ_{i≤k} v_i t_{k−i}[·] (broadcast v_i, stream t).
 #pragma once
 
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -80,6 +81,38 @@ inline void times_value_sum(const double* v, const double* __restrict t, const d
       const double* __restrict ui = u + (k - i) * K;
       for (int d = 0; d < K; ++d) rk[d] += vi * ti[d] + wi * ui[d];
     }
+  }
+}
+
+// r = Σ_j v_j · t_j (truncated products per direction) over J value/tangent pairs; r aliases no
+// t_j.
+template <int M, int K, int J>
+inline void times_values(const double* const* v, const double* const* t, double* __restrict r) {
+  for (int k = 0; k < M; ++k) {
+    double* __restrict rk = r + k * K;
+    for (int j = 0; j < J; ++j) {
+      const double* __restrict tj = t[j];
+      for (int i = 0; i <= k; ++i) {
+        const double vi = v[j][i];
+        const double* __restrict ti = tj + (k - i) * K;
+        if (j == 0 && i == 0)
+          for (int d = 0; d < K; ++d) rk[d] = vi * ti[d];
+        else
+          for (int d = 0; d < K; ++d) rk[d] += vi * ti[d];
+      }
+    }
+  }
+}
+
+// r = Σ_j c_j t_j (constant factors) over J tangents; r aliases no t_j.
+template <int L, int J>
+inline void scaled_sum(const double* c, const double* const* t, double* __restrict r) {
+  const double* __restrict t0 = t[0];
+  for (int e = 0; e < L; ++e) r[e] = c[0] * t0[e];
+  for (int j = 1; j < J; ++j) {
+    const double cj = c[j];
+    const double* __restrict tj = t[j];
+    for (int e = 0; e < L; ++e) r[e] += cj * tj[e];
   }
 }
 
@@ -334,6 +367,53 @@ class Dual {
   }
   friend Dual operator/(double a, const Dual& b) { return Dual(a) / b; }
 
+  // Fused forms of the model's building blocks (cross products, rotations, constant matrices):
+  // r = a·b + c·d (+ e·f), r = a·b − c·d and r = Σ_j k_j x_j with constant k_j, written into r in
+  // one pass over the tangents instead of through a temporary per product and per sum. The value is
+  // computed with the same operations in the same order as the plain expression. r must not be
+  // one of the operands.
+  friend void assign_product_sum(Dual& r, const Dual& a, const Dual& b, const Dual& c,
+                                 const Dual& d) {
+    assert(&r != &a && &r != &b && &r != &c && &r != &d);
+    r.value_ = a.value_ * b.value_ + c.value_ * d.value_;
+    const Dual* x[4] = {&a, &b, &c, &d};
+    const S* paired[4] = {&b.value_, &a.value_, &d.value_, &c.value_};
+    fused_products<4>(r, x, paired);
+  }
+  friend void assign_product_sum(Dual& r, const Dual& a, const Dual& b, const Dual& c,
+                                 const Dual& d, const Dual& e, const Dual& f) {
+    assert(&r != &a && &r != &b && &r != &c && &r != &d && &r != &e && &r != &f);
+    r.value_ = a.value_ * b.value_ + c.value_ * d.value_ + e.value_ * f.value_;
+    const Dual* x[6] = {&a, &b, &c, &d, &e, &f};
+    const S* paired[6] = {&b.value_, &a.value_, &d.value_, &c.value_, &f.value_, &e.value_};
+    fused_products<6>(r, x, paired);
+  }
+  friend void assign_product_difference(Dual& r, const Dual& a, const Dual& b, const Dual& c,
+                                        const Dual& d) {
+    assert(&r != &a && &r != &b && &r != &c && &r != &d);
+    r.value_ = a.value_ * b.value_ - c.value_ * d.value_;
+    const S minus_c = -c.value_, minus_d = -d.value_;
+    const Dual* x[4] = {&a, &b, &c, &d};
+    const S* paired[4] = {&b.value_, &a.value_, &minus_d, &minus_c};
+    fused_products<4>(r, x, paired);
+  }
+  friend void assign_linear_combination(Dual& r, double ka, const Dual& a, double kb,
+                                        const Dual& b) {
+    assert(&r != &a && &r != &b);
+    r.value_ = ka * a.value_ + kb * b.value_;
+    const double k[2] = {ka, kb};
+    const Dual* x[2] = {&a, &b};
+    fused_scaled_sum<2>(r, k, x);
+  }
+  friend void assign_linear_combination(Dual& r, double ka, const Dual& a, double kb, const Dual& b,
+                                        double kc, const Dual& c) {
+    assert(&r != &a && &r != &b && &r != &c);
+    r.value_ = ka * a.value_ + kb * b.value_ + kc * c.value_;
+    const double k[3] = {ka, kb, kc};
+    const Dual* x[3] = {&a, &b, &c};
+    fused_scaled_sum<3>(r, k, x);
+  }
+
   // Chain rule for an elementary function with value f and derivative df at the value.
   friend Dual chain(const Dual& a, const S& f, const S& df) {
     Dual r;
@@ -360,6 +440,48 @@ class Dual {
         for (int e = 0; e < L; ++e) t[e] = -u[e];
     }
     return r;
+  }
+
+  // Tangent of Σ_j x_j y_j from the pairs (x_j, value paired with x_j's tangent): the value of
+  // the other factor of the product, negated for a subtracted product.
+  template <int J>
+  static void fused_products(Dual& r, const Dual* const* x, const S* const* paired) {
+    const double* v[J];
+    const double* t[J];
+    int active = 0;
+    for (int j = 0; j < J; ++j)
+      if (x[j]->active_) {
+        v[active] = C::data(*paired[j]);
+        t[active++] = x[j]->tangent_.data();
+      }
+    r.active_ = active > 0;
+    double* out = r.tangent_.data();
+    if (active == 1) kernel::times_values<M, K, 1>(v, t, out);
+    if (active == 2) kernel::times_values<M, K, 2>(v, t, out);
+    if (active == 3) kernel::times_values<M, K, 3>(v, t, out);
+    if (active == 4) kernel::times_values<M, K, 4>(v, t, out);
+    if constexpr (J > 4) {
+      if (active == 5) kernel::times_values<M, K, 5>(v, t, out);
+      if (active == 6) kernel::times_values<M, K, 6>(v, t, out);
+    }
+  }
+  // Tangent of Σ_j k_j x_j over the active x_j.
+  template <int J>
+  static void fused_scaled_sum(Dual& r, const double* k, const Dual* const* x) {
+    double factors[J];
+    const double* t[J];
+    int active = 0;
+    for (int j = 0; j < J; ++j)
+      if (x[j]->active_) {
+        factors[active] = k[j];
+        t[active++] = x[j]->tangent_.data();
+      }
+    r.active_ = active > 0;
+    double* out = r.tangent_.data();
+    if (active == 1) kernel::scaled_sum<L, 1>(factors, t, out);
+    if (active == 2) kernel::scaled_sum<L, 2>(factors, t, out);
+    if constexpr (J >= 3)
+      if (active == 3) kernel::scaled_sum<L, 3>(factors, t, out);
   }
 
   S value_;

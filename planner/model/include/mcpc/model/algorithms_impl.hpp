@@ -68,8 +68,8 @@ inline Vector3<S> joint_rotate(const Body& body, const Matrix3<S>& R, const Vect
   const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
   Vector3<S> r;
   r(k) = x(k);
-  r(a) = R(a, a) * x(a) + R(a, b) * x(b);
-  r(b) = R(b, a) * x(a) + R(b, b) * x(b);
+  assign_product_sum(r(a), R(a, a), x(a), R(a, b), x(b));
+  assign_product_sum(r(b), R(b, a), x(a), R(b, b), x(b));
   return r;
 }
 
@@ -81,8 +81,8 @@ inline Vector3<S> joint_rotate_transpose(const Body& body, const Matrix3<S>& R,
   const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
   Vector3<S> r;
   r(k) = x(k);
-  r(a) = R(a, a) * x(a) + R(b, a) * x(b);
-  r(b) = R(a, b) * x(a) + R(b, b) * x(b);
+  assign_product_sum(r(a), R(a, a), x(a), R(b, a), x(b));
+  assign_product_sum(r(b), R(a, b), x(a), R(b, b), x(b));
   return r;
 }
 
@@ -94,8 +94,8 @@ inline Matrix3<S> times_joint_rotation(const Body& body, const Matrix3<S>& A, co
   Matrix3<S> C;
   for (int i = 0; i < 3; ++i) {
     C(i, k) = A(i, k);
-    C(i, a) = A(i, a) * R(a, a) + A(i, b) * R(b, a);
-    C(i, b) = A(i, a) * R(a, b) + A(i, b) * R(b, b);
+    assign_product_sum(C(i, a), A(i, a), R(a, a), A(i, b), R(b, a));
+    assign_product_sum(C(i, b), A(i, a), R(a, b), A(i, b), R(b, b));
   }
   return C;
 }

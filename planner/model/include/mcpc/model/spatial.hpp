@@ -3,6 +3,8 @@
 // overloads found by argument-dependent lookup works without a copy of any algorithm.
 #pragma once
 
+#include <type_traits>
+
 #include <Eigen/Core>
 
 namespace mcpc::model {
@@ -18,11 +20,47 @@ using VectorX = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 template <typename S>
 using MatrixX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 
+// r = a·b + c·d (+ e·f), r = a·b − c·d and r = Σ k_j x_j (constant double k_j): the building blocks
+// of the helpers below. These generic forms are the plain expressions; a derivative scalar provides
+// overloads (found by argument-dependent lookup) that evaluate them in one pass into r, without a
+// temporary per product and per sum. r is never one of the operands. For plain arithmetic scalars
+// the helpers keep the expression form, which the compiler vectorises (the double RNEA measured
+// slower through the element-wise form).
+template <typename S, typename A, typename B, typename C, typename D>
+inline void assign_product_sum(S& r, const A& a, const B& b, const C& c, const D& d) {
+  r = a * b + c * d;
+}
+template <typename S, typename A, typename B, typename C, typename D, typename E, typename F>
+inline void assign_product_sum(S& r, const A& a, const B& b, const C& c, const D& d, const E& e,
+                               const F& f) {
+  r = a * b + c * d + e * f;
+}
+template <typename S, typename A, typename B, typename C, typename D>
+inline void assign_product_difference(S& r, const A& a, const B& b, const C& c, const D& d) {
+  r = a * b - c * d;
+}
+template <typename S, typename A, typename B>
+inline void assign_linear_combination(S& r, double ka, const A& a, double kb, const B& b) {
+  r = ka * a + kb * b;
+}
+template <typename S, typename A, typename B, typename C>
+inline void assign_linear_combination(S& r, double ka, const A& a, double kb, const B& b, double kc,
+                                      const C& c) {
+  r = ka * a + kb * b + kc * c;
+}
+
 // a × b, written out so that it needs nothing but + − × of the scalar.
 template <typename S, typename A, typename B>
 inline Vector3<S> cross(const A& a, const B& b) {
-  return Vector3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2),
-                    a(0) * b(1) - a(1) * b(0));
+  Vector3<S> r;
+  if constexpr (std::is_arithmetic_v<S>) {
+    r = Vector3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
+  } else {
+    assign_product_difference(r(0), a(1), b(2), a(2), b(1));
+    assign_product_difference(r(1), a(2), b(0), a(0), b(2));
+    assign_product_difference(r(2), a(0), b(1), a(1), b(0));
+  }
+  return r;
 }
 
 // Rotation by angle θ about the unit axis k: R = I + sin θ [k]× + (1 − cos θ) [k]×² (Rodrigues).
@@ -65,31 +103,66 @@ inline double value_of(double x) {
 
 // A·x, Aᵀ·x and A·B for 3×3 blocks. A may hold constant doubles (TA = double) while x or B hold
 // scalar S: the products are then double × S, cheaper than lifting A to S for polynomial scalars.
+// r_i = Σ_j A_ij x_j for a constant or scalar-S row.
+template <typename TA, typename S, typename X0, typename X1, typename X2>
+inline void assign_row_times(S& r, const TA& a0, const X0& x0, const TA& a1, const X1& x1,
+                             const TA& a2, const X2& x2) {
+  if constexpr (std::is_arithmetic_v<TA>)
+    assign_linear_combination(r, a0, x0, a1, x1, a2, x2);
+  else
+    assign_product_sum(r, a0, x0, a1, x1, a2, x2);
+}
 template <typename TA, typename S>
 inline Vector3<S> times(const Matrix3<TA>& A, const Vector3<S>& x) {
-  return Vector3<S>(A(0, 0) * x(0) + A(0, 1) * x(1) + A(0, 2) * x(2),
-                    A(1, 0) * x(0) + A(1, 1) * x(1) + A(1, 2) * x(2),
-                    A(2, 0) * x(0) + A(2, 1) * x(1) + A(2, 2) * x(2));
+  Vector3<S> r;
+  if constexpr (std::is_arithmetic_v<S>) {
+    r = Vector3<S>(A(0, 0) * x(0) + A(0, 1) * x(1) + A(0, 2) * x(2),
+                   A(1, 0) * x(0) + A(1, 1) * x(1) + A(1, 2) * x(2),
+                   A(2, 0) * x(0) + A(2, 1) * x(1) + A(2, 2) * x(2));
+  } else {
+    for (int i = 0; i < 3; ++i) assign_row_times(r(i), A(i, 0), x(0), A(i, 1), x(1), A(i, 2), x(2));
+  }
+  return r;
 }
 template <typename S>
 inline Vector3<S> transpose_times(const Matrix3<S>& A, const Vector3<S>& x) {
-  return Vector3<S>(A(0, 0) * x(0) + A(1, 0) * x(1) + A(2, 0) * x(2),
-                    A(0, 1) * x(0) + A(1, 1) * x(1) + A(2, 1) * x(2),
-                    A(0, 2) * x(0) + A(1, 2) * x(1) + A(2, 2) * x(2));
+  Vector3<S> r;
+  if constexpr (std::is_arithmetic_v<S>) {
+    r = Vector3<S>(A(0, 0) * x(0) + A(1, 0) * x(1) + A(2, 0) * x(2),
+                   A(0, 1) * x(0) + A(1, 1) * x(1) + A(2, 1) * x(2),
+                   A(0, 2) * x(0) + A(1, 2) * x(1) + A(2, 2) * x(2));
+  } else {
+    for (int i = 0; i < 3; ++i) assign_row_times(r(i), A(0, i), x(0), A(1, i), x(1), A(2, i), x(2));
+  }
+  return r;
 }
 template <typename TA, typename S>
 inline Matrix3<S> times(const Matrix3<TA>& A, const Matrix3<S>& B) {
   Matrix3<S> C;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) C(i, j) = A(i, 0) * B(0, j) + A(i, 1) * B(1, j) + A(i, 2) * B(2, j);
+  if constexpr (std::is_arithmetic_v<S>) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        C(i, j) = A(i, 0) * B(0, j) + A(i, 1) * B(1, j) + A(i, 2) * B(2, j);
+  } else {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        assign_row_times(C(i, j), A(i, 0), B(0, j), A(i, 1), B(1, j), A(i, 2), B(2, j));
+  }
   return C;
 }
 // A·B with scalar-S A and constant double B.
 template <typename S>
 inline Matrix3<S> times_constant(const Matrix3<S>& A, const Eigen::Matrix3d& B) {
   Matrix3<S> C;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) C(i, j) = A(i, 0) * B(0, j) + A(i, 1) * B(1, j) + A(i, 2) * B(2, j);
+  if constexpr (std::is_arithmetic_v<S>) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        C(i, j) = A(i, 0) * B(0, j) + A(i, 1) * B(1, j) + A(i, 2) * B(2, j);
+  } else {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        assign_linear_combination(C(i, j), B(0, j), A(i, 0), B(1, j), A(i, 1), B(2, j), A(i, 2));
+  }
   return C;
 }
 
@@ -109,20 +182,41 @@ inline Vector3<S> scaled(double s, const Vector3<S>& x) {
 // derivative scalar multiplied by a double costs a fraction of a product of two scalars).
 template <typename S, typename A>
 inline Vector3<S> cross_constant(const A& a, const Eigen::Vector3d& k) {
-  return Vector3<S>(a(1) * k(2) - a(2) * k(1), a(2) * k(0) - a(0) * k(2),
-                    a(0) * k(1) - a(1) * k(0));
+  Vector3<S> r;
+  if constexpr (std::is_arithmetic_v<S>) {
+    r = Vector3<S>(a(1) * k(2) - a(2) * k(1), a(2) * k(0) - a(0) * k(2), a(0) * k(1) - a(1) * k(0));
+  } else {
+    assign_linear_combination(r(0), k(2), a(1), -k(1), a(2));
+    assign_linear_combination(r(1), k(0), a(2), -k(2), a(0));
+    assign_linear_combination(r(2), k(1), a(0), -k(0), a(1));
+  }
+  return r;
 }
 template <typename S, typename B>
 inline Vector3<S> constant_cross(const Eigen::Vector3d& k, const B& b) {
-  return Vector3<S>(k(1) * b(2) - k(2) * b(1), k(2) * b(0) - k(0) * b(2),
-                    k(0) * b(1) - k(1) * b(0));
+  Vector3<S> r;
+  if constexpr (std::is_arithmetic_v<S>) {
+    r = Vector3<S>(k(1) * b(2) - k(2) * b(1), k(2) * b(0) - k(0) * b(2), k(0) * b(1) - k(1) * b(0));
+  } else {
+    assign_linear_combination(r(0), k(1), b(2), -k(2), b(1));
+    assign_linear_combination(r(1), k(2), b(0), -k(0), b(2));
+    assign_linear_combination(r(2), k(0), b(1), -k(1), b(0));
+  }
+  return r;
 }
 // A·k for a scalar-S matrix A and a constant double vector k.
 template <typename S>
 inline Vector3<S> times_constant_vector(const Matrix3<S>& A, const Eigen::Vector3d& k) {
-  return Vector3<S>(A(0, 0) * k(0) + A(0, 1) * k(1) + A(0, 2) * k(2),
-                    A(1, 0) * k(0) + A(1, 1) * k(1) + A(1, 2) * k(2),
-                    A(2, 0) * k(0) + A(2, 1) * k(1) + A(2, 2) * k(2));
+  Vector3<S> r;
+  if constexpr (std::is_arithmetic_v<S>) {
+    r = Vector3<S>(A(0, 0) * k(0) + A(0, 1) * k(1) + A(0, 2) * k(2),
+                   A(1, 0) * k(0) + A(1, 1) * k(1) + A(1, 2) * k(2),
+                   A(2, 0) * k(0) + A(2, 1) * k(1) + A(2, 2) * k(2));
+  } else {
+    for (int i = 0; i < 3; ++i)
+      assign_linear_combination(r(i), k(0), A(i, 0), k(1), A(i, 1), k(2), A(i, 2));
+  }
+  return r;
 }
 
 // Constant double vector lifted to S.
