@@ -133,6 +133,8 @@ class IntervalEvaluator {
   // translation c < 3 (never seeded). beta_partials_: column o·surfaces + s holds ∂a_o/∂β_s.
   Eigen::MatrixXd partials_;
   Eigen::MatrixXd beta_partials_;
+  // Per coordinate c, the (N+1)×(2(N+1)) map from (∂a/∂ẋ_c; ∂a/∂ẍ_c) to the share of ∂ρ/∂T.
+  Eigen::Matrix<double, N + 1, Eigen::Dynamic> duration_rho_;
   DependenceMatrix dependence_;
   std::vector<int> schedule_;     // seeded directions in pass order (see schedule_directions)
   std::vector<int> chunk_begin_;  // chunk k seeds schedule_[chunk_begin_[k] .. chunk_begin_[k+1])

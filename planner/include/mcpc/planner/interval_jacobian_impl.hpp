@@ -46,7 +46,8 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
       ddx_d_(coordinates_),
       beta_d_(surfaces.size()),
       partials_(Eigen::MatrixXd::Zero(3 * (N + 1), values_.output_count() * coordinates_)),
-      beta_partials_(Eigen::MatrixXd::Zero(N + 1, values_.output_count() * surfaces_)) {
+      beta_partials_(Eigen::MatrixXd::Zero(N + 1, values_.output_count() * surfaces_)),
+      duration_rho_(N + 1, 2 * (N + 1) * coordinates_) {
   static_assert(N >= 3, "the cubic segments need Taylor order N >= 3 to be represented exactly");
   derive_dependence(model, surfaces);
   schedule_directions();
@@ -183,6 +184,16 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
   const Eigen::Matrix<double, M, M> weight_start_rho =
       to_rho_ * detail::product_matrix(P(1.0 - weight_end));
 
+  // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time), so
+  // ∂a_o/∂T = Σ_c −B_c ẋ_c/T − 2 C_c ẍ_c/T (truncated products): block c of duration_rho_ maps
+  // (B_c; C_c) to its share of ∂ρ_o/∂T.
+  for (int c = 0; c < nc; ++c) {
+    duration_rho_.template middleCols<M>(2 * M * c).noalias() =
+        to_rho_ * detail::product_matrix(dx_(c)) * (-1.0 / T);
+    duration_rho_.template middleCols<M>(2 * M * c + M).noalias() =
+        to_rho_ * detail::product_matrix(ddx_(c)) * (-2.0 / T);
+  }
+
   // Directions g (0..nc−1: x_c, nc..2nc−1: ẋ_c, 2nc..3nc−1: ẍ_c, then β per surface) in the chunk
   // order of schedule_directions().
   const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
@@ -255,9 +266,7 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
   for (int o = 0; o < output_count(); ++o) {
     coefficients.row(o) = sigma_coefficients_.row(o) * to_s_.transpose();
     rho.row(o) = sigma_coefficients_.row(o) * to_rho_.transpose();
-    // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time), so
-    // ∂a_o/∂T = Σ_c −B_c ẋ_c/T − 2 C_c ẍ_c/T (truncated products).
-    P duration;
+    Column duration = Column::Zero();
     for (int c = 0; c < nc; ++c) {
       const double* partial = &partials_(0, o * nc + c);
       Eigen::Matrix<double, 4 * M, 1> by_point;
@@ -265,16 +274,10 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
       for (int k = 0; k < 4; ++k)
         jacobian.template block<M, 1>(o * M, control_point_column(c, k)) =
             by_point.template segment<M>(k * M);
-      P velocity_partial, acceleration_partial;
-      for (int m = 0; m < M; ++m) {
-        velocity_partial[m] = partial[M + m];
-        acceleration_partial[m] = partial[2 * M + m];
-      }
-      duration +=
-          velocity_partial * dx_(c) * (-1.0 / T) + acceleration_partial * ddx_(c) * (-2.0 / T);
+      duration.noalias() += duration_rho_.template middleCols<2 * M>(2 * M * c) *
+                            Eigen::Map<const Eigen::Matrix<double, 2 * M, 1>>(partial + M);
     }
-    jacobian.template block<M, 1>(o * M, duration_column()).noalias() =
-        to_rho_ * Eigen::Map<const Column>(duration.coefficients().data());
+    jacobian.template block<M, 1>(o * M, duration_column()) = duration;
     for (int s = 0; s < surfaces_; ++s) {
       const Eigen::Map<const Column> partial(&beta_partials_(0, o * surfaces_ + s));
       jacobian.template block<M, 1>(o * M, beta_start_column(s)).noalias() =
