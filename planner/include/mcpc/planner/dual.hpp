@@ -84,9 +84,9 @@ inline void times_value_sum(const double* v, const double* __restrict t, const d
   }
 }
 
-// r = Σ_j v_j · t_j (truncated products per direction) over J value/tangent pairs; r aliases no
-// t_j.
-template <int M, int K, int J>
+// r = Σ_j v_j · t_j (truncated products per direction) over J value/tangent pairs, or r += … when
+// Add; r aliases no t_j.
+template <int M, int K, int J, bool Add>
 inline void times_values(const double* const* v, const double* const* t, double* __restrict r) {
   for (int k = 0; k < M; ++k) {
     double* __restrict rk = r + k * K;
@@ -95,7 +95,7 @@ inline void times_values(const double* const* v, const double* const* t, double*
       for (int i = 0; i <= k; ++i) {
         const double vi = v[j][i];
         const double* __restrict ti = tj + (k - i) * K;
-        if (j == 0 && i == 0)
+        if (!Add && j == 0 && i == 0)
           for (int d = 0; d < K; ++d) rk[d] = vi * ti[d];
         else
           for (int d = 0; d < K; ++d) rk[d] += vi * ti[d];
@@ -104,11 +104,14 @@ inline void times_values(const double* const* v, const double* const* t, double*
   }
 }
 
-// r = Σ_j c_j t_j (constant factors) over J tangents; r aliases no t_j.
-template <int L, int J>
+// r = Σ_j c_j t_j (constant factors) over J tangents, or r += … when Add; r aliases no t_j.
+template <int L, int J, bool Add>
 inline void scaled_sum(const double* c, const double* const* t, double* __restrict r) {
   const double* __restrict t0 = t[0];
-  for (int e = 0; e < L; ++e) r[e] = c[0] * t0[e];
+  if (Add)
+    for (int e = 0; e < L; ++e) r[e] += c[0] * t0[e];
+  else
+    for (int e = 0; e < L; ++e) r[e] = c[0] * t0[e];
   for (int j = 1; j < J; ++j) {
     const double cj = c[j];
     const double* __restrict tj = t[j];
@@ -378,7 +381,7 @@ class Dual {
     r.value_ = a.value_ * b.value_ + c.value_ * d.value_;
     const Dual* x[4] = {&a, &b, &c, &d};
     const S* paired[4] = {&b.value_, &a.value_, &d.value_, &c.value_};
-    fused_products<4>(r, x, paired);
+    fused_products<4, false>(r, x, paired);
   }
   friend void assign_product_sum(Dual& r, const Dual& a, const Dual& b, const Dual& c,
                                  const Dual& d, const Dual& e, const Dual& f) {
@@ -386,7 +389,7 @@ class Dual {
     r.value_ = a.value_ * b.value_ + c.value_ * d.value_ + e.value_ * f.value_;
     const Dual* x[6] = {&a, &b, &c, &d, &e, &f};
     const S* paired[6] = {&b.value_, &a.value_, &d.value_, &c.value_, &f.value_, &e.value_};
-    fused_products<6>(r, x, paired);
+    fused_products<6, false>(r, x, paired);
   }
   friend void assign_product_difference(Dual& r, const Dual& a, const Dual& b, const Dual& c,
                                         const Dual& d) {
@@ -395,7 +398,7 @@ class Dual {
     const S minus_c = -c.value_, minus_d = -d.value_;
     const Dual* x[4] = {&a, &b, &c, &d};
     const S* paired[4] = {&b.value_, &a.value_, &minus_d, &minus_c};
-    fused_products<4>(r, x, paired);
+    fused_products<4, false>(r, x, paired);
   }
   friend void assign_linear_combination(Dual& r, double ka, const Dual& a, double kb,
                                         const Dual& b) {
@@ -403,7 +406,7 @@ class Dual {
     r.value_ = ka * a.value_ + kb * b.value_;
     const double k[2] = {ka, kb};
     const Dual* x[2] = {&a, &b};
-    fused_scaled_sum<2>(r, k, x);
+    fused_scaled_sum<2, false>(r, k, x);
   }
   friend void assign_linear_combination(Dual& r, double ka, const Dual& a, double kb, const Dual& b,
                                         double kc, const Dual& c) {
@@ -411,7 +414,33 @@ class Dual {
     r.value_ = ka * a.value_ + kb * b.value_ + kc * c.value_;
     const double k[3] = {ka, kb, kc};
     const Dual* x[3] = {&a, &b, &c};
-    fused_scaled_sum<3>(r, k, x);
+    fused_scaled_sum<3, false>(r, k, x);
+  }
+
+  // r += a·b + c·d, r += a·b − c·d, r += ka·a + kb·b: the same added in place (the value as
+  // r + (…), the plain expression's order).
+  friend void add_product_sum(Dual& r, const Dual& a, const Dual& b, const Dual& c, const Dual& d) {
+    assert(&r != &a && &r != &b && &r != &c && &r != &d);
+    r.value_ += a.value_ * b.value_ + c.value_ * d.value_;
+    const Dual* x[4] = {&a, &b, &c, &d};
+    const S* paired[4] = {&b.value_, &a.value_, &d.value_, &c.value_};
+    fused_products<4, true>(r, x, paired);
+  }
+  friend void add_product_difference(Dual& r, const Dual& a, const Dual& b, const Dual& c,
+                                     const Dual& d) {
+    assert(&r != &a && &r != &b && &r != &c && &r != &d);
+    r.value_ += a.value_ * b.value_ - c.value_ * d.value_;
+    const S minus_c = -c.value_, minus_d = -d.value_;
+    const Dual* x[4] = {&a, &b, &c, &d};
+    const S* paired[4] = {&b.value_, &a.value_, &minus_d, &minus_c};
+    fused_products<4, true>(r, x, paired);
+  }
+  friend void add_linear_combination(Dual& r, double ka, const Dual& a, double kb, const Dual& b) {
+    assert(&r != &a && &r != &b);
+    r.value_ += ka * a.value_ + kb * b.value_;
+    const double k[2] = {ka, kb};
+    const Dual* x[2] = {&a, &b};
+    fused_scaled_sum<2, true>(r, k, x);
   }
 
   // Chain rule for an elementary function with value f and derivative df at the value.
@@ -444,7 +473,9 @@ class Dual {
 
   // Tangent of Σ_j x_j y_j from the pairs (x_j, value paired with x_j's tangent): the value of
   // the other factor of the product, negated for a subtracted product.
-  template <int J>
+  // Tangent of Σ_j x_j y_j from the pairs (x_j, value paired with x_j's tangent): the value of
+  // the other factor of the product, negated for a subtracted product. With Add, added to r's.
+  template <int J, bool Add>
   static void fused_products(Dual& r, const Dual* const* x, const S* const* paired) {
     const double* v[J];
     const double* t[J];
@@ -454,19 +485,30 @@ class Dual {
         v[active] = C::data(*paired[j]);
         t[active++] = x[j]->tangent_.data();
       }
-    r.active_ = active > 0;
-    double* out = r.tangent_.data();
-    if (active == 1) kernel::times_values<M, K, 1>(v, t, out);
-    if (active == 2) kernel::times_values<M, K, 2>(v, t, out);
-    if (active == 3) kernel::times_values<M, K, 3>(v, t, out);
-    if (active == 4) kernel::times_values<M, K, 4>(v, t, out);
+    if (active == 0) {
+      if (!Add) r.active_ = false;
+      return;
+    }
+    if (Add && r.active_)
+      dispatch_products<J, true>(active, v, t, r.tangent_.data());
+    else
+      dispatch_products<J, false>(active, v, t, r.tangent_.data());
+    r.active_ = true;
+  }
+  template <int J, bool Add>
+  static void dispatch_products(int active, const double* const* v, const double* const* t,
+                                double* out) {
+    if (active == 1) kernel::times_values<M, K, 1, Add>(v, t, out);
+    if (active == 2) kernel::times_values<M, K, 2, Add>(v, t, out);
+    if (active == 3) kernel::times_values<M, K, 3, Add>(v, t, out);
+    if (active == 4) kernel::times_values<M, K, 4, Add>(v, t, out);
     if constexpr (J > 4) {
-      if (active == 5) kernel::times_values<M, K, 5>(v, t, out);
-      if (active == 6) kernel::times_values<M, K, 6>(v, t, out);
+      if (active == 5) kernel::times_values<M, K, 5, Add>(v, t, out);
+      if (active == 6) kernel::times_values<M, K, 6, Add>(v, t, out);
     }
   }
-  // Tangent of Σ_j k_j x_j over the active x_j.
-  template <int J>
+  // Tangent of Σ_j k_j x_j over the active x_j; with Add, added to r's.
+  template <int J, bool Add>
   static void fused_scaled_sum(Dual& r, const double* k, const Dual* const* x) {
     double factors[J];
     const double* t[J];
@@ -476,12 +518,23 @@ class Dual {
         factors[active] = k[j];
         t[active++] = x[j]->tangent_.data();
       }
-    r.active_ = active > 0;
-    double* out = r.tangent_.data();
-    if (active == 1) kernel::scaled_sum<L, 1>(factors, t, out);
-    if (active == 2) kernel::scaled_sum<L, 2>(factors, t, out);
+    if (active == 0) {
+      if (!Add) r.active_ = false;
+      return;
+    }
+    if (Add && r.active_)
+      dispatch_scaled<J, true>(active, factors, t, r.tangent_.data());
+    else
+      dispatch_scaled<J, false>(active, factors, t, r.tangent_.data());
+    r.active_ = true;
+  }
+  template <int J, bool Add>
+  static void dispatch_scaled(int active, const double* factors, const double* const* t,
+                              double* out) {
+    if (active == 1) kernel::scaled_sum<L, 1, Add>(factors, t, out);
+    if (active == 2) kernel::scaled_sum<L, 2, Add>(factors, t, out);
     if constexpr (J >= 3)
-      if (active == 3) kernel::scaled_sum<L, 3>(factors, t, out);
+      if (active == 3) kernel::scaled_sum<L, 3, Add>(factors, t, out);
   }
 
   S value_;

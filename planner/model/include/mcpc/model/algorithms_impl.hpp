@@ -280,13 +280,24 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
     const Inertia& inertia = body.inertia;
     const double m = inertia.mass;
     const Eigen::Vector3d& c = inertia.com;
-    const Vector3<S> h = scaled(m, Vector3<S>(v + cross_constant<S>(w, c)));
-    const Vector3<S> L = times(inertia.inertia_com, w) + constant_cross<S>(c, h);
-    const Vector3<S> m_a = scaled(m, Vector3<S>(dv + cross_constant<S>(dw, c)));
-    const Vector3<S> f_lin = m_a + cross<S>(w, h);
-    const Vector3<S> n = times(inertia.inertia_com, dw) + constant_cross<S>(c, m_a) +
-                         cross<S>(w, L) + cross<S>(v, h);
-    data.f[i] << n, f_lin;
+    // Each term is added in place (no temporary per product and per sum for derivative scalars),
+    // in the order of the sums as written; f_lin and n are written into data.f[i] directly.
+    Vector3<S> h = v;
+    add_cross_constant<S>(h, w, c);
+    for (int k = 0; k < 3; ++k) h(k) *= m;
+    Vector3<S> L = times(inertia.inertia_com, w);
+    add_constant_cross<S>(L, c, h);
+    Vector3<S> m_a = dv;
+    add_cross_constant<S>(m_a, dw, c);
+    for (int k = 0; k < 3; ++k) m_a(k) *= m;
+    auto f_lin = data.f[i].template tail<3>();
+    f_lin = m_a;
+    add_cross<S>(f_lin, w, h);
+    auto n = data.f[i].template head<3>();
+    n = times(inertia.inertia_com, dw);
+    add_constant_cross<S>(n, c, m_a);
+    add_cross<S>(n, w, L);
+    add_cross<S>(n, v, h);
   }
 
   for (const PointForceTpl<S>& force : external) {
@@ -302,14 +313,17 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
     const Vector3<S> n = data.f[i].template head<3>();
     const Vector3<S> f_lin = data.f[i].template tail<3>();
     const Vector3<S>& axis_source = body.joint_type == JointType::revolute ? n : f_lin;
-    data.tau(j) = body.axis.x() * axis_source(0) + body.axis.y() * axis_source(1) +
-                  body.axis.z() * axis_source(2);
+    assign_linear_combination(data.tau(j), body.axis.x(), axis_source(0), body.axis.y(),
+                              axis_source(1), body.axis.z(), axis_source(2));
     const Matrix3<S>& R = data.liRi[i];
     const Vector3<S> f_parent = detail::joint_rotate(body, R, f_lin);
-    const Vector3<S> p_f = body.joint_type == JointType::revolute
-                               ? constant_cross<S>(body.parent_p_joint, f_parent)
-                               : cross<S>(data.liPi[i], f_parent);
-    data.f[body.parent].template head<3>() += detail::joint_rotate(body, R, n) + p_f;
+    // n_parent += R n + p × f_parent.
+    auto n_parent = data.f[body.parent].template head<3>();
+    n_parent += detail::joint_rotate(body, R, n);
+    if (body.joint_type == JointType::revolute)
+      add_constant_cross<S>(n_parent, body.parent_p_joint, f_parent);
+    else
+      add_cross<S>(n_parent, data.liPi[i], f_parent);
     data.f[body.parent].template tail<3>() += f_parent;
   }
   data.base_moment_world = times(base.R, Vector3<S>(data.f[0].template head<3>()));

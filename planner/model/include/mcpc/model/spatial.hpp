@@ -49,6 +49,20 @@ inline void assign_linear_combination(S& r, double ka, const A& a, double kb, co
   r = ka * a + kb * b + kc * c;
 }
 
+// r += a·b + c·d, r += a·b − c·d, r += ka·a + kb·b.
+template <typename S, typename A, typename B, typename C, typename D>
+inline void add_product_sum(S& r, const A& a, const B& b, const C& c, const D& d) {
+  r += a * b + c * d;
+}
+template <typename S, typename A, typename B, typename C, typename D>
+inline void add_product_difference(S& r, const A& a, const B& b, const C& c, const D& d) {
+  r += a * b - c * d;
+}
+template <typename S, typename A, typename B>
+inline void add_linear_combination(S& r, double ka, const A& a, double kb, const B& b) {
+  r += ka * a + kb * b;
+}
+
 // a × b, written out so that it needs nothing but + − × of the scalar.
 template <typename S, typename A, typename B>
 inline Vector3<S> cross(const A& a, const B& b) {
@@ -61,6 +75,18 @@ inline Vector3<S> cross(const A& a, const B& b) {
     assign_product_difference(r(2), a(0), b(1), a(1), b(0));
   }
   return r;
+}
+
+// r += a × b for a 3-vector r of scalar S (a Vector3 or a segment of a spatial vector).
+template <typename S, typename R, typename A, typename B>
+inline void add_cross(R& r, const A& a, const B& b) {
+  if constexpr (std::is_arithmetic_v<S>) {
+    r += cross<S>(a, b);
+  } else {
+    add_product_difference(r(0), a(1), b(2), a(2), b(1));
+    add_product_difference(r(1), a(2), b(0), a(0), b(2));
+    add_product_difference(r(2), a(0), b(1), a(1), b(0));
+  }
 }
 
 // Rotation by angle θ about the unit axis k: R = I + sin θ [k]× + (1 − cos θ) [k]×² (Rodrigues).
@@ -203,6 +229,27 @@ inline Vector3<S> constant_cross(const Eigen::Vector3d& k, const B& b) {
     assign_linear_combination(r(2), k(0), b(1), -k(1), b(0));
   }
   return r;
+}
+// r += a × k and r += k × b for a constant double vector k.
+template <typename S, typename R, typename A>
+inline void add_cross_constant(R& r, const A& a, const Eigen::Vector3d& k) {
+  if constexpr (std::is_arithmetic_v<S>) {
+    r += cross_constant<S>(a, k);
+  } else {
+    add_linear_combination(r(0), k(2), a(1), -k(1), a(2));
+    add_linear_combination(r(1), k(0), a(2), -k(2), a(0));
+    add_linear_combination(r(2), k(1), a(0), -k(0), a(1));
+  }
+}
+template <typename S, typename R, typename B>
+inline void add_constant_cross(R& r, const Eigen::Vector3d& k, const B& b) {
+  if constexpr (std::is_arithmetic_v<S>) {
+    r += constant_cross<S>(k, b);
+  } else {
+    add_linear_combination(r(0), k(1), b(2), -k(2), b(1));
+    add_linear_combination(r(1), k(2), b(0), -k(0), b(2));
+    add_linear_combination(r(2), k(0), b(1), -k(1), b(0));
+  }
 }
 // A·k for a scalar-S matrix A and a constant double vector k.
 template <typename S>
