@@ -88,19 +88,21 @@ inline void times_value_sum(const double* v, const double* __restrict t, const d
 // Add; r aliases no t_j.
 template <int M, int K, int J, bool Add>
 inline void times_values(const double* const* v, const double* const* t, double* __restrict r) {
+  // The K sums of one coefficient are accumulated in a local array the compiler keeps in vector
+  // registers, and stored once.
   for (int k = 0; k < M; ++k) {
     double* __restrict rk = r + k * K;
+    double sum[K];
+    for (int d = 0; d < K; ++d) sum[d] = Add ? rk[d] : 0.0;
     for (int j = 0; j < J; ++j) {
       const double* __restrict tj = t[j];
       for (int i = 0; i <= k; ++i) {
         const double vi = v[j][i];
         const double* __restrict ti = tj + (k - i) * K;
-        if (!Add && j == 0 && i == 0)
-          for (int d = 0; d < K; ++d) rk[d] = vi * ti[d];
-        else
-          for (int d = 0; d < K; ++d) rk[d] += vi * ti[d];
+        for (int d = 0; d < K; ++d) sum[d] += vi * ti[d];
       }
     }
+    for (int d = 0; d < K; ++d) rk[d] = sum[d];
   }
 }
 
