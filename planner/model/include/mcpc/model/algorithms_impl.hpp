@@ -61,10 +61,12 @@ inline bool principal_joint(const Body& body) {
          body.unrotated_joint && body.axis_index >= 0;
 }
 
-// liRi · x.
+// The fast paths below each build one named result, and the dispatchers return either it or the
+// general product as a prvalue, so no result is copied (a copy of a derivative scalar is a copy of
+// all its tangents).
+// liRi · x and liRiᵀ · x for a principal joint.
 template <typename S>
-inline Vector3<S> joint_rotate(const Body& body, const Matrix3<S>& R, const Vector3<S>& x) {
-  if (!principal_joint<S>(body)) return times(R, x);
+inline Vector3<S> principal_rotate(const Body& body, const Matrix3<S>& R, const Vector3<S>& x) {
   const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
   Vector3<S> r;
   r(k) = x(k);
@@ -72,12 +74,9 @@ inline Vector3<S> joint_rotate(const Body& body, const Matrix3<S>& R, const Vect
   assign_product_sum(r(b), R(b, a), x(a), R(b, b), x(b));
   return r;
 }
-
-// liRiᵀ · x.
 template <typename S>
-inline Vector3<S> joint_rotate_transpose(const Body& body, const Matrix3<S>& R,
-                                         const Vector3<S>& x) {
-  if (!principal_joint<S>(body)) return transpose_times(R, x);
+inline Vector3<S> principal_rotate_transpose(const Body& body, const Matrix3<S>& R,
+                                             const Vector3<S>& x) {
   const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
   Vector3<S> r;
   r(k) = x(k);
@@ -85,11 +84,22 @@ inline Vector3<S> joint_rotate_transpose(const Body& body, const Matrix3<S>& R,
   assign_product_sum(r(b), R(a, b), x(a), R(b, b), x(b));
   return r;
 }
+// liRi · x.
+template <typename S>
+inline Vector3<S> joint_rotate(const Body& body, const Matrix3<S>& R, const Vector3<S>& x) {
+  return principal_joint<S>(body) ? principal_rotate(body, R, x) : times(R, x);
+}
+// liRiᵀ · x.
+template <typename S>
+inline Vector3<S> joint_rotate_transpose(const Body& body, const Matrix3<S>& R,
+                                         const Vector3<S>& x) {
+  return principal_joint<S>(body) ? principal_rotate_transpose(body, R, x) : transpose_times(R, x);
+}
 
 // A · liRi.
 template <typename S>
-inline Matrix3<S> times_joint_rotation(const Body& body, const Matrix3<S>& A, const Matrix3<S>& R) {
-  if (!principal_joint<S>(body)) return times(A, R);
+inline Matrix3<S> times_principal_rotation(const Body& body, const Matrix3<S>& A,
+                                           const Matrix3<S>& R) {
   const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
   Matrix3<S> C;
   for (int i = 0; i < 3; ++i) {
@@ -99,20 +109,27 @@ inline Matrix3<S> times_joint_rotation(const Body& body, const Matrix3<S>& A, co
   }
   return C;
 }
+template <typename S>
+inline Matrix3<S> times_joint_rotation(const Body& body, const Matrix3<S>& A, const Matrix3<S>& R) {
+  return principal_joint<S>(body) ? times_principal_rotation(body, A, R) : times(A, R);
+}
 
 // axis · s.
 template <typename S>
-inline Vector3<S> along_axis(const Body& body, const S& s) {
-  if (!sparse_joint_products<S> || body.axis_index < 0) return along(body.axis, s);
+inline Vector3<S> along_principal_axis(const Body& body, const S& s) {
   Vector3<S> r(S(0.0), S(0.0), S(0.0));
   r(body.axis_index) = s;
   return r;
 }
+template <typename S>
+inline Vector3<S> along_axis(const Body& body, const S& s) {
+  return sparse_joint_products<S> && body.axis_index >= 0 ? along_principal_axis(body, s)
+                                                          : along(body.axis, s);
+}
 
 // x × (axis · s).
 template <typename S>
-inline Vector3<S> cross_along_axis(const Body& body, const Vector3<S>& x, const S& s) {
-  if (!sparse_joint_products<S> || body.axis_index < 0) return cross<S>(x, along(body.axis, s));
+inline Vector3<S> cross_along_principal_axis(const Body& body, const Vector3<S>& x, const S& s) {
   const int k = body.axis_index, a = (k + 1) % 3, b = (k + 2) % 3;
   // x × e_k: component a is x_b, component b is −x_a (e_a × e_k = −e_b, e_b × e_k = e_a).
   Vector3<S> r;
@@ -120,6 +137,11 @@ inline Vector3<S> cross_along_axis(const Body& body, const Vector3<S>& x, const 
   r(a) = x(b) * s;
   r(b) = -(x(a) * s);
   return r;
+}
+template <typename S>
+inline Vector3<S> cross_along_axis(const Body& body, const Vector3<S>& x, const S& s) {
+  return sparse_joint_products<S> && body.axis_index >= 0 ? cross_along_principal_axis(body, x, s)
+                                                          : cross<S>(x, along(body.axis, s));
 }
 
 // World direction of a joint axis, oRi · axis.
@@ -249,18 +271,23 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
                     (constant_offset ? times_constant_vector(data.oRi[parent], body.parent_p_joint)
                                      : times(data.oRi[parent], p));
 
+      // v = Rᵀ (v_parent + ω_parent × p), v̇ = Rᵀ (v̇_parent + ω̇_parent × p), the sums formed in
+      // place.
       const Vector3<S> w_parent = data.v[parent].template head<3>();
-      const Vector3<S> v_parent = data.v[parent].template tail<3>();
       const Vector3<S> dw_parent = data.a[parent].template head<3>();
-      const Vector3<S> dv_parent = data.a[parent].template tail<3>();
+      Vector3<S> v_joint = data.v[parent].template tail<3>();
+      Vector3<S> dv_joint = data.a[parent].template tail<3>();
+      if (constant_offset) {
+        add_cross_constant<S>(v_joint, w_parent, body.parent_p_joint);
+        add_cross_constant<S>(dv_joint, dw_parent, body.parent_p_joint);
+      } else {
+        add_cross<S>(v_joint, w_parent, p);
+        add_cross<S>(dv_joint, dw_parent, p);
+      }
       w = detail::joint_rotate_transpose(body, R, w_parent);
-      const Vector3<S> w_p = constant_offset ? cross_constant<S>(w_parent, body.parent_p_joint)
-                                             : cross<S>(w_parent, p);
-      v = detail::joint_rotate_transpose(body, R, Vector3<S>(v_parent + w_p));
+      v = detail::joint_rotate_transpose(body, R, v_joint);
       dw = detail::joint_rotate_transpose(body, R, dw_parent);
-      const Vector3<S> dw_p = constant_offset ? cross_constant<S>(dw_parent, body.parent_p_joint)
-                                              : cross<S>(dw_parent, p);
-      dv = detail::joint_rotate_transpose(body, R, Vector3<S>(dv_parent + dw_p));
+      dv = detail::joint_rotate_transpose(body, R, dv_joint);
       // Joint velocity and acceleration along the axis s: ω += s q̇ (revolute) or v += s q̇
       // (prismatic), ω̇ or v̇ += s q̈ + ω × s q̇, and v̇ += v × s q̇ (revolute).
       const Vector3<S> s_ddq = detail::along_axis(body, ddq(j));
