@@ -33,11 +33,13 @@ IntervalParameters perturbed(const E& evaluator, IntervalParameters p, int colum
   return p;
 }
 
-template <int N>
+// K: directions per dual pass; 12 cuts every group of directions into several passes, 36 is the
+// production setting (three passes).
+template <int N, int K = 12>
 void check_jacobian(std::uint64_t seed,
                     TaylorExpansion expansion = TaylorExpansion::interval_start) {
   const test::Hrp2Fixture& hrp2 = test::hrp2();
-  IntervalEvaluator<N, 12> evaluator(hrp2.robot.model, hrp2.feet, expansion);
+  IntervalEvaluator<N, K> evaluator(hrp2.robot.model, hrp2.feet, expansion);
   const test::RandomInterval interval = test::random_interval(hrp2, seed, 0.8 + 0.1 * seed);
   const IntervalParameters p = parameters_of(interval);
   Eigen::MatrixXd a, rho, jacobian, a_check, rho_check;
@@ -87,6 +89,18 @@ void check_jacobian(std::uint64_t seed,
     }
   }
   EXPECT_GT(structural_zeros, 0);
+  // The tolerance is tight enough to see a wrong derivative: a 0.1 % error in the largest entry of
+  // each row block of an output is outside it.
+  for (int o = 0; o < evaluator.output_count(); ++o) {
+    const double output_scale = rho.row(o).cwiseAbs().maxCoeff();
+    Eigen::Index row_in_block = 0, column = 0;
+    jacobian.middleRows(o * (N + 1), N + 1).cwiseAbs().maxCoeff(&row_in_block, &column);
+    const int row = o * (N + 1) + static_cast<int>(row_in_block);
+    const double row_scale = jacobian.row(row).cwiseAbs().maxCoeff();
+    const double tol = 1e-6 * (1.0 + output_scale) + 1e-6 * row_scale;
+    const double wrong = jacobian(row, column) * 1.001;
+    EXPECT_GT(std::fabs(wrong - fd(row, column)), tol) << "output " << o;
+  }
   std::printf("order %d seed %llu: %d entries, %d structural zeros, worst |error|/tolerance %.3g\n",
               N, static_cast<unsigned long long>(seed), checked, structural_zeros, worst);
   EXPECT_EQ(checked, evaluator.row_count() * evaluator.parameter_count());
@@ -103,6 +117,10 @@ TEST(IntervalJacobian, Orders3And7MatchFiniteDifferences) {
 
 TEST(IntervalJacobian, MidpointExpansionMatchesFiniteDifferences) {
   check_jacobian<5>(6, TaylorExpansion::interval_midpoint);
+}
+
+TEST(IntervalJacobian, ProductionChunkingMatchesFiniteDifferences) {
+  check_jacobian<5, 36>(7, TaylorExpansion::interval_midpoint);
 }
 
 TEST(IntervalJacobian, SparsityFollowsTheKinematicTree) {
