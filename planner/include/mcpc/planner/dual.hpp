@@ -15,6 +15,11 @@
 // tangent in direction d), so every tangent operation is a loop over the K directions with a fixed
 // trip count on contiguous doubles, which the compiler vectorises; a truncated product of a tangent
 // with a value polynomial v is t'_k[·] = Σ_{i≤k} v_i t_{k−i}[·] (broadcast v_i, stream t).
+//
+// Fused forms (assign_product_sum, assign_product_difference, assign_linear_combination and the
+// add_… variants, found by argument-dependent lookup from the model's spatial helpers) write
+// a·b ± c·d (+ e·f) and Σ k_j x_j into their result in one pass over the tangents: copying a Dual
+// copies all its tangents, so temporaries per product and per sum cost as much as the arithmetic.
 #pragma once
 
 #include <cassert>
@@ -473,8 +478,6 @@ class Dual {
     return r;
   }
 
-  // Tangent of Σ_j x_j y_j from the pairs (x_j, value paired with x_j's tangent): the value of
-  // the other factor of the product, negated for a subtracted product.
   // Tangent of Σ_j x_j y_j from the pairs (x_j, value paired with x_j's tangent): the value of
   // the other factor of the product, negated for a subtracted product. With Add, added to r's.
   template <int J, bool Add>
