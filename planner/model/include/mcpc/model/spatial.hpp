@@ -218,17 +218,10 @@ inline Vector3<S> cross_constant(const A& a, const Eigen::Vector3d& k) {
   }
   return r;
 }
+// k × b = b × (−k).
 template <typename S, typename B>
 inline Vector3<S> constant_cross(const Eigen::Vector3d& k, const B& b) {
-  Vector3<S> r;
-  if constexpr (std::is_arithmetic_v<S>) {
-    r = Vector3<S>(k(1) * b(2) - k(2) * b(1), k(2) * b(0) - k(0) * b(2), k(0) * b(1) - k(1) * b(0));
-  } else {
-    assign_linear_combination(r(0), k(1), b(2), -k(2), b(1));
-    assign_linear_combination(r(1), k(2), b(0), -k(0), b(2));
-    assign_linear_combination(r(2), k(0), b(1), -k(1), b(0));
-  }
-  return r;
+  return cross_constant<S>(b, Eigen::Vector3d(-k));
 }
 // r += a × k and r += k × b for a constant double vector k.
 template <typename S, typename R, typename A>
@@ -243,13 +236,7 @@ inline void add_cross_constant(R& r, const A& a, const Eigen::Vector3d& k) {
 }
 template <typename S, typename R, typename B>
 inline void add_constant_cross(R& r, const Eigen::Vector3d& k, const B& b) {
-  if constexpr (std::is_arithmetic_v<S>) {
-    r += constant_cross<S>(k, b);
-  } else {
-    add_linear_combination(r(0), k(1), b(2), -k(2), b(1));
-    add_linear_combination(r(1), k(2), b(0), -k(0), b(2));
-    add_linear_combination(r(2), k(0), b(1), -k(1), b(0));
-  }
+  add_cross_constant<S>(r, b, Eigen::Vector3d(-k));
 }
 // A·k for a scalar-S matrix A and a constant double vector k.
 template <typename S>
