@@ -51,16 +51,8 @@ class SimulatedCanBackend final : public HardwareBackend {
   void configure() override {
     can_->configure();
     // The drives are the far side of the bus: not on the servo thread's CPU, when there is another.
-    int drives_cpu = -1;
-    const int servo_cpu = robot_->servo_map().servo_cpu;
-    for (const int cpu : allowed_cpus()) {
-      if (servo_cpu >= 0 && cpu != servo_cpu) {
-        drives_cpu = cpu;
-        break;
-      }
-    }
     // A CPU that cannot be had leaves the simulator unpinned, which only costs speed.
-    static_cast<void>(simulator_->start(0, drives_cpu));
+    static_cast<void>(simulator_->start(0, another_cpu(robot_->servo_map().servo_cpu)));
   }
   Result power(bool on) override { return can_->power(on); }
   Result servo(bool on) override { return can_->servo(on); }

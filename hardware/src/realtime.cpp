@@ -62,19 +62,27 @@ std::string pin_thread_to_cpu(int cpu) {
   return pin_thread_to_cpus({cpu});
 }
 
+namespace {
+
+std::string cpu_list(const std::vector<int>& cpus) {
+  std::string list;
+  for (const int cpu : cpus) {
+    if (!list.empty()) list += ',';
+    list += std::to_string(cpu);
+  }
+  return list;
+}
+
+}  // namespace
+
 std::string pin_thread_to_cpus(const std::vector<int>& cpus) {
   if (cpus.empty()) return {};
-  const std::vector<int> allowed = allowed_cpus();
-  std::string list;
-  for (int c : allowed) {
-    if (!list.empty()) list += ',';
-    list += std::to_string(c);
-  }
   cpu_set_t set;
   CPU_ZERO(&set);
   for (const int cpu : cpus) {
     if (cpu < 0 || cpu >= CPU_SETSIZE) {
-      return "CPU " + std::to_string(cpu) + " is out of range (allowed: " + list + ")";
+      return "CPU " + std::to_string(cpu) +
+             " is out of range (allowed: " + cpu_list(allowed_cpus()) + ")";
     }
     CPU_SET(cpu, &set);
   }
@@ -82,15 +90,19 @@ std::string pin_thread_to_cpus(const std::vector<int>& cpus) {
   // thread, but the pthread form says so.
   const int rc = ::pthread_setaffinity_np(::pthread_self(), sizeof(set), &set);
   if (rc != 0) {
-    std::string wanted;
-    for (int c : cpus) {
-      if (!wanted.empty()) wanted += ',';
-      wanted += std::to_string(c);
-    }
-    return "cannot pin to CPU " + wanted + " (" + std::strerror(rc) +
-           "): not online or not in this process's cpuset (allowed: " + list + ")";
+    return "cannot pin to CPU " + cpu_list(cpus) + " (" + std::strerror(rc) +
+           "): not online or not in this process's cpuset (allowed: " + cpu_list(allowed_cpus()) +
+           ")";
   }
   return {};
+}
+
+int another_cpu(int cpu) {
+  if (cpu < 0) return -1;
+  for (const int other : allowed_cpus()) {
+    if (other != cpu) return other;
+  }
+  return -1;
 }
 
 void PeriodicTimer::start() {

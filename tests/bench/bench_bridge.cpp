@@ -318,13 +318,8 @@ int main(int argc, char** argv) {
   const auto config = mcpc::hardware::testing::test_config();
   const std::string servo_option = mcpc::bench::take_option(argc, argv, "--servo-cpu", "");
   const int servo_cpu = servo_option.empty() ? config.servo_cpu : std::stoi(servo_option);
-  const std::vector<int> cpus = mcpc::hardware::allowed_cpus();
-  int drives_cpu = -1;
-  for (int cpu : cpus) {
-    if (servo_cpu >= 0 && cpu != servo_cpu && drives_cpu < 0) drives_cpu = cpu;
-  }
-  drives_cpu =
-      std::stoi(mcpc::bench::take_option(argc, argv, "--drives-cpu", std::to_string(drives_cpu)));
+  const int drives_cpu = std::stoi(mcpc::bench::take_option(
+      argc, argv, "--drives-cpu", std::to_string(mcpc::hardware::another_cpu(servo_cpu))));
   if (const std::string error = mcpc::hardware::pin_thread_to_cpu(servo_cpu); !error.empty()) {
     std::cerr << "mcpc bench bridge: "
               << (servo_option.empty() ? config.source + ": servo_cpu: " : "--servo-cpu: ") << error

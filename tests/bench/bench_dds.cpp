@@ -88,8 +88,8 @@ double median(std::vector<double> values) {
   return percentile(values, 0.5);
 }
 
-std::filesystem::path program_directory() {
-  return std::filesystem::read_symlink("/proc/self/exe").parent_path();
+std::filesystem::path this_program() {
+  return std::filesystem::read_symlink("/proc/self/exe");
 }
 
 // The far end of a round trip: the real bridge, or the echo (this program with --echo: a
@@ -108,12 +108,12 @@ ChildProcess start_responder(Responder responder, dds_domainid_t domain, const s
                              const Setup& setup) {
   const std::string reliability(bridge::to_string(setup.reliability));
   if (responder == Responder::echo) {
-    return ChildProcess({std::filesystem::read_symlink("/proc/self/exe").string(), "--echo",
-                         std::to_string(domain), suffix, reliability});
+    return ChildProcess(
+        {this_program().string(), "--echo", std::to_string(domain), suffix, reliability});
   }
-  return ChildProcess({(program_directory() / "mcpc").string(), "bridge", "--backend", "loopback",
-                       "--tick", "reference", "--joints", std::to_string(kJoints), "--domain",
-                       std::to_string(domain), "--topic-suffix", suffix, "--receive",
+  return ChildProcess({(this_program().parent_path() / "mcpc").string(), "bridge", "--backend",
+                       "loopback", "--tick", "reference", "--joints", std::to_string(kJoints),
+                       "--domain", std::to_string(domain), "--topic-suffix", suffix, "--receive",
                        bridge::to_string(setup.receive), "--reliability", reliability, "--quiet"});
 }
 

@@ -13,6 +13,7 @@
 
 #include "mcpc/bridge/realtime.hpp"
 #include "mcpc/bridge/reference_validator.hpp"
+#include "mcpc/hardware/realtime.hpp"
 
 namespace mcpc::bridge {
 namespace {
@@ -168,14 +169,9 @@ TEST(CpuList, ParsesNumbersAndNamesWhatIsWrong) {
 TEST(CpuAffinity, PinsTheThreadAndRefusesCpusItMayNotUse) {
   // On a thread of its own, so the test process keeps its affinity.
   std::thread([] {
-    cpu_set_t allowed;
-    CPU_ZERO(&allowed);
-    ASSERT_EQ(sched_getaffinity(0, sizeof allowed, &allowed), 0);
-    int last = -1;
-    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
-      if (CPU_ISSET(cpu, &allowed)) last = cpu;
-    }
-    ASSERT_GE(last, 0);
+    const std::vector<int> allowed = hardware::allowed_cpus();
+    ASSERT_FALSE(allowed.empty());
+    const int last = allowed.back();
     EXPECT_THROW(set_cpu_affinity({CPU_SETSIZE}), std::invalid_argument);
     EXPECT_THROW(set_cpu_affinity({last + 1}), std::invalid_argument);
     set_cpu_affinity({});  // nothing changes

@@ -1,7 +1,9 @@
 // Real-time set-up helpers: CPU pinning (realtime.hpp), the servo_cpu key of hrp2.yaml, and the
 // drive simulator's own CPU.
 #include <gtest/gtest.h>
+
 #include <sched.h>
+#include <algorithm>
 
 #include <cstdio>
 #include <fstream>
@@ -67,6 +69,21 @@ TEST(Realtime, UnavailableCpuIsAnErrorNamingIt) {
   const std::string out_of_range = pin_thread_to_cpu(CPU_SETSIZE);
   EXPECT_NE(out_of_range.find("out of range"), std::string::npos) << out_of_range;
   EXPECT_EQ(allowed_cpus(), before);  // a refused pin changes nothing
+}
+
+TEST(Realtime, AnotherCpuIsAllowedAndNeverTheOneNamed) {
+  const std::vector<int> allowed = allowed_cpus();
+  ASSERT_FALSE(allowed.empty());
+  EXPECT_EQ(another_cpu(-1), -1) << "nothing pinned: nothing to avoid";
+  for (const int cpu : allowed) {
+    const int other = another_cpu(cpu);
+    if (allowed.size() == 1) {
+      EXPECT_EQ(other, -1);
+    } else {
+      EXPECT_NE(other, cpu);
+      EXPECT_NE(std::find(allowed.begin(), allowed.end(), other), allowed.end()) << other;
+    }
+  }
 }
 
 TEST(Realtime, ServoCpuFromTheConfiguration) {

@@ -34,6 +34,11 @@ std::string pin_thread_to_cpus(const std::vector<int>& cpus);
 // CPUs the calling thread may run on (its affinity mask), in increasing order.
 std::vector<int> allowed_cpus();
 
+// The first CPU of allowed_cpus() other than `cpu`, for work that must not share the servo
+// thread's CPU (the drives of a simulated bus); -1 when `cpu` < 0 (nothing is pinned) or there is
+// no other.
+int another_cpu(int cpu);
+
 // Absolute-deadline periodic timer. The deadlines are start + k * period; a wake-up after the
 // following deadline counts as a missed deadline and the schedule skips ahead (no burst of
 // catch-up cycles).

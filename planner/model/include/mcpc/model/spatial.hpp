@@ -179,17 +179,15 @@ inline Matrix3<S> times(const Matrix3<TA>& A, const Matrix3<S>& B) {
 // A·B with scalar-S A and constant double B.
 template <typename S>
 inline Matrix3<S> times_constant(const Matrix3<S>& A, const Eigen::Matrix3d& B) {
-  Matrix3<S> C;
   if constexpr (std::is_arithmetic_v<S>) {
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        C(i, j) = A(i, 0) * B(0, j) + A(i, 1) * B(1, j) + A(i, 2) * B(2, j);
+    return times(A, B);
   } else {
+    Matrix3<S> C;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
         assign_linear_combination(C(i, j), B(0, j), A(i, 0), B(1, j), A(i, 1), B(2, j), A(i, 2));
+    return C;
   }
-  return C;
 }
 
 // Constant double vector (a joint axis) times a scalar-S factor.
@@ -241,16 +239,14 @@ inline void add_constant_cross(R& r, const Eigen::Vector3d& k, const B& b) {
 // A·k for a scalar-S matrix A and a constant double vector k.
 template <typename S>
 inline Vector3<S> times_constant_vector(const Matrix3<S>& A, const Eigen::Vector3d& k) {
-  Vector3<S> r;
   if constexpr (std::is_arithmetic_v<S>) {
-    r = Vector3<S>(A(0, 0) * k(0) + A(0, 1) * k(1) + A(0, 2) * k(2),
-                   A(1, 0) * k(0) + A(1, 1) * k(1) + A(1, 2) * k(2),
-                   A(2, 0) * k(0) + A(2, 1) * k(1) + A(2, 2) * k(2));
+    return times(A, k);
   } else {
+    Vector3<S> r;
     for (int i = 0; i < 3; ++i)
       assign_linear_combination(r(i), k(0), A(i, 0), k(1), A(i, 1), k(2), A(i, 2));
+    return r;
   }
-  return r;
 }
 
 // Constant double vector lifted to S.
