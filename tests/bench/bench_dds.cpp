@@ -1,6 +1,7 @@
-// `mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--cpu LIST] [--send direct|decoupled]
-// [--receive listener|waitset]`: DDS round trips over the loopback profile at each rate, for the
-// bridge and, in the same run, for three references that take parts of it away.
+// `mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--rounds N] [--cpu LIST]
+// [--far-cpu LIST] [--send direct|decoupled] [--receive listener|waitset] [--series LIST]`: DDS
+// round trips over the loopback profile at each rate, for the bridge and, in the same run, for
+// three references that take parts of it away.
 //
 // bridge:  this process (the controller) writes a joint reference -> a real
 //          `mcpc bridge --backend loopback --tick reference` process (receive on Cyclone's thread,
@@ -14,21 +15,32 @@
 //          bridge - echo is what the bridge's decoupled servo path costs.
 // ddsperf: `ddsperf ping R Hz` against `ddsperf pong` on the same profile (its KS topic, minimal
 //          payload); ddsperf_sized: the same with a 1 kB payload, about the size of our
-//          messages. ddsperf prints percentiles per second only, so its p50/p99 are the medians
-//          of the per-second values and its max the largest per-second max; lost = pings that
-//          timed out. For a like-for-like view the bridge's per-second figures are computed the
-//          same way and printed as p50_us_1s / p99_us_1s beside its exact ones.
+//          messages. ddsperf prints half round trips: its ping records (arrival time - the
+//          ping's source timestamp) / 2 (update_roundtrip in ddsperf.c), so every figure it
+//          prints is doubled here to give the round trip that the bridge's figures are. It
+//          prints percentiles per second only, so its p50/p99 are the medians of the per-second
+//          values and its max the largest per-second max; lost = pings that timed out. For a
+//          like-for-like view the bridge's per-second figures are computed the same way and printed
+//          as p50_us_1s / p99_us_1s beside its exact ones.
 //
 // --send: how the controller writes its references: `direct` (default; on its own sending thread,
 // as ddsperf's ping does) or `decoupled` (through a Publisher's sender thread, as a real-time
 // reference sampler would). --cpu pins this process before any thread exists, and with it every
-// process it starts (bridge, echo, ddsperf): all four measurements on the same CPUs.
+// process it starts (bridge, echo, ddsperf): all four measurements on the same CPUs. --far-cpu
+// pins only the far ends (the bridge, the echo, ddsperf pong; through taskset), so that the
+// controller side and the robot side can be given CPUs of their own.
 // --receive selects how the bridge and this controller take samples (listener: the bridge's
 // default, on Cyclone's receive threads; waitset: their own waitset threads; see endpoint.hpp).
+// --series picks which of bridge, ddsperf, ddsperf_sized and echo run (default all, in that
+// order); the text output gives each one's p50 and p99 as multiples of ddsperf's. --rounds N
+// (default 6): each series runs N times for seconds / N, the series taking turns, and the
+// figures pool all rounds; on a shared VM whose speed drifts over minutes this keeps the ratios
+// honest.
 //
 // stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...], "cpu",
-// "controller_send"}, each entry {"rate_hz", "p50_us", "p99_us", "max_us", "lost", "sent",
-// "p50_us_1s", "p99_us_1s"}. Timings are never asserted anywhere.
+// "far_cpu", "rounds", "controller_send", "reliability"}, each entry {"rate_hz", "p50_us",
+// "p99_us", "max_us", "lost", "sent", "p50_us_1s", "p99_us_1s"}. Timings are never asserted
+// anywhere.
 #include <unistd.h>
 
 #include <algorithm>
@@ -88,6 +100,37 @@ double median(std::vector<double> values) {
   return percentile(values, 0.5);
 }
 
+// What the rounds of one series at one rate measured, pooled: the exact round trips where the
+// bench timed them itself (bridge, echo), ddsperf's per-second percentiles otherwise.
+struct Samples {
+  std::vector<double> round_trip_us;  // bridge, echo
+  std::vector<double> return_leg_us;  // bridge, echo: state written -> received
+  std::vector<double> p50_per_second, p99_per_second;
+  double max_us = 0.0;
+  std::uint64_t lost = 0;
+  std::uint64_t sent = 0;
+};
+
+Figures summarize(Samples samples, double rate_hz) {
+  Figures figures;
+  figures.rate_hz = rate_hz;
+  figures.lost = samples.lost;
+  figures.sent = samples.sent;
+  figures.max_us = samples.max_us;
+  if (!samples.p50_per_second.empty()) {
+    figures.p50_us_1s = median(samples.p50_per_second);
+    figures.p99_us_1s = median(samples.p99_per_second);
+  }
+  if (!samples.round_trip_us.empty()) {
+    figures.p50_us = percentile(samples.round_trip_us, 0.5);
+    figures.p99_us = percentile(samples.round_trip_us, 0.99);
+  } else {
+    figures.p50_us = figures.p50_us_1s;
+    figures.p99_us = figures.p99_us_1s;
+  }
+  return figures;
+}
+
 std::filesystem::path this_program() {
   return std::filesystem::read_symlink("/proc/self/exe");
 }
@@ -102,23 +145,48 @@ struct Setup {
   bridge::ReceiveMode receive = bridge::ReceiveMode::listener;
   bridge::SendMode send = bridge::SendMode::direct;
   bridge::Reliability reliability = bridge::Reliability::reliable;
+  std::string far_cpu;  // CPUs of the far ends (bridge, echo, ddsperf pong); empty: --cpu
 };
+
+std::string find_program(const std::string& name);
+
+// `arguments` run on `cpus` (taskset, util-linux) when given.
+std::vector<std::string> on_cpus(const std::string& cpus, std::vector<std::string> arguments) {
+  if (cpus.empty()) return arguments;
+  arguments.insert(arguments.begin(), {find_program("taskset"), "-c", cpus});
+  return arguments;
+}
 
 ChildProcess start_responder(Responder responder, dds_domainid_t domain, const std::string& suffix,
                              const Setup& setup) {
   const std::string reliability(bridge::to_string(setup.reliability));
   if (responder == Responder::echo) {
-    return ChildProcess(
-        {this_program().string(), "--echo", std::to_string(domain), suffix, reliability});
+    return ChildProcess(on_cpus(setup.far_cpu, {this_program().string(), "--echo",
+                                                std::to_string(domain), suffix, reliability}));
   }
-  return ChildProcess({(this_program().parent_path() / "mcpc").string(), "bridge", "--backend",
-                       "loopback", "--tick", "reference", "--joints", std::to_string(kJoints),
-                       "--domain", std::to_string(domain), "--topic-suffix", suffix, "--receive",
-                       bridge::to_string(setup.receive), "--reliability", reliability, "--quiet"});
+  std::vector<std::string> arguments{(this_program().parent_path() / "mcpc").string(),
+                                     "bridge",
+                                     "--backend",
+                                     "loopback",
+                                     "--tick",
+                                     "reference",
+                                     "--joints",
+                                     std::to_string(kJoints),
+                                     "--domain",
+                                     std::to_string(domain),
+                                     "--topic-suffix",
+                                     suffix,
+                                     "--receive",
+                                     bridge::to_string(setup.receive),
+                                     "--reliability",
+                                     reliability,
+                                     "--quiet"};
+  return ChildProcess(on_cpus(setup.far_cpu, arguments));
 }
 
-Figures round_trips(Responder responder, double rate_hz, double seconds, dds_domainid_t domain,
-                    const std::string& suffix, const Setup& setup) {
+// Adds one round of `seconds` to `samples`.
+void round_trips(Responder responder, double rate_hz, double seconds, dds_domainid_t domain,
+                 const std::string& suffix, const Setup& setup, Samples& samples) {
   ChildProcess robot = start_responder(responder, domain, suffix, setup);
   const auto count = static_cast<std::size_t>(std::llround(rate_hz * seconds));
   std::vector<std::atomic<std::int64_t>> sent_ns(count + 1);
@@ -198,46 +266,26 @@ Figures round_trips(Responder responder, double rate_hz, double seconds, dds_dom
                rate_hz, static_cast<unsigned long long>(references.written()),
                static_cast<unsigned long long>(references.superseded()));
 
-  Figures figures;
-  figures.rate_hz = rate_hz;
-  figures.sent = count;
-  std::vector<double> all_us;
-  std::vector<double> return_us;
+  samples.sent += count;
   std::vector<double> window_us;
-  std::vector<double> p50_per_second, p99_per_second;
   const auto per_window = static_cast<std::size_t>(rate_hz);
   for (std::size_t i = 1; i <= count; ++i) {
     const std::int64_t rtt = round_trip_ns[i].load();
     if (rtt == 0) {
-      ++figures.lost;
+      ++samples.lost;
     } else {
-      all_us.push_back(static_cast<double>(rtt) * 1e-3);
-      return_us.push_back(static_cast<double>(return_leg_ns[i].load()) * 1e-3);
-      window_us.push_back(all_us.back());
+      const double us = static_cast<double>(rtt) * 1e-3;
+      samples.round_trip_us.push_back(us);
+      samples.return_leg_us.push_back(static_cast<double>(return_leg_ns[i].load()) * 1e-3);
+      samples.max_us = std::max(samples.max_us, us);
+      window_us.push_back(us);
     }
     if (i % per_window == 0 && !window_us.empty()) {
-      p50_per_second.push_back(percentile(window_us, 0.5));
-      p99_per_second.push_back(percentile(window_us, 0.99));
+      samples.p50_per_second.push_back(percentile(window_us, 0.5));
+      samples.p99_per_second.push_back(percentile(window_us, 0.99));
       window_us.clear();
     }
   }
-  if (!all_us.empty()) {
-    figures.p50_us = percentile(all_us, 0.5);
-    figures.p99_us = percentile(all_us, 0.99);
-    figures.max_us = all_us.back();  // sorted by percentile()
-  }
-  if (!return_us.empty()) {
-    const double return_p50 = percentile(return_us, 0.5);
-    std::fprintf(stderr,
-                 "%s %6.0f Hz  legs: reference -> state written p50 %.1f us, state written "
-                 "-> received p50 %.1f us\n",
-                 name, rate_hz, figures.p50_us - return_p50, return_p50);
-  }
-  if (!p50_per_second.empty()) {
-    figures.p50_us_1s = median(p50_per_second);
-    figures.p99_us_1s = median(p99_per_second);
-  }
-  return figures;
 }
 
 std::atomic<bool> echo_stop{false};
@@ -281,9 +329,10 @@ std::string find_program(const std::string& name) {
 }
 
 // `payload_bytes` 0: ddsperf's minimal KS sample; otherwise its octet sequence has that size.
-Figures ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seconds,
-                            dds_domainid_t domain, int payload_bytes,
-                            bridge::Reliability reliability) {
+// Adds one round of `seconds` to `samples`.
+void ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seconds,
+                         dds_domainid_t domain, int payload_bytes, bridge::Reliability reliability,
+                         const std::string& far_cpu, Samples& samples) {
   const bool best_effort = reliability == bridge::Reliability::best_effort;
   const std::string duration = std::to_string(static_cast<int>(std::ceil(seconds)));
   std::vector<std::string> pong_arguments{
@@ -291,7 +340,7 @@ Figures ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double s
       std::to_string(static_cast<int>(std::ceil(seconds)) + 30)};
   if (best_effort) pong_arguments.push_back("-u");
   pong_arguments.push_back("pong");
-  bridge::testing::ChildProcess pong(pong_arguments);
+  bridge::testing::ChildProcess pong(on_cpus(far_cpu, pong_arguments));
   std::vector<std::string> ping_arguments{ddsperf,  "-i",           std::to_string(domain), "-D",
                                           duration, "-Qminmatch:1", "-Qinitwait:20"};
   if (best_effort) ping_arguments.push_back("-u");
@@ -312,30 +361,27 @@ Figures ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double s
   //  max 720.614us cnt 999" once per second; "ping timed out (total N times)".
   const std::regex line(R"(50% ([0-9.]+)us .*99% ([0-9.]+)us max ([0-9.]+)us cnt ([0-9]+))");
   const std::regex timeouts(R"(timed out \(total ([0-9]+) times\))");
-  Figures figures;
-  figures.rate_hz = rate_hz;
-  std::vector<double> p50_per_second, p99_per_second;
+  // ddsperf's figures are half round trips (see the top of this file).
+  constexpr double kRoundTrip = 2.0;
   std::uint64_t received = 0;
+  std::uint64_t lost = 0;
+  bool any = false;
   std::istringstream lines(output);
   for (std::string text; std::getline(lines, text);) {
     std::smatch match;
     if (std::regex_search(text, match, line)) {
-      p50_per_second.push_back(std::stod(match[1].str()));
-      p99_per_second.push_back(std::stod(match[2].str()));
-      figures.max_us = std::max(figures.max_us, std::stod(match[3].str()));
+      any = true;
+      samples.p50_per_second.push_back(kRoundTrip * std::stod(match[1].str()));
+      samples.p99_per_second.push_back(kRoundTrip * std::stod(match[2].str()));
+      samples.max_us = std::max(samples.max_us, kRoundTrip * std::stod(match[3].str()));
       received += std::stoull(match[4].str());
     } else if (std::regex_search(text, match, timeouts)) {
-      figures.lost = std::stoull(match[1].str());
+      lost = std::stoull(match[1].str());
     }
   }
-  if (p50_per_second.empty()) {
-    std::cerr << "bench dds: no ddsperf statistics in its output:\n" << output;
-    return figures;
-  }
-  figures.sent = received + figures.lost;
-  figures.p50_us = figures.p50_us_1s = median(p50_per_second);
-  figures.p99_us = figures.p99_us_1s = median(p99_per_second);
-  return figures;
+  if (!any) std::cerr << "bench dds: no ddsperf statistics in its output:\n" << output;
+  samples.lost += lost;
+  samples.sent += received + lost;
 }
 
 std::vector<double> parse_rates(const std::string& text) {
@@ -352,6 +398,7 @@ int run(int argc, char** argv) {
   }
   const bool json_only = take_flag(argc, argv, "--json");
   const double seconds = std::stod(take_option(argc, argv, "--seconds", "30"));
+  const int rounds = std::stoi(take_option(argc, argv, "--rounds", "6"));
   const std::vector<double> rates = parse_rates(take_option(argc, argv, "--rates", "200,1000"));
   const std::string ddsperf = take_option(argc, argv, "--ddsperf", "");
   Setup setup;
@@ -359,7 +406,23 @@ int run(int argc, char** argv) {
   setup.reliability =
       bridge::parse_reliability(take_option(argc, argv, "--reliability", "reliable"));
   const std::string cpu_text = take_option(argc, argv, "--cpu", "");
+  setup.far_cpu = take_option(argc, argv, "--far-cpu", "");
+  if (!setup.far_cpu.empty()) static_cast<void>(bridge::parse_cpu_list(setup.far_cpu));
   const std::string send_text = take_option(argc, argv, "--send", "direct");
+  const std::string series_text =
+      take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo");
+  std::vector<std::string> series;
+  {
+    std::stringstream items(series_text);
+    for (std::string item; std::getline(items, item, ',');) {
+      if (item != "bridge" && item != "ddsperf" && item != "ddsperf_sized" && item != "echo") {
+        throw std::invalid_argument(
+            "--series takes bridge, ddsperf, ddsperf_sized and echo, not '" + item + "'");
+      }
+      series.push_back(item);
+    }
+  }
+
   if (send_text != "direct" && send_text != "decoupled")
     throw std::invalid_argument("--send must be 'direct' or 'decoupled', not '" + send_text + "'");
   setup.send = send_text == "direct" ? bridge::SendMode::direct : bridge::SendMode::decoupled;
@@ -368,11 +431,15 @@ int run(int argc, char** argv) {
         << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n"
            "                      [--cpu LIST] [--send direct|decoupled] [--receive "
            "listener|waitset]\n"
-           "                      [--reliability reliable|best_effort]\n";
+           "                      [--reliability reliable|best_effort]\n"
+           "                      [--series bridge,ddsperf,ddsperf_sized,echo]\n"
+           "                      [--rounds N] [--far-cpu LIST]\n";
     return 2;
   }
-  if (!(seconds > 0.0) || rates.empty())
-    throw std::invalid_argument("--seconds and --rates must be > 0");
+  if (!(seconds > 0.0) || rates.empty() || rounds < 1)
+    throw std::invalid_argument("--seconds, --rates and --rounds must be > 0");
+  if (seconds / rounds < 2.0)
+    throw std::invalid_argument("--seconds / --rounds must be at least 2 s (ddsperf's windows)");
   // Pins this process before any thread exists; the bridge, the echo and ddsperf inherit it.
   if (!cpu_text.empty()) bridge::set_cpu_affinity(bridge::parse_cpu_list(cpu_text));
   bridge::testing::use_loopback_profile();
@@ -384,38 +451,63 @@ int run(int argc, char** argv) {
                            {"ddsperf_sized", nlohmann::json::array()},
                            {"echo", nlohmann::json::array()},
                            {"cpu", cpu_text.empty() ? "all" : cpu_text},
+                           {"far_cpu", setup.far_cpu.empty() ? "as cpu" : setup.far_cpu},
+                           {"rounds", rounds},
                            {"controller_send", send_text},
                            {"reliability", std::string(bridge::to_string(setup.reliability))}};
   int offset = 0;
   for (const double rate : rates) {
-    const Figures over_bridge =
-        round_trips(Responder::bridge, rate, seconds, bridge::testing::unique_domain(offset++),
-                    bridge::testing::unique_suffix("bench"), setup);
-    result["bridge"].push_back(to_json(over_bridge));
-    const Figures over_ddsperf =
-        ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++),
-                            0, setup.reliability);
-    result["ddsperf"].push_back(to_json(over_ddsperf));
-    const Figures over_ddsperf_sized =
-        ddsperf_round_trips(ddsperf_path, rate, seconds, bridge::testing::unique_domain(offset++),
-                            kSizedPayload, setup.reliability);
-    result["ddsperf_sized"].push_back(to_json(over_ddsperf_sized));
-    const Figures over_echo =
-        round_trips(Responder::echo, rate, seconds, bridge::testing::unique_domain(offset++),
-                    bridge::testing::unique_suffix("echo"), setup);
-    result["echo"].push_back(to_json(over_echo));
-    if (!json_only) {
-      for (const auto& [name, f] :
-           {std::pair{"bridge       ", over_bridge}, std::pair{"ddsperf      ", over_ddsperf},
-            std::pair{"ddsperf_1kB  ", over_ddsperf_sized},
-            std::pair{"echo         ", over_echo}}) {
-        std::fprintf(stderr,
-                     "%s %6.0f Hz  p50 %8.1f us  p99 %8.1f us  max %8.1f us  lost %llu/%llu"
-                     "  (1 s windows: p50 %.1f, p99 %.1f)\n",
-                     name, f.rate_hz, f.p50_us, f.p99_us, f.max_us,
-                     static_cast<unsigned long long>(f.lost),
-                     static_cast<unsigned long long>(f.sent), f.p50_us_1s, f.p99_us_1s);
+    // Round-robin: every series runs `rounds` times for seconds / rounds, in turn, so that the
+    // host's slow swings in speed fall on all of them alike.
+    std::vector<Samples> pooled(series.size());
+    for (int round = 0; round < rounds; ++round) {
+      for (std::size_t k = 0; k < series.size(); ++k) {
+        const std::string& name = series[k];
+        const dds_domainid_t domain = bridge::testing::unique_domain(offset++);
+        if (name == "bridge" || name == "echo") {
+          round_trips(name == "bridge" ? Responder::bridge : Responder::echo, rate,
+                      seconds / rounds, domain,
+                      bridge::testing::unique_suffix(name + std::to_string(offset)), setup,
+                      pooled[k]);
+        } else {
+          ddsperf_round_trips(ddsperf_path, rate, seconds / rounds, domain,
+                              name == "ddsperf" ? 0 : kSizedPayload, setup.reliability,
+                              setup.far_cpu, pooled[k]);
+        }
       }
+    }
+    std::vector<std::pair<std::string, Figures>> measured;
+    for (std::size_t k = 0; k < series.size(); ++k) {
+      if (!json_only && !pooled[k].return_leg_us.empty()) {
+        std::vector<double> round_trip = pooled[k].round_trip_us;
+        const double return_p50 = percentile(pooled[k].return_leg_us, 0.5);
+        std::fprintf(stderr,
+                     "%-13s %6.0f Hz  legs: reference -> state written p50 %.1f us, state "
+                     "written -> received p50 %.1f us\n",
+                     series[k].c_str(), rate, percentile(round_trip, 0.5) - return_p50, return_p50);
+      }
+      const Figures figures = summarize(std::move(pooled[k]), rate);
+      result[series[k]].push_back(to_json(figures));
+      measured.emplace_back(series[k], figures);
+    }
+    if (json_only) continue;
+    const Figures* reference = nullptr;
+    for (const auto& [name, f] : measured) {
+      if (name == "ddsperf") reference = &f;
+    }
+    for (const auto& [name, f] : measured) {
+      std::fprintf(stderr,
+                   "%-13s %6.0f Hz  p50 %8.1f us  p99 %8.1f us  max %8.1f us  lost %llu/%llu"
+                   "  (1 s windows: p50 %.1f, p99 %.1f)",
+                   name.c_str(), f.rate_hz, f.p50_us, f.p99_us, f.max_us,
+                   static_cast<unsigned long long>(f.lost), static_cast<unsigned long long>(f.sent),
+                   f.p50_us_1s, f.p99_us_1s);
+      if (reference != nullptr && name != "ddsperf" && reference->p50_us > 0.0 &&
+          reference->p99_us > 0.0) {
+        std::fprintf(stderr, "  %.2fx / %.2fx ddsperf", f.p50_us / reference->p50_us,
+                     f.p99_us / reference->p99_us);
+      }
+      std::fprintf(stderr, "\n");
     }
   }
   std::cout << result.dump() << std::endl;

@@ -36,3 +36,10 @@ if(TARGET mcpc_hardware AND TARGET mcpc)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/replay_over_dds.sh $<TARGET_FILE:mcpc> ${MCPC_CONFIG_DIR})
   set_tests_properties(ReplayOverDds.MockRobotStaysStandingAndTracks PROPERTIES TIMEOUT 120)
 endif()
+
+# The latency benchmark itself runs (numbers not judged).
+if(TARGET mcpc)
+  add_test(NAME BenchDds.EverySeriesMeasures
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_dds_smoke.sh $<TARGET_FILE:mcpc_bench_dds>)
+  set_tests_properties(BenchDds.EverySeriesMeasures PROPERTIES TIMEOUT 120)
+endif()
