@@ -214,7 +214,16 @@ int run_bridge(int argc, char** argv) {
                    config.topic_suffix + "', " +
                    std::string(bridge::to_string(config.reliability)));
   bridge.run(stop_requested, options.duration_s);
-  std::cout << to_json(bridge.status()).dump() << std::endl;
+  nlohmann::json final_status = to_json(bridge.status());
+  const auto stage = [](const bridge::LatencyHistogram::Summary& s) {
+    return nlohmann::json{
+        {"count", s.count}, {"p50", s.p50_us}, {"p99", s.p99_us}, {"max", s.max_us}};
+  };
+  const bridge::Bridge::Latency latency = bridge.latency();
+  final_status["latency_us"] = {{"reference_to_tick", stage(latency.reference_to_tick)},
+                                {"tick_to_state", stage(latency.tick_to_state)},
+                                {"state_handover", stage(latency.state_handover)}};
+  std::cout << final_status.dump() << std::endl;
   return 0;
 }
 
@@ -236,7 +245,9 @@ MCPC_REGISTER_COMMAND(
     "--hold-after missed periods (3) it holds the last position with zero\n"
     "feed-forward, after --stop-after seconds (0.5) it stops the robot, and it\n"
     "resumes on a fresh reference. Runs until SIGINT/SIGTERM or --duration,\n"
-    "then prints its final status as one JSON line.\n\n"
+    "then prints its final status as one JSON line, with latency_us: where a\n"
+    "reference's time went inside the bridge (reference_to_tick, tick_to_state,\n"
+    "state_handover; p50/p99/max).\n\n"
     "  --config FILE   bridge YAML (default config/dds/bridge.yaml); its\n"
     "                  dds_profile is used when CYCLONEDDS_URI is unset\n"
     "  --backend       loopback: in-process stand-in echoing commands;\n"

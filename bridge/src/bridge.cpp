@@ -211,6 +211,7 @@ struct Bridge::Impl {
     last_seq = reference.seq;
     have_seq = true;
     if (const auto rejection = validator.check(reference)) return reject(*rejection, reference);
+    accepted_ns.store(monotonic_ns(), std::memory_order_release);
     return true;
   }
 
@@ -433,13 +434,17 @@ struct Bridge::Impl {
       const std::uint32_t arrivals_seen = references.arrivals().value();
       fresh_this_tick = false;
       if (references.take_latest(incoming)) {
+        reference_to_tick.record(now_ns - accepted_ns.load(std::memory_order_acquire));
         on_fresh_reference(now_ns);
       } else {
         ++ticks_since_fresh;
       }
       watchdog(now_ns);
       write_command();
-      if (read_measured()) publish_state();
+      if (read_measured()) {
+        publish_state();
+        tick_to_state.record(monotonic_ns() - now_ns);
+      }
       alarms.store(backend.alarms(), std::memory_order_relaxed);
 
       if (config.tick == TickSource::reference) {
@@ -541,6 +546,9 @@ struct Bridge::Impl {
   std::atomic<std::uint32_t> hardware_errors{0};
   std::atomic<std::uint32_t> alarms{0};
   std::atomic<std::uint64_t> ticks{0};
+  std::atomic<std::int64_t> accepted_ns{0};  // when the newest reference was accepted
+  LatencyHistogram reference_to_tick;        // recorded by the servo thread
+  LatencyHistogram tick_to_state;
   std::atomic<std::uint64_t> deadline_misses{0};
 
   // Receive thread only.
@@ -595,6 +603,11 @@ void Bridge::run(const std::atomic<bool>& stop, double duration_s) {
 
 BridgeStatusMessage Bridge::status() const {
   return impl_->snapshot();
+}
+
+Bridge::Latency Bridge::latency() const {
+  return {impl_->reference_to_tick.summary(), impl_->tick_to_state.summary(),
+          impl_->states.handover_latency().summary()};
 }
 
 }  // namespace mcpc::bridge

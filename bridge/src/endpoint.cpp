@@ -137,7 +137,10 @@ struct Publisher<Message>::Impl {
     std::uint32_t seen = wake.value();
     while (!stopping.load(std::memory_order_acquire)) {
       seen = wake.wait_until(seen, monotonic_ns() + kSenderPollNs);
-      if (slot.take()) write(slot.front());
+      if (slot.take()) {
+        handover.record(monotonic_ns() - published_ns.load(std::memory_order_acquire));
+        write(slot.front());
+      }
     }
   }
 
@@ -167,6 +170,8 @@ struct Publisher<Message>::Impl {
   typename Traits::Sample sample{};  // points into the message being written
   EventCounter wake;
   std::atomic<bool> stopping{false};
+  std::atomic<std::int64_t> published_ns{0};  // when the newest message was published
+  LatencyHistogram handover;
   std::atomic<std::uint64_t> written{0};
   std::atomic<std::uint64_t> write_errors{0};
   std::atomic<std::uint64_t> superseded{0};
@@ -189,6 +194,7 @@ void Publisher<Message>::publish(const Message& message) noexcept {
     return;
   }
   impl_->slot.back() = message;
+  impl_->published_ns.store(monotonic_ns(), std::memory_order_release);
   if (impl_->slot.publish()) impl_->superseded.fetch_add(1, std::memory_order_relaxed);
   impl_->wake.notify();
 }
@@ -223,6 +229,10 @@ std::uint64_t Publisher<Message>::superseded() const {
 template <class Message>
 std::int64_t Publisher<Message>::max_write_ns() const {
   return impl_->max_write_ns.load(std::memory_order_relaxed);
+}
+template <class Message>
+const LatencyHistogram& Publisher<Message>::handover_latency() const {
+  return impl_->handover;
 }
 template <class Message>
 dds_entity_t Publisher<Message>::writer_handle() const {

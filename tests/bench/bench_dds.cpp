@@ -258,6 +258,16 @@ void round_trips(Responder responder, double rate_hz, double seconds, dds_domain
                    rate_hz, status["references_received"].get<unsigned long long>(),
                    status["sequence_gaps"].get<unsigned long long>(),
                    status["references_superseded"].get<unsigned long long>());
+      const auto& latency = status["latency_us"];
+      std::fprintf(stderr,
+                   "bridge  %6.0f Hz  inside the bridge, p50/p99 us: reference -> tick %.1f/%.1f, "
+                   "tick -> state %.1f/%.1f, state hand-over %.1f/%.1f\n",
+                   rate_hz, latency["reference_to_tick"]["p50"].get<double>(),
+                   latency["reference_to_tick"]["p99"].get<double>(),
+                   latency["tick_to_state"]["p50"].get<double>(),
+                   latency["tick_to_state"]["p99"].get<double>(),
+                   latency["state_handover"]["p50"].get<double>(),
+                   latency["state_handover"]["p99"].get<double>());
     } catch (const nlohmann::json::exception&) {
       std::fprintf(stderr, "bench dds: the bridge exited with %d without its status\n", robot_exit);
     }

@@ -163,6 +163,17 @@ TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
   stop = true;
   servo.join();
   EXPECT_EQ(mcpc::testing::counted_allocations(), 0u) << "the servo thread allocated";
+
+  // Every stage of the path inside the bridge was timed, in order of size.
+  const Bridge::Latency latency = bridge->latency();
+  for (const auto& stage :
+       {latency.reference_to_tick, latency.tick_to_state, latency.state_handover}) {
+    EXPECT_GT(stage.count, 0u);
+    EXPECT_GT(stage.p50_us, 0.0);
+    EXPECT_LE(stage.p50_us, stage.p99_us);
+    EXPECT_LE(stage.p99_us, stage.max_us);
+  }
+  EXPECT_GE(latency.tick_to_state.count, latency.reference_to_tick.count);
 }
 
 // A direct publisher writes before publish() returns and has no thread; the subscriber takes into

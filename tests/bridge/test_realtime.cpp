@@ -74,6 +74,32 @@ TEST(SpscRing, KeepsOrderAndCountsDrops) {
   EXPECT_FALSE(ring.pop().has_value());
 }
 
+TEST(LatencyHistogram, GivesPercentilesToABinAndTheExactMaximum) {
+  LatencyHistogram histogram;
+  EXPECT_EQ(histogram.summary().count, 0u);
+  EXPECT_EQ(histogram.summary().p50_us, 0.0);
+  // 1..100 µs, one sample each: the median is 50 µs, p99 99 µs, to the 0.25 µs bin above.
+  for (int us = 1; us <= 100; ++us) histogram.record(us * 1000LL);
+  LatencyHistogram::Summary s = histogram.summary();
+  EXPECT_EQ(s.count, 100u);
+  EXPECT_NEAR(s.p50_us, 50.0, 0.25);
+  EXPECT_GE(s.p50_us, 50.0);
+  EXPECT_NEAR(s.p99_us, 99.0, 0.25);
+  EXPECT_DOUBLE_EQ(s.max_us, 100.0);
+  // Beyond the 2 ms of bins: counted, and the maximum is still exact; a negative time counts as 0.
+  histogram.record(7'654'321);
+  histogram.record(-5);
+  s = histogram.summary();
+  EXPECT_EQ(s.count, 102u);
+  EXPECT_DOUBLE_EQ(s.max_us, 7654.321);
+  EXPECT_NEAR(s.p50_us, 50.0, 1.0);
+  // When most samples are beyond the bins, percentiles fall back to the maximum.
+  LatencyHistogram slow;
+  for (int i = 0; i < 10; ++i) slow.record(3'000'000 + i);
+  EXPECT_DOUBLE_EQ(slow.summary().p50_us, 3000.009);
+  EXPECT_DOUBLE_EQ(slow.summary().p99_us, 3000.009);
+}
+
 TEST(EventCounter, WakesWaiterAndTimesOut) {
   EventCounter counter;
   const std::uint32_t seen = counter.value();

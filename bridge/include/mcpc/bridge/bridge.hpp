@@ -92,6 +92,17 @@ class Bridge {
   // A snapshot of the counters (any thread).
   BridgeStatusMessage status() const;
 
+  // Where a reference's time goes inside the bridge, so far: from its acceptance on the receive
+  // thread to the servo tick that takes it (with tick: period, the wait for the tick), from the
+  // tick's start to its state being published, and from that publish to the state sender's
+  // dds_write. Any thread may call it.
+  struct Latency {
+    LatencyHistogram::Summary reference_to_tick;
+    LatencyHistogram::Summary tick_to_state;
+    LatencyHistogram::Summary state_handover;
+  };
+  Latency latency() const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -69,6 +69,9 @@ class Publisher {
   std::uint64_t write_errors() const;  // failed dds_write calls
   std::uint64_t superseded() const;
   std::int64_t max_write_ns() const;  // longest dds_write so far
+  // Decoupled: from publish() to the sender thread's dds_write of that message (the hand-over's
+  // wake-up); empty for direct publishers.
+  const LatencyHistogram& handover_latency() const;
   dds_entity_t writer_handle() const;
 
  private:
