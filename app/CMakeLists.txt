@@ -19,7 +19,10 @@ add_executable(mcpc main.cpp ${command_sources})
 if(TARGET mcpc_hardware)
   target_sources(mcpc PRIVATE replay_report.cpp)
 endif()
-if(TARGET mcpc_bridge AND TARGET mcpc_hardware)
+# Replay over DDS measures the mock robot's ground truth: it needs the mock (hardware/mock/, built
+# only with the model layer and MuJoCo).
+get_property(hardware_has_mock GLOBAL PROPERTY MCPC_HARDWARE_HAS_MOCK)
+if(TARGET mcpc_bridge AND TARGET mcpc_hardware AND hardware_has_mock)
   target_sources(mcpc PRIVATE replay_dds.cpp)
   target_compile_definitions(mcpc PRIVATE MCPC_HAVE_BRIDGE=1)
 endif()

@@ -233,9 +233,10 @@ int run_replay(int argc, char** argv) {
   std::string motion, backend = "mock", out = "replay_out";
   std::string config = std::string(MCPC_CONFIG_DIR) + "/hardware/mock.yaml";
   bool inproc = false, plots = true;
-  int domain = -1;
+  // Used by the replay over DDS only, which some builds leave out.
+  [[maybe_unused]] int domain = -1;
   std::string topic_suffix;
-  double settle_s = -1.0;
+  [[maybe_unused]] double settle_s = -1.0;
   for (int i = 0; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&](const char* name) -> std::string {
@@ -294,8 +295,8 @@ int run_replay(int argc, char** argv) {
       return 1;
     }
 #else
-    std::cerr << "mcpc replay: over DDS needs the bridge layer (mcpc_bridge), not in this build; "
-                 "use --inproc\n";
+    std::cerr << "mcpc replay: over DDS needs the bridge layer and the mock robot (the model "
+                 "layer and MuJoCo), not both in this build\n";
     return 2;
 #endif
   }
