@@ -248,6 +248,7 @@ struct Subscriber<Message>::Impl {
   static constexpr dds_attach_t kDataTag = 1;
   static constexpr dds_attach_t kStopTag = 2;
   static constexpr std::int32_t kBatch = 16;
+  static constexpr std::int32_t kWaitsetDepth = 8;  // at most kBatch
 
   Impl(const Participant& participant, const std::string& topic_name, Reliability reliability,
        const Message& prototype, Filter accept, ReceiveMode receive_mode)
@@ -260,8 +261,9 @@ struct Subscriber<Message>::Impl {
         filter(std::move(accept)),
         listener(reader_listener(monitor)),
         qos(control_qos(reliability)),
+        reader_qos(reader_qos_for(reliability, receive_mode)),
         topic(participant, Traits::descriptor(), topic_name, qos),
-        reader(participant, topic, qos, &listener),
+        reader(participant, topic, reader_qos, &listener),
         data_condition(reader),
         stop_condition(participant),
         waitset(make_waitset(participant, data_condition, stop_condition)) {
@@ -277,6 +279,17 @@ struct Subscriber<Message>::Impl {
   }
 
   static void drain_from_listener(void* owner) { static_cast<Impl*>(owner)->drain(); }
+
+  // The control profile, except that a waitset reader keeps the last kWaitsetDepth samples: its
+  // thread may run only after Cyclone has delivered two references, and with KEEP_LAST(1) the
+  // second would replace the first before the thread takes it. drain() takes them all, in order.
+  // History is not a requested/offered policy, so writers match as before.
+  static Qos reader_qos_for(Reliability reliability, ReceiveMode mode) {
+    Qos made = control_qos(reliability);
+    if (mode == ReceiveMode::waitset)
+      dds_qset_history(made.get(), DDS_HISTORY_KEEP_LAST, kWaitsetDepth);
+    return made;
+  }
 
   static Waitset make_waitset(const Participant& participant, const ReadCondition& data,
                               const GuardCondition& stop) {
@@ -352,6 +365,7 @@ struct Subscriber<Message>::Impl {
   std::uint64_t oversized = 0;  // receiving thread only
   Listener listener;
   Qos qos;
+  Qos reader_qos;
   Topic topic;
   Reader reader;
   ReadCondition data_condition;

@@ -50,9 +50,9 @@ struct BridgeConfig {
   hardware::PdGains gains{1000.0, 10.0};  // every joint; the reference's gain_scale multiplies them
   std::string frame_id = "base_link";     // of the published joint states
   TickSource tick = TickSource::period;
-  // How references are taken (endpoint.hpp). `listener` by default: with KEEP_LAST(1) a waitset
-  // thread loses a reference now and then when Cyclone delivers two before the thread takes the
-  // first (docs/bridge.md); the listener takes each one on the delivering thread.
+  // How references are taken (endpoint.hpp). `listener` by default: it takes each reference on
+  // the delivering thread and has not lost one; the waitset thread's reader keeps the last 8, and
+  // still failed the 200 Hz test once in 12 runs under load (docs/bridge.md).
   ReceiveMode receive = ReceiveMode::listener;
   // SCHED_FIFO priority of the servo thread (the receive thread gets one less, the sender
   // threads two less); 0 keeps the default scheduler. Refusal by the system is logged, not fatal.
