@@ -394,10 +394,17 @@ void ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seco
   samples.sent += received + lost;
 }
 
+// "a,b,c" -> {"a", "b", "c"}.
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  for (std::string item; std::getline(stream, item, ',');) items.push_back(item);
+  return items;
+}
+
 std::vector<double> parse_rates(const std::string& text) {
   std::vector<double> rates;
-  std::stringstream items(text);
-  for (std::string item; std::getline(items, item, ',');) rates.push_back(std::stod(item));
+  for (const std::string& item : split_list(text)) rates.push_back(std::stod(item));
   return rates;
 }
 
@@ -421,15 +428,11 @@ int run(int argc, char** argv) {
   const std::string send_text = take_option(argc, argv, "--send", "direct");
   const std::string series_text =
       take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo");
-  std::vector<std::string> series;
-  {
-    std::stringstream items(series_text);
-    for (std::string item; std::getline(items, item, ',');) {
-      if (item != "bridge" && item != "ddsperf" && item != "ddsperf_sized" && item != "echo") {
-        throw std::invalid_argument(
-            "--series takes bridge, ddsperf, ddsperf_sized and echo, not '" + item + "'");
-      }
-      series.push_back(item);
+  const std::vector<std::string> series = split_list(series_text);
+  for (const std::string& item : series) {
+    if (item != "bridge" && item != "ddsperf" && item != "ddsperf_sized" && item != "echo") {
+      throw std::invalid_argument("--series takes bridge, ddsperf, ddsperf_sized and echo, not '" +
+                                  item + "'");
     }
   }
 
@@ -488,15 +491,15 @@ int run(int argc, char** argv) {
     }
     std::vector<std::pair<std::string, Figures>> measured;
     for (std::size_t k = 0; k < series.size(); ++k) {
-      if (!json_only && !pooled[k].return_leg_us.empty()) {
-        std::vector<double> round_trip = pooled[k].round_trip_us;
-        const double return_p50 = percentile(pooled[k].return_leg_us, 0.5);
+      const bool has_legs = !pooled[k].return_leg_us.empty();
+      const double return_p50 = has_legs ? percentile(pooled[k].return_leg_us, 0.5) : 0.0;
+      const Figures figures = summarize(std::move(pooled[k]), rate);
+      if (!json_only && has_legs) {
         std::fprintf(stderr,
                      "%-13s %6.0f Hz  legs: reference -> state written p50 %.1f us, state "
                      "written -> received p50 %.1f us\n",
-                     series[k].c_str(), rate, percentile(round_trip, 0.5) - return_p50, return_p50);
+                     series[k].c_str(), rate, figures.p50_us - return_p50, return_p50);
       }
-      const Figures figures = summarize(std::move(pooled[k]), rate);
       result[series[k]].push_back(to_json(figures));
       measured.emplace_back(series[k], figures);
     }

@@ -81,10 +81,10 @@ class Publisher {
 
 // Where a Subscriber takes its samples. `waitset` (the default): its own thread waits on a
 // waitset and takes them; its reader keeps the last 8 samples (not 1), so that two deliveries
-// before the thread runs do not replace one another. `listener`: Cyclone's receive thread takes each sample in the
-// data-available listener right after delivering it, so a KEEP_LAST(1) sample can never be
-// replaced before it is taken, and one thread hand-over less; the filter then runs on Cyclone's
-// thread (it must not create or delete entities).
+// before the thread runs do not replace one another. `listener`: Cyclone's receive thread takes
+// each sample in the data-available listener right after delivering it, so a KEEP_LAST(1) sample
+// can never be replaced before it is taken, and one thread hand-over less; the filter then runs
+// on Cyclone's thread (it must not create or delete entities).
 enum class ReceiveMode : std::uint8_t { waitset, listener };
 ReceiveMode parse_receive_mode(const std::string& text);  // "waitset" | "listener"; throws
 const char* to_string(ReceiveMode mode);
