@@ -424,6 +424,12 @@ struct Bridge::Impl {
                                     ? start_ns + static_cast<std::int64_t>(duration_s * 1e9)
                                     : std::numeric_limits<std::int64_t>::max();
     last_fresh_ns = start_ns;
+    // tick: reference. Without a fresh reference the servo ticks anyway, half a period after the
+    // next one was due and then every period: with a deadline one period after the tick,
+    // references sent at the servo period arrive just as it expires: at 200 Hz the servo then
+    // ran an empty tick first now and then, and the median hand-over of a reference to the servo
+    // took 12-21 us instead of 4.5-7 us (docs/bridge.md).
+    std::int64_t fallback_ns = start_ns + period_ns;
     // Each tick: take the newest reference, run the watchdog, write, then read and publish the
     // state, so the state published is the newest measurement (with the loopback stand-in it
     // already reflects this tick's command), then wait for the next tick.
@@ -448,7 +454,9 @@ struct Bridge::Impl {
       alarms.store(backend.alarms(), std::memory_order_relaxed);
 
       if (config.tick == TickSource::reference) {
-        references.arrivals().wait_until(arrivals_seen, monotonic_ns() + period_ns);
+        fallback_ns = fresh_this_tick ? now_ns + period_ns + period_ns / 2
+                                      : std::max(fallback_ns + period_ns, now_ns + period_ns);
+        references.arrivals().wait_until(arrivals_seen, fallback_ns);
       } else {
         const Result result = backend.wait_for_period();
         if (result == Result::deadline_missed) {

@@ -8,8 +8,7 @@
 //          validation, slot, servo tick, loopback write/read, slot, state sender thread) -> the
 //          sensor_msgs JointState comes back to this process's receive thread. The loopback
 //          backend echoes the commanded position, so joint 0 carries the sequence number and every
-//          state is matched to its reference; a reference without its state is lost. Percentiles
-//          are exact over all round trips.
+//          state is matched to its reference; a reference without its state is lost.
 // echo:    the same two messages, but the far end (this program with --echo) writes the state
 //          from its reference listener, as ddsperf's pong does: no servo thread, no hand-over.
 //          bridge - echo is what the bridge's decoupled servo path costs.
@@ -17,11 +16,16 @@
 //          payload); ddsperf_sized: the same with a 1 kB payload, about the size of our
 //          messages. ddsperf prints half round trips: its ping records (arrival time - the
 //          ping's source timestamp) / 2 (update_roundtrip in ddsperf.c), so every figure it
-//          prints is doubled here to give the round trip that the bridge's figures are. It
-//          prints percentiles per second only, so its p50/p99 are the medians of the per-second
-//          values and its max the largest per-second max; lost = pings that timed out. For a
-//          like-for-like view the bridge's per-second figures are computed the same way and printed
-//          as p50_us_1s / p99_us_1s beside its exact ones.
+//          prints is doubled here to give the round trip that the bridge's figures are; lost =
+//          pings that timed out.
+//
+// Percentiles. ddsperf prints them per second only, so every series' p50_us and p99_us are the
+// medians, over the run's 1 s windows, of each window's p50 and p99, and max_us is the largest
+// round trip: the same statistic for all, which is what the ratios compare. For the series this
+// program times itself (bridge, echo), p50_us_all and p99_us_all are the percentiles of all the
+// run's round trips pooled; a p99 over 30 s pooled counts the worst seconds in full, where the
+// median of the windows' p99s does not, so it is the larger and stricter of the two, and it has
+// no ddsperf counterpart.
 //
 // --send: how the controller writes its references: `direct` (default; on its own sending thread,
 // as ddsperf's ping does) or `decoupled` (through a Publisher's sender thread, as a real-time
@@ -39,8 +43,8 @@
 //
 // stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...], "cpu",
 // "far_cpu", "rounds", "controller_send", "reliability"}, each entry {"rate_hz", "p50_us",
-// "p99_us", "max_us", "lost", "sent", "p50_us_1s", "p99_us_1s"}. Timings are never asserted
-// anywhere.
+// "p99_us", "max_us", "lost", "sent"}, and for bridge and echo also "p50_us_all", "p99_us_all".
+// Timings are never asserted anywhere.
 #include <unistd.h>
 
 #include <algorithm>
@@ -86,22 +90,26 @@ struct Figures {
   double max_us = 0.0;
   std::uint64_t lost = 0;
   std::uint64_t sent = 0;
-  double p50_us_1s = 0.0;
-  double p99_us_1s = 0.0;
+  double p50_us_all = 0.0;  // bridge, echo: over all round trips; 0 for ddsperf
+  double p99_us_all = 0.0;
 };
 
 nlohmann::json to_json(const Figures& f) {
-  return {{"rate_hz", f.rate_hz},     {"p50_us", f.p50_us},      {"p99_us", f.p99_us},
-          {"max_us", f.max_us},       {"lost", f.lost},          {"sent", f.sent},
-          {"p50_us_1s", f.p50_us_1s}, {"p99_us_1s", f.p99_us_1s}};
+  nlohmann::json entry = {{"rate_hz", f.rate_hz}, {"p50_us", f.p50_us}, {"p99_us", f.p99_us},
+                          {"max_us", f.max_us},   {"lost", f.lost},     {"sent", f.sent}};
+  if (f.p50_us_all > 0.0) {
+    entry["p50_us_all"] = f.p50_us_all;
+    entry["p99_us_all"] = f.p99_us_all;
+  }
+  return entry;
 }
 
 double median(std::vector<double> values) {
   return percentile(values, 0.5);
 }
 
-// What the rounds of one series at one rate measured, pooled: the exact round trips where the
-// bench timed them itself (bridge, echo), ddsperf's per-second percentiles otherwise.
+// What the rounds of one series at one rate measured, pooled: the percentiles of every 1 s
+// window, and every round trip where the bench timed them itself (bridge, echo).
 struct Samples {
   std::vector<double> round_trip_us;  // bridge, echo
   std::vector<double> return_leg_us;  // bridge, echo: state written -> received
@@ -117,16 +125,16 @@ Figures summarize(Samples samples, double rate_hz) {
   figures.lost = samples.lost;
   figures.sent = samples.sent;
   figures.max_us = samples.max_us;
-  if (!samples.p50_per_second.empty()) {
-    figures.p50_us_1s = median(samples.p50_per_second);
-    figures.p99_us_1s = median(samples.p99_per_second);
-  }
   if (!samples.round_trip_us.empty()) {
-    figures.p50_us = percentile(samples.round_trip_us, 0.5);
-    figures.p99_us = percentile(samples.round_trip_us, 0.99);
-  } else {
-    figures.p50_us = figures.p50_us_1s;
-    figures.p99_us = figures.p99_us_1s;
+    figures.p50_us_all = percentile(samples.round_trip_us, 0.5);
+    figures.p99_us_all = percentile(samples.round_trip_us, 0.99);
+  }
+  if (!samples.p50_per_second.empty()) {
+    figures.p50_us = median(samples.p50_per_second);
+    figures.p99_us = median(samples.p99_per_second);
+  } else {  // less than one window answered
+    figures.p50_us = figures.p50_us_all;
+    figures.p99_us = figures.p99_us_all;
   }
   return figures;
 }
@@ -498,7 +506,7 @@ int run(int argc, char** argv) {
         std::fprintf(stderr,
                      "%-13s %6.0f Hz  legs: reference -> state written p50 %.1f us, state "
                      "written -> received p50 %.1f us\n",
-                     series[k].c_str(), rate, figures.p50_us - return_p50, return_p50);
+                     series[k].c_str(), rate, figures.p50_us_all - return_p50, return_p50);
       }
       result[series[k]].push_back(to_json(figures));
       measured.emplace_back(series[k], figures);
@@ -508,17 +516,25 @@ int run(int argc, char** argv) {
     for (const auto& [name, f] : measured) {
       if (name == "ddsperf") reference = &f;
     }
+    const bool compare = reference != nullptr && reference->p50_us > 0.0 && reference->p99_us > 0.0;
     for (const auto& [name, f] : measured) {
       std::fprintf(stderr,
-                   "%-13s %6.0f Hz  p50 %8.1f us  p99 %8.1f us  max %8.1f us  lost %llu/%llu"
-                   "  (1 s windows: p50 %.1f, p99 %.1f)",
+                   "%-13s %6.0f Hz  1 s windows: p50 %8.1f us  p99 %8.1f us  max %8.1f us  "
+                   "lost %llu/%llu",
                    name.c_str(), f.rate_hz, f.p50_us, f.p99_us, f.max_us,
-                   static_cast<unsigned long long>(f.lost), static_cast<unsigned long long>(f.sent),
-                   f.p50_us_1s, f.p99_us_1s);
-      if (reference != nullptr && name != "ddsperf" && reference->p50_us > 0.0 &&
-          reference->p99_us > 0.0) {
+                   static_cast<unsigned long long>(f.lost),
+                   static_cast<unsigned long long>(f.sent));
+      if (compare && name != "ddsperf") {
         std::fprintf(stderr, "  %.2fx / %.2fx ddsperf", f.p50_us / reference->p50_us,
                      f.p99_us / reference->p99_us);
+      }
+      if (f.p50_us_all > 0.0) {
+        std::fprintf(stderr, "\n%-13s %6.0f Hz  all round trips: p50 %5.1f us  p99 %8.1f us",
+                     name.c_str(), f.rate_hz, f.p50_us_all, f.p99_us_all);
+        if (compare) {
+          std::fprintf(stderr, "  %.2fx / %.2fx ddsperf's windows",
+                       f.p50_us_all / reference->p50_us, f.p99_us_all / reference->p99_us);
+        }
       }
       std::fprintf(stderr, "\n");
     }

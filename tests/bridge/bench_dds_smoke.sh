@@ -17,6 +17,11 @@ for series in ("bridge", "ddsperf", "echo"):
     assert e["rate_hz"] == 200.0, e
     assert e["sent"] > 0 and e["lost"] < e["sent"], (series, e)
     assert 0 < e["p50_us"] <= e["p99_us"] <= e["max_us"], (series, e)
+    # Every round trip is timed for the bridge and the echo, not for ddsperf.
+    if series == "ddsperf":
+        assert "p99_us_all" not in e, e
+    else:
+        assert 0 < e["p50_us_all"] <= e["p99_us_all"] <= e["max_us"], (series, e)
 assert r["ddsperf_sized"] == [], "not asked for"
 print("bench dds: every series measured")
 PY

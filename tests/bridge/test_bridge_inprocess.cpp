@@ -176,6 +176,38 @@ TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
   EXPECT_GE(latency.tick_to_state.count, latency.reference_to_tick.count);
 }
 
+class ReferenceTickedBridge : public InProcessBridge {
+ protected:
+  void SetUp() override {
+    config.tick = TickSource::reference;
+    InProcessBridge::SetUp();
+  }
+};
+
+// tick: reference waits for a reference until half a period after it was due, so references a
+// quarter period slower than the servo period tick the servo once each, with no empty tick
+// between them (a deadline one period after the tick ran one before every reference).
+TEST_F(ReferenceTickedBridge, TicksOnceForEachReferenceAQuarterPeriodLate) {
+  const auto period_ns = static_cast<std::int64_t>(backend.period_s() * 1e9);
+  constexpr std::uint64_t kCount = 60;
+  std::uint64_t seq = primed_seq;
+  const BridgeStatusMessage before = bridge->status();
+  std::int64_t next = monotonic_ns();
+  for (std::uint64_t i = 0; i < kCount; ++i) {
+    references->publish(reference(++seq, 0.01));
+    next += period_ns + period_ns / 4;
+    sleep_until_ns(next);
+  }
+  const BridgeStatusMessage after = bridge->status();
+  const std::uint64_t applied = after.references_applied - before.references_applied;
+  const std::uint64_t ticks = after.servo_ticks - before.servo_ticks;
+  EXPECT_GE(applied, kCount - 2);  // the last may still be on its way
+  // A late reference on a loaded machine can still come after its fallback tick: a few, not one
+  // a reference.
+  EXPECT_LE(ticks - applied, kCount / 10) << ticks << " ticks for " << applied << " references";
+  EXPECT_EQ(after.watchdog_holds, before.watchdog_holds);
+}
+
 // A direct publisher writes before publish() returns and has no thread; the subscriber takes into
 // its own reused samples, so messages whose names and sequences change length between samples
 // arrive intact, one after the other, in both receive modes.

@@ -32,7 +32,8 @@
 namespace mcpc::bridge {
 
 // What drives the servo tick. `period` is the robot's: backend.wait_for_period(). `reference`
-// ticks as soon as a reference arrives (or after one period without); it exists so that the
+// ticks as soon as a reference arrives; without one, half a period after it was due and then
+// every period (so the watchdog holds 0.5 periods later than with `period`); it exists so that the
 // benchmark can time the full reference -> hardware -> state path without the wait for the next
 // period in the middle. Never use it with real hardware.
 enum class TickSource : std::uint8_t { period, reference };
