@@ -12,6 +12,11 @@
 // echo:    the same two messages, but the far end (this program with --echo) writes the state
 //          from its reference listener, as ddsperf's pong does: no servo thread, no hand-over.
 //          bridge - echo is what the bridge's decoupled servo path costs.
+// handoffs: no DDS. Two threads of this program (on the far ends' CPUs) hand a time stamp to
+//          each other through EventCounter, the futex the bridge's hand-overs use, once per
+//          period: two thread hand-overs, which is what the bridge's path has more than the
+//          echo's (receive thread -> servo thread -> state sender), with nothing else. On a
+//          given machine, bridge - echo cannot be less than this.
 // ddsperf: `ddsperf ping R Hz` against `ddsperf pong` on the same profile (its KS topic, minimal
 //          payload); ddsperf_sized: the same with a 1 kB payload, about the size of our
 //          messages. ddsperf prints half round trips: its ping records (arrival time - the
@@ -35,15 +40,16 @@
 // controller side and the robot side can be given CPUs of their own.
 // --receive selects how the bridge and this controller take samples (listener: the bridge's
 // default, on Cyclone's receive threads; waitset: their own waitset threads; see endpoint.hpp).
-// --series picks which of bridge, ddsperf, ddsperf_sized and echo run (default all, in that
-// order); the text output gives each one's p50 and p99 as multiples of ddsperf's. --rounds N
-// (default 6): each series runs N times for seconds / N, the series taking turns, and the
-// figures pool all rounds; on a shared VM whose speed drifts over minutes this keeps the ratios
-// honest.
+// --series picks which of bridge, ddsperf, ddsperf_sized, echo and handoffs run (default all,
+// in that order); the text output gives each one's p50 and p99 as multiples of ddsperf's. --rounds
+// N (default 6): each series runs N times for seconds / N, the series taking turns, and the figures
+// pool all rounds; on a shared VM whose speed drifts over minutes this keeps the ratios honest.
 //
-// stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...], "cpu",
+// stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...],
+// "handoffs": [...], "cpu",
 // "far_cpu", "rounds", "controller_send", "reliability"}, each entry {"rate_hz", "p50_us",
-// "p99_us", "max_us", "lost", "sent"}, and for bridge and echo also "p50_us_all", "p99_us_all".
+// "p99_us", "max_us", "lost", "sent"}, and for bridge, echo and handoffs also "p50_us_all",
+// "p99_us_all".
 // Timings are never asserted anywhere.
 #include <unistd.h>
 
@@ -192,6 +198,30 @@ ChildProcess start_responder(Responder responder, dds_domainid_t domain, const s
   return ChildProcess(on_cpus(setup.far_cpu, arguments));
 }
 
+// Adds the round trips of one round (index 1..: 0 = none came back) to `samples`, with the
+// percentiles of each 1 s window.
+void add_round_trips(const std::vector<std::int64_t>& round_trip_ns, double rate_hz,
+                     Samples& samples) {
+  std::vector<double> window_us;
+  const auto per_window = static_cast<std::size_t>(rate_hz);
+  for (std::size_t i = 1; i < round_trip_ns.size(); ++i) {
+    ++samples.sent;
+    if (round_trip_ns[i] == 0) {
+      ++samples.lost;
+    } else {
+      const double us = static_cast<double>(round_trip_ns[i]) * 1e-3;
+      samples.round_trip_us.push_back(us);
+      samples.max_us = std::max(samples.max_us, us);
+      window_us.push_back(us);
+    }
+    if (i % per_window == 0 && !window_us.empty()) {
+      samples.p50_per_second.push_back(percentile(window_us, 0.5));
+      samples.p99_per_second.push_back(percentile(window_us, 0.99));
+      window_us.clear();
+    }
+  }
+}
+
 // Adds one round of `seconds` to `samples`.
 void round_trips(Responder responder, double rate_hz, double seconds, dds_domainid_t domain,
                  const std::string& suffix, const Setup& setup, Samples& samples) {
@@ -284,26 +314,55 @@ void round_trips(Responder responder, double rate_hz, double seconds, dds_domain
                rate_hz, static_cast<unsigned long long>(references.written()),
                static_cast<unsigned long long>(references.superseded()));
 
-  samples.sent += count;
-  std::vector<double> window_us;
-  const auto per_window = static_cast<std::size_t>(rate_hz);
+  std::vector<std::int64_t> measured_ns(count + 1);
   for (std::size_t i = 1; i <= count; ++i) {
-    const std::int64_t rtt = round_trip_ns[i].load();
-    if (rtt == 0) {
-      ++samples.lost;
-    } else {
-      const double us = static_cast<double>(rtt) * 1e-3;
-      samples.round_trip_us.push_back(us);
+    measured_ns[i] = round_trip_ns[i].load();
+    if (measured_ns[i] != 0)
       samples.return_leg_us.push_back(static_cast<double>(return_leg_ns[i].load()) * 1e-3);
-      samples.max_us = std::max(samples.max_us, us);
-      window_us.push_back(us);
-    }
-    if (i % per_window == 0 && !window_us.empty()) {
-      samples.p50_per_second.push_back(percentile(window_us, 0.5));
-      samples.p99_per_second.push_back(percentile(window_us, 0.99));
-      window_us.clear();
-    }
   }
+  add_round_trips(measured_ns, rate_hz, samples);
+}
+
+// handoffs: see the top of this file. Adds one round of `seconds` to `samples`.
+void handoff_round_trips(double rate_hz, double seconds, const std::string& cpus,
+                         Samples& samples) {
+  const std::vector<int> cpu_list =
+      cpus.empty() ? std::vector<int>{} : bridge::parse_cpu_list(cpus);
+  const auto count = static_cast<std::size_t>(std::llround(rate_hz * seconds));
+  const auto period_ns = static_cast<std::int64_t>(1e9 / rate_hz);
+  bridge::EventCounter ping;
+  bridge::EventCounter pong;
+  std::atomic<bool> done{false};
+  std::vector<std::int64_t> round_trip_ns(count + 1);
+  // The far thread waits as the bridge's state sender does (a deadline 100 ms ahead) and answers.
+  std::thread far([&] {
+    bridge::set_cpu_affinity(cpu_list);
+    std::uint32_t seen = ping.value();
+    while (!done.load(std::memory_order_acquire)) {
+      const std::uint32_t now = ping.wait_until(seen, monotonic_ns() + 100'000'000);
+      if (now != seen) pong.notify();
+      seen = now;
+    }
+  });
+  std::thread near([&] {
+    bridge::set_cpu_affinity(cpu_list);
+    std::int64_t next = monotonic_ns() + period_ns;
+    const auto warmup = static_cast<std::size_t>(rate_hz * kWarmupSeconds);
+    for (std::size_t i = 0; i < warmup + count; ++i) {
+      bridge::sleep_until_ns(next);
+      next = std::max(next + period_ns, monotonic_ns() + period_ns / 2);
+      const std::uint32_t seen = pong.value();
+      const std::int64_t start = monotonic_ns();
+      ping.notify();
+      if (pong.wait_until(seen, start + 1'000'000'000) != seen && i >= warmup)
+        round_trip_ns[i - warmup + 1] = monotonic_ns() - start;
+    }
+  });
+  near.join();
+  done.store(true, std::memory_order_release);
+  ping.notify();
+  far.join();
+  add_round_trips(round_trip_ns, rate_hz, samples);
 }
 
 std::atomic<bool> echo_stop{false};
@@ -435,12 +494,13 @@ int run(int argc, char** argv) {
   if (!setup.far_cpu.empty()) static_cast<void>(bridge::parse_cpu_list(setup.far_cpu));
   const std::string send_text = take_option(argc, argv, "--send", "direct");
   const std::string series_text =
-      take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo");
+      take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo,handoffs");
   const std::vector<std::string> series = split_list(series_text);
   for (const std::string& item : series) {
-    if (item != "bridge" && item != "ddsperf" && item != "ddsperf_sized" && item != "echo") {
-      throw std::invalid_argument("--series takes bridge, ddsperf, ddsperf_sized and echo, not '" +
-                                  item + "'");
+    if (item != "bridge" && item != "ddsperf" && item != "ddsperf_sized" && item != "echo" &&
+        item != "handoffs") {
+      throw std::invalid_argument(
+          "--series takes bridge, ddsperf, ddsperf_sized, echo and handoffs, not '" + item + "'");
     }
   }
 
@@ -453,7 +513,7 @@ int run(int argc, char** argv) {
            "                      [--cpu LIST] [--send direct|decoupled] [--receive "
            "listener|waitset]\n"
            "                      [--reliability reliable|best_effort]\n"
-           "                      [--series bridge,ddsperf,ddsperf_sized,echo]\n"
+           "                      [--series bridge,ddsperf,ddsperf_sized,echo,handoffs]\n"
            "                      [--rounds N] [--far-cpu LIST]\n";
     return 2;
   }
@@ -471,6 +531,7 @@ int run(int argc, char** argv) {
                            {"ddsperf", nlohmann::json::array()},
                            {"ddsperf_sized", nlohmann::json::array()},
                            {"echo", nlohmann::json::array()},
+                           {"handoffs", nlohmann::json::array()},
                            {"cpu", cpu_text.empty() ? "all" : cpu_text},
                            {"far_cpu", setup.far_cpu.empty() ? "as cpu" : setup.far_cpu},
                            {"rounds", rounds},
@@ -490,6 +551,9 @@ int run(int argc, char** argv) {
                       seconds / rounds, domain,
                       bridge::testing::unique_suffix(name + std::to_string(offset)), setup,
                       pooled[k]);
+        } else if (name == "handoffs") {
+          handoff_round_trips(rate, seconds / rounds,
+                              setup.far_cpu.empty() ? cpu_text : setup.far_cpu, pooled[k]);
         } else {
           ddsperf_round_trips(ddsperf_path, rate, seconds / rounds, domain,
                               name == "ddsperf" ? 0 : kSizedPayload, setup.reliability,
@@ -537,6 +601,19 @@ int run(int argc, char** argv) {
         }
       }
       std::fprintf(stderr, "\n");
+    }
+    const Figures* bridge_figures = nullptr;
+    const Figures* echo_figures = nullptr;
+    const Figures* handoff_figures = nullptr;
+    for (const auto& [name, f] : measured) {
+      if (name == "bridge") bridge_figures = &f;
+      if (name == "echo") echo_figures = &f;
+      if (name == "handoffs") handoff_figures = &f;
+    }
+    if (bridge_figures != nullptr && echo_figures != nullptr && handoff_figures != nullptr) {
+      std::fprintf(
+          stderr, "%-13s %6.0f Hz  bridge - echo: p50 %.1f us; two bare hand-offs: p50 %.1f us\n",
+          "floor", rate, bridge_figures->p50_us - echo_figures->p50_us, handoff_figures->p50_us);
     }
   }
   std::cout << result.dump() << std::endl;
