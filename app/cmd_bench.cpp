@@ -62,9 +62,12 @@ MCPC_REGISTER_COMMAND(bench, "bench",
                       "medians and worst cases; --json prints the summary as one JSON object.\n"
                       "  model    RNEA on the HRP-2 model (rnea_ns_median, rnea_ns_max)\n"
                       "  taylor   Taylor-interval RNEA and interval Jacobians\n"
-                      "  dds      reference -> bridge -> state round trips beside ddsperf and an\n"
-                      "           echo with our message types (--seconds N, --rates 200,1000,\n"
-                      "           --cpu LIST: pin all processes, --send direct|decoupled)\n"
+                      "  dds      reference -> bridge -> state round trips beside ddsperf, an\n"
+                      "           echo with our message types and two bare thread hand-offs\n"
+                      "           (--seconds N, --rounds N, --rates 200,1000, --series LIST,\n"
+                      "           --cpu LIST: pin all processes, --far-cpu LIST: the far ends,\n"
+                      "           --bridge-priority N, --send direct|decoupled; `mcpc bench dds\n"
+                      "           --help` lists them all)\n"
                       "  bridge   bridge servo-loop jitter over the CAN layer\n",
                       run_bench);
 

@@ -37,7 +37,9 @@
 // reference sampler would). --cpu pins this process before any thread exists, and with it every
 // process it starts (bridge, echo, ddsperf): all four measurements on the same CPUs. --far-cpu
 // pins only the far ends (the bridge, the echo, ddsperf pong; through taskset), so that the
-// controller side and the robot side can be given CPUs of their own.
+// controller side and the robot side can be given CPUs of their own. --bridge-priority N runs the
+// bridge with realtime_priority N (servo thread SCHED_FIFO N, its state sender N - 2), as the
+// robot's configuration does (config/dds/README.md); 0, the default, leaves it as bridge.yaml.
 // --receive selects how the bridge and this controller take samples (listener: the bridge's
 // default, on Cyclone's receive threads; waitset: their own waitset threads; see endpoint.hpp).
 // --series picks which of bridge, ddsperf, ddsperf_sized, echo and handoffs run (default all,
@@ -47,10 +49,9 @@
 //
 // stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...],
 // "handoffs": [...], "cpu",
-// "far_cpu", "rounds", "controller_send", "reliability"}, each entry {"rate_hz", "p50_us",
-// "p99_us", "max_us", "lost", "sent"}, and for bridge, echo and handoffs also "p50_us_all",
-// "p99_us_all".
-// Timings are never asserted anywhere.
+// "far_cpu", "bridge_priority", "rounds", "controller_send", "reliability"}, each entry {"rate_hz",
+// "p50_us", "p99_us", "max_us", "lost", "sent"}, and for bridge, echo and handoffs also
+// "p50_us_all", "p99_us_all". Timings are never asserted anywhere.
 #include <unistd.h>
 
 #include <algorithm>
@@ -159,7 +160,8 @@ struct Setup {
   bridge::ReceiveMode receive = bridge::ReceiveMode::listener;
   bridge::SendMode send = bridge::SendMode::direct;
   bridge::Reliability reliability = bridge::Reliability::reliable;
-  std::string far_cpu;  // CPUs of the far ends (bridge, echo, ddsperf pong); empty: --cpu
+  std::string far_cpu;      // CPUs of the far ends (bridge, echo, ddsperf pong); empty: --cpu
+  int bridge_priority = 0;  // the bridge's realtime_priority (SCHED_FIFO); 0: default scheduler
 };
 
 std::string find_program(const std::string& name);
@@ -195,6 +197,10 @@ ChildProcess start_responder(Responder responder, dds_domainid_t domain, const s
                                      "--reliability",
                                      reliability,
                                      "--quiet"};
+  if (setup.bridge_priority > 0) {
+    arguments.push_back("--realtime-priority");
+    arguments.push_back(std::to_string(setup.bridge_priority));
+  }
   return ChildProcess(on_cpus(setup.far_cpu, arguments));
 }
 
@@ -492,6 +498,9 @@ int run(int argc, char** argv) {
   const std::string cpu_text = take_option(argc, argv, "--cpu", "");
   setup.far_cpu = take_option(argc, argv, "--far-cpu", "");
   if (!setup.far_cpu.empty()) static_cast<void>(bridge::parse_cpu_list(setup.far_cpu));
+  setup.bridge_priority = std::stoi(take_option(argc, argv, "--bridge-priority", "0"));
+  if (setup.bridge_priority < 0 || setup.bridge_priority > 99)
+    throw std::invalid_argument("--bridge-priority must be 0 (default scheduler) to 99");
   const std::string send_text = take_option(argc, argv, "--send", "direct");
   const std::string series_text =
       take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo,handoffs");
@@ -514,7 +523,7 @@ int run(int argc, char** argv) {
            "listener|waitset]\n"
            "                      [--reliability reliable|best_effort]\n"
            "                      [--series bridge,ddsperf,ddsperf_sized,echo,handoffs]\n"
-           "                      [--rounds N] [--far-cpu LIST]\n";
+           "                      [--rounds N] [--far-cpu LIST] [--bridge-priority N]\n";
     return 2;
   }
   if (!(seconds > 0.0) || rates.empty() || rounds < 1)
@@ -534,6 +543,7 @@ int run(int argc, char** argv) {
                            {"handoffs", nlohmann::json::array()},
                            {"cpu", cpu_text.empty() ? "all" : cpu_text},
                            {"far_cpu", setup.far_cpu.empty() ? "as cpu" : setup.far_cpu},
+                           {"bridge_priority", setup.bridge_priority},
                            {"rounds", rounds},
                            {"controller_send", send_text},
                            {"reliability", std::string(bridge::to_string(setup.reliability))}};
