@@ -27,9 +27,9 @@
 // Percentiles. ddsperf prints them per second only, so every series' p50_us and p99_us are the
 // medians, over the run's 1 s windows, of each window's p50 and p99, and max_us is the largest
 // round trip: the same statistic for all, which is what the ratios compare. For the series this
-// program times itself (bridge, echo), p50_us_all and p99_us_all are the percentiles of all the
-// run's round trips pooled; a p99 over 30 s pooled counts the worst seconds in full, where the
-// median of the windows' p99s does not, so it is the larger and stricter of the two, and it has
+// program times itself (bridge, echo, handoffs), p50_us_all and p99_us_all are the percentiles of
+// all the run's round trips pooled; a p99 over 30 s pooled counts the worst seconds in full, where
+// the median of the windows' p99s does not, so it is the larger and stricter of the two, and it has
 // no ddsperf counterpart.
 //
 // --send: how the controller writes its references: `direct` (default; on its own sending thread,
@@ -48,10 +48,9 @@
 // pool all rounds; on a shared VM whose speed drifts over minutes this keeps the ratios honest.
 //
 // stdout: {"bridge": [...], "ddsperf": [...], "ddsperf_sized": [...], "echo": [...],
-// "handoffs": [...], "cpu",
-// "far_cpu", "bridge_priority", "rounds", "controller_send", "reliability"}, each entry {"rate_hz",
-// "p50_us", "p99_us", "max_us", "lost", "sent"}, and for bridge, echo and handoffs also
-// "p50_us_all", "p99_us_all". Timings are never asserted anywhere.
+// "handoffs": [...], "cpu", "far_cpu", "bridge_priority", "rounds", "controller_send",
+// "reliability"}, each entry {"rate_hz", "p50_us", "p99_us", "max_us", "lost", "sent"}, and for
+// bridge, echo and handoffs also "p50_us_all", "p99_us_all". Timings are never asserted anywhere.
 #include <unistd.h>
 
 #include <algorithm>
@@ -97,7 +96,7 @@ struct Figures {
   double max_us = 0.0;
   std::uint64_t lost = 0;
   std::uint64_t sent = 0;
-  double p50_us_all = 0.0;  // bridge, echo: over all round trips; 0 for ddsperf
+  double p50_us_all = 0.0;  // bridge, echo, handoffs: over all round trips; 0 for ddsperf
   double p99_us_all = 0.0;
 };
 
@@ -116,9 +115,9 @@ double median(std::vector<double> values) {
 }
 
 // What the rounds of one series at one rate measured, pooled: the percentiles of every 1 s
-// window, and every round trip where the bench timed them itself (bridge, echo).
+// window, and every round trip where the bench timed them itself (bridge, echo, handoffs).
 struct Samples {
-  std::vector<double> round_trip_us;  // bridge, echo
+  std::vector<double> round_trip_us;  // bridge, echo, handoffs
   std::vector<double> return_leg_us;  // bridge, echo: state written -> received
   std::vector<double> p50_per_second, p99_per_second;
   double max_us = 0.0;
@@ -498,9 +497,13 @@ int run(int argc, char** argv) {
   const std::string cpu_text = take_option(argc, argv, "--cpu", "");
   setup.far_cpu = take_option(argc, argv, "--far-cpu", "");
   if (!setup.far_cpu.empty()) static_cast<void>(bridge::parse_cpu_list(setup.far_cpu));
-  setup.bridge_priority = std::stoi(take_option(argc, argv, "--bridge-priority", "0"));
-  if (setup.bridge_priority < 0 || setup.bridge_priority > 99)
-    throw std::invalid_argument("--bridge-priority must be 0 (default scheduler) to 99");
+  const std::string priority_text = take_option(argc, argv, "--bridge-priority", "0");
+  if (priority_text.empty() || priority_text.size() > 2 ||
+      priority_text.find_first_not_of("0123456789") != std::string::npos) {
+    throw std::invalid_argument("--bridge-priority must be 0 (default scheduler) to 99, not '" +
+                                priority_text + "'");
+  }
+  setup.bridge_priority = std::stoi(priority_text);
   const std::string send_text = take_option(argc, argv, "--send", "direct");
   const std::string series_text =
       take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo,handoffs");
@@ -586,10 +589,13 @@ int run(int argc, char** argv) {
       measured.emplace_back(series[k], figures);
     }
     if (json_only) continue;
-    const Figures* reference = nullptr;
-    for (const auto& [name, f] : measured) {
-      if (name == "ddsperf") reference = &f;
-    }
+    const auto find = [&](const std::string& wanted) -> const Figures* {
+      for (const auto& [name, f] : measured) {
+        if (name == wanted) return &f;
+      }
+      return nullptr;
+    };
+    const Figures* reference = find("ddsperf");
     const bool compare = reference != nullptr && reference->p50_us > 0.0 && reference->p99_us > 0.0;
     for (const auto& [name, f] : measured) {
       std::fprintf(stderr,
@@ -598,28 +604,25 @@ int run(int argc, char** argv) {
                    name.c_str(), f.rate_hz, f.p50_us, f.p99_us, f.max_us,
                    static_cast<unsigned long long>(f.lost),
                    static_cast<unsigned long long>(f.sent));
-      if (compare && name != "ddsperf") {
+      // The hand-offs are no round trip through DDS: a ratio to ddsperf would mean nothing.
+      const bool ratio = compare && name != "ddsperf" && name != "handoffs";
+      if (ratio) {
         std::fprintf(stderr, "  %.2fx / %.2fx ddsperf", f.p50_us / reference->p50_us,
                      f.p99_us / reference->p99_us);
       }
       if (f.p50_us_all > 0.0) {
         std::fprintf(stderr, "\n%-13s %6.0f Hz  all round trips: p50 %5.1f us  p99 %8.1f us",
                      name.c_str(), f.rate_hz, f.p50_us_all, f.p99_us_all);
-        if (compare) {
+        if (ratio) {
           std::fprintf(stderr, "  %.2fx / %.2fx ddsperf's windows",
                        f.p50_us_all / reference->p50_us, f.p99_us_all / reference->p99_us);
         }
       }
       std::fprintf(stderr, "\n");
     }
-    const Figures* bridge_figures = nullptr;
-    const Figures* echo_figures = nullptr;
-    const Figures* handoff_figures = nullptr;
-    for (const auto& [name, f] : measured) {
-      if (name == "bridge") bridge_figures = &f;
-      if (name == "echo") echo_figures = &f;
-      if (name == "handoffs") handoff_figures = &f;
-    }
+    const Figures* bridge_figures = find("bridge");
+    const Figures* echo_figures = find("echo");
+    const Figures* handoff_figures = find("handoffs");
     if (bridge_figures != nullptr && echo_figures != nullptr && handoff_figures != nullptr) {
       std::fprintf(
           stderr, "%-13s %6.0f Hz  bridge - echo: p50 %.1f us; two bare hand-offs: p50 %.1f us\n",

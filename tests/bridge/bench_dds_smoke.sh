@@ -26,3 +26,9 @@ for series in ("bridge", "ddsperf", "echo", "handoffs"):
 assert r["ddsperf_sized"] == [], "not asked for"
 print("bench dds: every series measured")
 PY
+# A bad option value is refused with a message naming it, before anything runs.
+if "$bench" --bridge-priority high > /dev/null 2> "$out"; then
+  echo "bench dds accepted --bridge-priority high" >&2
+  exit 1
+fi
+grep -q -- "--bridge-priority must be 0 (default scheduler) to 99, not 'high'" "$out"
