@@ -88,6 +88,8 @@ constexpr double kWarmupSeconds = 1.0;
 // ddsperf_sized: about the mean serialized size of our two messages with 30 joints (a reference
 // is about 0.8 kB, a joint state with its 30 names about 1.25 kB, RTPS headers excluded).
 constexpr int kSizedPayload = 1024;
+// Every series, in the order they run by default; each has a list in the JSON, asked for or not.
+constexpr const char* kSeriesList = "bridge,ddsperf,ddsperf_sized,echo,handoffs";
 
 struct Figures {
   double rate_hz = 0.0;
@@ -328,7 +330,8 @@ void round_trips(Responder responder, double rate_hz, double seconds, dds_domain
   add_round_trips(measured_ns, rate_hz, samples);
 }
 
-// handoffs: see the top of this file. Adds one round of `seconds` to `samples`.
+// handoffs: see the top of this file. Its two threads run on `cpus` (empty: where this process
+// runs, --cpu). Adds one round of `seconds` to `samples`.
 void handoff_round_trips(double rate_hz, double seconds, const std::string& cpus,
                          Samples& samples) {
   const std::vector<int> cpu_list =
@@ -505,14 +508,13 @@ int run(int argc, char** argv) {
   }
   setup.bridge_priority = std::stoi(priority_text);
   const std::string send_text = take_option(argc, argv, "--send", "direct");
-  const std::string series_text =
-      take_option(argc, argv, "--series", "bridge,ddsperf,ddsperf_sized,echo,handoffs");
+  const std::string series_text = take_option(argc, argv, "--series", kSeriesList);
   const std::vector<std::string> series = split_list(series_text);
+  const std::vector<std::string> known = split_list(kSeriesList);
   for (const std::string& item : series) {
-    if (item != "bridge" && item != "ddsperf" && item != "ddsperf_sized" && item != "echo" &&
-        item != "handoffs") {
-      throw std::invalid_argument(
-          "--series takes bridge, ddsperf, ddsperf_sized, echo and handoffs, not '" + item + "'");
+    if (std::find(known.begin(), known.end(), item) == known.end()) {
+      throw std::invalid_argument("--series takes " + std::string(kSeriesList) + ", not '" + item +
+                                  "'");
     }
   }
 
@@ -525,8 +527,9 @@ int run(int argc, char** argv) {
            "                      [--cpu LIST] [--send direct|decoupled] [--receive "
            "listener|waitset]\n"
            "                      [--reliability reliable|best_effort]\n"
-           "                      [--series bridge,ddsperf,ddsperf_sized,echo,handoffs]\n"
-           "                      [--rounds N] [--far-cpu LIST] [--bridge-priority N]\n";
+           "                      [--series "
+        << kSeriesList << "]\n"
+        << "                      [--rounds N] [--far-cpu LIST] [--bridge-priority N]\n";
     return 2;
   }
   if (!(seconds > 0.0) || rates.empty() || rounds < 1)
@@ -539,17 +542,13 @@ int run(int argc, char** argv) {
   bridge::set_log_enabled(false);
   const std::string ddsperf_path = ddsperf.empty() ? find_program("ddsperf") : ddsperf;
 
-  nlohmann::json result = {{"bridge", nlohmann::json::array()},
-                           {"ddsperf", nlohmann::json::array()},
-                           {"ddsperf_sized", nlohmann::json::array()},
-                           {"echo", nlohmann::json::array()},
-                           {"handoffs", nlohmann::json::array()},
-                           {"cpu", cpu_text.empty() ? "all" : cpu_text},
+  nlohmann::json result = {{"cpu", cpu_text.empty() ? "all" : cpu_text},
                            {"far_cpu", setup.far_cpu.empty() ? "as cpu" : setup.far_cpu},
                            {"bridge_priority", setup.bridge_priority},
                            {"rounds", rounds},
                            {"controller_send", send_text},
                            {"reliability", std::string(bridge::to_string(setup.reliability))}};
+  for (const std::string& name : known) result[name] = nlohmann::json::array();  // even unasked
   int offset = 0;
   for (const double rate : rates) {
     // Round-robin: every series runs `rounds` times for seconds / rounds, in turn, so that the
@@ -565,8 +564,7 @@ int run(int argc, char** argv) {
                       bridge::testing::unique_suffix(name + std::to_string(offset)), setup,
                       pooled[k]);
         } else if (name == "handoffs") {
-          handoff_round_trips(rate, seconds / rounds,
-                              setup.far_cpu.empty() ? cpu_text : setup.far_cpu, pooled[k]);
+          handoff_round_trips(rate, seconds / rounds, setup.far_cpu, pooled[k]);
         } else {
           ddsperf_round_trips(ddsperf_path, rate, seconds / rounds, domain,
                               name == "ddsperf" ? 0 : kSizedPayload, setup.reliability,
