@@ -205,9 +205,8 @@ TEST_F(TwoProcesses, ReferencesArriveInOrderNoneLostAt200HzFor10s) {
 }
 
 // The same with the references taken on the bridge's own waitset thread, whose reader keeps the
-// last 8 samples. Disabled: with a compilation running beside it, it failed 1 run in 12 (5 of 6
-// lost references with the reader at KEEP_LAST(1)); see docs/bridge.md. Run it with
-// --gtest_also_run_disabled_tests.
+// last 8 samples. Disabled: under load it failed 1 run in 18 (5 of 6 lost references with the
+// reader at KEEP_LAST(1)); see docs/bridge.md. Run it with --gtest_also_run_disabled_tests.
 TEST_F(TwoProcesses, DISABLED_ReferencesArriveInOrderNoneLostAt200HzFor10sWaitset) {
   check_in_order("waitset");
 }

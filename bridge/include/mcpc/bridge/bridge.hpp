@@ -53,7 +53,7 @@ struct BridgeConfig {
   TickSource tick = TickSource::period;
   // How references are taken (endpoint.hpp). `listener` by default: it takes each reference on
   // the delivering thread and has not lost one; the waitset thread's reader keeps the last 8, and
-  // still failed the 200 Hz test once in 12 runs under load (docs/bridge.md).
+  // still failed the 200 Hz test once in 18 runs under load (docs/bridge.md).
   ReceiveMode receive = ReceiveMode::listener;
   // SCHED_FIFO priority of the servo thread (the receive thread gets one less, the sender
   // threads two less); 0 keeps the default scheduler. Refusal by the system is logged, not fatal.
