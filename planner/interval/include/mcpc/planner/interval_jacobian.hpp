@@ -40,7 +40,7 @@
 
 #include "mcpc/model/model.hpp"
 #include "mcpc/planner/bspline.hpp"
-#include "mcpc/planner/dual.hpp"
+#include "mcpc/taylor/dual.hpp"
 #include "mcpc/planner/interval_dynamics.hpp"
 #include "mcpc/taylor/bernstein.hpp"
 #include "mcpc/taylor/taylor.hpp"
