@@ -1,12 +1,43 @@
-# mcpc_planner: the planner's parts, one folder each (ARCHITECTURE.md):
-#   trajectory/  B-spline phases and their continuity (paper section 4.2, appendix B)
-#   interval/    whole-body dynamics on one Taylor interval and its exact Jacobian
-# planner/model (mcpc_model) and planner/taylor (mcpc_taylor) are added by the top-level
-# CMakeLists before this folder.
-add_library(mcpc_planner STATIC
-  trajectory/src/bspline.cpp
-  interval/src/interval_dynamics.cpp)
-target_include_directories(mcpc_planner PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}/trajectory/include
-  ${CMAKE_CURRENT_SOURCE_DIR}/interval/include)
-target_link_libraries(mcpc_planner PUBLIC mcpc_model mcpc_taylor Eigen3::Eigen PRIVATE mcpc_warnings)
+# The planner, one folder per part (ARCHITECTURE.md, docs/layers.md); planner/model (mcpc_model)
+# and planner/taylor (mcpc_taylor) are added by the top-level CMakeLists before this folder.
+#
+#   target           folders                 uses
+#   mcpc_trajectory  trajectory/             Eigen: B-spline phases, base coordinates
+#   mcpc_scenario    scenario/               mcpc_model: scenario files
+#   mcpc_plan        plan/                   mcpc_scenario, mcpc_trajectory: plan.json, the sampler
+#   mcpc_verify      verify/                 mcpc_plan: the dense verifier; never the Taylor or NLP
+#                                            code, so the build keeps it independent of them
+#   mcpc_planner     interval/, nlp/         all of the above and mcpc_taylor: the NLP
+#   mcpc_ipopt       solver/                 mcpc_planner and IPOPT: the TNLP adapter only
+# Each part's sources are the .cpp files of its src/ folder.
+function(mcpc_planner_part target)
+  cmake_parse_arguments(ARG "" "" "FOLDERS;LIBS" ${ARGN})
+  set(sources "")
+  set(includes "")
+  foreach(folder ${ARG_FOLDERS})
+    file(GLOB part_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/src/*.cpp)
+    list(APPEND sources ${part_sources})
+    list(APPEND includes ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/include)
+  endforeach()
+  if(sources)
+    add_library(${target} STATIC ${sources})
+    target_include_directories(${target} PUBLIC ${includes})
+    target_link_libraries(${target} PUBLIC ${ARG_LIBS} PRIVATE mcpc_warnings)
+  else()
+    add_library(${target} INTERFACE)
+    target_include_directories(${target} INTERFACE ${includes})
+    target_link_libraries(${target} INTERFACE ${ARG_LIBS})
+  endif()
+endfunction()
+
+mcpc_planner_part(mcpc_trajectory FOLDERS trajectory LIBS mcpc_model Eigen3::Eigen)
+mcpc_planner_part(mcpc_scenario FOLDERS scenario LIBS mcpc_model Eigen3::Eigen)
+mcpc_planner_part(mcpc_plan FOLDERS plan
+                  LIBS mcpc_scenario mcpc_trajectory nlohmann_json::nlohmann_json)
+mcpc_planner_part(mcpc_verify FOLDERS verify LIBS mcpc_plan)
+mcpc_planner_part(mcpc_planner FOLDERS interval nlp
+                  LIBS mcpc_plan mcpc_trajectory mcpc_scenario mcpc_taylor Threads::Threads)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+mcpc_planner_part(mcpc_ipopt FOLDERS solver LIBS mcpc_planner PkgConfig::IPOPT)

@@ -199,7 +199,9 @@ TEST(ContactForces, BalanceTheBaseExactlyWithTheWeightedLeastNorm) {
     for (auto& contact : contacts) {
       contact.p_world = random_vector(rng, 0.5);
       contact.R_world = random_rotation(rng);
-      contact.beta = std::uniform_real_distribution<double>(0.2, 5.0)(rng);
+      contact.share = trial % 3 == 0 && count >= 4 && &contact == &contacts.front()
+                          ? 0.0  // a contact carrying no force
+                          : std::uniform_real_distribution<double>(0.2, 5.0)(rng);
       contact.alpha = trial % 2 ? 1000.0 : 1.0;
     }
     const Eigen::Vector3d reference = random_vector(rng, 0.3);
@@ -221,9 +223,16 @@ TEST(ContactForces, BalanceTheBaseExactlyWithTheWeightedLeastNorm) {
       skew << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
       G.block<3, 3>(0, 3 * i) = contacts[i].R_world;
       G.block<3, 3>(3, 3 * i) = skew * contacts[i].R_world;
-      const double b = contacts[i].beta, a = contacts[i].alpha;
+      // Wᵢ Fᵢ = Gᵢᵀ λ with Wᵢ = diag(α, α, 1)/σᵢ; for σᵢ = 0 the force is zero instead.
+      const double s = contacts[i].share, a = contacts[i].alpha;
+      if (s == 0.0) {
+        EXPECT_EQ(forces[i].norm(), 0.0);
+        G.middleCols<3>(3 * i).setZero();
+        WF.segment<3>(3 * i).setZero();
+        continue;
+      }
       WF.segment<3>(3 * i) =
-          Eigen::Vector3d(b * a * forces[i].x(), b * a * forces[i].y(), b * forces[i].z());
+          Eigen::Vector3d(a * forces[i].x() / s, a * forces[i].y() / s, forces[i].z() / s);
     }
     EXPECT_LT((total_force - force).norm(), 1e-9 * force.norm());
     EXPECT_LT((total_moment - moment).norm(), 1e-9 * (force.norm() + moment.norm()));

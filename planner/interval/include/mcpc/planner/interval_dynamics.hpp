@@ -26,18 +26,9 @@
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/model/data.hpp"
 #include "mcpc/model/model.hpp"
+#include "mcpc/planner/base_coordinates.hpp"
 
 namespace mcpc::planner {
-
-inline constexpr int kBaseCoordinates = 6;
-
-// Base state from its 6 coordinates and their first and second time derivatives. With the
-// unit vectors a_z = e_z, a_y = Rz e_y, a_x = Rz Ry e_x (world coordinates):
-//   ω  = ψ̇ a_z + θ̇ a_y + φ̇ a_x,
-//   ω̇  = ψ̈ a_z + θ̈ a_y + φ̈ a_x + θ̇ ψ̇ (a_z × a_y) + φ̇ (ψ̇ a_z + θ̇ a_y) × a_x,
-// v = (ẋ, ẏ, ż), a = (ẍ, ÿ, z̈). Only sin, cos, + − × of S.
-template <typename S, typename Vec>
-model::BaseStateTpl<S> base_state_from_coordinates(const Vec& x, const Vec& dx, const Vec& ddx);
 
 // The contact points of one active contact surface (frame indices of the model).
 struct ContactSurfacePoints {
@@ -59,7 +50,8 @@ class IntervalDynamicsTpl {
   // contact frame) per contact point.
   int output_count() const { return model_->joint_count() + 3 * contact_point_count(); }
 
-  // x, dx, ddx: coordinate_count() values each; beta: one weight per surface (> 0). Returns false
+  // x, dx, ddx: coordinate_count() values each; beta: the force share σ ≥ 0 of each surface (the
+  // inverse of the paper's β, model::ContactPointTpl). Returns false
   // when the contact distribution is singular (no contact, or all points on one line).
   bool evaluate(const VectorXs& x, const VectorXs& dx, const VectorXs& ddx,
                 std::span<const S> beta);
@@ -94,49 +86,6 @@ class IntervalDynamicsTpl {
 };
 
 // --- implementation ------------------------------------------------------------------------------
-
-template <typename S, typename Vec>
-model::BaseStateTpl<S> base_state_from_coordinates(const Vec& x, const Vec& dx, const Vec& ddx) {
-  using model::cross;
-  using std::cos;
-  using std::sin;
-  using V3 = model::Vector3<S>;
-  const S cr = cos(x(3)), sr = sin(x(3));
-  const S cp = cos(x(4)), sp = sin(x(4));
-  const S cy = cos(x(5)), sy = sin(x(5));
-  model::BaseStateTpl<S> base;
-  // R = Rz(yaw) Ry(pitch) Rx(roll).
-  base.R(0, 0) = cy * cp;
-  base.R(0, 1) = cy * sp * sr - sy * cr;
-  base.R(0, 2) = cy * sp * cr + sy * sr;
-  base.R(1, 0) = sy * cp;
-  base.R(1, 1) = sy * sp * sr + cy * cr;
-  base.R(1, 2) = sy * sp * cr - cy * sr;
-  base.R(2, 0) = -sp;
-  base.R(2, 1) = cp * sr;
-  base.R(2, 2) = cp * cr;
-  const V3 a_z(S(0.0), S(0.0), S(1.0));
-  const V3 a_y(-sy, cy, S(0.0));
-  const V3 a_x(cy * cp, sy * cp, -sp);
-  const S& d_roll = dx(3);
-  const S& d_pitch = dx(4);
-  const S& d_yaw = dx(5);
-  for (int k = 0; k < 3; ++k) {
-    base.p(k) = x(k);
-    base.v(k) = dx(k);
-    base.a(k) = ddx(k);
-    base.w(k) = d_yaw * a_z(k) + d_pitch * a_y(k) + d_roll * a_x(k);
-  }
-  // d a_y/dt = ψ̇ a_z × a_y,  d a_x/dt = (ψ̇ a_z + θ̇ a_y) × a_x.
-  const V3 z_cross_y = cross<S>(a_z, a_y);
-  V3 partial_w;
-  for (int k = 0; k < 3; ++k) partial_w(k) = d_yaw * a_z(k) + d_pitch * a_y(k);
-  const V3 w_cross_x = cross<S>(partial_w, a_x);
-  for (int k = 0; k < 3; ++k)
-    base.dw(k) = ddx(5) * a_z(k) + ddx(4) * a_y(k) + ddx(3) * a_x(k) +
-                 d_pitch * d_yaw * z_cross_y(k) + d_roll * w_cross_x(k);
-  return base;
-}
 
 template <typename S>
 IntervalDynamicsTpl<S>::IntervalDynamicsTpl(const model::Model& model,
@@ -175,7 +124,7 @@ bool IntervalDynamicsTpl<S>::evaluate(const VectorXs& x, const VectorXs& dx, con
   model::rnea(*model_, data_, base, q, dq, ddq);
   for (std::size_t i = 0; i < contacts_.size(); ++i) {
     model::frame_pose(*model_, data_, point_frames_[i], contacts_[i].R_world, contacts_[i].p_world);
-    contacts_[i].beta = beta[static_cast<std::size_t>(point_surfaces_[i])];
+    contacts_[i].share = beta[static_cast<std::size_t>(point_surfaces_[i])];
   }
   const model::Vector3<S> force = data_.base_force_world, moment = data_.base_moment_world;
   if (!model::distribute_contact_forces<S>(contacts_, base.p, force, moment, forces_local_))

@@ -63,19 +63,22 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
           std::type_identity_t<std::span<const PointForceTpl<S>>> external = {});
 
 // One contact point of the distribution: position, contact frame (columns: two tangents and the
-// normal, world coordinates), weight β > 0 of its contact and the tangential weight α ≫ 1.
+// normal, world coordinates), force share σ ≥ 0 of its contact and the tangential weight α ≫ 1.
+// σ is the inverse of the paper's weight β (W = diag(βα, βα, β), so W⁻¹ = diag(σ/α, σ/α, σ)): a
+// contact with σ = 0 carries no force while the others keep Ω invertible, which is how a contact
+// made or broken at a phase boundary starts or ends at zero force without a pole in σ.
 template <typename S>
 struct ContactPointTpl {
   Vector3<S> p_world = Vector3<S>::Zero();
   Matrix3<S> R_world = Matrix3<S>::Identity();
-  S beta = S(1.0);
+  S share = S(1.0);
   double alpha = 1000.0;
 };
 using ContactPoint = ContactPointTpl<double>;
 
 // Contact forces that exactly supply the wrench (force, moment about `reference`) the base needs,
 // with the least weighted norm ½ Σ βᵢ (αᵢ ‖Fᵢᵗ‖² + (Fᵢⁿ)²) (paper eq. 3.7–3.9, appendix A):
-//   Gᵢ = [Aᵢ; [rᵢ]× Aᵢ], rᵢ = pᵢ − reference, Wᵢ = diag(βᵢαᵢ, βᵢαᵢ, βᵢ),
+//   Gᵢ = [Aᵢ; [rᵢ]× Aᵢ], rᵢ = pᵢ − reference, Wᵢ⁻¹ = diag(σᵢ/αᵢ, σᵢ/αᵢ, σᵢ), σᵢ = 1/βᵢ,
 //   Ω = Σ Gᵢ Wᵢ⁻¹ Gᵢᵀ (6×6), Ω λ = [force; moment], Fᵢ = Wᵢ⁻¹ Gᵢᵀ λ.
 // Ω is solved by LDLᵀ without pivoting (it is symmetric positive definite whenever the contact
 // points are not all on one line), so polynomial scalars need no comparisons. Writes Fᵢ in the

@@ -369,8 +369,8 @@ bool distribute_contact_forces(std::type_identity_t<std::span<const ContactPoint
   for (auto& row : omega)
     for (auto& entry : row) entry = S(0.0);
   for (const ContactPointTpl<S>& contact : contacts) {
-    const S tangential = S(1.0) / (contact.beta * contact.alpha);
-    const S normal = S(1.0) / contact.beta;
+    const S tangential = contact.share * (1.0 / contact.alpha);
+    const S normal = contact.share;
     const Matrix3<S>& A = contact.R_world;
     Matrix3<S> K;
     for (int r = 0; r < 3; ++r)
@@ -432,8 +432,8 @@ bool distribute_contact_forces(std::type_identity_t<std::span<const ContactPoint
     const Vector3<S> r = contact.p_world - reference;
     const Vector3<S> g =
         transpose_times(contact.R_world, Vector3<S>(lambda_f + cross<S>(lambda_m, r)));
-    forces_local[i] = Vector3<S>(g(0) / (contact.beta * contact.alpha),
-                                 g(1) / (contact.beta * contact.alpha), g(2) / contact.beta);
+    forces_local[i] = Vector3<S>(g(0) * contact.share * (1.0 / contact.alpha),
+                                 g(1) * contact.share * (1.0 / contact.alpha), g(2) * contact.share);
   }
   return true;
 }
