@@ -10,3 +10,9 @@ mcpc_add_test(mcpc_planner_allocation_tests
   LIBS mcpc_planner mcpc_test_alloc_counter
   LABELS planner
   TIMEOUT 60)
+
+mcpc_add_test(mcpc_nlp_tests
+  SOURCES test_motion_problem.cpp
+  LIBS mcpc_ipopt
+  LABELS planner
+  TIMEOUT 600)

@@ -1,0 +1,115 @@
+// The multi-contact motion problem as a solver-independent NLP (paper sections 3–6):
+//     min f(z)   subject to   g_l ≤ g(z) ≤ g_u,   z_l ≤ z ≤ z_u.
+//
+// Variables z, in this order:
+//   * per phase k and free coordinate c, the control points p_{k,3..8} (phase 0's p_0..p_2 hold the
+//     initial posture at rest; a later phase's p_0..p_2 follow from the previous phase by C²
+//     continuity, bspline.hpp); locked joints have none (held at their initial value);
+//   * per phase its duration T_k;
+//   * per phase and active placement the force shares σ at the phase's start and end (σ = 1/β of
+//     the paper, model::ContactPointTpl): 0 where the contact is made at the start or broken at the
+//     end, so forces and torques are continuous; the shares of each phase end sum to 1, which fixes
+//     the scale the forces do not depend on;
+//   * per placement its free (κ = 0) components, one unknown held over every phase it spans.
+// Constraints g, in this order:
+//   * joint position limits of the control points continuity computes (the others are bounds);
+//   * joint velocity limits on the derivative's control points (appendix B, eq. .12–.13);
+//   * the final state at rest (p_6 = p_7 = p_8 of the last phase);
+//   * the share sums;
+//   * per interval: joint torques, normal forces and the friction pyramid inscribed in the cone
+//     (|f_x|, |f_y| ≤ μ/√2 f_z) of every contact point, the contact frames' position and orientation
+//     errors against their placements (|·| ≤ ε), and the swing bodies' clearance above the floor.
+//     `taylor`: on the control points ρ of the order-N polynomials, tightened by the truncation
+//     margins; `grid`: at each interval's start only, with the plain double model (the classical
+//     method the paper compares against).
+// Rows are scaled by their natural units (the torque limit, m·g, ε). The cost is eq. (6.1) with
+// joint jerks, integrated exactly from the polynomials (docs/planner.md).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mcpc/planner/plan.hpp"
+#include "mcpc/planner/scenario.hpp"
+
+namespace mcpc::planner {
+
+struct ProblemOptions {
+  Discretisation discretisation = Discretisation::taylor;
+  int taylor_order = 5;
+  int threads = 0;               // interval evaluation threads; 0: one per core
+  double margin_safety = 3.0;    // γ of docs/taylor.md
+  double margin_cap = 0.1;       // a margin is at most this fraction of its limit's range
+};
+
+// What a constraint row is, for messages: family ("torque", "friction", "contact position", …),
+// phase and interval (−1 when not per interval), and what it constrains (a joint, a contact).
+struct ConstraintInfo {
+  std::string family;
+  int phase = -1;
+  int interval = -1;
+  std::string what;
+};
+
+// Where the evaluation time went (seconds, wall clock) since the last reset.
+struct EvaluationTimes {
+  double intervals = 0.0;  // interval dynamics, kinematics and their Jacobians (parallel)
+  double rest = 0.0;       // everything else of the NLP's evaluation
+  int evaluations = 0;     // value evaluations
+  int jacobians = 0;       // Jacobian evaluations
+};
+
+// The initial trajectory the solver starts from (a quasi-static guess, a previous plan).
+struct TrajectoryGuess {
+  std::vector<double> durations_s;                      // per phase
+  std::vector<Eigen::MatrixXd> control_points;          // per phase: coordinates × 9
+  std::vector<Eigen::Matrix<double, 6, 1>> placements;  // per placement (free components used)
+};
+
+class MotionProblem {
+ public:
+  virtual ~MotionProblem() = default;
+
+  // Builds the problem and its Jacobian structure (from the model and the contact sequence only).
+  // Throws std::invalid_argument naming what is wrong (an unsupported Taylor order, …).
+  static std::unique_ptr<MotionProblem> create(const Scenario& scenario,
+                                               const ProblemOptions& options);
+
+  virtual const Scenario& scenario() const = 0;
+  virtual const ProblemOptions& options() const = 0;
+  virtual int variable_count() const = 0;
+  virtual int constraint_count() const = 0;
+  virtual int jacobian_nonzeros() const = 0;
+
+  // Bounds with the current margins (a solve keeps them fixed).
+  virtual void bounds(double* z_lower, double* z_upper, double* g_lower,
+                      double* g_upper) const = 0;
+  virtual Eigen::VectorXd variables(const TrajectoryGuess& guess) const = 0;
+  virtual Eigen::VectorXd variables(const Plan& plan) const = 0;
+
+  // Evaluations at z (cached: values and the Jacobian at the same z evaluate the intervals once).
+  // Return false when the dynamics cannot be evaluated there (a singular contact distribution).
+  virtual bool objective(const double* z, double& f) = 0;
+  virtual bool gradient(const double* z, double* grad) = 0;
+  virtual bool constraints(const double* z, double* g) = 0;
+  virtual void jacobian_structure(int* rows, int* columns) const = 0;
+  virtual bool jacobian(const double* z, double* values) = 0;
+
+  // Recomputes the truncation margins at z (taylor only). With `cap`, each margin is limited to
+  // options().margin_cap of its limit's range (a margin measured at an infeasible start could
+  // otherwise make the problem infeasible). Returns the largest amount, in scaled row units, by
+  // which a row's bound moved inwards past its value at z: > 0 means z violates the new bounds
+  // and a re-solve is needed.
+  virtual double update_margins(const double* z, bool cap) = 0;
+
+  virtual ConstraintInfo describe(int row) const = 0;
+  virtual Plan plan(const double* z) const = 0;
+
+  virtual EvaluationTimes times() const = 0;
+  virtual void reset_times() = 0;
+};
+
+}  // namespace mcpc::planner

@@ -1,0 +1,27 @@
+// MotionProblem::create: the discretisation and Taylor order pick a compiled implementation.
+#include <stdexcept>
+#include <string>
+
+#include "mcpc/planner/motion_problem.hpp"
+
+namespace mcpc::planner {
+namespace detail {
+std::unique_ptr<MotionProblem> make_grid_problem(const Scenario&, const ProblemOptions&);
+std::unique_ptr<MotionProblem> make_taylor_problem_5(const Scenario&, const ProblemOptions&);
+}  // namespace detail
+
+std::unique_ptr<MotionProblem> MotionProblem::create(const Scenario& scenario,
+                                                     const ProblemOptions& options) {
+  if (scenario.phases.empty()) throw std::invalid_argument("the scenario has no phase");
+  if (options.discretisation == Discretisation::grid)
+    return detail::make_grid_problem(scenario, options);
+  switch (options.taylor_order) {
+    case 5:
+      return detail::make_taylor_problem_5(scenario, options);
+    default:
+      throw std::invalid_argument("Taylor order " + std::to_string(options.taylor_order) +
+                                  " is not compiled into this build (available: 5)");
+  }
+}
+
+}  // namespace mcpc::planner

@@ -1,0 +1,846 @@
+// MotionProblem for one Taylor order N and expansion point: the per-interval constraint rows and
+// the torque cost on top of ProblemLayout. Instantiated in motion_problem_orders.cpp. Private to
+// planner/nlp.
+//
+// Per interval, its parameters (4 local control points per coordinate, the duration, the shares
+// at the phase ends) map to a short list L of NLP variables (the free control points, and for a
+// point continuity computes the previous phase's last three and both durations). The evaluators'
+// ∂ρ/∂(parameters) is chained once into ∂ρ/∂L, then each row — a combination of a few ρ — takes its
+// entries from there. The structure of every row is derived once from the evaluators'
+// dependence() and the layout, never from values.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mcpc/model/robot.hpp"
+#include "mcpc/planner/interval_jacobian.hpp"
+#include "mcpc/planner/interval_kinematics.hpp"
+#include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/taylor/bernstein.hpp"
+#include "problem_layout.hpp"
+#include "thread_pool.hpp"
+
+namespace mcpc::planner::detail {
+
+const char* component_name(int e);
+
+enum class Family { torque, normal_force, friction, contact_position, contact_orientation, swing };
+
+inline const char* family_name(Family f) {
+  switch (f) {
+    case Family::torque:
+      return "torque";
+    case Family::normal_force:
+      return "normal force";
+    case Family::friction:
+      return "friction";
+    case Family::contact_position:
+      return "contact position";
+    case Family::contact_orientation:
+      return "contact orientation";
+    case Family::swing:
+      return "swing clearance";
+  }
+  return "?";
+}
+
+// ∫₀¹ b_i b_j ds for the order-N Bernstein basis: C(N,i) C(N,j) / ((2N+1) C(2N, i+j)).
+template <int N>
+Eigen::Matrix<double, N + 1, N + 1> bernstein_gram() {
+  Eigen::Matrix<double, N + 1, N + 1> G;
+  for (int i = 0; i <= N; ++i)
+    for (int j = 0; j <= N; ++j)
+      G(i, j) = taylor::detail::binomial(N, i) * taylor::detail::binomial(N, j) /
+                ((2 * N + 1) * taylor::detail::binomial(2 * N, i + j));
+  return G;
+}
+
+template <int N, bool Grid>
+class MotionProblemImpl final : public MotionProblem {
+ public:
+  static constexpr int M = N + 1;
+  static constexpr int K = 36;
+  using Dynamics = IntervalEvaluator<N, K>;
+  using Kinematics = IntervalKinematics<N>;
+
+  MotionProblemImpl(const Scenario& scenario, const ProblemOptions& options);
+
+  const Scenario& scenario() const override { return scenario_; }
+  const ProblemOptions& options() const override { return options_; }
+  int variable_count() const override { return layout_.variable_count(); }
+  int constraint_count() const override { return rows_; }
+  int jacobian_nonzeros() const override { return nonzeros_; }
+  void bounds(double* z_lower, double* z_upper, double* g_lower, double* g_upper) const override;
+  Eigen::VectorXd variables(const TrajectoryGuess& guess) const override {
+    return layout_.variables(guess);
+  }
+  Eigen::VectorXd variables(const Plan& plan) const override { return layout_.variables(plan); }
+  bool objective(const double* z, double& f) override;
+  bool gradient(const double* z, double* grad) override;
+  bool constraints(const double* z, double* g) override;
+  void jacobian_structure(int* rows, int* columns) const override;
+  bool jacobian(const double* z, double* values) override;
+  double update_margins(const double* z, bool cap) override;
+  ConstraintInfo describe(int row) const override;
+  Plan plan(const double* z) const override {
+    layout_.load(z);
+    return layout_.plan(z);
+  }
+  EvaluationTimes times() const override { return times_; }
+  void reset_times() override { times_ = {}; }
+
+ private:
+  struct Term {
+    int source = 0;  // 0: dynamics, 1: kinematics
+    int output = 0;
+    double coefficient = 1.0;
+  };
+  struct RowSpec {
+    Family family = Family::torque;
+    int m = 0;  // control point (taylor) or 0 (grid: the value at the interval's start)
+    int term_begin = 0, term_count = 0;
+    double lower = 0.0, upper = 0.0;  // without margins
+    double scale = 1.0;
+    double range = 1.0;     // natural range, for the margin cap (unscaled)
+    bool relaxed = false;   // at a vanishing-force end: the margin widens instead of tightening
+    int placement = -1;     // contact rows: the placement; position rows: its component
+    int component = -1;
+    // Swing rows: lower bound in the phase's first (last) interval when the body was (will be) in
+    // contact next to it.
+    bool relax_first = false, relax_last = false;
+    double edge_lower = 0.0;
+    std::string what;
+  };
+  struct PhaseSetup {
+    std::vector<ContactSurfacePoints> surfaces;
+    std::vector<KinematicFrame> frames;
+    std::vector<int> frame_of_active;  // kinematic frame of each active placement
+    std::vector<RowSpec> rows;
+    std::vector<Term> terms;
+    std::vector<int> orientation_rows;  // indices in rows
+    int torque_outputs = 0;
+  };
+  struct IntervalSetup {
+    int phase = 0, index = 0;
+    int row_begin = 0;
+    long jac_begin = 0;
+    std::vector<int> locals;                   // L: sorted global variables
+    std::vector<std::vector<int>> row_locals;  // per row: indices into locals
+    std::vector<int> placement_free_local;     // per (active a, component e): local or −1
+  };
+  struct Workspace {
+    std::vector<std::unique_ptr<Dynamics>> dynamics;  // per phase
+    std::vector<std::unique_ptr<Kinematics>> kinematics;
+    IntervalParameters in;
+    Eigen::MatrixXd coefficients, rho_dyn, jac_dyn, rho_kin, jac_kin, jl_dyn, jl_kin;
+    std::vector<std::pair<int, double>> entries;
+    std::vector<int> entry_begin;
+    Eigen::VectorXd gradient;
+    double cost = 0.0;
+    bool ok = true;
+  };
+
+  void setup_phase(int k);
+  void setup_interval(int k, int i);
+  void fill_parameters(const IntervalSetup& iv, Workspace& w, const double* z) const;
+  void phase_coefficients(const double* z);
+  bool evaluate(const double* z, bool with_jacobian);
+  double row_margin(const IntervalSetup& iv, const RowSpec& spec) const;
+  int local_of(const IntervalSetup& iv, int var) const {
+    const auto it = std::lower_bound(iv.locals.begin(), iv.locals.end(), var);
+    return it != iv.locals.end() && *it == var ? static_cast<int>(it - iv.locals.begin()) : -1;
+  }
+  TaylorExpansion expansion() const {
+    return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
+  }
+
+  const Scenario& scenario_;
+  ProblemOptions options_;
+  mutable ProblemLayout layout_;
+  std::vector<PhaseSetup> phases_;
+  std::vector<IntervalSetup> intervals_;
+  int small_rows_ = 0;
+  long small_nonzeros_ = 0;
+  int rows_ = 0;
+  int nonzeros_ = 0;
+  double weight_N_ = 1.0;  // m·g
+  Eigen::Matrix<double, M, M> gram_;
+  ThreadPool pool_;
+  std::vector<Workspace> workspaces_;
+  // Current coefficients of the orientation rows (per phase, parallel to terms) and their
+  // derivatives with respect to the placement's roll, pitch, yaw.
+  std::vector<std::vector<double>> coefficients_;
+  std::vector<std::vector<std::array<double, 3>>> coefficient_derivatives_;
+  // Per interval: the margins of its dynamics and kinematics outputs.
+  std::vector<Eigen::VectorXd> margin_dyn_, margin_kin_;
+  bool margins_capped_ = false;
+  // Cache of the last evaluation.
+  Eigen::VectorXd z_cached_;
+  bool values_valid_ = false, jacobian_valid_ = false, eval_ok_ = false;
+  double cost_ = 0.0;
+  Eigen::VectorXd g_, grad_, jac_;
+  EvaluationTimes times_;
+};
+
+// --- implementation ------------------------------------------------------------------------------
+
+template <int N, bool Grid>
+MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
+                                              const ProblemOptions& options)
+    : scenario_(scenario),
+      options_(options),
+      layout_(scenario, options),
+      gram_(bernstein_gram<N>()),
+      pool_(options.threads > 0 ? options.threads
+                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
+  weight_N_ = scenario.robot.model.total_mass() * 9.81;
+  for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
+  workspaces_.resize(static_cast<std::size_t>(pool_.size()));
+  for (Workspace& w : workspaces_) {
+    for (int k = 0; k < layout_.phases(); ++k) {
+      const PhaseSetup& ph = phases_[static_cast<std::size_t>(k)];
+      w.dynamics.push_back(
+          std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces, expansion()));
+      w.kinematics.push_back(std::make_unique<Kinematics>(
+          scenario.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
+    }
+    w.in.local.resize(layout_.coordinates(), 4);
+    w.gradient.setZero(layout_.variable_count());
+  }
+  small_rows_ = static_cast<int>(layout_.small_rows().size());
+  for (const SmallRow& row : layout_.small_rows()) small_nonzeros_ += static_cast<long>(row.vars.size());
+  rows_ = small_rows_;
+  long nonzeros = small_nonzeros_;
+  for (int k = 0; k < layout_.phases(); ++k)
+    for (int i = 0; i < kIntervalsPerPhase; ++i) {
+      setup_interval(k, i);
+      IntervalSetup& iv = intervals_.back();
+      iv.row_begin = rows_;
+      iv.jac_begin = nonzeros;
+      rows_ += static_cast<int>(phases_[static_cast<std::size_t>(k)].rows.size());
+      for (const auto& r : iv.row_locals) nonzeros += static_cast<long>(r.size());
+    }
+  if (nonzeros > 2'000'000'000L) throw std::invalid_argument("problem too large");
+  nonzeros_ = static_cast<int>(nonzeros);
+  margin_dyn_.resize(intervals_.size());
+  margin_kin_.resize(intervals_.size());
+  for (std::size_t v = 0; v < intervals_.size(); ++v) {
+    const PhaseSetup& ph = phases_[static_cast<std::size_t>(intervals_[v].phase)];
+    margin_dyn_[v].setZero(ph.torque_outputs + 3 * [&] {
+      int points = 0;
+      for (const auto& s : ph.surfaces) points += static_cast<int>(s.frames.size());
+      return points;
+    }());
+    int kin = 0;
+    for (const auto& f : ph.frames) kin += f.orientation ? 12 : 3;
+    margin_kin_[v].setZero(kin);
+  }
+  coefficients_.resize(phases_.size());
+  coefficient_derivatives_.resize(phases_.size());
+  for (std::size_t k = 0; k < phases_.size(); ++k) {
+    coefficients_[k].resize(phases_[k].terms.size());
+    for (std::size_t t = 0; t < phases_[k].terms.size(); ++t)
+      coefficients_[k][t] = phases_[k].terms[t].coefficient;
+    coefficient_derivatives_[k].assign(phases_[k].terms.size(), {0.0, 0.0, 0.0});
+  }
+  g_.setZero(rows_);
+  grad_.setZero(layout_.variable_count());
+  jac_.setZero(nonzeros_);
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::setup_phase(int k) {
+  const Scenario& s = scenario_;
+  const model::Model& model = s.robot.model;
+  const Phase& phase = s.phases[static_cast<std::size_t>(k)];
+  PhaseSetup ph;
+  const int n = model.joint_count();
+  ph.torque_outputs = n;
+  const int rows_per_output = Grid ? 1 : M;
+  auto add_row = [&](RowSpec spec, std::initializer_list<Term> terms) {
+    for (int m = 0; m < rows_per_output; ++m) {
+      RowSpec r = spec;
+      r.m = m;
+      r.term_begin = static_cast<int>(ph.terms.size());
+      r.term_count = static_cast<int>(terms.size());
+      for (const Term& t : terms) ph.terms.push_back(t);
+      ph.rows.push_back(r);
+    }
+  };
+  // Torques.
+  for (int j = 0; j < n; ++j) {
+    const double limit = model.limits[static_cast<std::size_t>(j)].effort_max;
+    if (!std::isfinite(limit)) continue;
+    RowSpec spec;
+    spec.family = Family::torque;
+    spec.lower = -limit;
+    spec.upper = limit;
+    spec.scale = 1.0 / limit;
+    spec.range = 2.0 * limit;
+    spec.what = model.bodies[static_cast<std::size_t>(j + 1)].joint_name;
+    add_row(spec, {{0, j, 1.0}});
+  }
+  // Contact points of the active placements: normal force bounds and the inscribed pyramid.
+  int point = 0;
+  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
+    const int p = phase.placements[a];
+    const Placement& placement = s.placements[static_cast<std::size_t>(p)];
+    const ContactBody& body = s.contacts[static_cast<std::size_t>(placement.body)];
+    ph.surfaces.push_back({body.points, 1000.0});
+    const bool made = k > 0 && !s.active(p, k - 1);
+    const bool broken = k + 1 < layout_.phases() && !s.active(p, k + 1);
+    const double mu = placement.friction / std::sqrt(2.0);
+    for (std::size_t q = 0; q < body.points.size(); ++q, ++point) {
+      const int fx = n + 3 * point, fy = fx + 1, fz = fx + 2;
+      const std::string what = body.name + " point " + std::to_string(q);
+      RowSpec normal;
+      normal.family = Family::normal_force;
+      normal.lower = body.min_normal_force_N;
+      normal.upper = std::isfinite(body.max_normal_force_N) ? body.max_normal_force_N : 2e19;
+      normal.scale = 1.0 / weight_N_;
+      normal.range = weight_N_;
+      normal.placement = p;
+      normal.what = what;
+      RowSpec friction = normal;
+      friction.family = Family::friction;
+      friction.lower = 0.0;
+      friction.upper = 2e19;
+      // Rows at a vanishing-force end (ρ_0 where made, ρ_N where broken) are relaxed below.
+      const std::size_t first_row = ph.rows.size();
+      add_row(normal, {{0, fz, 1.0}});
+      add_row(friction, {{0, fz, mu}, {0, fx, -1.0}});
+      add_row(friction, {{0, fz, mu}, {0, fx, 1.0}});
+      add_row(friction, {{0, fz, mu}, {0, fy, -1.0}});
+      add_row(friction, {{0, fz, mu}, {0, fy, 1.0}});
+      (void)first_row;
+      (void)made;
+      (void)broken;
+    }
+  }
+  // Kinematic frames: the contact frame of every active placement, then the points of every
+  // contact body not active in this phase.
+  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
+    const Placement& placement =
+        s.placements[static_cast<std::size_t>(phase.placements[a])];
+    ph.frame_of_active.push_back(static_cast<int>(ph.frames.size()));
+    ph.frames.push_back({s.contacts[static_cast<std::size_t>(placement.body)].frame, true});
+  }
+  int kin_output = 0;
+  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
+    const int p = phase.placements[a];
+    const Placement& placement = s.placements[static_cast<std::size_t>(p)];
+    const std::string& body = s.contacts[static_cast<std::size_t>(placement.body)].name;
+    for (int e = 0; e < 3; ++e) {
+      RowSpec spec;
+      spec.family = Family::contact_position;
+      spec.lower = -s.position_tolerance_m;
+      spec.upper = s.position_tolerance_m;
+      spec.scale = 1.0 / s.position_tolerance_m;
+      spec.range = 2.0 * s.position_tolerance_m;
+      spec.placement = p;
+      spec.component = e;
+      spec.what = placement.name + " (" + body + ") " + component_name(e);
+      add_row(spec, {{1, kin_output + e, 1.0}});
+    }
+    // Orientation error e = ½ vee(E − Eᵀ), E = R_targetᵀ R: component x uses R(c,1), R(c,2) etc.
+    // The coefficients depend on the target angles and are set per evaluation
+    // (phase_coefficients).
+    for (int e = 0; e < 3; ++e) {
+      RowSpec spec;
+      spec.family = Family::contact_orientation;
+      spec.lower = -s.orientation_tolerance_rad;
+      spec.upper = s.orientation_tolerance_rad;
+      spec.scale = 1.0 / s.orientation_tolerance_rad;
+      spec.range = 2.0 * s.orientation_tolerance_rad;
+      spec.placement = p;
+      spec.component = 3 + e;
+      spec.what = placement.name + " (" + body + ") " + component_name(3 + e);
+      const int R0 = kin_output + 3;
+      std::vector<Term> terms;
+      for (int c = 0; c < 3; ++c)
+        for (int col = 0; col < 3; ++col) terms.push_back({1, R0 + 3 * c + col, 0.0});
+      for (int m = 0; m < rows_per_output; ++m) {
+        RowSpec r = spec;
+        r.m = m;
+        r.term_begin = static_cast<int>(ph.terms.size());
+        r.term_count = 9;
+        ph.terms.insert(ph.terms.end(), terms.begin(), terms.end());
+        ph.orientation_rows.push_back(static_cast<int>(ph.rows.size()));
+        ph.rows.push_back(r);
+      }
+    }
+    kin_output += 12;
+  }
+  for (std::size_t b = 0; b < s.contacts.size(); ++b) {
+    bool active = false;
+    for (int p : phase.placements)
+      active = active || s.placements[static_cast<std::size_t>(p)].body == static_cast<int>(b);
+    if (active) continue;
+    const ContactBody& body = s.contacts[b];
+    bool before = false, after = false;
+    for (std::size_t p = 0; p < s.placements.size(); ++p) {
+      if (s.placements[p].body != static_cast<int>(b)) continue;
+      before = before || (k > 0 && s.active(static_cast<int>(p), k - 1));
+      after = after || (k + 1 < layout_.phases() && s.active(static_cast<int>(p), k + 1));
+    }
+    for (std::size_t q = 0; q < body.points.size(); ++q) {
+      ph.frames.push_back({body.points[q], false});
+      RowSpec spec;
+      spec.family = Family::swing;
+      spec.lower = s.swing_clearance_m;
+      spec.upper = 2e19;
+      spec.scale = 1.0 / std::max(s.swing_clearance_m, s.position_tolerance_m);
+      spec.range = std::max(s.swing_clearance_m, s.position_tolerance_m);
+      spec.relax_first = before;
+      spec.relax_last = after;
+      spec.edge_lower = -s.position_tolerance_m;
+      spec.what = body.name + " point " + std::to_string(q);
+      add_row(spec, {{1, kin_output + 2, 1.0}});
+      kin_output += 3;
+    }
+  }
+  phases_.push_back(std::move(ph));
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
+  const Scenario& s = scenario_;
+  const PhaseSetup& ph = phases_[static_cast<std::size_t>(k)];
+  const Phase& phase = s.phases[static_cast<std::size_t>(k)];
+  const int nc = layout_.coordinates();
+  IntervalSetup iv;
+  iv.phase = k;
+  iv.index = i;
+  // Parameter columns -> the variables they can depend on.
+  const Dynamics& probe_dyn = *workspaces_.front().dynamics[static_cast<std::size_t>(k)];
+  const Kinematics& probe_kin = *workspaces_.front().kinematics[static_cast<std::size_t>(k)];
+  const int params = probe_dyn.parameter_count();
+  std::vector<std::vector<int>> param_vars(static_cast<std::size_t>(params));
+  for (int c = 0; c < nc; ++c)
+    for (int kk = 0; kk < 4; ++kk)
+      param_vars[static_cast<std::size_t>(Dynamics::control_point_column(c, kk))] =
+          layout_.point_structure(k, c, i + kk);
+  param_vars[static_cast<std::size_t>(probe_dyn.duration_column())] = {layout_.duration_var(k)};
+  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
+    param_vars[static_cast<std::size_t>(probe_dyn.beta_start_column(static_cast<int>(a)))] = {
+        layout_.share_var(k, static_cast<int>(a), false)};
+    param_vars[static_cast<std::size_t>(probe_dyn.beta_end_column(static_cast<int>(a)))] = {
+        layout_.share_var(k, static_cast<int>(a), true)};
+  }
+  std::vector<int> locals;
+  for (const auto& v : param_vars) locals.insert(locals.end(), v.begin(), v.end());
+  std::vector<int> free_vars;
+  for (int p : phase.placements)
+    for (int e = 0; e < 6; ++e)
+      if (layout_.free_var(p, e) >= 0) locals.push_back(layout_.free_var(p, e));
+  std::sort(locals.begin(), locals.end());
+  locals.erase(std::unique(locals.begin(), locals.end()), locals.end());
+  iv.locals = locals;
+  // Per output, the locals it depends on.
+  auto output_locals = [&](const auto& dependence, int o) {
+    std::vector<int> out;
+    for (int p = 0; p < params; ++p)
+      if (dependence(o, p))
+        for (int v : param_vars[static_cast<std::size_t>(p)]) out.push_back(local_of(iv, v));
+    return out;
+  };
+  std::vector<std::vector<int>> dyn_locals(static_cast<std::size_t>(probe_dyn.output_count()));
+  for (int o = 0; o < probe_dyn.output_count(); ++o)
+    dyn_locals[static_cast<std::size_t>(o)] = output_locals(probe_dyn.dependence(), o);
+  std::vector<std::vector<int>> kin_locals(static_cast<std::size_t>(probe_kin.output_count()));
+  for (int o = 0; o < probe_kin.output_count(); ++o)
+    kin_locals[static_cast<std::size_t>(o)] = output_locals(probe_kin.dependence(), o);
+  for (const RowSpec& spec : ph.rows) {
+    std::vector<int> row;
+    for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+      const Term& term = ph.terms[static_cast<std::size_t>(t)];
+      const auto& from = term.source == 0 ? dyn_locals[static_cast<std::size_t>(term.output)]
+                                          : kin_locals[static_cast<std::size_t>(term.output)];
+      row.insert(row.end(), from.begin(), from.end());
+    }
+    if (spec.family == Family::contact_position && layout_.free_var(spec.placement, spec.component) >= 0)
+      row.push_back(local_of(iv, layout_.free_var(spec.placement, spec.component)));
+    if (spec.family == Family::contact_orientation)
+      for (int e = 3; e < 6; ++e)
+        if (layout_.free_var(spec.placement, e) >= 0)
+          row.push_back(local_of(iv, layout_.free_var(spec.placement, e)));
+    std::sort(row.begin(), row.end());
+    row.erase(std::unique(row.begin(), row.end()), row.end());
+    iv.row_locals.push_back(std::move(row));
+  }
+  intervals_.push_back(std::move(iv));
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::fill_parameters(const IntervalSetup& iv, Workspace& w,
+                                                 const double* z) const {
+  const Phase& phase = scenario_.phases[static_cast<std::size_t>(iv.phase)];
+  w.in.interval = iv.index;
+  w.in.phase_s = layout_.duration(iv.phase);
+  w.in.local = layout_.points(iv.phase).middleCols(iv.index, 4);
+  w.in.beta_start.resize(phase.placements.size());
+  w.in.beta_end.resize(phase.placements.size());
+  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
+    w.in.beta_start[a] = layout_.share(iv.phase, static_cast<int>(a), false, z);
+    w.in.beta_end[a] = layout_.share(iv.phase, static_cast<int>(a), true, z);
+  }
+}
+
+// Orientation rows: e = ½ vee(R_tᵀ R − Rᵀ R_t) with R_t = Rz(ψ) Ry(θ) Rx(φ) of the placement:
+//   e_x = ½ Σ_c (R_t(c,2) R(c,1) − R_t(c,1) R(c,2)),  e_y = ½ Σ_c (R_t(c,0) R(c,2) − R_t(c,2) R(c,0)),
+//   e_z = ½ Σ_c (R_t(c,1) R(c,0) − R_t(c,0) R(c,1)).
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::phase_coefficients(const double* z) {
+  for (std::size_t k = 0; k < phases_.size(); ++k) {
+    const PhaseSetup& ph = phases_[k];
+    for (const int r : ph.orientation_rows) {
+      const RowSpec& spec = ph.rows[static_cast<std::size_t>(r)];
+      const Eigen::Matrix<double, 6, 1> pose = layout_.placement_pose(spec.placement, z);
+      const double cr = std::cos(pose(3)), sr = std::sin(pose(3));
+      const double cp = std::cos(pose(4)), sp = std::sin(pose(4));
+      const double cy = std::cos(pose(5)), sy = std::sin(pose(5));
+      Eigen::Matrix3d Rx, Ry, Rz, dRx, dRy, dRz;
+      Rx << 1, 0, 0, 0, cr, -sr, 0, sr, cr;
+      Ry << cp, 0, sp, 0, 1, 0, -sp, 0, cp;
+      Rz << cy, -sy, 0, sy, cy, 0, 0, 0, 1;
+      dRx << 0, 0, 0, 0, -sr, -cr, 0, cr, -sr;
+      dRy << -sp, 0, cp, 0, 0, 0, -cp, 0, -sp;
+      dRz << -sy, -cy, 0, cy, -sy, 0, 0, 0, 0;
+      const std::array<Eigen::Matrix3d, 4> Rt = {Rz * Ry * Rx, Rz * Ry * dRx, Rz * dRy * Rx,
+                                                 dRz * Ry * Rx};
+      const int e = spec.component - 3;
+      // (column of R used with +, column of R_t with it), (column with −, its R_t column).
+      static const int plus_col[3] = {1, 2, 0}, plus_t[3] = {2, 0, 1};
+      static const int minus_col[3] = {2, 0, 1}, minus_t[3] = {1, 2, 0};
+      std::vector<double>& coef = coefficients_[k];
+      auto& dcoef = coefficient_derivatives_[k];
+      for (int c = 0; c < 3; ++c)
+        for (int col = 0; col < 3; ++col) {
+          const std::size_t t = static_cast<std::size_t>(spec.term_begin + 3 * c + col);
+          for (int d = 0; d < 4; ++d) {
+            double value = 0.0;
+            if (col == plus_col[e]) value += 0.5 * Rt[static_cast<std::size_t>(d)](c, plus_t[e]);
+            if (col == minus_col[e]) value -= 0.5 * Rt[static_cast<std::size_t>(d)](c, minus_t[e]);
+            if (d == 0)
+              coef[t] = value;
+            else
+              dcoef[t][static_cast<std::size_t>(d - 1)] = value;
+          }
+        }
+    }
+  }
+}
+
+template <int N, bool Grid>
+double MotionProblemImpl<N, Grid>::row_margin(const IntervalSetup& iv, const RowSpec& spec) const {
+  if (Grid) return 0.0;
+  const std::size_t v = static_cast<std::size_t>(&iv - intervals_.data());
+  const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
+  double margin = 0.0;
+  for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+    const Term& term = ph.terms[static_cast<std::size_t>(t)];
+    const double coef = spec.family == Family::contact_orientation
+                            ? coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)]
+                            : term.coefficient;
+    const Eigen::VectorXd& m = term.source == 0 ? margin_dyn_[v] : margin_kin_[v];
+    margin += std::abs(coef) * m(term.output);
+  }
+  if (margins_capped_) margin = std::min(margin, options_.margin_cap * spec.range);
+  return margin;
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double* g_lower,
+                                        double* g_upper) const {
+  layout_.variable_bounds(z_lower, z_upper);
+  const auto& small = layout_.small_rows();
+  for (int r = 0; r < small_rows_; ++r) {
+    const SmallRow& row = small[static_cast<std::size_t>(r)];
+    g_lower[r] = row.lower <= -1e19 ? -2e19 : row.lower * row.scale;
+    g_upper[r] = row.upper >= 1e19 ? 2e19 : row.upper * row.scale;
+  }
+  for (const IntervalSetup& iv : intervals_) {
+    const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
+    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+      const RowSpec& spec = ph.rows[r];
+      double lower = spec.lower, upper = spec.upper;
+      if (spec.family == Family::swing &&
+          ((spec.relax_first && iv.index == 0) ||
+           (spec.relax_last && iv.index == kIntervalsPerPhase - 1)))
+        lower = spec.edge_lower;
+      double margin = row_margin(iv, spec);
+      // Friction and normal-force rows at an end where the contact's share is fixed at zero: the
+      // force is zero there on the true model, so its control point carries only the truncation
+      // error; the margin widens the row instead of tightening it (docs/planner.md).
+      if (spec.family == Family::friction || spec.family == Family::normal_force) {
+        const Phase& phase = scenario_.phases[static_cast<std::size_t>(iv.phase)];
+        const bool made = iv.phase > 0 && !scenario_.active(spec.placement, iv.phase - 1);
+        const bool broken =
+            iv.phase + 1 < layout_.phases() && !scenario_.active(spec.placement, iv.phase + 1);
+        (void)phase;
+        const bool at_start = Grid ? iv.index == 0 : (iv.index == 0 && spec.m == 0);
+        const bool at_end = !Grid && iv.index == kIntervalsPerPhase - 1 && spec.m == N;
+        if ((made && at_start) || (broken && at_end)) margin = -margin;
+      }
+      if (lower > -1e19) lower += margin;
+      if (upper < 1e19) upper -= margin;
+      if (lower > upper) lower = upper = 0.5 * (lower + upper);
+      const std::size_t row = static_cast<std::size_t>(iv.row_begin) + r;
+      g_lower[row] = lower <= -1e19 ? -2e19 : lower * spec.scale;
+      g_upper[row] = upper >= 1e19 ? 2e19 : upper * spec.scale;
+    }
+  }
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
+  const int nz = layout_.variable_count();
+  const bool same = z_cached_.size() == nz &&
+                    std::equal(z, z + nz, z_cached_.data());
+  if (same && values_valid_ && (!with_jacobian || jacobian_valid_)) return eval_ok_;
+  const auto start = std::chrono::steady_clock::now();
+  z_cached_ = Eigen::Map<const Eigen::VectorXd>(z, nz);
+  layout_.load(z);
+  phase_coefficients(z);
+  const double a = scenario_.cost.torque;
+  for (Workspace& w : workspaces_) {
+    w.gradient.setZero();
+    w.cost = 0.0;
+    w.ok = true;
+  }
+  double* jac = jac_.data();
+  double* g = g_.data();
+  const auto intervals_start = std::chrono::steady_clock::now();
+  pool_.run(static_cast<int>(intervals_.size()), [&](int v, int worker) {
+    Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
+    const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
+    const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
+    Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
+    Kinematics& kin = *w.kinematics[static_cast<std::size_t>(iv.phase)];
+    fill_parameters(iv, w, z);
+    const bool ok = with_jacobian
+                        ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho_dyn, w.jac_dyn)
+                        : dyn.evaluate(w.in, w.coefficients, w.rho_dyn);
+    if (!ok) {
+      w.ok = false;
+      return;
+    }
+    kin.evaluate(w.in, w.rho_kin, with_jacobian ? &w.jac_kin : nullptr);
+    const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
+    const double h = w.in.phase_s / kIntervalsPerPhase;
+    // Torque cost: a h ∫₀¹ Σ_j P_j(s)² ds = a h Σ_j ρ_jᵀ G ρ_j (taylor); a h Σ_j τ_j(0)² (grid).
+    double torque_sq = 0.0;
+    for (int j = 0; j < ph.torque_outputs; ++j) {
+      if (Grid) {
+        torque_sq += w.rho_dyn(j, 0) * w.rho_dyn(j, 0);
+      } else {
+        const Eigen::Matrix<double, M, 1> r = w.rho_dyn.row(j).transpose();
+        torque_sq += r.dot(gram_ * r);
+      }
+    }
+    w.cost += a * h * torque_sq;
+    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+      const RowSpec& spec = ph.rows[r];
+      double value = 0.0;
+      for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+        const Term& term = ph.terms[static_cast<std::size_t>(t)];
+        const Eigen::MatrixXd& rho = term.source == 0 ? w.rho_dyn : w.rho_kin;
+        value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m);
+      }
+      if (spec.family == Family::contact_position)
+        value -= layout_.placement_pose(spec.placement, z)(spec.component);
+      g[static_cast<std::size_t>(iv.row_begin) + r] = value * spec.scale;
+    }
+    if (!with_jacobian) return;
+    // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
+    const int nl = static_cast<int>(iv.locals.size());
+    w.jl_dyn.setZero(w.jac_dyn.rows(), nl);
+    w.jl_kin.setZero(w.jac_kin.rows(), nl);
+    const int nc = layout_.coordinates();
+    auto chain = [&](int column, int local, double d) {
+      w.jl_dyn.col(local).noalias() += d * w.jac_dyn.col(column);
+      if (column < 4 * nc) w.jl_kin.col(local).noalias() += d * w.jac_kin.col(column);
+    };
+    for (int c = 0; c < nc; ++c)
+      for (int kk = 0; kk < 4; ++kk) {
+        const PointExpression e = layout_.point(iv.phase, c, iv.index + kk);
+        for (int t = 0; t < e.count; ++t)
+          chain(Dynamics::control_point_column(c, kk), local_of(iv, e.vars[t]), e.grads[t]);
+      }
+    chain(dyn.duration_column(), local_of(iv, layout_.duration_var(iv.phase)), 1.0);
+    const Phase& phase = scenario_.phases[static_cast<std::size_t>(iv.phase)];
+    for (std::size_t s = 0; s < phase.placements.size(); ++s) {
+      chain(dyn.beta_start_column(static_cast<int>(s)),
+            local_of(iv, layout_.share_var(iv.phase, static_cast<int>(s), false)), 1.0);
+      chain(dyn.beta_end_column(static_cast<int>(s)),
+            local_of(iv, layout_.share_var(iv.phase, static_cast<int>(s), true)), 1.0);
+    }
+    // Torque cost gradient.
+    Eigen::VectorXd& grad = w.gradient;
+    for (int j = 0; j < ph.torque_outputs; ++j) {
+      if (Grid) {
+        for (int l = 0; l < nl; ++l)
+          grad(iv.locals[static_cast<std::size_t>(l)]) +=
+              2.0 * a * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
+      } else {
+        const Eigen::Matrix<double, M, 1> gr = 2.0 * a * h * (gram_ * w.rho_dyn.row(j).transpose());
+        for (int l = 0; l < nl; ++l)
+          grad(iv.locals[static_cast<std::size_t>(l)]) +=
+              gr.dot(w.jl_dyn.template block<M, 1>(j * M, l));
+      }
+    }
+    grad(layout_.duration_var(iv.phase)) += a / kIntervalsPerPhase * torque_sq;
+    // Row entries.
+    double* out = jac + iv.jac_begin;
+    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+      const RowSpec& spec = ph.rows[r];
+      const std::vector<int>& locals = iv.row_locals[r];
+      for (const int l : locals) {
+        double d = 0.0;
+        for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+          const Term& term = ph.terms[static_cast<std::size_t>(t)];
+          const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
+          d += coef[static_cast<std::size_t>(t)] * jl(term.output * M + spec.m, l);
+        }
+        const int var = iv.locals[static_cast<std::size_t>(l)];
+        if (spec.family == Family::contact_position &&
+            var == layout_.free_var(spec.placement, spec.component))
+          d -= 1.0;
+        if (spec.family == Family::contact_orientation)
+          for (int e = 0; e < 3; ++e)
+            if (var == layout_.free_var(spec.placement, 3 + e))
+              for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+                const Term& term = ph.terms[static_cast<std::size_t>(t)];
+                d += coefficient_derivatives_[static_cast<std::size_t>(iv.phase)]
+                                             [static_cast<std::size_t>(t)][static_cast<std::size_t>(e)] *
+                     w.rho_kin(term.output, spec.m);
+              }
+        *out++ = d * spec.scale;
+      }
+    }
+  });
+  const auto intervals_end = std::chrono::steady_clock::now();
+  eval_ok_ = true;
+  for (const Workspace& w : workspaces_) eval_ok_ = eval_ok_ && w.ok;
+  cost_ = 0.0;
+  grad_.setZero();
+  for (const Workspace& w : workspaces_) {
+    cost_ += w.cost;
+    if (with_jacobian) grad_ += w.gradient;
+  }
+  cost_ += layout_.jerk_and_time_cost(grad_.data());
+  layout_.small_row_values(z, g_.data());
+  if (with_jacobian) layout_.small_row_jacobian(z, jac_.data());
+  values_valid_ = true;
+  jacobian_valid_ = with_jacobian;
+  const auto end = std::chrono::steady_clock::now();
+  const double intervals_s = std::chrono::duration<double>(intervals_end - intervals_start).count();
+  times_.intervals += intervals_s;
+  times_.rest += std::chrono::duration<double>(end - start).count() - intervals_s;
+  ++times_.evaluations;
+  times_.jacobians += with_jacobian;
+  return eval_ok_;
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::objective(const double* z, double& f) {
+  if (!evaluate(z, false)) return false;
+  f = cost_;
+  return true;
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::gradient(const double* z, double* grad) {
+  if (!evaluate(z, true)) return false;
+  std::copy(grad_.data(), grad_.data() + grad_.size(), grad);
+  return true;
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::constraints(const double* z, double* g) {
+  if (!evaluate(z, false)) return false;
+  std::copy(g_.data(), g_.data() + rows_, g);
+  return true;
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::jacobian_structure(int* rows, int* columns) const {
+  long e = 0;
+  const auto& small = layout_.small_rows();
+  for (int r = 0; r < small_rows_; ++r)
+    for (int v : small[static_cast<std::size_t>(r)].vars) {
+      rows[e] = r;
+      columns[e++] = v;
+    }
+  for (const IntervalSetup& iv : intervals_)
+    for (std::size_t r = 0; r < iv.row_locals.size(); ++r)
+      for (int l : iv.row_locals[r]) {
+        rows[e] = iv.row_begin + static_cast<int>(r);
+        columns[e++] = iv.locals[static_cast<std::size_t>(l)];
+      }
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::jacobian(const double* z, double* values) {
+  if (!evaluate(z, true)) return false;
+  std::copy(jac_.data(), jac_.data() + nonzeros_, values);
+  return true;
+}
+
+template <int N, bool Grid>
+double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
+  if (Grid) return 0.0;
+  layout_.load(z);
+  phase_coefficients(z);
+  std::atomic<bool> ok{true};
+  pool_.run(static_cast<int>(intervals_.size()), [&](int v, int worker) {
+    Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
+    const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
+    Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
+    Kinematics& kin = *w.kinematics[static_cast<std::size_t>(iv.phase)];
+    fill_parameters(iv, w, z);
+    if (!dyn.evaluate(w.in, w.coefficients, w.rho_dyn) ||
+        !dyn.truncation_margin(w.in, w.coefficients, margin_dyn_[static_cast<std::size_t>(v)],
+                               options_.margin_safety)) {
+      ok = false;
+      return;
+    }
+    kin.evaluate(w.in, w.rho_kin, nullptr);
+    kin.truncation_margin(w.in, w.rho_kin, margin_kin_[static_cast<std::size_t>(v)],
+                          options_.margin_safety);
+  });
+  if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");
+  margins_capped_ = cap;
+  Eigen::VectorXd g(rows_), zl(variable_count()), zu(variable_count()), gl(rows_), gu(rows_);
+  values_valid_ = false;
+  if (!constraints(z, g.data())) return 1e19;
+  bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  double worst = 0.0;
+  for (int r = small_rows_; r < rows_; ++r)
+    worst = std::max({worst, g(r) - gu(r), gl(r) - g(r)});
+  return worst;
+}
+
+template <int N, bool Grid>
+ConstraintInfo MotionProblemImpl<N, Grid>::describe(int row) const {
+  if (row < small_rows_) return layout_.small_rows()[static_cast<std::size_t>(row)].info;
+  const auto it = std::upper_bound(intervals_.begin(), intervals_.end(), row,
+                                   [](int r, const IntervalSetup& iv) { return r < iv.row_begin; });
+  const IntervalSetup& iv = *(it - 1);
+  const RowSpec& spec = phases_[static_cast<std::size_t>(iv.phase)]
+                            .rows[static_cast<std::size_t>(row - iv.row_begin)];
+  return {family_name(spec.family), iv.phase, iv.index, spec.what};
+}
+
+}  // namespace mcpc::planner::detail

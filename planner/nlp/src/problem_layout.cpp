@@ -1,0 +1,461 @@
+#include "problem_layout.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "mcpc/model/algorithms.hpp"
+#include "mcpc/planner/base_coordinates.hpp"
+
+namespace mcpc::planner::detail {
+namespace {
+
+constexpr double kInfinity = 2e19;  // IPOPT's default "no bound"
+
+const char* const kComponentNames[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+
+std::vector<std::string> coordinate_names(const Scenario& scenario) {
+  std::vector<std::string> names = {"base_x",    "base_y",     "base_z",
+                                    "base_roll", "base_pitch", "base_yaw"};
+  for (const std::string& joint : scenario.robot.model.joint_names()) names.push_back(joint);
+  return names;
+}
+
+}  // namespace
+
+// Base pose that puts the first phase's first planar placement exactly on its target with the
+// initial joint positions.
+Eigen::VectorXd stance_coordinates(const Scenario& scenario) {
+  const model::Model& model = scenario.robot.model;
+  const int n = model.joint_count();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(6 + n);
+  x.tail(n) = scenario.initial_joints;
+  const Phase& first = scenario.phases.front();
+  int anchor = -1;
+  for (int p : first.placements)
+    if (scenario.contacts[static_cast<std::size_t>(
+                              scenario.placements[static_cast<std::size_t>(p)].body)]
+            .planar) {
+      anchor = p;
+      break;
+    }
+  if (anchor < 0) anchor = first.placements.front();
+  const Placement& placement = scenario.placements[static_cast<std::size_t>(anchor)];
+  const ContactBody& body = scenario.contacts[static_cast<std::size_t>(placement.body)];
+  model::Data data(model);
+  model::BaseState base;  // identity pose
+  model::forward_kinematics<double>(model, data, base, x.tail(n));
+  Eigen::Matrix3d bRf;
+  Eigen::Vector3d bPf;
+  model::frame_pose<double>(model, data, body.frame, bRf, bPf);
+  const Eigen::Matrix3d oRf =
+      model::rpy_to_matrix(placement.target(3), placement.target(4), placement.target(5));
+  const Eigen::Matrix3d oRb = oRf * bRf.transpose();
+  const Eigen::Vector3d oPb = placement.target.head<3>() - oRb * bPf;
+  x.head<3>() = oPb;
+  x(3) = std::atan2(oRb(2, 1), oRb(2, 2));
+  x(4) = std::asin(std::clamp(-oRb(2, 0), -1.0, 1.0));
+  x(5) = std::atan2(oRb(1, 0), oRb(0, 0));
+  return x;
+}
+
+ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& options)
+    : scenario_(&scenario),
+      options_(options),
+      coordinates_(scenario.coordinate_count()),
+      initial_(stance_coordinates(scenario)) {
+  const int P = phases();
+  point_vars_.assign(static_cast<std::size_t>(P * coordinates_ * 9), -1);
+  for (int k = 0; k < P; ++k)
+    for (int c = 0; c < coordinates_; ++c) {
+      if (locked(c)) continue;
+      for (int j = kSharedControlPoints; j < kControlPointsPerPhase; ++j)
+        point_vars_[static_cast<std::size_t>((k * coordinates_ + c) * 9 + j)] = variables_++;
+    }
+  for (int k = 0; k < P; ++k) duration_vars_.push_back(variables_++);
+  share_vars_.resize(static_cast<std::size_t>(P));
+  for (int k = 0; k < P; ++k)
+    for (std::size_t a = 0; a < 2 * scenario.phases[static_cast<std::size_t>(k)].placements.size();
+         ++a)
+      share_vars_[static_cast<std::size_t>(k)].push_back(variables_++);
+  free_vars_.assign(6 * scenario.placements.size(), -1);
+  for (std::size_t p = 0; p < scenario.placements.size(); ++p)
+    for (int e = 0; e < 6; ++e)
+      if (!scenario.placements[p].kappa[static_cast<std::size_t>(e)])
+        free_vars_[6 * p + static_cast<std::size_t>(e)] = variables_++;
+  durations_.assign(static_cast<std::size_t>(P), 1.0);
+  continuity_.resize(static_cast<std::size_t>(P));
+  points_.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
+  add_small_rows();
+}
+
+void ProblemLayout::load(const double* z) {
+  const int P = phases();
+  for (int k = 0; k < P; ++k) durations_[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
+  for (int k = 1; k < P; ++k)
+    continuity_[static_cast<std::size_t>(k)] =
+        continuity_map(durations_[static_cast<std::size_t>(k - 1)],
+                       durations_[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < P; ++k) {
+    Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
+    for (int c = 0; c < coordinates_; ++c)
+      for (int j = 0; j < 9; ++j) {
+        const int var = point_var(k, c, j);
+        if (var >= 0) {
+          pts(c, j) = z[var];
+        } else if (locked(c) || k == 0) {
+          pts(c, j) = initial_(c);
+        } else {
+          const Eigen::Matrix3d& C = continuity_[static_cast<std::size_t>(k)].C;
+          const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(k - 1)];
+          pts(c, j) = C(j, 0) * prev(c, 6) + C(j, 1) * prev(c, 7) + C(j, 2) * prev(c, 8);
+        }
+      }
+  }
+}
+
+double ProblemLayout::share(int phase, int active, bool end, const double* z) const {
+  return z[share_var(phase, active, end)];
+}
+
+Eigen::Matrix<double, 6, 1> ProblemLayout::placement_pose(int placement, const double* z) const {
+  Eigen::Matrix<double, 6, 1> pose = scenario_->placements[static_cast<std::size_t>(placement)].target;
+  for (int e = 0; e < 6; ++e)
+    if (free_var(placement, e) >= 0) pose(e) = z[free_var(placement, e)];
+  return pose;
+}
+
+PointExpression ProblemLayout::point(int phase, int coordinate, int index) const {
+  PointExpression e;
+  e.value = points_[static_cast<std::size_t>(phase)](coordinate, index);
+  const int var = point_var(phase, coordinate, index);
+  if (var >= 0) {
+    e.count = 1;
+    e.vars[0] = var;
+    e.grads[0] = 1.0;
+    return e;
+  }
+  if (locked(coordinate) || phase == 0) return e;
+  const ContinuityMap& map = continuity_[static_cast<std::size_t>(phase)];
+  const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(phase - 1)];
+  double d_prev = 0.0, d_next = 0.0;
+  for (int m = 0; m < 3; ++m) {
+    e.vars[static_cast<std::size_t>(m)] = point_var(phase - 1, coordinate, 6 + m);
+    e.grads[static_cast<std::size_t>(m)] = map.C(index, m);
+    d_prev += map.dC_dT_prev(index, m) * prev(coordinate, 6 + m);
+    d_next += map.dC_dT_next(index, m) * prev(coordinate, 6 + m);
+  }
+  e.vars[3] = duration_var(phase - 1);
+  e.grads[3] = d_prev;
+  e.vars[4] = duration_var(phase);
+  e.grads[4] = d_next;
+  e.count = 5;
+  return e;
+}
+
+std::vector<int> ProblemLayout::point_structure(int phase, int coordinate, int index) const {
+  const int var = point_var(phase, coordinate, index);
+  if (var >= 0) return {var};
+  if (locked(coordinate) || phase == 0) return {};
+  return {point_var(phase - 1, coordinate, 6), point_var(phase - 1, coordinate, 7),
+          point_var(phase - 1, coordinate, 8), duration_var(phase - 1), duration_var(phase)};
+}
+
+void ProblemLayout::add_small_rows() {
+  const Scenario& s = *scenario_;
+  const model::Model& model = s.robot.model;
+  const std::vector<std::string> names = coordinate_names(s);
+  auto unique = [](std::vector<int> v) {
+    std::sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return v;
+  };
+  const int P = phases();
+  // Position limits of the points continuity computes.
+  for (int k = 1; k < P; ++k)
+    for (int c = 6; c < coordinates_; ++c) {
+      if (locked(c)) continue;
+      const model::JointLimits& lim = model.limits[static_cast<std::size_t>(c - 6)];
+      if (!std::isfinite(lim.position_min) && !std::isfinite(lim.position_max)) continue;
+      for (int j = 0; j < kSharedControlPoints; ++j) {
+        SmallRow row;
+        row.vars = unique(point_structure(k, c, j));
+        row.lower = std::isfinite(lim.position_min) ? lim.position_min : -kInfinity;
+        row.upper = std::isfinite(lim.position_max) ? lim.position_max : kInfinity;
+        row.info = {"joint position", k, -1, names[static_cast<std::size_t>(c)]};
+        rows_.push_back(row);
+        kinds_.push_back({RowKind::position, k, c, j, false});
+      }
+    }
+  // Velocity limits: r_j = (w_j / h)(p_{j+1} − p_j), h = T/6.
+  for (int k = 0; k < P; ++k)
+    for (int c = 6; c < coordinates_; ++c) {
+      if (locked(c)) continue;
+      const double v = model.limits[static_cast<std::size_t>(c - 6)].velocity_max;
+      if (!std::isfinite(v)) continue;
+      for (int j = 0; j < kControlPointsPerPhase - 1; ++j) {
+        std::vector<int> vars = point_structure(k, c, j);
+        const std::vector<int> next = point_structure(k, c, j + 1);
+        vars.insert(vars.end(), next.begin(), next.end());
+        vars.push_back(duration_var(k));
+        SmallRow row;
+        row.vars = unique(vars);
+        row.lower = -v;
+        row.upper = v;
+        row.scale = 1.0 / v;
+        row.info = {"joint velocity", k, -1, names[static_cast<std::size_t>(c)]};
+        rows_.push_back(row);
+        kinds_.push_back({RowKind::velocity, k, c, j, false});
+      }
+    }
+  // The final state at rest: p_7 = p_6 and p_8 = p_6 in the last phase.
+  for (int c = 0; c < coordinates_; ++c) {
+    if (locked(c)) continue;
+    for (int j = 7; j <= 8; ++j) {
+      SmallRow row;
+      row.vars = unique({point_var(P - 1, c, 6), point_var(P - 1, c, j)});
+      row.info = {"final rest", P - 1, -1, names[static_cast<std::size_t>(c)]};
+      rows_.push_back(row);
+      kinds_.push_back({RowKind::rest, P - 1, c, j, false});
+    }
+  }
+  // Shares of each phase end sum to 1.
+  for (int k = 0; k < P; ++k)
+    for (int end = 0; end < 2; ++end) {
+      SmallRow row;
+      const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
+      for (std::size_t a = 0; a < count; ++a)
+        row.vars.push_back(share_var(k, static_cast<int>(a), end != 0));
+      row.vars = unique(row.vars);
+      row.lower = row.upper = 1.0;
+      row.info = {"force shares", k, -1, end ? "phase end" : "phase start"};
+      rows_.push_back(row);
+      kinds_.push_back({RowKind::share_sum, k, 0, 0, end != 0});
+    }
+}
+
+void ProblemLayout::small_row_values(const double* z, double* g) const {
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    const RowKind& kind = kinds_[r];
+    double value = 0.0;
+    switch (kind.type) {
+      case RowKind::position:
+        value = points_[static_cast<std::size_t>(kind.phase)](kind.coordinate, kind.index);
+        break;
+      case RowKind::velocity: {
+        const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(kind.phase)];
+        const double h = duration(kind.phase) / kIntervalsPerPhase;
+        value = velocity_weights()[static_cast<std::size_t>(kind.index)] / h *
+                (pts(kind.coordinate, kind.index + 1) - pts(kind.coordinate, kind.index));
+        break;
+      }
+      case RowKind::rest: {
+        const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(kind.phase)];
+        value = pts(kind.coordinate, kind.index) - pts(kind.coordinate, 6);
+        break;
+      }
+      case RowKind::share_sum: {
+        const std::size_t count =
+            scenario_->phases[static_cast<std::size_t>(kind.phase)].placements.size();
+        for (std::size_t a = 0; a < count; ++a)
+          value += share(kind.phase, static_cast<int>(a), kind.end, z);
+        break;
+      }
+    }
+    g[r] = value * rows_[r].scale;
+  }
+}
+
+void ProblemLayout::small_row_jacobian(const double*, double* values) const {
+  double* out = values;
+  auto add = [](const SmallRow& row, double* base, int var, double d) {
+    const auto it = std::lower_bound(row.vars.begin(), row.vars.end(), var);
+    base[it - row.vars.begin()] += d * row.scale;
+  };
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    const SmallRow& row = rows_[r];
+    const RowKind& kind = kinds_[r];
+    std::fill(out, out + row.vars.size(), 0.0);
+    switch (kind.type) {
+      case RowKind::position: {
+        const PointExpression e = point(kind.phase, kind.coordinate, kind.index);
+        for (int t = 0; t < e.count; ++t) add(row, out, e.vars[t], e.grads[t]);
+        break;
+      }
+      case RowKind::velocity: {
+        const double h = duration(kind.phase) / kIntervalsPerPhase;
+        const double w = velocity_weights()[static_cast<std::size_t>(kind.index)];
+        const PointExpression a = point(kind.phase, kind.coordinate, kind.index);
+        const PointExpression b = point(kind.phase, kind.coordinate, kind.index + 1);
+        for (int t = 0; t < a.count; ++t) add(row, out, a.vars[t], -w / h * a.grads[t]);
+        for (int t = 0; t < b.count; ++t) add(row, out, b.vars[t], w / h * b.grads[t]);
+        // ∂/∂T of (w/h)(b − a) with h = T/6: −(w/h)(b − a)/T.
+        add(row, out, duration_var(kind.phase),
+            -w / h * (b.value - a.value) / duration(kind.phase));
+        break;
+      }
+      case RowKind::rest:
+        add(row, out, point_var(kind.phase, kind.coordinate, kind.index), 1.0);
+        add(row, out, point_var(kind.phase, kind.coordinate, 6), -1.0);
+        break;
+      case RowKind::share_sum:
+        for (int v : row.vars) add(row, out, v, 1.0);
+        break;
+    }
+    out += row.vars.size();
+  }
+}
+
+double ProblemLayout::jerk_and_time_cost(double* grad) const {
+  const CostWeights& w = scenario_->cost;
+  double cost = 0.0;
+  for (int k = 0; k < phases(); ++k) {
+    const double T = duration(k);
+    const double h = T / kIntervalsPerPhase;
+    cost += w.time * T;
+    grad[duration_var(k)] += w.time;
+    if (w.jerk == 0.0) continue;
+    const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
+    for (int i = 0; i < kIntervalsPerPhase; ++i) {
+      // d³q/ds³ is constant on a cubic segment: Σ_k p_{i+k} d_k; jerk = that / h³, and
+      // ∫ jerk² dt over the interval = h · jerk² = (Σ p d)² / h⁵.
+      const Eigen::Matrix4d d3 = segment_basis(i, 3, 1.0);
+      const double h5 = std::pow(h, 5);
+      for (int c = 6; c < coordinates_; ++c) {
+        if (locked(c)) continue;
+        double sum = 0.0;
+        for (int m = 0; m < 4; ++m) sum += pts(c, i + m) * d3(m, 0);
+        cost += w.jerk * sum * sum / h5;
+        const double d_sum = 2.0 * w.jerk * sum / h5;
+        for (int m = 0; m < 4; ++m) {
+          const PointExpression e = point(k, c, i + m);
+          for (int t = 0; t < e.count; ++t) grad[e.vars[t]] += d_sum * d3(m, 0) * e.grads[t];
+        }
+        // ∂/∂T of (Σ p d)² h⁻⁵ at fixed points: −5 (Σ p d)² h⁻⁶ / 6.
+        grad[duration_var(k)] += -5.0 * w.jerk * sum * sum / (h5 * h) / kIntervalsPerPhase;
+      }
+    }
+  }
+  return cost;
+}
+
+void ProblemLayout::variable_bounds(double* lower, double* upper) const {
+  const Scenario& s = *scenario_;
+  const model::Model& model = s.robot.model;
+  std::fill(lower, lower + variables_, -kInfinity);
+  std::fill(upper, upper + variables_, kInfinity);
+  for (int k = 0; k < phases(); ++k) {
+    for (int c = 6; c < coordinates_; ++c) {
+      const model::JointLimits& lim = model.limits[static_cast<std::size_t>(c - 6)];
+      for (int j = 3; j < 9; ++j) {
+        const int var = point_var(k, c, j);
+        if (var < 0) continue;
+        if (std::isfinite(lim.position_min)) lower[var] = lim.position_min;
+        if (std::isfinite(lim.position_max)) upper[var] = lim.position_max;
+      }
+    }
+    const Phase& phase = s.phases[static_cast<std::size_t>(k)];
+    lower[duration_var(k)] = phase.duration_min_s;
+    upper[duration_var(k)] = phase.duration_max_s;
+    for (std::size_t a = 0; a < phase.placements.size(); ++a) {
+      const int p = phase.placements[a];
+      const bool made = k > 0 && !s.active(p, k - 1);
+      const bool broken = k + 1 < phases() && !s.active(p, k + 1);
+      const int start = share_var(k, static_cast<int>(a), false);
+      const int end = share_var(k, static_cast<int>(a), true);
+      lower[start] = 0.0;
+      upper[start] = made ? 0.0 : 1.0;
+      lower[end] = 0.0;
+      upper[end] = broken ? 0.0 : 1.0;
+    }
+  }
+}
+
+Eigen::VectorXd ProblemLayout::variables(const TrajectoryGuess& guess) const {
+  const Scenario& s = *scenario_;
+  if (static_cast<int>(guess.durations_s.size()) != phases() ||
+      static_cast<int>(guess.control_points.size()) != phases())
+    throw std::invalid_argument("initial guess: one duration and one control-point matrix per "
+                                "phase expected");
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(variables_);
+  for (int k = 0; k < phases(); ++k) {
+    const Eigen::MatrixXd& pts = guess.control_points[static_cast<std::size_t>(k)];
+    if (pts.rows() != coordinates_ || pts.cols() != 9)
+      throw std::invalid_argument("initial guess: phase " + std::to_string(k) +
+                                  " needs coordinates × 9 control points");
+    for (int c = 0; c < coordinates_; ++c)
+      for (int j = 3; j < 9; ++j)
+        if (point_var(k, c, j) >= 0) z(point_var(k, c, j)) = pts(c, j);
+    z(duration_var(k)) = guess.durations_s[static_cast<std::size_t>(k)];
+  }
+  // Shares: an equal split among the placements that may carry force at each phase end.
+  Eigen::VectorXd lower(variables_), upper(variables_);
+  variable_bounds(lower.data(), upper.data());
+  for (int k = 0; k < phases(); ++k) {
+    const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
+    for (int end = 0; end < 2; ++end) {
+      int carrying = 0;
+      for (std::size_t a = 0; a < count; ++a)
+        carrying += upper(share_var(k, static_cast<int>(a), end != 0)) > 0.0;
+      for (std::size_t a = 0; a < count; ++a) {
+        const int var = share_var(k, static_cast<int>(a), end != 0);
+        z(var) = upper(var) > 0.0 ? 1.0 / std::max(1, carrying) : 0.0;
+      }
+    }
+  }
+  for (std::size_t p = 0; p < s.placements.size(); ++p)
+    for (int e = 0; e < 6; ++e) {
+      const int var = free_var(static_cast<int>(p), e);
+      if (var < 0) continue;
+      z(var) = p < guess.placements.size() ? guess.placements[p](e) : s.placements[p].target(e);
+    }
+  return z;
+}
+
+Eigen::VectorXd ProblemLayout::variables(const Plan& plan) const {
+  TrajectoryGuess guess;
+  for (const PlanPhase& phase : plan.phases) {
+    guess.durations_s.push_back(phase.duration_s);
+    guess.control_points.push_back(phase.control_points);
+  }
+  guess.placements = plan.placements;
+  Eigen::VectorXd z = variables(guess);
+  for (int k = 0; k < phases() && k < static_cast<int>(plan.phases.size()); ++k) {
+    const PlanPhase& phase = plan.phases[static_cast<std::size_t>(k)];
+    for (std::size_t a = 0; a < phase.share_start.size() && a < phase.share_end.size(); ++a) {
+      z(share_var(k, static_cast<int>(a), false)) = phase.share_start[a];
+      z(share_var(k, static_cast<int>(a), true)) = phase.share_end[a];
+    }
+  }
+  return z;
+}
+
+Plan ProblemLayout::plan(const double* z) const {
+  const Scenario& s = *scenario_;
+  Plan plan;
+  plan.scenario_name = s.name;
+  plan.scenario_file = s.file;
+  plan.scenario_text = s.text;
+  plan.discretisation = options_.discretisation;
+  plan.taylor_order = options_.taylor_order;
+  plan.coordinate_names = coordinate_names(s);
+  for (int k = 0; k < phases(); ++k) {
+    PlanPhase phase;
+    phase.duration_s = duration(k);
+    phase.control_points = points(k);
+    const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
+    for (std::size_t a = 0; a < count; ++a) {
+      phase.share_start.push_back(share(k, static_cast<int>(a), false, z));
+      phase.share_end.push_back(share(k, static_cast<int>(a), true, z));
+    }
+    plan.phases.push_back(std::move(phase));
+  }
+  for (std::size_t p = 0; p < s.placements.size(); ++p)
+    plan.placements.push_back(placement_pose(static_cast<int>(p), z));
+  return plan;
+}
+
+const char* component_name(int e) { return kComponentNames[e]; }
+
+}  // namespace mcpc::planner::detail

@@ -1,0 +1,73 @@
+// Solving a MotionProblem with IPOPT (the only place mcpc includes IPOPT): a thin TNLP adapter,
+// the truncation-margin rounds (IPOPT keeps bounds fixed within a solve, so the margins are
+// constants of a solve: solve, recompute them at the solution, re-solve warm until the solution
+// satisfies the bounds its own margins give), and warm starts from a previous solution with all
+// its multipliers (the receding-horizon controller's path).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/scenario.hpp"
+
+namespace mcpc::planner {
+
+// One IPOPT iteration, as the progress callback sees it.
+struct SolveProgress {
+  int round = 0;        // margin round (0: the first solve)
+  int iteration = 0;    // IPOPT's iteration counter within the round
+  double cost = 0.0;
+  double violation = 0.0;  // IPOPT's primal infeasibility (scaled rows)
+  double elapsed_s = 0.0;  // since solve() started
+};
+
+// A primal-dual point to start from: the variables, the bound multipliers and the constraint
+// multipliers of a previous solve of a problem with the same structure.
+struct WarmStart {
+  Eigen::VectorXd z, z_lower, z_upper, lambda;
+  bool valid() const { return z.size() > 0; }
+};
+
+struct SolveSettings {
+  int max_iterations = 3000;        // per round
+  double tolerance = 1e-4;          // IPOPT `tol`
+  double acceptable_tolerance = 1e-3;
+  int max_margin_rounds = 4;        // solves until the margins settle, at most
+  double margin_settle = 1e-6;      // scaled row units: a bound that moves less counts as settled
+  bool limited_memory = true;       // L-BFGS Hessian (the paper); exact is not available
+  int print_level = 0;              // IPOPT's own output
+  std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
+  std::function<void(const SolveProgress&)> progress;         // called every iteration
+};
+
+// A constraint row at the final point and how far it is outside its bounds (scaled units).
+struct Violation {
+  ConstraintInfo info;
+  double amount = 0.0;
+};
+
+struct SolveResult {
+  bool success = false;
+  std::string status;       // IPOPT's, e.g. "Solve_Succeeded"
+  int iterations = 0;       // all rounds
+  int rounds = 0;
+  double seconds = 0.0;
+  double solver_seconds = 0.0;  // inside IPOPT (its linear algebra, line search, L-BFGS)
+  EvaluationTimes times;        // inside the NLP's evaluation
+  double cost = 0.0;
+  double violation = 0.0;       // largest bound violation at the solution, scaled units
+  WarmStart solution;           // primal and dual: a warm start for the next solve
+  std::vector<Violation> worst; // the worst violated rows, one per family and phase
+};
+
+// Solves from z0 (or from `warm`, when valid: primal and dual, with IPOPT's warm-start options and
+// small bound pushes). Never throws for an infeasible or failed solve: `success` says.
+SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const SolveSettings& settings,
+                  const WarmStart* warm = nullptr);
+
+}  // namespace mcpc::planner

@@ -1,0 +1,251 @@
+#include "mcpc/planner/ipopt_solver.hpp"
+
+#include <coin/IpIpoptApplication.hpp>
+#include <coin/IpTNLP.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <tuple>
+#include <variant>
+
+namespace mcpc::planner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const char* status_name(Ipopt::SolverReturn status) {
+  switch (status) {
+    case Ipopt::SUCCESS:
+      return "Solve_Succeeded";
+    case Ipopt::MAXITER_EXCEEDED:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::CPUTIME_EXCEEDED:
+      return "Maximum_CpuTime_Exceeded";
+    case Ipopt::STOP_AT_TINY_STEP:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::STOP_AT_ACCEPTABLE_POINT:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::LOCAL_INFEASIBILITY:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::USER_REQUESTED_STOP:
+      return "User_Requested_Stop";
+    case Ipopt::FEASIBLE_POINT_FOUND:
+      return "Feasible_Point_Found";
+    case Ipopt::DIVERGING_ITERATES:
+      return "Diverging_Iterates";
+    case Ipopt::RESTORATION_FAILURE:
+      return "Restoration_Failed";
+    case Ipopt::ERROR_IN_STEP_COMPUTATION:
+      return "Error_In_Step_Computation";
+    case Ipopt::INVALID_NUMBER_DETECTED:
+      return "Invalid_Number_Detected";
+    case Ipopt::TOO_FEW_DEGREES_OF_FREEDOM:
+      return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::INVALID_OPTION:
+      return "Invalid_Option";
+    case Ipopt::OUT_OF_MEMORY:
+      return "Insufficient_Memory";
+    default:
+      return "Internal_Error";
+  }
+}
+
+// The TNLP adapter: forwards to the MotionProblem, records the final primal-dual point.
+class Adapter final : public Ipopt::TNLP {
+ public:
+  Adapter(MotionProblem& problem, const Eigen::VectorXd& z0, const WarmStart* warm,
+          const SolveSettings& settings, int round, Clock::time_point start)
+      : problem_(problem), z0_(z0), warm_(warm), settings_(settings), round_(round), start_(start) {}
+
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
+                    Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override {
+    n = problem_.variable_count();
+    m = problem_.constraint_count();
+    nnz_jac_g = problem_.jacobian_nonzeros();
+    nnz_h_lag = 0;
+    index_style = C_STYLE;
+    return true;
+  }
+  bool get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index,
+                       Ipopt::Number* g_l, Ipopt::Number* g_u) override {
+    problem_.bounds(x_l, x_u, g_l, g_u);
+    return true;
+  }
+  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z,
+                          Ipopt::Number* z_L, Ipopt::Number* z_U, Ipopt::Index m,
+                          bool init_lambda, Ipopt::Number* lambda) override {
+    const bool warm = warm_ && warm_->valid();
+    if (init_x) {
+      const Eigen::VectorXd& from = warm ? warm_->z : z0_;
+      std::copy(from.data(), from.data() + n, x);
+    }
+    if (init_z) {
+      if (!warm || warm_->z_lower.size() != n) return false;
+      std::copy(warm_->z_lower.data(), warm_->z_lower.data() + n, z_L);
+      std::copy(warm_->z_upper.data(), warm_->z_upper.data() + n, z_U);
+    }
+    if (init_lambda) {
+      if (!warm || warm_->lambda.size() != m) return false;
+      std::copy(warm_->lambda.data(), warm_->lambda.data() + m, lambda);
+    }
+    return true;
+  }
+  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
+    return problem_.objective(x, f);
+  }
+  bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
+    return problem_.gradient(x, grad);
+  }
+  bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index,
+              Ipopt::Number* g) override {
+    return problem_.constraints(x, g);
+  }
+  bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index,
+                  Ipopt::Index* rows, Ipopt::Index* cols, Ipopt::Number* values) override {
+    if (!values) {
+      problem_.jacobian_structure(rows, cols);
+      return true;
+    }
+    return problem_.jacobian(x, values);
+  }
+  bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number obj,
+                             Ipopt::Number inf_pr, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                             Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
+                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    iterations_ = iter;
+    if (settings_.progress)
+      settings_.progress({round_, iter, obj, inf_pr,
+                          std::chrono::duration<double>(Clock::now() - start_).count()});
+    return true;
+  }
+  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+                         const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
+                         const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number obj,
+                         const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+    status_ = status;
+    cost_ = obj;
+    solution_.z = Eigen::Map<const Eigen::VectorXd>(x, n);
+    solution_.z_lower = Eigen::Map<const Eigen::VectorXd>(z_L, n);
+    solution_.z_upper = Eigen::Map<const Eigen::VectorXd>(z_U, n);
+    solution_.lambda = Eigen::Map<const Eigen::VectorXd>(lambda, m);
+  }
+
+  Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
+  double cost_ = 0.0;
+  int iterations_ = 0;
+  WarmStart solution_;
+
+ private:
+  MotionProblem& problem_;
+  const Eigen::VectorXd& z0_;
+  const WarmStart* warm_;
+  const SolveSettings& settings_;
+  int round_;
+  Clock::time_point start_;
+};
+
+void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bool warm) {
+  Ipopt::OptionsList& o = *app.Options();
+  o.SetIntegerValue("print_level", settings.print_level);
+  o.SetStringValue("sb", "yes");  // no banner
+  o.SetIntegerValue("max_iter", settings.max_iterations);
+  o.SetNumericValue("tol", settings.tolerance);
+  o.SetNumericValue("acceptable_tol", settings.acceptable_tolerance);
+  o.SetStringValue("hessian_approximation", "limited-memory");
+  o.SetStringValue("linear_solver", "mumps");
+  o.SetStringValue("mu_strategy", "adaptive");
+  if (warm) {
+    o.SetStringValue("warm_start_init_point", "yes");
+    o.SetNumericValue("warm_start_bound_push", 1e-8);
+    o.SetNumericValue("warm_start_bound_frac", 1e-8);
+    o.SetNumericValue("warm_start_slack_bound_push", 1e-8);
+    o.SetNumericValue("warm_start_slack_bound_frac", 1e-8);
+    o.SetNumericValue("warm_start_mult_bound_push", 1e-8);
+    o.SetNumericValue("mu_init", 1e-6);
+  }
+  for (const auto& [name, value] : settings.options) {
+    if (const auto* s = std::get_if<std::string>(&value))
+      o.SetStringValue(name, *s);
+    else if (const auto* i = std::get_if<int>(&value))
+      o.SetIntegerValue(name, *i);
+    else
+      o.SetNumericValue(name, std::get<double>(value));
+  }
+}
+
+// The worst violated rows at z, one per (family, phase).
+std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd& z) {
+  const int m = problem.constraint_count(), n = problem.variable_count();
+  Eigen::VectorXd g(m), zl(n), zu(n), gl(m), gu(m);
+  std::vector<Violation> out;
+  if (!problem.constraints(z.data(), g.data())) return out;
+  problem.bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  std::map<std::pair<std::string, int>, Violation> by_family;
+  for (int r = 0; r < m; ++r) {
+    const double amount = std::max(g(r) - gu(r), gl(r) - g(r));
+    if (amount <= 1e-6) continue;
+    const ConstraintInfo info = problem.describe(r);
+    Violation& v = by_family[{info.family, info.phase}];
+    if (amount > v.amount) v = {info, amount};
+  }
+  for (const auto& entry : by_family) out.push_back(entry.second);
+  std::sort(out.begin(), out.end(),
+            [](const Violation& a, const Violation& b) { return a.amount > b.amount; });
+  return out;
+}
+
+}  // namespace
+
+SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const SolveSettings& settings,
+                  const WarmStart* warm) {
+  const Clock::time_point start = Clock::now();
+  SolveResult result;
+  problem.reset_times();
+  const bool taylor = problem.options().discretisation == Discretisation::taylor;
+  // Margins at the starting point, capped: measured where the contacts may not hold yet, they
+  // could otherwise exceed the limits' ranges.
+  const Eigen::VectorXd& first = warm && warm->valid() ? warm->z : z0;
+  if (taylor) problem.update_margins(first.data(), true);
+  WarmStart current;
+  if (warm && warm->valid()) current = *warm;
+  for (int round = 0; round < std::max(1, settings.max_margin_rounds); ++round) {
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+    set_options(*app, settings, current.valid());
+    if (app->Initialize() != Ipopt::Solve_Succeeded) {
+      result.status = "Invalid_Option";
+      break;
+    }
+    Ipopt::SmartPtr<Adapter> adapter =
+        new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
+    app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
+    result.iterations += adapter->iterations_;
+    result.rounds = round + 1;
+    result.status = status_name(adapter->status_);
+    result.cost = adapter->cost_;
+    result.success = adapter->status_ == Ipopt::SUCCESS ||
+                     adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+    if (adapter->solution_.valid()) {
+      current = adapter->solution_;
+      result.solution = current;
+    }
+    if (!result.success || !taylor) break;
+    // Margins at the solution: settled when the solution satisfies the bounds they give.
+    const double moved = problem.update_margins(current.z.data(), false);
+    if (moved <= settings.margin_settle) break;
+    if (round + 1 == std::max(1, settings.max_margin_rounds)) {
+      result.success = false;
+      result.status = "Margins_Did_Not_Settle";
+    }
+  }
+  if (result.solution.valid()) {
+    result.worst = worst_rows(problem, result.solution.z);
+    result.violation = result.worst.empty() ? 0.0 : result.worst.front().amount;
+  }
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  result.times = problem.times();
+  result.solver_seconds = result.seconds - result.times.intervals - result.times.rest;
+  return result;
+}
+
+}  // namespace mcpc::planner
