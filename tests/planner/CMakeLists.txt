@@ -10,3 +10,6 @@ mcpc_add_test(mcpc_planner_allocation_tests
   LIBS mcpc_planner mcpc_test_alloc_counter
   LABELS planner
   TIMEOUT 60)
+
+# Scenario files (planner/scenario): the shipped ones and every error.
+mcpc_add_test(mcpc_scenario_tests SOURCES test_scenario.cpp LIBS mcpc_scenario LABELS planner)

@@ -31,7 +31,7 @@ std::string join(std::initializer_list<std::string_view> names) {
 Node::Node(YAML::Node node, std::string file, std::string path, int line)
     : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), line_(line) {}
 
-Node Node::load_file(const std::string& path) {
+std::string read_text_file(const std::string& path) {
   std::error_code error;
   if (!std::filesystem::exists(path, error)) throw ConfigError(path + ": no such file");
   if (std::filesystem::is_directory(path, error)) {
@@ -43,7 +43,11 @@ Node Node::load_file(const std::string& path) {
     // An empty file reads nothing and sets failbit too: treat it as empty text.
     if (!in.is_open()) throw ConfigError(path + ": cannot read the file");
   }
-  return load_text(text.str(), path);
+  return text.str();
+}
+
+Node Node::load_file(const std::string& path) {
+  return load_text(read_text_file(path), path);
 }
 
 Node Node::load_text(const std::string& text, const std::string& file) {

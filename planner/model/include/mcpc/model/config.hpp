@@ -24,6 +24,9 @@
 
 namespace mcpc::model::config {
 
+// The whole text of a file; throws ConfigError when it is missing or unreadable.
+std::string read_text_file(const std::string& path);
+
 class Node {
  public:
   // Reads and parses a file. Throws ConfigError when it is missing, unreadable or not YAML (with

@@ -1,0 +1,29 @@
+# Weight shift: HRP-2 stands in half-sitting on both feet, moves its weight onto the left foot and
+# lifts the right foot (by swing_clearance) — a small problem for CI.
+#
+# Legs only: the chest, the head and both arms are locked at half-sitting, so the free coordinates
+# are the 12 leg joints and the 6 of the floating base. Two phases, two placements. The feet's
+# targets are their half-sitting poses (computed with the model: soles at x = 0.00949 m,
+# y = ±0.095 m, z = 0, flat). Schema: docs/scenarios.md.
+name: weight_shift
+robot: ../robots/hrp2/hrp2.yaml
+initial_posture: half_sitting
+locked_joints: [CHEST_JOINT0, CHEST_JOINT1, HEAD_JOINT0, HEAD_JOINT1,
+                RARM_JOINT0, RARM_JOINT1, RARM_JOINT2, RARM_JOINT3, RARM_JOINT4, RARM_JOINT5,
+                RARM_JOINT6,
+                LARM_JOINT0, LARM_JOINT1, LARM_JOINT2, LARM_JOINT3, LARM_JOINT4, LARM_JOINT5,
+                LARM_JOINT6]
+contacts: [right_foot, left_foot]
+environment:
+  - {name: floor, type: plane, position: [0, 0, 0]}
+placements:
+  - {name: right_foot_0, body: right_foot, position: [0.00949, -0.095, 0.0], rpy: [0, 0, 0]}
+  - {name: left_foot_0, body: left_foot, position: [0.00949, 0.095, 0.0], rpy: [0, 0, 0]}
+phases:
+  - placements: [right_foot_0, left_foot_0]  # both feet: the weight moves to the left
+    duration: {min: 0.8, max: 2.0, initial: 1.2}
+  - placements: [left_foot_0]                # the right foot lifts
+    duration: {min: 0.8, max: 2.0, initial: 1.2}
+swing_clearance: 0.02
+discretisation: taylor
+taylor_order: 5

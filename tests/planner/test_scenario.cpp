@@ -1,0 +1,455 @@
+// Scenario files: the shipped ones load; every error names the file, the line, the field path and
+// what was expected; scenario-defined contacts become model frames at the right place.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <filesystem>
+#include <string>
+
+#include "mcpc/model/algorithms.hpp"
+#include "mcpc/model/error.hpp"
+#include "mcpc/planner/scenario.hpp"
+
+namespace {
+
+using mcpc::model::ConfigError;
+using namespace mcpc::planner;
+using ::testing::HasSubstr;
+
+const std::string kScenarios = std::string(MCPC_CONFIG_DIR) + "/scenarios";
+// A file name beside the shipped scenarios, so `robot:` resolves the same way.
+const std::string kFile = kScenarios + "/test.yaml";
+
+const std::string kBase = R"(name: test
+robot: ../robots/hrp2/hrp2.yaml
+contacts: [right_foot, left_foot]
+placements:
+  - {name: rf, body: right_foot, position: [0.00949, -0.095, 0]}
+  - {name: lf, body: left_foot, position: [0.00949, 0.095, 0]}
+phases:
+  - placements: [rf, lf]
+  - placements: [lf]
+)";
+
+// kBase with `from` replaced by `to` (which must occur).
+std::string edited(const std::string& from, const std::string& to, std::string text = kBase) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    load_scenario_text(text, kFile);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  ADD_FAILURE() << "no ConfigError for:\n" << text;
+  return {};
+}
+
+int free_joints(const Scenario& s) {
+  int count = 0;
+  for (const bool locked : s.locked) count += locked ? 0 : 1;
+  return count;
+}
+
+TEST(Scenario, BaseReadsWithDefaults) {
+  const Scenario s = load_scenario_text(kBase, kFile);
+  EXPECT_EQ(s.name, "test");
+  EXPECT_EQ(s.text, kBase);
+  EXPECT_EQ(s.joint_count(), 30);
+  EXPECT_EQ(s.coordinate_count(), 36);
+  EXPECT_EQ(s.initial_joints, s.robot.half_sitting);
+  EXPECT_EQ(free_joints(s), 30);
+  ASSERT_EQ(s.contacts.size(), 2u);
+  EXPECT_EQ(s.contacts[0].name, "right_foot");
+  EXPECT_EQ(s.contacts[0].points.size(), 4u);
+  EXPECT_TRUE(s.contacts[0].planar);
+  EXPECT_DOUBLE_EQ(s.contacts[0].friction, 0.7);
+  ASSERT_EQ(s.placements.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.placements[0].friction, 0.7);  // the body's
+  EXPECT_EQ(s.placements[0].kappa, (std::array<bool, 6>{true, true, true, true, true, true}));
+  EXPECT_DOUBLE_EQ(s.cost.torque, 1e-2);
+  EXPECT_DOUBLE_EQ(s.cost.jerk, 1e-5);
+  EXPECT_DOUBLE_EQ(s.cost.time, 4.0);
+  EXPECT_DOUBLE_EQ(s.position_tolerance_m, 1e-3);
+  EXPECT_DOUBLE_EQ(s.orientation_tolerance_rad, 1e-2);
+  EXPECT_EQ(s.discretisation, Discretisation::taylor);
+  EXPECT_EQ(s.taylor_order, 5);
+  ASSERT_EQ(s.phases.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.phases[0].duration_min_s, 0.3);
+  EXPECT_DOUBLE_EQ(s.phases[0].duration_max_s, 5.0);
+  EXPECT_DOUBLE_EQ(s.phases[0].duration_initial_s, 1.0);
+}
+
+TEST(Scenario, PhaseRunsAndActive) {
+  const Scenario s = load_scenario_text(kBase, kFile);
+  EXPECT_EQ(s.placements[0].first_phase, 0);
+  EXPECT_EQ(s.placements[0].last_phase, 0);
+  EXPECT_EQ(s.placements[1].first_phase, 0);
+  EXPECT_EQ(s.placements[1].last_phase, 1);
+  EXPECT_TRUE(s.active(0, 0));
+  EXPECT_FALSE(s.active(0, 1));
+  EXPECT_TRUE(s.active(1, 0));
+  EXPECT_TRUE(s.active(1, 1));
+  EXPECT_EQ(s.phases[1].placements, std::vector<int>{1});
+}
+
+TEST(Scenario, ShippedScenariosLoad) {
+  struct Expected {
+    const char* file;
+    int free_joints, phases, placements, contacts;
+  };
+  for (const Expected& e :
+       {Expected{"stand_both_feet.yaml", 12, 1, 2, 2}, Expected{"weight_shift.yaml", 12, 2, 2, 2},
+        Expected{"walk_4_steps.yaml", 12, 9, 6, 2},
+        Expected{"kick_hand_on_table.yaml", 21, 5, 4, 3}}) {
+    SCOPED_TRACE(e.file);
+    const Scenario s = load_scenario(kScenarios + "/" + e.file);
+    EXPECT_EQ(free_joints(s), e.free_joints);
+    EXPECT_EQ(static_cast<int>(s.phases.size()), e.phases);
+    EXPECT_EQ(static_cast<int>(s.placements.size()), e.placements);
+    EXPECT_EQ(static_cast<int>(s.contacts.size()), e.contacts);
+    EXPECT_FALSE(s.text.empty());
+  }
+  // Every shipped file is in the list above.
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kScenarios)) {
+    files += entry.path().extension() == ".yaml" ? 1 : 0;
+  }
+  EXPECT_EQ(files, 4);
+}
+
+// The initial posture puts every imposed placement's points on its target (half-sitting, base
+// as in the robot file): the shipped targets are the model's, not guesses.
+TEST(Scenario, ShippedFootTargetsMatchHalfSitting) {
+  for (const char* file : {"weight_shift.yaml", "walk_4_steps.yaml", "kick_hand_on_table.yaml"}) {
+    SCOPED_TRACE(file);
+    const Scenario s = load_scenario(kScenarios + "/" + file);
+    mcpc::model::Data data(s.robot.model);
+    mcpc::model::forward_kinematics(s.robot.model, data, s.robot.half_sitting_base,
+                                    s.initial_joints);
+    for (const Placement& p : s.placements) {
+      if (p.first_phase != 0) continue;
+      Eigen::Matrix3d R;
+      Eigen::Vector3d position;
+      mcpc::model::frame_pose(s.robot.model, data, s.contacts[p.body].frame, R, position);
+      EXPECT_LT((position - p.target.head<3>()).norm(), 1e-4) << p.name;
+      EXPECT_LT((R - Eigen::Matrix3d::Identity()).norm(), 1e-6) << p.name;
+    }
+  }
+}
+
+TEST(Scenario, KickHandPlacementIsPartlyFree) {
+  const Scenario s = load_scenario(kScenarios + "/kick_hand_on_table.yaml");
+  const Placement& hand = s.placements[2];
+  EXPECT_EQ(hand.name, "right_hand_on_table");
+  EXPECT_EQ(hand.kappa, (std::array<bool, 6>{false, false, true, true, true, false}));
+  EXPECT_EQ(hand.first_phase, 1);
+  EXPECT_EQ(hand.last_phase, 3);
+  EXPECT_FALSE(s.contacts[hand.body].planar);
+  ASSERT_EQ(s.obstacles.size(), 2u);
+  EXPECT_EQ(s.obstacles[1].type, ObstacleType::box);
+  // The hand's target is on the table's top face.
+  EXPECT_NEAR(s.obstacles[1].p_world.z() + 0.5 * s.obstacles[1].size.z(), hand.target(pz), 1e-12);
+}
+
+// The hand's target (and its orientation: the hand frame's z axis vertical) is reachable by the
+// right arm alone, the legs, chest and base in half-sitting: damped least squares over the 7 arm
+// joints within their limits converges to it.
+TEST(Scenario, KickHandTargetIsReachableFromHalfSitting) {
+  const Scenario s = load_scenario(kScenarios + "/kick_hand_on_table.yaml");
+  const auto& model = s.robot.model;
+  const Placement& hand = s.placements[2];
+  const int frame = s.contacts[hand.body].frame;
+  std::vector<int> arm;
+  for (int k = 0; k < 7; ++k) arm.push_back(model.joint_index("RARM_JOINT" + std::to_string(k)));
+  mcpc::model::Data data(model);
+  Eigen::VectorXd q = s.initial_joints;
+  Eigen::MatrixXd J(6, model.velocity_dimension());
+  double error_norm = 1.0;
+  for (int iteration = 0; iteration < 200 && error_norm > 1e-9; ++iteration) {
+    mcpc::model::forward_kinematics(model, data, s.robot.half_sitting_base, q);
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p;
+    mcpc::model::frame_pose(model, data, frame, R, p);
+    mcpc::model::frame_jacobian(model, data, frame, J);
+    // Position error and the tilt of the frame's z axis from the world's (roll and pitch).
+    Eigen::Matrix<double, 5, 1> error;
+    error.head<3>() = hand.target.head<3>() - p;
+    error.tail<2>() = R.col(2).cross(Eigen::Vector3d::UnitZ()).head<2>();
+    error_norm = error.norm();
+    Eigen::Matrix<double, 5, 7> A;
+    for (int k = 0; k < 7; ++k) {
+      A.block<3, 1>(0, k) = J.block<3, 1>(0, 6 + arm[k]);
+      A.block<2, 1>(3, k) = J.block<2, 1>(3, 6 + arm[k]);
+    }
+    const Eigen::Matrix<double, 5, 5> AAt =
+        A * A.transpose() + 1e-4 * Eigen::Matrix<double, 5, 5>::Identity();
+    const Eigen::Matrix<double, 7, 1> step = A.transpose() * AAt.ldlt().solve(error);
+    for (int k = 0; k < 7; ++k) {
+      const auto& limit = model.limits[arm[k]];
+      q(arm[k]) = std::clamp(q(arm[k]) + 0.5 * step(k), limit.position_min, limit.position_max);
+    }
+  }
+  EXPECT_LT(error_norm, 1e-6);
+}
+
+TEST(Scenario, OptionsLimitsLocksAndForces) {
+  std::string text = kBase;
+  text = edited("contacts: [right_foot, left_foot]",
+                "contacts:\n  - right_foot\n  - {name: left_foot, max_normal_force: 150, "
+                "friction: 0.4}",
+                text);
+  text += R"(initial_posture: {RLEG_JOINT3: 1.0}
+limits:
+  LLEG_JOINT3: {lower: 0.8, upper: 0.8}
+  RLEG_JOINT0: {velocity: 2.5, effort: 90}
+locked_joints: [HEAD_JOINT0]
+cost: {torque: 0.1, jerk: 0, time: 1}
+tolerances: {position: 0.002, orientation: 0.02}
+swing_clearance: 0.05
+discretisation: grid
+taylor_order: 6
+ipopt:
+  max_iter: 300
+  tol: 1.0e-6
+  linear_solver: mumps
+  quoted: "12"
+environment:
+  - {name: floor, type: plane}
+  - {name: post, type: cylinder, radius: 0.1, length: 1.0, position: [1, 0, 0.5], rpy: [0, 0, 1]}
+)";
+  const Scenario s = load_scenario_text(text, kFile);
+  const int rleg3 = s.robot.model.joint_index("RLEG_JOINT3");
+  const int lleg3 = s.robot.model.joint_index("LLEG_JOINT3");
+  const int rleg0 = s.robot.model.joint_index("RLEG_JOINT0");
+  const int head0 = s.robot.model.joint_index("HEAD_JOINT0");
+  EXPECT_DOUBLE_EQ(s.initial_joints(rleg3), 1.0);
+  EXPECT_DOUBLE_EQ(s.initial_joints(lleg3), 0.8);  // locked by lower == upper
+  EXPECT_TRUE(s.locked[lleg3]);
+  EXPECT_TRUE(s.locked[head0]);
+  EXPECT_FALSE(s.locked[rleg3]);
+  EXPECT_EQ(free_joints(s), 28);
+  EXPECT_DOUBLE_EQ(s.robot.model.limits[rleg0].velocity_max, 2.5);
+  EXPECT_DOUBLE_EQ(s.robot.model.limits[rleg0].effort_max, 90.0);
+  EXPECT_DOUBLE_EQ(s.contacts[1].max_normal_force_N, 150.0);
+  EXPECT_DOUBLE_EQ(s.contacts[1].friction, 0.4);
+  EXPECT_DOUBLE_EQ(s.placements[1].friction, 0.4);
+  EXPECT_DOUBLE_EQ(s.cost.torque, 0.1);
+  EXPECT_DOUBLE_EQ(s.cost.jerk, 0.0);
+  EXPECT_DOUBLE_EQ(s.position_tolerance_m, 0.002);
+  EXPECT_DOUBLE_EQ(s.swing_clearance_m, 0.05);
+  EXPECT_EQ(s.discretisation, Discretisation::grid);
+  EXPECT_EQ(s.taylor_order, 6);
+  ASSERT_EQ(s.solver_options.size(), 4u);
+  EXPECT_EQ(s.solver_options[0].first, "max_iter");
+  EXPECT_EQ(std::get<int>(s.solver_options[0].second), 300);
+  EXPECT_DOUBLE_EQ(std::get<double>(s.solver_options[1].second), 1e-6);
+  EXPECT_EQ(std::get<std::string>(s.solver_options[2].second), "mumps");
+  EXPECT_EQ(std::get<std::string>(s.solver_options[3].second), "12");
+  ASSERT_EQ(s.obstacles.size(), 2u);
+  EXPECT_EQ(s.obstacles[1].type, ObstacleType::cylinder);
+  EXPECT_DOUBLE_EQ(s.obstacles[1].size(0), 0.1);
+  EXPECT_NEAR(s.obstacles[1].R_world(1, 0), std::sin(1.0), 1e-12);
+}
+
+// A contact defined in the scenario: its points become frames <name>_<k> on the link, its body
+// frame <name> at their centroid, and forward kinematics puts them where the link frame says.
+TEST(Scenario, ScenarioContactFramesAreOnTheirLink) {
+  std::string text = edited("contacts: [right_foot, left_foot]", R"(contacts:
+  - right_foot
+  - left_foot
+  - name: right_knee
+    link: RLEG_LINK3
+    points: [[0.06, 0.03, 0.0], [0.06, -0.03, 0.0], [0.06, 0.0, -0.05]]
+    friction: 0.6)");
+  const Scenario s = load_scenario_text(text, kFile);
+  ASSERT_EQ(s.contacts.size(), 3u);
+  const ContactBody& knee = s.contacts[2];
+  EXPECT_TRUE(knee.planar);  // 3 points: planar by default
+  ASSERT_EQ(knee.points.size(), 3u);
+  const auto& model = s.robot.model;
+  EXPECT_EQ(model.frames[knee.frame].name, "right_knee");
+  EXPECT_EQ(model.frames[knee.points[1]].name, "right_knee_1");
+  mcpc::model::Data data(model);
+  mcpc::model::forward_kinematics(model, data, s.robot.half_sitting_base, s.initial_joints);
+  Eigen::Matrix3d oR_link, oR;
+  Eigen::Vector3d oP_link, oP;
+  mcpc::model::frame_pose(model, data, model.frame_index("RLEG_LINK3"), oR_link, oP_link);
+  const Eigen::Vector3d link_points[3] = {
+      {0.06, 0.03, 0.0}, {0.06, -0.03, 0.0}, {0.06, 0.0, -0.05}};
+  for (int k = 0; k < 3; ++k) {
+    mcpc::model::frame_pose(model, data, knee.points[k], oR, oP);
+    EXPECT_LT((oP - (oR_link * link_points[k] + oP_link)).norm(), 1e-12) << k;
+    EXPECT_LT((oR - oR_link).norm(), 1e-12);
+  }
+  mcpc::model::frame_pose(model, data, knee.frame, oR, oP);
+  const Eigen::Vector3d centroid = (link_points[0] + link_points[1] + link_points[2]) / 3.0;
+  EXPECT_LT((oP - (oR_link * centroid + oP_link)).norm(), 1e-12);
+}
+
+TEST(ScenarioErrors, MissingFile) {
+  try {
+    load_scenario(kScenarios + "/no_such_scenario.yaml");
+    FAIL();
+  } catch (const ConfigError& error) {
+    EXPECT_THAT(error.what(), HasSubstr("no_such_scenario.yaml: no such file"));
+  }
+}
+
+TEST(ScenarioErrors, MissingRobot) {
+  EXPECT_THAT(error_of(edited("../robots/hrp2/hrp2.yaml", "nowhere.yaml")),
+              HasSubstr(kFile + ":2: robot: cannot load the robot"));
+}
+
+TEST(ScenarioErrors, UnknownKeysAnywhere) {
+  EXPECT_EQ(error_of(kBase + "swing_clearence: 0.1\n"),
+            kFile +
+                ":10: unknown key 'swing_clearence' (expected one of: name, description, "
+                "robot, initial_posture, locked_joints, limits, contacts, environment, "
+                "placements, phases, cost, tolerances, swing_clearance, discretisation, "
+                "taylor_order, ipopt)");
+  EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: [lf]\n    duraton: 1")),
+              HasSubstr(kFile + ":10: phases[1]: unknown key 'duraton'"));
+  EXPECT_THAT(error_of(edited("body: right_foot,", "bdy: right_foot,")),
+              HasSubstr(kFile + ":5: placements[0]: unknown key 'bdy'"));
+  EXPECT_THAT(error_of(kBase + "cost: {torque: 1, jerc: 2}\n"),
+              HasSubstr(":10: cost: unknown key 'jerc' (expected one of: torque, jerk, time)"));
+}
+
+TEST(ScenarioErrors, WrongTypes) {
+  EXPECT_EQ(error_of(edited("[0.00949, -0.095, 0]", "[0.00949, left, 0]")),
+            kFile + ":5: placements[0].position[1]: expected a number, got 'left'");
+  EXPECT_THAT(error_of(kBase + "taylor_order: five\n"),
+              HasSubstr(":10: taylor_order: expected an integer, got 'five'"));
+  EXPECT_THAT(error_of(kBase + "phases2: 1\n"), HasSubstr("unknown key 'phases2'"));
+  EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: lf")),
+              HasSubstr(":9: phases[1].placements: expected a list, got 'lf'"));
+}
+
+TEST(ScenarioErrors, UnknownBodyFrameJointPlacement) {
+  EXPECT_THAT(error_of(edited("body: right_foot,", "body: rigth_foot,")),
+              HasSubstr(":5: placements[0].body: unknown contact body 'rigth_foot' (the "
+                        "scenario's contacts: right_foot, left_foot)"));
+  EXPECT_THAT(error_of(edited("[right_foot, left_foot]", "[right_foot, left_foot, nose]")),
+              HasSubstr(":3: contacts[2]: unknown contact body 'nose'"));
+  EXPECT_THAT(error_of(edited("[right_foot, left_foot]",
+                              "[right_foot, left_foot, {name: x, link: NOSE, points: [[0,0,0]]}]")),
+              HasSubstr(":3: contacts[2].link: unknown link 'NOSE'"));
+  EXPECT_THAT(error_of(kBase + "locked_joints: [HEAD_JOINT0, NECK]\n"),
+              HasSubstr(":10: locked_joints[1]: unknown joint 'NECK'"));
+  EXPECT_THAT(error_of(kBase + "limits:\n  KNEE: {lower: 0}\n"),
+              HasSubstr(":11: limits.KNEE: unknown joint 'KNEE'"));
+  EXPECT_THAT(error_of(kBase + "initial_posture: {RLEG_JOINT9: 0}\n"),
+              HasSubstr(":10: initial_posture.RLEG_JOINT9: unknown joint 'RLEG_JOINT9'"));
+  EXPECT_THAT(error_of(kBase + "initial_posture: crouching\n"),
+              HasSubstr(":10: initial_posture: unknown posture 'crouching'"));
+  EXPECT_EQ(error_of(edited("  - placements: [lf]", "  - placements: [lf, rh]")),
+            kFile + ":9: phases[1].placements[1]: unknown placement 'rh' (the scenario's: rf, lf)");
+}
+
+TEST(ScenarioErrors, ContactPointOffItsBody) {
+  EXPECT_THAT(
+      error_of(edited("[right_foot, left_foot]",
+                      "[right_foot, left_foot, {name: x, link: RARM_LINK5, points: [[0, 0, 0], "
+                      "[0, 0, -0.9]]}]")),
+      HasSubstr(":3: contacts[2].points[1]: contact point off its body"));
+}
+
+TEST(ScenarioErrors, PlanarContactNeedsThreeNonCollinearPoints) {
+  EXPECT_THAT(error_of(edited("[right_foot, left_foot]",
+                              "[right_foot, left_foot, {name: x, link: RARM_LINK5, type: planar, "
+                              "points: [[0, 0, 0], [0, 0, -0.05], [0, 0, -0.1]]}]")),
+              HasSubstr("contacts[2].type: a planar contact needs at least 3 non-collinear"));
+}
+
+TEST(ScenarioErrors, PhaseWithNoSupport) {
+  // Only a point contact (the right hand) in the second phase.
+  std::string text = edited("[right_foot, left_foot]", "[right_foot, left_foot, right_hand]");
+  text = edited("  - {name: lf,",
+                "  - {name: rh, body: right_hand, position: [0.2, -0.3, 0.7]}\n"
+                "  - {name: lf,",
+                text);
+  text = edited("  - placements: [lf]", "  - placements: [rf, lf, rh]\n  - placements: [rh]", text);
+  EXPECT_THAT(error_of(text), HasSubstr(":11: phases[2].placements: a phase with no support"));
+  EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: []")),
+              HasSubstr(":9: phases[1].placements: a phase with no support"));
+}
+
+TEST(ScenarioErrors, KappaMask) {
+  EXPECT_EQ(error_of(edited("position: [0.00949, 0.095, 0]}",
+                            "position: [0.00949, 0.095, 0], kappa: [1, 1, 1, 1, 1]}")),
+            kFile +
+                ":6: placements[1].kappa: expected a κ mask of 6 entries of 0 or 1 (x, y, z, "
+                "roll, pitch, yaw), got a list of 5");
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], kappa: [1, 1, 2, 1, 1, 1]}")),
+              HasSubstr(":6: placements[1].kappa[2]: a κ entry is 0 (free) or 1 (imposed)"));
+}
+
+TEST(ScenarioErrors, DurationRanges) {
+  EXPECT_THAT(error_of(edited("  - placements: [lf]",
+                              "  - placements: [lf]\n    duration: {min: 2, max: 1}")),
+              HasSubstr(":10: phases[1].duration: an empty duration range: min 2"));
+  EXPECT_THAT(error_of(edited("  - placements: [lf]",
+                              "  - placements: [lf]\n    duration: {min: 1, max: 2, initial: 3}")),
+              HasSubstr(":10: phases[1].duration.initial: the initial duration is outside"));
+  EXPECT_THAT(error_of(edited("  - placements: [lf]",
+                              "  - placements: [lf]\n    duration: {min: 0, max: 2}")),
+              HasSubstr("phases[1].duration.min: min must be > 0"));
+  // Only min given: the initial guess is clamped into the range.
+  const Scenario s = load_scenario_text(
+      edited("  - placements: [lf]", "  - placements: [lf]\n    duration: {min: 1.5}"), kFile);
+  EXPECT_DOUBLE_EQ(s.phases[1].duration_initial_s, 1.5);
+}
+
+TEST(ScenarioErrors, PlacementRuns) {
+  // rf in phases 0 and 2 but not 1.
+  EXPECT_THAT(error_of(kBase + "  - placements: [rf, lf]\n"),
+              HasSubstr(":10: phases[2].placements[0]: the placement 'rf' is active in phases "
+                        "0..0 and again here"));
+  EXPECT_THAT(error_of(edited("  - placements: [rf, lf]\n  - placements: [lf]\n",
+                              "  - placements: [lf]\n")),
+              HasSubstr(":5: placements[0]: the placement 'rf' is active in no phase"));
+  EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: [lf, lf]")),
+              HasSubstr("phases[1].placements[1]: the placement 'lf' is listed twice"));
+  EXPECT_THAT(error_of(edited(
+                  "  - {name: lf,",
+                  "  - {name: rf2, body: right_foot, position: [0.2, -0.095, 0]}\n  - {name: lf,",
+                  edited("  - placements: [lf]", "  - placements: [lf, rf, rf2]"))),
+              HasSubstr("put the same body 'right_foot' in two places at once"));
+  EXPECT_THAT(error_of(edited("  - {name: lf, body: left_foot", "  - {name: rf, body: left_foot")),
+              HasSubstr(":6: placements[1].name: the placement 'rf' is given twice"));
+}
+
+TEST(ScenarioErrors, SettingsOutOfRange) {
+  EXPECT_THAT(
+      error_of(kBase + "taylor_order: 7\n"),
+      HasSubstr(":10: taylor_order: taylor_order 7 is not compiled, expected one of 4, 5, 6"));
+  EXPECT_THAT(error_of(kBase + "discretisation: collocation\n"),
+              HasSubstr(":10: discretisation: unknown discretisation 'collocation'"));
+  EXPECT_THAT(error_of(kBase + "tolerances: {position: -1}\n"),
+              HasSubstr("tolerances.position: position must be > 0"));
+  EXPECT_THAT(error_of(kBase + "limits:\n  RLEG_JOINT0: {lower: 1, upper: 0}\n"),
+              HasSubstr(":11: limits.RLEG_JOINT0: lower is above upper"));
+  EXPECT_THAT(
+      error_of(kBase + "initial_posture: {RLEG_JOINT3: -1}\n"),
+      HasSubstr("initial_posture: the initial posture puts RLEG_JOINT3 at -1 rad, outside"));
+  EXPECT_THAT(error_of(kBase + "environment:\n  - {name: t, type: box, size: [1, 0, 1]}\n"),
+              HasSubstr(":11: environment[0].size: a box's extents must be > 0"));
+  EXPECT_THAT(error_of(kBase + "environment:\n  - {name: t, type: cone}\n"),
+              HasSubstr("environment[0].type: unknown obstacle type 'cone'"));
+  EXPECT_THAT(
+      error_of(edited("[right_foot, left_foot]",
+                      "[right_foot, {name: left_foot, link: LLEG_LINK5, points: [[0,0,0]]}]")),
+      HasSubstr("contacts[1].name: 'left_foot' is a contact of the robot"));
+  EXPECT_THAT(error_of(edited("[right_foot, left_foot]", "[right_foot, left_foot, left_foot]")),
+              HasSubstr("contacts[2]: the contact 'left_foot' is given twice"));
+}
+
+}  // namespace
