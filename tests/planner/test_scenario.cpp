@@ -9,6 +9,7 @@
 #include <string>
 
 #include "mcpc/model/algorithms.hpp"
+#include "mcpc/model/config.hpp"
 #include "mcpc/model/error.hpp"
 #include "mcpc/planner/scenario.hpp"
 
@@ -291,6 +292,24 @@ TEST(Scenario, ScenarioContactFramesAreOnTheirLink) {
   mcpc::model::frame_pose(model, data, knee.frame, oR, oP);
   const Eigen::Vector3d centroid = (link_points[0] + link_points[1] + link_points[2]) / 3.0;
   EXPECT_LT((oP - (oR_link * centroid + oP_link)).norm(), 1e-12);
+}
+
+// The full example of docs/scenarios.md is a valid scenario (read as if it sat beside the shipped
+// ones, as its relative robot path assumes).
+TEST(Scenario, DocumentationExampleLoads) {
+  const std::string doc =
+      mcpc::model::config::read_text_file(std::string(MCPC_CONFIG_DIR) + "/../docs/scenarios.md");
+  const auto section = doc.find("## A full example");
+  ASSERT_NE(section, std::string::npos);
+  const auto begin = doc.find("```yaml\n", section);
+  ASSERT_NE(begin, std::string::npos);
+  const auto end = doc.find("```", begin + 8);
+  ASSERT_NE(end, std::string::npos);
+  const Scenario s = load_scenario_text(doc.substr(begin + 8, end - begin - 8), kFile);
+  EXPECT_EQ(s.name, "example");
+  EXPECT_EQ(s.contacts.size(), 4u);
+  EXPECT_EQ(s.phases.size(), 3u);
+  EXPECT_DOUBLE_EQ(s.contacts[1].max_normal_force_N, 60.0);
 }
 
 TEST(ScenarioErrors, MissingFile) {

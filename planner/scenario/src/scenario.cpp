@@ -28,6 +28,12 @@ std::string joined(const std::vector<std::string>& names) {
   return list;
 }
 
+std::string number(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
 int joint_of(const model::Robot& robot, const Node& node, const std::string& name) {
   const int j = robot.model.joint_index(name);
   if (j < 0) {
@@ -337,8 +343,8 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       if (limit.position_min == limit.position_max) {
         scenario.locked[j] = true;
         if (given[j] && scenario.initial_joints(j) != limit.position_min) {
-          entry.fail("locked at " + std::to_string(limit.position_min) +
-                     " but initial_posture gives " + std::to_string(scenario.initial_joints(j)));
+          entry.fail("locked at " + number(limit.position_min) + " but initial_posture gives " +
+                     number(scenario.initial_joints(j)));
         }
         scenario.initial_joints(j) = limit.position_min;
       }
@@ -492,8 +498,8 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       }
       if (const auto max = duration->optional("max")) phase.duration_max_s = max->as<double>();
       if (phase.duration_min_s > phase.duration_max_s) {
-        duration->fail("an empty duration range: min " + std::to_string(phase.duration_min_s) +
-                       " s is above max " + std::to_string(phase.duration_max_s) + " s");
+        duration->fail("an empty duration range: min " + number(phase.duration_min_s) +
+                       " s is above max " + number(phase.duration_max_s) + " s");
       }
       phase.duration_initial_s =
           std::clamp(phase.duration_initial_s, phase.duration_min_s, phase.duration_max_s);
@@ -502,8 +508,7 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
         if (phase.duration_initial_s < phase.duration_min_s ||
             phase.duration_initial_s > phase.duration_max_s) {
           initial->fail("the initial duration is outside [min, max] = [" +
-                        std::to_string(phase.duration_min_s) + ", " +
-                        std::to_string(phase.duration_max_s) + "] s");
+                        number(phase.duration_min_s) + ", " + number(phase.duration_max_s) + "] s");
         }
       }
     }
