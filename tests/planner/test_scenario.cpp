@@ -459,6 +459,13 @@ TEST(ScenarioErrors, SettingsOutOfRange) {
   EXPECT_THAT(
       error_of(kBase + "initial_posture: {RLEG_JOINT3: -1}\n"),
       HasSubstr("initial_posture: the initial posture puts RLEG_JOINT3 at -1 rad, outside"));
+  // Locking does not hide an initial value outside the robot's limits.
+  EXPECT_THAT(
+      error_of(kBase + "initial_posture: {RLEG_JOINT3: -1}\nlocked_joints: [RLEG_JOINT3]\n"),
+      HasSubstr("the initial posture puts RLEG_JOINT3 at -1 rad, outside its limits [0, "));
+  EXPECT_THAT(
+      error_of(kBase + "limits:\n  RLEG_JOINT0: {lower: 0.1}\n  RLEG_JOINT0: {upper: 0.2}\n"),
+      HasSubstr(":12: limits: the key 'RLEG_JOINT0' is given twice"));
   EXPECT_THAT(error_of(kBase + "environment:\n  - {name: t, type: box, size: [1, 0, 1]}\n"),
               HasSubstr(":11: environment[0].size: a box's extents must be > 0"));
   EXPECT_THAT(error_of(kBase + "environment:\n  - {name: t, type: cone}\n"),

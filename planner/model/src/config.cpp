@@ -191,9 +191,11 @@ std::vector<std::pair<std::string, Node>> Node::entries() const {
   std::vector<std::pair<std::string, Node>> result;
   if (is_null()) return result;
   expect_map("");
+  std::set<std::string> seen;
   for (const auto& entry : node_) {
     const Node key = child(entry.first, path_);
     const std::string name = key.as<std::string>();
+    if (!seen.insert(name).second) key.fail("the key '" + name + "' is given twice");
     Node value = child(entry.second, path_.empty() ? name : path_ + "." + name);
     if (!entry.second.IsDefined() || entry.second.IsNull()) value.line_ = key.line_;
     result.emplace_back(name, std::move(value));

@@ -350,15 +350,6 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       }
     }
   }
-  // Locked joints: held at the initial value (their position limits become that value).
-  if (const auto locked = root.optional("locked_joints")) {
-    for (const Node& item : locked->items()) {
-      const int j = joint_of(robot, item, item.as<std::string>());
-      scenario.locked[j] = true;
-      robot.model.limits[j].position_min = scenario.initial_joints(j);
-      robot.model.limits[j].position_max = scenario.initial_joints(j);
-    }
-  }
   for (int j = 0; j < n; ++j) {
     const model::JointLimits& limit = robot.model.limits[j];
     const double q = scenario.initial_joints(j);
@@ -369,6 +360,15 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
            << "]";
       (root.optional("initial_posture") ? *root.optional("initial_posture") : root)
           .fail(what.str());
+    }
+  }
+  // Locked joints: held at the initial value (their position limits become that value).
+  if (const auto locked = root.optional("locked_joints")) {
+    for (const Node& item : locked->items()) {
+      const int j = joint_of(robot, item, item.as<std::string>());
+      scenario.locked[j] = true;
+      robot.model.limits[j].position_min = scenario.initial_joints(j);
+      robot.model.limits[j].position_max = scenario.initial_joints(j);
     }
   }
 

@@ -73,8 +73,8 @@ class Node {
   Node operator[](std::size_t index) const;
   // The entries of a sequence (an error if this is not one; an empty list when null).
   std::vector<Node> items() const;
-  // The entries of a map in file order (an error if this is not one; none when null), each
-  // value with the path `….key`.
+  // The entries of a map in file order (an error if this is not one, or if a key is given twice;
+  // none when null), each value with the path `….key`.
   std::vector<std::pair<std::string, Node>> entries() const;
 
   // Errors on a key not in `allowed` (naming it and listing the allowed ones) and on a key given
