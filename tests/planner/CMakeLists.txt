@@ -16,3 +16,5 @@ mcpc_add_test(mcpc_nlp_tests
   LIBS mcpc_ipopt
   LABELS planner
   TIMEOUT 600)
+# Scenario files (planner/scenario): the shipped ones and every error.
+mcpc_add_test(mcpc_scenario_tests SOURCES test_scenario.cpp LIBS mcpc_scenario LABELS planner)
