@@ -10,3 +10,9 @@ mcpc_add_test(mcpc_planner_allocation_tests
   LIBS mcpc_planner mcpc_test_alloc_counter
   LABELS planner
   TIMEOUT 60)
+
+mcpc_add_test(mcpc_initial_guess_tests
+  SOURCES test_initial_guess.cpp
+  LIBS mcpc_planner
+  LABELS planner
+  TIMEOUT 120)
