@@ -244,8 +244,12 @@ void expect_joint_limits(const Scenario& s, const InitialGuess& guess) {
       for (int q = 0; q < s.joint_count(); ++q) {
         const double value = guess.control_points[k](kBaseCoordinates + q, j);
         const model::JointLimits& limits = model.limits[static_cast<std::size_t>(q)];
-        EXPECT_GE(value, limits.position_min) << model.bodies[q + 1].joint_name;
-        EXPECT_LE(value, limits.position_max) << model.bodies[q + 1].joint_name;
+        // The guess keeps 0.05 rad from each limit (unless the initial posture is closer).
+        const double margin = 0.05 - 1e-12;
+        EXPECT_GE(value, std::min(limits.position_min + margin, s.initial_joints(q)))
+            << model.bodies[static_cast<std::size_t>(q) + 1].joint_name;
+        EXPECT_LE(value, std::max(limits.position_max - margin, s.initial_joints(q)))
+            << model.bodies[static_cast<std::size_t>(q) + 1].joint_name;
         if (s.locked[static_cast<std::size_t>(q)]) {
           EXPECT_NEAR(value, s.initial_joints(q), 1e-14);  // shared points: C rounds
         }
@@ -371,6 +375,37 @@ TEST(QuasiStaticGuess, FreeComponentsAreChosenOnceAndHeld) {
   expect_placements_kept(s, guess);  // against the chosen pose, in all of rf1's phases
   std::cout << "rf1 chosen at x = " << chosen(px) << " m (given " << rf1.target(px)
             << "), yaw = " << chosen(yaw) << " rad\n";
+}
+
+TEST(QuasiStaticGuess, HandOnATableWherever) {
+  // Both feet; the right hand (a point contact) rests on a table 0.1 m in front of where it hangs,
+  // anywhere in x and y (κ = 0; a point contact imposes no orientation), then lets go.
+  Scenario s = feet_scenario();
+  s.contacts.push_back(contact_body("right_hand"));
+  const int rf0 = add_placement(s, "rf0", 0, 0.0);
+  const int lf0 = add_placement(s, "lf0", 1, 0.0);
+  Placement hand;
+  hand.name = "table";
+  hand.body = 2;
+  {
+    Kinematics kin(s.robot.model);
+    model::forward_kinematics<double>(s.robot.model, kin.data, s.robot.half_sitting_base,
+                                      s.robot.half_sitting);
+    hand.target.head<3>() = kin.position(s.contacts[2].frame) + Eigen::Vector3d(0.15, 0.0, 0.05);
+  }
+  hand.kappa = {false, false, true, false, false, false};
+  s.placements.push_back(hand);
+  add_phase(s, {rf0, lf0});
+  add_phase(s, {rf0, lf0, 2});
+  add_phase(s, {rf0, lf0});
+  const InitialGuess guess = quasi_static_guess(s);
+  expect_placements_kept(s, guess);
+  expect_continuity_and_rest(s, guess);
+  expect_joint_limits(s, guess);
+  const Vector6d& chosen = guess.placements[2];
+  EXPECT_EQ(chosen(pz), hand.target(pz));
+  EXPECT_NEAR(chosen(px), hand.target(px), 1e-3);  // the scenario's guess, reachable
+  EXPECT_NEAR(chosen(py), hand.target(py), 1e-3);
 }
 
 TEST(QuasiStaticGuess, UnreachablePlacementIsNamed) {
