@@ -408,6 +408,21 @@ TEST(QuasiStaticGuess, HandOnATableWherever) {
   EXPECT_NEAR(chosen(py), hand.target(py), 1e-3);
 }
 
+TEST(QuasiStaticGuess, TurningStep) {
+  // The right foot steps 0.1 m forward turned 0.3 rad outwards: the swing foot turns on the way.
+  Scenario s = walk(2, 0.1);
+  s.placements[2].target(yaw) = -0.3;
+  s.placements[3].target(yaw) = -0.3;  // the left foot follows, parallel
+  const InitialGuess guess = quasi_static_guess(s);
+  expect_placements_kept(s, guess);
+  expect_continuity_and_rest(s, guess);
+  expect_joint_limits(s, guess);
+  // Halfway through its swing (control point 4) the right foot has turned about halfway.
+  Kinematics kin(s.robot.model);
+  kin.at(guess.control_points[1].col(4));
+  EXPECT_NEAR(kin.pose(s.contacts[0].frame)(yaw), -0.15, 0.02);
+}
+
 TEST(QuasiStaticGuess, UnreachablePlacementIsNamed) {
   Scenario s = walk(2);
   s.placements[3].target(0) += 1.0;  // lf1, 1 m further
