@@ -33,7 +33,10 @@
 //     (small weights).
 // Locked joints stay at their initial values; the others stay within their limits less 0.05 rad
 // (an active set: a joint that would leave its range is fixed at the bound and the step
-// re-solved). Every solve is checked: each imposed placement within 1e-6 m / 1e-6 rad.
+// re-solved). A step is accepted when it decreases the exact penalty Σ w‖e‖² + ν‖e_c‖. When the
+// soft tasks keep a placement from converging (an unreachable swing target), the control point is
+// solved again from its start with the placements and the posture only. Every solve is checked:
+// each imposed placement within 1e-6 m / 1e-6 rad.
 #pragma once
 
 #include <vector>
@@ -62,8 +65,8 @@ Eigen::Matrix<double, 6, 1> initial_base_coordinates(const Scenario& scenario);
 // The quasi-static guess described above. Throws std::runtime_error naming the phase, the control
 // point, the placement and its residual when a placement cannot be reached (e.g. `initial guess:
 // phase 2, control point 6, placement lf2: left_foot 0.31 m / 0 rad from its target, out of
-// reach`), or when the initial posture does not meet a phase-0 placement within the scenario's
-// tolerances.
+// reach`; the worst first, then any others the failure leaves off), or when the initial posture
+// does not meet a phase-0 placement within the scenario's tolerances.
 InitialGuess quasi_static_guess(const Scenario& scenario);
 
 }  // namespace mcpc::planner
