@@ -18,3 +18,8 @@ mcpc_add_test(mcpc_nlp_tests
   TIMEOUT 600)
 # Scenario files (planner/scenario): the shipped ones and every error.
 mcpc_add_test(mcpc_scenario_tests SOURCES test_scenario.cpp LIBS mcpc_scenario LABELS planner)
+mcpc_add_test(mcpc_initial_guess_tests
+  SOURCES test_initial_guess.cpp
+  LIBS mcpc_planner
+  LABELS planner
+  TIMEOUT 120)
