@@ -826,9 +826,18 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
   values_valid_ = false;
   if (!constraints(z, g.data())) return 1e19;
   bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  // A row whose value at z breaks its new bound by less than a third of its new margin is still
+  // covered with γ ≥ 2 (the margin is γ = 3 times the measured gap): only a larger shortfall asks
+  // for another solve.
   double worst = 0.0;
-  for (int r = small_rows_; r < rows_; ++r)
-    worst = std::max({worst, g(r) - gu(r), gl(r) - g(r)});
+  for (const IntervalSetup& iv : intervals_) {
+    const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
+    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+      const int row = iv.row_begin + static_cast<int>(r);
+      const double margin = std::abs(row_margin(iv, ph.rows[r])) * ph.rows[r].scale;
+      worst = std::max({worst, g(row) - gu(row) - margin / 3.0, gl(row) - g(row) - margin / 3.0});
+    }
+  }
   return worst;
 }
 

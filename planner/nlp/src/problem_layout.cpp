@@ -7,6 +7,7 @@
 
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/planner/base_coordinates.hpp"
+#include "mcpc/planner/initial_guess.hpp"
 
 namespace mcpc::planner::detail {
 namespace {
@@ -24,39 +25,10 @@ std::vector<std::string> coordinate_names(const Scenario& scenario) {
 
 }  // namespace
 
-// Base pose that puts the first phase's first planar placement exactly on its target with the
-// initial joint positions.
 Eigen::VectorXd stance_coordinates(const Scenario& scenario) {
-  const model::Model& model = scenario.robot.model;
-  const int n = model.joint_count();
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(6 + n);
-  x.tail(n) = scenario.initial_joints;
-  const Phase& first = scenario.phases.front();
-  int anchor = -1;
-  for (int p : first.placements)
-    if (scenario.contacts[static_cast<std::size_t>(
-                              scenario.placements[static_cast<std::size_t>(p)].body)]
-            .planar) {
-      anchor = p;
-      break;
-    }
-  if (anchor < 0) anchor = first.placements.front();
-  const Placement& placement = scenario.placements[static_cast<std::size_t>(anchor)];
-  const ContactBody& body = scenario.contacts[static_cast<std::size_t>(placement.body)];
-  model::Data data(model);
-  model::BaseState base;  // identity pose
-  model::forward_kinematics<double>(model, data, base, x.tail(n));
-  Eigen::Matrix3d bRf;
-  Eigen::Vector3d bPf;
-  model::frame_pose<double>(model, data, body.frame, bRf, bPf);
-  const Eigen::Matrix3d oRf =
-      model::rpy_to_matrix(placement.target(3), placement.target(4), placement.target(5));
-  const Eigen::Matrix3d oRb = oRf * bRf.transpose();
-  const Eigen::Vector3d oPb = placement.target.head<3>() - oRb * bPf;
-  x.head<3>() = oPb;
-  x(3) = std::atan2(oRb(2, 1), oRb(2, 2));
-  x(4) = std::asin(std::clamp(-oRb(2, 0), -1.0, 1.0));
-  x(5) = std::atan2(oRb(1, 0), oRb(0, 0));
+  const int n = scenario.joint_count();
+  Eigen::VectorXd x(6 + n);
+  x << initial_base_coordinates(scenario), scenario.initial_joints;
   return x;
 }
 

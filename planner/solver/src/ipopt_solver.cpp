@@ -249,3 +249,40 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
 }
 
 }  // namespace mcpc::planner
+
+#include "mcpc/planner/initial_guess.hpp"
+
+namespace mcpc::planner {
+
+PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& options,
+                              SolveSettings settings) {
+  const InitialGuess guess = quasi_static_guess(scenario);
+  std::unique_ptr<MotionProblem> problem = MotionProblem::create(scenario, options);
+  TrajectoryGuess start{guess.durations_s, guess.control_points, guess.placements};
+  const Eigen::VectorXd z0 = problem->variables(start);
+  settings.options.insert(settings.options.begin(), scenario.solver_options.begin(),
+                          scenario.solver_options.end());
+  PlanningOutcome outcome;
+  outcome.variables = problem->variable_count();
+  outcome.constraints = problem->constraint_count();
+  outcome.nonzeros = problem->jacobian_nonzeros();
+  outcome.result = solve(*problem, z0, settings);
+  const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
+  outcome.plan = problem->plan(z.data());
+  SolverReport& report = outcome.plan.solver;
+  report.status = outcome.result.status;
+  report.success = outcome.result.success;
+  report.iterations = outcome.result.iterations;
+  report.seconds = outcome.result.seconds;
+  report.variables = outcome.variables;
+  report.constraints = outcome.constraints;
+  report.cost = outcome.result.cost;
+  report.constraint_violation = outcome.result.violation;
+  report.margin_rounds = outcome.result.rounds;
+  report.interval_seconds = outcome.result.times.intervals;
+  report.nlp_seconds = outcome.result.times.rest;
+  report.solver_seconds = outcome.result.solver_seconds;
+  return outcome;
+}
+
+}  // namespace mcpc::planner

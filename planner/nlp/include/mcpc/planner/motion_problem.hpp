@@ -100,9 +100,9 @@ class MotionProblem {
 
   // Recomputes the truncation margins at z (taylor only). With `cap`, each margin is limited to
   // options().margin_cap of its limit's range (a margin measured at an infeasible start could
-  // otherwise make the problem infeasible). Returns the largest amount, in scaled row units, by
-  // which a row's bound moved inwards past its value at z: > 0 means z violates the new bounds
-  // and a re-solve is needed.
+  // otherwise make the problem infeasible). Returns, in scaled row units, the largest amount by
+  // which a row's value at z breaks its new bound beyond a third of its new margin (so that the
+  // measured gap stays covered at least twice): > 0 asks for a re-solve with the new margins.
   virtual double update_margins(const double* z, bool cap) = 0;
 
   virtual ConstraintInfo describe(int row) const = 0;

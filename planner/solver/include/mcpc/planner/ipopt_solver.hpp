@@ -71,3 +71,20 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
                   const WarmStart* warm = nullptr);
 
 }  // namespace mcpc::planner
+
+namespace mcpc::planner {
+
+// A scenario planned from its quasi-static initial guess (initial_guess.hpp): the problem built
+// with the scenario's discretisation and order (or the overrides), IPOPT with the scenario's
+// options, the margin rounds, and the plan with its solver report filled in. Throws for bad input
+// (an unreachable placement in the guess, an unsupported order); a failed solve is not an
+// exception: `result.success` says, and `plan.solver.success` is false.
+struct PlanningOutcome {
+  Plan plan;
+  SolveResult result;
+  int variables = 0, constraints = 0, nonzeros = 0;
+};
+PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& options,
+                              SolveSettings settings);
+
+}  // namespace mcpc::planner

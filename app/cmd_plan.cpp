@@ -1,0 +1,119 @@
+// `mcpc plan SCENARIO.yaml -o DIR [--discretisation taylor|grid]`: plans a scenario with IPOPT,
+// shows the solver's progress, writes DIR/plan.json, DIR/plan.csv (200 Hz), plots and the
+// verification report. A failed solve exits 1, says which constraint family and phase could not
+// be met, and writes no plan that claims success.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include "command.hpp"
+#include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/plan_outputs.hpp"
+#include "mcpc/planner/scenario.hpp"
+
+namespace mcpc::app {
+namespace {
+
+struct PlanArguments {
+  std::string scenario;
+  std::string output;
+  std::string discretisation;
+  int threads = 0;
+  int max_iterations = 3000;
+  bool quiet = false;
+};
+
+void define_options(CLI::App& app, PlanArguments& a) {
+  app.add_option("scenario", a.scenario, "scenario file (config/scenarios/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("-o,--output", a.output, "output directory")->required();
+  app.add_option("--discretisation", a.discretisation,
+                 "taylor (constraints hold all along the motion) or grid (at interval ends "
+                 "only); overrides the scenario's")
+      ->check(CLI::IsMember({"taylor", "grid"}));
+  app.add_option("--threads", a.threads, "interval evaluation threads (0: one per core)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-iterations", a.max_iterations, "IPOPT iterations per margin round")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--quiet", a.quiet, "no progress output");
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"Plans a multi-contact motion with IPOPT over Taylor intervals", "mcpc plan"};
+  PlanArguments a;
+  define_options(app, a);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  }
+  planner::Scenario scenario = planner::load_scenario(a.scenario);
+  planner::ProblemOptions options;
+  options.discretisation = scenario.discretisation;
+  if (a.discretisation == "grid") options.discretisation = planner::Discretisation::grid;
+  if (a.discretisation == "taylor") options.discretisation = planner::Discretisation::taylor;
+  options.taylor_order = scenario.taylor_order;
+  options.threads = a.threads;
+  planner::SolveSettings settings;
+  settings.max_iterations = a.max_iterations;
+  const bool tty = isatty(STDOUT_FILENO);
+  if (!a.quiet)
+    settings.progress = [tty](const planner::SolveProgress& p) {
+      if (tty) {
+        std::printf("\r  round %d  iteration %4d  cost %12.6g  violation %9.3g  %7.1f s   ",
+                    p.round + 1, p.iteration, p.cost, p.violation, p.elapsed_s);
+        std::fflush(stdout);
+      } else if (p.iteration % 10 == 0) {
+        std::printf("round %d iteration %d cost %.6g violation %.3g elapsed %.1f s\n",
+                    p.round + 1, p.iteration, p.cost, p.violation, p.elapsed_s);
+        std::fflush(stdout);
+      }
+    };
+  std::printf("mcpc plan: %s (%s, order %d), %zu phases\n", scenario.name.c_str(),
+              options.discretisation == planner::Discretisation::taylor ? "taylor" : "grid",
+              options.taylor_order, scenario.phases.size());
+  const planner::PlanningOutcome outcome = planner::plan_scenario(scenario, options, settings);
+  if (tty && !a.quiet) std::printf("\n");
+  const planner::SolveResult& r = outcome.result;
+  std::printf("%s: %d iterations, %d margin round(s), %.1f s (intervals %.1f s, rest of the NLP "
+              "%.1f s, IPOPT %.1f s); %d variables, %d constraints, %d Jacobian non-zeros; cost "
+              "%.6g\n",
+              r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.times.rest,
+              r.solver_seconds, outcome.variables, outcome.constraints, outcome.nonzeros, r.cost);
+  if (!r.success) {
+    std::fprintf(stderr, "mcpc plan: the solve failed (%s); constraints not met:\n",
+                 r.status.c_str());
+    for (const planner::Violation& v : r.worst)
+      std::fprintf(stderr, "  %s, phase %d%s: %s, by %.3g (scaled)\n", v.info.family.c_str(),
+                   v.info.phase,
+                   v.info.interval >= 0 ? (", interval " + std::to_string(v.info.interval)).c_str()
+                                        : "",
+                   v.info.what.c_str(), v.amount);
+  }
+  const planner::PlanOutputs written =
+      planner::write_plan_outputs(outcome.plan, scenario, a.output);
+  std::printf("%s\n", written.summary.c_str());
+  if (!r.success) return 1;
+  return written.verified ? 0 : 1;
+}
+
+}  // namespace
+
+MCPC_REGISTER_COMMAND(plan, "plan", "plan a multi-contact motion (IPOPT over Taylor intervals)",
+                      "usage: mcpc plan SCENARIO.yaml -o DIR [--discretisation taylor|grid]\n"
+                      "                 [--threads N] [--max-iterations N] [--quiet]\n\n"
+                      "Plans the scenario's contact sequence: base and joint B-splines, force\n"
+                      "shares and phase durations minimising eq. (6.1) with torque, friction,\n"
+                      "contact and swing constraints on every interval (taylor) or at interval\n"
+                      "ends (grid). Writes DIR/plan.json, DIR/plan.csv (200 Hz), DIR/plan_*.png\n"
+                      "and DIR/verification.json (the dense check at 1 kHz). Exits 1 when the\n"
+                      "solve fails (naming the constraint family and phase not met) or the\n"
+                      "verifier finds a violation; a failed plan is written with success false.\n",
+                      run);
+
+}  // namespace mcpc::app
