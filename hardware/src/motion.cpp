@@ -40,6 +40,7 @@ Motion load_motion(const std::string& path, const std::vector<std::string>& join
   std::string line;
   int line_number = 0;
   std::vector<std::pair<std::vector<Motion::Channel>*, std::size_t>> columns;  // per column > 0
+  // (null: an ignored column)
   bool have_header = false;
   while (std::getline(file, line)) {
     ++line_number;
@@ -64,7 +65,9 @@ Motion load_motion(const std::string& path, const std::vector<std::string>& join
           kind = &motion.torque;
           joint = name.substr(4);
         } else {
-          throw std::runtime_error(where + ": column '" + name + "' is not q_, v_ or tau_<JOINT>");
+          // Any other column (`mcpc sample`'s base, a_, phase, contact columns) is ignored.
+          columns.emplace_back(nullptr, 0);
+          continue;
         }
         const auto it = std::find(joints.begin(), joints.end(), joint);
         if (it == joints.end()) throw std::runtime_error(where + ": unknown joint '" + joint + "'");
@@ -98,7 +101,8 @@ Motion load_motion(const std::string& path, const std::vector<std::string>& join
     }
     motion.t_s.push_back(values[0]);
     for (std::size_t c = 0; c < columns.size(); ++c) {
-      (*columns[c].first)[columns[c].second].samples.push_back(values[c + 1]);
+      if (columns[c].first != nullptr)
+        (*columns[c].first)[columns[c].second].samples.push_back(values[c + 1]);
     }
   }
   if (motion.t_s.empty()) throw std::runtime_error(path + ": no samples");

@@ -42,6 +42,24 @@ TEST(Motion, InterpolatesAndHoldsUnlistedJoints) {
   std::remove(path.c_str());
 }
 
+TEST(Motion, IgnoresColumnsOtherThanJointReferences) {
+  // `mcpc sample`'s output: base, acceleration, phase and contact columns around the references.
+  const auto path = write_file("motion_sampled.csv",
+                               "t_s,phase,base_x,q_RLEG_JOINT3,v_RLEG_JOINT3,a_RLEG_JOINT3,"
+                               "tau_RLEG_JOINT3,active_right_foot,f_right_foot_0_z\n"
+                               "0,0,0.1,0.8,0,5,1,1,150\n1.0,0,0.2,1.0,0.2,5,3,1,160\n");
+  const Motion motion = load_motion(path, joints());
+  ASSERT_EQ(motion.position.size(), 1u);
+  ASSERT_EQ(motion.velocity.size(), 1u);
+  ASSERT_EQ(motion.torque.size(), 1u);
+  std::vector<double> q(30, 0.0), v(30, 0.0), tau(30, 0.0);
+  sample_motion(motion, 0.5, q, v, tau);
+  EXPECT_DOUBLE_EQ(q[3], 0.9);
+  EXPECT_DOUBLE_EQ(v[3], 0.1);
+  EXPECT_DOUBLE_EQ(tau[3], 2.0);
+  std::remove(path.c_str());
+}
+
 TEST(Motion, BadFilesNameLineAndColumn) {
   struct Case {
     const char* text;
