@@ -10,3 +10,17 @@ mcpc_add_test(mcpc_planner_allocation_tests
   LIBS mcpc_planner mcpc_test_alloc_counter
   LABELS planner
   TIMEOUT 60)
+
+# plan.json, the sampler and the verifier link only their own targets (never mcpc_planner), as
+# the verifier must stay independent of the optimiser's evaluation code.
+mcpc_add_test(mcpc_plan_tests
+  SOURCES test_plan.cpp
+  LIBS mcpc_plan
+  LABELS planner
+  TIMEOUT 120)
+
+mcpc_add_test(mcpc_verify_tests
+  SOURCES test_verify.cpp
+  LIBS mcpc_verify
+  LABELS planner
+  TIMEOUT 120)

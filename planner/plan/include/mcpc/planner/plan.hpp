@@ -44,6 +44,24 @@ struct SolverReport {
   double solver_seconds = 0.0;
 };
 
+// What `mcpc verify` found (planner/verify fills it; plan.json's `verification` object): whether
+// the plan was checked, the verdict, and per constraint family its worst margin (≥ 0: satisfied)
+// and where it occurs.
+struct VerificationSummary {
+  struct Family {
+    std::string name;           // joint_position, joint_velocity, torque, …
+    std::string unit;           // of the margin: rad, rad/s, N·m, N, m
+    double worst_margin = 0.0;  // signed; +inf when the family had nothing to check
+    std::string where;          // e.g. "t=0.512 s, phase 1, joint RLEG_JOINT3"
+    long violations = 0;        // (sample, item) pairs beyond the tolerance
+  };
+  bool verified = false;  // false: not checked yet (the other fields mean nothing)
+  bool passed = false;
+  double rate_hz = 0.0;
+  long samples = 0;
+  std::vector<Family> families;
+};
+
 struct Plan {
   std::string scenario_name;
   std::string scenario_file;  // as given when planning (informative)
@@ -56,15 +74,34 @@ struct Plan {
   // free (κ = 0) components hold the solver's values, the imposed ones the scenario's targets.
   std::vector<Eigen::Matrix<double, 6, 1>> placements;
   SolverReport solver;
+  std::string robot;       // the robot model's name (Scenario::robot.model.name)
+  std::string robot_file;  // its YAML as the scenario named it (informative)
+  VerificationSummary verification;
 
-  SplineTrajectory trajectory() const;  // the phases as a SplineTrajectory
-  double duration() const;
+  // The phases as a SplineTrajectory: durations, phase 0's 9 control points and the 6 free ones
+  // of every later phase (the shared ones follow from continuity, as the planner computes them).
+  SplineTrajectory trajectory() const;
+  double duration() const;  // Σ phase durations (s)
 };
+
+// base_x, base_y, base_z, base_roll, base_pitch, base_yaw, then the model's joint names: the names
+// of the trajectory coordinates (Plan::coordinate_names).
+std::vector<std::string> coordinate_names(const model::Model& model);
+
+// Checks that a plan fits a scenario: coordinate names, phase count, control-point block sizes,
+// one share per active placement of each phase (σ ≥ 0, finite), one pose per placement (whether
+// its imposed components equal the scenario's targets is the verifier's business). Throws
+// std::runtime_error whose message starts with `where` and names the field (e.g.
+// `phases[1].share_end`).
+void check_plan(const Plan& plan, const Scenario& scenario, const std::string& where);
 
 // Writes plan.json (schema in docs/plans.md). Throws std::runtime_error naming the file.
 void write_plan(const Plan& plan, const std::string& path);
 // Reads plan.json; every error names the file and the field. The embedded scenario is parsed
-// again (load_scenario_text), so `scenario` is filled as well.
+// again (load_scenario_text, anchored at scenario_file), so `scenario` is filled as well, and the
+// plan is checked against it (check_plan).
 Plan read_plan(const std::string& path, Scenario& scenario);
+// The same without the scenario: the file's own structure only (sizes within the plan).
+Plan read_plan(const std::string& path);
 
 }  // namespace mcpc::planner
