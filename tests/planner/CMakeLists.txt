@@ -11,6 +11,9 @@ mcpc_add_test(mcpc_planner_allocation_tests
   LABELS planner
   TIMEOUT 60)
 
+# Scenario files (planner/scenario): the shipped ones and every error.
+mcpc_add_test(mcpc_scenario_tests SOURCES test_scenario.cpp LIBS mcpc_scenario LABELS planner)
+
 # plan.json, the sampler and the verifier link only their own targets (never mcpc_planner), as
 # the verifier must stay independent of the optimiser's evaluation code.
 mcpc_add_test(mcpc_plan_tests
