@@ -27,3 +27,20 @@ mcpc_add_test(mcpc_verify_tests
   LIBS mcpc_verify
   LABELS planner
   TIMEOUT 120)
+
+# `mcpc verify` and `mcpc sample` as programs (exit status, JSON report, CSV header).
+if(TARGET mcpc)
+  mcpc_add_test(mcpc_plan_command_tests
+    SOURCES test_verify_command.cpp
+    LIBS mcpc_plan nlohmann_json::nlohmann_json
+    LABELS planner
+    TIMEOUT 120)
+  add_dependencies(mcpc_plan_command_tests mcpc)
+endif()
+
+# A separate program: it counts allocations (tests/support/alloc_counter.hpp).
+mcpc_add_test(mcpc_plan_allocation_tests
+  SOURCES test_plan_allocation.cpp
+  LIBS mcpc_plan mcpc_test_alloc_counter
+  LABELS planner
+  TIMEOUT 60)

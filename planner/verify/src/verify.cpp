@@ -138,7 +138,8 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
       where.component = c;
       where.t_s = std::numeric_limits<double>::quiet_NaN();
       const double wanted = scenario.placements[p].target(c);
-      consider(target, -std::abs(plan.placements[p](c) - wanted), wanted, where);
+      consider(target, 0.0 - std::abs(plan.placements[p](c) - wanted), wanted,
+               where);  // +0, not −0
     }
   // Target frames of the placements (solved poses).
   std::vector<Eigen::Matrix3d> target_R;
