@@ -130,16 +130,17 @@ TEST(Verify, NormalForceAboveTheSoreFootsMaximumIsCaught) {
   EXPECT_EQ(f.where.component, 1);  // the maximum
 }
 
-// Both arms swing forward and back (shoulder pitch): a horizontal acceleration of the centre of
-// mass that the feet must supply by friction.
+// Both arms swing to the left and back (shoulder roll, the right arm towards the body, the left
+// one away from it): a lateral acceleration of the centre of mass that the feet must supply by
+// friction.
 Plan arm_swing(const Scenario& s) {
   Plan plan = test::static_plan(s);
-  for (const char* name : {"RARM_JOINT0", "LARM_JOINT0"})
-    for (int i = 3; i <= 5; ++i) plan.phases[0].control_points(6 + joint(s, name), i) -= 0.5;
+  for (const char* name : {"RARM_JOINT1", "LARM_JOINT1"})
+    for (int i = 3; i <= 5; ++i) plan.phases[0].control_points(6 + joint(s, name), i) += 0.15;
   return plan;
 }
 
-TEST(Verify, TinyFrictionWithAHorizontalAccelerationIsCaught) {
+TEST(Verify, TinyFrictionWithALateralAccelerationIsCaught) {
   Scenario s = test::standing_scenario();
   const Plan plan = arm_swing(s);
   EXPECT_TRUE(verify_plan(plan, s).passed) << "μ = 0.7 holds the swing";
@@ -151,6 +152,14 @@ TEST(Verify, TinyFrictionWithAHorizontalAccelerationIsCaught) {
   EXPECT_GE(f.where.point, 0);
   EXPECT_GT(f.where.t_s, 0.0);
   EXPECT_LT(f.where.t_s, 1.0);
+  // The feet push sideways there: the friction the lateral acceleration needs.
+  PlanSampler sampler(plan, s);
+  const PlanSample& worst = sampler.sample(f.where.t_s);
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (const auto& contact : worst.contacts)
+    for (const auto& force : contact.f_world) total += force;
+  EXPECT_GT(std::abs(total.y()), 2.0 * std::abs(total.x()));
+  EXPECT_GT(std::abs(total.y()), 0.01 * total.z());
   // Standing still, the same μ holds: the violation is the acceleration's.
   EXPECT_FALSE(verify_plan(test::static_plan(s), s).family(F::friction).violated());
 }
