@@ -27,9 +27,11 @@ if(TARGET mcpc_bridge AND TARGET mcpc_hardware AND hardware_has_mock)
   target_compile_definitions(mcpc PRIVATE MCPC_HAVE_BRIDGE=1)
 endif()
 target_include_directories(mcpc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mcpc PRIVATE mcpc_warnings nlohmann_json::nlohmann_json Threads::Threads)
-foreach(layer mcpc_model mcpc_taylor mcpc_scenario mcpc_plan mcpc_verify mcpc_planner mcpc_ipopt mcpc_mpc
-              mcpc_hardware mcpc_bridge)
+find_package(CLI11 CONFIG REQUIRED)
+target_link_libraries(mcpc PRIVATE mcpc_warnings nlohmann_json::nlohmann_json Threads::Threads
+                                   CLI11::CLI11)
+foreach(layer mcpc_model mcpc_taylor mcpc_scenario mcpc_plan mcpc_verify mcpc_planner mcpc_ipopt
+              mcpc_mpc mcpc_hardware mcpc_bridge)
   if(TARGET ${layer})
     target_link_libraries(mcpc PRIVATE ${layer})
   endif()

@@ -23,3 +23,34 @@ mcpc_add_test(mcpc_initial_guess_tests
   LIBS mcpc_planner
   LABELS planner
   TIMEOUT 120)
+
+# plan.json, the sampler and the verifier link only their own targets (never mcpc_planner), as
+# the verifier must stay independent of the optimiser's evaluation code.
+mcpc_add_test(mcpc_plan_tests
+  SOURCES test_plan.cpp
+  LIBS mcpc_plan
+  LABELS planner
+  TIMEOUT 120)
+
+mcpc_add_test(mcpc_verify_tests
+  SOURCES test_verify.cpp
+  LIBS mcpc_verify
+  LABELS planner
+  TIMEOUT 120)
+
+# `mcpc verify` and `mcpc sample` as programs (exit status, JSON report, CSV header).
+if(TARGET mcpc)
+  mcpc_add_test(mcpc_plan_command_tests
+    SOURCES test_verify_command.cpp
+    LIBS mcpc_plan nlohmann_json::nlohmann_json
+    LABELS planner
+    TIMEOUT 120)
+  add_dependencies(mcpc_plan_command_tests mcpc)
+endif()
+
+# A separate program: it counts allocations (tests/support/alloc_counter.hpp).
+mcpc_add_test(mcpc_plan_allocation_tests
+  SOURCES test_plan_allocation.cpp
+  LIBS mcpc_plan mcpc_test_alloc_counter
+  LABELS planner
+  TIMEOUT 60)
