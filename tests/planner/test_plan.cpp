@@ -158,6 +158,46 @@ TEST(PlanFile, BadFilesNameTheField) {
       "phases[1].control_points[7][1]", "continuity");
 }
 
+TEST(PlanFile, ReadWithItsEmbeddedScenario) {
+  const std::string file = MCPC_CONFIG_DIR "/scenarios/stand_both_feet.yaml";
+  const Scenario shipped = load_scenario(file);
+  Plan plan = test::static_plan(shipped);
+  plan.scenario_file = file;
+  plan.scenario_text = shipped.text;
+  const std::string path = temp_path("plan_embedded.json");
+  write_plan(plan, path);
+  Scenario scenario;
+  const Plan back = read_plan(path, scenario);
+  EXPECT_EQ(scenario.name, "stand_both_feet");
+  EXPECT_EQ(scenario.placements.size(), 2u);
+  EXPECT_EQ(back.phases[0].control_points, plan.phases[0].control_points);
+
+  plan.scenario_text = "name: [unclosed";
+  write_plan(plan, path);
+  try {
+    (void)read_plan(path, scenario);
+    ADD_FAILURE() << "accepted a broken embedded scenario";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": scenario.text: "), std::string::npos)
+        << e.what();
+  }
+  plan = test::static_plan(shipped);
+  plan.scenario_file = file;
+  plan.scenario_text = shipped.text;
+  plan.phases[0].share_start = {0.5};
+  plan.phases[0].share_end = {0.5};
+  write_plan(plan, path);
+  try {
+    (void)read_plan(path, scenario);
+    ADD_FAILURE() << "accepted one share for two placements";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": phases[0].share_start: expected 2 shares"),
+              std::string::npos)
+        << e.what();
+  }
+  std::remove(path.c_str());
+}
+
 TEST(PlanFile, CheckAgainstTheScenarioNamesTheField) {
   const Scenario s = test::standing_scenario(true);
   Plan plan = test::static_plan(s);
