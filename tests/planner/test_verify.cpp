@@ -222,10 +222,34 @@ TEST(Verify, SwingFootOnTheFloorIsCaughtBetweenLiftOffAndLanding) {
   EXPECT_EQ(f.where.contact, 0);
   EXPECT_EQ(f.where.phase, 1);
   EXPECT_NEAR(f.worst_margin, -s.swing_clearance_m, 1e-6);
-  // Violated only in intervals 1..4 of phase 1 (t in (1 + 1/6, 1 + 5/6)): on the floor the
-  // first and last intervals hold (z ≥ 0).
-  const long middle = 4 * 1000 / 6;  // samples strictly inside, per point
-  EXPECT_NEAR(static_cast<double>(f.violations) / 4.0, static_cast<double>(middle), 2.0);
+  // Violated after the first interval of phase 1 only: there the foot leaves the floor (in
+  // contact in phase 0), z ≥ 0 holds. Phase 1 is the last, the foot never lands: its last
+  // interval keeps the full clearance.
+  const double after_first = 1000.0 * 5.0 / 6.0;  // samples per point, t in (1 + 1/6, 2]
+  EXPECT_NEAR(static_cast<double>(f.violations) / 4.0, after_first, 2.0);
+  EXPECT_GT(f.where.t_s, 1.0 + 1.0 / 6.0);
+}
+
+TEST(Verify, SwingFootThatLandsIsRelaxedInTheLastIntervalToo) {
+  // Both feet, the left foot alone, both feet again (the right foot lands on a new placement at
+  // the same pose): the right foot stays on the floor throughout.
+  Scenario s = test::standing_scenario(true);
+  Placement landing = s.placements[0];
+  landing.name = "right_foot_landing";
+  landing.first_phase = landing.last_phase = 2;
+  s.placements.push_back(landing);
+  s.placements[1].last_phase = 2;
+  Phase both;
+  both.placements = {2, 1};
+  s.phases.push_back(both);
+  Plan plan = test::static_plan(s);
+  plan.phases[2].share_start = {0.0, 0.5};
+  plan.phases[2].share_end = {0.5, 0.5};
+  const VerificationReport report = verify_plan(plan, s);
+  const FamilyReport f = expect_violated(report, s, F::swing_clearance);
+  EXPECT_EQ(f.where.phase, 1);
+  // Only intervals 1..4 of phase 1: t in (1 + 1/6, 1 + 5/6).
+  EXPECT_NEAR(static_cast<double>(f.violations) / 4.0, 1000.0 * 4.0 / 6.0, 2.0);
   EXPECT_GT(f.where.t_s, 1.0 + 1.0 / 6.0);
   EXPECT_LT(f.where.t_s, 1.0 + 5.0 / 6.0);
 }

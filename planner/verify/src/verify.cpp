@@ -1,6 +1,7 @@
 #include "mcpc/planner/verify.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -141,6 +142,19 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
       consider(target, 0.0 - std::abs(plan.placements[p](c) - wanted), wanted,
                where);  // +0, not −0
     }
+  // Per phase and contact body: in contact in the phase before (it lifts off at this phase's
+  // start) and in the phase after (it lands at its end), which relaxes the clearance there.
+  const auto body_active = [&](int phase, int body) {
+    if (phase < 0 || phase >= static_cast<int>(scenario.phases.size())) return false;
+    for (const int p : scenario.phases[static_cast<std::size_t>(phase)].placements)
+      if (scenario.placements[static_cast<std::size_t>(p)].body == body) return true;
+    return false;
+  };
+  std::vector<std::vector<std::array<bool, 2>>> lifts_lands(scenario.phases.size());
+  for (std::size_t k = 0; k < scenario.phases.size(); ++k)
+    for (std::size_t c = 0; c < scenario.contacts.size(); ++c)
+      lifts_lands[k].push_back({body_active(static_cast<int>(k) - 1, static_cast<int>(c)),
+                                body_active(static_cast<int>(k) + 1, static_cast<int>(c))});
   // Target frames of the placements (solved poses).
   std::vector<Eigen::Matrix3d> target_R;
   for (const auto& pose : plan.placements)
@@ -176,8 +190,8 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
     }
 
     const double phase_s = plan.phases[static_cast<std::size_t>(s.phase)].duration_s;
-    const bool lift_or_land =
-        s.phase_time_s <= phase_s / kIntervalsPerPhase ||
+    const bool first_interval = s.phase_time_s <= phase_s / kIntervalsPerPhase;
+    const bool last_interval =
         s.phase_time_s >= phase_s * (kIntervalsPerPhase - 1) / kIntervalsPerPhase;
     for (std::size_t c = 0; c < scenario.contacts.size(); ++c) {
       const ContactBody& body = scenario.contacts[c];
@@ -185,7 +199,9 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
       where.contact = static_cast<int>(c);
       where.placement = contact.placement;
       if (!contact.active) {
-        const double clearance = lift_or_land ? 0.0 : scenario.swing_clearance_m;
+        const auto& [lifts, lands] = lifts_lands[static_cast<std::size_t>(s.phase)][c];
+        const bool relaxed = (first_interval && lifts) || (last_interval && lands);
+        const double clearance = relaxed ? 0.0 : scenario.swing_clearance_m;
         for (std::size_t k = 0; k < body.points.size(); ++k) {
           where.point = static_cast<int>(k);
           where.component = 2;

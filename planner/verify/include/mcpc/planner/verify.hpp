@@ -15,7 +15,9 @@
 //                                                                per active contact, rad
 //   swing_clearance      z − ground(x, y) − c                    per point of a contact body not
 //                        active in the phase; c = swing_clearance_m, but 0 in the phase's first
-//                        and last interval (1/6 of it each: the foot leaves and lands), m
+//                        interval (1/6 of it) when the body was in contact in the phase before
+//                        (it leaves) and in its last one when it is in contact in the phase after
+//                        (it lands), as the NLP relaxes them, m
 //   placement_target     −|pose_k − target_k|                    per imposed (κ = 1) component of
 //                        every placement: the plan's pose must be the scenario's target, m or rad
 // The frame is the contact body's (ContactBody::frame), the target the plan's solved pose of the
