@@ -1,0 +1,288 @@
+#!/usr/bin/env python3
+"""Tests of `mcpc view` and `mcpc report` (tests/viewer, registered with ctest).
+
+  test_viewer.py MCPC REPO OUT cli      bad input: clear messages, non-zero exit, an error report
+  test_viewer.py MCPC REPO OUT browser  headless Chromium: `mcpc view` of a shipped motion and a
+                                        report.html of a sampled plan opened from disk; the robot
+                                        and charts drawn without console errors, the joint angles
+                                        the page reports at two times equal to the file's, a
+                                        screenshot that is not blank (saved in OUT)
+The browser test exits 77 (ctest: skipped) when Chromium or chromedriver is not installed.
+"""
+import bisect
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import browser  # noqa: E402
+
+SKIP = 77
+
+
+def fail(message):
+    print("FAIL: " + message)
+    sys.exit(1)
+
+
+def check(condition, message):
+    if not condition:
+        fail(message)
+    print("ok: " + message)
+
+
+def read_csv(path):
+    names, rows = None, []
+    with open(path) as f:
+        for line in f:
+            if not line.strip() or line.startswith("#"):
+                continue
+            cells = [c.strip() for c in line.split(",")]
+            if names is None:
+                names = cells
+            else:
+                rows.append([float(c) for c in cells])
+    return {name: [row[i] for row in rows] for i, name in enumerate(names)}
+
+
+def interpolate(t, x, time_s):
+    """Linear interpolation holding the ends, as the page and `mcpc replay` do."""
+    if time_s <= t[0]:
+        return x[0]
+    if time_s >= t[-1]:
+        return x[-1]
+    i = bisect.bisect_right(t, time_s)
+    s = (time_s - t[i - 1]) / (t[i] - t[i - 1])
+    return x[i - 1] + s * (x[i] - x[i - 1])
+
+
+def robot_joints(repo):
+    """joint_order and half_sitting of the shipped robot YAML (a few lines of it, no YAML module)."""
+    joints, half_sitting, section = [], {}, None
+    with open(os.path.join(repo, "config/robots/hrp2/hrp2.yaml")) as f:
+        for line in f:
+            if not line.startswith(" "):
+                section = line.split(":")[0].strip()
+                continue
+            if section == "joint_order" and line.strip().startswith("- "):
+                joints.append(line.strip()[2:].strip())
+            elif section == "half_sitting" and ":" in line:
+                name, value = line.split(":")
+                half_sitting[name.strip()] = float(value.split("#")[0])
+    return joints, half_sitting
+
+
+def write_plan_dir(repo, directory):
+    """A sampled plan in the planner's documented columns (issue 11, the README): a weight shift
+    onto the left foot with the right foot lifted, beside a table, with a collision distance."""
+    os.makedirs(directory, exist_ok=True)
+    joints, half_sitting = robot_joints(repo)
+    feet = {"right_foot": -0.095, "left_foot": 0.095}
+    corners = {"FR": (0.115, -0.07), "FL": (0.115, 0.07), "RL": (-0.115, 0.07), "RR": (-0.115, -0.07)}
+    header = ["t_s", "phase", "base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz",
+              "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
+              "base_ax", "base_ay", "base_az", "base_dwx", "base_dwy", "base_dwz"]
+    for j in joints:
+        header += [f"q_{j}", f"v_{j}", f"a_{j}", f"tau_{j}"]
+    for foot in feet:
+        header.append(f"active_{foot}")
+        for k in corners:
+            header += [f"p_{foot}_{k}_{a}" for a in "xyz"] + [f"f_{foot}_{k}_{a}" for a in "xyz"]
+    header.append("dist_RARM_LINK5_table")
+    rows = []
+    weight = 58.5 * 9.81
+    for i in range(0, 301):
+        t = i * 0.01
+        phase = 0 if t < 1.0 else 1 if t < 2.0 else 2
+        shift = 0.5 * (1 - math.cos(math.pi * min(t, 1.0)))  # weight onto the left foot
+        row = [t, phase, 0.0, 0.09 * shift, 0.6487, math.cos(0.05 * t), 0.0, 0.0, math.sin(0.05 * t)]
+        row += [0.0] * 12
+        for n, j in enumerate(joints):
+            q = half_sitting.get(j, 0.0) + 0.3 * math.sin(1.7 * t + 0.4 * n) * (n % 3 == 0)
+            row += [q, 0.0, 0.0, 40.0 * math.sin(2.0 * t + n)]
+        for foot, y in feet.items():
+            active = 0 if (foot == "right_foot" and phase == 1) else 1
+            share = (1 - shift if foot == "right_foot" else shift) if phase != 1 else (0 if foot == "right_foot" else 1)
+            lift = 0.05 * math.sin(math.pi * (t - 1.0)) if (foot == "right_foot" and phase == 1) else 0.0
+            row.append(active)
+            for cx, cy in corners.values():
+                fz = active * share * weight / 4
+                row += [cx, y + cy, lift, 0.1 * fz, 0.05 * fz, fz]
+        row.append(0.3 - 0.1 * math.sin(t))
+        rows.append(row)
+    with open(os.path.join(directory, "plan.csv"), "w") as f:
+        f.write(",".join(header) + "\n")
+        for row in rows:
+            f.write(",".join(f"{v:.9g}" for v in row) + "\n")
+    plan = {"robot": "config/robots/hrp2/hrp2.yaml", "status": "success", "iterations": 42,
+            "scenario": {"name": "synthetic weight shift", "obstacles": [
+                {"name": "table", "type": "box", "size": [0.6, 0.8, 0.05],
+                 "pose": {"position": [0.55, 0.0, 0.72], "rpy": [0, 0, 0]}},
+                {"name": "post", "type": "cylinder", "size": [0.05, 1.0],
+                 "pose": [0.4, 0.6, 0.5]}]}}
+    with open(os.path.join(directory, "plan.json"), "w") as f:
+        json.dump(plan, f, indent=1)
+    return os.path.join(directory, "plan.csv")
+
+
+def run_mcpc(mcpc, *args):
+    return subprocess.run([mcpc, *args], capture_output=True, text=True, timeout=120)
+
+
+def cli_tests(mcpc, repo, out):
+    result = run_mcpc(mcpc, "view", os.path.join(out, "no-such-file.csv"))
+    check(result.returncode != 0 and "no such file" in result.stderr,
+          f"a missing file is refused by name: {result.stderr.strip()}")
+
+    bad_joint = os.path.join(out, "bad_joint.csv")
+    with open(bad_joint, "w") as f:
+        f.write("t_s,q_RARM_JOINT0,q_NOT_A_JOINT\n0,0,0\n1,0.1,0.2\n")
+    result = run_mcpc(mcpc, "view", bad_joint, "--port", "0")
+    check(result.returncode != 0 and "q_NOT_A_JOINT" in result.stderr
+          and "has no joint NOT_A_JOINT" in result.stderr,
+          f"a joint column the robot lacks is named: {result.stderr.strip()[:160]}")
+
+    broken_urdf = os.path.join(out, "broken.urdf")
+    with open(broken_urdf, "w") as f:
+        f.write("<robot name='broken'><link name='a'></robot>\n")
+    result = run_mcpc(mcpc, "view", os.path.join(repo, "config/motions/arm_wave.csv"),
+                      "--robot", broken_urdf)
+    check(result.returncode != 0 and "does not load" in result.stderr and "broken.urdf" in result.stderr,
+          f"a URDF that does not load is named: {result.stderr.strip()[:160]}")
+
+    not_output = os.path.join(out, "empty_dir")
+    os.makedirs(not_output, exist_ok=True)
+    result = run_mcpc(mcpc, "report", not_output)
+    report = os.path.join(not_output, "report.html")
+    check(result.returncode == 1 and "plan.json, replay.csv or run.csv" in result.stderr,
+          f"report of a directory that is no output: {result.stderr.strip()[:160]}")
+    with open(report) as f:
+        text = f.read()
+    check("plan.json, replay.csv or run.csv" in text, "the error report carries the message")
+
+    plan_dir = os.path.join(out, "plan")
+    write_plan_dir(repo, plan_dir)
+    result = run_mcpc(mcpc, "report", plan_dir)
+    check(result.returncode == 0 and os.path.exists(os.path.join(plan_dir, "report.html")),
+          f"report of a sampled plan: {result.stdout.strip()}")
+    with open(os.path.join(plan_dir, "report.html")) as f:
+        text = f.read()
+    check(not re.search(r"<script[^>]+src=", text) and "<link rel=\"stylesheet\" href" not in text,
+          "report.html loads no script or style from elsewhere")
+
+
+class ViewServer:
+    def __init__(self, mcpc, path):
+        self.process = subprocess.Popen([mcpc, "view", path, "--port", "0"], stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE, text=True)
+        line = self.process.stdout.readline()
+        match = re.search(r"(http://127\.0\.0\.1:\d+/)", line)
+        if not match:
+            self.close()
+            fail(f"mcpc view printed no address: {line!r} {self.process.stderr.read()[:500]}")
+        self.url = match.group(1)
+        print(f"ok: mcpc view serves at {self.url}")
+
+    def close(self):
+        self.process.terminate()
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+        self.process.stdout.close()
+        self.process.stderr.close()
+
+
+def check_page(b, url, name, expected, times, out, min_charts, obstacles=0):
+    """Opens url; checks it drew the robot and the charts without console errors, the joint
+    angles at `times` against `expected(t) -> {joint: rad}` and that a screenshot is not blank."""
+    started = time.time()
+    b.open(url)
+    b.wait_for("return window.mcpcViewer && window.mcpcViewer.ready", timeout_s=60)
+    state = b.run("const v = window.mcpcViewer; return {error: v.error, errors: v.errors,"
+                  " charts: v.charts, meshes: v.robotMeshes};")
+    print(f"   {name}: ready after {time.time() - started:.1f} s: {state}")
+    check(state["error"] is None and not state["errors"], f"{name}: no error on the page")
+    check(state["meshes"] >= 10, f"{name}: the robot is drawn ({state['meshes']} meshes)")
+    check(state["charts"] >= min_charts, f"{name}: {state['charts']} charts drawn")
+    if obstacles:
+        count = b.run("let n = 0; for (const c of document.querySelectorAll('canvas')) n++; return n;")
+        check(count >= 1, f"{name}: a WebGL canvas")
+    for t in times:
+        reached = b.run("return window.mcpcViewer.setTime(arguments[0]);", t)
+        values = b.run("return window.mcpcViewer.jointValues();")
+        want = expected(t)
+        worst = max(abs(values[j] - q) for j, q in want.items())
+        check(abs(reached - t) < 1e-9 and worst < 2e-6,
+              f"{name}: at t = {t} s the page's {len(want)} joint angles equal the file's "
+              f"(worst difference {worst:.2e} rad)")
+    b.run("window.mcpcViewer.setTime(arguments[0]);", times[-1])
+    time.sleep(0.3)  # the charts' cursor update
+    shot = os.path.join(out, f"{name}.png")
+    png = b.screenshot()
+    with open(shot, "wb") as f:
+        f.write(png)
+    colours, busy = browser.image_stats(b.screenshot("#scene"))
+    check(colours > 50 and busy > 0.02,
+          f"{name}: the screenshot ({shot}) is not blank: the 3D view has {colours} colours, "
+          f"{100 * busy:.0f} % of it unlike its background")
+    severe = [e for e in b.console() if e.get("level") == "SEVERE"]
+    check(not severe, f"{name}: no console errors {severe[:3]}")
+
+
+def browser_tests(mcpc, repo, out):
+    found = browser.find_chromium()
+    if not found:
+        print("SKIP: Chromium or chromedriver is not installed (scripts/setup-deps installs "
+              "chromium and chromium-driver)")
+        sys.exit(SKIP)
+    motion_path = os.path.join(repo, "config/motions/arm_wave.csv")
+    motion = read_csv(motion_path)
+
+    def motion_at(t):
+        return {name[2:]: interpolate(motion["t_s"], x, t) for name, x in motion.items()
+                if name.startswith("q_")}
+
+    plan_dir = os.path.join(out, "browser_plan")
+    plan = read_csv(write_plan_dir(repo, plan_dir))
+
+    def plan_at(t):
+        return {name[2:]: interpolate(plan["t_s"], x, t) for name, x in plan.items()
+                if name.startswith("q_")}
+
+    result = run_mcpc(mcpc, "report", plan_dir)
+    check(result.returncode == 0, f"mcpc report {plan_dir}: {result.stdout.strip()}")
+    error_dir = os.path.join(out, "browser_error")
+    os.makedirs(error_dir, exist_ok=True)
+    with open(os.path.join(error_dir, "run.csv"), "w") as f:
+        f.write("t_s,q_NOT_A_JOINT\n0,0\n")
+    run_mcpc(mcpc, "report", error_dir)
+
+    server = ViewServer(mcpc, motion_path)
+    b = browser.Browser(*found)
+    try:
+        check_page(b, server.url, "view_arm_wave", motion_at, [2.537, 6.25], out, min_charts=2)
+        check_page(b, "file://" + os.path.join(plan_dir, "report.html"), "report_plan", plan_at,
+                   [0.4321, 1.5], out, min_charts=6, obstacles=2)
+        b.open("file://" + os.path.join(error_dir, "report.html"))
+        b.wait_for("return window.mcpcViewer && window.mcpcViewer.ready")
+        shown = b.run("return [window.mcpcViewer.error, document.getElementById('banner').textContent];")
+        check(shown[0] and "NOT_A_JOINT" in shown[1], f"an error report shows the error: {shown[1][:120]}")
+    finally:
+        b.close()
+        server.close()
+
+
+def main():
+    mcpc, repo, out, which = sys.argv[1:5]
+    os.makedirs(out, exist_ok=True)
+    {"cli": cli_tests, "browser": browser_tests}[which](mcpc, repo, out)
+    print("PASS")
+
+
+if __name__ == "__main__":
+    main()
