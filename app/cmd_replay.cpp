@@ -18,6 +18,9 @@
 #include "mcpc/hardware/hardware_interface.hpp"
 #include "mcpc/hardware/motion.hpp"
 #include "replay_report.hpp"
+#if defined(MCPC_HAVE_VIEWER)
+#include "mcpc/viewer/page.hpp"
+#endif
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include <sys/socket.h>
 
@@ -219,6 +222,9 @@ int replay(const std::string& motion_path, const std::string& backend_name, cons
       {"write_mean_us", stats.write.mean_ns * 1e-3},
   };
   write_replay_outputs(out_dir, recorder.samples(), robot.joint_names(), report, plots);
+#if defined(MCPC_HAVE_VIEWER)
+  viewer::write_output_report(out_dir, std::cerr);
+#endif
   (void)robot.shutdown();
   return !fell && completed ? 0 : 1;
 }

@@ -197,21 +197,18 @@ class ViewServer:
         self.process.stderr.close()
 
 
-def check_page(b, url, name, expected, times, out, min_charts, obstacles=0):
+def check_page(b, url, name, expected, times, out, min_charts, kinematics=False):
     """Opens url; checks it drew the robot and the charts without console errors, the joint
     angles at `times` against `expected(t) -> {joint: rad}` and that a screenshot is not blank."""
     started = time.time()
     b.open(url)
     b.wait_for("return window.mcpcViewer && window.mcpcViewer.ready", timeout_s=60)
     state = b.run("const v = window.mcpcViewer; return {error: v.error, errors: v.errors,"
-                  " charts: v.charts, meshes: v.robotMeshes};")
+                  " charts: v.charts, meshes: v.robotMeshes, timings_ms: v.timings_ms};")
     print(f"   {name}: ready after {time.time() - started:.1f} s: {state}")
     check(state["error"] is None and not state["errors"], f"{name}: no error on the page")
     check(state["meshes"] >= 10, f"{name}: the robot is drawn ({state['meshes']} meshes)")
     check(state["charts"] >= min_charts, f"{name}: {state['charts']} charts drawn")
-    if obstacles:
-        count = b.run("let n = 0; for (const c of document.querySelectorAll('canvas')) n++; return n;")
-        check(count >= 1, f"{name}: a WebGL canvas")
     for t in times:
         reached = b.run("return window.mcpcViewer.setTime(arguments[0]);", t)
         values = b.run("return window.mcpcViewer.jointValues();")
@@ -220,6 +217,24 @@ def check_page(b, url, name, expected, times, out, min_charts, obstacles=0):
         check(abs(reached - t) < 1e-9 and worst < 2e-6,
               f"{name}: at t = {t} s the page's {len(want)} joint angles equal the file's "
               f"(worst difference {worst:.2e} rad)")
+    if kinematics:
+        # The contact points the model layer placed (C++) against the drawn robot's links
+        # (urdf-loader in the browser), at a sample time.
+        worst, count = b.run("""
+            const data = window.MCPC_DATA, v = window.mcpcViewer;
+            const i = Math.floor(data.t.length / 2);
+            v.setTime(data.t[i]);
+            let worst = 0, count = 0;
+            for (const contact of data.contacts) for (const point of contact.points) {
+              const link = v.linkPosition(point.name);
+              if (!link) continue;
+              for (let k = 0; k < 3; ++k) worst = Math.max(worst, Math.abs(link[k] - point.p[k][i]));
+              count += 1;
+            }
+            return [worst, count];""")
+        check(count >= 8 and worst < 1e-5,
+              f"{name}: {count} contact points from the model layer sit on the drawn robot's "
+              f"links (worst {worst:.1e} m)")
     b.run("window.mcpcViewer.setTime(arguments[0]);", times[-1])
     time.sleep(0.3)  # the charts' cursor update
     shot = os.path.join(out, f"{name}.png")
@@ -265,9 +280,10 @@ def browser_tests(mcpc, repo, out):
     server = ViewServer(mcpc, motion_path)
     b = browser.Browser(*found)
     try:
-        check_page(b, server.url, "view_arm_wave", motion_at, [2.537, 6.25], out, min_charts=2)
+        check_page(b, server.url, "view_arm_wave", motion_at, [2.537, 6.25], out, min_charts=2,
+                   kinematics=True)
         check_page(b, "file://" + os.path.join(plan_dir, "report.html"), "report_plan", plan_at,
-                   [0.4321, 1.5], out, min_charts=6, obstacles=2)
+                   [0.4321, 1.5], out, min_charts=6)
         b.open("file://" + os.path.join(error_dir, "report.html"))
         b.wait_for("return window.mcpcViewer && window.mcpcViewer.ready")
         shown = b.run("return [window.mcpcViewer.error, document.getElementById('banner').textContent];")

@@ -179,4 +179,15 @@ fs::path write_report(const fs::path& input, const fs::path& output, const ViewO
   return target;
 }
 
+bool write_output_report(const fs::path& dir, std::ostream& log) {
+  try {
+    const fs::path written = write_report(dir);
+    log << "report: " << written.string() << " (open it in a browser)\n";
+    return true;
+  } catch (const std::exception& error) {
+    log << "report: not written: " << error.what() << "\n";
+    return false;
+  }
+}
+
 }  // namespace mcpc::viewer

@@ -12,6 +12,7 @@
     duration: 0,
     charts: 0,
     robotMeshes: 0,
+    timings_ms: { script: performance.now() },  // page time when each part was done
   };
   window.mcpcViewer = api;
 
@@ -599,6 +600,7 @@
     controls.update();
   }
   render();
+  api.timings_ms.scene = performance.now();
   requestAnimationFrame(frame);
 
   // ------------------------------------------------------------------------------------------
@@ -616,9 +618,15 @@
     return values;
   };
   api.basePosition = () => robot.position.toArray();
+  // World position of a URDF link of the drawn robot (urdf-loader's kinematics), or null.
+  api.linkPosition = (name) => {
+    const link = robot.links[name];
+    return link ? link.getWorldPosition(new THREE.Vector3()).toArray() : null;
+  };
   api.comPosition = () => com.position.toArray();
   Promise.all(chartPromises).then(() => {
     api.charts = chartsElement.querySelectorAll('.js-plotly-plot').length;
+    api.timings_ms.charts = performance.now();
     api.ready = true;
   }, (error) => fail('the charts could not be drawn: ' + error));
 })();

@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <ostream>
 #include <string>
 
 #include "mcpc/viewer/view_data.hpp"
@@ -38,5 +39,10 @@ std::filesystem::path static_dir();
 std::filesystem::path write_report(const std::filesystem::path& input,
                                    const std::filesystem::path& output = {},
                                    const ViewOptions& options = {});
+
+// For the commands that write an output directory (`mcpc replay`; `mcpc plan` and `mcpc run` when
+// they land): writes DIR/report.html and says so on `log`, or says why not. Never throws: a report
+// that cannot be written does not fail the command that made the outputs. True when written.
+bool write_output_report(const std::filesystem::path& dir, std::ostream& log);
 
 }  // namespace mcpc::viewer
