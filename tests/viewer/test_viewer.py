@@ -173,6 +173,66 @@ def cli_tests(mcpc, repo, out):
         text = f.read()
     check(not re.search(r"<script[^>]+src=", text) and "<link rel=\"stylesheet\" href" not in text,
           "report.html loads no script or style from elsewhere")
+    data_tests(mcpc, repo, out)
+
+
+def report_data(path):
+    """window.MCPC_DATA of a report.html."""
+    with open(path) as f:
+        text = f.read()
+    start = text.index("window.MCPC_DATA = ") + len("window.MCPC_DATA = ")
+    return json.loads(text[start:text.index(";</script>", start)])
+
+
+def data_tests(mcpc, repo, out):
+    """What the C++ side puts in the page's data, read back from report.html."""
+    report = os.path.join(out, "arm_wave.html")
+    result = run_mcpc(mcpc, "report", os.path.join(repo, "config/motions/arm_wave.csv"), "-o", report)
+    check(result.returncode == 0, "report of a motion CSV")
+    data = report_data(report)
+    feet = [c for c in data["contacts"] if "foot" in c["name"]]
+    lowest = min(min(z) for c in feet for p in c["points"] for z in [p["p"][2]])
+    check(len(feet) == 2 and abs(lowest) < 1e-6 and all(min(c["active"]) == 1 for c in feet),
+          f"a motion stands on its two feet: the base is placed with the lowest sole point at z = 0 "
+          f"({lowest:.1e} m)")
+    com = data["com"]
+    check(len(com[2]) == len(data["t"]) and 0.6 < com[2][0] < 0.9,
+          f"the centre of mass per sample from the model layer (z = {com[2][0]:.3f} m at t = 0)")
+    _, half_sitting = robot_joints(repo)
+    check(abs(data["q"]["LLEG_JOINT3"][-1] - half_sitting["LLEG_JOINT3"]) < 1e-6,
+          "a joint the motion does not list is at half-sitting")
+
+    run_dir = os.path.join(out, "run")
+    write_plan_dir(repo, run_dir)
+    os.rename(os.path.join(run_dir, "plan.csv"), os.path.join(run_dir, "run.csv"))
+    os.remove(os.path.join(run_dir, "plan.json"))
+    with open(os.path.join(run_dir, "run.csv")) as f:
+        lines = f.read().splitlines()
+    header = lines[0].split(",")
+    column = header.index("q_RARM_JOINT0")
+    lines = [lines[0] + ",q_measured_RARM_JOINT0"] + [
+        line + "," + str(float(line.split(",")[column]) + 0.01) for line in lines[1:]]
+    with open(os.path.join(run_dir, "run.csv"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    result = run_mcpc(mcpc, "report", run_dir)
+    check(result.returncode == 0, f"report of a run directory: {result.stderr.strip()[:200]}")
+    data = report_data(os.path.join(run_dir, "report.html"))
+    measured, planned = data["q_measured"]["RARM_JOINT0"], data["q"]["RARM_JOINT0"]
+    check(list(data["q_measured"]) == ["RARM_JOINT0"]
+          and max(abs(m - p - 0.01) for m, p in zip(measured, planned)) < 2e-6,
+          "a run's measured angles (q_measured_<joint>) beside the planned ones")
+    right = next(c for c in data["contacts"] if c["name"] == "right_foot")
+    check(len(right["points"]) == 4 and min(right["active"]) == 0 and max(right["active"]) == 1,
+          "the sampled columns' contacts: four points, the right foot lifted for a while")
+    check([s["group"] for s in data["series"]] == ["Collision distances"], "collision distances")
+
+    plan_only = os.path.join(out, "plan_only")
+    os.makedirs(plan_only, exist_ok=True)
+    with open(os.path.join(plan_only, "plan.json"), "w") as f:
+        json.dump({"robot": "config/robots/hrp2/hrp2.yaml"}, f)
+    result = run_mcpc(mcpc, "view", os.path.join(plan_only, "plan.json"))
+    check(result.returncode != 0 and "mcpc sample" in result.stderr,
+          f"a plan.json without plan.csv is sampled with mcpc sample: {result.stderr.strip()[:200]}")
 
 
 class ViewServer:

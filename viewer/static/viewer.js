@@ -594,9 +594,9 @@
   if (!box.isEmpty()) {
     const centre = box.getCenter(new THREE.Vector3());
     const size = box.getSize(new THREE.Vector3()).length();
-    const distance = 0.75 * size / Math.tan((camera.fov * Math.PI / 180) / 2);
+    const distance = 0.62 * size / Math.tan((camera.fov * Math.PI / 180) / 2);
     controls.target.copy(centre);
-    camera.position.copy(centre).add(new THREE.Vector3(0.62, -0.7, 0.35).normalize().multiplyScalar(distance));
+    camera.position.copy(centre).add(new THREE.Vector3(1.0, -1.3, 0.35).normalize().multiplyScalar(distance));
     controls.update();
   }
   render();
