@@ -14,6 +14,7 @@ import json
 import math
 import os
 import re
+import socket
 import subprocess
 import sys
 import time
@@ -174,6 +175,7 @@ def cli_tests(mcpc, repo, out):
     check(not re.search(r"<script[^>]+src=", text) and "<link rel=\"stylesheet\" href" not in text,
           "report.html loads no script or style from elsewhere")
     data_tests(mcpc, repo, out)
+    server_tests(mcpc, repo)
 
 
 def report_data(path):
@@ -182,6 +184,44 @@ def report_data(path):
         text = f.read()
     start = text.index("window.MCPC_DATA = ") + len("window.MCPC_DATA = ")
     return json.loads(text[start:text.index(";</script>", start)])
+
+
+def server_tests(mcpc, repo):
+    """The server of `mcpc view`: the page, its data and files, 404 otherwise, loopback only."""
+    import urllib.error
+    import urllib.request
+    server = ViewServer(mcpc, os.path.join(repo, "config/motions/slow_squat.csv"))
+    try:
+        def get(path, method="GET"):
+            request = urllib.request.Request(server.url + path, method=method)
+            try:
+                with urllib.request.urlopen(request, timeout=20) as response:
+                    return response.status, response.headers.get("Content-Type"), response.read()
+            except urllib.error.HTTPError as error:
+                return error.code, None, b""
+        status, kind, body = get("")
+        check(status == 200 and kind.startswith("text/html") and b"window.MCPC_DATA" in body,
+              "GET / is the page with its data")
+        status, _, body = get("data.json")
+        check(status == 200 and json.loads(body)["kind"] == "motion", "GET /data.json")
+        status, kind, body = get("static/vendor/three-urdf.min.js")
+        check(status == 200 and kind.startswith("text/javascript") and len(body) > 100000,
+              "GET /static/vendor/three-urdf.min.js")
+        status, _, body = get("static/viewer.js", "HEAD")
+        check(status == 200 and body == b"", "HEAD /static/viewer.js")
+        check(get("static/../CMakeLists.txt")[0] == 404 and get("nothing")[0] == 404,
+              "anything else is 404")
+        port = int(server.url.rstrip("/").rsplit(":", 1)[1])
+        others = {a[4][0] for a in socket.getaddrinfo(socket.gethostname(), port, socket.AF_INET)}
+        others = [a for a in others if not a.startswith("127.")]
+        for address in others:
+            with socket.socket() as s:
+                s.settimeout(5)
+                check(s.connect_ex((address, port)) != 0,
+                      f"the server does not answer on {address}, only on 127.0.0.1")
+    finally:
+        server.close()
+    check(server.process.returncode == 0, "mcpc view stops on SIGTERM with status 0")
 
 
 def data_tests(mcpc, repo, out):

@@ -60,6 +60,8 @@ std::vector<std::string> split(const std::string& line) {
 
 double parse_number(const std::string& cell) {
   if (cell.empty()) return nan;
+  if (cell == "true") return 1.0;  // active_<c> may be written as a boolean
+  if (cell == "false") return 0.0;
   char* end = nullptr;
   const double value = std::strtod(cell.c_str(), &end);
   return *end == '\0' ? value : nan;
