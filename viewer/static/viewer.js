@@ -220,6 +220,7 @@
   // Contact points (coloured by state), forces (arrows, in newtons) and friction cones.
   const activeMaterial = new THREE.MeshPhongMaterial({ color: 0x1f9d55 });
   const inactiveMaterial = new THREE.MeshPhongMaterial({ color: 0x9aa0a6 });
+  const outsideConeMaterial = new THREE.MeshPhongMaterial({ color: 0xd95f02 });
   const coneMaterial = new THREE.MeshPhongMaterial({
     color: 0x3182bd, transparent: true, opacity: 0.22, side: THREE.DoubleSide, depthWrite: false });
   const coneHeight = 0.08;
@@ -252,6 +253,39 @@
     new THREE.LineBasicMaterial({ color: 0xd62728, transparent: true, opacity: 0.6, depthTest: false }));
   comLine.renderOrder = 10;
   scene.add(com, comGround, comLine);
+
+  // Support polygon: the convex hull of the active contact points on the floor (z < 1 cm).
+  const supportMaxPoints = 64;
+  const supportGeometry = new THREE.BufferGeometry();
+  supportGeometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3 * supportMaxPoints), 3));
+  const support = new THREE.LineLoop(supportGeometry, new THREE.LineBasicMaterial({ color: 0x1f9d55 }));
+  support.frustumCulled = false;
+  scene.add(support);
+  function convexHull(points) {  // Andrew's monotone chain on (x, y)
+    const p = points.slice().sort((a, b) => a[0] - b[0] || a[1] - b[1]);
+    if (p.length < 3) return p;
+    const cross = (o, a, b) => (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    const lower = [];
+    for (const q of p) {
+      while (lower.length >= 2 && cross(lower[lower.length - 2], lower[lower.length - 1], q) <= 0) lower.pop();
+      lower.push(q);
+    }
+    const upper = [];
+    for (let i = p.length - 1; i >= 0; --i) {
+      const q = p[i];
+      while (upper.length >= 2 && cross(upper[upper.length - 2], upper[upper.length - 1], q) <= 0) upper.pop();
+      upper.push(q);
+    }
+    return lower.slice(0, -1).concat(upper.slice(0, -1));
+  }
+  function drawSupport(points) {
+    const hull = convexHull(points.filter((q) => Math.abs(q[2]) < 0.01)).slice(0, supportMaxPoints);
+    const attribute = supportGeometry.attributes.position;
+    hull.forEach((q, i) => attribute.setXYZ(i, q[0], q[1], 0.003));
+    attribute.needsUpdate = true;
+    supportGeometry.setDrawRange(0, hull.length);
+    support.visible = hull.length >= 2 && $('show-com').checked;
+  }
 
   // ------------------------------------------------------------------------------------------
   // State at time t.
@@ -286,6 +320,7 @@
 
     const showForces = $('show-forces').checked;
     const showCones = $('show-cones').checked;
+    const supportPoints = [];
     for (const view of contactViews) {
       const contact = view.contact;
       const active = contact.active.length > 0 && nearest(contact.active, at) > 0.5;
@@ -302,6 +337,7 @@
         marker.position.set(position[0], position[1], position[2]);
         marker.material = active ? activeMaterial : inactiveMaterial;
         marker.visible = true;
+        if (active) supportPoints.push(position);
         cone.position.copy(marker.position);
         cone.quaternion.setFromUnitVectors(yAxis, normal);
         cone.visible = showCones && active;
@@ -309,6 +345,12 @@
           const f = vec(point.f, at);
           tmp.set(f[0], f[1], f[2]);
           const magnitude = tmp.length();
+          // Outside its friction cone (or pulling): |f_t| > μ f_n.
+          const fn = tmp.dot(normal);
+          const ft = Math.sqrt(Math.max(magnitude * magnitude - fn * fn, 0));
+          if (active && magnitude > 1e-3 && ft > contact.friction * fn + 1e-9) {
+            marker.material = outsideConeMaterial;
+          }
           arrow.visible = showForces && magnitude > 1e-3;
           if (arrow.visible) {
             const length = magnitude * state.forceScale;
@@ -321,6 +363,7 @@
         }
       }
     }
+    drawSupport(supportPoints);
     obstacleGroup.visible = $('show-obstacles').checked;
     $('time').value = String(state.t);
     $('time-label').textContent = state.t.toFixed(3) + ' s';
