@@ -245,7 +245,6 @@ def data_tests(mcpc, repo, out):
     run_dir = os.path.join(out, "run")
     write_plan_dir(repo, run_dir)
     os.rename(os.path.join(run_dir, "plan.csv"), os.path.join(run_dir, "run.csv"))
-    os.remove(os.path.join(run_dir, "plan.json"))
     with open(os.path.join(run_dir, "run.csv")) as f:
         lines = f.read().splitlines()
     header = lines[0].split(",")
@@ -265,6 +264,11 @@ def data_tests(mcpc, repo, out):
     check(len(right["points"]) == 4 and min(right["active"]) == 0 and max(right["active"]) == 1,
           "the sampled columns' contacts: four points, the right foot lifted for a while")
     check([s["group"] for s in data["series"]] == ["Collision distances"], "collision distances")
+    check(data["kind"] == "run" and [o["name"] for o in data["obstacles"]] == ["table", "post"],
+          "a run directory shows run.csv with the obstacles of the plan.json beside it")
+    table = data["obstacles"][0]
+    check(table["type"] == "box" and table["position"] == [0.55, 0.0, 0.72]
+          and table["quaternion"] == [1.0, 0.0, 0.0, 0.0], "an obstacle's pose")
 
     plan_only = os.path.join(out, "plan_only")
     os.makedirs(plan_only, exist_ok=True)

@@ -746,7 +746,9 @@ Csv sample_plan(const fs::path& plan_path, const ViewOptions& options) {
   return read_csv(in, "mcpc sample " + plan_path.string());
 }
 
-Track plan_track(const fs::path& plan_path, const ViewOptions& options, ViewRobot& robot_out) {
+// `samples_path`: the CSV to show instead of the plan's own samples (a run's run.csv).
+Track plan_track(const fs::path& plan_path, const ViewOptions& options, ViewRobot& robot_out,
+                 const fs::path& samples_path = {}) {
   std::ifstream file(plan_path);
   if (!file) throw ViewerError(plan_path.string() + ": cannot open the file");
   json plan;
@@ -765,9 +767,10 @@ Track plan_track(const fs::path& plan_path, const ViewOptions& options, ViewRobo
     }
   }
   robot_out = load_view_robot(robot_path.empty() ? default_robot() : robot_path);
-  const fs::path csv_path = plan_path.parent_path() / "plan.csv";
+  const fs::path csv_path =
+      samples_path.empty() ? plan_path.parent_path() / "plan.csv" : samples_path;
   const Csv csv = fs::exists(csv_path) ? read_csv_file(csv_path) : sample_plan(plan_path, options);
-  Track track = sample_track(csv, robot_out, "plan");
+  Track track = sample_track(csv, robot_out, samples_path.empty() ? "plan" : "run");
   if (plan.contains("scenario") && plan["scenario"].is_object()) {
     const json& scenario = plan["scenario"];
     if (scenario.contains("obstacles") && scenario["obstacles"].is_array()) {
@@ -859,17 +862,26 @@ json load_view_data(const fs::path& input, const ViewOptions& options) {
   Track track;
   ViewRobot robot;
   if (fs::is_directory(input)) {
-    if (fs::exists(input / "plan.json")) {
+    if (fs::exists(input / "run.csv")) {
+      // A run: its samples (planned and measured), with the robot and the obstacles of the plan
+      // it ran when plan.json is beside it.
+      if (fs::exists(input / "plan.json")) {
+        track = plan_track(input / "plan.json", options, robot, input / "run.csv");
+      } else {
+        robot = load_view_robot(robot_for(options));
+        track = sample_track(read_csv_file(input / "run.csv"), robot, "run");
+      }
+      std::ifstream summary(input / "run.json");
+      const json run = summary ? json::parse(summary, nullptr, false) : json::object();
+      if (run.is_object()) {
+        for (const auto& [key, value] : run.items())
+          if (value.is_primitive()) track.summary["run." + key] = value;
+      }
+    } else if (fs::exists(input / "plan.json")) {
       track = plan_track(input / "plan.json", options, robot);
     } else if (fs::exists(input / "replay.csv")) {
       robot = load_view_robot(robot_for(options));
       track = replay_track(input, robot);
-    } else if (fs::exists(input / "run.csv")) {
-      robot = load_view_robot(robot_for(options));
-      track = sample_track(read_csv_file(input / "run.csv"), robot, "run");
-      std::ifstream summary(input / "run.json");
-      if (summary) track.summary = json::parse(summary, nullptr, false);
-      if (track.summary.is_discarded()) track.summary = json::object();
     } else {
       throw ViewerError(input.string() +
                         ": a directory without plan.json, replay.csv or run.csv (not an output of "
