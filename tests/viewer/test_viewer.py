@@ -147,6 +147,13 @@ def cli_tests(mcpc, repo, out):
           and "has no joint NOT_A_JOINT" in result.stderr,
           f"a joint column the robot lacks is named: {result.stderr.strip()[:160]}")
 
+    not_a_number = os.path.join(out, "not_a_number.csv")
+    with open(not_a_number, "w") as f:
+        f.write("t_s,q_RARM_JOINT0\n0,0\n1,abc\n")
+    result = run_mcpc(mcpc, "view", not_a_number)
+    check(result.returncode != 0 and "not_a_number.csv:3: q_RARM_JOINT0 is not a number" in result.stderr,
+          f"a cell that is not a number is named by line: {result.stderr.strip()[-80:]}")
+
     broken_urdf = os.path.join(out, "broken.urdf")
     with open(broken_urdf, "w") as f:
         f.write("<robot name='broken'><link name='a'></robot>\n")

@@ -27,6 +27,8 @@ std::string reason(int status) {
       return "Not Found";
     case 405:
       return "Method Not Allowed";
+    case 500:
+      return "Internal Server Error";
     default:
       return "Error";
   }
@@ -60,7 +62,11 @@ void respond(int fd, const std::string& request, const HttpServer::Handler& hand
     if (method != "GET" && !head) {
       response = {405, "text/plain", "only GET and HEAD\n"};
     } else {
-      response = handler(path);
+      try {
+        response = handler(path);
+      } catch (const std::exception& error) {
+        response = {500, "text/plain", std::string("error: ") + error.what() + "\n"};
+      }
     }
   }
   std::string header = "HTTP/1.1 " + std::to_string(response.status) + " " +

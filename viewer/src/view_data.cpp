@@ -279,6 +279,13 @@ std::vector<std::vector<double>> joint_channels(const Csv& csv, const std::strin
       throw ViewerError(csv.source + ": column " + name + ": the robot " + robot.path +
                         " has no joint " + joint + " (its joints: " + joint_list(m) + ")");
     }
+    if (prefix == "q_") {  // a joint angle must be a number on every row
+      for (std::size_t r = 0; r < csv.rows(); ++r) {
+        if (std::isnan(csv.columns[c][r]))
+          throw ViewerError(csv.source + ":" + std::to_string(csv.lines[r]) + ": " + name +
+                            " is not a number");
+      }
+    }
     out[static_cast<std::size_t>(j)] = csv.columns[c];
     ++*found;
   }

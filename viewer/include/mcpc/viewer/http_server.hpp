@@ -10,7 +10,7 @@
 namespace mcpc::viewer {
 
 struct HttpResponse {
-  int status = 200;  // 200 or 404
+  int status = 200;  // 200, 404; 500 when the handler throws
   std::string content_type = "text/html; charset=utf-8";
   std::string body;
 };
