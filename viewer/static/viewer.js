@@ -588,7 +588,10 @@
     $(id).addEventListener('change', () => setTime(state.t));
   }
   document.addEventListener('keydown', (event) => {
-    if (event.code === 'Space' && event.target.tagName !== 'SELECT') {
+    const target = event.target;
+    const native = target.tagName === 'BUTTON' || target.tagName === 'SELECT' ||
+                   (target.tagName === 'INPUT' && target.type !== 'range');
+    if (event.code === 'Space' && !native) {  // a focused button or box handles space itself
       event.preventDefault();
       $('play').click();
     }
