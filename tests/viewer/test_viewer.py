@@ -329,6 +329,12 @@ def check_page(b, url, name, expected, times, out, min_charts, kinematics=False)
               f"{name}: at t = {t} s the page's {len(want)} joint angles equal the file's "
               f"(worst difference {worst:.2e} rad)")
     if kinematics:
+        # Play at 2x for a moment from t = 1 s: time moves on, the robot with it.
+        b.run("window.mcpcViewer.setTime(1.0); window.mcpcViewer.setSpeed(2);"
+              " window.mcpcViewer.play();")
+        time.sleep(1.0)
+        played = b.run("window.mcpcViewer.pause(); return window.mcpcViewer.time();")
+        check(played > 1.05, f"{name}: play moves the time on (1 s -> {played:.2f} s)")
         # The contact points the model layer placed (C++) against the drawn robot's links
         # (urdf-loader in the browser), at a sample time.
         worst, count = b.run("""
