@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
-#include <map>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -469,7 +469,7 @@ Track replay_track(const fs::path& dir, const ViewRobot& robot) {
       if (!motion) {
         track.q[j][i] = h;
       } else if (t < blend_s) {  // the replay's cosine blend to the first sample
-        const double s = 0.5 * (1.0 - std::cos(M_PI * t / blend_s));
+        const double s = 0.5 * (1.0 - std::cos(std::numbers::pi * t / blend_s));
         track.q[j][i] = h + s * (motion->q[j].front() - h);
       } else {
         track.q[j][i] = interpolate(motion->t, motion->q[j], t - blend_s);
@@ -781,8 +781,16 @@ Track plan_track(const fs::path& plan_path, const ViewOptions& options, ViewRobo
   if (plan.contains("scenario") && plan["scenario"].is_object()) {
     const json& scenario = plan["scenario"];
     if (scenario.contains("obstacles") && scenario["obstacles"].is_array()) {
-      for (std::size_t i = 0; i < scenario["obstacles"].size(); ++i)
-        track.obstacles.push_back(normalise_obstacle(scenario["obstacles"][i], i));
+      for (std::size_t i = 0; i < scenario["obstacles"].size(); ++i) {
+        try {
+          track.obstacles.push_back(normalise_obstacle(scenario["obstacles"][i], i));
+        } catch (const json::exception& error) {
+          throw ViewerError(plan_path.string() + ": scenario.obstacles[" + std::to_string(i) +
+                            "]: " + error.what());
+        } catch (const ViewerError& error) {
+          throw ViewerError(plan_path.string() + ": " + error.what());
+        }
+      }
     }
     if (scenario.contains("name")) track.summary["scenario"] = scenario["name"];
   }
@@ -861,9 +869,7 @@ std::string robot_for(const ViewOptions& options) {
   return options.robot.empty() ? default_robot() : options.robot;
 }
 
-}  // namespace
-
-json load_view_data(const fs::path& input, const ViewOptions& options) {
+json load_view_data_or_throw(const fs::path& input, const ViewOptions& options) {
   std::error_code ec;
   if (!fs::exists(input, ec)) throw ViewerError(input.string() + ": no such file or directory");
   Track track;
@@ -913,6 +919,16 @@ json load_view_data(const fs::path& input, const ViewOptions& options) {
   track.title = input.filename().empty() ? input.parent_path().filename().string()
                                          : input.filename().string();
   return to_json(track, robot, input);
+}
+
+}  // namespace
+
+json load_view_data(const fs::path& input, const ViewOptions& options) {
+  try {
+    return load_view_data_or_throw(input, options);
+  } catch (const json::exception& error) {  // a plan.json field of the wrong type
+    throw ViewerError(input.string() + ": " + error.what());
+  }
 }
 
 json error_view_data(const fs::path& input, const std::string& message) {
