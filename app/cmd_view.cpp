@@ -6,6 +6,7 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -83,7 +84,14 @@ int run_view(int argc, char** argv) {
   for (const auto& warning : data["warnings"])
     std::cerr << "mcpc view: note: " << warning.get<std::string>() << "\n";
 
-  viewer::HttpServer server(args.port);
+  std::unique_ptr<viewer::HttpServer> server_owner;
+  try {
+    server_owner = std::make_unique<viewer::HttpServer>(args.port);
+  } catch (const std::runtime_error& error) {
+    std::cerr << "mcpc view: " << error.what() << " (--port 0 takes any free port)\n";
+    return 1;
+  }
+  viewer::HttpServer& server = *server_owner;
   struct sigaction action {};
   action.sa_handler = on_signal;  // no SA_RESTART: poll() returns and the loop sees the flag
   sigaction(SIGINT, &action, nullptr);

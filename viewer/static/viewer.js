@@ -172,6 +172,7 @@
     return;
   }
   for (const name of jointNames) robot.joints[name].ignoreLimits = true;  // show what the file says
+  api.timings_ms.robot = performance.now();
   // The URDF's own colours; links without one get shades by limb so that the limbs read apart.
   const shades = { LEG: 0x8fa3b8, ARM: 0xa9b7c6, HEAD: 0xc9d1da, CHEST: 0x7c8ea3 };
   robot.traverse((object) => {
@@ -542,6 +543,7 @@
     { x: times, y: data.com[1], name: 'y', mode: 'lines' },
     { x: times, y: data.com[2], name: 'z', mode: 'lines' }], baseLayout('Centre of mass (world)', 'm'));
 
+  api.timings_ms.charts_requested = performance.now();
   let cursorPending = false;
   let lastCursorMs = 0;
   function updateCursors(force) {
