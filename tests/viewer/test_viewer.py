@@ -245,6 +245,12 @@ def data_tests(mcpc, repo, out):
     com = data["com"]
     check(len(com[2]) == len(data["t"]) and 0.6 < com[2][0] < 0.9,
           f"the centre of mass per sample from the model layer (z = {com[2][0]:.3f} m at t = 0)")
+    weight = sum(p["f"][2][0] for c in data["contacts"] for p in c["points"])
+    knees = data["tau"]["RLEG_JOINT3"][0], data["tau"]["LLEG_JOINT3"][0]
+    check(data["tau_source"] == "inverse dynamics" and abs(weight - 58.5 * 9.81) < 0.01 * 58.5 * 9.81
+          and knees[0] < -10 and abs(knees[0] - knees[1]) < 0.02 * abs(knees[0]),
+          f"a motion's torques and contact forces by inverse dynamics: the feet carry {weight:.1f} N "
+          f"at rest, the knees {knees[0]:.1f} and {knees[1]:.1f} N·m")
     _, half_sitting = robot_joints(repo)
     check(abs(data["q"]["LLEG_JOINT3"][-1] - half_sitting["LLEG_JOINT3"]) < 1e-6,
           "a joint the motion does not list is at half-sitting")
@@ -397,7 +403,7 @@ def browser_tests(mcpc, repo, out):
     server = ViewServer(mcpc, motion_path)
     b = browser.Browser(*found)
     try:
-        check_page(b, server.url, "view_arm_wave", motion_at, [2.537, 6.25], out, min_charts=2,
+        check_page(b, server.url, "view_arm_wave", motion_at, [2.537, 6.25], out, min_charts=5,
                    kinematics=True)
         check_page(b, "file://" + os.path.join(plan_dir, "report.html"), "report_plan", plan_at,
                    [0.4321, 1.5], out, min_charts=6)

@@ -226,7 +226,8 @@ struct ContactTrack {
   std::vector<PointTrack> points;
   std::array<std::vector<double>, 3> normal;  // world unit normal (frame z of a planar surface)
   bool has_forces = false;
-  bool positions_given = false;  // by the file; otherwise from kinematics
+  bool positions_given = false;   // by the file; otherwise from kinematics
+  bool forces_estimated = false;  // by estimate_torques, not from the file
 };
 
 struct Track {
@@ -235,6 +236,7 @@ struct Track {
   std::vector<std::vector<double>> q;           // [joint][sample], model order
   std::vector<std::vector<double>> q_measured;  // empty, or like q (NaN where not given)
   std::vector<std::vector<double>> tau;         // empty, or like q (NaN where not given)
+  std::string tau_source = "file";              // or "inverse dynamics" (estimate_torques)
   std::array<std::vector<double>, 3> base_p;
   std::array<std::vector<double>, 4> base_quat;  // w, x, y, z
   bool base_given = false;
@@ -644,6 +646,109 @@ void complete_with_kinematics(Track& track, const ViewRobot& view_robot, json& c
   com_out = {rounded(com[0]), rounded(com[1]), rounded(com[2])};
 }
 
+// Joint torques a file does not give (a motion, a replay's references), by inverse dynamics of
+// the motion as drawn: velocities and accelerations of the joints and the base position by finite
+// differences (the base does not turn: motions and replays draw it upright), the wrench the base
+// needs (RNEA) supplied by the active contacts' points through the paper's analytic distribution
+// (appendix A, β = 1 per contact), then RNEA with those forces. A motion without forces gets the
+// distributed forces too. Samples with no active contact, or points on one line, stay NaN.
+void estimate_torques(Track& track, const model::Robot& robot) {
+  const model::Model& m = robot.model;
+  const std::size_t samples = track.t.size();
+  const std::size_t n = static_cast<std::size_t>(m.joint_count());
+  if (!track.tau.empty() || !m.floating_base || samples < 3) return;
+  const bool give_forces = std::none_of(track.contacts.begin(), track.contacts.end(),
+                                        [](const ContactTrack& c) { return c.has_forces; });
+  for (auto& contact : track.contacts) {
+    if (!give_forces || contact.surface < 0) continue;
+    const auto& surface = robot.contacts[static_cast<std::size_t>(contact.surface)];
+    if (contact.points.size() != surface.points.size()) continue;
+    contact.has_forces = contact.forces_estimated = true;
+    for (auto& point : contact.points)
+      for (auto& channel : point.f) channel.assign(samples, 0.0);
+  }
+  track.tau.assign(n, std::vector<double>(samples, nan));
+  track.tau_source = "inverse dynamics";
+
+  const auto& t = track.t;
+  // d/dt and d²/dt² of x at sample i (central differences on the uneven grid; one-sided at the
+  // ends, where the acceleration is that of the nearest interior sample).
+  auto rate = [&](const std::vector<double>& x, std::size_t i) {
+    const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(i + 1, samples - 1);
+    return (x[b] - x[a]) / (t[b] - t[a]);
+  };
+  auto curvature = [&](const std::vector<double>& x, std::size_t i) {
+    i = std::clamp<std::size_t>(i, 1, samples - 2);
+    const double right = (x[i + 1] - x[i]) / (t[i + 1] - t[i]);
+    const double left = (x[i] - x[i - 1]) / (t[i] - t[i - 1]);
+    return 2.0 * (right - left) / (t[i + 1] - t[i - 1]);
+  };
+
+  model::Data data(m);
+  Eigen::VectorXd q(m.joint_count()), dq(m.joint_count()), ddq(m.joint_count());
+  std::vector<model::ContactPoint> points;
+  std::vector<std::pair<std::size_t, std::size_t>> owners;  // (contact, point) of each point
+  std::vector<int> frames;
+  std::vector<Eigen::Vector3d> forces_local;
+  std::vector<model::PointForce> external;
+  Eigen::Matrix3d oRf;
+  Eigen::Vector3d oPf;
+  for (std::size_t i = 0; i < samples; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto k = static_cast<Eigen::Index>(j);
+      q(k) = track.q[j][i];
+      dq(k) = rate(track.q[j], i);
+      ddq(k) = curvature(track.q[j], i);
+    }
+    model::BaseState base;
+    base.R = Eigen::Quaterniond(track.base_quat[0][i], track.base_quat[1][i], track.base_quat[2][i],
+                                track.base_quat[3][i])
+                 .normalized()
+                 .toRotationMatrix();
+    for (int k = 0; k < 3; ++k) {
+      const auto& channel = track.base_p[static_cast<std::size_t>(k)];
+      base.p(k) = channel[i];
+      base.v(k) = rate(channel, i);
+      base.a(k) = curvature(channel, i);
+    }
+    model::rnea(m, data, base, q, dq, ddq);
+    const Eigen::Vector3d force = data.base_force_world, moment = data.base_moment_world;
+    points.clear();
+    owners.clear();
+    frames.clear();
+    for (std::size_t c = 0; c < track.contacts.size(); ++c) {
+      const auto& contact = track.contacts[c];
+      if (contact.surface < 0 || contact.active.size() <= i || !(contact.active[i] > 0.5)) continue;
+      const auto& surface = robot.contacts[static_cast<std::size_t>(contact.surface)];
+      for (std::size_t k = 0; k < surface.points.size(); ++k) {
+        model::frame_pose(m, data, surface.points[k], oRf, oPf);
+        model::ContactPoint point;
+        point.p_world = oPf;
+        if (surface.type == model::ContactType::planar) point.R_world = oRf;
+        points.push_back(point);
+        owners.emplace_back(c, k);
+        frames.push_back(surface.points[k]);
+      }
+    }
+    forces_local.assign(points.size(), Eigen::Vector3d::Zero());
+    if (points.empty() ||
+        !model::distribute_contact_forces<double>(points, base.p, force, moment, forces_local))
+      continue;
+    external.clear();
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const Eigen::Vector3d f_world = points[p].R_world * forces_local[p];
+      external.push_back({frames[p], f_world});
+      auto& contact = track.contacts[owners[p].first];
+      if (give_forces && contact.has_forces) {
+        for (int k = 0; k < 3; ++k)
+          contact.points[owners[p].second].f[static_cast<std::size_t>(k)][i] = f_world(k);
+      }
+    }
+    model::rnea(m, data, base, q, dq, ddq, external);
+    for (std::size_t j = 0; j < n; ++j) track.tau[j][i] = data.tau(static_cast<Eigen::Index>(j));
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // plan.json: the robot, the scenario's obstacles, and the samples (plan.csv beside it, or
 // `mcpc sample`).
@@ -814,6 +919,7 @@ json to_json(Track& track, const ViewRobot& robot, const fs::path& input) {
   data["robot"] = robot_json(robot);
   json com;
   complete_with_kinematics(track, robot, com);
+  estimate_torques(track, robot.robot);
   data["t"] = rounded(track.t);
   const auto names = robot.robot.model.joint_names();
   auto channels = [&](const std::vector<std::vector<double>>& per_joint) {
@@ -829,6 +935,7 @@ json to_json(Track& track, const ViewRobot& robot, const fs::path& input) {
   data["q"] = channels(track.q);
   data["q_measured"] = channels(track.q_measured);
   data["tau"] = channels(track.tau);
+  data["tau_source"] = track.tau_source;
   data["base"] = {
       {"position", {rounded(track.base_p[0]), rounded(track.base_p[1]), rounded(track.base_p[2])}},
       {"quaternion",
@@ -854,7 +961,8 @@ json to_json(Track& track, const ViewRobot& robot, const fs::path& input) {
          {"normal",
           {rounded(contact.normal[0]), rounded(contact.normal[1]), rounded(contact.normal[2])}},
          {"points", points},
-         {"has_forces", contact.has_forces}});
+         {"has_forces", contact.has_forces},
+         {"forces_source", contact.forces_estimated ? "inverse dynamics" : "file"}});
   }
   data["contacts"] = contacts;
   data["obstacles"] = track.obstacles;

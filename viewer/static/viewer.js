@@ -400,7 +400,7 @@
       uirevision: title,
     };
   }
-  const plotConfig = { displaylogo: false, responsive: true,
+  const plotConfig = { displaylogo: false, responsive: true, displayModeBar: 'hover',
                        modeBarButtonsToRemove: ['select2d', 'lasso2d'] };
   const chartPromises = [];
   function addChart(id, traces, layout) {
@@ -432,6 +432,8 @@
   }
 
   const torqueJoints = Object.keys(data.tau || {});
+  const estimated = ' · inverse dynamics';
+  const torqueNote = data.tau_source === 'inverse dynamics' ? estimated : '';
   const measuredJoints = Object.keys(data.q_measured || {});
 
   // Joint picker: default the joint that moves most.
@@ -462,7 +464,7 @@
     if (limit.lower !== null && limit.lower !== undefined) angleTraces.push(limitTrace(limit.lower, 'lower limit'));
     if (limit.upper !== null && limit.upper !== undefined) angleTraces.push(limitTrace(limit.upper, 'upper limit'));
     addChart('chart-angle', angleTraces,
-             baseLayout('Joint angle of ' + name + (measuredJoints.length ? ': planned and measured' : ''), 'rad'));
+             baseLayout('Angle of ' + name + (measuredJoints.length ? ', planned and measured' : '') + ', limits', 'rad'));
     if (torqueJoints.length > 0) {
       const traces = [];
       if (data.tau[name]) {
@@ -471,7 +473,8 @@
       if (limit.effort !== null && limit.effort !== undefined) {
         traces.push(limitTrace(limit.effort, '+limit'), limitTrace(-limit.effort, '−limit'));
       }
-      addChart('chart-torque-joint', traces, baseLayout('Joint torque of ' + name + ' against its limits', 'N·m'));
+      addChart('chart-torque-joint', traces,
+               baseLayout('Torque of ' + name + ' and its limits' + torqueNote, 'N·m'));
     }
   }
 
@@ -483,7 +486,7 @@
       traces.push({ x: times, y: data.tau[name].map((v) => (v === null ? null : 100 * v / effort)),
                     name, mode: 'lines', line: { width: 1 } });
     }
-    const layout = baseLayout('Joint torques / their limits (all joints)', '%', [
+    const layout = baseLayout('Torques / their limits, all joints' + torqueNote, '%', [
       { type: 'line', xref: 'paper', x0: 0, x1: 1, y0: 100, y1: 100, line: { color: '#888', dash: 'dash', width: 1 } },
       { type: 'line', xref: 'paper', x0: 0, x1: 1, y0: -100, y1: -100, line: { color: '#888', dash: 'dash', width: 1 } }]);
     layout.showlegend = false;
@@ -521,7 +524,9 @@
       traces.push({ x: times, y: bound, name: contact.name + ' μ·normal', mode: 'lines', hoverinfo: 'skip',
                     line: { color, dash: 'dash', width: 1 } });
     });
-    addChart('chart-forces', traces, baseLayout('Contact forces (total per contact) and friction bound', 'N'));
+    const forcesNote = forceContacts.some((c) => c.forces_source === 'inverse dynamics') ? estimated : '';
+    addChart('chart-forces', traces,
+             baseLayout('Contact forces, friction bound' + forcesNote, 'N'));
   }
 
   // Series of the file: collision distances, tracking error, drift, ...
@@ -602,11 +607,12 @@
   let lastFrameMs = null;
   function frame(nowMs) {
     if (state.playing) {
-      const dt = lastFrameMs === null ? 0 : (nowMs - lastFrameMs) / 1000;
+      // At most 0.1 s of motion per frame: a throttled or hidden page does not jump ahead.
+      const dt = lastFrameMs === null ? 0 : Math.min((nowMs - lastFrameMs) / 1000, 0.1);
       let t = state.t + dt * state.speed;
       if (t > t1) {
         if (state.loop) {
-          t = t0;
+          t = api.duration > 0 ? t0 + ((t - t0) % api.duration) : t0;
         } else {
           t = t1;
           setPlaying(false);
