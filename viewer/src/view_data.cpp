@@ -671,17 +671,22 @@ void estimate_torques(Track& track, const model::Robot& robot) {
   track.tau_source = "inverse dynamics";
 
   const auto& t = track.t;
-  // d/dt and d²/dt² of x at sample i (central differences on the uneven grid; one-sided at the
-  // ends, where the acceleration is that of the nearest interior sample).
+  // d/dt and d²/dt² of x at sample i: central differences over ±h, h = 20 ms or the spacing of
+  // the samples if wider. A replay samples at 5 ms a motion given at 20 ms and interpolated
+  // linearly: narrower differences would see its corners as spikes of acceleration.
+  auto step = [&](std::size_t i) {
+    double h = 0.02;
+    if (i > 0) h = std::max(h, t[i] - t[i - 1]);
+    if (i + 1 < samples) h = std::max(h, t[i + 1] - t[i]);
+    return h;
+  };
   auto rate = [&](const std::vector<double>& x, std::size_t i) {
-    const std::size_t a = i == 0 ? 0 : i - 1, b = std::min(i + 1, samples - 1);
-    return (x[b] - x[a]) / (t[b] - t[a]);
+    const double h = step(i);
+    return (interpolate(t, x, t[i] + h) - interpolate(t, x, t[i] - h)) / (2.0 * h);
   };
   auto curvature = [&](const std::vector<double>& x, std::size_t i) {
-    i = std::clamp<std::size_t>(i, 1, samples - 2);
-    const double right = (x[i + 1] - x[i]) / (t[i + 1] - t[i]);
-    const double left = (x[i] - x[i - 1]) / (t[i] - t[i - 1]);
-    return 2.0 * (right - left) / (t[i + 1] - t[i - 1]);
+    const double h = step(i);
+    return (interpolate(t, x, t[i] + h) - 2.0 * x[i] + interpolate(t, x, t[i] - h)) / (h * h);
   };
 
   model::Data data(m);
