@@ -55,7 +55,6 @@ class Browser:
                 "--disable-default-apps", "--disable-sync", "--disable-extensions",
                 "--no-first-run", "--no-default-browser-check", "--metrics-recording-only",
                 "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                "--allow-file-access-from-files",
                 f"--window-size={width},{height}", f"--user-data-dir={self.profile}"]
         capabilities = {"capabilities": {"alwaysMatch": {
             "browserName": "chrome",

@@ -566,6 +566,11 @@ void complete_with_kinematics(Track& track, const ViewRobot& view_robot, json& c
     if (surface.name.find("foot") == std::string::npos) continue;
     sole_frames.insert(sole_frames.end(), surface.points.begin(), surface.points.end());
   }
+  if (!track.base_given && sole_frames.empty()) {
+    track.warnings.push_back("the robot " + view_robot.path +
+                             " has no contact surface named *foot* to stand on: its base is drawn "
+                             "at its half-sitting pose (a robot YAML gives one)");
+  }
   if (!track.base_given) {
     for (auto& channel : track.base_p) channel.resize(samples);
     for (auto& channel : track.base_quat) channel.assign(samples, 0.0);
