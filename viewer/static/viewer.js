@@ -441,8 +441,13 @@
   let widest = jointNames[0];
   let widestRange = -1;
   for (const name of jointNames) {
-    const values = data.q[name].filter((v) => v !== null);
-    const range = Math.max(...values) - Math.min(...values);
+    let low = Infinity, high = -Infinity;  // (no spread: long runs exceed the argument limit)
+    for (const v of data.q[name]) {
+      if (v === null) continue;
+      low = Math.min(low, v);
+      high = Math.max(high, v);
+    }
+    const range = high - low;
     if (range > widestRange) { widestRange = range; widest = name; }
   }
   for (const name of jointNames) {
