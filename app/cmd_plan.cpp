@@ -5,7 +5,10 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <vector>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -25,7 +28,22 @@ struct PlanArguments {
   int threads = 0;
   int max_iterations = 3000;
   bool quiet = false;
+  std::vector<std::string> ipopt;
 };
+
+// NAME=VALUE -> an IPOPT option typed as the scenario reader types them (int, number, string).
+std::pair<std::string, planner::SolverOption> solver_option(const std::string& text) {
+  const std::size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw CLI::ValidationError("--ipopt", "expected NAME=VALUE, got '" + text + "'");
+  const std::string name = text.substr(0, eq), value = text.substr(eq + 1);
+  char* end = nullptr;
+  const long integer = std::strtol(value.c_str(), &end, 10);
+  if (!value.empty() && *end == '\0') return {name, static_cast<int>(integer)};
+  const double number = std::strtod(value.c_str(), &end);
+  if (!value.empty() && *end == '\0') return {name, number};
+  return {name, value};
+}
 
 void define_options(CLI::App& app, PlanArguments& a) {
   app.add_option("scenario", a.scenario, "scenario file (config/scenarios/*.yaml)")
@@ -41,16 +59,21 @@ void define_options(CLI::App& app, PlanArguments& a) {
   app.add_option("--max-iterations", a.max_iterations, "IPOPT iterations per margin round")
       ->check(CLI::PositiveNumber);
   app.add_flag("--quiet", a.quiet, "no progress output");
+  app.add_option("--ipopt", a.ipopt, "an IPOPT option NAME=VALUE (repeatable; overrides the "
+                                     "scenario's)");
 }
 
 int run(int argc, char** argv) {
   CLI::App app{"Plans a multi-contact motion with IPOPT over Taylor intervals", "mcpc plan"};
   PlanArguments a;
   define_options(app, a);
+  std::vector<std::string> args(argv, argv + argc);
+  std::reverse(args.begin(), args.end());
   try {
-    app.parse(argc, argv);
+    app.parse(args);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error);
+    std::cerr << "mcpc plan: " << error.what() << " (see mcpc plan --help)\n";
+    return 2;
   }
   planner::Scenario scenario = planner::load_scenario(a.scenario);
   planner::ProblemOptions options;
@@ -61,6 +84,7 @@ int run(int argc, char** argv) {
   options.threads = a.threads;
   planner::SolveSettings settings;
   settings.max_iterations = a.max_iterations;
+  for (const std::string& option : a.ipopt) settings.options.push_back(solver_option(option));
   const bool tty = isatty(STDOUT_FILENO);
   if (!a.quiet)
     settings.progress = [tty](const planner::SolveProgress& p) {
@@ -95,8 +119,10 @@ int run(int argc, char** argv) {
                                         : "",
                    v.info.what.c_str(), v.amount);
   }
+  const std::string plot_script =
+      (std::filesystem::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_plan.py").string();
   const planner::PlanOutputs written =
-      planner::write_plan_outputs(outcome.plan, scenario, a.output);
+      planner::write_plan_outputs(outcome.plan, scenario, a.output, plot_script);
   std::printf("%s\n", written.summary.c_str());
   if (!r.success) return 1;
   return written.verified ? 0 : 1;
@@ -106,7 +132,8 @@ int run(int argc, char** argv) {
 
 MCPC_REGISTER_COMMAND(plan, "plan", "plan a multi-contact motion (IPOPT over Taylor intervals)",
                       "usage: mcpc plan SCENARIO.yaml -o DIR [--discretisation taylor|grid]\n"
-                      "                 [--threads N] [--max-iterations N] [--quiet]\n\n"
+                      "                 [--threads N] [--max-iterations N] [--quiet]\n"
+                      "                 [--ipopt NAME=VALUE ...]\n\n"
                       "Plans the scenario's contact sequence: base and joint B-splines, force\n"
                       "shares and phase durations minimising eq. (6.1) with torque, friction,\n"
                       "contact and swing constraints on every interval (taylor) or at interval\n"

@@ -118,8 +118,11 @@ class MotionProblemImpl final : public MotionProblem {
     int component = -1;
     // Swing rows: lower bound in the phase's first (last) interval when the body was (will be) in
     // contact next to it.
+    // Swing rows: the first half of the phase keeps the clearance above the surface left, the
+    // second half above the one landed on; the first (last) interval only keeps the points above
+    // that surface when the body leaves (lands) there.
     bool relax_first = false, relax_last = false;
-    double edge_lower = 0.0;
+    double ground_before = 0.0, ground_after = 0.0;
     std::string what;
   };
   struct PhaseSetup {
@@ -388,23 +391,35 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
       active = active || s.placements[static_cast<std::size_t>(p)].body == static_cast<int>(b);
     if (active) continue;
     const ContactBody& body = s.contacts[b];
+    // The surfaces it leaves and lands on: the ground under the placements of the phases before
+    // and after (the floor, a platform, a table top), the floor when it has none there.
     bool before = false, after = false;
+    double ground_before = s.ground_height(Eigen::Vector3d(0.0, 0.0, -1e9));
+    double ground_after = ground_before;
     for (std::size_t p = 0; p < s.placements.size(); ++p) {
       if (s.placements[p].body != static_cast<int>(b)) continue;
-      before = before || (k > 0 && s.active(static_cast<int>(p), k - 1));
-      after = after || (k + 1 < layout_.phases() && s.active(static_cast<int>(p), k + 1));
+      const Eigen::Vector3d target = s.placements[p].target.head<3>() + Eigen::Vector3d(0, 0, 1e-3);
+      if (k > 0 && s.active(static_cast<int>(p), k - 1)) {
+        before = true;
+        ground_before = s.ground_height(target);
+      }
+      if (k + 1 < layout_.phases() && s.active(static_cast<int>(p), k + 1)) {
+        after = true;
+        ground_after = s.ground_height(target);
+      }
     }
     for (std::size_t q = 0; q < body.points.size(); ++q) {
       ph.frames.push_back({body.points[q], false});
       RowSpec spec;
       spec.family = Family::swing;
-      spec.lower = s.swing_clearance_m;
+      spec.lower = ground_before + s.swing_clearance_m;
+      spec.ground_after = ground_after;
       spec.upper = 2e19;
       spec.scale = 1.0 / std::max(s.swing_clearance_m, s.position_tolerance_m);
       spec.range = std::max(s.swing_clearance_m, s.position_tolerance_m);
       spec.relax_first = before;
       spec.relax_last = after;
-      spec.edge_lower = -s.position_tolerance_m;
+      spec.ground_before = ground_before;
       spec.what = body.name + " point " + std::to_string(q);
       add_row(spec, {{1, kin_output + 2, 1.0}});
       kin_output += 3;
@@ -575,10 +590,14 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double lower = spec.lower, upper = spec.upper;
-      if (spec.family == Family::swing &&
-          ((spec.relax_first && iv.index == 0) ||
-           (spec.relax_last && iv.index == kIntervalsPerPhase - 1)))
-        lower = spec.edge_lower;
+      if (spec.family == Family::swing) {
+        const bool second_half = 2 * iv.index >= kIntervalsPerPhase;
+        const double ground = second_half ? spec.ground_after : spec.ground_before;
+        lower = ground + scenario_.swing_clearance_m;
+        if ((spec.relax_first && iv.index == 0) ||
+            (spec.relax_last && iv.index == kIntervalsPerPhase - 1))
+          lower = ground;
+      }
       double margin = row_margin(iv, spec);
       // Friction and normal-force rows at an end where the contact's share is fixed at zero: the
       // force is zero there on the true model, so its control point carries only the truncation

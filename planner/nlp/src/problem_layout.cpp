@@ -16,19 +16,14 @@ constexpr double kInfinity = 2e19;  // IPOPT's default "no bound"
 
 const char* const kComponentNames[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
 
-std::vector<std::string> coordinate_names(const Scenario& scenario) {
-  std::vector<std::string> names = {"base_x",    "base_y",     "base_z",
-                                    "base_roll", "base_pitch", "base_yaw"};
-  for (const std::string& joint : scenario.robot.model.joint_names()) names.push_back(joint);
-  return names;
-}
-
 }  // namespace
 
 Eigen::VectorXd stance_coordinates(const Scenario& scenario) {
   const int n = scenario.joint_count();
   Eigen::VectorXd x(6 + n);
-  x << initial_base_coordinates(scenario), scenario.initial_joints;
+  const Eigen::Matrix<double, 6, 1> base = initial_base_coordinates(scenario);
+  for (int c = 0; c < 6; ++c) x(c) = base(c);
+  x.tail(n) = scenario.initial_joints;
   return x;
 }
 
@@ -137,7 +132,7 @@ std::vector<int> ProblemLayout::point_structure(int phase, int coordinate, int i
 void ProblemLayout::add_small_rows() {
   const Scenario& s = *scenario_;
   const model::Model& model = s.robot.model;
-  const std::vector<std::string> names = coordinate_names(s);
+  const std::vector<std::string> names = coordinate_names(s.robot.model);
   auto unique = [](std::vector<int> v) {
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
@@ -409,9 +404,11 @@ Plan ProblemLayout::plan(const double* z) const {
   plan.scenario_name = s.name;
   plan.scenario_file = s.file;
   plan.scenario_text = s.text;
+  plan.robot = s.robot.model.name;
+  plan.robot_file = s.robot.config_path;
   plan.discretisation = options_.discretisation;
   plan.taylor_order = options_.taylor_order;
-  plan.coordinate_names = coordinate_names(s);
+  plan.coordinate_names = coordinate_names(s.robot.model);
   for (int k = 0; k < phases(); ++k) {
     PlanPhase phase;
     phase.duration_s = duration(k);

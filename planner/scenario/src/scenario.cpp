@@ -1,3 +1,4 @@
+#include <limits>
 #include "mcpc/planner/scenario.hpp"
 
 #include <algorithm>
@@ -582,5 +583,30 @@ Scenario load_scenario(const std::string& path) {
 Scenario load_scenario_text(const std::string& text, const std::string& file) {
   return read(Node::load_text(text, file), text, file);
 }
+
+double Scenario::ground_height(const Eigen::Vector3d& p_world) const {
+  bool any_plane = false;
+  double ground = -std::numeric_limits<double>::infinity();
+  for (const Obstacle& obstacle : obstacles) {
+    if (obstacle.type == ObstacleType::plane) {
+      if (std::abs(obstacle.R_world(2, 2)) < 1.0 - 1e-9) continue;  // not horizontal
+      any_plane = true;
+      ground = std::max(ground, obstacle.p_world.z());
+    } else if (obstacle.type == ObstacleType::box) {
+      const Eigen::Vector3d local = obstacle.R_world.transpose() * (p_world - obstacle.p_world);
+      if (std::abs(local.x()) > 0.5 * obstacle.size.x() ||
+          std::abs(local.y()) > 0.5 * obstacle.size.y())
+        continue;
+      double half_height = 0.0;
+      for (int i = 0; i < 3; ++i)
+        half_height += 0.5 * std::abs(obstacle.R_world(2, i)) * obstacle.size(i);
+      if (p_world.z() <= obstacle.p_world.z() - half_height) continue;  // a table over the point
+      ground = std::max(ground, obstacle.p_world.z() + half_height);
+    }
+  }
+  if (!any_plane) ground = std::max(ground, 0.0);
+  return ground;
+}
+
 
 }  // namespace mcpc::planner

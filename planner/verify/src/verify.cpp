@@ -27,30 +27,6 @@ void consider(FamilyReport& report, double margin, double bound, const MarginLoc
 
 // Height of the ground under a point (verify.hpp): horizontal planes, and the tops of the boxes
 // whose footprint holds it and whose bottom is below it.
-double ground_height(const Scenario& scenario, const Eigen::Vector3d& p_world) {
-  bool any_plane = false;
-  double ground = -std::numeric_limits<double>::infinity();
-  for (const Obstacle& obstacle : scenario.obstacles) {
-    if (obstacle.type == ObstacleType::plane) {
-      if (std::abs(obstacle.R_world(2, 2)) < 1.0 - 1e-9) continue;  // not horizontal
-      any_plane = true;
-      ground = std::max(ground, obstacle.p_world.z());
-    } else if (obstacle.type == ObstacleType::box) {
-      const Eigen::Vector3d local = obstacle.R_world.transpose() * (p_world - obstacle.p_world);
-      if (std::abs(local.x()) > 0.5 * obstacle.size.x() ||
-          std::abs(local.y()) > 0.5 * obstacle.size.y())
-        continue;
-      double half_height = 0.0;
-      for (int i = 0; i < 3; ++i)
-        half_height += 0.5 * std::abs(obstacle.R_world(2, i)) * obstacle.size(i);
-      if (p_world.z() <= obstacle.p_world.z() - half_height) continue;  // a table over the point
-      ground = std::max(ground, obstacle.p_world.z() + half_height);
-    }
-  }
-  if (!any_plane) ground = std::max(ground, 0.0);
-  return ground;
-}
-
 const char* const kAxes[] = {"x", "y", "z"};
 const char* const kPoseComponents[] = {"x", "y", "z", "roll", "pitch", "yaw"};
 
@@ -206,7 +182,7 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
           where.point = static_cast<int>(k);
           where.component = 2;
           const Eigen::Vector3d& p = contact.p_world[k];
-          const double ground = ground_height(scenario, p);
+          const double ground = scenario.ground_height(p);
           consider(swing, p.z() - ground - clearance, ground + clearance, where);
         }
         where.point = -1;

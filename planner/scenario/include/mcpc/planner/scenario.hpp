@@ -105,6 +105,10 @@ struct Scenario {
   int coordinate_count() const { return 6 + joint_count(); }
   // Whether placement p is active in phase k.
   bool active(int placement, int phase) const;
+  // Height of the ground under a point: the highest horizontal plane (z = 0 without any) and the
+  // tops of the boxes whose footprint holds (x, y) and whose bottom is below the point (a platform
+  // under a foot, a table under a hand — not a table over the point).
+  double ground_height(const Eigen::Vector3d& p_world) const;
 };
 
 // Taylor orders the build compiles (the scenario's taylor_order must be one of them).
