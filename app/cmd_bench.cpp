@@ -56,12 +56,15 @@ int run_bench(int argc, char** argv) {
 }  // namespace
 
 MCPC_REGISTER_COMMAND(bench, "bench",
-                      "run a benchmark (model, taylor, dds, bridge) and print its figures",
+                      "run a benchmark (model, taylor, plan, dds, bridge) and print its figures",
                       "usage: mcpc bench NAME [--json] [ARGS...]\n\n"
                       "Runs the Google Benchmark program built for NAME (tests/bench) and prints\n"
                       "medians and worst cases; --json prints the summary as one JSON object.\n"
                       "  model    RNEA on the HRP-2 model (rnea_ns_median, rnea_ns_max)\n"
                       "  taylor   Taylor-interval RNEA and interval Jacobians\n"
+                      "  plan     cold solves of the shipped scenarios (taylor and grid) and the\n"
+                      "           walk's NLP evaluation on 1 and all threads (--scenarios a,b,\n"
+                      "           --no-solves, --max-iterations N)\n"
                       "  dds      reference -> bridge -> state round trips beside ddsperf, an\n"
                       "           echo with our message types and two bare thread hand-offs\n"
                       "           (--seconds N, --rounds N, --rates 200,1000, --series LIST,\n"

@@ -6,12 +6,12 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <vector>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "command.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
@@ -59,8 +59,9 @@ void define_options(CLI::App& app, PlanArguments& a) {
   app.add_option("--max-iterations", a.max_iterations, "IPOPT iterations per margin round")
       ->check(CLI::PositiveNumber);
   app.add_flag("--quiet", a.quiet, "no progress output");
-  app.add_option("--ipopt", a.ipopt, "an IPOPT option NAME=VALUE (repeatable; overrides the "
-                                     "scenario's)");
+  app.add_option("--ipopt", a.ipopt,
+                 "an IPOPT option NAME=VALUE (repeatable; overrides the "
+                 "scenario's)");
 }
 
 int run(int argc, char** argv) {
@@ -93,8 +94,8 @@ int run(int argc, char** argv) {
                     p.round + 1, p.iteration, p.cost, p.violation, p.elapsed_s);
         std::fflush(stdout);
       } else if (p.iteration % 10 == 0) {
-        std::printf("round %d iteration %d cost %.6g violation %.3g elapsed %.1f s\n",
-                    p.round + 1, p.iteration, p.cost, p.violation, p.elapsed_s);
+        std::printf("round %d iteration %d cost %.6g violation %.3g elapsed %.1f s\n", p.round + 1,
+                    p.iteration, p.cost, p.violation, p.elapsed_s);
         std::fflush(stdout);
       }
     };
@@ -104,20 +105,20 @@ int run(int argc, char** argv) {
   const planner::PlanningOutcome outcome = planner::plan_scenario(scenario, options, settings);
   if (tty && !a.quiet) std::printf("\n");
   const planner::SolveResult& r = outcome.result;
-  std::printf("%s: %d iterations, %d margin round(s), %.1f s (intervals %.1f s, rest of the NLP "
-              "%.1f s, IPOPT %.1f s); %d variables, %d constraints, %d Jacobian non-zeros; cost "
-              "%.6g\n",
-              r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.times.rest,
-              r.solver_seconds, outcome.variables, outcome.constraints, outcome.nonzeros, r.cost);
+  std::printf(
+      "%s: %d iterations, %d margin round(s), %.1f s (intervals %.1f s, rest of the NLP "
+      "%.1f s, IPOPT %.1f s); %d variables, %d constraints, %d Jacobian non-zeros; cost "
+      "%.6g\n",
+      r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.times.rest,
+      r.solver_seconds, outcome.variables, outcome.constraints, outcome.nonzeros, r.cost);
   if (!r.success) {
     std::fprintf(stderr, "mcpc plan: the solve failed (%s); constraints not met:\n",
                  r.status.c_str());
     for (const planner::Violation& v : r.worst)
-      std::fprintf(stderr, "  %s, phase %d%s: %s, by %.3g (scaled)\n", v.info.family.c_str(),
-                   v.info.phase,
-                   v.info.interval >= 0 ? (", interval " + std::to_string(v.info.interval)).c_str()
-                                        : "",
-                   v.info.what.c_str(), v.amount);
+      std::fprintf(
+          stderr, "  %s, phase %d%s: %s, by %.3g (scaled)\n", v.info.family.c_str(), v.info.phase,
+          v.info.interval >= 0 ? (", interval " + std::to_string(v.info.interval)).c_str() : "",
+          v.info.what.c_str(), v.amount);
   }
   const std::string plot_script =
       (std::filesystem::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_plan.py").string();

@@ -54,3 +54,7 @@ mcpc_add_test(mcpc_plan_allocation_tests
   LIBS mcpc_plan mcpc_test_alloc_counter
   LABELS planner
   TIMEOUT 60)
+
+# `mcpc bench plan`: cold solves of the shipped scenarios and the walk's evaluation on 1 and all
+# threads (tests/bench/bench_plan.cpp).
+mcpc_add_bench(plan SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_plan.cpp LIBS mcpc_ipopt)

@@ -17,8 +17,7 @@ namespace mcpc::planner::test {
 inline Eigen::Matrix<double, 6, 1> frame_pose_in_half_sitting(const model::Robot& robot,
                                                               int frame) {
   model::Data data(robot.model);
-  model::forward_kinematics<double>(robot.model, data, robot.half_sitting_base,
-                                    robot.half_sitting);
+  model::forward_kinematics<double>(robot.model, data, robot.half_sitting_base, robot.half_sitting);
   Eigen::Matrix3d R;
   Eigen::Vector3d p;
   model::frame_pose<double>(robot.model, data, frame, R, p);

@@ -40,8 +40,7 @@ void expect_jacobian_matches_differences(const Discretisation discretisation) {
   auto problem = MotionProblem::create(s, options);
   const int n = problem->variable_count(), m = problem->constraint_count();
   const Eigen::VectorXd z = perturbed_start(*problem, s, 7);
-  std::vector<int> rows(static_cast<std::size_t>(problem->jacobian_nonzeros())),
-      cols(rows.size());
+  std::vector<int> rows(static_cast<std::size_t>(problem->jacobian_nonzeros())), cols(rows.size());
   problem->jacobian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(rows.size());
   ASSERT_TRUE(problem->jacobian(z.data(), values.data()));
@@ -75,8 +74,7 @@ void expect_jacobian_matches_differences(const Discretisation discretisation) {
       if (error > 1e-5)
         ADD_FAILURE() << "row " << r << " (" << problem->describe(r).family << ", "
                       << problem->describe(r).what << ", phase " << problem->describe(r).phase
-                      << ") column " << j << ": analytic " << J(r, j) << ", differences "
-                      << fd(r);
+                      << ") column " << j << ": analytic " << J(r, j) << ", differences " << fd(r);
       if (::testing::Test::HasFailure() && error > 1e-5) return;
     }
   }
@@ -138,9 +136,10 @@ TEST(MotionProblem, WeightShiftToOneFootSolves) {
                   p.cost, p.violation, p.elapsed_s);
   };
   const SolveResult result = solve(*problem, z0, settings);
-  std::printf("%s in %d iterations (%d rounds), %.2f s (intervals %.2f s, rest %.2f s), cost %.3f\n",
-              result.status.c_str(), result.iterations, result.rounds, result.seconds,
-              result.times.intervals, result.times.rest, result.cost);
+  std::printf(
+      "%s in %d iterations (%d rounds), %.2f s (intervals %.2f s, rest %.2f s), cost %.3f\n",
+      result.status.c_str(), result.iterations, result.rounds, result.seconds,
+      result.times.intervals, result.times.rest, result.cost);
   for (const Violation& v : result.worst)
     std::printf("  %s phase %d interval %d %s: %.3g\n", v.info.family.c_str(), v.info.phase,
                 v.info.interval, v.info.what.c_str(), v.amount);

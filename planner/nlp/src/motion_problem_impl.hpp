@@ -112,9 +112,9 @@ class MotionProblemImpl final : public MotionProblem {
     int term_begin = 0, term_count = 0;
     double lower = 0.0, upper = 0.0;  // without margins
     double scale = 1.0;
-    double range = 1.0;     // natural range, for the margin cap (unscaled)
-    bool relaxed = false;   // at a vanishing-force end: the margin widens instead of tightening
-    int placement = -1;     // contact rows: the placement; position rows: its component
+    double range = 1.0;    // natural range, for the margin cap (unscaled)
+    bool relaxed = false;  // at a vanishing-force end: the margin widens instead of tightening
+    int placement = -1;    // contact rows: the placement; position rows: its component
     int component = -1;
     // Swing rows: lower bound in the phase's first (last) interval when the body was (will be) in
     // contact next to it.
@@ -151,6 +151,7 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<int> entry_begin;
     Eigen::VectorXd gradient;
     double cost = 0.0;
+    double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
   };
 
@@ -163,6 +164,9 @@ class MotionProblemImpl final : public MotionProblem {
   int local_of(const IntervalSetup& iv, int var) const {
     const auto it = std::lower_bound(iv.locals.begin(), iv.locals.end(), var);
     return it != iv.locals.end() && *it == var ? static_cast<int>(it - iv.locals.begin()) : -1;
+  }
+  static bool is_contact_row(const RowSpec& spec) {
+    return spec.family == Family::contact_position || spec.family == Family::contact_orientation;
   }
   TaylorExpansion expansion() const {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
@@ -205,8 +209,9 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       options_(options),
       layout_(scenario, options),
       gram_(bernstein_gram<N>()),
-      pool_(options.threads > 0 ? options.threads
-                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
+      pool_(options.threads > 0
+                ? options.threads
+                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
   weight_N_ = scenario.robot.model.total_mass() * 9.81;
   for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
   workspaces_.resize(static_cast<std::size_t>(pool_.size()));
@@ -222,7 +227,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     w.gradient.setZero(layout_.variable_count());
   }
   small_rows_ = static_cast<int>(layout_.small_rows().size());
-  for (const SmallRow& row : layout_.small_rows()) small_nonzeros_ += static_cast<long>(row.vars.size());
+  for (const SmallRow& row : layout_.small_rows())
+    small_nonzeros_ += static_cast<long>(row.vars.size());
   rows_ = small_rows_;
   long nonzeros = small_nonzeros_;
   for (int k = 0; k < layout_.phases(); ++k)
@@ -334,8 +340,7 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
   // Kinematic frames: the contact frame of every active placement, then the points of every
   // contact body not active in this phase.
   for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const Placement& placement =
-        s.placements[static_cast<std::size_t>(phase.placements[a])];
+    const Placement& placement = s.placements[static_cast<std::size_t>(phase.placements[a])];
     ph.frame_of_active.push_back(static_cast<int>(ph.frames.size()));
     ph.frames.push_back({s.contacts[static_cast<std::size_t>(placement.body)].frame, true});
   }
@@ -484,7 +489,8 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
                                           : kin_locals[static_cast<std::size_t>(term.output)];
       row.insert(row.end(), from.begin(), from.end());
     }
-    if (spec.family == Family::contact_position && layout_.free_var(spec.placement, spec.component) >= 0)
+    if (spec.family == Family::contact_position &&
+        layout_.free_var(spec.placement, spec.component) >= 0)
       row.push_back(local_of(iv, layout_.free_var(spec.placement, spec.component)));
     if (spec.family == Family::contact_orientation)
       for (int e = 3; e < 6; ++e)
@@ -513,8 +519,8 @@ void MotionProblemImpl<N, Grid>::fill_parameters(const IntervalSetup& iv, Worksp
 }
 
 // Orientation rows: e = ½ vee(R_tᵀ R − Rᵀ R_t) with R_t = Rz(ψ) Ry(θ) Rx(φ) of the placement:
-//   e_x = ½ Σ_c (R_t(c,2) R(c,1) − R_t(c,1) R(c,2)),  e_y = ½ Σ_c (R_t(c,0) R(c,2) − R_t(c,2) R(c,0)),
-//   e_z = ½ Σ_c (R_t(c,1) R(c,0) − R_t(c,0) R(c,1)).
+//   e_x = ½ Σ_c (R_t(c,2) R(c,1) − R_t(c,1) R(c,2)),  e_y = ½ Σ_c (R_t(c,0) R(c,2) − R_t(c,2)
+//   R(c,0)), e_z = ½ Σ_c (R_t(c,1) R(c,0) − R_t(c,0) R(c,1)).
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::phase_coefficients(const double* z) {
   for (std::size_t k = 0; k < phases_.size(); ++k) {
@@ -565,9 +571,10 @@ double MotionProblemImpl<N, Grid>::row_margin(const IntervalSetup& iv, const Row
   double margin = 0.0;
   for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
     const Term& term = ph.terms[static_cast<std::size_t>(t)];
-    const double coef = spec.family == Family::contact_orientation
-                            ? coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)]
-                            : term.coefficient;
+    const double coef =
+        spec.family == Family::contact_orientation
+            ? coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)]
+            : term.coefficient;
     const Eigen::VectorXd& m = term.source == 0 ? margin_dyn_[v] : margin_kin_[v];
     margin += std::abs(coef) * m(term.output);
   }
@@ -625,8 +632,7 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
 template <int N, bool Grid>
 bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   const int nz = layout_.variable_count();
-  const bool same = z_cached_.size() == nz &&
-                    std::equal(z, z + nz, z_cached_.data());
+  const bool same = z_cached_.size() == nz && std::equal(z, z + nz, z_cached_.data());
   if (same && values_valid_ && (!with_jacobian || jacobian_valid_)) return eval_ok_;
   const auto start = std::chrono::steady_clock::now();
   z_cached_ = Eigen::Map<const Eigen::VectorXd>(z, nz);
@@ -658,6 +664,9 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     kin.evaluate(w.in, w.rho_kin, with_jacobian ? &w.jac_kin : nullptr);
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
     const double h = w.in.phase_s / kIntervalsPerPhase;
+    // The contact regularisation: weight · h · (error / ε)² per contact row (docs/planner.md).
+    const double contact_weight = options_.contact_regularisation / (Grid ? 1 : M);
+    w.contact_sq = 0.0;
     // Torque cost: a h ∫₀¹ Σ_j P_j(s)² ds = a h Σ_j ρ_jᵀ G ρ_j (taylor); a h Σ_j τ_j(0)² (grid).
     double torque_sq = 0.0;
     for (int j = 0; j < ph.torque_outputs; ++j) {
@@ -680,6 +689,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       if (spec.family == Family::contact_position)
         value -= layout_.placement_pose(spec.placement, z)(spec.component);
       g[static_cast<std::size_t>(iv.row_begin) + r] = value * spec.scale;
+      if (is_contact_row(spec)) {
+        const double e = value * spec.scale;
+        w.cost += contact_weight * h * e * e;
+        w.contact_sq += contact_weight * e * e;
+      }
     }
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
@@ -741,13 +755,17 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
             if (var == layout_.free_var(spec.placement, 3 + e))
               for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
                 const Term& term = ph.terms[static_cast<std::size_t>(t)];
-                d += coefficient_derivatives_[static_cast<std::size_t>(iv.phase)]
-                                             [static_cast<std::size_t>(t)][static_cast<std::size_t>(e)] *
+                d += coefficient_derivatives_[static_cast<std::size_t>(
+                         iv.phase)][static_cast<std::size_t>(t)][static_cast<std::size_t>(e)] *
                      w.rho_kin(term.output, spec.m);
               }
         *out++ = d * spec.scale;
+        if (is_contact_row(spec))
+          grad(var) += 2.0 * contact_weight * h * g[static_cast<std::size_t>(iv.row_begin) + r] *
+                       d * spec.scale;
       }
     }
+    grad(layout_.duration_var(iv.phase)) += w.contact_sq / kIntervalsPerPhase;
   });
   const auto intervals_end = std::chrono::steady_clock::now();
   eval_ok_ = true;

@@ -61,9 +61,8 @@ void ProblemLayout::load(const double* z) {
   const int P = phases();
   for (int k = 0; k < P; ++k) durations_[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
   for (int k = 1; k < P; ++k)
-    continuity_[static_cast<std::size_t>(k)] =
-        continuity_map(durations_[static_cast<std::size_t>(k - 1)],
-                       durations_[static_cast<std::size_t>(k)]);
+    continuity_[static_cast<std::size_t>(k)] = continuity_map(
+        durations_[static_cast<std::size_t>(k - 1)], durations_[static_cast<std::size_t>(k)]);
   for (int k = 0; k < P; ++k) {
     Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
     for (int c = 0; c < coordinates_; ++c)
@@ -87,7 +86,8 @@ double ProblemLayout::share(int phase, int active, bool end, const double* z) co
 }
 
 Eigen::Matrix<double, 6, 1> ProblemLayout::placement_pose(int placement, const double* z) const {
-  Eigen::Matrix<double, 6, 1> pose = scenario_->placements[static_cast<std::size_t>(placement)].target;
+  Eigen::Matrix<double, 6, 1> pose =
+      scenario_->placements[static_cast<std::size_t>(placement)].target;
   for (int e = 0; e < 6; ++e)
     if (free_var(placement, e) >= 0) pose(e) = z[free_var(placement, e)];
   return pose;
@@ -343,8 +343,9 @@ Eigen::VectorXd ProblemLayout::variables(const TrajectoryGuess& guess) const {
   const Scenario& s = *scenario_;
   if (static_cast<int>(guess.durations_s.size()) != phases() ||
       static_cast<int>(guess.control_points.size()) != phases())
-    throw std::invalid_argument("initial guess: one duration and one control-point matrix per "
-                                "phase expected");
+    throw std::invalid_argument(
+        "initial guess: one duration and one control-point matrix per "
+        "phase expected");
   Eigen::VectorXd z = Eigen::VectorXd::Zero(variables_);
   for (int k = 0; k < phases(); ++k) {
     const Eigen::MatrixXd& pts = guess.control_points[static_cast<std::size_t>(k)];
@@ -425,6 +426,8 @@ Plan ProblemLayout::plan(const double* z) const {
   return plan;
 }
 
-const char* component_name(int e) { return kComponentNames[e]; }
+const char* component_name(int e) {
+  return kComponentNames[e];
+}
 
 }  // namespace mcpc::planner::detail

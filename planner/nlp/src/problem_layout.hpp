@@ -58,7 +58,9 @@ class ProblemLayout {
 
   // Loads z: durations, continuity maps and all 9 control points of every phase.
   void load(const double* z);
-  const Eigen::MatrixXd& points(int phase) const { return points_[static_cast<std::size_t>(phase)]; }
+  const Eigen::MatrixXd& points(int phase) const {
+    return points_[static_cast<std::size_t>(phase)];
+  }
   double duration(int phase) const { return durations_[static_cast<std::size_t>(phase)]; }
   double share(int phase, int active, bool end, const double* z) const;
   // Pose of a placement at z (imposed components from the scenario, free ones from z).

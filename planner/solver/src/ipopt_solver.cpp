@@ -56,7 +56,12 @@ class Adapter final : public Ipopt::TNLP {
  public:
   Adapter(MotionProblem& problem, const Eigen::VectorXd& z0, const WarmStart* warm,
           const SolveSettings& settings, int round, Clock::time_point start)
-      : problem_(problem), z0_(z0), warm_(warm), settings_(settings), round_(round), start_(start) {}
+      : problem_(problem),
+        z0_(z0),
+        warm_(warm),
+        settings_(settings),
+        round_(round),
+        start_(start) {}
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                     Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override {
@@ -73,8 +78,8 @@ class Adapter final : public Ipopt::TNLP {
     return true;
   }
   bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z,
-                          Ipopt::Number* z_L, Ipopt::Number* z_U, Ipopt::Index m,
-                          bool init_lambda, Ipopt::Number* lambda) override {
+                          Ipopt::Number* z_L, Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda,
+                          Ipopt::Number* lambda) override {
     const bool warm = warm_ && warm_->valid();
     if (init_x) {
       const Eigen::VectorXd& from = warm ? warm_->z : z0_;
@@ -97,8 +102,7 @@ class Adapter final : public Ipopt::TNLP {
   bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
     return problem_.gradient(x, grad);
   }
-  bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index,
-              Ipopt::Number* g) override {
+  bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Number* g) override {
     return problem_.constraints(x, g);
   }
   bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index,
@@ -152,9 +156,14 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetIntegerValue("max_iter", settings.max_iterations);
   o.SetNumericValue("tol", settings.tolerance);
   o.SetNumericValue("acceptable_tol", settings.acceptable_tolerance);
+  o.SetIntegerValue("acceptable_iter", settings.acceptable_iterations);
+  o.SetNumericValue("acceptable_constr_viol_tol", settings.acceptable_violation);
+  o.SetNumericValue("constr_viol_tol", settings.acceptable_violation);
   o.SetStringValue("hessian_approximation", "limited-memory");
   o.SetStringValue("linear_solver", "mumps");
-  o.SetStringValue("mu_strategy", "adaptive");
+  // The monotone barrier: the adaptive one's quality-function probes took about 70 % of IPOPT's
+  // time per iteration on these problems (docs/planner.md).
+  o.SetStringValue("mu_strategy", "monotone");
   if (warm) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("warm_start_bound_push", 1e-8);
@@ -223,8 +232,8 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     result.rounds = round + 1;
     result.status = status_name(adapter->status_);
     result.cost = adapter->cost_;
-    result.success = adapter->status_ == Ipopt::SUCCESS ||
-                     adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+    result.success =
+        adapter->status_ == Ipopt::SUCCESS || adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT;
     if (adapter->solution_.valid()) {
       current = adapter->solution_;
       result.solution = current;

@@ -15,9 +15,12 @@
 namespace mcpc::planner {
 namespace {
 
-// Runs `python3 script args…` and waits; false when it could not run or failed.
+// Runs `python3 script args…` and waits; false when it could not run or failed. The Debian
+// interpreter has python3-matplotlib; a python3 earlier in PATH may not.
 bool run_python(const std::string& script, const std::vector<std::string>& args) {
-  std::vector<std::string> argv_s = {"python3", script};
+  const std::string python =
+      std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::vector<std::string> argv_s = {python, script};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (std::string& a : argv_s) argv.push_back(a.data());
@@ -25,7 +28,7 @@ bool run_python(const std::string& script, const std::vector<std::string>& args)
   const pid_t pid = fork();
   if (pid < 0) return false;
   if (pid == 0) {
-    execvp("python3", argv.data());
+    execvp(argv[0], argv.data());
     _exit(127);
   }
   int status = 0;
@@ -56,14 +59,16 @@ PlanOutputs write_plan_outputs(Plan plan, const Scenario& scenario, const std::s
   namespace fs = std::filesystem;
   std::error_code error;
   fs::create_directories(dir, error);
-  if (error) throw std::runtime_error(dir + ": cannot create the directory (" + error.message() + ")");
+  if (error)
+    throw std::runtime_error(dir + ": cannot create the directory (" + error.message() + ")");
   PlanOutputs outputs;
   std::ostringstream summary;
   try {
     outputs.report = verify_plan(plan, scenario, 1000.0);
     outputs.verified = outputs.report.passed;
     plan.verification = summarize(outputs.report, scenario);
-    write_verification_report(outputs.report, scenario, (fs::path(dir) / "verification.json").string());
+    write_verification_report(outputs.report, scenario,
+                              (fs::path(dir) / "verification.json").string());
     summary << format_report(outputs.report, scenario);
   } catch (const std::exception& e) {
     summary << "verification could not run: " << e.what() << "\n";

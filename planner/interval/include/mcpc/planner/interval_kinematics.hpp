@@ -81,7 +81,7 @@ class IntervalKinematics {
   model::DataTpl<P> data_;
   model::DataTpl<double> reference_;
   model::VectorX<P> x_;
-  std::vector<P> out_;                  // output polynomials (σ = s − c)
+  std::vector<P> out_;                       // output polynomials (σ = s − c)
   std::vector<std::vector<int>> ancestors_;  // per frame: coordinates it depends on
   DependenceMatrix dependence_;
 };

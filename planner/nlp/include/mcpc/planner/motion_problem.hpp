@@ -17,11 +17,11 @@
 //   * the final state at rest (p_6 = p_7 = p_8 of the last phase);
 //   * the share sums;
 //   * per interval: joint torques, normal forces and the friction pyramid inscribed in the cone
-//     (|f_x|, |f_y| ≤ μ/√2 f_z) of every contact point, the contact frames' position and orientation
-//     errors against their placements (|·| ≤ ε), and the swing bodies' clearance above the floor.
-//     `taylor`: on the control points ρ of the order-N polynomials, tightened by the truncation
-//     margins; `grid`: at each interval's start only, with the plain double model (the classical
-//     method the paper compares against).
+//     (|f_x|, |f_y| ≤ μ/√2 f_z) of every contact point, the contact frames' position and
+//     orientation errors against their placements (|·| ≤ ε), and the swing bodies' clearance above
+//     the floor. `taylor`: on the control points ρ of the order-N polynomials, tightened by the
+//     truncation margins; `grid`: at each interval's start only, with the plain double model (the
+//     classical method the paper compares against).
 // Rows are scaled by their natural units (the torque limit, m·g, ε). The cost is eq. (6.1) with
 // joint jerks, integrated exactly from the polynomials (docs/planner.md).
 #pragma once
@@ -40,9 +40,14 @@ namespace mcpc::planner {
 struct ProblemOptions {
   Discretisation discretisation = Discretisation::taylor;
   int taylor_order = 5;
-  int threads = 0;               // interval evaluation threads; 0: one per core
-  double margin_safety = 3.0;    // γ of docs/taylor.md
-  double margin_cap = 0.1;       // a margin is at most this fraction of its limit's range
+  int threads = 0;             // interval evaluation threads; 0: one per core
+  double margin_safety = 3.0;  // γ of docs/taylor.md
+  double margin_cap = 0.1;     // a margin is at most this fraction of its limit's range
+  // Weight of the contact regularisation, weight · ∫ Σ (error / ε)² dt over the contact rows: it
+  // keeps the contact errors inside their bounds ±ε instead of on them, where the rows of a
+  // static contact (every control point of a constant error at once) are degenerate and IPOPT
+  // crawls (docs/planner.md).
+  double contact_regularisation = 1.0;
 };
 
 // What a constraint row is, for messages: family ("torque", "friction", "contact position", …),
@@ -85,8 +90,7 @@ class MotionProblem {
   virtual int jacobian_nonzeros() const = 0;
 
   // Bounds with the current margins (a solve keeps them fixed).
-  virtual void bounds(double* z_lower, double* z_upper, double* g_lower,
-                      double* g_upper) const = 0;
+  virtual void bounds(double* z_lower, double* z_upper, double* g_lower, double* g_upper) const = 0;
   virtual Eigen::VectorXd variables(const TrajectoryGuess& guess) const = 0;
   virtual Eigen::VectorXd variables(const Plan& plan) const = 0;
 

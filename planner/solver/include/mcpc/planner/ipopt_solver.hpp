@@ -19,8 +19,8 @@ namespace mcpc::planner {
 
 // One IPOPT iteration, as the progress callback sees it.
 struct SolveProgress {
-  int round = 0;        // margin round (0: the first solve)
-  int iteration = 0;    // IPOPT's iteration counter within the round
+  int round = 0;      // margin round (0: the first solve)
+  int iteration = 0;  // IPOPT's iteration counter within the round
   double cost = 0.0;
   double violation = 0.0;  // IPOPT's primal infeasibility (scaled rows)
   double elapsed_s = 0.0;  // since solve() started
@@ -34,13 +34,18 @@ struct WarmStart {
 };
 
 struct SolveSettings {
-  int max_iterations = 3000;        // per round
-  double tolerance = 1e-4;          // IPOPT `tol`
-  double acceptable_tolerance = 1e-3;
-  int max_margin_rounds = 4;        // solves until the margins settle, at most
-  double margin_settle = 1e-6;      // scaled row units: a bound that moves less counts as settled
-  bool limited_memory = true;       // L-BFGS Hessian (the paper); exact is not available
-  int print_level = 0;              // IPOPT's own output
+  int max_iterations = 3000;  // per round
+  double tolerance = 1e-4;    // IPOPT `tol`
+  // IPOPT stops at an "acceptable" point after `acceptable_iterations` such iterations in a row:
+  // optimality to acceptable_tolerance, but the constraints to acceptable_violation (scaled rows),
+  // as tight as at a full success. The dense verifier checks feasibility independently.
+  double acceptable_tolerance = 1e-2;
+  int acceptable_iterations = 10;
+  double acceptable_violation = 1e-6;
+  int max_margin_rounds = 4;    // solves until the margins settle, at most
+  double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
+  bool limited_memory = true;   // L-BFGS Hessian (the paper); exact is not available
+  int print_level = 0;          // IPOPT's own output
   std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
   std::function<void(const SolveProgress&)> progress;         // called every iteration
 };
@@ -53,16 +58,16 @@ struct Violation {
 
 struct SolveResult {
   bool success = false;
-  std::string status;       // IPOPT's, e.g. "Solve_Succeeded"
-  int iterations = 0;       // all rounds
+  std::string status;  // IPOPT's, e.g. "Solve_Succeeded"
+  int iterations = 0;  // all rounds
   int rounds = 0;
   double seconds = 0.0;
   double solver_seconds = 0.0;  // inside IPOPT (its linear algebra, line search, L-BFGS)
   EvaluationTimes times;        // inside the NLP's evaluation
   double cost = 0.0;
-  double violation = 0.0;       // largest bound violation at the solution, scaled units
-  WarmStart solution;           // primal and dual: a warm start for the next solve
-  std::vector<Violation> worst; // the worst violated rows, one per family and phase
+  double violation = 0.0;        // largest bound violation at the solution, scaled units
+  WarmStart solution;            // primal and dual: a warm start for the next solve
+  std::vector<Violation> worst;  // the worst violated rows, one per family and phase
 };
 
 // Solves from z0 (or from `warm`, when valid: primal and dual, with IPOPT's warm-start options and

@@ -1,0 +1,147 @@
+// The planner's speed: the cold solve of every shipped scenario with both discretisations, and one
+// NLP evaluation (all constraints and the Jacobian) of the four-step walk on one thread and on
+// all. `mcpc bench plan [--json] [--scenarios a,b] [--no-solves] [--max-iterations N]`.
+//
+// JSON: {"scenarios": [{"scenario", "discretisation", "seconds", "iterations", "variables",
+// "constraints", "status", "eval_fraction"}, …], "parallel": {"threads", "one_thread_ms",
+// "all_threads_ms"}}; eval_fraction is the share of the solve spent in the NLP's evaluation.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "bench_support.hpp"
+#include "mcpc/planner/initial_guess.hpp"
+#include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/scenario.hpp"
+
+namespace {
+
+using namespace mcpc::planner;
+
+const std::string kScenarioDir = std::string(MCPC_CONFIG_DIR) + "/scenarios";
+
+struct Evaluation {
+  Scenario scenario;
+  std::unique_ptr<MotionProblem> problem;
+  Eigen::VectorXd z;
+  std::vector<double> g, jac;
+};
+
+Evaluation& walk(int threads) {
+  static std::map<int, std::unique_ptr<Evaluation>> cache;
+  auto& e = cache[threads];
+  if (!e) {
+    e = std::make_unique<Evaluation>();
+    e->scenario = load_scenario(kScenarioDir + "/walk_4_steps.yaml");
+    ProblemOptions options;
+    options.threads = threads;
+    e->problem = MotionProblem::create(e->scenario, options);
+    const InitialGuess guess = quasi_static_guess(e->scenario);
+    e->z = e->problem->variables(
+        TrajectoryGuess{guess.durations_s, guess.control_points, guess.placements});
+    e->g.resize(static_cast<std::size_t>(e->problem->constraint_count()));
+    e->jac.resize(static_cast<std::size_t>(e->problem->jacobian_nonzeros()));
+  }
+  return *e;
+}
+
+// One evaluation of all constraints with the Jacobian; the point alternates so nothing is cached.
+void BM_WalkEvaluation(benchmark::State& state) {
+  Evaluation& e = walk(static_cast<int>(state.range(0)));
+  int flip = 0;
+  for (auto _ : state) {
+    e.z(0) += (flip++ % 2 ? -1e-9 : 1e-9);
+    e.problem->constraints(e.z.data(), e.g.data());
+    e.problem->jacobian(e.z.data(), e.jac.data());
+    benchmark::DoNotOptimize(e.jac.data());
+  }
+}
+BENCHMARK(BM_WalkEvaluation)
+    ->Arg(1)
+    ->Arg(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())))
+    ->MinTime(0.2)
+    ->Unit(benchmark::kMillisecond);
+
+std::vector<std::string> split(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream in(list);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const bool json = mcpc::bench::take_flag(argc, argv, "--json");
+    const bool no_solves = mcpc::bench::take_flag(argc, argv, "--no-solves");
+    const int max_iterations =
+        std::stoi(mcpc::bench::take_option(argc, argv, "--max-iterations", "3000"));
+    std::vector<std::string> names = split(mcpc::bench::take_option(argc, argv, "--scenarios", ""));
+    if (names.empty())
+      for (const auto& entry : std::filesystem::directory_iterator(kScenarioDir))
+        if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
+    std::sort(names.begin(), names.end());
+    nlohmann::json out;
+    out["scenarios"] = nlohmann::json::array();
+    if (!no_solves)
+      for (const std::string& name : names)
+        for (const Discretisation d : {Discretisation::taylor, Discretisation::grid}) {
+          const Scenario scenario = load_scenario(kScenarioDir + "/" + name + ".yaml");
+          ProblemOptions options;
+          options.discretisation = d;
+          options.taylor_order = scenario.taylor_order;
+          SolveSettings settings;
+          settings.max_iterations = max_iterations;
+          const PlanningOutcome o = plan_scenario(scenario, options, settings);
+          const double eval = o.result.times.intervals + o.result.times.rest;
+          nlohmann::json row = {
+              {"scenario", name},
+              {"discretisation", d == Discretisation::taylor ? "taylor" : "grid"},
+              {"seconds", o.result.seconds},
+              {"iterations", o.result.iterations},
+              {"variables", o.variables},
+              {"constraints", o.constraints},
+              {"status", o.result.status},
+              {"eval_fraction", o.result.seconds > 0 ? eval / o.result.seconds : 0.0}};
+          if (!json)
+            std::fprintf(stderr, "%-20s %-6s %-30s %5d iterations %8.1f s (evaluation %.0f %%)\n",
+                         name.c_str(), row["discretisation"].get<std::string>().c_str(),
+                         o.result.status.c_str(), o.result.iterations, o.result.seconds,
+                         100.0 * row["eval_fraction"].get<double>());
+          out["scenarios"].push_back(row);
+        }
+    const int repetitions = std::stoi(mcpc::bench::take_option(argc, argv, "--repetitions", "9"));
+    const auto results = mcpc::bench::run_benchmarks(argc, argv, repetitions, json);
+    const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const auto& one = results.at("BM_WalkEvaluation/1");
+    const auto& all = results.at("BM_WalkEvaluation/" + std::to_string(threads));
+    out["parallel"] = {{"threads", threads},
+                       {"one_thread_ms", one.median_ns * 1e-6},
+                       {"all_threads_ms", all.median_ns * 1e-6},
+                       {"one_thread_ms_max", one.max_ns * 1e-6},
+                       {"all_threads_ms_max", all.max_ns * 1e-6}};
+    if (json) {
+      std::printf("%s\n", out.dump().c_str());
+    } else {
+      std::printf(
+          "walk_4_steps, one evaluation of all constraints and the Jacobian (%d reps):\n"
+          "  1 thread  median %.1f ms, worst %.1f ms\n  %d threads median %.1f ms, "
+          "worst %.1f ms (speed-up %.2f, bar 1.7)\n",
+          one.repetitions, one.median_ns * 1e-6, one.max_ns * 1e-6, threads, all.median_ns * 1e-6,
+          all.max_ns * 1e-6, one.median_ns / all.median_ns);
+    }
+  } catch (const std::exception& error) {
+    std::cerr << "mcpc bench plan: " << error.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
