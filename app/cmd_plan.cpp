@@ -17,6 +17,9 @@
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/plan_outputs.hpp"
 #include "mcpc/planner/scenario.hpp"
+#if defined(MCPC_HAVE_VIEWER)
+#include "mcpc/viewer/page.hpp"
+#endif
 
 namespace mcpc::app {
 namespace {
@@ -125,6 +128,9 @@ int run(int argc, char** argv) {
   const planner::PlanOutputs written =
       planner::write_plan_outputs(outcome.plan, scenario, a.output, plot_script);
   std::printf("%s\n", written.summary.c_str());
+#if defined(MCPC_HAVE_VIEWER)
+  viewer::write_output_report(a.output, std::cerr);
+#endif
   if (!r.success) return 1;
   return written.verified ? 0 : 1;
 }

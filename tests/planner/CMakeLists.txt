@@ -11,11 +11,13 @@ mcpc_add_test(mcpc_planner_allocation_tests
   LABELS planner
   TIMEOUT 60)
 
+# The NLP: derivatives against finite differences, and the small shipped scenarios planned cold
+# and verified (the tests named *Solves* are left out of the sanitizer stage: minutes at -O1).
 mcpc_add_test(mcpc_nlp_tests
   SOURCES test_motion_problem.cpp
-  LIBS mcpc_ipopt
+  LIBS mcpc_ipopt mcpc_verify
   LABELS planner
-  TIMEOUT 600)
+  TIMEOUT 900)
 # Scenario files (planner/scenario): the shipped ones and every error.
 mcpc_add_test(mcpc_scenario_tests SOURCES test_scenario.cpp LIBS mcpc_scenario LABELS planner)
 mcpc_add_test(mcpc_initial_guess_tests

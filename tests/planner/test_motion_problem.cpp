@@ -9,6 +9,7 @@
 
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/verify.hpp"
 #include "nlp_test_support.hpp"
 
 namespace mcpc::planner {
@@ -112,38 +113,39 @@ TEST(MotionProblem, GradientMatchesFiniteDifferences) {
   }
 }
 
-TEST(MotionProblem, StandingStillSolves) {
-  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}});
-  auto problem = MotionProblem::create(s, {});
-  const Eigen::VectorXd z0 =
-      problem->variables(test::standing_guess(s, test::half_sitting_coordinates(s.robot)));
+// Plans a shipped scenario cold and checks the plan with the independent verifier.
+SolveResult plan_and_verify(const std::string& name, Discretisation discretisation,
+                            VerificationReport& report) {
+  const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/" + name + ".yaml");
+  ProblemOptions options;
+  options.discretisation = discretisation;
   SolveSettings settings;
-  const SolveResult result = solve(*problem, z0, settings);
-  std::printf("%s in %d iterations, %.2f s, cost %.3f\n", result.status.c_str(), result.iterations,
-              result.seconds, result.cost);
-  EXPECT_TRUE(result.success) << result.status;
+  settings.max_iterations = 1500;
+  const PlanningOutcome outcome = plan_scenario(s, options, settings);
+  const SolveResult& r = outcome.result;
+  std::printf("%s (%s): %s in %d iterations, %d rounds, %.1f s (intervals %.1f s), cost %.4f\n",
+              name.c_str(), discretisation == Discretisation::taylor ? "taylor" : "grid",
+              r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.cost);
+  for (const Violation& v : r.worst)
+    std::printf("  not met: %s phase %d interval %d %s by %.3g\n", v.info.family.c_str(),
+                v.info.phase, v.info.interval, v.info.what.c_str(), v.amount);
+  report = verify_plan(outcome.plan, s, 1000.0);
+  std::printf("%s", format_report(report, s).c_str());
+  return r;
 }
 
-TEST(MotionProblem, WeightShiftToOneFootSolves) {
-  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
-  auto problem = MotionProblem::create(s, {});
-  const Eigen::VectorXd z0 =
-      problem->variables(test::standing_guess(s, test::half_sitting_coordinates(s.robot)));
-  SolveSettings settings;
-  settings.progress = [](const SolveProgress& p) {
-    if (p.iteration % 20 == 0)
-      std::printf("round %d iteration %d cost %.4g violation %.3g %.1f s\n", p.round, p.iteration,
-                  p.cost, p.violation, p.elapsed_s);
-  };
-  const SolveResult result = solve(*problem, z0, settings);
-  std::printf(
-      "%s in %d iterations (%d rounds), %.2f s (intervals %.2f s, rest %.2f s), cost %.3f\n",
-      result.status.c_str(), result.iterations, result.rounds, result.seconds,
-      result.times.intervals, result.times.rest, result.cost);
-  for (const Violation& v : result.worst)
-    std::printf("  %s phase %d interval %d %s: %.3g\n", v.info.family.c_str(), v.info.phase,
-                v.info.interval, v.info.what.c_str(), v.amount);
-  EXPECT_TRUE(result.success) << result.status;
+TEST(PlanScenario, StandBothFeetSolvesAndVerifies) {
+  VerificationReport report;
+  const SolveResult r = plan_and_verify("stand_both_feet", Discretisation::taylor, report);
+  EXPECT_TRUE(r.success) << r.status;
+  EXPECT_TRUE(report.passed);
+}
+
+TEST(PlanScenario, WeightShiftSolvesAndVerifies) {
+  VerificationReport report;
+  const SolveResult r = plan_and_verify("weight_shift", Discretisation::taylor, report);
+  EXPECT_TRUE(r.success) << r.status;
+  EXPECT_TRUE(report.passed);
 }
 
 }  // namespace

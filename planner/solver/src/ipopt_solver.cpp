@@ -164,6 +164,10 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   // The monotone barrier: the adaptive one's quality-function probes took about 70 % of IPOPT's
   // time per iteration on these problems (docs/planner.md).
   o.SetStringValue("mu_strategy", "monotone");
+  // The cost (eq. 6.1, tens for these motions) against rows scaled to O(1): scaled down, its
+  // dual infeasibility stops dominating IPOPT's error, which took 405 iterations instead of 244
+  // for stand_both_feet (docs/planner.md).
+  o.SetNumericValue("obj_scaling_factor", settings.objective_scaling);
   if (warm) {
     o.SetStringValue("warm_start_init_point", "yes");
     o.SetNumericValue("warm_start_bound_push", 1e-8);

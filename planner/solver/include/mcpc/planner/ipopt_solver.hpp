@@ -42,6 +42,7 @@ struct SolveSettings {
   double acceptable_tolerance = 1e-2;
   int acceptable_iterations = 10;
   double acceptable_violation = 1e-6;
+  double objective_scaling = 0.01;  // IPOPT `obj_scaling_factor`
   int max_margin_rounds = 4;    // solves until the margins settle, at most
   double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
   bool limited_memory = true;   // L-BFGS Hessian (the paper); exact is not available
