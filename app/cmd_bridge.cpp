@@ -13,14 +13,13 @@
 
 #include "command.hpp"
 #include "mcpc/bridge/bridge.hpp"
-#include "mcpc/bridge/log.hpp"
 #include "mcpc/bridge/loopback_backend.hpp"
-#include "mcpc/bridge/realtime.hpp"
-#if defined(MCPC_HAVE_HARDWARE)
-#include "mcpc/bridge/guarded_backend.hpp"
+#include "mcpc/dds/log.hpp"
 #include "mcpc/hardware/backends.hpp"
-#include "mcpc/hardware/can/can_config.hpp"
-#endif
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/handoff.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::app {
 namespace {
@@ -45,8 +44,8 @@ std::string need_value(int& i, int argc, char** argv) {
   return argv[++i];
 }
 
-nlohmann::json to_json(const bridge::BridgeStatusMessage& s) {
-  return {{"mode", bridge::to_string(s.mode)},
+nlohmann::json to_json(const dds::BridgeStatusMessage& s) {
+  return {{"mode", dds::to_string(s.mode)},
           {"plan_id", s.plan_id},
           {"last_reference_seq", s.last_reference_seq},
           {"references_received", s.references_received},
@@ -74,61 +73,30 @@ nlohmann::json to_json(const bridge::BridgeStatusMessage& s) {
           {"last_event", s.last_event}};
 }
 
-// The backend the bridge drives, and what it needs kept alive: real hardware always goes through
-// the hardware layer's HardwareInterface (safety rules), the loopback stand-in on request.
-struct BackendStack {
-  std::unique_ptr<hardware::HardwareBackend> bare;
-#if defined(MCPC_HAVE_HARDWARE)
-  std::unique_ptr<hardware::HardwareInterface> guard;
-  std::unique_ptr<bridge::GuardedBackend> guarded;
-#endif
-  hardware::HardwareBackend* top = nullptr;
-};
-
-BackendStack make_backend(const std::string& name, bool guarded, const std::string& config_path,
-                          bridge::BridgeConfig& config, const bridge::LoopbackOptions& loopback) {
-  BackendStack stack;
-#if defined(MCPC_HAVE_HARDWARE)
-  hardware::SafetyConfig safety;
-  std::vector<hardware::PdGains> gains;
-#endif
+// The robot the bridge drives, always behind the hardware layer's HardwareInterface and its
+// safety rules: the loopback stand-in (gains from the bridge configuration) or one of the hardware
+// layer's backends by name (hardware::make_backend; hrp2 takes the CAN map named by the bridge
+// configuration's hardware_config). The servo map's servo_cpu goes into `config`.
+std::unique_ptr<hardware::HardwareInterface> make_robot(const std::string& name,
+                                                        const std::string& config_path,
+                                                        bridge::BridgeConfig& config,
+                                                        const bridge::LoopbackOptions& loopback) {
+  hardware::BackendSetup setup;
   if (name == "loopback") {
-    stack.bare = std::make_unique<bridge::LoopbackBackend>(loopback);
+    setup.backend = std::make_unique<bridge::LoopbackBackend>(loopback);
+    setup.gains.assign(loopback.joint_count, config.gains);
   } else {
-#if defined(MCPC_HAVE_HARDWARE)
-    // The hardware layer's backends (hrp2 over SocketCAN, the MuJoCo mock, the mock behind the
-    // simulated CAN drives), always behind its HardwareInterface and its safety rules.
-    const std::string hardware_config = name == "hrp2" ? config.hardware_config : "";
-    if (name == "hrp2" && hardware_config.empty()) {
+    if (name == "hrp2" && config.hardware_config.empty()) {
       throw std::runtime_error(config_path + ": hardware_config must name the hrp2 CAN map");
     }
-    hardware::BackendSetup setup = hardware::make_backend(name, hardware_config);
-    safety = setup.safety;
-    gains = std::move(setup.gains);
+    setup = hardware::make_backend(name, name == "hrp2" ? config.hardware_config : "");
     config.servo_cpu = setup.servo_cpu;
-    stack.bare = std::move(setup.backend);
-    guarded = true;
-#else
-    throw std::runtime_error("backend '" + name + "' needs the hardware layer (mcpc_hardware)");
-#endif
   }
-  if (!guarded) {
-    stack.bare->configure();
-    stack.top = stack.bare.get();
-    return stack;
-  }
-#if defined(MCPC_HAVE_HARDWARE)
-  stack.guard = std::make_unique<hardware::HardwareInterface>(std::move(stack.bare), safety);
-  stack.guard->configure();
-  stack.guard->set_gains(
-      gains.empty() ? std::vector<hardware::PdGains>(stack.guard->joint_count(), config.gains)
-                    : gains);
-  stack.guarded = std::make_unique<bridge::GuardedBackend>(*stack.guard);
-  stack.top = stack.guarded.get();
-  return stack;
-#else
-  throw std::runtime_error("--guarded needs the hardware layer (mcpc_hardware), not built");
-#endif
+  auto robot =
+      std::make_unique<hardware::HardwareInterface>(std::move(setup.backend), setup.safety);
+  robot->set_gains(setup.gains);
+  robot->configure();
+  return robot;
 }
 
 int run_bridge(int argc, char** argv) {
@@ -153,7 +121,7 @@ int run_bridge(int argc, char** argv) {
     } else if (arg == "--topic-suffix") {
       config.topic_suffix = need_value(i, argc, argv);
     } else if (arg == "--reliability") {
-      config.reliability = bridge::parse_reliability(need_value(i, argc, argv));
+      config.reliability = dds::parse_reliability(need_value(i, argc, argv));
     } else if (arg == "--duration") {
       options.duration_s = std::stod(need_value(i, argc, argv));
     } else if (arg == "--stop-after") {
@@ -167,9 +135,9 @@ int run_bridge(int argc, char** argv) {
     } else if (arg == "--tick") {
       config.tick = bridge::parse_tick_source(need_value(i, argc, argv));
     } else if (arg == "--receive") {
-      config.receive = bridge::parse_receive_mode(need_value(i, argc, argv));
+      config.receive = dds::parse_receive_mode(need_value(i, argc, argv));
     } else if (arg == "--cpu") {
-      config.cpu_affinity = bridge::parse_cpu_list(need_value(i, argc, argv));
+      config.cpu_affinity = rt::parse_cpu_list(need_value(i, argc, argv));
     } else if (arg == "--realtime-priority") {
       config.realtime_priority = std::stoi(need_value(i, argc, argv));
     } else if (arg == "--guarded") {
@@ -185,10 +153,10 @@ int run_bridge(int argc, char** argv) {
     const std::string uri = "file://" + std::filesystem::absolute(config.dds_profile).string();
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
   }
-  if (options.quiet) bridge::set_log_enabled(false);
+  if (options.quiet) dds::set_log_enabled(false);
   // Before any thread exists (Cyclone's included), so that all of them inherit it.
   try {
-    bridge::set_cpu_affinity(config.cpu_affinity);
+    rt::set_cpu_affinity(config.cpu_affinity);
   } catch (const std::invalid_argument& error) {
     throw std::invalid_argument(std::string("cpu_affinity (") + options.config_path +
                                 " or --cpu): " + error.what());
@@ -198,24 +166,22 @@ int run_bridge(int argc, char** argv) {
     // Cyclone DDS creates its own threads (receive, timed events) with the domain; they inherit
     // the creating thread's policy, so they get a real-time priority below the bridge's threads.
     // The servo loop raises this thread to realtime_priority when it starts.
-    if (!bridge::set_fifo_priority(pthread_self(), std::max(1, config.realtime_priority - 3))) {
-      bridge::log_line("SCHED_FIFO refused; running with the default scheduler");
+    if (!rt::set_fifo_priority(pthread_self(), std::max(1, config.realtime_priority - 3))) {
+      dds::log_line("SCHED_FIFO refused; running with the default scheduler");
     }
   }
-  BackendStack stack =
-      make_backend(options.backend, options.guarded, options.config_path, config, loopback);
-  hardware::HardwareBackend* backend = stack.top;
-  bridge::Bridge bridge(*backend, config);
+  const std::unique_ptr<hardware::HardwareInterface> robot =
+      make_robot(options.backend, options.config_path, config, loopback);
+  bridge::Bridge bridge(*robot, config);
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
-  bridge::log_line("bridge up: backend " + std::string(backend->name()) + ", " +
-                   std::to_string(backend->joint_names().size()) + " joints, period " +
-                   std::to_string(backend->period_s() * 1e3) + " ms, topics suffix '" +
-                   config.topic_suffix + "', " +
-                   std::string(bridge::to_string(config.reliability)));
+  dds::log_line("bridge up: backend " + std::string(robot->backend().name()) + ", " +
+                std::to_string(robot->joint_count()) + " joints, period " +
+                std::to_string(robot->period_s() * 1e3) + " ms, topics suffix '" +
+                config.topic_suffix + "', " + std::string(dds::to_string(config.reliability)));
   bridge.run(stop_requested, options.duration_s);
   nlohmann::json final_status = to_json(bridge.status());
-  const auto stage = [](const bridge::LatencyHistogram::Summary& s) {
+  const auto stage = [](const rt::LatencyHistogram::Summary& s) {
     return nlohmann::json{
         {"count", s.count}, {"p50", s.p50_us}, {"p99", s.p99_us}, {"max", s.max_us}};
   };

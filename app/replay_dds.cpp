@@ -10,34 +10,36 @@
 #include <stdexcept>
 #include <thread>
 
-#include "mcpc/bridge/endpoint.hpp"
-#include "mcpc/bridge/messages.hpp"
+#include "mcpc/dds/endpoint.hpp"
+#include "mcpc/dds/messages.hpp"
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #include "mcpc/hardware/motion.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 #include "replay_report.hpp"
 
 namespace mcpc::app {
 
 int replay_over_dds(const DdsReplayOptions& options) {
   namespace hw = mcpc::hardware;
-  using namespace mcpc::bridge;
+  using namespace mcpc::dds;
   const hw::mock::MockOptions mock = hw::mock::load_mock_options(options.mock_config);
   const double dt = 1.0 / mock.rate_hz;
 
-  Participant participant(options.domain < 0 ? DDS_DOMAIN_DEFAULT
-                                             : static_cast<dds_domainid_t>(options.domain));
-  const Reliability reliability = Reliability::reliable;
-  JointStateMessage state;
-  BaseStateMessage base;
-  Subscriber<JointStateMessage> states(participant, topics::joint_states(options.topic_suffix),
-                                       reliability, state);
-  Subscriber<BaseStateMessage> bases(participant, topics::base_state(options.topic_suffix),
-                                     reliability, base);
+  dds::Participant participant(options.domain < 0 ? DDS_DOMAIN_DEFAULT
+                                                  : static_cast<dds_domainid_t>(options.domain));
+  const dds::Reliability reliability = dds::Reliability::reliable;
+  dds::JointStateMessage state;
+  dds::BaseStateMessage base;
+  dds::Subscriber<dds::JointStateMessage> states(
+      participant, dds::topics::joint_states(options.topic_suffix), reliability, state);
+  dds::Subscriber<dds::BaseStateMessage> bases(
+      participant, dds::topics::base_state(options.topic_suffix), reliability, base);
 
   // The bridge's first joint state names the joints and gives the posture to hold.
   std::cerr << "mcpc replay: waiting for `mcpc bridge` on "
-            << topics::joint_states(options.topic_suffix) << "\n";
+            << dds::topics::joint_states(options.topic_suffix) << "\n";
   bool have_state = false, have_base = false;
   for (double waited = 0.0; waited < options.wait_bridge_s && !(have_state && have_base);
        waited += 0.01) {
@@ -46,29 +48,30 @@ int replay_over_dds(const DdsReplayOptions& options) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (!have_state) {
-    throw std::runtime_error("no joint states on " + topics::joint_states(options.topic_suffix) +
-                             " within " + std::to_string(options.wait_bridge_s) +
+    throw std::runtime_error("no joint states on " +
+                             dds::topics::joint_states(options.topic_suffix) + " within " +
+                             std::to_string(options.wait_bridge_s) +
                              " s: is `mcpc bridge --backend mock` running on the same domain?");
   }
   if (!have_base || base.contacts.size() < 2) {
     throw std::runtime_error("no base state with two feet on " +
-                             topics::base_state(options.topic_suffix) +
+                             dds::topics::base_state(options.topic_suffix) +
                              ": the bridge's backend must be the mock robot (--backend mock)");
   }
   const std::vector<std::string> joints = state.name;
   const std::size_t n = joints.size();
   const hw::Motion motion = hw::load_motion(options.motion_path, joints);
 
-  JointReference reference;
+  dds::JointReference reference;
   reference.resize_joints(n);
-  Publisher<JointReference> references(participant, topics::joint_reference(options.topic_suffix),
-                                       reliability, reference);
+  dds::Publisher<dds::JointReference> references(
+      participant, dds::topics::joint_reference(options.topic_suffix), reliability, reference);
   if (!references.wait_for_matched(1, options.wait_bridge_s)) {
     throw std::runtime_error("the bridge did not subscribe to " +
-                             topics::joint_reference(options.topic_suffix));
+                             dds::topics::joint_reference(options.topic_suffix));
   }
 
-  hw::PeriodicTimer timer(static_cast<std::uint64_t>(std::llround(dt * 1e9)));
+  rt::PeriodicTimer timer(static_cast<std::int64_t>(std::llround(dt * 1e9)));
   std::uint64_t seq = 0;
   auto send = [&](const std::vector<double>& q, const std::vector<double>& v,
                   const std::vector<double>& tau) {

@@ -1,26 +1,11 @@
-# mcpc_bridge: typed Cyclone DDS endpoints, QoS, the reference validator and the robot-side bridge
-# loop (see ARCHITECTURE.md). It drives any mcpc::hardware::HardwareBackend; LoopbackBackend is
-# its in-process stand-in until the hardware layer's backends exist.
-find_package(CycloneDDS REQUIRED)
-
+# mcpc_bridge: the robot-side bridge process's loop: DDS references in (mcpc_dds), validated,
+# driven into a hardware::HardwareInterface (mcpc_hardware) at the servo period, joint states and
+# status out. The loopback backend is its in-process stand-in robot for tests and benchmarks.
 add_library(mcpc_bridge STATIC
   src/bridge.cpp
   src/bridge_config.cpp
-  src/dds.cpp
-  src/endpoint.cpp
-  src/log.cpp
   src/loopback_backend.cpp
-  src/messages.cpp
-  src/realtime.cpp
   src/reference_validator.cpp)
 target_include_directories(mcpc_bridge PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mcpc_bridge PUBLIC CycloneDDS::ddsc Threads::Threads
-                                  PRIVATE mcpc_idl yaml-cpp mcpc_warnings)
-if(TARGET mcpc_hardware)
-  target_link_libraries(mcpc_bridge PUBLIC mcpc_hardware)
-  # Tells `mcpc bridge` that the hardware layer's backends (hrp2 over SocketCAN) are linked.
-  target_compile_definitions(mcpc_bridge PUBLIC MCPC_HAVE_HARDWARE=1)
-  target_sources(mcpc_bridge PRIVATE src/guarded_backend.cpp)
-else()
-  target_include_directories(mcpc_bridge PUBLIC ${CMAKE_SOURCE_DIR}/hardware/include)
-endif()
+target_link_libraries(mcpc_bridge PUBLIC mcpc_dds mcpc_hardware mcpc_rt Threads::Threads
+                                  PRIVATE yaml-cpp mcpc_warnings)

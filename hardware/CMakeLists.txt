@@ -3,7 +3,6 @@
 # robot (mock/, built when mcpc_model provides urdf_to_mjcf).
 add_library(mcpc_hardware
   src/hardware_interface.cpp
-  src/realtime.cpp
   src/motion.cpp
   src/backends.cpp
   can/can_config.cpp
@@ -11,7 +10,7 @@ add_library(mcpc_hardware
   can/drive_simulator.cpp
   can/socketcan.cpp)
 target_include_directories(mcpc_hardware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mcpc_hardware PUBLIC Threads::Threads PRIVATE yaml-cpp mcpc_warnings)
+target_link_libraries(mcpc_hardware PUBLIC mcpc_rt Threads::Threads PRIVATE yaml-cpp mcpc_warnings)
 target_compile_definitions(mcpc_hardware PRIVATE MCPC_CONFIG_DIR="${MCPC_CONFIG_DIR}")
 
 # The mock robot needs the robot model's URDF -> MJCF writer and MuJoCo. The library is linked

@@ -34,7 +34,7 @@ function(mcpc_add_test name)
                        LABELS "${ARG_LABELS}")
 endfunction()
 
-foreach(suite model taylor planner mpc hardware bridge app)
+foreach(suite model taylor planner mpc rt hardware bridge app)
   mcpc_wanted(tests/${suite} wanted)
   if(wanted AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})

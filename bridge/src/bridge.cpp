@@ -11,31 +11,17 @@
 #include <stdexcept>
 #include <thread>
 
-#include "mcpc/bridge/endpoint.hpp"
-#include "mcpc/bridge/log.hpp"
-#include "mcpc/bridge/realtime.hpp"
 #include "mcpc/bridge/reference_validator.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/dds/endpoint.hpp"
+#include "mcpc/dds/log.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/handoff.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::bridge {
 
 using hardware::Result;
-
-const char* to_string(BridgeMode mode) {
-  switch (mode) {
-    case BridgeMode::waiting:
-      return "waiting";
-    case BridgeMode::streaming:
-      return "streaming";
-    case BridgeMode::holding:
-      return "holding";
-    case BridgeMode::stopped:
-      return "stopped";
-    case BridgeMode::fault:
-      return "fault";
-  }
-  return "unknown";
-}
 
 namespace {
 
@@ -95,31 +81,31 @@ std::string describe(const ServoEvent& event) {
 }  // namespace
 
 struct Bridge::Impl {
-  Impl(hardware::HardwareBackend& robot, BridgeConfig settings)
-      : backend(robot),
+  Impl(hardware::HardwareInterface& robot, BridgeConfig settings)
+      : hardware(robot),
         config(std::move(settings)),
-        joint_count(backend.joint_names().size()),
-        period_ns(static_cast<std::int64_t>(backend.period_s() * 1e9)),
-        validator(backend.limits()),
+        joint_count(hardware.joint_names().size()),
+        period_ns(static_cast<std::int64_t>(hardware.period_s() * 1e9)),
+        validator(hardware.limits()),
         participant(config.domain_id),
-        states(participant, topics::joint_states(config.topic_suffix), config.reliability,
+        states(participant, dds::topics::joint_states(config.topic_suffix), config.reliability,
                state_prototype()),
-        status_out(participant, topics::bridge_status(config.topic_suffix), config.reliability,
-                   BridgeStatusMessage{}),
-        has_base_state(backend.base_state(base_sample)),
-        base_out(participant, topics::base_state(config.topic_suffix), config.reliability,
+        status_out(participant, dds::topics::bridge_status(config.topic_suffix), config.reliability,
+                   dds::BridgeStatusMessage{}),
+        has_base_state(hardware.base_state(base_sample)),
+        base_out(participant, dds::topics::base_state(config.topic_suffix), config.reliability,
                  base_prototype()),
         references(
-            participant, topics::joint_reference(config.topic_suffix), config.reliability,
+            participant, dds::topics::joint_reference(config.topic_suffix), config.reliability,
             reference_prototype(),
-            [this](const JointReference& reference, const SampleMeta& meta) {
+            [this](const dds::JointReference& reference, const dds::SampleMeta& meta) {
               return intake(reference, meta);
             },
             config.receive) {
     if (joint_count == 0) throw std::runtime_error("bridge: the backend has no joints");
-    if (backend.limits().size() != joint_count) {
+    if (hardware.limits().size() != joint_count) {
       throw std::runtime_error("bridge: the backend has " + std::to_string(joint_count) +
-                               " joints but " + std::to_string(backend.limits().size()) +
+                               " joints but " + std::to_string(hardware.limits().size()) +
                                " limits");
     }
     if (period_ns <= 0) throw std::runtime_error("bridge: the backend's period must be > 0");
@@ -139,13 +125,13 @@ struct Bridge::Impl {
     incoming = reference_prototype();
     state_message = state_prototype();
     base_message = base_prototype();
-    gains.assign(joint_count, config.gains);
     if (config.realtime_priority > 0) {
       const int p = config.realtime_priority;
       const bool ok = references.set_thread_priority(std::max(1, p - 1)) &&
                       states.set_thread_priority(std::max(1, p - 2)) &&
                       status_out.set_thread_priority(std::max(1, p - 2));
-      if (!ok) log_line("SCHED_FIFO refused for the DDS threads; they keep the default scheduler");
+      if (!ok)
+        dds::log_line("SCHED_FIFO refused for the DDS threads; they keep the default scheduler");
     }
     status_thread = std::thread([this] { run_status(); });
   }
@@ -156,28 +142,28 @@ struct Bridge::Impl {
     status_thread.join();
   }
 
-  JointReference reference_prototype() const {
-    JointReference reference;
+  dds::JointReference reference_prototype() const {
+    dds::JointReference reference;
     reference.resize_joints(joint_count);
     return reference;
   }
 
   // The base state message, shaped by the backend's first BaseSample (empty when it has none).
-  BaseStateMessage base_prototype() const {
-    BaseStateMessage message;
+  dds::BaseStateMessage base_prototype() const {
+    dds::BaseStateMessage message;
     message.frame_id = "world";
     for (const auto& contact : base_sample.contacts) {
-      ContactWrench wrench;
+      dds::ContactWrench wrench;
       wrench.frame_id = contact.name;
       message.contacts.push_back(wrench);
     }
     return message;
   }
 
-  JointStateMessage state_prototype() const {
-    JointStateMessage state;
+  dds::JointStateMessage state_prototype() const {
+    dds::JointStateMessage state;
     state.resize_joints(joint_count);
-    state.name = backend.joint_names();
+    state.name = hardware.joint_names();
     state.frame_id = config.frame_id;
     return state;
   }
@@ -186,12 +172,12 @@ struct Bridge::Impl {
 
   // Sequence tracking per controller (its writer) and validation; false keeps the reference
   // from the servo loop.
-  bool intake(const JointReference& reference, const SampleMeta& meta) {
+  bool intake(const dds::JointReference& reference, const dds::SampleMeta& meta) {
     received.fetch_add(1, std::memory_order_relaxed);
     if (meta.publication_handle != last_writer) {
-      log_line("reference stream from a new controller (writer " +
-               std::to_string(meta.publication_handle) + "), first seq " +
-               std::to_string(reference.seq) + ", plan " + std::to_string(reference.plan_id));
+      dds::log_line("reference stream from a new controller (writer " +
+                    std::to_string(meta.publication_handle) + "), first seq " +
+                    std::to_string(reference.seq) + ", plan " + std::to_string(reference.plan_id));
       last_writer = meta.publication_handle;
       have_seq = false;
     }
@@ -203,26 +189,26 @@ struct Bridge::Impl {
       const std::uint64_t missing = reference.seq - last_seq - 1;
       const std::uint64_t total = gaps.fetch_add(missing, std::memory_order_relaxed) + missing;
       if (++gap_logs <= 10 || gap_logs % 1000 == 0) {
-        log_line("sequence gap: " + std::to_string(missing) + " reference(s) before seq " +
-                 std::to_string(reference.seq) + " never arrived [" + std::to_string(total) +
-                 " so far]");
+        dds::log_line("sequence gap: " + std::to_string(missing) + " reference(s) before seq " +
+                      std::to_string(reference.seq) + " never arrived [" + std::to_string(total) +
+                      " so far]");
       }
     }
     last_seq = reference.seq;
     have_seq = true;
     if (const auto rejection = validator.check(reference)) return reject(*rejection, reference);
-    accepted_ns.store(monotonic_ns(), std::memory_order_release);
+    accepted_ns.store(rt::monotonic_ns(), std::memory_order_release);
     return true;
   }
 
-  bool reject(const Rejection& rejection, const JointReference& reference) {
+  bool reject(const Rejection& rejection, const dds::JointReference& reference) {
     const auto index = static_cast<std::size_t>(rejection.reason);
     const std::uint64_t count = rejected[index].fetch_add(1, std::memory_order_relaxed) + 1;
     // Every rejection is counted; the first ten of each reason and then every thousandth are
     // logged.
     if (count <= 10 || count % 1000 == 0) {
-      log_line(describe(rejection, reference) + " [" + std::to_string(count) + " " +
-               std::string(to_string(rejection.reason)) + " so far]");
+      dds::log_line(describe(rejection, reference) + " [" + std::to_string(count) + " " +
+                    std::string(to_string(rejection.reason)) + " so far]");
     }
     return false;
   }
@@ -233,7 +219,7 @@ struct Bridge::Impl {
              Result result = Result::ok, const char* call = "") noexcept {
     ServoEvent e;
     e.kind = kind;
-    e.time_ns = monotonic_ns();
+    e.time_ns = rt::monotonic_ns();
     e.seq = seq;
     e.value = value;
     e.result = result;
@@ -260,13 +246,13 @@ struct Bridge::Impl {
     if (last != nullptr) *last = result;
   }
 
-  void set_mode(BridgeMode next) noexcept { mode.store(next, std::memory_order_relaxed); }
-  BridgeMode get_mode() const noexcept { return mode.load(std::memory_order_relaxed); }
+  void set_mode(dds::BridgeMode next) noexcept { mode.store(next, std::memory_order_relaxed); }
+  dds::BridgeMode get_mode() const noexcept { return mode.load(std::memory_order_relaxed); }
 
   void on_fresh_reference(std::int64_t now_ns) noexcept {
-    const BridgeMode before = get_mode();
+    const dds::BridgeMode before = get_mode();
     // Starting or restarting: the reference must be close to where the robot is.
-    if (before == BridgeMode::stopped || before == BridgeMode::waiting) {
+    if (before == dds::BridgeMode::stopped || before == dds::BridgeMode::waiting) {
       double error = 0.0;
       for (std::size_t j = 0; j < joint_count; ++j) {
         error = std::max(error, std::abs(incoming.position_rad[j] - measured.position_rad[j]));
@@ -278,9 +264,9 @@ struct Bridge::Impl {
         return;
       }
     }
-    if (before == BridgeMode::stopped) {
-      backend.clear_alarms();
-      const Result result = backend.servo(true);
+    if (before == dds::BridgeMode::stopped) {
+      static_cast<void>(hardware.clear_alarms());
+      const Result result = servo_on();
       hardware_result(result, "servo(on)");
       if (result != Result::ok) {
         ++ticks_since_fresh;
@@ -294,38 +280,38 @@ struct Bridge::Impl {
     fresh_this_tick = true;
     plan_id.store(current.plan_id, std::memory_order_relaxed);
     last_applied_seq.store(current.seq, std::memory_order_relaxed);
-    if (before == BridgeMode::streaming) return;
-    if (before == BridgeMode::waiting) {
+    if (before == dds::BridgeMode::streaming) return;
+    if (before == dds::BridgeMode::waiting) {
       event(ServoEvent::Kind::streaming, current.seq);
     } else {
       resumes.fetch_add(1, std::memory_order_relaxed);
       event(ServoEvent::Kind::resume, current.seq);
     }
-    set_mode(BridgeMode::streaming);
+    set_mode(dds::BridgeMode::streaming);
   }
 
   void watchdog(std::int64_t now_ns) noexcept {
     const double age_s = static_cast<double>(now_ns - last_fresh_ns) * 1e-9;
-    if (get_mode() == BridgeMode::streaming &&
+    if (get_mode() == dds::BridgeMode::streaming &&
         ticks_since_fresh >= static_cast<std::uint64_t>(config.hold_after_missed_periods)) {
       std::copy(current.position_rad.begin(), current.position_rad.end(), hold_position.begin());
       hold_gain_scale = current.gain_scale;
-      set_mode(BridgeMode::holding);
+      set_mode(dds::BridgeMode::holding);
       holds.fetch_add(1, std::memory_order_relaxed);
       event(ServoEvent::Kind::hold, current.seq, age_s);
     }
-    if (get_mode() == BridgeMode::holding && age_s >= config.stop_after_s) {
-      hardware_result(backend.controlled_stop(), "controlled_stop");
-      set_mode(BridgeMode::stopped);
+    if (get_mode() == dds::BridgeMode::holding && age_s >= config.stop_after_s) {
+      stop_robot();
+      set_mode(dds::BridgeMode::stopped);
       stops.fetch_add(1, std::memory_order_relaxed);
       event(ServoEvent::Kind::stop, current.seq, age_s);
     }
   }
 
   void write_command() noexcept {
-    const BridgeMode now_mode = get_mode();
-    if (now_mode == BridgeMode::stopped) return;
-    if (now_mode == BridgeMode::streaming) {
+    const dds::BridgeMode now_mode = get_mode();
+    if (now_mode == dds::BridgeMode::stopped) return;
+    if (now_mode == dds::BridgeMode::streaming) {
       std::copy(current.position_rad.begin(), current.position_rad.end(),
                 command.position_rad.begin());
       std::copy(current.velocity_rad_s.begin(), current.velocity_rad_s.end(),
@@ -339,15 +325,15 @@ struct Bridge::Impl {
       std::fill(command.torque_ff_nm.begin(), command.torque_ff_nm.end(), 0.0);
       command.gain_scale = hold_gain_scale;
     }
-    const Result result = backend.write(command, gains);
+    const Result result = hardware.write(command);
     hardware_result(result, "write");
-    if (result == Result::ok && now_mode == BridgeMode::streaming && fresh_this_tick) {
+    if (result == Result::ok && now_mode == dds::BridgeMode::streaming && fresh_this_tick) {
       applied.fetch_add(1, std::memory_order_relaxed);
     }
   }
 
   void publish_state() noexcept {
-    state_message.stamp_ns = system_ns();
+    state_message.stamp_ns = rt::system_ns();
     std::copy(measured.position_rad.begin(), measured.position_rad.end(),
               state_message.position_rad.begin());
     std::copy(measured.velocity_rad_s.begin(), measured.velocity_rad_s.end(),
@@ -355,7 +341,7 @@ struct Bridge::Impl {
     std::copy(measured.torque_nm.begin(), measured.torque_nm.end(),
               state_message.effort_nm.begin());
     states.publish(state_message);
-    if (has_base_state && backend.base_state(base_sample)) {
+    if (has_base_state && hardware.base_state(base_sample)) {
       base_message.stamp_ns = state_message.stamp_ns;
       base_message.position_m = base_sample.position_m;
       const auto& q = base_sample.orientation_wxyz;
@@ -371,55 +357,74 @@ struct Bridge::Impl {
     }
   }
 
+  // Servo on with the interface's gain ramp from the measured position (inactive -> active).
+  Result servo_on() noexcept {
+    if (hardware.state() == hardware::LifecycleState::active) return Result::ok;
+    return hardware.activate();
+  }
+
+  // A controlled stop through the interface: it stops the drives and latches
+  // alarm_controlled_stop until the next clear_alarms().
+  void stop_robot() noexcept { hardware.request_stop(); }
+
+  std::string name() const { return std::string(hardware.backend().name()); }
+
   bool read_measured() noexcept {
-    const Result result = backend.read(measured);
+    Result result = hardware.read(measured);
+    // After the watchdog's stop the interface reports the controlled stop it latched: expected,
+    // and the state was read all the same.
+    if (result == Result::alarm && hardware.alarms() == hardware::alarm_controlled_stop) {
+      result = Result::ok;
+    }
     hardware_result(result, "read");
     return result == Result::ok && measured.position_rad.size() == joint_count;
   }
 
   void run(const std::atomic<bool>& stop, double duration_s) {
     // Set-up: errors here are configuration errors and throw.
-    if (const Result result = backend.power(true); result != Result::ok) {
-      throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
-                               " power(on) failed: " + std::string(hardware::to_string(result)));
+    // configure() powered the robot; a latched alarm from before is cleared once.
+    if (hardware.state() == hardware::LifecycleState::unconfigured ||
+        hardware.state() == hardware::LifecycleState::finalized) {
+      throw std::runtime_error(std::string("bridge: ") + name() + " is " +
+                               std::string(hardware::to_string(hardware.state())) +
+                               ", not configured");
     }
-    backend.clear_alarms();
+    static_cast<void>(hardware.clear_alarms());
     // The measured position first: the hold before the first reference starts from it, and the
     // hardware wrapper's servo-on needs it.
     // A bus backend has state only after a period's SYNC, and drives may need a few periods
     // after power-on: wait periods until a read succeeds, for at most kFirstStateS.
     constexpr double kFirstStateS = 1.0;
     const auto first_state_periods =
-        static_cast<int>(std::ceil(kFirstStateS / std::max(backend.period_s(), 1e-4)));
+        static_cast<int>(std::ceil(kFirstStateS / std::max(hardware.period_s(), 1e-4)));
     bool have_state = false;
     Result last_read = Result::ok;
     for (int k = 0; k < first_state_periods && !have_state; ++k) {
-      static_cast<void>(backend.wait_for_period());
-      last_read = backend.read(measured);
+      static_cast<void>(hardware.wait_for_period());
+      last_read = hardware.read(measured);
       have_state = last_read == Result::ok && measured.position_rad.size() == joint_count;
     }
     if (!have_state) {
-      throw std::runtime_error(
-          std::string("bridge: no state from ") + std::string(backend.name()) + " within " +
-          std::to_string(kFirstStateS) +
-          " s of power-on (last read: " + std::string(hardware::to_string(last_read)) + ")");
+      throw std::runtime_error(std::string("bridge: no state from ") + name() + " within " +
+                               std::to_string(kFirstStateS) + " s of power-on (last read: " +
+                               std::string(hardware::to_string(last_read)) + ")");
     }
-    if (const Result result = backend.servo(true); result != Result::ok) {
-      throw std::runtime_error(std::string("bridge: ") + std::string(backend.name()) +
+    if (const Result result = servo_on(); result != Result::ok) {
+      throw std::runtime_error(std::string("bridge: ") + name() +
                                " servo(on) failed: " + std::string(hardware::to_string(result)));
     }
     std::copy(measured.position_rad.begin(), measured.position_rad.end(), hold_position.begin());
-    if (const std::string error = hardware::pin_thread_to_cpu(config.servo_cpu); !error.empty()) {
-      log_line("servo_cpu refused for the servo thread, which stays unpinned: " + error);
+    if (const std::string error = rt::pin_thread_to_cpu(config.servo_cpu); !error.empty()) {
+      dds::log_line("servo_cpu refused for the servo thread, which stays unpinned: " + error);
     }
     if (config.realtime_priority > 0 &&
-        !set_fifo_priority(pthread_self(), std::clamp(config.realtime_priority, 1, 99))) {
-      log_line("SCHED_FIFO refused for the servo thread; it keeps the default scheduler");
+        !rt::set_fifo_priority(pthread_self(), std::clamp(config.realtime_priority, 1, 99))) {
+      dds::log_line("SCHED_FIFO refused for the servo thread; it keeps the default scheduler");
     }
-    set_mode(BridgeMode::waiting);
+    set_mode(dds::BridgeMode::waiting);
     event(ServoEvent::Kind::started);
 
-    const std::int64_t start_ns = monotonic_ns();
+    const std::int64_t start_ns = rt::monotonic_ns();
     const std::int64_t end_ns = duration_s > 0.0
                                     ? start_ns + static_cast<std::int64_t>(duration_s * 1e9)
                                     : std::numeric_limits<std::int64_t>::max();
@@ -434,7 +439,7 @@ struct Bridge::Impl {
     // state, so the state published is the newest measurement (with the loopback stand-in it
     // already reflects this tick's command), then wait for the next tick.
     while (!stop.load(std::memory_order_relaxed)) {
-      const std::int64_t now_ns = monotonic_ns();
+      const std::int64_t now_ns = rt::monotonic_ns();
       if (now_ns >= end_ns) break;
       ticks.fetch_add(1, std::memory_order_relaxed);
       const std::uint32_t arrivals_seen = references.arrivals().value();
@@ -449,16 +454,16 @@ struct Bridge::Impl {
       write_command();
       if (read_measured()) {
         publish_state();
-        tick_to_state.record(monotonic_ns() - now_ns);
+        tick_to_state.record(rt::monotonic_ns() - now_ns);
       }
-      alarms.store(backend.alarms(), std::memory_order_relaxed);
+      alarms.store(hardware.alarms(), std::memory_order_relaxed);
 
       if (config.tick == TickSource::reference) {
         fallback_ns = fresh_this_tick ? now_ns + period_ns + period_ns / 2
                                       : std::max(fallback_ns + period_ns, now_ns + period_ns);
         references.arrivals().wait_until(arrivals_seen, fallback_ns);
       } else {
-        const Result result = backend.wait_for_period();
+        const Result result = hardware.wait_for_period();
         if (result == Result::deadline_missed) {
           deadline_misses.fetch_add(1, std::memory_order_relaxed);
         } else {
@@ -466,10 +471,9 @@ struct Bridge::Impl {
         }
       }
     }
-    if (get_mode() != BridgeMode::stopped)
-      hardware_result(backend.controlled_stop(), "controlled_stop");
-    set_mode(BridgeMode::stopped);
-    alarms.store(backend.alarms(), std::memory_order_relaxed);
+    if (get_mode() != dds::BridgeMode::stopped) stop_robot();
+    set_mode(dds::BridgeMode::stopped);
+    alarms.store(hardware.alarms(), std::memory_order_relaxed);
     event(ServoEvent::Kind::finished);
   }
 
@@ -478,29 +482,29 @@ struct Bridge::Impl {
   void run_status() {
     const auto period = static_cast<std::int64_t>(config.status_period_s * 1e9);
     std::uint32_t seen = status_wake.value();
-    std::int64_t next_publish = monotonic_ns();
+    std::int64_t next_publish = rt::monotonic_ns();
     while (!status_stopping.load(std::memory_order_acquire)) {
       seen = status_wake.wait_until(seen, next_publish);
       bool changed = false;
       while (const auto e = events.pop()) {
         const std::string text = describe(*e);
-        log_line(text);
+        dds::log_line(text);
         const std::lock_guard lock(event_mutex);
         last_event = text;
         changed = true;
       }
-      const std::int64_t now = monotonic_ns();
+      const std::int64_t now = rt::monotonic_ns();
       if (changed || now >= next_publish) {
         status_out.publish(snapshot());
         if (now >= next_publish) next_publish = now + period;
       }
     }
-    while (const auto e = events.pop()) log_line(describe(*e));
+    while (const auto e = events.pop()) dds::log_line(describe(*e));
   }
 
-  BridgeStatusMessage snapshot() const {
-    BridgeStatusMessage s;
-    s.stamp_ns = system_ns();
+  dds::BridgeStatusMessage snapshot() const {
+    dds::BridgeStatusMessage s;
+    s.stamp_ns = rt::system_ns();
     s.mode = get_mode();
     s.plan_id = plan_id.load(std::memory_order_relaxed);
     s.last_reference_seq = last_applied_seq.load(std::memory_order_relaxed);
@@ -518,7 +522,7 @@ struct Bridge::Impl {
     s.rejected_velocity_limit = count(RejectReason::velocity_limit);
     s.rejected_torque_limit = count(RejectReason::torque_limit);
     s.rejected_gain_scale = count(RejectReason::gain_scale);
-    const EndpointStatus& endpoint = references.status();
+    const dds::EndpointStatus& endpoint = references.status();
     s.controllers_matched = endpoint.matched.load(std::memory_order_relaxed);
     s.incompatible_qos = endpoint.incompatible_qos.load(std::memory_order_relaxed);
     s.last_incompatible_policy = endpoint.last_incompatible_policy.load(std::memory_order_relaxed);
@@ -534,14 +538,14 @@ struct Bridge::Impl {
     return s;
   }
 
-  hardware::HardwareBackend& backend;
+  hardware::HardwareInterface& hardware;
   BridgeConfig config;
   std::size_t joint_count;
   std::int64_t period_ns;
   ReferenceValidator validator;
 
   // Counters: written by one thread each, read by the status thread.
-  std::atomic<BridgeMode> mode{BridgeMode::waiting};
+  std::atomic<dds::BridgeMode> mode{dds::BridgeMode::waiting};
   std::atomic<std::uint64_t> received{0};
   std::atomic<std::uint64_t> applied{0};
   std::atomic<std::uint64_t> gaps{0};
@@ -555,8 +559,8 @@ struct Bridge::Impl {
   std::atomic<std::uint32_t> alarms{0};
   std::atomic<std::uint64_t> ticks{0};
   std::atomic<std::int64_t> accepted_ns{0};  // when the newest reference was accepted
-  LatencyHistogram reference_to_tick;        // recorded by the servo thread
-  LatencyHistogram tick_to_state;
+  rt::LatencyHistogram reference_to_tick;    // recorded by the servo thread
+  rt::LatencyHistogram tick_to_state;
   std::atomic<std::uint64_t> deadline_misses{0};
 
   // Receive thread only.
@@ -568,13 +572,12 @@ struct Bridge::Impl {
   // Servo thread only, sized once.
   hardware::JointState measured;
   hardware::JointCommand command;
-  std::vector<hardware::PdGains> gains;
   std::vector<double> hold_position;
   double hold_gain_scale = 1.0;
-  JointReference current;
-  JointReference incoming;
-  JointStateMessage state_message;
-  BaseStateMessage base_message;
+  dds::JointReference current;
+  dds::JointReference incoming;
+  dds::JointStateMessage state_message;
+  dds::BaseStateMessage base_message;
   std::uint64_t ticks_since_fresh = 0;
   std::int64_t last_fresh_ns = 0;
   bool fresh_this_tick = false;
@@ -583,25 +586,25 @@ struct Bridge::Impl {
   std::array<std::pair<const char*, Result>, 8> last_results{};
 
   // Servo -> status thread.
-  SpscRing<ServoEvent, 256> events;
-  EventCounter status_wake;
+  rt::SpscRing<ServoEvent, 256> events;
+  rt::EventCounter status_wake;
   std::atomic<bool> status_stopping{false};
   mutable std::mutex event_mutex;  // status thread and snapshot() callers, never the servo thread
   std::string last_event;
 
   // DDS, after everything the receive thread's filter uses; destroyed first.
-  Participant participant;
-  Publisher<JointStateMessage> states;
-  Publisher<BridgeStatusMessage> status_out;
+  dds::Participant participant;
+  dds::Publisher<dds::JointStateMessage> states;
+  dds::Publisher<dds::BridgeStatusMessage> status_out;
   hardware::BaseSample base_sample;  // filled by the backend; sized at construction
   bool has_base_state = false;
-  Publisher<BaseStateMessage> base_out;
-  Subscriber<JointReference> references;
+  dds::Publisher<dds::BaseStateMessage> base_out;
+  dds::Subscriber<dds::JointReference> references;
   std::thread status_thread;
 };
 
-Bridge::Bridge(hardware::HardwareBackend& backend, BridgeConfig config)
-    : impl_(std::make_unique<Impl>(backend, std::move(config))) {}
+Bridge::Bridge(hardware::HardwareInterface& hardware, BridgeConfig config)
+    : impl_(std::make_unique<Impl>(hardware, std::move(config))) {}
 
 Bridge::~Bridge() = default;
 
@@ -609,7 +612,7 @@ void Bridge::run(const std::atomic<bool>& stop, double duration_s) {
   impl_->run(stop, duration_s);
 }
 
-BridgeStatusMessage Bridge::status() const {
+dds::BridgeStatusMessage Bridge::status() const {
   return impl_->snapshot();
 }
 

@@ -65,7 +65,7 @@ void load_bridge_config(const std::string& path, BridgeConfig& config) {
   std::string reliability(to_string(config.reliability));
   read_key(root, "reliability", where, reliability);
   try {
-    config.reliability = parse_reliability(reliability);
+    config.reliability = dds::parse_reliability(reliability);
   } catch (const std::invalid_argument& error) {
     throw std::runtime_error(where + "reliability: " + error.what());
   }
@@ -73,7 +73,7 @@ void load_bridge_config(const std::string& path, BridgeConfig& config) {
   std::string receive = to_string(config.receive);
   read_key(root, "receive", where, receive);
   try {
-    config.receive = parse_receive_mode(receive);
+    config.receive = dds::parse_receive_mode(receive);
   } catch (const std::invalid_argument& error) {
     throw std::runtime_error(where + "receive: " + error.what());
   }

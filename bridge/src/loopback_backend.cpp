@@ -5,7 +5,10 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "mcpc/bridge/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/handoff.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::bridge {
 
@@ -56,7 +59,7 @@ Result LoopbackBackend::read(hardware::JointState& state) {
   state.position_rad = state_.position_rad;
   state.velocity_rad_s = state_.velocity_rad_s;
   state.torque_nm = state_.torque_nm;
-  state.stamp_ns = static_cast<std::uint64_t>(monotonic_ns());
+  state.stamp_ns = rt::monotonic_ns();
   return Result::ok;
 }
 
@@ -99,7 +102,7 @@ Result LoopbackBackend::controlled_stop() {
 
 Result LoopbackBackend::wait_for_period() {
   const auto period_ns = static_cast<std::int64_t>(options_.period_s * 1e9);
-  const std::int64_t now = monotonic_ns();
+  const std::int64_t now = rt::monotonic_ns();
   if (next_deadline_ns_ == 0) next_deadline_ns_ = now;
   next_deadline_ns_ += period_ns;
   if (now > next_deadline_ns_) {
@@ -107,7 +110,7 @@ Result LoopbackBackend::wait_for_period() {
     next_deadline_ns_ = now + period_ns;
     return Result::deadline_missed;
   }
-  sleep_until_ns(next_deadline_ns_);
+  rt::sleep_until_ns(next_deadline_ns_);
   return Result::ok;
 }
 

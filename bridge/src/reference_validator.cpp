@@ -25,7 +25,7 @@ std::string_view to_string(RejectReason reason) {
   return "unknown";
 }
 
-std::string describe(const Rejection& rejection, const JointReference& reference) {
+std::string describe(const Rejection& rejection, const dds::JointReference& reference) {
   std::ostringstream text;
   text << "reference seq " << reference.seq << " (plan " << reference.plan_id
        << ") rejected: " << to_string(rejection.reason);
@@ -47,7 +47,8 @@ std::string describe(const Rejection& rejection, const JointReference& reference
 ReferenceValidator::ReferenceValidator(std::vector<hardware::JointLimits> limits)
     : limits_(std::move(limits)) {}
 
-std::optional<Rejection> ReferenceValidator::check(const JointReference& reference) const noexcept {
+std::optional<Rejection> ReferenceValidator::check(
+    const dds::JointReference& reference) const noexcept {
   const std::size_t n = limits_.size();
   for (const auto* values :
        {&reference.position_rad, &reference.velocity_rad_s, &reference.torque_ff_nm}) {

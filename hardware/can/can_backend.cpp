@@ -1,4 +1,5 @@
 #include "mcpc/hardware/can/can_backend.hpp"
+#include "mcpc/rt/clock.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -158,7 +159,7 @@ void CanBackend::send(std::size_t bus, const can_frame& frame) {
 
 Result CanBackend::power(bool on) {
   if (!configured_) return Result::wrong_state;
-  const std::uint64_t now = monotonic_ns();
+  const std::int64_t now = rt::monotonic_ns();
   if (on) {
     // NMT start of every node (broadcast), then the drives' heartbeats are monitored.
     for (std::size_t b = 0; b < fds_.size(); ++b) send(b, encode_nmt(NmtCommand::start, 0));
@@ -229,7 +230,7 @@ Result CanBackend::controlled_stop() {
 void CanBackend::clear_alarms() {
   alarms_ = alarm_none;
   alarm_joint_ = -1;
-  const std::uint64_t now = monotonic_ns();
+  const std::int64_t now = rt::monotonic_ns();
   for (auto& counters : bus_counters_)
     counters.bus_off = false;  // restart-ms restarts the controller
   for (auto& drive : drives_) {
@@ -297,7 +298,7 @@ void CanBackend::handle_frame(std::size_t bus, const can_frame& frame, bool late
     case cob_heartbeat:
       if (frame.can_dlc >= 1) {
         drive.nmt = static_cast<NmtState>(frame.data[0] & 0x7F);
-        drive.last_heartbeat_ns = monotonic_ns();
+        drive.last_heartbeat_ns = rt::monotonic_ns();
       }
       break;
     default:
@@ -347,13 +348,13 @@ Result CanBackend::wait_for_period() {
     send(bus, encode_rpdo2(node, pdo));
     received_[j] = 0;
   }
-  sync_ns_ = monotonic_ns();
+  sync_ns_ = rt::monotonic_ns();
   for (std::size_t b = 0; b < fds_.size(); ++b) send(b, encode_sync());
   if (sync_ns_ >= next_heartbeat_ns_) {
     for (std::size_t b = 0; b < fds_.size(); ++b) {
       send(b, encode_heartbeat(config_.master_node, NmtState::operational));
     }
-    next_heartbeat_ns_ = sync_ns_ + static_cast<std::uint64_t>(config_.heartbeat_period_s * 1e9);
+    next_heartbeat_ns_ = sync_ns_ + static_cast<std::int64_t>(config_.heartbeat_period_s * 1e9);
   }
   if (!on_time) return Result::deadline_missed;
   return (alarms_ & (alarm_bus_off | alarm_bus_error | alarm_tx_overflow)) != 0 ? Result::bus_error
@@ -370,7 +371,7 @@ Result CanBackend::read(JointState& state) {
   // Collect this cycle's state PDOs, waiting at most a share of the period after the SYNC.
   const auto wait_ns =
       static_cast<std::uint64_t>(config_.state_wait_fraction * 1e9 / config_.rate_hz);
-  const std::uint64_t give_up_ns = sync_ns_ + wait_ns;
+  const std::int64_t give_up_ns = sync_ns_ + wait_ns;
   std::array<pollfd, max_buses> polls{};
   for (;;) {
     drain(false);
@@ -378,12 +379,12 @@ Result CanBackend::read(JointState& state) {
     for (std::size_t j = 0; j < n && complete; ++j) {
       complete = received_[j] == 3u || bus_counters_[config_.joints[j].bus].bus_off;
     }
-    const std::uint64_t now = monotonic_ns();
+    const std::int64_t now = rt::monotonic_ns();
     if (complete || sync_ns_ == 0 || now >= give_up_ns) break;
     for (std::size_t b = 0; b < fds_.size(); ++b) polls[b] = pollfd{fds_[b], POLLIN, 0};
     // ppoll, not poll: a timeout in whole milliseconds rounded up could hold the cycle up to
     // 1 ms past the state-wait budget.
-    const std::uint64_t timeout_ns = give_up_ns - now;
+    const std::int64_t timeout_ns = give_up_ns - now;
     const timespec timeout{static_cast<time_t>(timeout_ns / 1'000'000'000ull),
                            static_cast<long>(timeout_ns % 1'000'000'000ull)};
     if (::ppoll(polls.data(), fds_.size(), &timeout, nullptr) <= 0) {
@@ -392,8 +393,8 @@ Result CanBackend::read(JointState& state) {
     }
   }
 
-  const std::uint64_t now = monotonic_ns();
-  const auto heartbeat_timeout_ns = static_cast<std::uint64_t>(config_.heartbeat_timeout_s * 1e9);
+  const std::int64_t now = rt::monotonic_ns();
+  const auto heartbeat_timeout_ns = static_cast<std::int64_t>(config_.heartbeat_timeout_s * 1e9);
   bool stale = false;
   bool complete = true;
   for (std::size_t j = 0; j < n; ++j) {

@@ -11,7 +11,9 @@
 #include <future>
 
 #include "mcpc/hardware/hardware_interface.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::hardware::can {
 
@@ -21,10 +23,10 @@ struct DriveSimulator::Drive {
   CommandPdo command;  // latest RPDO contents, applied at SYNC
   bool following_error = false;
   bool heartbeat = true;
-  std::uint64_t next_heartbeat_ns = 0;
+  std::int64_t next_heartbeat_ns = 0;
   int drop_cycles = 0;
   int delay_cycles = 0;
-  std::uint64_t delay_ns = 0;
+  std::int64_t delay_ns = 0;
   double disturbance_rad = 0.0;
   bool consumer_event = false;  // master heartbeat lost; re-armed by the next heartbeat
 };
@@ -111,7 +113,7 @@ void DriveSimulator::set_heartbeat(std::size_t joint, bool producing) {
 }
 void DriveSimulator::emergency(std::size_t joint, std::uint16_t error_code) {
   std::lock_guard lock(mutex_);
-  fault(joint, error_code, monotonic_ns());
+  fault(joint, error_code, rt::monotonic_ns());
 }
 void DriveSimulator::bus_off(std::size_t bus) {
   std::lock_guard lock(mutex_);
@@ -139,7 +141,7 @@ void DriveSimulator::emit(std::size_t bus, const can_frame& frame) {
   (void)::send(fds_[bus], &frame, sizeof(frame), MSG_DONTWAIT | MSG_NOSIGNAL);
 }
 
-void DriveSimulator::fault(std::size_t joint, std::uint16_t code, std::uint64_t) {
+void DriveSimulator::fault(std::size_t joint, std::uint16_t code, std::int64_t) {
   Drive& drive = drives_[joint];
   drive.state = DriveState::fault;
   const JointConfig& cfg = config_.joints[joint];
@@ -191,7 +193,7 @@ void DriveSimulator::apply_controlword(Drive& drive, std::uint16_t cw) {
   }
 }
 
-void DriveSimulator::handle(std::size_t bus, const can_frame& frame, std::uint64_t now) {
+void DriveSimulator::handle(std::size_t bus, const can_frame& frame, std::int64_t now) {
   if ((frame.can_id & CAN_ERR_FLAG) != 0) return;
   const canid_t id = frame.can_id & CAN_SFF_MASK;
   if (id == cob_nmt && frame.can_dlc >= 2) {
@@ -239,7 +241,7 @@ void DriveSimulator::handle(std::size_t bus, const can_frame& frame, std::uint64
   }
 }
 
-void DriveSimulator::on_sync(std::size_t, std::uint64_t now) {
+void DriveSimulator::on_sync(std::size_t, std::int64_t now) {
   // Every bus that will see a SYNC this cycle has seen it: apply the commands (CSP semantics),
   // step the mechanics once, and answer with the state PDOs.
   const double dt_s = 1.0 / config_.rate_hz;
@@ -311,7 +313,7 @@ void DriveSimulator::on_sync(std::size_t, std::uint64_t now) {
   syncs_.fetch_add(1);
 }
 
-void DriveSimulator::periodic(std::uint64_t now) {
+void DriveSimulator::periodic(std::int64_t now) {
   // Late frames whose time has come.
   for (std::size_t i = 0; i < delayed_.size();) {
     if (delayed_[i].release_ns <= now) {
@@ -321,12 +323,12 @@ void DriveSimulator::periodic(std::uint64_t now) {
       ++i;
     }
   }
-  const auto period_ns = static_cast<std::uint64_t>(heartbeat_period_s * 1e9);
-  const auto master_timeout_ns = static_cast<std::uint64_t>(master_heartbeat_timeout_s * 1e9);
+  const auto period_ns = static_cast<std::int64_t>(heartbeat_period_s * 1e9);
+  const auto master_timeout_ns = static_cast<std::int64_t>(master_heartbeat_timeout_s * 1e9);
   for (std::size_t j = 0; j < drives_.size(); ++j) {
     Drive& drive = drives_[j];
     const JointConfig& cfg = config_.joints[j];
-    const std::uint64_t master_ns = master_heartbeat_ns_[cfg.bus];
+    const std::int64_t master_ns = master_heartbeat_ns_[cfg.bus];
     // Heartbeat consumer (0x1016) in the drive: losing the master's heartbeat is a
     // communication fault (error behaviour 0x1029: fault, torque off). A drive on a bus in
     // bus-off hears nothing and faults this way too. After the event the consumer waits for the
@@ -349,7 +351,7 @@ int DriveSimulator::process() {
   std::lock_guard lock(mutex_);
   int handled = 0;
   can_frame frame{};
-  const std::uint64_t now = monotonic_ns();
+  const std::int64_t now = rt::monotonic_ns();
   for (std::size_t b = 0; b < fds_.size(); ++b) {
     if (bus_stalled_[b]) continue;
     for (;;) {
@@ -379,7 +381,7 @@ std::string DriveSimulator::start(int rt_priority, int cpu) {
   std::future<std::string> pin_error = pinned.get_future();
   thread_ = std::thread([this, rt_priority, cpu, &pinned] {
     thread_id_.store(static_cast<int>(::gettid()));
-    pinned.set_value(pin_thread_to_cpu(cpu));
+    pinned.set_value(rt::pin_thread_to_cpu(cpu));
     if (rt_priority > 0) {
       sched_param param{};
       param.sched_priority = rt_priority;

@@ -451,7 +451,7 @@ Result MockBackend::read(JointState& state) {
   if (frozen_periods_ > 0) {
     --frozen_periods_;
   } else {
-    stamp_ns_ = static_cast<std::uint64_t>(std::llround(robot_->ground_truth().time_s * 1e9)) + 1;
+    stamp_ns_ = static_cast<std::int64_t>(std::llround(robot_->ground_truth().time_s * 1e9)) + 1;
   }
   state.stamp_ns = stamp_ns_;
   return alarms_ != alarm_none ? Result::drive_fault : Result::ok;

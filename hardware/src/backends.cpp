@@ -7,7 +7,9 @@
 
 #include "mcpc/hardware/can/can_backend.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #endif
@@ -52,7 +54,7 @@ class SimulatedCanBackend final : public HardwareBackend {
     can_->configure();
     // The drives are the far side of the bus: not on the servo thread's CPU, when there is another.
     // A CPU that cannot be had leaves the simulator unpinned, which only costs speed.
-    static_cast<void>(simulator_->start(0, another_cpu(robot_->servo_map().servo_cpu)));
+    static_cast<void>(simulator_->start(0, rt::another_cpu(robot_->servo_map().servo_cpu)));
   }
   Result power(bool on) override { return can_->power(on); }
   Result servo(bool on) override { return can_->servo(on); }
@@ -64,8 +66,8 @@ class SimulatedCanBackend final : public HardwareBackend {
   std::uint32_t alarms() const override { return can_->alarms(); }
   void clear_alarms() override { can_->clear_alarms(); }
   Result wait_for_period() override { return can_->wait_for_period(); }
-  std::uint64_t last_deadline_ns() const override { return can_->last_deadline_ns(); }
-  std::uint64_t last_wake_ns() const override { return can_->last_wake_ns(); }
+  std::int64_t last_deadline_ns() const override { return can_->last_deadline_ns(); }
+  std::int64_t last_wake_ns() const override { return can_->last_wake_ns(); }
 
  private:
   std::unique_ptr<mock::MujocoRobot> robot_;

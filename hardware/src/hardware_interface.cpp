@@ -1,4 +1,5 @@
 #include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/rt/clock.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -23,14 +24,7 @@ std::string_view to_string(LifecycleState state) {
   return "unknown";
 }
 
-std::uint64_t monotonic_ns() {
-  timespec now{};
-  ::clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<std::uint64_t>(now.tv_sec) * 1'000'000'000ull +
-         static_cast<std::uint64_t>(now.tv_nsec);
-}
-
-void TimingStats::add(std::uint64_t duration_ns) {
+void TimingStats::add(std::int64_t duration_ns) {
   ++count;
   last_ns = duration_ns;
   max_ns = std::max(max_ns, duration_ns);
@@ -194,9 +188,9 @@ Result HardwareInterface::read(JointState& state) {
       state.torque_nm.size() != joint_count_) {
     return Result::invalid_command;
   }
-  const std::uint64_t begin = monotonic_ns();
+  const std::int64_t begin = rt::monotonic_ns();
   Result result = backend_->read(state);
-  stats_.read.add(monotonic_ns() - begin);
+  stats_.read.add(rt::monotonic_ns() - begin);
 
   // Stale state: the backend says so, or the stamps stop advancing.
   if (result == Result::ok) {
@@ -288,7 +282,7 @@ Result HardwareInterface::write(const JointCommand& command) {
     ++stats_.refused_commands;
     return Result::invalid_command;
   }
-  const std::uint64_t begin = monotonic_ns();
+  const std::int64_t begin = rt::monotonic_ns();
   const double scale = ramp_ * command.gain_scale;
   for (std::size_t j = 0; j < joint_count_; ++j) {
     command_.position_rad[j] = command.position_rad[j];
@@ -302,7 +296,7 @@ Result HardwareInterface::write(const JointCommand& command) {
   }
   command_.gain_scale = scale;
   const Result result = backend_->write(command_, scaled_gains_);
-  stats_.write.add(monotonic_ns() - begin);
+  stats_.write.add(rt::monotonic_ns() - begin);
   if (result != Result::ok) {
     if (result == Result::bus_error) raise(alarm_bus_error, -1);
     if (result == Result::drive_fault) raise(alarm_drive_fault, -1);
@@ -323,9 +317,9 @@ Result HardwareInterface::wait_for_period() {
     const double elapsed_s = static_cast<double>(ramp_periods_) * backend_->period_s();
     ramp_ = std::min(1.0, elapsed_s / safety_.servo_on_ramp_s);
   }
-  const std::uint64_t woke = backend_->last_wake_ns();
-  const std::uint64_t wake = woke != 0 ? woke : monotonic_ns();
-  const std::uint64_t deadline = backend_->last_deadline_ns();
+  const std::int64_t woke = backend_->last_wake_ns();
+  const std::int64_t wake = woke != 0 ? woke : rt::monotonic_ns();
+  const std::int64_t deadline = backend_->last_deadline_ns();
   if (deadline != 0 && wake >= deadline) stats_.wake_latency.add(wake - deadline);
   if (result == Result::deadline_missed) ++stats_.missed_deadlines;
   return result;

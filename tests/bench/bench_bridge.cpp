@@ -25,12 +25,14 @@
 
 #include "bench_support.hpp"
 #include "can_rig.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace {
 
+namespace rt = mcpc::rt;
 using mcpc::hardware::LifecycleState;
-using mcpc::hardware::monotonic_ns;
 using mcpc::hardware::Result;
 
 struct Figures {
@@ -67,8 +69,8 @@ constexpr double drives_late_us = 1000.0;  // they normally begin about 250 µs 
 // The kernel's per-thread scheduler accounting (/proc/<pid>/task/<tid>/schedstat): time on a
 // CPU, time runnable but waiting for one, and timeslices run. Read with one pread per cycle.
 struct SchedStat {
-  std::uint64_t run_ns = 0;
-  std::uint64_t wait_ns = 0;
+  std::int64_t run_ns = 0;
+  std::int64_t wait_ns = 0;
   std::uint64_t slices = 0;
 };
 
@@ -103,20 +105,20 @@ class SchedStatReader {
 
 // One cycle as seen from both threads, for --trace (all times CLOCK_MONOTONIC ns).
 struct CycleTrace {
-  std::uint64_t deadline = 0;
-  std::uint64_t sleep_return = 0;  // clock_nanosleep returned (target: deadline - spin)
-  std::uint64_t wake = 0;
-  std::uint64_t spin_gap = 0;  // longest gap between two clock reads while polling
-  std::uint64_t spin_gap_end = 0;
-  std::uint64_t after_read = 0;
-  std::uint64_t end = 0;
+  std::int64_t deadline = 0;
+  std::int64_t sleep_return = 0;  // clock_nanosleep returned (target: deadline - spin)
+  std::int64_t wake = 0;
+  std::int64_t spin_gap = 0;  // longest gap between two clock reads while polling
+  std::int64_t spin_gap_end = 0;
+  std::int64_t after_read = 0;
+  std::int64_t end = 0;
   SchedStat servo;  // at `end`
   SchedStat drives;
   long servo_voluntary = 0;  // context switches of the servo thread, at `end`
   long servo_involuntary = 0;
   int servo_cpu = -1;   // at `end`
   int drives_cpu = -1;  // where the simulator answered this cycle's SYNC
-  std::uint64_t drives_sync = 0;
+  std::int64_t drives_sync = 0;
   bool missed = false;
 };
 
@@ -138,11 +140,11 @@ struct CycleTrace {
 //    cycle's SYNC more than drives_late_us after the wake-up, or not before the cycle ended;
 //  - work: none of those; the cycle's own work.
 template <typename Trace>
-long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint64_t spin_ns,
-                                 std::uint64_t period_ns) {
+long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::int64_t spin_ns,
+                                 std::int64_t period_ns) {
   const double wait_us = static_cast<double>(t.servo.wait_ns - before.servo.wait_ns) * 1e-3;
   const long involuntary = t.servo_involuntary - before.servo_involuntary;
-  const std::uint64_t sleep_target = t.deadline - std::min(spin_ns, period_ns / 2);
+  const std::int64_t sleep_target = t.deadline - std::min(spin_ns, period_ns / 2);
   const double sleep_late_us = t.sleep_return > sleep_target
                                    ? static_cast<double>(t.sleep_return - sleep_target) * 1e-3
                                    : 0.0;
@@ -158,7 +160,7 @@ long Figures::Causes::*attribute(const Trace& t, const Trace& before, std::uint6
   return &Figures::Causes::work;
 }
 
-Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_ns, int servo_cpu,
+Figures run(double rate_hz, double seconds, int rt_priority, std::int64_t spin_ns, int servo_cpu,
             int drives_cpu, std::FILE* trace) {
   auto config = mcpc::hardware::testing::test_config(0.2);
   config.rate_hz = rate_hz;
@@ -178,7 +180,7 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
   const auto cycles = static_cast<std::size_t>(seconds * rate_hz);
   std::vector<double> jitter_us(cycles, 0.0);
   std::vector<double> read_us(cycles, 0.0);
-  const auto period_ns = static_cast<std::uint64_t>(std::llround(1e9 / rate_hz));
+  const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
   auto& hw = *rig.iface;
   auto& backend = hw.backend();
   Figures f;
@@ -190,14 +192,14 @@ Figures run(double rate_hz, double seconds, int rt_priority, std::uint64_t spin_
   const SchedStatReader drives_stat(rig.simulator->thread_id());
   for (std::size_t k = 0; k < cycles; ++k) {
     const Result waited = hw.wait_for_period();
-    const std::uint64_t wake = backend.last_wake_ns();  // before the SYNC and RPDOs went out
-    const std::uint64_t deadline = backend.last_deadline_ns();
+    const std::int64_t wake = backend.last_wake_ns();  // before the SYNC and RPDOs went out
+    const std::int64_t deadline = backend.last_deadline_ns();
     const Result read = hw.read(rig.state);
-    const std::uint64_t after_read = monotonic_ns();
+    const std::int64_t after_read = rt::monotonic_ns();
     rig.command.position_rad[3] =
         q3 + 0.05 * std::sin(2.0 * M_PI * 0.5 * static_cast<double>(k) / rate_hz);
     const Result written = hw.write(rig.command);
-    const std::uint64_t end = monotonic_ns();
+    const std::int64_t end = rt::monotonic_ns();
     jitter_us[k] = static_cast<double>(wake - deadline) * 1e-3;
     read_us[k] = static_cast<double>(after_read - wake) * 1e-3;  // frames out + state PDOs in
     const bool missed = waited == Result::deadline_missed || end >= deadline + period_ns;
@@ -284,11 +286,11 @@ int main(int argc, char** argv) {
   // --spin-us N: sleep to N µs before each deadline and poll the clock for the rest; without it
   // the configuration's wake_spin_us (config/hardware/hrp2.yaml) applies.
   const std::string spin_option = mcpc::bench::take_option(argc, argv, "--spin-us", "");
-  const std::uint64_t spin_ns =
+  const std::int64_t spin_ns =
       spin_option.empty()
-          ? static_cast<std::uint64_t>(
+          ? static_cast<std::int64_t>(
                 std::llround(1000.0 * mcpc::hardware::testing::test_config().wake_spin_us))
-          : static_cast<std::uint64_t>(std::llround(1000.0 * std::stod(spin_option)));
+          : static_cast<std::int64_t>(std::llround(1000.0 * std::stod(spin_option)));
   if (!(seconds > 0.0)) {
     std::cerr << "mcpc bench bridge: --seconds must be positive\n";
     return 2;
@@ -319,16 +321,18 @@ int main(int argc, char** argv) {
   const std::string servo_option = mcpc::bench::take_option(argc, argv, "--servo-cpu", "");
   const int servo_cpu = servo_option.empty() ? config.servo_cpu : std::stoi(servo_option);
   const int drives_cpu = std::stoi(mcpc::bench::take_option(
-      argc, argv, "--drives-cpu", std::to_string(mcpc::hardware::another_cpu(servo_cpu))));
-  if (const std::string error = mcpc::hardware::pin_thread_to_cpu(servo_cpu); !error.empty()) {
+      argc, argv, "--drives-cpu", std::to_string(rt::another_cpu(servo_cpu))));
+  if (const std::string error = rt::pin_thread_to_cpu(servo_cpu); !error.empty()) {
     std::cerr << "mcpc bench bridge: "
               << (servo_option.empty() ? config.source + ": servo_cpu: " : "--servo-cpu: ") << error
               << "\n";
     return 2;
   }
   const int rt_priority = 80;
-  const auto rt = mcpc::hardware::setup_realtime(rt_priority);
-  if (!rt.warning.empty()) std::cerr << "mcpc bench bridge: warning: " << rt.warning << "\n";
+  const auto realtime = rt::setup_realtime(rt_priority);
+  if (!realtime.warning.empty()) {
+    std::cerr << "mcpc bench bridge: warning: " << realtime.warning << "\n";
+  }
   std::vector<Figures> all;
   for (double rate : rates) {
     all.push_back(run(rate, seconds, rt_priority, spin_ns, servo_cpu, drives_cpu, trace));
@@ -349,7 +353,7 @@ int main(int argc, char** argv) {
           causes_json(f.missed_causes).c_str(), f.late_cycles, causes_json(f.late_causes).c_str(),
           f.cycles, f.faulted_cycles, f.read_p50_us, f.read_p99_us, seconds,
           static_cast<double>(spin_ns) * 1e-3, f.servo_cpu, f.drives_cpu,
-          rt.memory_locked ? "true" : "false", rt.priority_set ? "true" : "false");
+          realtime.memory_locked ? "true" : "false", realtime.priority_set ? "true" : "false");
     }
     std::printf("]}\n");
   } else {

@@ -69,17 +69,18 @@
 
 #include "bench_support.hpp"
 #include "bridge_test_support.hpp"
-#include "mcpc/bridge/endpoint.hpp"
-#include "mcpc/bridge/log.hpp"
-#include "mcpc/bridge/messages.hpp"
+#include "mcpc/dds/endpoint.hpp"
+#include "mcpc/dds/log.hpp"
+#include "mcpc/dds/messages.hpp"
+#include "mcpc/rt/clock.hpp"
 
 namespace mcpc::bench {
 namespace {
 
-using bridge::JointReference;
-using bridge::JointStateMessage;
-using bridge::monotonic_ns;
 using bridge::testing::ChildProcess;
+using dds::JointReference;
+using dds::JointStateMessage;
+using rt::monotonic_ns;
 
 constexpr std::size_t kJoints = 30;        // config/dds/bridge.yaml's loopback robot
 constexpr double kSeqScale = 1e-6;         // joint 0 position = seq * kSeqScale rad
@@ -158,9 +159,9 @@ enum class Responder : std::uint8_t { bridge, echo };
 
 // How both ends use DDS, the same for every measurement of a run.
 struct Setup {
-  bridge::ReceiveMode receive = bridge::ReceiveMode::listener;
-  bridge::SendMode send = bridge::SendMode::direct;
-  bridge::Reliability reliability = bridge::Reliability::reliable;
+  dds::ReceiveMode receive = dds::ReceiveMode::listener;
+  dds::SendMode send = dds::SendMode::direct;
+  dds::Reliability reliability = dds::Reliability::reliable;
   std::string far_cpu;      // CPUs of the far ends (bridge, echo, ddsperf pong); empty: --cpu
   int bridge_priority = 0;  // the bridge's realtime_priority (SCHED_FIFO); 0: default scheduler
 };
@@ -176,7 +177,7 @@ std::vector<std::string> on_cpus(const std::string& cpus, std::vector<std::strin
 
 ChildProcess start_responder(Responder responder, dds_domainid_t domain, const std::string& suffix,
                              const Setup& setup) {
-  const std::string reliability(bridge::to_string(setup.reliability));
+  const std::string reliability(dds::to_string(setup.reliability));
   if (responder == Responder::echo) {
     return ChildProcess(on_cpus(setup.far_cpu, {this_program().string(), "--echo",
                                                 std::to_string(domain), suffix, reliability}));
@@ -194,7 +195,7 @@ ChildProcess start_responder(Responder responder, dds_domainid_t domain, const s
                                      "--topic-suffix",
                                      suffix,
                                      "--receive",
-                                     bridge::to_string(setup.receive),
+                                     dds::to_string(setup.receive),
                                      "--reliability",
                                      reliability,
                                      "--quiet"};
@@ -240,19 +241,19 @@ void round_trips(Responder responder, double rate_hz, double seconds, dds_domain
   // machine) to this process's receive thread.
   std::vector<std::atomic<std::int64_t>> return_leg_ns(count + 1);
 
-  bridge::Participant controller(domain);
-  JointReference reference;
+  dds::Participant controller(domain);
+  dds::JointReference reference;
   reference.resize_joints(kJoints);
-  bridge::Publisher<JointReference> references(controller, bridge::topics::joint_reference(suffix),
-                                               setup.reliability, reference, setup.send);
-  JointStateMessage state_prototype;
+  dds::Publisher<dds::JointReference> references(controller, dds::topics::joint_reference(suffix),
+                                                 setup.reliability, reference, setup.send);
+  dds::JointStateMessage state_prototype;
   state_prototype.resize_joints(kJoints);
   // Runs on the receive thread as each state arrives: that is where the round trip ends.
-  bridge::Subscriber<JointStateMessage> states(
-      controller, bridge::topics::joint_states(suffix), setup.reliability, state_prototype,
-      [&](const JointStateMessage& state, const bridge::SampleMeta& meta) {
-        const std::int64_t now = monotonic_ns();
-        const std::int64_t now_system = bridge::system_ns();
+  dds::Subscriber<dds::JointStateMessage> states(
+      controller, dds::topics::joint_states(suffix), setup.reliability, state_prototype,
+      [&](const dds::JointStateMessage& state, const dds::SampleMeta& meta) {
+        const std::int64_t now = rt::monotonic_ns();
+        const std::int64_t now_system = rt::system_ns();
         if (state.position_rad.empty()) return false;
         const long long seq = std::llround(state.position_rad[0] / kSeqScale);
         if (seq < 1 || static_cast<std::size_t>(seq) > count) return false;
@@ -271,21 +272,21 @@ void round_trips(Responder responder, double rate_hz, double seconds, dds_domain
   }
 
   const auto period_ns = static_cast<std::int64_t>(1e9 / rate_hz);
-  std::int64_t next = monotonic_ns();
+  std::int64_t next = rt::monotonic_ns();
   // The sequence number on the wire increases across warm-up and measurement; joint 0 carries
   // the measurement index (0: warm-up, not measured).
   std::uint64_t wire_seq = 0;
   const auto send_reference = [&](std::size_t index) {
     reference.seq = ++wire_seq;
-    reference.stamp_ns = bridge::system_ns();
+    reference.stamp_ns = rt::system_ns();
     reference.position_rad[0] =
         index == 0 ? kWarmupPosition : static_cast<double>(index) * kSeqScale;
-    if (index != 0) sent_ns[index].store(monotonic_ns(), std::memory_order_release);
+    if (index != 0) sent_ns[index].store(rt::monotonic_ns(), std::memory_order_release);
     references.publish(reference);
     // After a stall of this thread the next reference goes out one period after this one rather
     // than in a catch-up burst, which the writer's slot would collapse to its newest reference.
-    next = std::max(next + period_ns, monotonic_ns() + period_ns / 2);
-    bridge::sleep_until_ns(next);
+    next = std::max(next + period_ns, rt::monotonic_ns() + period_ns / 2);
+    rt::sleep_until_ns(next);
   };
   // Warm-up: both sides matched, caches and threads hot; not measured.
   const auto warmup = static_cast<std::size_t>(rate_hz * kWarmupSeconds);
@@ -334,36 +335,35 @@ void round_trips(Responder responder, double rate_hz, double seconds, dds_domain
 // runs, --cpu). Adds one round of `seconds` to `samples`.
 void handoff_round_trips(double rate_hz, double seconds, const std::string& cpus,
                          Samples& samples) {
-  const std::vector<int> cpu_list =
-      cpus.empty() ? std::vector<int>{} : bridge::parse_cpu_list(cpus);
+  const std::vector<int> cpu_list = cpus.empty() ? std::vector<int>{} : rt::parse_cpu_list(cpus);
   const auto count = static_cast<std::size_t>(std::llround(rate_hz * seconds));
   const auto period_ns = static_cast<std::int64_t>(1e9 / rate_hz);
-  bridge::EventCounter ping;
-  bridge::EventCounter pong;
+  rt::EventCounter ping;
+  rt::EventCounter pong;
   std::atomic<bool> done{false};
   std::vector<std::int64_t> round_trip_ns(count + 1);
   // The far thread waits as the bridge's state sender does (a deadline 100 ms ahead) and answers.
   std::thread far([&] {
-    bridge::set_cpu_affinity(cpu_list);
+    rt::set_cpu_affinity(cpu_list);
     std::uint32_t seen = ping.value();
     while (!done.load(std::memory_order_acquire)) {
-      const std::uint32_t now = ping.wait_until(seen, monotonic_ns() + 100'000'000);
+      const std::uint32_t now = ping.wait_until(seen, rt::monotonic_ns() + 100'000'000);
       if (now != seen) pong.notify();
       seen = now;
     }
   });
   std::thread near([&] {
-    bridge::set_cpu_affinity(cpu_list);
-    std::int64_t next = monotonic_ns() + period_ns;
+    rt::set_cpu_affinity(cpu_list);
+    std::int64_t next = rt::monotonic_ns() + period_ns;
     const auto warmup = static_cast<std::size_t>(rate_hz * kWarmupSeconds);
     for (std::size_t i = 0; i < warmup + count; ++i) {
-      bridge::sleep_until_ns(next);
-      next = std::max(next + period_ns, monotonic_ns() + period_ns / 2);
+      rt::sleep_until_ns(next);
+      next = std::max(next + period_ns, rt::monotonic_ns() + period_ns / 2);
       const std::uint32_t seen = pong.value();
-      const std::int64_t start = monotonic_ns();
+      const std::int64_t start = rt::monotonic_ns();
       ping.notify();
       if (pong.wait_until(seen, start + 1'000'000'000) != seen && i >= warmup)
-        round_trip_ns[i - warmup + 1] = monotonic_ns() - start;
+        round_trip_ns[i - warmup + 1] = rt::monotonic_ns() - start;
     }
   });
   near.join();
@@ -377,27 +377,27 @@ std::atomic<bool> echo_stop{false};
 
 // --echo DOMAIN SUFFIX: answers every reference with a JointState (joint 0 = the reference's
 // joint 0) written directly from the reference listener, until SIGTERM.
-int run_echo(dds_domainid_t domain, const std::string& suffix, bridge::Reliability reliability) {
+int run_echo(dds_domainid_t domain, const std::string& suffix, dds::Reliability reliability) {
   std::signal(SIGTERM, [](int) { echo_stop.store(true); });
-  bridge::Participant participant(domain);
-  JointStateMessage state;
+  dds::Participant participant(domain);
+  dds::JointStateMessage state;
   state.resize_joints(kJoints);
   for (std::size_t j = 0; j < kJoints; ++j) state.name[j] = "JOINT" + std::to_string(j);
   state.frame_id = "base_link";
-  bridge::Publisher<JointStateMessage> states(participant, bridge::topics::joint_states(suffix),
-                                              reliability, state, bridge::SendMode::direct);
-  JointReference prototype;
+  dds::Publisher<dds::JointStateMessage> states(participant, dds::topics::joint_states(suffix),
+                                                reliability, state, dds::SendMode::direct);
+  dds::JointReference prototype;
   prototype.resize_joints(kJoints);
-  bridge::Subscriber<JointReference> references(
-      participant, bridge::topics::joint_reference(suffix), reliability, prototype,
-      [&](const JointReference& reference, const bridge::SampleMeta&) {
-        state.stamp_ns = bridge::system_ns();
+  dds::Subscriber<dds::JointReference> references(
+      participant, dds::topics::joint_reference(suffix), reliability, prototype,
+      [&](const dds::JointReference& reference, const dds::SampleMeta&) {
+        state.stamp_ns = rt::system_ns();
         std::copy(reference.position_rad.begin(), reference.position_rad.end(),
                   state.position_rad.begin());
         states.publish(state);
         return false;
       },
-      bridge::ReceiveMode::listener);
+      dds::ReceiveMode::listener);
   while (!echo_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   return 0;
 }
@@ -416,9 +416,9 @@ std::string find_program(const std::string& name) {
 // `payload_bytes` 0: ddsperf's minimal KS sample; otherwise its octet sequence has that size.
 // Adds one round of `seconds` to `samples`.
 void ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seconds,
-                         dds_domainid_t domain, int payload_bytes, bridge::Reliability reliability,
+                         dds_domainid_t domain, int payload_bytes, dds::Reliability reliability,
                          const std::string& far_cpu, Samples& samples) {
-  const bool best_effort = reliability == bridge::Reliability::best_effort;
+  const bool best_effort = reliability == dds::Reliability::best_effort;
   const std::string duration = std::to_string(static_cast<int>(std::ceil(seconds)));
   std::vector<std::string> pong_arguments{
       ddsperf, "-i", std::to_string(domain), "-D",
@@ -486,7 +486,7 @@ std::vector<double> parse_rates(const std::string& text) {
 int run(int argc, char** argv) {
   if (argc == 5 && std::string(argv[1]) == "--echo") {
     return run_echo(static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3],
-                    bridge::parse_reliability(argv[4]));
+                    dds::parse_reliability(argv[4]));
   }
   const bool json_only = take_flag(argc, argv, "--json");
   const double seconds = std::stod(take_option(argc, argv, "--seconds", "30"));
@@ -494,12 +494,11 @@ int run(int argc, char** argv) {
   const std::vector<double> rates = parse_rates(take_option(argc, argv, "--rates", "200,1000"));
   const std::string ddsperf = take_option(argc, argv, "--ddsperf", "");
   Setup setup;
-  setup.receive = bridge::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
-  setup.reliability =
-      bridge::parse_reliability(take_option(argc, argv, "--reliability", "reliable"));
+  setup.receive = dds::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
+  setup.reliability = dds::parse_reliability(take_option(argc, argv, "--reliability", "reliable"));
   const std::string cpu_text = take_option(argc, argv, "--cpu", "");
   setup.far_cpu = take_option(argc, argv, "--far-cpu", "");
-  if (!setup.far_cpu.empty()) static_cast<void>(bridge::parse_cpu_list(setup.far_cpu));
+  if (!setup.far_cpu.empty()) static_cast<void>(rt::parse_cpu_list(setup.far_cpu));
   const std::string priority_text = take_option(argc, argv, "--bridge-priority", "0");
   if (priority_text.empty() || priority_text.size() > 2 ||
       priority_text.find_first_not_of("0123456789") != std::string::npos) {
@@ -520,7 +519,7 @@ int run(int argc, char** argv) {
 
   if (send_text != "direct" && send_text != "decoupled")
     throw std::invalid_argument("--send must be 'direct' or 'decoupled', not '" + send_text + "'");
-  setup.send = send_text == "direct" ? bridge::SendMode::direct : bridge::SendMode::decoupled;
+  setup.send = send_text == "direct" ? dds::SendMode::direct : dds::SendMode::decoupled;
   if (argc > 1) {
     std::cerr
         << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n"
@@ -537,9 +536,9 @@ int run(int argc, char** argv) {
   if (seconds / rounds < 2.0)
     throw std::invalid_argument("--seconds / --rounds must be at least 2 s (ddsperf's windows)");
   // Pins this process before any thread exists; the bridge, the echo and ddsperf inherit it.
-  if (!cpu_text.empty()) bridge::set_cpu_affinity(bridge::parse_cpu_list(cpu_text));
+  if (!cpu_text.empty()) rt::set_cpu_affinity(rt::parse_cpu_list(cpu_text));
   bridge::testing::use_loopback_profile();
-  bridge::set_log_enabled(false);
+  dds::set_log_enabled(false);
   const std::string ddsperf_path = ddsperf.empty() ? find_program("ddsperf") : ddsperf;
 
   nlohmann::json result = {{"cpu", cpu_text.empty() ? "all" : cpu_text},
@@ -547,7 +546,7 @@ int run(int argc, char** argv) {
                            {"bridge_priority", setup.bridge_priority},
                            {"rounds", rounds},
                            {"controller_send", send_text},
-                           {"reliability", std::string(bridge::to_string(setup.reliability))}};
+                           {"reliability", std::string(dds::to_string(setup.reliability))}};
   for (const std::string& name : known) result[name] = nlohmann::json::array();  // even unasked
   int offset = 0;
   for (const double rate : rates) {

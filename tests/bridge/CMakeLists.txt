@@ -1,7 +1,7 @@
 # Bridge tests: primitives and validation; the bridge loop in one process; two processes over the
 # loopback profile (this test process as the controller, the real `mcpc bridge` as the robot).
 mcpc_add_test(test_bridge_realtime
-  SOURCES test_realtime.cpp
+  SOURCES test_reference_validator.cpp
   LIBS mcpc_bridge GTest::gtest_main
   TIMEOUT 60)
 

@@ -17,7 +17,7 @@ namespace {
 TEST(BridgeConfig, ShippedFileLoads) {
   BridgeConfig config;
   load_bridge_config(MCPC_CONFIG_DIR "/dds/bridge.yaml", config);
-  EXPECT_EQ(config.receive, ReceiveMode::listener);
+  EXPECT_EQ(config.receive, dds::ReceiveMode::listener);
   EXPECT_TRUE(config.cpu_affinity.empty());
   EXPECT_EQ(config.realtime_priority, 0);
   EXPECT_TRUE(std::filesystem::exists(config.dds_profile)) << config.dds_profile;

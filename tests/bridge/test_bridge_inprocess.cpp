@@ -11,11 +11,11 @@
 
 #include "bridge_test_support.hpp"
 #include "mcpc/bridge/bridge.hpp"
-#include "mcpc/bridge/endpoint.hpp"
-#include "mcpc/bridge/guarded_backend.hpp"
 #include "mcpc/bridge/loopback_backend.hpp"
+#include "mcpc/dds/endpoint.hpp"
 
 #include "alloc_counter.hpp"
+#include "mcpc/rt/clock.hpp"
 
 namespace mcpc::bridge {
 namespace {
@@ -23,6 +23,39 @@ namespace {
 using testing::wait_for;
 
 constexpr std::size_t kJoints = 12;
+const LoopbackOptions kLoopback{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}};
+
+// The bridge drives every robot through a HardwareInterface: here a short servo-on ramp so the
+// tests need not wait for it, and a step check as wide as the bridge's resume guard (0.05 rad in
+// one period: 10 rad/s, twice these limits' 5 rad/s) so a resume the guard allows goes through.
+hardware::SafetyConfig test_safety() {
+  hardware::SafetyConfig safety;
+  safety.servo_on_ramp_s = 0.05;
+  safety.velocity_margin = 2.0;
+  return safety;
+}
+
+// `backend` behind a configured HardwareInterface with test_safety() and uniform gains.
+class Guarded {
+ public:
+  explicit Guarded(std::unique_ptr<hardware::HardwareBackend> backend)
+      : hardware(std::move(backend), test_safety()) {
+    hardware.configure();
+    hardware.set_gains(std::vector<hardware::PdGains>(hardware.joint_count(), {100.0, 1.0}));
+  }
+  hardware::HardwareInterface hardware;
+};
+
+// The loopback stand-in robot, guarded, with its own counters at hand.
+struct LoopbackRobot {
+  LoopbackRobot() : LoopbackRobot(std::make_unique<LoopbackBackend>(kLoopback)) {}
+  LoopbackBackend& loopback;
+  Guarded guarded;
+
+ private:
+  explicit LoopbackRobot(std::unique_ptr<LoopbackBackend> owned)
+      : loopback(*owned), guarded(std::move(owned)) {}
+};
 
 class InProcessBridge : public ::testing::Test {
  protected:
@@ -34,22 +67,22 @@ class InProcessBridge : public ::testing::Test {
     config.topic_suffix = testing::unique_suffix("inprocess");
     config.stop_after_s = 0.3;
     config.status_period_s = 0.05;
-    backend.configure();
-    bridge = std::make_unique<Bridge>(backend, config);
+    bridge = std::make_unique<Bridge>(robot.guarded.hardware, config);
     servo = std::thread([this] {
       mcpc::testing::count_allocations_on_this_thread(true);
       bridge->run(stop);
       mcpc::testing::count_allocations_on_this_thread(false);
     });
-    controller = std::make_unique<Participant>(config.domain_id);
-    JointReference prototype;
+    controller = std::make_unique<dds::Participant>(config.domain_id);
+    dds::JointReference prototype;
     prototype.resize_joints(kJoints);
-    references = std::make_unique<Publisher<JointReference>>(
-        *controller, topics::joint_reference(config.topic_suffix), config.reliability, prototype);
-    JointStateMessage state_prototype;
+    references = std::make_unique<dds::Publisher<dds::JointReference>>(
+        *controller, dds::topics::joint_reference(config.topic_suffix), config.reliability,
+        prototype);
+    dds::JointStateMessage state_prototype;
     state_prototype.resize_joints(kJoints);
-    states = std::make_unique<Subscriber<JointStateMessage>>(
-        *controller, topics::joint_states(config.topic_suffix), config.reliability,
+    states = std::make_unique<dds::Subscriber<dds::JointStateMessage>>(
+        *controller, dds::topics::joint_states(config.topic_suffix), config.reliability,
         state_prototype);
     ASSERT_TRUE(references->wait_for_matched(1, 10.0));
     ASSERT_TRUE(states->wait_for_matched(1, 10.0));
@@ -77,12 +110,12 @@ class InProcessBridge : public ::testing::Test {
     bridge.reset();
   }
 
-  JointReference reference(std::uint64_t seq, double position) const {
-    JointReference r;
+  dds::JointReference reference(std::uint64_t seq, double position) const {
+    dds::JointReference r;
     r.resize_joints(kJoints);
     r.seq = seq;
     r.plan_id = 7;
-    r.stamp_ns = system_ns();
+    r.stamp_ns = rt::system_ns();
     std::fill(r.position_rad.begin(), r.position_rad.end(), position);
     std::fill(r.torque_ff_nm.begin(), r.torque_ff_nm.end(), 5.0);
     r.gain_scale = 1.0;
@@ -92,21 +125,21 @@ class InProcessBridge : public ::testing::Test {
   // Streams references at the servo rate for `seconds`.
   void stream(std::uint64_t& seq, double position, double seconds) {
     const auto period_ns = static_cast<std::int64_t>(backend.period_s() * 1e9);
-    std::int64_t next = monotonic_ns();
+    std::int64_t next = rt::monotonic_ns();
     const std::int64_t end = next + static_cast<std::int64_t>(seconds * 1e9);
     while (next < end) {
       references->publish(reference(++seq, position));
       next += period_ns;
-      sleep_until_ns(next);
+      rt::sleep_until_ns(next);
     }
   }
 
   // The newest joint state the bridge published after this call.
-  JointStateMessage next_state() {
-    JointStateMessage state;
+  dds::JointStateMessage next_state() {
+    dds::JointStateMessage state;
     state.resize_joints(kJoints);
     const std::uint32_t seen = states->arrivals().value();
-    static_cast<void>(states->arrivals().wait_until(seen, monotonic_ns() + 2'000'000'000));
+    static_cast<void>(states->arrivals().wait_until(seen, rt::monotonic_ns() + 2'000'000'000));
     EXPECT_TRUE(states->take_latest(state));
     return state;
   }
@@ -114,32 +147,33 @@ class InProcessBridge : public ::testing::Test {
   std::uint64_t primed_seq = 0;       // the last sequence number used for priming
   std::uint64_t primed_received = 0;  // references the bridge had received after priming
   BridgeConfig config;
-  LoopbackBackend backend{LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}}};
+  LoopbackRobot robot;
+  LoopbackBackend& backend = robot.loopback;
   std::unique_ptr<Bridge> bridge;
   std::atomic<bool> stop{false};
   std::thread servo;
-  std::unique_ptr<Participant> controller;
-  std::unique_ptr<Publisher<JointReference>> references;
-  std::unique_ptr<Subscriber<JointStateMessage>> states;
+  std::unique_ptr<dds::Participant> controller;
+  std::unique_ptr<dds::Publisher<dds::JointReference>> references;
+  std::unique_ptr<dds::Subscriber<dds::JointStateMessage>> states;
 };
 
 TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
   std::uint64_t seq = primed_seq;
   stream(seq, 0.01, 0.5);
   ASSERT_TRUE(wait_for([&] { return bridge->status().references_applied > 0; }, 2.0));
-  const BridgeStatusMessage before = bridge->status();  // priming may have held once already
-  EXPECT_EQ(before.mode, BridgeMode::streaming);
-  const JointStateMessage streaming = next_state();
+  const dds::BridgeStatusMessage before = bridge->status();  // priming may have held once already
+  EXPECT_EQ(before.mode, dds::BridgeMode::streaming);
+  const dds::JointStateMessage streaming = next_state();
   EXPECT_DOUBLE_EQ(streaming.position_rad[0], 0.01);
   EXPECT_DOUBLE_EQ(streaming.effort_nm[0], 5.0);  // the feed-forward is applied
 
   // The controller goes quiet: hold (last position, zero feed-forward), then a controlled stop.
-  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::holding; }, 1.0));
-  const JointStateMessage holding = next_state();
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == dds::BridgeMode::holding; }, 1.0));
+  const dds::JointStateMessage holding = next_state();
   EXPECT_DOUBLE_EQ(holding.position_rad[kJoints - 1], 0.01);
   EXPECT_DOUBLE_EQ(holding.effort_nm[0], 0.0);
   EXPECT_DOUBLE_EQ(holding.velocity_rad_s[0], 0.0);
-  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::stopped; }, 2.0));
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == dds::BridgeMode::stopped; }, 2.0));
   EXPECT_EQ(backend.controlled_stops(), 1u);
   EXPECT_FALSE(backend.servo_on());
   const std::uint64_t writes_when_stopped = backend.writes();
@@ -148,10 +182,10 @@ TEST_F(InProcessBridge, WatchdogHoldsThenStopsThenResumesWithoutAllocating) {
 
   // A fresh reference near the measured position restarts the servos.
   stream(seq, 0.04, 0.3);
-  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::streaming; }, 2.0));
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == dds::BridgeMode::streaming; }, 2.0));
   EXPECT_TRUE(backend.servo_on());
   EXPECT_GT(backend.writes(), writes_when_stopped);
-  const BridgeStatusMessage status = bridge->status();
+  const dds::BridgeStatusMessage status = bridge->status();
   // One hold that ended in the stop, one stop, one resume from it; on a loaded machine a late
   // reference of this test's own stream can add a hold that a resume ends, never more stops.
   EXPECT_GE(status.watchdog_holds - before.watchdog_holds, 1u);
@@ -191,14 +225,14 @@ TEST_F(ReferenceTickedBridge, TicksOnceForEachReferenceAQuarterPeriodLate) {
   const auto period_ns = static_cast<std::int64_t>(backend.period_s() * 1e9);
   constexpr std::uint64_t kCount = 60;
   std::uint64_t seq = primed_seq;
-  const BridgeStatusMessage before = bridge->status();
-  std::int64_t next = monotonic_ns();
+  const dds::BridgeStatusMessage before = bridge->status();
+  std::int64_t next = rt::monotonic_ns();
   for (std::uint64_t i = 0; i < kCount; ++i) {
     references->publish(reference(++seq, 0.01));
     next += period_ns + period_ns / 4;
-    sleep_until_ns(next);
+    rt::sleep_until_ns(next);
   }
-  const BridgeStatusMessage after = bridge->status();
+  const dds::BridgeStatusMessage after = bridge->status();
   const std::uint64_t applied = after.references_applied - before.references_applied;
   const std::uint64_t ticks = after.servo_ticks - before.servo_ticks;
   EXPECT_GE(applied, kCount - 2);  // the last may still be on its way
@@ -213,24 +247,24 @@ TEST_F(ReferenceTickedBridge, TicksOnceForEachReferenceAQuarterPeriodLate) {
 // arrive intact, one after the other, in both receive modes.
 TEST(Endpoints, DirectPublisherAndReusedSamplesCarryChangingShapes) {
   testing::use_loopback_profile();
-  for (const ReceiveMode mode : {ReceiveMode::listener, ReceiveMode::waitset}) {
+  for (const dds::ReceiveMode mode : {dds::ReceiveMode::listener, dds::ReceiveMode::waitset}) {
     SCOPED_TRACE(to_string(mode));
     const dds_domainid_t domain = testing::unique_domain(60 + static_cast<int>(mode));
-    const std::string topic = topics::joint_states(testing::unique_suffix("direct"));
-    Participant participant(domain);
-    JointStateMessage prototype;
+    const std::string topic = dds::topics::joint_states(testing::unique_suffix("direct"));
+    dds::Participant participant(domain);
+    dds::JointStateMessage prototype;
     prototype.resize_joints(2);
-    Publisher<JointStateMessage> writer(participant, topic, Reliability::reliable, prototype,
-                                        SendMode::direct);
-    Subscriber<JointStateMessage> reader(participant, topic, Reliability::reliable, prototype, {},
-                                         mode);
+    dds::Publisher<dds::JointStateMessage> writer(participant, topic, dds::Reliability::reliable,
+                                                  prototype, dds::SendMode::direct);
+    dds::Subscriber<dds::JointStateMessage> reader(participant, topic, dds::Reliability::reliable,
+                                                   prototype, {}, mode);
     ASSERT_TRUE(writer.wait_for_matched(1, 10.0));
     ASSERT_TRUE(reader.wait_for_matched(1, 10.0));
     EXPECT_FALSE(writer.set_thread_priority(1)) << "a direct publisher has no thread";
-    JointStateMessage received;
+    dds::JointStateMessage received;
     for (std::size_t n = 0; n < 40; ++n) {
       const std::size_t joints = 1 + (n * 7) % 13;
-      JointStateMessage sent;
+      dds::JointStateMessage sent;
       sent.resize_joints(joints);
       sent.stamp_ns = static_cast<std::int64_t>(n);
       sent.frame_id = n % 2 == 0 ? "b" : "a_much_longer_frame_name_than_before";
@@ -241,7 +275,7 @@ TEST(Endpoints, DirectPublisherAndReusedSamplesCarryChangingShapes) {
       const std::uint32_t seen = reader.arrivals().value();
       writer.publish(sent);
       EXPECT_EQ(writer.written(), n + 1) << "direct: written before publish() returns";
-      reader.arrivals().wait_until(seen, monotonic_ns() + 2'000'000'000);
+      reader.arrivals().wait_until(seen, rt::monotonic_ns() + 2'000'000'000);
       ASSERT_TRUE(reader.take_latest(received)) << "message " << n;
       EXPECT_EQ(received.stamp_ns, sent.stamp_ns);
       EXPECT_EQ(received.frame_id, sent.frame_id);
@@ -258,8 +292,7 @@ TEST(Endpoints, DirectPublisherAndReusedSamplesCarryChangingShapes) {
 class LateStateBackend final : public hardware::HardwareBackend {
  public:
   explicit LateStateBackend(int periods_to_state)
-      : robot_(LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}}),
-        periods_to_state_(periods_to_state) {}
+      : robot_(kLoopback), periods_to_state_(periods_to_state) {}
   std::string_view name() const override { return "late-state"; }
   const std::vector<std::string>& joint_names() const override { return robot_.joint_names(); }
   const std::vector<hardware::JointLimits>& limits() const override { return robot_.limits(); }
@@ -300,17 +333,15 @@ TEST(BridgeStartup, WaitsPeriodsForTheFirstStateAndNamesTheBackendWhenNoneComes)
   config.domain_id = testing::unique_domain(70);
   config.topic_suffix = testing::unique_suffix("startup");
   {
-    LateStateBackend robot(3);
-    robot.configure();
-    Bridge bridge(robot, config);
+    Guarded robot(std::make_unique<LateStateBackend>(3));
+    Bridge bridge(robot.hardware, config);
     std::atomic<bool> stop{false};
     EXPECT_NO_THROW(bridge.run(stop, 0.05));
     EXPECT_GT(bridge.status().servo_ticks, 0u);
   }
   {
-    LateStateBackend robot(-1);
-    robot.configure();
-    Bridge bridge(robot, config);
+    Guarded robot(std::make_unique<LateStateBackend>(-1));
+    Bridge bridge(robot.hardware, config);
     std::atomic<bool> stop{false};
     try {
       bridge.run(stop, 0.05);
@@ -333,12 +364,12 @@ TEST(AllocationCounter, CountsThisThreadOnly) {
 TEST_F(InProcessBridge, StoppedRobotDoesNotJumpToAFarReference) {
   std::uint64_t seq = primed_seq;
   stream(seq, 0.0, 0.2);
-  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == BridgeMode::stopped; }, 3.0));
-  const BridgeStatusMessage stopped = bridge->status();
+  ASSERT_TRUE(wait_for([&] { return bridge->status().mode == dds::BridgeMode::stopped; }, 3.0));
+  const dds::BridgeStatusMessage stopped = bridge->status();
   stream(seq, 1.0, 0.2);  // 1 rad from the measured position, the guard is 0.05 rad
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const BridgeStatusMessage status = bridge->status();
-  EXPECT_EQ(status.mode, BridgeMode::stopped);
+  const dds::BridgeStatusMessage status = bridge->status();
+  EXPECT_EQ(status.mode, dds::BridgeMode::stopped);
   EXPECT_EQ(status.resumes, stopped.resumes);
   EXPECT_NE(status.last_event.find("not starting or resuming"), std::string::npos)
       << status.last_event;
@@ -351,7 +382,7 @@ TEST_F(InProcessBridge, RejectedReferencesNeverReachTheHardware) {
   const auto period = std::chrono::milliseconds(15);
   int bad = 0;
   for (int i = 0; i < 140; ++i) {
-    JointReference r = reference(++seq, 0.02);
+    dds::JointReference r = reference(++seq, 0.02);
     switch (i % 7) {
       case 1:
         r.position_rad.resize(kJoints - 1);
@@ -383,7 +414,7 @@ TEST_F(InProcessBridge, RejectedReferencesNeverReachTheHardware) {
   ASSERT_TRUE(
       wait_for([&] { return bridge->status().references_received >= primed_received + 140; }, 3.0))
       << bridge->status().references_received - primed_received;
-  const BridgeStatusMessage status = bridge->status();
+  const dds::BridgeStatusMessage status = bridge->status();
   EXPECT_EQ(status.rejected_joint_count, 20u);
   EXPECT_EQ(status.rejected_non_finite, 20u);
   EXPECT_EQ(status.rejected_position_limit, 20u);
@@ -395,28 +426,20 @@ TEST_F(InProcessBridge, RejectedReferencesNeverReachTheHardware) {
   EXPECT_GT(backend.writes(), 0u);
 }
 
-#if defined(MCPC_HAVE_HARDWARE)
-// The loopback robot behind the hardware layer's HardwareInterface, as real hardware always is:
-// the bridge streams through the wrapper, its watchdog stop latches the wrapper's alarm, and a
-// fresh reference clears it and activates the servos again.
+// The bridge streams through the HardwareInterface, its watchdog stop latches the interface's
+// alarm, and a fresh reference clears it and activates the servos again.
 TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
   testing::use_loopback_profile();
-  auto owned =
-      std::make_unique<LoopbackBackend>(LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}});
-  LoopbackBackend& robot = *owned;
-  hardware::SafetyConfig safety;
-  safety.servo_on_ramp_s = 0.05;
-  hardware::HardwareInterface hardware(std::move(owned), safety);
-  hardware.configure();
-  hardware.set_gains(std::vector<hardware::PdGains>(kJoints, {100.0, 1.0}));
-  GuardedBackend guarded(hardware);
+  LoopbackRobot loopback;
+  LoopbackBackend& robot = loopback.loopback;
+  hardware::HardwareInterface& hardware = loopback.guarded.hardware;
 
   BridgeConfig config;
   config.domain_id = testing::unique_domain(60);
   config.topic_suffix = testing::unique_suffix("guarded");
   config.stop_after_s = 0.2;
   config.status_period_s = 0.05;
-  Bridge bridge(guarded, config);
+  Bridge bridge(hardware, config);
   std::atomic<bool> stop{false};
   std::thread servo([&] { bridge.run(stop); });
   // Stops and joins the servo thread however the test ends (a failed ASSERT returns early).
@@ -429,11 +452,11 @@ TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
     }
   } joiner{stop, servo};
 
-  Participant controller(config.domain_id);
-  JointReference reference;
+  dds::Participant controller(config.domain_id);
+  dds::JointReference reference;
   reference.resize_joints(kJoints);
-  Publisher<JointReference> references(controller, topics::joint_reference(config.topic_suffix),
-                                       config.reliability, reference);
+  dds::Publisher<dds::JointReference> references(
+      controller, dds::topics::joint_reference(config.topic_suffix), config.reliability, reference);
   ASSERT_TRUE(references.wait_for_matched(1, 10.0));
   ASSERT_TRUE(wait_for([&] { return bridge.status().controllers_matched == 1; }, 10.0));
   const auto stream = [&](std::uint64_t first, int count) {
@@ -446,7 +469,7 @@ TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
   stream(1, 60);
   EXPECT_EQ(hardware.state(), hardware::LifecycleState::active);
   EXPECT_GT(robot.writes(), 0u);
-  ASSERT_TRUE(wait_for([&] { return bridge.status().mode == BridgeMode::stopped; }, 3.0));
+  ASSERT_TRUE(wait_for([&] { return bridge.status().mode == dds::BridgeMode::stopped; }, 3.0));
   EXPECT_NE(hardware.alarms() & hardware::alarm_controlled_stop, 0u);
   EXPECT_NE(hardware.state(), hardware::LifecycleState::active);
   stream(61, 60);
@@ -459,7 +482,6 @@ TEST(GuardedBridge, StreamsStopsAndResumesThroughTheHardwareInterface) {
   servo.join();
   EXPECT_EQ(robot.invalid_writes(), 0u);
 }
-#endif
 
 }  // namespace
 }  // namespace mcpc::bridge

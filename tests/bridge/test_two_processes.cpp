@@ -12,9 +12,12 @@
 #include <thread>
 
 #include "bridge_test_support.hpp"
-#include "mcpc/bridge/endpoint.hpp"
-#include "mcpc/bridge/messages.hpp"
-#include "mcpc/bridge/realtime.hpp"
+#include "mcpc/dds/endpoint.hpp"
+#include "mcpc/dds/messages.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/handoff.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::bridge {
 namespace {
@@ -32,9 +35,10 @@ class TwoProcesses : public ::testing::Test {
     const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
     domain = testing::unique_domain(static_cast<int>(std::hash<std::string>{}(name) % 50));
     suffix = testing::unique_suffix(name);
-    observer = std::make_unique<Participant>(domain);
-    status = std::make_unique<Subscriber<BridgeStatusMessage>>(
-        *observer, topics::bridge_status(suffix), Reliability::reliable, BridgeStatusMessage{});
+    observer = std::make_unique<dds::Participant>(domain);
+    status = std::make_unique<dds::Subscriber<dds::BridgeStatusMessage>>(
+        *observer, dds::topics::bridge_status(suffix), dds::Reliability::reliable,
+        dds::BridgeStatusMessage{});
   }
 
   void start_bridge(std::vector<std::string> extra = {}) {
@@ -66,7 +70,7 @@ class TwoProcesses : public ::testing::Test {
   }
 
   // The newest bridge status seen so far (the bridge publishes it every 0.1 s and on events).
-  BridgeStatusMessage latest_status() {
+  dds::BridgeStatusMessage latest_status() {
     status->take_latest(last_status);
     return last_status;
   }
@@ -85,7 +89,7 @@ class TwoProcesses : public ::testing::Test {
     std::uint64_t next_seq;  // first sequence number for the test's own references
     std::uint64_t received;  // the bridge's references_received after priming
   };
-  Primed prime(Publisher<JointReference>& writer, std::uint64_t plan) {
+  Primed prime(dds::Publisher<dds::JointReference>& writer, std::uint64_t plan) {
     wait_until_bridge_sees(1);
     const std::uint64_t before = latest_status().references_received;
     std::uint64_t seq = 0;
@@ -100,24 +104,24 @@ class TwoProcesses : public ::testing::Test {
     return {seq + 1, latest_status().references_received};
   }
 
-  static JointReference reference(std::uint64_t seq, std::uint64_t plan, double position) {
-    JointReference r;
+  static dds::JointReference reference(std::uint64_t seq, std::uint64_t plan, double position) {
+    dds::JointReference r;
     r.resize_joints(kJoints);
     r.seq = seq;
     r.plan_id = plan;
-    r.stamp_ns = system_ns();
+    r.stamp_ns = rt::system_ns();
     std::fill(r.position_rad.begin(), r.position_rad.end(), position);
     r.gain_scale = 1.0;
     return r;
   }
 
-  static std::unique_ptr<Publisher<JointReference>> reference_writer(
-      const Participant& participant, const std::string& suffix,
-      Reliability reliability = Reliability::reliable) {
-    JointReference prototype;
+  static std::unique_ptr<dds::Publisher<dds::JointReference>> reference_writer(
+      const dds::Participant& participant, const std::string& suffix,
+      dds::Reliability reliability = dds::Reliability::reliable) {
+    dds::JointReference prototype;
     prototype.resize_joints(kJoints);
-    return std::make_unique<Publisher<JointReference>>(participant, topics::joint_reference(suffix),
-                                                       reliability, prototype);
+    return std::make_unique<dds::Publisher<dds::JointReference>>(
+        participant, dds::topics::joint_reference(suffix), reliability, prototype);
   }
 
   // Publishes `count` references at `rate_hz` with absolute-deadline sleeps; the position of
@@ -125,19 +129,19 @@ class TwoProcesses : public ::testing::Test {
   // handed to the writer only once the previous one was written: after a stall of this process
   // the schedule would otherwise burst, and the writer's slot (KEEP_LAST 1) would keep only the
   // newest of the burst, which is what a real sampler wants but not what this test counts.
-  static void stream(Publisher<JointReference>& writer, std::uint64_t first_seq,
+  static void stream(dds::Publisher<dds::JointReference>& writer, std::uint64_t first_seq,
                      std::uint64_t count, std::uint64_t plan, double rate_hz) {
     const auto period_ns = static_cast<std::int64_t>(1e9 / rate_hz);
-    std::int64_t next = monotonic_ns();
+    std::int64_t next = rt::monotonic_ns();
     const std::uint64_t written_before = writer.written();
     for (std::uint64_t i = 0; i < count; ++i) {
       const std::uint64_t seq = first_seq + i;
-      JointReference r = reference(seq, plan, 0.0);
+      dds::JointReference r = reference(seq, plan, 0.0);
       r.position_rad[0] = static_cast<double>(seq) * 1e-4;
       static_cast<void>(wait_for([&] { return writer.written() >= written_before + i; }, 1.0));
       writer.publish(r);
-      next = std::max(next + period_ns, monotonic_ns());
-      sleep_until_ns(next);
+      next = std::max(next + period_ns, rt::monotonic_ns());
+      rt::sleep_until_ns(next);
     }
   }
 
@@ -145,23 +149,22 @@ class TwoProcesses : public ::testing::Test {
   // joint states come back in order.
   void check_in_order(const std::string& receive_mode) {
     start_bridge({"--receive", receive_mode});
-    Participant controller(domain);
+    dds::Participant controller(domain);
     auto writer = reference_writer(controller, suffix);
     // Every echoed state is checked on the receive thread: joint 0 must never go backwards.
     std::atomic<std::uint64_t> states_seen{0};
     std::atomic<std::uint64_t> states_backwards{0};
     std::atomic<double> last_echo{-1.0};
-    JointStateMessage state_prototype;
+    dds::JointStateMessage state_prototype;
     state_prototype.resize_joints(kJoints);
-    Subscriber<JointStateMessage> states(controller, topics::joint_states(suffix),
-                                         Reliability::reliable, state_prototype,
-                                         [&](const JointStateMessage& state, const SampleMeta&) {
-                                           states_seen.fetch_add(1);
-                                           if (state.position_rad[0] < last_echo.load())
-                                             states_backwards.fetch_add(1);
-                                           last_echo.store(state.position_rad[0]);
-                                           return true;
-                                         });
+    dds::Subscriber<dds::JointStateMessage> states(
+        controller, dds::topics::joint_states(suffix), dds::Reliability::reliable, state_prototype,
+        [&](const dds::JointStateMessage& state, const dds::SampleMeta&) {
+          states_seen.fetch_add(1);
+          if (state.position_rad[0] < last_echo.load()) states_backwards.fetch_add(1);
+          last_echo.store(state.position_rad[0]);
+          return true;
+        });
     ASSERT_TRUE(writer->wait_for_matched(1, 20.0));
     ASSERT_TRUE(states.wait_for_matched(1, 20.0));
     const Primed primed = prime(*writer, 1);
@@ -192,9 +195,9 @@ class TwoProcesses : public ::testing::Test {
 
   dds_domainid_t domain = 0;
   std::string suffix;
-  std::unique_ptr<Participant> observer;
-  std::unique_ptr<Subscriber<BridgeStatusMessage>> status;
-  BridgeStatusMessage last_status;
+  std::unique_ptr<dds::Participant> observer;
+  std::unique_ptr<dds::Subscriber<dds::BridgeStatusMessage>> status;
+  dds::BridgeStatusMessage last_status;
   std::unique_ptr<ChildProcess> bridge;
 };
 
@@ -213,10 +216,11 @@ TEST_F(TwoProcesses, DISABLED_ReferencesArriveInOrderNoneLostAt200HzFor10sWaitse
 
 TEST_F(TwoProcesses, ControllerThatStopsAndRestartsIsPickedUpAgain) {
   start_bridge({"--stop-after", "0.4"});
-  std::uint64_t expected = 0;     // references the bridge must have received
-  BridgeStatusMessage streaming;  // counted from here: priming may already have held and resumed
+  std::uint64_t expected = 0;  // references the bridge must have received
+  dds::BridgeStatusMessage
+      streaming;  // counted from here: priming may already have held and resumed
   {
-    Participant first_controller(domain);
+    dds::Participant first_controller(domain);
     auto writer = reference_writer(first_controller, suffix);
     ASSERT_TRUE(writer->wait_for_matched(1, 20.0));
     const Primed primed = prime(*writer, 1);
@@ -229,19 +233,19 @@ TEST_F(TwoProcesses, ControllerThatStopsAndRestartsIsPickedUpAgain) {
   bool saw_holding = false;
   ASSERT_TRUE(wait_for(
       [&] {
-        const BridgeMode mode = latest_status().mode;
-        saw_holding = saw_holding || mode == BridgeMode::holding;
-        return mode == BridgeMode::stopped;
+        const dds::BridgeMode mode = latest_status().mode;
+        saw_holding = saw_holding || mode == dds::BridgeMode::holding;
+        return mode == dds::BridgeMode::stopped;
       },
       5.0));
   EXPECT_TRUE(saw_holding) << "the bridge went to a stop without holding first";
   EXPECT_EQ(last_status.watchdog_holds - streaming.watchdog_holds, 1u);
   EXPECT_EQ(last_status.watchdog_stops - streaming.watchdog_stops, 1u);
-  const BridgeStatusMessage stopped = last_status;
+  const dds::BridgeStatusMessage stopped = last_status;
 
   {
     // A new controller (new participant and writer) starts its sequence numbers again at 1.
-    Participant second_controller(domain);
+    dds::Participant second_controller(domain);
     auto writer = reference_writer(second_controller, suffix);
     ASSERT_TRUE(writer->wait_for_matched(1, 20.0));
     const Primed primed = prime(*writer, 2);
@@ -262,8 +266,8 @@ TEST_F(TwoProcesses, ControllerThatStopsAndRestartsIsPickedUpAgain) {
 
 TEST_F(TwoProcesses, WriterWithMismatchedQosIsReported) {
   start_bridge();  // reliable
-  Participant controller(domain);
-  auto writer = reference_writer(controller, suffix, Reliability::best_effort);
+  dds::Participant controller(domain);
+  auto writer = reference_writer(controller, suffix, dds::Reliability::best_effort);
   // Both ends see it: the writer as offered-incompatible, the bridge as requested-incompatible.
   ASSERT_TRUE(wait_for([&] { return writer->status().incompatible_qos.load() >= 1; }, 20.0));
   EXPECT_EQ(writer->status().last_incompatible_policy.load(), DDS_RELIABILITY_QOS_POLICY_ID);
@@ -279,15 +283,15 @@ TEST_F(TwoProcesses, WriterWithMismatchedQosIsReported) {
 
 TEST_F(TwoProcesses, MalformedReferencesAreRejectedWithCountedReasons) {
   start_bridge();
-  Participant controller(domain);
+  dds::Participant controller(domain);
   auto writer = reference_writer(controller, suffix);
   // Every state the bridge publishes must be finite and within the limits.
   std::atomic<std::uint64_t> bad_states{0};
-  JointStateMessage state_prototype;
+  dds::JointStateMessage state_prototype;
   state_prototype.resize_joints(kJoints);
-  Subscriber<JointStateMessage> states(
-      controller, topics::joint_states(suffix), Reliability::reliable, state_prototype,
-      [&](const JointStateMessage& state, const SampleMeta&) {
+  dds::Subscriber<dds::JointStateMessage> states(
+      controller, dds::topics::joint_states(suffix), dds::Reliability::reliable, state_prototype,
+      [&](const dds::JointStateMessage& state, const dds::SampleMeta&) {
         for (std::size_t j = 0; j < state.position_rad.size(); ++j) {
           const bool ok = std::isfinite(state.position_rad[j]) &&
                           std::abs(state.position_rad[j]) <= kPositionMax &&
@@ -305,7 +309,7 @@ TEST_F(TwoProcesses, MalformedReferencesAreRejectedWithCountedReasons) {
   std::uint64_t seq = primed.next_seq - 1;
   for (int round = 0; round < 10; ++round) {
     for (int kind = 0; kind < 8; ++kind) {
-      JointReference r = reference(++seq, 1, 0.01);
+      dds::JointReference r = reference(++seq, 1, 0.01);
       switch (kind) {
         case 1:
           r.position_rad.resize(kJoints + 1, 0.0);

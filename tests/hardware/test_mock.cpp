@@ -9,6 +9,7 @@
 #include "can_rig.hpp"
 #include "mcpc/hardware/backends.hpp"
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
+#include "mcpc/rt/clock.hpp"
 
 namespace mcpc::hardware::mock {
 namespace {
@@ -260,14 +261,14 @@ TEST(Backends, SimulatedCanPathServoOn) {
 TEST(Backends, MockInRealTime) {
   auto hw = make_interface("mock");
   JointState state = hw->make_state();
-  const std::uint64_t begin = monotonic_ns();
+  const std::int64_t begin = rt::monotonic_ns();
   for (int i = 0; i < 20; ++i) {
     (void)hw->wait_for_period();
     ASSERT_EQ(hw->read(state), Result::ok);
   }
   // 20 periods of 5 ms at absolute deadlines take at least 95 ms (not asserted as a timing
   // figure: a lower bound that only a non-sleeping loop would break).
-  EXPECT_GE(monotonic_ns() - begin, 95'000'000u);
+  EXPECT_GE(rt::monotonic_ns() - begin, 95'000'000u);
 }
 
 }  // namespace

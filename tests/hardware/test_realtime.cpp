@@ -1,5 +1,4 @@
-// Real-time set-up helpers: CPU pinning (realtime.hpp), the servo_cpu key of hrp2.yaml, and the
-// drive simulator's own CPU.
+// The servo_cpu key of hrp2.yaml, and the drive simulator's own CPU (pinning itself: tests/rt).
 #include <gtest/gtest.h>
 
 #include <sched.h>
@@ -12,7 +11,7 @@
 #include <vector>
 
 #include "can_rig.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::hardware {
 namespace {
@@ -31,59 +30,9 @@ std::vector<int> affinity_of(pid_t tid) {
 // A CPU id this process may not run on: one past the highest allowed one, if that is a valid
 // cpu_set_t index, else -1.
 int forbidden_cpu() {
-  const std::vector<int> allowed = allowed_cpus();
+  const std::vector<int> allowed = rt::allowed_cpus();
   const int next = allowed.empty() ? 0 : allowed.back() + 1;
   return next < CPU_SETSIZE ? next : -1;
-}
-
-TEST(Realtime, PinsTheCallingThreadOnly) {
-  const std::vector<int> before = allowed_cpus();
-  ASSERT_FALSE(before.empty());
-  const int target = before.back();
-  std::string error = "not run";
-  std::vector<int> inside;
-  std::thread worker([&] {
-    error = pin_thread_to_cpu(target);
-    inside = allowed_cpus();
-  });
-  worker.join();
-  EXPECT_EQ(error, "");
-  EXPECT_EQ(inside, std::vector<int>{target});
-  EXPECT_EQ(allowed_cpus(), before);  // the calling (test) thread is untouched
-}
-
-TEST(Realtime, NegativeCpuLeavesTheAffinityAlone) {
-  const std::vector<int> before = allowed_cpus();
-  EXPECT_EQ(pin_thread_to_cpu(-1), "");
-  EXPECT_EQ(allowed_cpus(), before);
-}
-
-TEST(Realtime, UnavailableCpuIsAnErrorNamingIt) {
-  const std::vector<int> before = allowed_cpus();
-  const int bad = forbidden_cpu();
-  if (bad >= 0) {
-    const std::string error = pin_thread_to_cpu(bad);
-    EXPECT_NE(error.find("CPU " + std::to_string(bad)), std::string::npos) << error;
-    EXPECT_NE(error.find("allowed: "), std::string::npos) << error;
-  }
-  const std::string out_of_range = pin_thread_to_cpu(CPU_SETSIZE);
-  EXPECT_NE(out_of_range.find("out of range"), std::string::npos) << out_of_range;
-  EXPECT_EQ(allowed_cpus(), before);  // a refused pin changes nothing
-}
-
-TEST(Realtime, AnotherCpuIsAllowedAndNeverTheOneNamed) {
-  const std::vector<int> allowed = allowed_cpus();
-  ASSERT_FALSE(allowed.empty());
-  EXPECT_EQ(another_cpu(-1), -1) << "nothing pinned: nothing to avoid";
-  for (const int cpu : allowed) {
-    const int other = another_cpu(cpu);
-    if (allowed.size() == 1) {
-      EXPECT_EQ(other, -1);
-    } else {
-      EXPECT_NE(other, cpu);
-      EXPECT_NE(std::find(allowed.begin(), allowed.end(), other), allowed.end()) << other;
-    }
-  }
 }
 
 TEST(Realtime, ServoCpuFromTheConfiguration) {
@@ -109,7 +58,7 @@ TEST(Realtime, ServoCpuFromTheConfiguration) {
 }
 
 TEST(Realtime, DriveSimulatorRunsOnItsOwnCpu) {
-  const std::vector<int> allowed = allowed_cpus();
+  const std::vector<int> allowed = rt::allowed_cpus();
   ASSERT_FALSE(allowed.empty());
   testing::CanRig rig(testing::test_config());
   EXPECT_EQ(rig.simulator->start(0, allowed.front()), "");

@@ -1,5 +1,5 @@
-// The robot-side bridge: DDS joint references in, HardwareBackend at the servo period, joint
-// states and the bridge's status out.
+// The robot-side bridge: DDS joint references in, a hardware::HardwareInterface (its safety
+// rules included) driven at the servo period, joint states and the bridge's status out.
 //
 // Threads: the servo loop runs on the thread that calls run(); a receive thread (Subscriber)
 // validates references and hands the newest over; sender threads (Publisher) write states and
@@ -10,7 +10,7 @@
 // Reference watchdog, counted in servo periods and seconds since the last fresh reference:
 //   streaming --(hold_after_missed_periods periods without one)--> holding: last reference's
 //     position, zero velocity and feed-forward;
-//   holding --(stop_after_s without one)--> stopped: backend.controlled_stop(), no more writes;
+//   holding --(stop_after_s without one)--> stopped: hardware.request_stop(), no more writes;
 //   holding or stopped --(a fresh valid reference)--> streaming (after a stop: clear the alarm
 //     and servo on again, provided the reference is within resume_max_position_error_rad of the
 //     measured position; otherwise it stays stopped and says why).
@@ -24,10 +24,11 @@
 #include <string>
 #include <vector>
 
-#include "mcpc/bridge/dds.hpp"
-#include "mcpc/bridge/endpoint.hpp"
-#include "mcpc/bridge/messages.hpp"
+#include "mcpc/dds/endpoint.hpp"
+#include "mcpc/dds/entities.hpp"
+#include "mcpc/dds/messages.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
 
 namespace mcpc::bridge {
 
@@ -41,20 +42,22 @@ enum class TickSource : std::uint8_t { period, reference };
 struct BridgeConfig {
   dds_domainid_t domain_id = DDS_DOMAIN_DEFAULT;
   std::string topic_suffix;  // appended to every topic name (tests)
-  Reliability reliability = Reliability::reliable;
+  dds::Reliability reliability = dds::Reliability::reliable;
   int hold_after_missed_periods = 3;
   double stop_after_s = 0.5;
   // The robot starts or restarts only on a reference this close to its measured position: about one
   // period of motion at the velocity limit, which the hardware wrapper's step check also allows.
   double resume_max_position_error_rad = 0.05;
   double status_period_s = 0.1;
-  hardware::PdGains gains{1000.0, 10.0};  // every joint; the reference's gain_scale multiplies them
-  std::string frame_id = "base_link";     // of the published joint states
+  // Every joint's gains for a backend whose configuration has none (the loopback stand-in);
+  // `mcpc bridge` gives them to HardwareInterface::set_gains. Bridge itself ignores them.
+  hardware::PdGains gains{1000.0, 10.0};
+  std::string frame_id = "base_link";  // of the published joint states
   TickSource tick = TickSource::period;
   // How references are taken (endpoint.hpp). `listener` by default: it takes each reference on
-  // the delivering thread and has not lost one; the waitset thread's reader keeps the last 8, and
-  // still failed the 200 Hz test once in 18 runs under load (docs/bridge.md).
-  ReceiveMode receive = ReceiveMode::listener;
+  // the delivering thread; the waitset thread's reader keeps the last 8 and can lose references
+  // when its thread is not scheduled in time (docs/bridge.md has the measurements).
+  dds::ReceiveMode receive = dds::ReceiveMode::listener;
   // SCHED_FIFO priority of the servo thread (the receive thread gets one less, the sender
   // threads two less); 0 keeps the default scheduler. Refusal by the system is logged, not fatal.
   int realtime_priority = 0;
@@ -79,28 +82,29 @@ TickSource parse_tick_source(const std::string& text);  // "period" | "reference
 
 class Bridge {
  public:
-  // Creates the DDS entities and the threads around the servo loop; `backend` must be configured
-  // already and outlive the bridge. Throws on DDS or configuration errors.
-  Bridge(hardware::HardwareBackend& backend, BridgeConfig config);
+  // Creates the DDS entities and the threads around the servo loop; `hardware` must be configured
+  // (inactive, gains set) and outlive the bridge. Throws on DDS or configuration errors.
+  Bridge(hardware::HardwareInterface& hardware, BridgeConfig config);
   ~Bridge();
   Bridge(const Bridge&) = delete;
   Bridge& operator=(const Bridge&) = delete;
 
-  // Powers the backend, turns its servos on and runs the servo loop on the calling thread until
-  // `stop` becomes true or `duration_s` (> 0) has passed. Leaves the robot in a controlled stop.
+  // Waits for the first measured state, turns the servos on (activate(): the gain ramp) and runs
+  // the servo loop on the calling thread until `stop` becomes true or `duration_s` (> 0) has
+  // passed. Leaves the robot in a controlled stop.
   void run(const std::atomic<bool>& stop, double duration_s = 0.0);
 
   // A snapshot of the counters (any thread).
-  BridgeStatusMessage status() const;
+  dds::BridgeStatusMessage status() const;
 
   // Where a reference's time goes inside the bridge, so far: from its acceptance on the receive
   // thread to the servo tick that takes it (with tick: period, the wait for the tick), from the
   // tick's start to its state being published, and from that publish to the state sender's
   // dds_write. Any thread may call it.
   struct Latency {
-    LatencyHistogram::Summary reference_to_tick;
-    LatencyHistogram::Summary tick_to_state;
-    LatencyHistogram::Summary state_handover;
+    rt::LatencyHistogram::Summary reference_to_tick;
+    rt::LatencyHistogram::Summary tick_to_state;
+    rt::LatencyHistogram::Summary state_handover;
   };
   Latency latency() const;
 

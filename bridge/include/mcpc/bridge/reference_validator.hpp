@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "mcpc/bridge/messages.hpp"
+#include "mcpc/dds/messages.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
 
 namespace mcpc::bridge {
@@ -33,14 +33,14 @@ struct Rejection {
   std::size_t joint = 0;  // the offending joint, where there is one
   double value = 0.0;     // the offending value (or the wrong count)
 };
-std::string describe(const Rejection& rejection, const JointReference& reference);
+std::string describe(const Rejection& rejection, const dds::JointReference& reference);
 
 class ReferenceValidator {
  public:
   explicit ReferenceValidator(std::vector<hardware::JointLimits> limits);
 
   // nullopt when the reference may be applied; otherwise the first problem found.
-  [[nodiscard]] std::optional<Rejection> check(const JointReference& reference) const noexcept;
+  [[nodiscard]] std::optional<Rejection> check(const dds::JointReference& reference) const noexcept;
 
   std::size_t joint_count() const { return limits_.size(); }
 

@@ -77,7 +77,7 @@ struct JointState {
   std::vector<double> position_rad;
   std::vector<double> velocity_rad_s;
   std::vector<double> torque_nm;
-  std::uint64_t stamp_ns = 0;  // CLOCK_MONOTONIC time of the measurement
+  std::int64_t stamp_ns = 0;  // CLOCK_MONOTONIC time of the measurement
 };
 
 // Joint references, in joint order. Sized once at configure().
@@ -106,7 +106,7 @@ struct ContactSample {
 };
 
 struct BaseSample {
-  std::uint64_t stamp_ns = 0;
+  std::int64_t stamp_ns = 0;
   std::array<double, 3> position_m{};
   std::array<double, 4> orientation_wxyz{1.0, 0.0, 0.0, 0.0};
   std::array<double, 3> linear_velocity_m_s{};
@@ -145,9 +145,9 @@ class HardwareBackend {
   virtual Result wait_for_period() = 0;
   // The absolute CLOCK_MONOTONIC deadline (ns) the last wait_for_period() slept to, or 0 when the
   // backend does not keep one; the wrapper measures wake-up lateness against it.
-  virtual std::uint64_t last_deadline_ns() const { return 0; }
+  virtual std::int64_t last_deadline_ns() const { return 0; }
   // When the last wait_for_period() woke up (before any I/O it does), or 0 when not kept.
-  virtual std::uint64_t last_wake_ns() const { return 0; }
+  virtual std::int64_t last_wake_ns() const { return 0; }
   // Fills `sample` and returns true when the backend knows the base state (see BaseSample);
   // false, writing nothing, otherwise. Real-time safe once `sample` has been filled once.
   virtual bool base_state(BaseSample& sample) const {
@@ -173,10 +173,10 @@ struct SafetyConfig {
 // Durations of one kind of call, in nanoseconds (CLOCK_MONOTONIC). No allocation.
 struct TimingStats {
   std::uint64_t count = 0;
-  std::uint64_t last_ns = 0;
-  std::uint64_t max_ns = 0;
+  std::int64_t last_ns = 0;
+  std::int64_t max_ns = 0;
   double mean_ns = 0.0;  // running mean
-  void add(std::uint64_t duration_ns);
+  void add(std::int64_t duration_ns);
 };
 
 // What the wrapper measured: durations of read/write, wake-up lateness of wait_for_period (the
@@ -266,15 +266,12 @@ class HardwareInterface {
   std::vector<PdGains> scaled_gains_;  // sent this cycle
   JointCommand command_;               // last accepted command (sent again if none is written)
   std::vector<double> measured_rad_;   // last measured positions
-  std::uint64_t last_stamp_ns_ = 0;
+  std::int64_t last_stamp_ns_ = 0;
   int stale_periods_ = 0;
   bool have_measurement_ = false;
   double ramp_ = 0.0;
   std::uint64_t ramp_periods_ = 0;
   CycleStats stats_;
 };
-
-// CLOCK_MONOTONIC in nanoseconds.
-std::uint64_t monotonic_ns();
 
 }  // namespace mcpc::hardware

@@ -21,7 +21,9 @@
 #include "mcpc/hardware/can/can_config.hpp"
 #include "mcpc/hardware/can/canopen.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 
 namespace mcpc::hardware::can {
 
@@ -48,7 +50,7 @@ struct DriveStatus {
   std::uint16_t last_emergency_code = 0;  // 0 when none was received
   std::int32_t following_error_counts = 0;
   int missed_cycles = 0;  // consecutive cycles without both state PDOs
-  std::uint64_t last_heartbeat_ns = 0;
+  std::int64_t last_heartbeat_ns = 0;
   bool heartbeat_lost = false;
   bool reported = false;  // has sent its state PDOs at least once
 };
@@ -75,14 +77,14 @@ class CanBackend final : public HardwareBackend {
   std::uint32_t alarms() const override { return alarms_; }
   void clear_alarms() override;
   Result wait_for_period() override;
-  std::uint64_t last_deadline_ns() const override { return timer_.deadline_ns(); }
-  std::uint64_t last_wake_ns() const override { return timer_.wake_ns(); }
+  std::int64_t last_deadline_ns() const override { return timer_.deadline_ns(); }
+  std::int64_t last_wake_ns() const override { return timer_.wake_ns(); }
 
   // Skips the bus-load check (benchmarks over socket pairs at rates no real bus carries).
   void set_bus_load_check(bool enabled) { check_bus_load_ = enabled; }
   // See PeriodicTimer::set_spin (default: the configuration's wake_spin_us).
-  void set_wake_spin(std::uint64_t spin_ns) { timer_.set_spin(spin_ns); }
-  const PeriodicTimer& timer() const { return timer_; }  // its diagnostics of the last wait
+  void set_wake_spin(std::int64_t spin_ns) { timer_.set_spin(spin_ns); }
+  const rt::PeriodicTimer& timer() const { return timer_; }  // its diagnostics of the last wait
   // Diagnostics (not for the servo thread of another process: read from the owner thread).
   const CanConfig& config() const { return config_; }
   const std::vector<BusCounters>& bus_counters() const { return bus_counters_; }
@@ -110,9 +112,9 @@ class CanBackend final : public HardwareBackend {
   int fault_reset_cycles_ = 0;
   std::uint32_t alarms_ = alarm_none;
   int alarm_joint_ = -1;
-  PeriodicTimer timer_;
-  std::uint64_t sync_ns_ = 0;
-  std::uint64_t next_heartbeat_ns_ = 0;
+  rt::PeriodicTimer timer_;
+  std::int64_t sync_ns_ = 0;
+  std::int64_t next_heartbeat_ns_ = 0;
   std::vector<BusCounters> bus_counters_;
   std::vector<DriveStatus> drives_;
   std::vector<CommandPdo> commands_;
@@ -120,7 +122,7 @@ class CanBackend final : public HardwareBackend {
   std::vector<std::uint8_t> received_;       // bit 0: TPDO1, bit 1: TPDO2 this cycle
   std::vector<std::int16_t> node_to_joint_;  // bus * 128 + node -> joint, -1 if none
   std::vector<double> measured_rad_;
-  std::uint64_t state_stamp_ns_ = 0;
+  std::int64_t state_stamp_ns_ = 0;
 };
 
 }  // namespace mcpc::hardware::can

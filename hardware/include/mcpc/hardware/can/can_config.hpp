@@ -50,8 +50,8 @@ struct CanConfig {
   double state_wait_fraction = 0.5;  // read() waits at most this share of the period
   double stop_hold_s = 0.2;          // controlled stop: hold position this long, then disable
   double max_bus_load = 0.70;        // refused above this, at rate_hz
-  double wake_spin_us = 0.0;         // PeriodicTimer::set_spin: poll the clock this long
-  int servo_cpu = -1;  // CPU the servo thread is pinned to (pin_thread_to_cpu); -1: none
+  double wake_spin_us = 0.0;         // rt::PeriodicTimer::set_spin: poll the clock this long
+  int servo_cpu = -1;  // CPU the servo thread is pinned to (rt::pin_thread_to_cpu); -1: none
   SafetyConfig safety;
   std::vector<BusConfig> buses;
   std::vector<JointConfig> joints;

@@ -75,7 +75,7 @@ class DriveSimulator {
   // Diagnostics of the thread started by start(): its kernel thread id (0 before start), and
   // for the last SYNC it answered, when it began (CLOCK_MONOTONIC ns) and on which CPU.
   int thread_id() const { return thread_id_.load(); }
-  std::uint64_t last_sync_ns() const { return last_sync_ns_.load(); }
+  std::int64_t last_sync_ns() const { return last_sync_ns_.load(); }
   int last_sync_cpu() const { return last_sync_cpu_.load(); }
 
   // Fault injection (thread-safe).
@@ -95,15 +95,15 @@ class DriveSimulator {
   struct Drive;
   struct Delayed {
     std::size_t bus;
-    std::uint64_t release_ns;
+    std::int64_t release_ns;
     can_frame frame;
   };
-  void handle(std::size_t bus, const can_frame& frame, std::uint64_t now);
-  void on_sync(std::size_t bus, std::uint64_t now);
+  void handle(std::size_t bus, const can_frame& frame, std::int64_t now);
+  void on_sync(std::size_t bus, std::int64_t now);
   void apply_controlword(Drive& drive, std::uint16_t controlword);
-  void fault(std::size_t joint, std::uint16_t code, std::uint64_t now);
+  void fault(std::size_t joint, std::uint16_t code, std::int64_t now);
   void emit(std::size_t bus, const can_frame& frame);
-  void periodic(std::uint64_t now);
+  void periodic(std::int64_t now);
 
   const CanConfig config_;
   std::vector<int> fds_;
@@ -116,11 +116,11 @@ class DriveSimulator {
   std::vector<bool> bus_silent_;
   std::vector<bool> bus_stalled_;
   std::vector<bool> sync_pending_;
-  std::uint64_t last_step_ns_ = 0;
-  std::vector<std::uint64_t> master_heartbeat_ns_;  // per bus
+  std::int64_t last_step_ns_ = 0;
+  std::vector<std::int64_t> master_heartbeat_ns_;  // per bus
   std::atomic<std::uint64_t> syncs_{0};
   std::atomic<int> thread_id_{0};
-  std::atomic<std::uint64_t> last_sync_ns_{0};
+  std::atomic<std::int64_t> last_sync_ns_{0};
   std::atomic<int> last_sync_cpu_{-1};
   std::atomic<bool> running_{false};
   std::thread thread_;

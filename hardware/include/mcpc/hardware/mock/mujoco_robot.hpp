@@ -21,7 +21,9 @@
 #include "mcpc/hardware/can/can_config.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 
 struct mjModel_;
 struct mjData_;
@@ -147,10 +149,10 @@ class MockBackend final : public HardwareBackend {
   std::uint32_t alarms() const override { return alarms_; }
   void clear_alarms() override { alarms_ = alarm_none; }
   Result wait_for_period() override;
-  std::uint64_t last_deadline_ns() const override {
+  std::int64_t last_deadline_ns() const override {
     return options_.realtime ? timer_.deadline_ns() : 0;
   }
-  std::uint64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
+  std::int64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
   bool base_state(BaseSample& sample) const override;  // the ground truth
 
   MujocoRobot& robot() { return *robot_; }
@@ -163,7 +165,7 @@ class MockBackend final : public HardwareBackend {
  private:
   MockOptions options_;
   std::unique_ptr<MujocoRobot> robot_;
-  PeriodicTimer timer_;
+  rt::PeriodicTimer timer_;
   std::vector<ServoTarget> targets_;
   std::vector<double> q_, v_, tau_;  // scratch for the controlled stop
   bool powered_ = false;
@@ -171,7 +173,7 @@ class MockBackend final : public HardwareBackend {
   int stop_periods_left_ = 0;
   double servo_on_time_s_ = -1.0;
   std::uint32_t alarms_ = alarm_none;
-  std::uint64_t stamp_ns_ = 0;
+  std::int64_t stamp_ns_ = 0;
   int frozen_periods_ = 0;
 };
 

@@ -1,21 +1,23 @@
-// The hand-over primitives and the reference validator, in one process without DDS traffic.
+// The real-time layer: hand-off primitives (latest-value slot, ring, event counter), the latency
+// histogram, CPU lists, affinity and pinning.
 #include <gtest/gtest.h>
 
 #include <sched.h>
+
+#include <algorithm>
 #include <atomic>
-#include <cmath>
-#include <limits>
-#include <random>
+#include <chrono>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "mcpc/bridge/realtime.hpp"
-#include "mcpc/bridge/reference_validator.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/handoff.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
+#include "mcpc/rt/thread.hpp"
 
-namespace mcpc::bridge {
+namespace mcpc::rt {
 namespace {
 
 struct Pair {
@@ -114,71 +116,6 @@ TEST(EventCounter, WakesWaiterAndTimesOut) {
   notifier.join();
 }
 
-class Validator : public ::testing::Test {
- protected:
-  static constexpr std::size_t kJoints = 6;
-  ReferenceValidator validator{std::vector<hardware::JointLimits>(kJoints, {-1.0, 2.0, 3.0, 50.0})};
-
-  JointReference valid() const {
-    JointReference reference;
-    reference.resize_joints(kJoints);
-    reference.gain_scale = 0.5;
-    return reference;
-  }
-};
-
-TEST_F(Validator, AcceptsValidReference) {
-  EXPECT_FALSE(validator.check(valid()).has_value());
-}
-
-TEST_F(Validator, NamesEachProblem) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  struct Case {
-    RejectReason reason;
-    std::function<void(JointReference&)> spoil;
-  };
-  const std::vector<Case> cases = {
-      {RejectReason::joint_count, [](JointReference& r) { r.position_rad.pop_back(); }},
-      {RejectReason::joint_count, [](JointReference& r) { r.torque_ff_nm.push_back(0.0); }},
-      {RejectReason::non_finite, [&](JointReference& r) { r.velocity_rad_s[3] = nan; }},
-      {RejectReason::non_finite, [](JointReference& r) { r.position_rad[0] = INFINITY; }},
-      {RejectReason::non_finite, [&](JointReference& r) { r.gain_scale = nan; }},
-      {RejectReason::position_limit, [](JointReference& r) { r.position_rad[2] = 2.5; }},
-      {RejectReason::position_limit, [](JointReference& r) { r.position_rad[5] = -1.01; }},
-      {RejectReason::velocity_limit, [](JointReference& r) { r.velocity_rad_s[1] = -3.5; }},
-      {RejectReason::torque_limit, [](JointReference& r) { r.torque_ff_nm[4] = 51.0; }},
-      {RejectReason::gain_scale, [](JointReference& r) { r.gain_scale = 1.2; }},
-  };
-  for (const Case& c : cases) {
-    JointReference reference = valid();
-    c.spoil(reference);
-    const auto rejection = validator.check(reference);
-    ASSERT_TRUE(rejection.has_value()) << to_string(c.reason);
-    EXPECT_EQ(rejection->reason, c.reason) << describe(*rejection, reference);
-  }
-}
-
-// Seeded random references: accepted exactly when every value is finite and within its limit.
-TEST_F(Validator, AgreesWithTheLimitsOnRandomReferences) {
-  std::mt19937_64 random(20261213);
-  std::uniform_real_distribution<double> position(-1.5, 2.5), velocity(-4.0, 4.0),
-      torque(-60.0, 60.0);
-  for (int trial = 0; trial < 5000; ++trial) {
-    JointReference reference = valid();
-    bool expected_ok = true;
-    for (std::size_t j = 0; j < kJoints; ++j) {
-      reference.position_rad[j] = position(random) * (trial % 3 == 0 ? 0.3 : 1.0);
-      reference.velocity_rad_s[j] = velocity(random) * (trial % 3 == 0 ? 0.3 : 1.0);
-      reference.torque_ff_nm[j] = torque(random) * (trial % 3 == 0 ? 0.3 : 1.0);
-      expected_ok = expected_ok && reference.position_rad[j] >= -1.0 &&
-                    reference.position_rad[j] <= 2.0 &&
-                    std::abs(reference.velocity_rad_s[j]) <= 3.0 &&
-                    std::abs(reference.torque_ff_nm[j]) <= 50.0;
-    }
-    EXPECT_EQ(!validator.check(reference).has_value(), expected_ok) << "trial " << trial;
-  }
-}
-
 TEST(CpuList, ParsesNumbersAndNamesWhatIsWrong) {
   EXPECT_EQ(parse_cpu_list("1"), (std::vector<int>{1}));
   EXPECT_EQ(parse_cpu_list("0,2"), (std::vector<int>{0, 2}));
@@ -195,7 +132,7 @@ TEST(CpuList, ParsesNumbersAndNamesWhatIsWrong) {
 TEST(CpuAffinity, PinsTheThreadAndRefusesCpusItMayNotUse) {
   // On a thread of its own, so the test process keeps its affinity.
   std::thread([] {
-    const std::vector<int> allowed = hardware::allowed_cpus();
+    const std::vector<int> allowed = allowed_cpus();
     ASSERT_FALSE(allowed.empty());
     const int last = allowed.back();
     EXPECT_THROW(set_cpu_affinity({CPU_SETSIZE}), std::invalid_argument);
@@ -212,5 +149,63 @@ TEST(CpuAffinity, PinsTheThreadAndRefusesCpusItMayNotUse) {
   }).join();
 }
 
+// A CPU id this process may not run on: one past the highest allowed one, if that is a valid
+// cpu_set_t index, else -1.
+int forbidden_cpu() {
+  const std::vector<int> allowed = allowed_cpus();
+  const int next = allowed.empty() ? 0 : allowed.back() + 1;
+  return next < CPU_SETSIZE ? next : -1;
+}
+
+TEST(Pinning, PinsTheCallingThreadOnly) {
+  const std::vector<int> before = allowed_cpus();
+  ASSERT_FALSE(before.empty());
+  const int target = before.back();
+  std::string error = "not run";
+  std::vector<int> inside;
+  std::thread worker([&] {
+    error = pin_thread_to_cpu(target);
+    inside = allowed_cpus();
+  });
+  worker.join();
+  EXPECT_EQ(error, "");
+  EXPECT_EQ(inside, std::vector<int>{target});
+  EXPECT_EQ(allowed_cpus(), before);  // the calling (test) thread is untouched
+}
+
+TEST(Pinning, NegativeCpuLeavesTheAffinityAlone) {
+  const std::vector<int> before = allowed_cpus();
+  EXPECT_EQ(pin_thread_to_cpu(-1), "");
+  EXPECT_EQ(allowed_cpus(), before);
+}
+
+TEST(Pinning, UnavailableCpuIsAnErrorNamingIt) {
+  const std::vector<int> before = allowed_cpus();
+  const int bad = forbidden_cpu();
+  if (bad >= 0) {
+    const std::string error = pin_thread_to_cpu(bad);
+    EXPECT_NE(error.find("CPU " + std::to_string(bad)), std::string::npos) << error;
+    EXPECT_NE(error.find("allowed: "), std::string::npos) << error;
+  }
+  const std::string out_of_range = pin_thread_to_cpu(CPU_SETSIZE);
+  EXPECT_NE(out_of_range.find("out of range"), std::string::npos) << out_of_range;
+  EXPECT_EQ(allowed_cpus(), before);  // a refused pin changes nothing
+}
+
+TEST(Pinning, AnotherCpuIsAllowedAndNeverTheOneNamed) {
+  const std::vector<int> allowed = allowed_cpus();
+  ASSERT_FALSE(allowed.empty());
+  EXPECT_EQ(another_cpu(-1), -1) << "nothing pinned: nothing to avoid";
+  for (const int cpu : allowed) {
+    const int other = another_cpu(cpu);
+    if (allowed.size() == 1) {
+      EXPECT_EQ(other, -1);
+    } else {
+      EXPECT_NE(other, cpu);
+      EXPECT_NE(std::find(allowed.begin(), allowed.end(), other), allowed.end()) << other;
+    }
+  }
+}
+
 }  // namespace
-}  // namespace mcpc::bridge
+}  // namespace mcpc::rt

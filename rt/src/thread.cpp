@@ -1,4 +1,4 @@
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/rt/thread.hpp"
 
 #include <pthread.h>
 #include <sched.h>
@@ -7,11 +7,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <ctime>
+#include <stdexcept>
 
-#include "mcpc/hardware/hardware_interface.hpp"
-
-namespace mcpc::hardware {
+namespace mcpc::rt {
 
 namespace {
 
@@ -105,40 +103,33 @@ int another_cpu(int cpu) {
   return -1;
 }
 
-void PeriodicTimer::start() {
-  deadline_ns_ = monotonic_ns();
-  wake_ns_ = deadline_ns_;
+bool set_fifo_priority(pthread_t thread, int priority) noexcept {
+  sched_param parameters{};
+  parameters.sched_priority = priority;
+  return pthread_setschedparam(thread, SCHED_FIFO, &parameters) == 0;
 }
 
-bool PeriodicTimer::wait() {
-  if (deadline_ns_ == 0) start();
-  deadline_ns_ += period_ns_;
-  const std::uint64_t sleep_until = deadline_ns_ - std::min(spin_ns_, period_ns_ / 2);
-  timespec deadline{};
-  deadline.tv_sec = static_cast<time_t>(sleep_until / 1'000'000'000ull);
-  deadline.tv_nsec = static_cast<long>(sleep_until % 1'000'000'000ull);
-  while (::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
+void set_cpu_affinity(const std::vector<int>& cpus) {
+  if (const std::string error = pin_thread_to_cpus(cpus); !error.empty()) {
+    throw std::invalid_argument(error);
   }
-  wake_ns_ = monotonic_ns();
-  sleep_return_ns_ = wake_ns_;
-  spin_max_gap_ns_ = 0;
-  spin_max_gap_end_ns_ = 0;
-  while (wake_ns_ < deadline_ns_) {
-    const std::uint64_t now = monotonic_ns();
-    if (now - wake_ns_ > spin_max_gap_ns_) {
-      spin_max_gap_ns_ = now - wake_ns_;
-      spin_max_gap_end_ns_ = now;
+}
+
+std::vector<int> parse_cpu_list(const std::string& text) {
+  std::vector<int> cpus;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, comma - start);
+    if (item.empty() || item.find_first_not_of("0123456789") != std::string::npos ||
+        item.size() > 4) {
+      throw std::invalid_argument("CPU list '" + text + "': '" + item +
+                                  "' is not a CPU number (expected e.g. 1 or 0,2)");
     }
-    wake_ns_ = now;
+    cpus.push_back(std::stoi(item));
+    start = comma + 1;
   }
-  if (wake_ns_ >= deadline_ns_ + period_ns_) {
-    ++missed_;
-    // Skip the deadlines already passed so the loop does not run a burst of late cycles.
-    const std::uint64_t behind = (wake_ns_ - deadline_ns_) / period_ns_;
-    deadline_ns_ += behind * period_ns_;
-    return false;
-  }
-  return true;
+  return cpus;
 }
 
-}  // namespace mcpc::hardware
+}  // namespace mcpc::rt

@@ -1,14 +1,15 @@
-#include "mcpc/bridge/endpoint.hpp"
+#include "mcpc/dds/endpoint.hpp"
 
 #include <array>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
-#include "mcpc/bridge/log.hpp"
+#include "mcpc/dds/log.hpp"
+#include "mcpc/rt/clock.hpp"
 #include "message_traits.hpp"
 
-namespace mcpc::bridge {
+namespace mcpc::dds {
 namespace {
 
 constexpr std::int64_t kSenderPollNs = 100'000'000;  // the sender re-checks for shutdown this often
@@ -87,9 +88,9 @@ Listener reader_listener(Monitor& monitor) {
 }
 
 bool wait_matched(const EndpointStatus& status, std::uint32_t count, double timeout_s) {
-  const std::int64_t deadline = monotonic_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+  const std::int64_t deadline = rt::monotonic_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
   while (status.matched.load(std::memory_order_relaxed) < count) {
-    if (monotonic_ns() >= deadline) return false;
+    if (rt::monotonic_ns() >= deadline) return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return true;
@@ -136,9 +137,9 @@ struct Publisher<Message>::Impl {
   void run() {
     std::uint32_t seen = wake.value();
     while (!stopping.load(std::memory_order_acquire)) {
-      seen = wake.wait_until(seen, monotonic_ns() + kSenderPollNs);
+      seen = wake.wait_until(seen, rt::monotonic_ns() + kSenderPollNs);
       if (slot.take()) {
-        handover.record(monotonic_ns() - published_ns.load(std::memory_order_acquire));
+        handover.record(rt::monotonic_ns() - published_ns.load(std::memory_order_acquire));
         write(slot.front());
       }
     }
@@ -147,9 +148,9 @@ struct Publisher<Message>::Impl {
   // Converts and writes one message; the sender thread's, or the caller's in direct mode.
   void write(const Message& message) noexcept {
     Traits::to_sample(message, sample, scratch);
-    const std::int64_t start = monotonic_ns();
+    const std::int64_t start = rt::monotonic_ns();
     const dds_return_t result = dds_write(writer.get(), &sample);
-    const std::int64_t duration = monotonic_ns() - start;
+    const std::int64_t duration = rt::monotonic_ns() - start;
     if (duration > max_write_ns.load(std::memory_order_relaxed)) {
       max_write_ns.store(duration, std::memory_order_relaxed);
     }
@@ -165,13 +166,13 @@ struct Publisher<Message>::Impl {
   Qos qos;
   Topic topic;
   Writer writer;
-  LatestSlot<Message> slot;
+  rt::LatestSlot<Message> slot;
   typename Traits::Scratch scratch;
   typename Traits::Sample sample{};  // points into the message being written
-  EventCounter wake;
+  rt::EventCounter wake;
   std::atomic<bool> stopping{false};
   std::atomic<std::int64_t> published_ns{0};  // when the newest message was published
-  LatencyHistogram handover;
+  rt::LatencyHistogram handover;
   std::atomic<std::uint64_t> written{0};
   std::atomic<std::uint64_t> write_errors{0};
   std::atomic<std::uint64_t> superseded{0};
@@ -194,7 +195,7 @@ void Publisher<Message>::publish(const Message& message) noexcept {
     return;
   }
   impl_->slot.back() = message;
-  impl_->published_ns.store(monotonic_ns(), std::memory_order_release);
+  impl_->published_ns.store(rt::monotonic_ns(), std::memory_order_release);
   if (impl_->slot.publish()) impl_->superseded.fetch_add(1, std::memory_order_relaxed);
   impl_->wake.notify();
 }
@@ -207,7 +208,7 @@ bool Publisher<Message>::wait_for_matched(std::uint32_t count, double timeout_s)
 template <class Message>
 bool Publisher<Message>::set_thread_priority(int priority) {
   if (!impl_->sender.joinable()) return false;
-  return set_fifo_priority(impl_->sender.native_handle(), priority);
+  return rt::set_fifo_priority(impl_->sender.native_handle(), priority);
 }
 
 template <class Message>
@@ -231,7 +232,7 @@ std::int64_t Publisher<Message>::max_write_ns() const {
   return impl_->max_write_ns.load(std::memory_order_relaxed);
 }
 template <class Message>
-const LatencyHistogram& Publisher<Message>::handover_latency() const {
+const rt::LatencyHistogram& Publisher<Message>::handover_latency() const {
   return impl_->handover;
 }
 template <class Message>
@@ -355,9 +356,9 @@ struct Subscriber<Message>::Impl {
   Monitor monitor;
   SampleBuffers samples;
   Message staging;
-  LatestSlot<Message> slot;
+  rt::LatestSlot<Message> slot;
   Filter filter;
-  EventCounter arrivals;
+  rt::EventCounter arrivals;
   std::atomic<bool> stopping{false};
   std::atomic<std::uint64_t> received{0};
   std::atomic<std::uint64_t> accepted{0};
@@ -392,7 +393,7 @@ bool Subscriber<Message>::take_latest(Message& out) noexcept {
 }
 
 template <class Message>
-const EventCounter& Subscriber<Message>::arrivals() const {
+const rt::EventCounter& Subscriber<Message>::arrivals() const {
   return impl_->arrivals;
 }
 template <class Message>
@@ -402,7 +403,7 @@ bool Subscriber<Message>::wait_for_matched(std::uint32_t count, double timeout_s
 template <class Message>
 bool Subscriber<Message>::set_thread_priority(int priority) {
   if (!impl_->receiver.joinable()) return false;  // listener mode: Cyclone's thread
-  return set_fifo_priority(impl_->receiver.native_handle(), priority);
+  return rt::set_fifo_priority(impl_->receiver.native_handle(), priority);
 }
 
 template <class Message>
@@ -437,4 +438,4 @@ template class Subscriber<BaseStateMessage>;
 template class Subscriber<ControllerStatusMessage>;
 template class Subscriber<BridgeStatusMessage>;
 
-}  // namespace mcpc::bridge
+}  // namespace mcpc::dds

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace mcpc::bridge {
+namespace mcpc::dds {
 
 // mcpc_msgs::msg::dds_::JointReference_ on rt/mcpc/joint_reference.
 struct JointReference {
@@ -129,4 +129,4 @@ inline std::string bridge_status(const std::string& suffix = {}) {
 }
 }  // namespace topics
 
-}  // namespace mcpc::bridge
+}  // namespace mcpc::dds

@@ -14,7 +14,7 @@
 #include <string_view>
 #include <utility>
 
-namespace mcpc::bridge {
+namespace mcpc::dds {
 
 class DdsError : public std::runtime_error {
  public:
@@ -148,4 +148,4 @@ class Waitset : public Entity {
   dds_return_t wait(dds_attach_t* triggered, std::size_t capacity, dds_duration_t timeout);
 };
 
-}  // namespace mcpc::bridge
+}  // namespace mcpc::dds

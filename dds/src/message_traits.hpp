@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "mcpc/bridge/messages.hpp"
+#include "mcpc/dds/messages.hpp"
 #include "mcpc_msgs.h"
 #include "sensor_msgs.h"
 
-namespace mcpc::bridge::detail {
+namespace mcpc::dds::detail {
 
 // No robot or message of ours has more; longer sequences are malformed.
 inline constexpr std::uint32_t kMaxSequence = 1024;
@@ -258,4 +258,4 @@ struct Traits<BridgeStatusMessage> {
   }
 };
 
-}  // namespace mcpc::bridge::detail
+}  // namespace mcpc::dds::detail

@@ -1,10 +1,11 @@
 // Typed, decoupled DDS endpoints for the messages of messages.hpp.
 //
 // Publisher<M>::publish() and Subscriber<M>::take_latest() are what real-time threads call: they
-// copy into or out of a LatestSlot (realtime.hpp) and never wait on DDS. A sender thread owned by
-// the publisher does the dds_write; a receive thread owned by the subscriber waits on a waitset,
-// takes every sample (on loan), converts it, runs the optional filter and hands the newest
-// accepted value over. Matching and incompatible-QoS statuses are counted and logged by listeners.
+// copy into or out of an rt::LatestSlot (mcpc/rt/handoff.hpp) and never wait on DDS. A sender
+// thread owned by the publisher does the dds_write; a receive thread owned by the subscriber waits
+// on a waitset, takes every sample (on loan), converts it, runs the optional filter and hands the
+// newest accepted value over. Matching and incompatible-QoS statuses are counted and logged by
+// listeners.
 //
 // M is one of JointReference, JointStateMessage, BaseStateMessage, ControllerStatusMessage,
 // BridgeStatusMessage (explicitly instantiated in endpoint.cpp).
@@ -16,10 +17,13 @@
 #include <memory>
 #include <string>
 
-#include "mcpc/bridge/dds.hpp"
-#include "mcpc/bridge/realtime.hpp"
+#include "mcpc/dds/entities.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/handoff.hpp"
+#include "mcpc/rt/latency_histogram.hpp"
+#include "mcpc/rt/thread.hpp"
 
-namespace mcpc::bridge {
+namespace mcpc::dds {
 
 // What DDS said about an endpoint; written by listener threads, read by anyone.
 struct EndpointStatus {
@@ -71,7 +75,7 @@ class Publisher {
   std::int64_t max_write_ns() const;  // longest dds_write so far
   // Decoupled: from publish() to the sender thread's dds_write of that message (the hand-over's
   // wake-up); empty for direct publishers.
-  const LatencyHistogram& handover_latency() const;
+  const rt::LatencyHistogram& handover_latency() const;
   dds_entity_t writer_handle() const;
 
  private:
@@ -107,7 +111,7 @@ class Subscriber {
   bool take_latest(Message& out) noexcept;
 
   // Counts accepted messages; other threads wait on it (EventCounter::wait_until).
-  const EventCounter& arrivals() const;
+  const rt::EventCounter& arrivals() const;
 
   bool wait_for_matched(std::uint32_t count, double timeout_s) const;
 
@@ -125,4 +129,4 @@ class Subscriber {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace mcpc::bridge
+}  // namespace mcpc::dds

@@ -4,11 +4,11 @@
 
 #include <string_view>
 
-namespace mcpc::bridge {
+namespace mcpc::dds {
 
 void log_line(std::string_view text);
 
 // Silences log_line (tests that expect many rejections, benchmarks).
 void set_log_enabled(bool enabled);
 
-}  // namespace mcpc::bridge
+}  // namespace mcpc::dds

@@ -1,6 +1,6 @@
-#include "mcpc/bridge/dds.hpp"
+#include "mcpc/dds/entities.hpp"
 
-namespace mcpc::bridge {
+namespace mcpc::dds {
 
 DdsError::DdsError(std::string_view operation, dds_return_t code)
     : std::runtime_error(std::string(operation) + " failed: " + dds_strretcode(code)),
@@ -129,4 +129,4 @@ dds_return_t Waitset::wait(dds_attach_t* triggered, std::size_t capacity, dds_du
   return dds_waitset_wait(get(), triggered, capacity, timeout);
 }
 
-}  // namespace mcpc::bridge
+}  // namespace mcpc::dds
