@@ -5,3 +5,5 @@ mcpc_add_test(mcpc_model_tests
 # Its own program: it counts allocations (tests/support/alloc_counter.hpp).
 mcpc_add_test(mcpc_model_allocation_tests SOURCES test_allocation.cpp LIBS mcpc_model mcpc_test_alloc_counter)
 mcpc_add_bench(model SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_model.cpp LIBS mcpc_model)
+# The configuration reader (planner/model/include/mcpc/model/config.hpp).
+mcpc_add_test(mcpc_config_tests SOURCES test_config.cpp LIBS mcpc_model)
