@@ -1,4 +1,5 @@
-# The one program, mcpc. Every app/cmd_*.cpp registers a subcommand; a layer's commands link it.
+# The one program, mcpc. Every app/cmd_*.cpp registers a subcommand (command.hpp: CLI11 parses
+# every one); a layer's commands link it.
 # A command joins only when the layer it needs is part of this build (see MCPC_ONLY).
 file(GLOB command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 set(command_layer_model mcpc_model)
@@ -27,8 +28,10 @@ if(TARGET mcpc_bridge AND TARGET mcpc_hardware AND hardware_has_mock)
   target_compile_definitions(mcpc PRIVATE MCPC_HAVE_BRIDGE=1)
 endif()
 target_include_directories(mcpc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(mcpc PRIVATE mcpc_warnings nlohmann_json::nlohmann_json Threads::Threads)
-foreach(layer mcpc_model mcpc_taylor mcpc_planner mcpc_mpc mcpc_hardware mcpc_bridge)
+find_package(CLI11 CONFIG REQUIRED)
+target_link_libraries(mcpc PRIVATE mcpc_warnings nlohmann_json::nlohmann_json CLI11::CLI11
+                                   Threads::Threads)
+foreach(layer mcpc_model mcpc_taylor mcpc_planner mcpc_mpc mcpc_rt mcpc_hardware mcpc_dds mcpc_bridge)
   if(TARGET ${layer})
     target_link_libraries(mcpc PRIVATE ${layer})
   endif()

@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include <CLI/CLI.hpp>
 
 #include "command.hpp"
 
@@ -27,24 +30,22 @@ std::vector<std::string> available_benchmarks() {
   return names;
 }
 
-int run_bench(int argc, char** argv) {
-  if (argc < 1) {
-    std::cerr << "usage: mcpc bench NAME [--json] [ARGS...]\navailable:";
-    for (const auto& name : available_benchmarks()) std::cerr << " " << name;
-    std::cerr << "\n";
-    return 2;
-  }
-  const std::string name = argv[0];
-  const auto program = program_directory() / ("mcpc_bench_" + name);
+struct BenchOptions {
+  std::string name;
+  std::vector<std::string> arguments;  // passed on to the benchmark program
+};
+
+int run_bench(const BenchOptions& options) {
+  const auto program = program_directory() / ("mcpc_bench_" + options.name);
   if (!std::filesystem::exists(program)) {
-    std::cerr << "mcpc bench: no benchmark '" << name << "' (looked for " << program.string()
-              << "); available:";
+    std::cerr << "mcpc bench: no benchmark '" << options.name << "' (looked for "
+              << program.string() << "); available:";
     for (const auto& available : available_benchmarks()) std::cerr << " " << available;
     std::cerr << "\n";
     return 2;
   }
   std::vector<std::string> storage{program.string()};
-  for (int i = 1; i < argc; ++i) storage.emplace_back(argv[i]);
+  storage.insert(storage.end(), options.arguments.begin(), options.arguments.end());
   std::vector<char*> args;
   for (auto& arg : storage) args.push_back(arg.data());
   args.push_back(nullptr);
@@ -53,22 +54,36 @@ int run_bench(int argc, char** argv) {
   return 1;
 }
 
+Action setup_bench(CLI::App& cli) {
+  auto options = std::make_shared<BenchOptions>();
+  cli.description(
+      "Runs the Google Benchmark program built for NAME (tests/bench) and prints medians and\n"
+      "worst cases; --json prints the summary as one JSON object. Everything after NAME goes to\n"
+      "the benchmark program (build/bin/mcpc_bench_NAME --help lists its options).\n"
+      "  model    RNEA on the HRP-2 model (rnea_ns_median, rnea_ns_max)\n"
+      "  taylor   Taylor-interval RNEA and interval Jacobians\n"
+      "  dds      reference -> bridge -> state round trips beside ddsperf, an echo with our\n"
+      "           message types and two bare thread hand-offs (--seconds N, --rounds N,\n"
+      "           --rates 200,1000, --series LIST, --cpu LIST: pin all processes, --far-cpu\n"
+      "           LIST: the far ends, --bridge-priority N, --send direct|decoupled)\n"
+      "  bridge   bridge servo-loop jitter over the CAN layer");
+  cli.add_option("NAME", options->name, "the benchmark: model, taylor, dds, bridge")->required();
+  // What follows NAME (--json, the benchmark's options) belongs to the benchmark program.
+  cli.prefix_command();
+  std::string available;
+  for (const auto& name : available_benchmarks()) available += " " + name;
+  cli.footer("ARGS after NAME are passed on to the benchmark program. Built here:" + available);
+  return [options, &cli] {
+    // prefix_command() leaves what follows NAME in the remaining arguments.
+    for (const std::string& extra : cli.remaining()) options->arguments.push_back(extra);
+    return run_bench(*options);
+  };
+}
+
 }  // namespace
 
-MCPC_REGISTER_COMMAND(bench, "bench",
-                      "run a benchmark (model, taylor, dds, bridge) and print its figures",
-                      "usage: mcpc bench NAME [--json] [ARGS...]\n\n"
-                      "Runs the Google Benchmark program built for NAME (tests/bench) and prints\n"
-                      "medians and worst cases; --json prints the summary as one JSON object.\n"
-                      "  model    RNEA on the HRP-2 model (rnea_ns_median, rnea_ns_max)\n"
-                      "  taylor   Taylor-interval RNEA and interval Jacobians\n"
-                      "  dds      reference -> bridge -> state round trips beside ddsperf, an\n"
-                      "           echo with our message types and two bare thread hand-offs\n"
-                      "           (--seconds N, --rounds N, --rates 200,1000, --series LIST,\n"
-                      "           --cpu LIST: pin all processes, --far-cpu LIST: the far ends,\n"
-                      "           --bridge-priority N, --send direct|decoupled; `mcpc bench dds\n"
-                      "           --help` lists them all)\n"
-                      "  bridge   bridge servo-loop jitter over the CAN layer\n",
-                      run_bench);
+MCPC_REGISTER_CLI_COMMAND(bench, "bench",
+                          "run a benchmark (model, taylor, dds, bridge) and print its figures",
+                          setup_bench);
 
 }  // namespace mcpc::app

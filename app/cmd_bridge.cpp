@@ -1,5 +1,7 @@
 // `mcpc bridge`: the robot-side process. Subscribes to joint references over DDS, drives the
 // hardware backend at its servo period and publishes joint states and the bridge status.
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <csignal>
@@ -8,6 +10,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -30,19 +33,19 @@ extern "C" void request_stop(int /*signal*/) {
   stop_requested.store(true);
 }
 
+// The command line: the configuration file first, then whatever the options override.
 struct Options {
   std::string backend = "loopback";
   std::string config_path = std::string(MCPC_CONFIG_DIR) + "/dds/bridge.yaml";
   double duration_s = 0.0;
-  bool guarded = false;
   bool quiet = false;
+  bool guarded = false;  // no effect: every backend is guarded
+  std::optional<unsigned> domain;
+  std::optional<std::string> topic_suffix, reliability, tick, receive, cpu;
+  std::optional<double> stop_after_s, period_ms;
+  std::optional<int> hold_after, realtime_priority;
+  std::optional<std::size_t> joints;
 };
-
-std::string need_value(int& i, int argc, char** argv) {
-  const std::string name = argv[i];
-  if (i + 1 >= argc) throw std::invalid_argument(name + " needs a value");
-  return argv[++i];
-}
 
 nlohmann::json to_json(const dds::BridgeStatusMessage& s) {
   return {{"mode", dds::to_string(s.mode)},
@@ -99,56 +102,29 @@ std::unique_ptr<hardware::HardwareInterface> make_robot(const std::string& name,
   return robot;
 }
 
-int run_bridge(int argc, char** argv) {
-  Options options;
-  // The configuration file first, so that the other options override it.
-  for (int i = 0; i + 1 < argc; ++i) {
-    if (std::string_view(argv[i]) == "--config") options.config_path = argv[i + 1];
-  }
+int run_bridge(const Options& options) {
   bridge::BridgeConfig config;
   bridge::LoopbackOptions loopback;
   bridge::load_bridge_config(options.config_path, config);
   bridge::load_loopback_options(options.config_path, loopback);
-
-  for (int i = 0; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg == "--config") {
-      ++i;
-    } else if (arg == "--backend") {
-      options.backend = need_value(i, argc, argv);
-    } else if (arg == "--domain") {
-      config.domain_id = static_cast<dds_domainid_t>(std::stoul(need_value(i, argc, argv)));
-    } else if (arg == "--topic-suffix") {
-      config.topic_suffix = need_value(i, argc, argv);
-    } else if (arg == "--reliability") {
-      config.reliability = dds::parse_reliability(need_value(i, argc, argv));
-    } else if (arg == "--duration") {
-      options.duration_s = std::stod(need_value(i, argc, argv));
-    } else if (arg == "--stop-after") {
-      config.stop_after_s = std::stod(need_value(i, argc, argv));
-    } else if (arg == "--hold-after") {
-      config.hold_after_missed_periods = std::stoi(need_value(i, argc, argv));
-    } else if (arg == "--joints") {
-      loopback.joint_count = std::stoul(need_value(i, argc, argv));
-    } else if (arg == "--period-ms") {
-      loopback.period_s = std::stod(need_value(i, argc, argv)) * 1e-3;
-    } else if (arg == "--tick") {
-      config.tick = bridge::parse_tick_source(need_value(i, argc, argv));
-    } else if (arg == "--receive") {
-      config.receive = dds::parse_receive_mode(need_value(i, argc, argv));
-    } else if (arg == "--cpu") {
-      config.cpu_affinity = rt::parse_cpu_list(need_value(i, argc, argv));
-    } else if (arg == "--realtime-priority") {
-      config.realtime_priority = std::stoi(need_value(i, argc, argv));
-    } else if (arg == "--guarded") {
-      options.guarded = true;
-    } else if (arg == "--quiet") {
-      options.quiet = true;
-    } else {
-      throw std::invalid_argument("unknown option '" + std::string(arg) +
-                                  "' (see mcpc bridge --help)");
+  // std::invalid_argument from the parsers below names the option's value; main prints it.
+  if (options.domain) config.domain_id = static_cast<dds_domainid_t>(*options.domain);
+  if (options.topic_suffix) config.topic_suffix = *options.topic_suffix;
+  if (options.reliability) config.reliability = dds::parse_reliability(*options.reliability);
+  if (options.stop_after_s) config.stop_after_s = *options.stop_after_s;
+  if (options.hold_after) config.hold_after_missed_periods = *options.hold_after;
+  if (options.joints) loopback.joint_count = *options.joints;
+  if (options.period_ms) loopback.period_s = *options.period_ms * 1e-3;
+  if (options.tick) config.tick = bridge::parse_tick_source(*options.tick);
+  if (options.receive) config.receive = dds::parse_receive_mode(*options.receive);
+  if (options.cpu) {
+    try {
+      config.cpu_affinity = rt::parse_cpu_list(*options.cpu);
+    } catch (const std::invalid_argument& error) {
+      throw std::invalid_argument(std::string("--cpu: ") + error.what());
     }
   }
+  if (options.realtime_priority) config.realtime_priority = *options.realtime_priority;
   if (std::getenv("CYCLONEDDS_URI") == nullptr && !config.dds_profile.empty()) {
     const std::string uri = "file://" + std::filesystem::absolute(config.dds_profile).string();
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
@@ -193,46 +169,64 @@ int run_bridge(int argc, char** argv) {
   return 0;
 }
 
+Action setup_bridge(CLI::App& cli) {
+  auto o = std::make_shared<Options>();
+  cli.description(
+      "Subscribes to rt/mcpc/joint_reference, drives the backend at its servo period and\n"
+      "publishes rt/joint_states (ROS 2 sensor_msgs/JointState) and rt/mcpc/bridge_status.\n"
+      "References are validated (joint count, NaN, limits); rejected ones never reach the\n"
+      "hardware. Every backend runs behind the hardware layer's HardwareInterface and its\n"
+      "safety rules (servo-on gain ramp, command checks, tracking error). Watchdog: after\n"
+      "--hold-after missed periods (3) it holds the last position with zero feed-forward,\n"
+      "after --stop-after seconds (0.5) it stops the robot, and it resumes on a fresh\n"
+      "reference. Runs until SIGINT/SIGTERM or --duration, then prints its final status as one\n"
+      "JSON line, with latency_us: where a reference's time went inside the bridge\n"
+      "(reference_to_tick, tick_to_state, state_handover; p50/p99/max).");
+  cli.add_option("--backend", o->backend,
+                 "loopback: in-process stand-in echoing commands; mock: the simulated robot "
+                 "(MuJoCo, config/hardware/mock.yaml); hrp2-sim: the same behind the CAN layer "
+                 "and simulated CiA 402 drives; hrp2: SocketCAN servos (hardware_config in FILE)")
+      ->check(CLI::IsMember({"loopback", "mock", "hrp2-sim", "hrp2"}))
+      ->capture_default_str();
+  cli.add_option("--config", o->config_path,
+                 "bridge YAML; its dds_profile is used when CYCLONEDDS_URI is unset")
+      ->capture_default_str();
+  cli.add_option("--domain", o->domain, "DDS domain id");
+  cli.add_option("--topic-suffix", o->topic_suffix, "appended to every topic name");
+  cli.add_option("--reliability", o->reliability, "reliable or best_effort")
+      ->check(CLI::IsMember({"reliable", "best_effort"}));
+  cli.add_option("--duration", o->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")
+      ->check(CLI::Range(0.0, 1e6));
+  cli.add_option("--stop-after", o->stop_after_s, "watchdog: seconds without a reference")
+      ->check(CLI::PositiveNumber);
+  cli.add_option("--hold-after", o->hold_after, "watchdog: missed periods before holding")
+      ->check(CLI::PositiveNumber);
+  cli.add_option("--joints", o->joints, "loopback joint count")->check(CLI::PositiveNumber);
+  cli.add_option("--period-ms", o->period_ms, "loopback servo period")->check(CLI::PositiveNumber);
+  cli.add_option("--tick", o->tick,
+                 "period (default), or reference: tick on each reference (benchmark only)")
+      ->check(CLI::IsMember({"period", "reference"}));
+  cli.add_option("--receive", o->receive,
+                 "listener (default): references taken on Cyclone's receive thread; waitset: on "
+                 "the bridge's own waitset thread")
+      ->check(CLI::IsMember({"listener", "waitset"}));
+  cli.add_option("--realtime-priority", o->realtime_priority,
+                 "SCHED_FIFO priority of the servo thread (DDS threads just below it); 0: "
+                 "default scheduler")
+      ->check(CLI::Range(0, 99));
+  cli.add_option("--cpu", o->cpu,
+                 "CPUs the whole process runs on, e.g. 1 or 0,2 (config cpu_affinity; default: "
+                 "all). One CPU keeps the reference -> state hand-overs on an awake CPU "
+                 "(docs/bridge.md)");
+  cli.add_flag("--guarded", o->guarded,
+               "accepted for old scripts: every backend runs behind the HardwareInterface");
+  cli.add_flag("--quiet", o->quiet, "no log lines on stderr");
+  return [o] { return run_bridge(*o); };
+}
+
 }  // namespace
 
-MCPC_REGISTER_COMMAND(
-    bridge, "bridge", "robot-side DDS bridge: references in, joint states out",
-    "usage: mcpc bridge [--backend loopback|mock|hrp2-sim|hrp2] [--config FILE]\n"
-    "                   [--domain N] [--topic-suffix S] [--reliability R]\n"
-    "                   [--duration S] [--stop-after S] [--hold-after N]\n"
-    "                   [--joints N] [--period-ms MS] [--tick period|reference]\n"
-    "                   [--receive waitset|listener] [--realtime-priority P]\n"
-    "                   [--cpu LIST]\n"
-    "                   [--guarded] [--quiet]\n\n"
-    "Subscribes to rt/mcpc/joint_reference, drives the backend at its servo\n"
-    "period and publishes rt/joint_states (ROS 2 sensor_msgs/JointState) and\n"
-    "rt/mcpc/bridge_status. References are validated (joint count, NaN,\n"
-    "limits); rejected ones never reach the hardware. Watchdog: after\n"
-    "--hold-after missed periods (3) it holds the last position with zero\n"
-    "feed-forward, after --stop-after seconds (0.5) it stops the robot, and it\n"
-    "resumes on a fresh reference. Runs until SIGINT/SIGTERM or --duration,\n"
-    "then prints its final status as one JSON line, with latency_us: where a\n"
-    "reference's time went inside the bridge (reference_to_tick, tick_to_state,\n"
-    "state_handover; p50/p99/max).\n\n"
-    "  --config FILE   bridge YAML (default config/dds/bridge.yaml); its\n"
-    "                  dds_profile is used when CYCLONEDDS_URI is unset\n"
-    "  --backend       loopback: in-process stand-in echoing commands;\n"
-    "                  mock: the simulated robot (MuJoCo, config/hardware/mock.yaml);\n"
-    "                  hrp2-sim: the same behind the CAN layer and simulated\n"
-    "                  CiA 402 drives; hrp2: SocketCAN servos (hardware_config\n"
-    "                  in FILE). All but loopback run behind the hardware\n"
-    "                  layer's HardwareInterface and its safety rules\n"
-    "  --guarded       loopback behind the hardware layer's HardwareInterface\n"
-    "                  (the others always are): servo-on ramp, command checks\n"
-    "  --joints, --period-ms   loopback joint count and servo period\n"
-    "  --tick reference        tick on each reference (benchmark only)\n"
-    "  --receive       listener (default): references taken on Cyclone's receive\n"
-    "                  thread; waitset: on the bridge's own waitset thread\n"
-    "  --realtime-priority P   SCHED_FIFO priority of the servo thread (DDS\n"
-    "                  threads just below it); 0: default scheduler\n"
-    "  --cpu LIST      CPUs the whole process runs on, e.g. 1 or 0,2 (config\n"
-    "                  cpu_affinity; default: all). One CPU keeps the reference ->\n"
-    "                  state hand-overs on an awake CPU (docs/bridge.md)\n",
-    run_bridge);
+MCPC_REGISTER_CLI_COMMAND(bridge, "bridge",
+                          "robot-side DDS bridge: references in, joint states out", setup_bridge);
 
 }  // namespace mcpc::app

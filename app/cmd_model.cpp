@@ -1,8 +1,12 @@
-// `mcpc model inspect ROBOT` and `mcpc model id ROBOT [--fixed-base]`.
+// `mcpc model inspect ROBOT [--verbose]` and `mcpc model id ROBOT [--fixed-base]`.
+#include <CLI/CLI.hpp>
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -17,10 +21,21 @@ namespace {
 
 using model::Robot;
 
+struct ModelOptions {
+  std::string robot;
+  bool fixed_base = false;  // id
+  bool verbose = false;     // inspect: every name in the load warnings
+  std::string inertia;      // --inertia-check; empty: the robot YAML's
+};
+
 // A robot from a URDF, or from a robot YAML (which names its URDF and the joint order).
-Robot open_robot(const std::string& path, std::optional<bool> floating_base) {
+Robot open_robot(const std::string& path, std::optional<bool> floating_base,
+                 const ModelOptions& cli) {
   model::RobotLoadOptions options;
   options.floating_base = floating_base;
+  if (!cli.inertia.empty())
+    options.inertia = model::parse_inertia_check(cli.inertia, "--inertia-check");
+  options.all_warnings = cli.verbose;
   const bool yaml = path.ends_with(".yaml") || path.ends_with(".yml");
   return yaml ? model::load_robot(path, options) : model::robot_from_urdf(path, options);
 }
@@ -31,12 +46,8 @@ std::string number(double value) {
   return buffer;
 }
 
-int inspect(const std::vector<std::string>& args) {
-  if (args.size() != 1) {
-    std::cerr << "usage: mcpc model inspect ROBOT.urdf|ROBOT.yaml\n";
-    return 2;
-  }
-  const Robot robot = open_robot(args[0], std::nullopt);
+int inspect(const ModelOptions& options) {
+  const Robot robot = open_robot(options.robot, std::nullopt, options);
   const model::Model& m = robot.model;
   for (const auto& warning : model::last_load_warnings())
     std::cerr << "warning: " << warning << "\n";
@@ -106,24 +117,9 @@ bool parse_line(const std::string& line, std::vector<double>& values, std::strin
   return flush();
 }
 
-int inverse_dynamics(const std::vector<std::string>& args) {
-  std::string path;
-  bool fixed_base = false;
-  for (const auto& arg : args) {
-    if (arg == "--fixed-base") {
-      fixed_base = true;
-    } else if (path.empty() && !arg.starts_with("--")) {
-      path = arg;
-    } else {
-      std::cerr << "usage: mcpc model id ROBOT.urdf|ROBOT.yaml [--fixed-base]\n";
-      return 2;
-    }
-  }
-  if (path.empty()) {
-    std::cerr << "usage: mcpc model id ROBOT.urdf|ROBOT.yaml [--fixed-base]\n";
-    return 2;
-  }
-  const Robot robot = open_robot(path, !fixed_base);
+int inverse_dynamics(const ModelOptions& options) {
+  const bool fixed_base = options.fixed_base;
+  const Robot robot = open_robot(options.robot, !fixed_base, options);
   const model::Model& m = robot.model;
   const int n = m.joint_count();
   const int expected = fixed_base ? 3 * n : 3 + 4 + n + 3 + 3 + n + 3 + 3 + n;
@@ -187,36 +183,47 @@ int inverse_dynamics(const std::vector<std::string>& args) {
   return 0;
 }
 
-int run_model(int argc, char** argv) {
-  const std::vector<std::string> args(argv, argv + argc);
-  if (args.empty()) {
-    std::cerr << "usage: mcpc model inspect|id ... (see mcpc model --help)\n";
-    return 2;
-  }
-  const std::vector<std::string> rest(args.begin() + 1, args.end());
-  if (args[0] == "inspect") return inspect(rest);
-  if (args[0] == "id") return inverse_dynamics(rest);
-  std::cerr << "mcpc model: unknown subcommand '" << args[0] << "' (inspect, id)\n";
-  return 2;
+Action setup_model(CLI::App& cli) {
+  auto options = std::make_shared<ModelOptions>();
+  auto action = std::make_shared<Action>();
+  cli.require_subcommand(1);
+  const auto add_common = [&](CLI::App& sub) {
+    sub.add_option("ROBOT", options->robot, "ROBOT.urdf or ROBOT.yaml")->required();
+    sub.add_option("--inertia-check", options->inertia,
+                   "links whose principal moments miss the triangle inequality: warn (default), "
+                   "error, or balance (raise I3 to I1 + I2, as MuJoCo's balanceinertia); "
+                   "overrides the robot YAML's inertia_check")
+        ->check(CLI::IsMember({"warn", "error", "balance"}));
+    sub.add_flag("-v,--verbose", options->verbose, "name every link in the load warnings");
+  };
+  CLI::App* inspect_cli = cli.add_subcommand(
+      "inspect",
+      "degrees of freedom, joint names in the order used everywhere, limits, total mass,\n"
+      "contacts, and the centre of mass in half-sitting (with the robot YAML)");
+  add_common(*inspect_cli);
+  inspect_cli->callback([options, action] { *action = [options] { return inspect(*options); }; });
+  CLI::App* id_cli = cli.add_subcommand(
+      "id",
+      "reads one sample per line from standard input (numbers separated by commas or spaces)\n"
+      "and writes the generalised forces, one line each (gravity 9.81 m/s^2, -z):\n"
+      "  fixed base:    q(n) dq(n) ddq(n)  ->  tau(n)\n"
+      "  floating base: p(3) quat_wxyz(4) q(n) v(3) w(3) dq(n) a(3) dw(3) ddq(n)\n"
+      "                 ->  f(3) m(3) tau(n)\n"
+      "p, v, a: position, velocity, acceleration of the base origin; w, dw: base angular\n"
+      "velocity and its derivative; f, m: force and moment about the base origin that the\n"
+      "base needs; all in world coordinates. A YAML gives its joint order; a URDF is taken\n"
+      "depth-first in file order. A malformed line stops with an error naming it.");
+  add_common(*id_cli);
+  id_cli->add_flag("--fixed-base", options->fixed_base, "the base is fixed to the world");
+  id_cli->callback(
+      [options, action] { *action = [options] { return inverse_dynamics(*options); }; });
+  return [action] { return (*action)(); };
 }
 
 }  // namespace
 
-MCPC_REGISTER_COMMAND(
-    model, "model", "inspect a robot model; inverse dynamics from standard input",
-    "usage: mcpc model inspect ROBOT.urdf|ROBOT.yaml\n"
-    "       mcpc model id ROBOT.urdf|ROBOT.yaml [--fixed-base]\n\n"
-    "inspect  degrees of freedom, joint names in the order used everywhere, limits, total mass,\n"
-    "         contacts, and the centre of mass in half-sitting (with the robot YAML).\n"
-    "id       reads one sample per line from standard input (numbers separated by commas or\n"
-    "         spaces) and writes the generalised forces, one line each (gravity 9.81 m/s^2, -z):\n"
-    "           fixed base:    q(n) dq(n) ddq(n)  ->  tau(n)\n"
-    "           floating base: p(3) quat_wxyz(4) q(n) v(3) w(3) dq(n) a(3) dw(3) ddq(n)\n"
-    "                          ->  f(3) m(3) tau(n)\n"
-    "         p, v, a: position, velocity, acceleration of the base origin; w, dw: base angular\n"
-    "         velocity and its derivative; f, m: force and moment about the base origin that the\n"
-    "         base needs; all in world coordinates. A YAML gives its joint order; a URDF is taken\n"
-    "         depth-first in file order. A malformed line stops with an error naming it.\n",
-    run_model);
+MCPC_REGISTER_CLI_COMMAND(model, "model",
+                          "inspect a robot model; inverse dynamics from standard input",
+                          setup_model);
 
 }  // namespace mcpc::app

@@ -1,4 +1,6 @@
-// mcpc: multi-contact preview controller. One program, one subcommand per job.
+// mcpc: multi-contact preview controller. One program, one subcommand per job (command.hpp).
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <exception>
 #include <iostream>
@@ -25,17 +27,48 @@ void print_help(std::ostream& out) {
   }
 }
 
+// " (expected TYPE)" when `message` is about the value of an option of `cli` or one of its
+// subcommands (CLI11 names the option; its type name says what it takes, e.g. INT,
+// FLOAT:POSITIVE, TEXT:{mock,hrp2-sim}); empty otherwise.
+std::string expected_value(const CLI::App& cli, const std::string& message) {
+  for (const CLI::Option* option : cli.get_options()) {
+    for (const std::string& name : option->get_lnames()) {
+      if (message.find("--" + name + " ") != std::string::npos ||
+          message.find("--" + name + ":") != std::string::npos) {
+        return option->get_type_name().empty() ? "" : " (expected " + option->get_type_name() + ")";
+      }
+    }
+  }
+  for (const CLI::App* sub : cli.get_subcommands({})) {
+    const std::string found = expected_value(*sub, message);
+    if (!found.empty()) return found;
+  }
+  return "";
+}
+
+// Parses the arguments after the command's name with its CLI11 definitions and runs its action.
+int run_cli_command(const Command& command, int argc, char** argv) {
+  CLI::App cli(std::string(command.summary), "mcpc " + std::string(command.name));
+  const Action action = command.setup(cli);
+  std::vector<std::string> arguments(argv, argv + argc);
+  std::reverse(arguments.begin(), arguments.end());  // CLI11 takes them last first
+  try {
+    cli.parse(arguments);
+  } catch (const CLI::CallForHelp& help) {
+    return cli.exit(help);
+  } catch (const CLI::ParseError& error) {
+    std::cerr << "mcpc " << command.name << ": " << error.what()
+              << expected_value(cli, error.what()) << "\nRun mcpc " << command.name
+              << " --help for more information.\n";
+    return 2;
+  }
+  return action();
+}
+
 }  // namespace
 
 const std::vector<Command>& commands() {
   return registry();
-}
-
-CommandRegistrar::CommandRegistrar(const Command& command) {
-  auto& all = registry();
-  all.push_back(command);
-  std::sort(all.begin(), all.end(),
-            [](const Command& a, const Command& b) { return a.name < b.name; });
 }
 
 bool wants_help(int argc, char** argv) {
@@ -44,6 +77,13 @@ bool wants_help(int argc, char** argv) {
     if (arg == "--help" || arg == "-h") return true;
   }
   return false;
+}
+
+CommandRegistrar::CommandRegistrar(const Command& command) {
+  auto& all = registry();
+  all.push_back(command);
+  std::sort(all.begin(), all.end(),
+            [](const Command& a, const Command& b) { return a.name < b.name; });
 }
 
 }  // namespace mcpc::app
@@ -58,11 +98,12 @@ int main(int argc, char** argv) {
   const std::string_view name = argv[1];
   for (const auto& command : commands()) {
     if (command.name != name) continue;
-    if (mcpc::app::wants_help(argc - 2, argv + 2)) {
-      std::cout << command.usage;
-      return 0;
-    }
     try {
+      if (command.setup != nullptr) return mcpc::app::run_cli_command(command, argc - 2, argv + 2);
+      if (mcpc::app::wants_help(argc - 2, argv + 2)) {
+        std::cout << command.usage;
+        return 0;
+      }
       return command.run(argc - 2, argv + 2);
     } catch (const std::exception& error) {
       std::cerr << "mcpc " << name << ": error: " << error.what() << "\n";

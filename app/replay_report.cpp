@@ -1,5 +1,8 @@
 #include "replay_report.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -7,80 +10,9 @@
 #include <iomanip>
 #include <iostream>
 
+extern char** environ;
+
 namespace mcpc::app {
-
-ReplayTrajectory::ReplayTrajectory(const hardware::Motion& motion, std::vector<double> hold)
-    : motion_(motion), hold_(std::move(hold)), first_(hold_) {
-  std::vector<double> v(hold_.size()), tau(hold_.size());
-  hardware::sample_motion(motion_, 0.0, first_, v, tau);
-  double gap = 0.0;
-  for (std::size_t j = 0; j < hold_.size(); ++j)
-    gap = std::max(gap, std::abs(first_[j] - hold_[j]));
-  blend_s_ = gap > 0.01 ? 2.0 : 0.0;
-  total_s_ = blend_s_ + motion_.duration_s() + 1.0;
-}
-
-void ReplayTrajectory::sample(double t_s, std::vector<double>& q, std::vector<double>& v,
-                              std::vector<double>& tau) const {
-  if (t_s < blend_s_) {
-    const double s = 0.5 - 0.5 * std::cos(M_PI * t_s / blend_s_);
-    const double ds = 0.5 * M_PI * std::sin(M_PI * t_s / blend_s_) / blend_s_;
-    for (std::size_t j = 0; j < hold_.size(); ++j) {
-      q[j] = hold_[j] + s * (first_[j] - hold_[j]);
-      v[j] = ds * (first_[j] - hold_[j]);
-      tau[j] = 0.0;
-    }
-    return;
-  }
-  q = hold_;
-  hardware::sample_motion(motion_, t_s - blend_s_, q, v, tau);
-}
-
-ReplayRecorder::ReplayRecorder(const std::array<double, 3>& base_position_m,
-                               const std::array<std::array<double, 3>, 2>& feet_position_m,
-                               std::size_t expected_samples)
-    : base0_(base_position_m), feet0_(feet_position_m) {
-  samples_.reserve(expected_samples);
-}
-
-const ReplaySample& ReplayRecorder::record(double t_s, const std::array<double, 3>& base_position_m,
-                                           const std::array<double, 4>& base_wxyz,
-                                           const std::array<Foot, 2>& feet,
-                                           const std::vector<double>& measured,
-                                           const std::vector<double>& sent) {
-  ReplaySample s;
-  s.t_s = t_s;
-  s.base_x = base_position_m[0];
-  s.base_y = base_position_m[1];
-  s.base_z = base_position_m[2];
-  s.tilt_rad = tilt_of(base_wxyz);
-  s.drift_m = std::hypot(s.base_x - base0_[0], s.base_y - base0_[1]);
-  for (std::size_t j = 0; j < measured.size() && j < sent.size(); ++j) {
-    const double e = std::abs(measured[j] - sent[j]);
-    if (e > s.tracking_rad) {
-      s.tracking_rad = e;
-      s.worst_joint = static_cast<int>(j);
-    }
-  }
-  for (std::size_t f = 0; f < 2; ++f) {
-    s.force_z[f] = feet[f].force_z_n;
-    s.slip_m[f] =
-        std::hypot(feet[f].position_m[0] - feet0_[f][0], feet[f].position_m[1] - feet0_[f][1]);
-    if (feet[f].in_contact) max_slip_m_ = std::max(max_slip_m_, s.slip_m[f]);
-  }
-  if (s.tracking_rad > max_tracking_rad_) {
-    max_tracking_rad_ = s.tracking_rad;
-    max_tracking_joint_ = s.worst_joint;
-  }
-  max_drift_m_ = std::max(max_drift_m_, s.drift_m);
-  samples_.push_back(s);
-  return samples_.back();
-}
-
-double tilt_of(const std::array<double, 4>& q) {
-  const double up_z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
-  return std::acos(std::max(-1.0, std::min(1.0, up_z)));
-}
 
 void write_replay_outputs(const std::filesystem::path& out_dir,
                           const std::vector<ReplaySample>& samples,
@@ -108,9 +40,20 @@ void write_replay_outputs(const std::filesystem::path& out_dir,
     // The Debian interpreter has python3-matplotlib; a python3 earlier in PATH may not.
     const std::string python =
         std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
-    const std::string cmd = python + " '" + script.string() + "' '" + out_dir.string() + "'";
-    if (std::system(cmd.c_str()) != 0)
-      std::cerr << "mcpc replay: plotting failed (" << cmd << ")\n";
+    // An argument vector, not a shell line: paths with spaces or quotes pass as they are.
+    std::vector<std::string> arguments{python, script.string(), out_dir.string()};
+    std::vector<char*> argv;
+    for (auto& argument : arguments) argv.push_back(argument.data());
+    argv.push_back(nullptr);
+    pid_t child = -1;
+    int status = 0;
+    const bool ran = ::posix_spawnp(&child, argv[0], nullptr, nullptr, argv.data(), environ) == 0 &&
+                     ::waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+                     WEXITSTATUS(status) == 0;
+    if (!ran) {
+      std::cerr << "mcpc replay: plotting failed (" << python << " " << script.string() << " "
+                << out_dir.string() << ")\n";
+    }
   }
 }
 

@@ -430,10 +430,9 @@ struct Bridge::Impl {
                                     : std::numeric_limits<std::int64_t>::max();
     last_fresh_ns = start_ns;
     // tick: reference. Without a fresh reference the servo ticks anyway, half a period after the
-    // next one was due and then every period: with a deadline one period after the tick,
-    // references sent at the servo period arrive just as it expires: at 200 Hz the servo then
-    // ran an empty tick first now and then, and the median hand-over of a reference to the servo
-    // took 12-21 us instead of 4.5-7 us (docs/bridge.md).
+    // next one was due and then every period: a deadline of one period after the tick would
+    // expire just as references sent at the servo period arrive, and the servo would run an
+    // empty tick before many of them (docs/bridge.md has the measurements).
     std::int64_t fallback_ns = start_ns + period_ns;
     // Each tick: take the newest reference, run the watchdog, write, then read and publish the
     // state, so the state published is the newest measurement (with the loopback stand-in it

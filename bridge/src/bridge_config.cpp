@@ -1,32 +1,14 @@
-#include <yaml-cpp/yaml.h>
-
 #include <filesystem>
 #include <stdexcept>
 
 #include "mcpc/bridge/bridge.hpp"
 #include "mcpc/bridge/loopback_backend.hpp"
+#include "mcpc/model/config.hpp"
 
 namespace mcpc::bridge {
 namespace {
 
-template <class T>
-void read_key(const YAML::Node& node, const char* key, const std::string& where, T& out) {
-  const YAML::Node value = node[key];
-  if (!value) return;
-  try {
-    out = value.as<T>();
-  } catch (const YAML::Exception& error) {
-    throw std::runtime_error(where + key + ": " + error.what());
-  }
-}
-
-YAML::Node load_file(const std::string& path) {
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::Exception& error) {
-    throw std::runtime_error(path + ": " + error.what());
-  }
-}
+using model::config::Node;
 
 // `relative` against the folder of the file `path`, unless it is absolute or empty.
 std::string resolve(const std::string& path, const std::string& relative) {
@@ -43,71 +25,80 @@ TickSource parse_tick_source(const std::string& text) {
 }
 
 void load_loopback_options(const std::string& path, LoopbackOptions& options) {
-  const YAML::Node root = load_file(path);
-  const YAML::Node loopback = root["loopback"];
+  const auto loopback = Node::load_file(path).optional("loopback");
   if (!loopback) return;
-  const std::string where = path + ": loopback.";
-  read_key(loopback, "joints", where, options.joint_count);
-  read_key(loopback, "period_s", where, options.period_s);
-  read_key(loopback, "position_min_rad", where, options.limits.position_min_rad);
-  read_key(loopback, "position_max_rad", where, options.limits.position_max_rad);
-  read_key(loopback, "velocity_max_rad_s", where, options.limits.velocity_max_rad_s);
-  read_key(loopback, "effort_max_nm", where, options.limits.effort_max_nm);
+  loopback->expect_keys({"joints", "period_s", "position_min_rad", "position_max_rad",
+                         "velocity_max_rad_s", "effort_max_nm"});
+  const int joints = loopback->get("joints", static_cast<int>(options.joint_count));
+  if (joints < 1) loopback->require("joints").fail("must be >= 1");
+  options.joint_count = static_cast<std::size_t>(joints);
+  options.period_s = loopback->get("period_s", options.period_s);
+  options.limits.position_min = loopback->get("position_min_rad", options.limits.position_min);
+  options.limits.position_max = loopback->get("position_max_rad", options.limits.position_max);
+  options.limits.velocity_max = loopback->get("velocity_max_rad_s", options.limits.velocity_max);
+  options.limits.effort_max = loopback->get("effort_max_nm", options.limits.effort_max);
 }
 
 void load_bridge_config(const std::string& path, BridgeConfig& config) {
-  const YAML::Node root = load_file(path);
-  const std::string where = path + ": ";
-  int domain = static_cast<int>(config.domain_id == DDS_DOMAIN_DEFAULT ? -1 : config.domain_id);
-  read_key(root, "domain_id", where, domain);
+  const Node root = Node::load_file(path);
+  root.expect_keys({"dds_profile", "domain_id", "topic_suffix", "reliability", "receive",
+                    "status_period_s", "frame_id", "watchdog", "gains", "loopback",
+                    "hardware_config", "realtime_priority", "cpu_affinity"});
+  const int domain =
+      root.get("domain_id",
+               static_cast<int>(config.domain_id == DDS_DOMAIN_DEFAULT ? -1 : config.domain_id));
   config.domain_id = domain < 0 ? DDS_DOMAIN_DEFAULT : static_cast<dds_domainid_t>(domain);
-  read_key(root, "topic_suffix", where, config.topic_suffix);
-  std::string reliability(to_string(config.reliability));
-  read_key(root, "reliability", where, reliability);
-  try {
-    config.reliability = dds::parse_reliability(reliability);
-  } catch (const std::invalid_argument& error) {
-    throw std::runtime_error(where + "reliability: " + error.what());
+  config.topic_suffix = root.get("topic_suffix", config.topic_suffix);
+  if (const auto reliability = root.optional("reliability")) {
+    try {
+      config.reliability = dds::parse_reliability(reliability->as<std::string>());
+    } catch (const std::invalid_argument& error) {
+      reliability->fail(error.what());
+    }
   }
-  read_key(root, "status_period_s", where, config.status_period_s);
-  std::string receive = to_string(config.receive);
-  read_key(root, "receive", where, receive);
-  try {
-    config.receive = dds::parse_receive_mode(receive);
-  } catch (const std::invalid_argument& error) {
-    throw std::runtime_error(where + "receive: " + error.what());
+  config.status_period_s = root.get("status_period_s", config.status_period_s);
+  if (!(config.status_period_s > 0.0)) root.require("status_period_s").fail("must be > 0");
+  if (const auto receive = root.optional("receive")) {
+    try {
+      config.receive = dds::parse_receive_mode(receive->as<std::string>());
+    } catch (const std::invalid_argument& error) {
+      receive->fail(error.what());
+    }
   }
-  read_key(root, "frame_id", where, config.frame_id);
-  read_key(root, "realtime_priority", where, config.realtime_priority);
+  config.frame_id = root.get("frame_id", config.frame_id);
+  config.realtime_priority = root.get("realtime_priority", config.realtime_priority);
   if (config.realtime_priority < 0 || config.realtime_priority > 99) {
-    throw std::runtime_error(where + "realtime_priority must be in [0, 99]");
+    root.require("realtime_priority").fail("must be in [0, 99]");
   }
-  read_key(root, "cpu_affinity", where, config.cpu_affinity);
-  for (const int cpu : config.cpu_affinity) {
-    if (cpu < 0) throw std::runtime_error(where + "cpu_affinity: CPU numbers are >= 0");
+  if (const auto cpus = root.optional("cpu_affinity")) {
+    if (!cpus->is_sequence()) cpus->fail("must be a list of CPU numbers, e.g. [1] or [0, 2]");
+    config.cpu_affinity.clear();
+    for (const Node& cpu : cpus->items()) {
+      const int value = cpu.as<int>();
+      if (value < 0) cpu.fail("CPU numbers are >= 0");
+      config.cpu_affinity.push_back(value);
+    }
   }
-  read_key(root, "dds_profile", where, config.dds_profile);
-  config.dds_profile = resolve(path, config.dds_profile);
-  read_key(root, "hardware_config", where, config.hardware_config);
-  config.hardware_config = resolve(path, config.hardware_config);
-  if (const YAML::Node watchdog = root["watchdog"]) {
-    const std::string inner = where + "watchdog.";
-    read_key(watchdog, "hold_after_missed_periods", inner, config.hold_after_missed_periods);
-    read_key(watchdog, "stop_after_s", inner, config.stop_after_s);
-    read_key(watchdog, "resume_max_position_error_rad", inner,
-             config.resume_max_position_error_rad);
+  config.dds_profile = resolve(path, root.get("dds_profile", config.dds_profile));
+  config.hardware_config = resolve(path, root.get("hardware_config", config.hardware_config));
+  if (const auto watchdog = root.optional("watchdog")) {
+    watchdog->expect_keys(
+        {"hold_after_missed_periods", "stop_after_s", "resume_max_position_error_rad"});
+    config.hold_after_missed_periods =
+        watchdog->get("hold_after_missed_periods", config.hold_after_missed_periods);
+    config.stop_after_s = watchdog->get("stop_after_s", config.stop_after_s);
+    config.resume_max_position_error_rad =
+        watchdog->get("resume_max_position_error_rad", config.resume_max_position_error_rad);
+    if (config.hold_after_missed_periods < 1) {
+      watchdog->require("hold_after_missed_periods").fail("must be >= 1");
+    }
+    if (!(config.stop_after_s > 0.0)) watchdog->require("stop_after_s").fail("must be > 0");
   }
-  if (const YAML::Node gains = root["gains"]) {
-    read_key(gains, "kp", where + "gains.", config.gains.kp);
-    read_key(gains, "kd", where + "gains.", config.gains.kd);
+  if (const auto gains = root.optional("gains")) {
+    gains->expect_keys({"kp", "kd"});
+    config.gains.kp = gains->get("kp", config.gains.kp);
+    config.gains.kd = gains->get("kd", config.gains.kd);
   }
-  if (config.hold_after_missed_periods < 1) {
-    throw std::runtime_error(where + "watchdog.hold_after_missed_periods must be >= 1");
-  }
-  if (!(config.stop_after_s > 0.0))
-    throw std::runtime_error(where + "watchdog.stop_after_s must be > 0");
-  if (!(config.status_period_s > 0.0))
-    throw std::runtime_error(where + "status_period_s must be > 0");
 }
 
 }  // namespace mcpc::bridge

@@ -21,8 +21,7 @@ void LoopbackBackend::configure() {
   if (!(options_.period_s > 0.0))
     throw std::runtime_error("loopback backend: period_s must be > 0");
   const hardware::JointLimits& l = options_.limits;
-  if (!(l.position_min_rad < l.position_max_rad) || !(l.velocity_max_rad_s > 0.0) ||
-      !(l.effort_max_nm > 0.0)) {
+  if (!(l.position_min < l.position_max) || !(l.velocity_max > 0.0) || !(l.effort_max > 0.0)) {
     throw std::runtime_error("loopback backend: limits must be ordered and positive");
   }
   names_.clear();
@@ -32,7 +31,7 @@ void LoopbackBackend::configure() {
     names_.emplace_back(name);
   }
   limits_.assign(options_.joint_count, l);
-  const double mid = 0.5 * (l.position_min_rad + l.position_max_rad);
+  const double mid = 0.5 * (l.position_min + l.position_max);
   state_.position_rad.assign(options_.joint_count, mid);
   state_.velocity_rad_s.assign(options_.joint_count, 0.0);
   state_.torque_nm.assign(options_.joint_count, 0.0);
@@ -77,8 +76,8 @@ Result LoopbackBackend::write(const hardware::JointCommand& command,
   for (std::size_t j = 0; j < n; ++j) {
     const double q = command.position_rad[j];
     valid = valid && std::isfinite(q) && std::isfinite(command.velocity_rad_s[j]) &&
-            std::isfinite(command.torque_ff_nm[j]) && q >= limits_[j].position_min_rad &&
-            q <= limits_[j].position_max_rad;
+            std::isfinite(command.torque_ff_nm[j]) && q >= limits_[j].position_min &&
+            q <= limits_[j].position_max;
   }
   if (!valid) {
     invalid_writes_.fetch_add(1, std::memory_order_relaxed);

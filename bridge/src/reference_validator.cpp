@@ -68,13 +68,13 @@ std::optional<Rejection> ReferenceValidator::check(
   for (std::size_t j = 0; j < n; ++j) {
     const hardware::JointLimits& limit = limits_[j];
     const double q = reference.position_rad[j];
-    if (q < limit.position_min_rad || q > limit.position_max_rad) {
+    if (q < limit.position_min || q > limit.position_max) {
       return Rejection{RejectReason::position_limit, j, q};
     }
-    if (std::abs(reference.velocity_rad_s[j]) > limit.velocity_max_rad_s) {
+    if (std::abs(reference.velocity_rad_s[j]) > limit.velocity_max) {
       return Rejection{RejectReason::velocity_limit, j, reference.velocity_rad_s[j]};
     }
-    if (std::abs(reference.torque_ff_nm[j]) > limit.effort_max_nm) {
+    if (std::abs(reference.torque_ff_nm[j]) > limit.effort_max) {
       return Rejection{RejectReason::torque_limit, j, reference.torque_ff_nm[j]};
     }
   }

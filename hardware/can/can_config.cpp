@@ -1,7 +1,6 @@
 #include "mcpc/hardware/can/can_config.hpp"
 
 #include <sched.h>
-#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <limits>
@@ -10,6 +9,7 @@
 #include <stdexcept>
 
 #include "mcpc/hardware/can/canopen.hpp"
+#include "mcpc/model/config.hpp"
 
 namespace mcpc::hardware::can {
 namespace {
@@ -20,30 +20,6 @@ T clamp_round(double value) {
   const double hi = static_cast<double>(std::numeric_limits<T>::max());
   if (!(value == value)) return 0;
   return static_cast<T>(std::llround(std::min(hi, std::max(lo, value))));
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw std::runtime_error(path + ": " + what);
-}
-
-template <typename T>
-T required(const YAML::Node& node, const std::string& key, const std::string& path,
-           const std::string& where) {
-  const YAML::Node value = node[key];
-  if (!value) fail(path, where + ": missing field '" + key + "'");
-  try {
-    return value.as<T>();
-  } catch (const YAML::Exception& e) {
-    fail(path, where + ": field '" + key + "' (line " + std::to_string(value.Mark().line + 1) +
-                   "): " + e.what());
-  }
-}
-
-template <typename T>
-T optional(const YAML::Node& node, const std::string& key, T fallback, const std::string& path,
-           const std::string& where) {
-  if (!node[key]) return fallback;
-  return required<T>(node, key, path, where);
 }
 
 }  // namespace
@@ -85,79 +61,78 @@ std::vector<PdGains> CanConfig::joint_gains() const {
 }
 
 CanConfig load_can_config(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    fail(path, std::string("cannot read: ") + e.what());
-  }
+  using model::config::Node;
+  const Node root = Node::load_file(path);
+  root.expect_keys({"robot", "rate_hz", "master_node", "heartbeat", "stale_state_cycles",
+                    "state_wait_fraction", "stop_hold_s", "max_bus_load", "wake_spin_us",
+                    "servo_cpu", "safety", "buses", "joints"});
   CanConfig config;
   config.source = path;
-  config.robot = optional<std::string>(root, "robot", "", path, "top level");
-  config.rate_hz = required<double>(root, "rate_hz", path, "top level");
-  if (!(config.rate_hz > 0.0 && config.rate_hz <= 10'000.0))
-    fail(path, "rate_hz must be in (0, 10000]");
-  config.master_node =
-      static_cast<std::uint8_t>(optional<int>(root, "master_node", 0x7F, path, "top level"));
-  if (const YAML::Node hb = root["heartbeat"]) {
-    config.heartbeat_period_s = optional<double>(hb, "period_s", 0.1, path, "heartbeat");
-    config.heartbeat_timeout_s = optional<double>(hb, "timeout_s", 0.3, path, "heartbeat");
+  config.robot = root.get<std::string>("robot", "");
+  const Node rate = root.require("rate_hz");
+  config.rate_hz = rate.as<double>();
+  if (!(config.rate_hz > 0.0 && config.rate_hz <= 10'000.0)) rate.fail("must be in (0, 10000]");
+  const int master = root.get("master_node", 0x7F);
+  if (master < 1 || master > 127) root.require("master_node").fail("must be in 1..127");
+  config.master_node = static_cast<std::uint8_t>(master);
+  if (const auto hb = root.optional("heartbeat")) {
+    hb->expect_keys({"period_s", "timeout_s"});
+    config.heartbeat_period_s = hb->get("period_s", 0.1);
+    config.heartbeat_timeout_s = hb->get("timeout_s", 0.3);
+    if (!(config.heartbeat_period_s > 0.0) ||
+        !(config.heartbeat_timeout_s > config.heartbeat_period_s)) {
+      hb->fail("need period_s > 0 and timeout_s > period_s");
+    }
   }
-  if (!(config.heartbeat_period_s > 0.0) ||
-      !(config.heartbeat_timeout_s > config.heartbeat_period_s)) {
-    fail(path, "heartbeat: need period_s > 0 and timeout_s > period_s");
-  }
-  config.stale_state_cycles = optional<int>(root, "stale_state_cycles", 3, path, "top level");
-  config.state_wait_fraction =
-      optional<double>(root, "state_wait_fraction", 0.5, path, "top level");
-  config.stop_hold_s = optional<double>(root, "stop_hold_s", 0.2, path, "top level");
-  config.max_bus_load = optional<double>(root, "max_bus_load", 0.70, path, "top level");
-  config.wake_spin_us = optional<double>(root, "wake_spin_us", 0.0, path, "top level");
+  config.stale_state_cycles = root.get("stale_state_cycles", 3);
+  config.state_wait_fraction = root.get("state_wait_fraction", 0.5);
+  config.stop_hold_s = root.get("stop_hold_s", 0.2);
+  config.max_bus_load = root.get("max_bus_load", 0.70);
+  config.wake_spin_us = root.get("wake_spin_us", 0.0);
   if (!(config.wake_spin_us >= 0.0) || config.wake_spin_us * 2e-6 > 1.0 / config.rate_hz) {
-    fail(path, "wake_spin_us must be in [0, half the period]");
+    root.require("wake_spin_us").fail("must be in [0, half the period]");
   }
-  config.servo_cpu = optional<int>(root, "servo_cpu", -1, path, "top level");
+  config.servo_cpu = root.get("servo_cpu", -1);
   if (config.servo_cpu < -1 || config.servo_cpu >= CPU_SETSIZE) {
-    fail(path, "servo_cpu must be -1 (not pinned) or a CPU id in [0, " +
-                   std::to_string(CPU_SETSIZE - 1) + "], got " + std::to_string(config.servo_cpu));
+    root.require("servo_cpu")
+        .fail("must be -1 (not pinned) or a CPU id in [0, " + std::to_string(CPU_SETSIZE - 1) +
+              "], got " + std::to_string(config.servo_cpu));
   }
-  if (const YAML::Node safety = root["safety"]) {
-    config.safety.servo_on_ramp_s =
-        optional<double>(safety, "servo_on_ramp_s", 5.0, path, "safety");
-    config.safety.tracking_error_max_rad =
-        optional<double>(safety, "tracking_error_max_rad", 0.2, path, "safety");
-    config.safety.velocity_margin =
-        optional<double>(safety, "velocity_margin", 1.0, path, "safety");
-    config.safety.tracking_check_from_ramp =
-        optional<double>(safety, "tracking_check_from_ramp", 0.5, path, "safety");
-    config.safety.stale_state_periods =
-        optional<int>(safety, "stale_state_periods", 3, path, "safety");
+  if (const auto safety = root.optional("safety")) {
+    safety->expect_keys({"servo_on_ramp_s", "tracking_error_max_rad", "velocity_margin",
+                         "tracking_check_from_ramp", "stale_state_periods"});
+    config.safety.servo_on_ramp_s = safety->get("servo_on_ramp_s", 5.0);
+    config.safety.tracking_error_max_rad = safety->get("tracking_error_max_rad", 0.2);
+    config.safety.velocity_margin = safety->get("velocity_margin", 1.0);
+    config.safety.tracking_check_from_ramp = safety->get("tracking_check_from_ramp", 0.5);
+    config.safety.stale_state_periods = safety->get("stale_state_periods", 3);
   }
 
-  const YAML::Node buses = root["buses"];
-  if (!buses || !buses.IsSequence() || buses.size() == 0)
-    fail(path, "'buses' must be a non-empty list");
-  for (std::size_t i = 0; i < buses.size(); ++i) {
-    const std::string where = "buses[" + std::to_string(i) + "]";
+  const Node buses = root.require("buses");
+  if (!buses.is_sequence() || buses.size() == 0) buses.fail("must be a non-empty list");
+  for (const Node& node : buses.items()) {
+    node.expect_keys({"name", "interface", "bitrate"});
     BusConfig bus;
-    bus.name = required<std::string>(buses[i], "name", path, where);
-    bus.interface = required<std::string>(buses[i], "interface", path, where);
-    bus.bitrate = optional<int>(buses[i], "bitrate", 1'000'000, path, where);
-    if (bus.bitrate <= 0 || bus.bitrate > 1'000'000)
-      fail(path, where + ": bitrate must be in (0, 1000000]");
+    bus.name = node.require("name").as<std::string>();
+    bus.interface = node.require("interface").as<std::string>();
+    bus.bitrate = node.get("bitrate", 1'000'000);
+    if (bus.bitrate <= 0 || bus.bitrate > 1'000'000) {
+      node.require("bitrate").fail("must be in (0, 1000000]");
+    }
     config.buses.push_back(bus);
   }
 
-  const YAML::Node joints = root["joints"];
-  if (!joints || !joints.IsSequence() || joints.size() == 0)
-    fail(path, "'joints' must be a non-empty list");
-  for (std::size_t i = 0; i < joints.size(); ++i) {
-    const YAML::Node j = joints[i];
-    std::string where = "joints[" + std::to_string(i) + "]";
+  const Node joints = root.require("joints");
+  if (!joints.is_sequence() || joints.size() == 0) joints.fail("must be a non-empty list");
+  for (const Node& j : joints.items()) {
+    j.expect_keys({"name", "bus", "node", "encoder_counts_per_rad", "gear_ratio", "direction",
+                   "offset_rad", "motor_rated_torque_nm", "rotor_inertia_kgm2", "kp", "kd",
+                   "position_min_rad", "position_max_rad", "velocity_max_rad_s", "effort_max_nm"});
     JointConfig joint;
-    joint.name = required<std::string>(j, "name", path, where);
-    where += " (" + joint.name + ")";
-    const auto bus_name = required<std::string>(j, "bus", path, where);
+    joint.name = j.require("name").as<std::string>();
+    const std::string of = " (joint " + joint.name + ")";
+    const Node bus_node = j.require("bus");
+    const auto bus_name = bus_node.as<std::string>();
     bool found = false;
     for (std::size_t b = 0; b < config.buses.size(); ++b) {
       if (config.buses[b].name == bus_name) {
@@ -165,39 +140,40 @@ CanConfig load_can_config(const std::string& path) {
         found = true;
       }
     }
-    if (!found) fail(path, where + ": unknown bus '" + bus_name + "'");
-    const int node = required<int>(j, "node", path, where);
-    if (node < 1 || node > 127) fail(path, where + ": node must be in 1..127");
+    if (!found) bus_node.fail("unknown bus '" + bus_name + "'" + of);
+    const Node node_id = j.require("node");
+    const int node = node_id.as<int>();
+    if (node < 1 || node > 127) node_id.fail("must be in 1..127" + of);
     joint.node = static_cast<std::uint8_t>(node);
-    joint.encoder_counts_per_rad = required<double>(j, "encoder_counts_per_rad", path, where);
-    joint.gear_ratio = required<double>(j, "gear_ratio", path, where);
-    joint.direction = optional<int>(j, "direction", 1, path, where);
-    joint.offset_rad = optional<double>(j, "offset_rad", 0.0, path, where);
-    joint.motor_rated_torque_nm = required<double>(j, "motor_rated_torque_nm", path, where);
-    joint.rotor_inertia_kgm2 = optional<double>(j, "rotor_inertia_kgm2", 0.0, path, where);
-    joint.gains.kp = required<double>(j, "kp", path, where);
-    joint.gains.kd = required<double>(j, "kd", path, where);
-    joint.limits.position_min_rad = required<double>(j, "position_min_rad", path, where);
-    joint.limits.position_max_rad = required<double>(j, "position_max_rad", path, where);
-    joint.limits.velocity_max_rad_s = required<double>(j, "velocity_max_rad_s", path, where);
-    joint.limits.effort_max_nm = required<double>(j, "effort_max_nm", path, where);
+    joint.encoder_counts_per_rad = j.require("encoder_counts_per_rad").as<double>();
+    joint.gear_ratio = j.require("gear_ratio").as<double>();
+    joint.direction = j.get("direction", 1);
+    joint.offset_rad = j.get("offset_rad", 0.0);
+    joint.motor_rated_torque_nm = j.require("motor_rated_torque_nm").as<double>();
+    joint.rotor_inertia_kgm2 = j.get("rotor_inertia_kgm2", 0.0);
+    joint.gains.kp = j.require("kp").as<double>();
+    joint.gains.kd = j.require("kd").as<double>();
+    joint.limits.position_min = j.require("position_min_rad").as<double>();
+    joint.limits.position_max = j.require("position_max_rad").as<double>();
+    joint.limits.velocity_max = j.require("velocity_max_rad_s").as<double>();
+    joint.limits.effort_max = j.require("effort_max_nm").as<double>();
     if (!(joint.encoder_counts_per_rad > 0.0) || !(joint.gear_ratio > 0.0) ||
         !(joint.motor_rated_torque_nm > 0.0)) {
-      fail(path,
-           where + ": encoder_counts_per_rad, gear_ratio and motor_rated_torque_nm must be > 0");
+      j.fail("encoder_counts_per_rad, gear_ratio and motor_rated_torque_nm must be > 0" + of);
     }
-    if (joint.direction != 1 && joint.direction != -1)
-      fail(path, where + ": direction must be 1 or -1");
-    if (!(joint.limits.position_min_rad < joint.limits.position_max_rad) ||
-        !(joint.limits.velocity_max_rad_s > 0.0) || !(joint.limits.effort_max_nm > 0.0)) {
-      fail(path,
-           where + ": need position_min_rad < position_max_rad, velocity and effort limits > 0");
+    if (joint.direction != 1 && joint.direction != -1) {
+      j.require("direction").fail("must be 1 or -1" + of);
+    }
+    if (!(joint.limits.position_min < joint.limits.position_max) ||
+        !(joint.limits.velocity_max > 0.0) || !(joint.limits.effort_max > 0.0)) {
+      j.fail("need position_min_rad < position_max_rad, velocity and effort limits > 0" + of);
     }
     if (joint.gains.kp < 0.0 || joint.gains.kp > 65535.0 || joint.gains.kd < 0.0 ||
         joint.gains.kd > 655.35) {
-      fail(path, where +
-                     ": kp must be in [0, 65535] N·m/rad and kd in [0, 655.35] N·m·s/rad "
-                     "(the gain PDO's range)");
+      j.fail(
+          "kp must be in [0, 65535] N·m/rad and kd in [0, 655.35] N·m·s/rad (the gain PDO's "
+          "range)" +
+          of);
     }
     config.joints.push_back(joint);
   }

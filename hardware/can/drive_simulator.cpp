@@ -49,7 +49,7 @@ void step_independent(const CanConfig& config, std::span<const DriveTarget> targ
       if (t.enabled) {
         tau = t.kp * (t.position_rad - m.position_rad) +
               t.kd * (t.velocity_rad_s - m.velocity_rad_s) + t.torque_ff_nm;
-        tau = std::clamp(tau, -joint.limits.effort_max_nm, joint.limits.effort_max_nm);
+        tau = std::clamp(tau, -joint.limits.effort_max, joint.limits.effort_max);
       }
       m.torque_nm = tau;
       m.velocity_rad_s += h * (tau - friction * m.velocity_rad_s) / inertia;

@@ -1,13 +1,14 @@
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 
 #include <mujoco/mujoco.h>
-#include <yaml-cpp/yaml.h>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
+#include "mcpc/model/config.hpp"
 #include "mcpc/model/mjcf.hpp"
 
 namespace mcpc::hardware::mock {
@@ -27,88 +28,49 @@ std::string resolve(const fs::path& base, const std::string& path) {
   return p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
 }
 
-std::array<double, 4> quaternion_from_rpy(double roll, double pitch, double yaw) {
-  const double cr = std::cos(roll / 2), sr = std::sin(roll / 2);
-  const double cp = std::cos(pitch / 2), sp = std::sin(pitch / 2);
-  const double cy = std::cos(yaw / 2), sy = std::sin(yaw / 2);
-  return {cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-          cr * cp * sy - sr * sp * cy};
-}
-
 }  // namespace
 
 MockOptions load_mock_options(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ": cannot read: " + e.what());
-  }
+  const model::config::Node root = model::config::Node::load_file(path);
+  root.expect_keys({"robot", "servo_map", "rate_hz", "physics_rate_hz", "realtime",
+                    "floor_friction", "obstacles_mjcf", "crane", "crane_release_after_s",
+                    "crane_lower_s", "fall_height_m", "fall_tilt_rad"});
   const fs::path dir = fs::path(path).parent_path();
   MockOptions o;
   o.source = path;
-  auto get = [&](const char* key, auto fallback) {
-    using T = decltype(fallback);
-    if (!root[key]) return fallback;
-    try {
-      return root[key].as<T>();
-    } catch (const YAML::Exception& e) {
-      throw std::runtime_error(path + ": field '" + key + "': " + e.what());
-    }
-  };
-  o.robot_yaml = resolve(dir, get("robot", std::string()));
-  o.servo_map = resolve(dir, get("servo_map", std::string()));
-  if (o.robot_yaml.empty() || o.servo_map.empty()) {
-    throw std::runtime_error(path + ": 'robot' and 'servo_map' are required");
-  }
-  o.rate_hz = get("rate_hz", o.rate_hz);
-  o.physics_rate_hz = get("physics_rate_hz", o.physics_rate_hz);
-  o.realtime = get("realtime", o.realtime);
-  o.floor_friction = get("floor_friction", o.floor_friction);
-  o.extra_worldbody = get("obstacles_mjcf", std::string());
-  o.crane = get("crane", o.crane);
-  o.crane_release_after_s = get("crane_release_after_s", o.crane_release_after_s);
-  o.crane_lower_s = get("crane_lower_s", o.crane_lower_s);
-  o.fall_height_m = get("fall_height_m", o.fall_height_m);
-  o.fall_tilt_rad = get("fall_tilt_rad", o.fall_tilt_rad);
+  o.robot_yaml = resolve(dir, root.require("robot").as<std::string>());
+  o.servo_map = resolve(dir, root.require("servo_map").as<std::string>());
+  o.rate_hz = root.get("rate_hz", o.rate_hz);
+  o.physics_rate_hz = root.get("physics_rate_hz", o.physics_rate_hz);
+  o.realtime = root.get("realtime", o.realtime);
+  o.floor_friction = root.get("floor_friction", o.floor_friction);
+  o.extra_worldbody = root.get("obstacles_mjcf", std::string());
+  o.crane = root.get("crane", o.crane);
+  o.crane_release_after_s = root.get("crane_release_after_s", o.crane_release_after_s);
+  o.crane_lower_s = root.get("crane_lower_s", o.crane_lower_s);
+  o.fall_height_m = root.get("fall_height_m", o.fall_height_m);
+  o.fall_tilt_rad = root.get("fall_tilt_rad", o.fall_tilt_rad);
   const double ratio = o.physics_rate_hz / o.rate_hz;
   if (!(o.rate_hz > 0.0) || !(o.physics_rate_hz >= o.rate_hz) ||
       std::abs(ratio - std::round(ratio)) > 1e-9) {
-    throw std::runtime_error(path +
-                             ": physics_rate_hz must be a whole multiple of rate_hz (both > 0)");
+    root.require("physics_rate_hz").fail("must be a whole multiple of rate_hz (both > 0)");
   }
   return o;
 }
 
-MujocoRobot::MujocoRobot(const MockOptions& options) : options_(options) {
+MujocoRobot::MujocoRobot(const MockOptions& options)
+    : MujocoRobot(options, model::load_robot(options.robot_yaml)) {}
+
+MujocoRobot::MujocoRobot(const MockOptions& options, const model::Robot& robot)
+    : options_(options) {
   servo_map_ = can::load_can_config(options_.servo_map);
-  YAML::Node robot;
-  try {
-    robot = YAML::LoadFile(options_.robot_yaml);
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(options_.robot_yaml + ": cannot read: " + e.what());
-  }
-  const fs::path robot_dir = fs::path(options_.robot_yaml).parent_path();
-  if (!robot["urdf"]) throw std::runtime_error(options_.robot_yaml + ": missing field 'urdf'");
-  const std::string urdf = resolve(robot_dir, robot["urdf"].as<std::string>());
+  const std::string& urdf = robot.model.source;
 
   model::MjcfOptions mjcf;
   mjcf.floating_base = true;
   mjcf.timestep_s = 1.0 / options_.physics_rate_hz;
-  if (robot["capsules"]) mjcf.capsule_links = robot["capsules"].as<std::vector<std::string>>();
-  std::array<double, 3> base_xyz{0, 0, 0};
-  std::array<double, 3> base_rpy{0, 0, 0};
-  if (const YAML::Node hs = robot["half_sitting_base"]) {
-    if (hs["position"]) {
-      const auto p = hs["position"].as<std::vector<double>>();
-      if (p.size() == 3) base_xyz = {p[0], p[1], p[2]};
-    }
-    if (hs["rpy"]) {
-      const auto r = hs["rpy"].as<std::vector<double>>();
-      if (r.size() == 3) base_rpy = {r[0], r[1], r[2]};
-    }
-  }
-  mjcf.base_position = Eigen::Vector3d(base_xyz[0], base_xyz[1], base_xyz[2]);
+  mjcf.capsule_links = robot.capsule_links;
+  mjcf.base_position = robot.half_sitting_base.p;
   // The robot's geoms collide with the floor and obstacles, not with each other (the planner
   // handles self-collision); friction on every geom.
   const std::string friction = std::to_string(options_.floor_friction) + " 0.005 0.0001";
@@ -136,11 +98,10 @@ MujocoRobot::MujocoRobot(const MockOptions& options) : options_(options) {
   data_ = mj_makeData(model_);
 
   // Joints in the servo map's order.
-  const auto armature = robot["armature"];
-  const auto half_sitting = robot["half_sitting"];
   for (const auto& joint : servo_map_.joints) {
     const int id = mj_name2id(model_, mjOBJ_JOINT, joint.name.c_str());
-    if (id < 0) {
+    const int model_joint = robot.model.joint_index(joint.name);
+    if (id < 0 || model_joint < 0) {
       throw std::runtime_error(options_.servo_map + ": joint '" + joint.name + "' is not in " +
                                urdf);
     }
@@ -151,36 +112,32 @@ MujocoRobot::MujocoRobot(const MockOptions& options) : options_(options) {
     const int dof = model_->jnt_dofadr[id];
     dof_address_.push_back(dof);
     // Reflected rotor inertia: the robot file's armature, else rotor inertia x gear ratio^2.
+    const auto& armature = robot.armature[static_cast<std::size_t>(model_joint)];
     model_->dof_armature[dof] =
-        armature && armature[joint.name]
-            ? armature[joint.name].as<double>()
-            : joint.rotor_inertia_kgm2 * joint.gear_ratio * joint.gear_ratio;
-    half_sitting_.push_back(
-        half_sitting && half_sitting[joint.name] ? half_sitting[joint.name].as<double>() : 0.0);
+        armature ? *armature : joint.rotor_inertia_kgm2 * joint.gear_ratio * joint.gear_ratio;
+    half_sitting_.push_back(robot.half_sitting(model_joint));
   }
   applied_torque_.assign(names_.size(), 0.0);
-  const auto q = quaternion_from_rpy(base_rpy[0], base_rpy[1], base_rpy[2]);
-  base_reset_ = {base_xyz[0], base_xyz[1], base_xyz[2], q[0], q[1], q[2], q[3]};
-  const std::string root_link = robot["root_link"] ? robot["root_link"].as<std::string>() : "BODY";
-  base_body_ = mj_name2id(model_, mjOBJ_BODY, root_link.c_str());
-  if (base_body_ < 0) throw std::runtime_error(options_.robot_yaml + ": no root link " + root_link);
+  const Eigen::Quaterniond q(robot.half_sitting_base.R);
+  const Eigen::Vector3d& p = robot.half_sitting_base.p;
+  base_reset_ = {p.x(), p.y(), p.z(), q.w(), q.x(), q.y(), q.z()};
+  base_body_ = mj_name2id(model_, mjOBJ_BODY, robot.root_link().c_str());
+  if (base_body_ < 0) {
+    throw std::runtime_error("mock: no MuJoCo body for the root link " + robot.root_link());
+  }
   floor_geom_ = mj_name2id(model_, mjOBJ_GEOM, "floor");
 
-  // Feet: the planar contacts on leg links of the robot file.
+  // Feet: the contacts the robot stands on in half-sitting (Robot::feet).
   foot_of_body_.assign(static_cast<std::size_t>(model_->nbody), -1);
-  if (const YAML::Node contacts = robot["contacts"]) {
-    for (const auto& c : contacts) {
-      const auto link = c["link"].as<std::string>();
-      if (c["type"].as<std::string>() != "planar" || link.find("LEG") == std::string::npos)
-        continue;
-      const int body = mj_name2id(model_, mjOBJ_BODY, link.c_str());
-      if (body < 0) continue;
-      foot_of_body_[static_cast<std::size_t>(body)] = static_cast<int>(truth_.feet.size());
-      FootTruth foot;
-      foot.name = c["name"].as<std::string>();
-      foot.body = body;
-      truth_.feet.push_back(foot);
-    }
+  for (const int c : robot.feet) {
+    const model::ContactSurface& surface = robot.contacts[static_cast<std::size_t>(c)];
+    const int body = mj_name2id(model_, mjOBJ_BODY, surface.link.c_str());
+    if (body < 0) continue;
+    foot_of_body_[static_cast<std::size_t>(body)] = static_cast<int>(truth_.feet.size());
+    FootTruth foot;
+    foot.name = surface.name;
+    foot.body = body;
+    truth_.feet.push_back(foot);
   }
   reset();
 }
@@ -233,7 +190,7 @@ void MujocoRobot::step_once(std::span<const ServoTarget> targets) {
       const double q = data_->qpos[qpos_address_[j]];
       const double v = data_->qvel[dof_address_[j]];
       tau = t.kp * (t.position_rad - q) + t.kd * (t.velocity_rad_s - v) + t.torque_ff_nm;
-      tau = std::clamp(tau, -limits_[j].effort_max_nm, limits_[j].effort_max_nm);
+      tau = std::clamp(tau, -limits_[j].effort_max, limits_[j].effort_max);
     }
     applied_torque_[j] = tau;
     data_->qfrc_applied[dof_address_[j]] = tau;

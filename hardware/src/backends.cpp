@@ -1,12 +1,10 @@
 #include "mcpc/hardware/backends.hpp"
 
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <stdexcept>
 
 #include "mcpc/hardware/can/can_backend.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
+#include "mcpc/hardware/can/simulated_bus.hpp"
 #include "mcpc/rt/clock.hpp"
 #include "mcpc/rt/periodic_timer.hpp"
 #include "mcpc/rt/thread.hpp"
@@ -28,21 +26,10 @@ class SimulatedCanBackend final : public HardwareBackend {
  public:
   explicit SimulatedCanBackend(const mock::MockOptions& options)
       : robot_(std::make_unique<mock::MujocoRobot>(options)), plant_(*robot_) {
-    const can::CanConfig& config = robot_->servo_map();
-    std::vector<int> master, drives;
-    for (std::size_t b = 0; b < config.buses.size(); ++b) {
-      int pair[2];
-      if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair) != 0) {
-        for (int fd : master) ::close(fd);
-        for (int fd : drives) ::close(fd);
-        throw std::runtime_error("hrp2-sim: socketpair failed");
-      }
-      master.push_back(pair[0]);
-      drives.push_back(pair[1]);
-    }
-    simulator_ = std::make_unique<can::DriveSimulator>(config, drives, &plant_);
-    simulator_->set_positions(robot_->half_sitting());
-    can_ = std::make_unique<can::CanBackend>(config, master);
+    can::SimulatedBus bus =
+        can::make_simulated_bus(robot_->servo_map(), &plant_, robot_->half_sitting());
+    simulator_ = std::move(bus.drives);
+    can_ = std::move(bus.backend);
   }
   ~SimulatedCanBackend() override { simulator_->stop(); }
 

@@ -248,11 +248,11 @@ bool HardwareInterface::check_command(const JointCommand& command) {
       raise(alarm_position_limit, joint);
       return false;
     }
-    if (q < limits[j].position_min_rad || q > limits[j].position_max_rad) {
+    if (q < limits[j].position_min || q > limits[j].position_max) {
       raise(alarm_position_limit, joint);
       return false;
     }
-    const double v_max = limits[j].velocity_max_rad_s * safety_.velocity_margin;
+    const double v_max = limits[j].velocity_max * safety_.velocity_margin;
     const double step_rate = std::abs(q - command_.position_rad[j]) / period;
     if (std::abs(v) > v_max || step_rate > v_max) {
       raise(alarm_velocity_limit, joint);
@@ -289,7 +289,7 @@ Result HardwareInterface::write(const JointCommand& command) {
     command_.velocity_rad_s[j] = command.velocity_rad_s[j];
     // Feed-forward beyond the joint's effort limit is clamped, not refused: it cannot move the
     // joint outside its limits, and the drive clamps it as well.
-    const double effort = backend_->limits()[j].effort_max_nm;
+    const double effort = backend_->limits()[j].effort_max;
     command_.torque_ff_nm[j] = effort > 0.0 ? std::clamp(command.torque_ff_nm[j], -effort, effort)
                                             : command.torque_ff_nm[j];
     scaled_gains_[j] = PdGains{gains_[j].kp * scale, gains_[j].kd * scale};

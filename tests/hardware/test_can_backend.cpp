@@ -106,7 +106,7 @@ void expect_stop(CanRig& rig, std::uint32_t bit, double extra_s = 0.0) {
 TEST(CanBackend, PositionLimitStopsAllServos) {
   CanRig rig(test_config());
   rig.bring_up();
-  rig.command.position_rad[3] = rig.config_.joints[3].limits.position_min_rad - 0.01;
+  rig.command.position_rad[3] = rig.config_.joints[3].limits.position_min - 0.01;
   EXPECT_EQ(rig.iface->write(rig.command), Result::invalid_command);
   EXPECT_EQ(rig.iface->first_bad_joint(), 3);
   expect_stop(rig, alarm_position_limit);
@@ -130,7 +130,7 @@ TEST(CanBackend, VelocityLimitOnCommandStep) {
 TEST(CanBackend, VelocityReferenceAboveLimit) {
   CanRig rig(test_config());
   rig.bring_up();
-  rig.command.velocity_rad_s[20] = rig.config_.joints[20].limits.velocity_max_rad_s * 1.01;
+  rig.command.velocity_rad_s[20] = rig.config_.joints[20].limits.velocity_max * 1.01;
   EXPECT_EQ(rig.iface->write(rig.command), Result::invalid_command);
   expect_stop(rig, alarm_velocity_limit);
 }

@@ -154,7 +154,7 @@ TEST(CanConfig, UnitConversionsRoundTrip) {
     joint.offset_rad = 0.1 * unit(rng);
     const double q = 2.5 * unit(rng);
     const double v = 4.0 * unit(rng);
-    const double tau = joint.limits.effort_max_nm * unit(rng);
+    const double tau = joint.limits.effort_max * unit(rng);
     // Quantisation: half a count, half a per-mille step.
     EXPECT_NEAR(joint.counts_to_position(joint.position_to_counts(q)), q,
                 0.5 / joint.counts_per_joint_rad() + 1e-12)

@@ -117,7 +117,7 @@ TEST(MockRobot, PositionLimitStopsTheServos) {
   MockRig rig(0.1, 10.0);
   rig.bring_up();
   ASSERT_EQ(rig.run(0.2), Result::ok);
-  rig.command.position_rad[0] = rig.backend->limits()[0].position_max_rad + 0.01;
+  rig.command.position_rad[0] = rig.backend->limits()[0].position_max + 0.01;
   EXPECT_EQ(rig.iface->write(rig.command), Result::invalid_command);
   EXPECT_NE(rig.iface->alarms() & alarm_position_limit, 0u);
   EXPECT_EQ(rig.iface->state(), LifecycleState::error);

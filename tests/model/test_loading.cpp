@@ -177,7 +177,8 @@ TEST(BadRobotYaml, UnknownLinkInAContactDefinition) {
     FAIL() << "no error";
   } catch (const ModelError& error) {
     EXPECT_THAT(error.what(),
-                HasSubstr("bad.yaml:5: contact 'right_foot': unknown link 'RLEG_LINK9'"));
+                HasSubstr("bad.yaml:5: contacts[0].link: unknown link 'RLEG_LINK9' (contact "
+                          "'right_foot')"));
   }
   std::ofstream(dir / "bad2.yaml") << "urdf: hrp2.urdf\nhalf_sitting:\n  KNEE: 0.3\n";
   EXPECT_THROW((void)load_robot((dir / "bad2.yaml").string()), ModelError);

@@ -3,6 +3,7 @@
 // differences, contact forces balance the base, and the base-coordinate kinematics is right.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -39,7 +40,12 @@ TEST(BaseCoordinates, OrientationAndAngularMotionMatchRotationMatrixDerivatives)
     const double t0 = 0.3;
     const auto base = base_state_from_coordinates<double>(at(t0, 0), at(t0, 1), at(t0, 2));
     const Eigen::Matrix<double, 6, 1> x = at(t0, 0);
-    EXPECT_LT((base.R - model::rpy_to_matrix(x(3), x(4), x(5))).norm(), 1e-14) << seed;
+    // R = Rz(yaw) Ry(pitch) Rx(roll), composed independently of model::rpy_rotation.
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(x(5), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(x(4), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(x(3), Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    EXPECT_LT((base.R - R).norm(), 1e-14) << seed;
     // Ṙ Rᵀ = [ω]× and dω/dt by central differences, δ = ε^(1/3): error ~ ε^(2/3) · O(1).
     const double d = std::cbrt(kEps);
     const auto plus =

@@ -1,123 +1,99 @@
 #include "mcpc/model/robot.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <Eigen/Geometry>
 #include <filesystem>
-#include <sstream>
 
+#include "mcpc/model/algorithms.hpp"
+#include "mcpc/model/config.hpp"
 #include "mcpc/model/error.hpp"
 #include "mcpc/model/urdf.hpp"
 
 namespace mcpc::model {
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const YAML::Node& node, const std::string& what) {
-  std::ostringstream message;
-  message << path;
-  if (node.IsDefined() && node.Mark().line >= 0) message << ":" << node.Mark().line + 1;
-  message << ": " << what;
-  throw ModelError(message.str());
-}
+using config::Node;
 
-template <typename T>
-T scalar(const std::string& path, const YAML::Node& node, const std::string& key) {
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    fail(path, node, "'" + key + "' has the wrong type");
-  }
-}
-
-double number(const std::string& path, const YAML::Node& node, const std::string& key) {
-  const double value = scalar<double>(path, node, key);
-  if (!std::isfinite(value)) fail(path, node, "'" + key + "' is not a finite number");
-  return value;
-}
-
-Eigen::Vector3d vector3(const std::string& path, const YAML::Node& node, const std::string& key) {
-  if (!node.IsSequence() || node.size() != 3) fail(path, node, "'" + key + "' needs 3 numbers");
-  return {number(path, node[0], key), number(path, node[1], key), number(path, node[2], key)};
-}
-
-int joint_of(const Robot& robot, const std::string& path, const YAML::Node& key_node) {
-  const std::string name = scalar<std::string>(path, key_node, "joint name");
+int joint_of(const Robot& robot, const Node& key, const std::string& name) {
   const int index = robot.model.joint_index(name);
-  if (index < 0) fail(path, key_node, "unknown joint '" + name + "'");
+  if (index < 0) key.fail("unknown joint '" + name + "'");
   return index;
 }
 
-void apply_limits(Robot& robot, const std::string& path, const YAML::Node& overrides) {
+void apply_limits(Robot& robot, const std::optional<Node>& overrides) {
   if (!overrides) return;
-  if (!overrides.IsMap()) fail(path, overrides, "'limits_override' must be a map of joints");
-  for (const auto& entry : overrides) {
-    const int j = joint_of(robot, path, entry.first);
-    JointLimits& limits = robot.model.limits[j];
-    for (const auto& item : entry.second) {
-      const std::string key = scalar<std::string>(path, item.first, "limit key");
-      const double value = number(path, item.second, key);
-      if (key == "lower") {
-        limits.position_min = value;
-      } else if (key == "upper") {
-        limits.position_max = value;
-      } else if (key == "velocity") {
-        limits.velocity_max = value;
-      } else if (key == "effort") {
-        limits.effort_max = value;
-      } else {
-        fail(path, item.first, "unknown limit key '" + key + "' (lower, upper, velocity, effort)");
-      }
-    }
+  for (const auto& [name, entry] : overrides->entries()) {
+    const int j = joint_of(robot, entry, name);
+    entry.expect_keys({"lower", "upper", "velocity", "effort"});
+    JointLimits& limits = robot.model.limits[static_cast<std::size_t>(j)];
+    limits.position_min = entry.get<double>("lower", limits.position_min);
+    limits.position_max = entry.get<double>("upper", limits.position_max);
+    limits.velocity_max = entry.get<double>("velocity", limits.velocity_max);
+    limits.effort_max = entry.get<double>("effort", limits.effort_max);
     if (limits.position_min > limits.position_max) {
-      fail(path, entry.first,
-           "limits of '" + robot.model.bodies[j + 1].joint_name + "': lower is above upper");
+      entry.fail("limits of '" + name + "': lower is above upper");
     }
   }
 }
 
-void apply_contacts(Robot& robot, const std::string& path, const YAML::Node& contacts) {
+void apply_contacts(Robot& robot, const std::optional<Node>& contacts) {
   if (!contacts) return;
-  if (!contacts.IsSequence()) fail(path, contacts, "'contacts' must be a list");
-  for (const auto& node : contacts) {
+  for (const Node& node : contacts->items()) {
+    node.expect_keys({"name", "link", "frame", "points", "type", "friction"});
     ContactSurface surface;
-    if (!node["name"]) fail(path, node, "a contact has no 'name'");
-    surface.name = scalar<std::string>(path, node["name"], "name");
-    const std::string where = "contact '" + surface.name + "'";
-    if (!node["link"]) fail(path, node, where + " has no 'link'");
-    surface.link = scalar<std::string>(path, node["link"], "link");
+    surface.name = node.require("name").as<std::string>();
+    const std::string where = " (contact '" + surface.name + "')";
+    const Node link = node.require("link");
+    surface.link = link.as<std::string>();
     const int link_frame = robot.model.frame_index(surface.link);
-    if (link_frame < 0) fail(path, node["link"], where + ": unknown link '" + surface.link + "'");
-    const int body = robot.model.frames[link_frame].body;
-    auto frame_on_link = [&](const YAML::Node& name_node) {
-      const std::string name = scalar<std::string>(path, name_node, "frame");
+    if (link_frame < 0) link.fail("unknown link '" + surface.link + "'" + where);
+    const int body = robot.model.frames[static_cast<std::size_t>(link_frame)].body;
+    auto frame_on_link = [&](const Node& name_node) {
+      const std::string name = name_node.as<std::string>();
       const int frame = robot.model.frame_index(name);
-      if (frame < 0) fail(path, name_node, where + ": unknown link or frame '" + name + "'");
-      if (robot.model.frames[frame].body != body) {
-        fail(path, name_node,
-             where + ": frame '" + name + "' is not fixed to link '" + surface.link + "'");
+      if (frame < 0) name_node.fail("unknown link or frame '" + name + "'" + where);
+      if (robot.model.frames[static_cast<std::size_t>(frame)].body != body) {
+        name_node.fail("frame '" + name + "' is not fixed to link '" + surface.link + "'" + where);
       }
       return frame;
     };
-    surface.frame = node["frame"] ? frame_on_link(node["frame"]) : link_frame;
-    if (!node["points"] || !node["points"].IsSequence() || node["points"].size() == 0) {
-      fail(path, node, where + " needs a non-empty list 'points'");
-    }
-    for (const auto& point : node["points"]) surface.points.push_back(frame_on_link(point));
-    const std::string type =
-        node["type"] ? scalar<std::string>(path, node["type"], "type") : "planar";
+    const auto frame = node.optional("frame");
+    surface.frame = frame ? frame_on_link(*frame) : link_frame;
+    const Node points = node.require("points");
+    if (!points.is_sequence() || points.size() == 0) points.fail("needs a non-empty list" + where);
+    for (const Node& point : points.items()) surface.points.push_back(frame_on_link(point));
+    const std::string type = node.get<std::string>("type", "planar");
     if (type == "planar") {
       surface.type = ContactType::planar;
     } else if (type == "point") {
       surface.type = ContactType::point;
     } else {
-      fail(path, node["type"], where + ": unknown contact type '" + type + "' (planar, point)");
+      node.require("type").fail("unknown contact type '" + type + "' (planar, point)");
     }
-    if (node["friction"]) {
-      surface.friction = number(path, node["friction"], "friction");
-      if (surface.friction <= 0.0) fail(path, node["friction"], where + ": friction must be > 0");
+    if (const auto friction = node.optional("friction")) {
+      surface.friction = friction->as<double>();
+      if (surface.friction <= 0.0) friction->fail("friction must be > 0" + where);
     }
     robot.contacts.push_back(surface);
   }
+}
+
+// The planar contacts the robot stands on in half-sitting: their centre within 1 cm of the
+// ground plane z = 0 (the robot YAML's half_sitting_base puts the soles there).
+std::vector<int> standing_contacts(const Robot& robot) {
+  std::vector<int> feet;
+  if (!robot.model.floating_base) return feet;
+  Data data(robot.model);
+  BaseState base = robot.half_sitting_base;
+  forward_kinematics(robot.model, data, base, robot.half_sitting);
+  for (std::size_t c = 0; c < robot.contacts.size(); ++c) {
+    const ContactSurface& surface = robot.contacts[c];
+    if (surface.type != ContactType::planar) continue;
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p;
+    frame_pose(robot.model, data, surface.frame, R, p);
+    if (std::abs(p.z()) < 0.01) feet.push_back(static_cast<int>(c));
+  }
+  return feet;
 }
 
 }  // namespace
@@ -129,82 +105,82 @@ const ContactSurface& Robot::contact(const std::string& name) const {
   throw ModelError(config_path + ": no contact surface named '" + name + "'");
 }
 
-Eigen::Matrix3d rpy_to_matrix(double roll, double pitch, double yaw) {
-  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
+const std::string& Robot::root_link() const {
+  return model.bodies.front().link_name;
 }
 
 Robot robot_from_urdf(const std::string& urdf_path, const RobotLoadOptions& options) {
   Robot robot;
   LoadOptions load;
   load.floating_base = options.floating_base.value_or(true);
+  load.inertia = options.inertia.value_or(InertiaCheck::warn);
+  load.all_warnings = options.all_warnings;
   robot.model = load_urdf(urdf_path, load);
   robot.config_path = urdf_path;
   robot.half_sitting = Eigen::VectorXd::Zero(robot.model.joint_count());
-  robot.servo_gains.assign(robot.model.joint_count(), ServoGains{});
+  robot.servo_gains.assign(static_cast<std::size_t>(robot.model.joint_count()), PdGains{});
+  robot.armature.assign(static_cast<std::size_t>(robot.model.joint_count()), std::nullopt);
   return robot;
 }
 
 Robot load_robot(const std::string& path, const RobotLoadOptions& options) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw ModelError(path + ": cannot open the robot file");
-  } catch (const YAML::Exception& error) {
-    throw ModelError(path + ":" + std::to_string(error.mark.line + 1) +
-                     ": malformed YAML: " + error.msg);
-  }
-  if (!root.IsMap()) fail(path, root, "the robot file must be a map");
-  if (!root["urdf"]) fail(path, root, "no 'urdf' key");
+  const Node root = Node::load_file(path);
+  root.expect_keys({"robot", "urdf", "base", "root_link", "total_mass", "joint_order",
+                    "inertia_check", "half_sitting", "half_sitting_base", "limits_override",
+                    "contacts", "capsules", "self_collision_exclude", "armature", "servo_gains",
+                    "servo_gains_no_armature"});
   const std::filesystem::path urdf =
-      std::filesystem::path(path).parent_path() / scalar<std::string>(path, root["urdf"], "urdf");
+      std::filesystem::path(path).parent_path() / root.require("urdf").as<std::string>();
 
   LoadOptions load;
   load.floating_base = true;
-  if (root["base"]) {
-    const std::string base = scalar<std::string>(path, root["base"], "base");
-    if (base != "floating" && base != "fixed")
-      fail(path, root["base"], "'base' is floating or fixed");
-    load.floating_base = base == "floating";
+  if (const auto base = root.optional("base")) {
+    const std::string text = base->as<std::string>();
+    if (text != "floating" && text != "fixed") base->fail("'base' is floating or fixed");
+    load.floating_base = text == "floating";
   }
   if (options.floating_base) load.floating_base = *options.floating_base;
-  if (root["joint_order"]) {
-    if (!root["joint_order"].IsSequence())
-      fail(path, root["joint_order"], "'joint_order' must be a list");
-    for (const auto& name : root["joint_order"]) {
-      load.joint_order.push_back(scalar<std::string>(path, name, "joint_order"));
-    }
+  if (const auto check = root.optional("inertia_check")) {
+    load.inertia = parse_inertia_check(check->as<std::string>(), check->where());
   }
+  if (options.inertia) load.inertia = *options.inertia;
+  load.all_warnings = options.all_warnings;
+  if (const auto order = root.optional("joint_order")) load.joint_order = order->as_strings();
 
   Robot robot;
   robot.config_path = path;
   robot.model = load_urdf(urdf.string(), load);
+  const auto joints = static_cast<std::size_t>(robot.model.joint_count());
   robot.half_sitting = Eigen::VectorXd::Zero(robot.model.joint_count());
-  robot.servo_gains.assign(robot.model.joint_count(), ServoGains{});
-
-  apply_limits(robot, path, root["limits_override"]);
-  if (const auto posture = root["half_sitting"]) {
-    if (!posture.IsMap()) fail(path, posture, "'half_sitting' must be a map of joints");
-    for (const auto& entry : posture) {
-      robot.half_sitting(joint_of(robot, path, entry.first)) =
-          number(path, entry.second, "half_sitting");
+  robot.servo_gains.assign(joints, PdGains{});
+  robot.armature.assign(joints, std::nullopt);
+  if (const auto root_link = root.optional("root_link")) {
+    if (root_link->as<std::string>() != robot.root_link()) {
+      root_link->fail("the URDF's root link is '" + robot.root_link() + "', not '" +
+                      root_link->as<std::string>() + "'");
     }
   }
-  if (const auto base = root["half_sitting_base"]) {
-    if (base["position"]) robot.half_sitting_base.p = vector3(path, base["position"], "position");
-    if (base["rpy"]) {
-      const Eigen::Vector3d rpy = vector3(path, base["rpy"], "rpy");
+
+  apply_limits(robot, root.optional("limits_override"));
+  if (const auto posture = root.optional("half_sitting")) {
+    for (const auto& [name, value] : posture->entries()) {
+      robot.half_sitting(joint_of(robot, value, name)) = value.as<double>();
+    }
+  }
+  if (const auto base = root.optional("half_sitting_base")) {
+    base->expect_keys({"position", "rpy"});
+    if (const auto position = base->optional("position")) {
+      robot.half_sitting_base.p = position->as_vector3();
+    }
+    if (const auto rpy_node = base->optional("rpy")) {
+      const Eigen::Vector3d rpy = rpy_node->as_vector3();
       robot.half_sitting_base.R = rpy_to_matrix(rpy(0), rpy(1), rpy(2));
     }
   }
-  apply_contacts(robot, path, root["contacts"]);
-  if (const auto capsules = root["capsules"]; capsules && !capsules.IsNull()) {
-    if (!capsules.IsSequence()) fail(path, capsules, "'capsules' must be a list of links");
-    for (const auto& link_node : capsules) {
-      const std::string link = scalar<std::string>(path, link_node, "capsules");
+  apply_contacts(robot, root.optional("contacts"));
+  if (const auto capsules = root.optional("capsules")) {
+    for (const Node& link_node : capsules->items()) {
+      const std::string link = link_node.as<std::string>();
       bool found = false;
       for (auto& shape : robot.model.shapes) {
         if (shape.link_name == link && shape.type == ShapeType::cylinder) {
@@ -212,35 +188,39 @@ Robot load_robot(const std::string& path, const RobotLoadOptions& options) {
           found = true;
         }
       }
-      if (!found)
-        fail(path, link_node, "capsules: link '" + link + "' has no cylinder collision shape");
+      if (!found) link_node.fail("link '" + link + "' has no cylinder collision shape");
+      robot.capsule_links.push_back(link);
     }
   }
-  if (const auto gains = root["servo_gains"]) {
-    for (const auto& entry : gains) {
-      const int j = joint_of(robot, path, entry.first);
-      if (!entry.second["kp"] || !entry.second["kd"])
-        fail(path, entry.second, "servo gains need kp and kd");
-      robot.servo_gains[j].kp = number(path, entry.second["kp"], "kp");
-      robot.servo_gains[j].kd = number(path, entry.second["kd"], "kd");
+  if (const auto armature = root.optional("armature")) {
+    for (const auto& [name, value] : armature->entries()) {
+      const double a = value.as<double>();
+      if (a < 0.0) value.fail("armature must be >= 0");
+      robot.armature[static_cast<std::size_t>(joint_of(robot, value, name))] = a;
+    }
+  }
+  if (const auto gains = root.optional("servo_gains")) {
+    for (const auto& [name, entry] : gains->entries()) {
+      const auto j = static_cast<std::size_t>(joint_of(robot, entry, name));
+      entry.expect_keys({"kp", "kd"});
+      robot.servo_gains[j].kp = entry.require("kp").as<double>();
+      robot.servo_gains[j].kd = entry.require("kd").as<double>();
       if (robot.servo_gains[j].kp < 0.0 || robot.servo_gains[j].kd < 0.0) {
-        fail(path, entry.second, "servo gains must be >= 0");
+        entry.fail("servo gains must be >= 0");
       }
     }
   }
-  if (const auto excludes = root["self_collision_exclude"]) {
-    for (const auto& pair : excludes) {
-      if (!pair.IsSequence() || pair.size() != 2)
-        fail(path, pair, "self_collision_exclude entries are [link, link]");
-      const std::string a = scalar<std::string>(path, pair[0], "link");
-      const std::string b = scalar<std::string>(path, pair[1], "link");
-      for (const auto& [node, name] : {std::pair{pair[0], a}, std::pair{pair[1], b}}) {
-        if (robot.model.frame_index(name) < 0)
-          fail(path, node, "self_collision_exclude: unknown link '" + name + "'");
+  if (const auto excludes = root.optional("self_collision_exclude")) {
+    for (const Node& pair : excludes->items()) {
+      const std::vector<std::string> links = pair.as_strings();
+      if (links.size() != 2) pair.fail("entries are [link, link]");
+      for (std::size_t k = 0; k < 2; ++k) {
+        if (robot.model.frame_index(links[k]) < 0) pair[k].fail("unknown link '" + links[k] + "'");
       }
-      robot.self_collision_exclude.emplace_back(a, b);
+      robot.self_collision_exclude.emplace_back(links[0], links[1]);
     }
   }
+  robot.feet = standing_contacts(robot);
   return robot;
 }
 

@@ -22,6 +22,16 @@ namespace {
 
 thread_local std::vector<std::string> load_warnings;
 
+// The largest triangle-inequality violation (share of I3) a URDF may have and still load.
+constexpr double kTriangleSlack = 0.10;
+
+std::string percent(double fraction) {
+  std::ostringstream text;
+  text.precision(2);
+  text << fraction * 100.0 << " %";
+  return text.str();
+}
+
 [[noreturn]] void fail(const std::string& source, int line, const std::string& what) {
   std::ostringstream message;
   message << source;
@@ -212,8 +222,13 @@ Eigen::Vector3d translation(const urdf::Vector3& v) {
 class Flattener {
  public:
   Flattener(const urdf::ModelInterface& urdf, const std::vector<XmlJoint>& xml_joints,
-            const std::map<std::string, int>& link_lines, const std::string& source, Model& model)
-      : urdf_(urdf), link_lines_(link_lines), source_(source), model_(model) {
+            const std::map<std::string, int>& link_lines, const std::string& source,
+            InertiaCheck inertia_check, Model& model)
+      : urdf_(urdf),
+        link_lines_(link_lines),
+        source_(source),
+        inertia_check_(inertia_check),
+        model_(model) {
     for (const XmlJoint& j : xml_joints) joint_order_[j.name] = j.order;
   }
 
@@ -307,20 +322,34 @@ class Flattener {
     }
   }
 
-  void check_inertia(const std::string& link, double mass, const Eigen::Matrix3d& I) const {
+  // Mass and rotational inertia of one link. Errors: inertia without mass, a matrix that is not
+  // positive semi-definite, principal moments that miss the triangle inequality I1 + I2 >= I3
+  // by more than kTriangleSlack of I3 (not a rounding matter: wrong data). Any rigid body meets
+  // it, but CAD exports often miss it by a few percent on small links: those are recorded, and
+  // refused (InertiaCheck::error) or balanced in place (InertiaCheck::balance) on request.
+  void check_inertia(const std::string& link, double mass, Eigen::Matrix3d& I) {
     const std::string where = "link '" + link + "' <inertial>";
     if (mass == 0.0 && I.isZero()) return;
     if (mass <= 0.0) fail(source_, line_of(link), where + ": inertia without mass");
-    const Eigen::Vector3d moments = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(I).eigenvalues();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> principal(I);
+    Eigen::Vector3d moments = principal.eigenvalues();  // increasing
     const double tolerance = 1e-9 * std::max(1.0, moments.cwiseAbs().maxCoeff());
     if (moments.minCoeff() < -tolerance) {
       fail(source_, line_of(link),
            where + ": the rotational inertia is not positive semi-definite");
     }
-    // Triangle inequality of principal moments (any physical body satisfies it).
-    if (moments(0) + moments(1) < moments(2) - tolerance) {
+    if (moments(0) + moments(1) >= moments(2) - tolerance) return;
+    const double violation = (moments(2) - moments(0) - moments(1)) / moments(2);
+    if (inertia_check_ == InertiaCheck::error || violation > kTriangleSlack) {
       fail(source_, line_of(link),
-           where + ": principal moments violate the triangle inequality (I1 + I2 >= I3)");
+           where + ": principal moments violate the triangle inequality (I1 + I2 >= I3) by " +
+               percent(violation) + " of I3");
+    }
+    triangle_violations_.push_back({link, violation});
+    if (inertia_check_ == InertiaCheck::balance) {
+      // MuJoCo's balanceinertia: the largest principal moment becomes the sum of the others.
+      moments(2) = moments(0) + moments(1);
+      I = principal.eigenvectors() * moments.asDiagonal() * principal.eigenvectors().transpose();
     }
   }
 
@@ -351,10 +380,9 @@ class Flattener {
       }
       case urdf::Geometry::MESH:
       default:
-        load_warnings.push_back(source_ + ":" + std::to_string(line_of(link.name)) + ": link '" +
-                                link.name +
-                                "': mesh collision geometry is not loaded; only box, sphere, "
-                                "cylinder and capsule primitives are kept");
+        if (mesh_links_.empty() || mesh_links_.back() != link.name) {
+          mesh_links_.push_back(link.name);
+        }
         return;
     }
     model_.shapes.push_back(shape);
@@ -363,13 +391,54 @@ class Flattener {
   const urdf::ModelInterface& urdf_;
   const std::map<std::string, int>& link_lines_;
   const std::string& source_;
+  InertiaCheck inertia_check_;
   Model& model_;
   std::map<std::string, int> joint_order_;
   std::vector<std::vector<std::string>> body_links_;
+  std::vector<std::pair<std::string, double>> triangle_violations_;  // link, (I3 − I1 − I2) / I3
+  std::vector<std::string> mesh_links_;
 
  public:
   const std::vector<std::vector<std::string>>& body_links() const { return body_links_; }
+  const std::vector<std::pair<std::string, double>>& triangle_violations() const {
+    return triangle_violations_;
+  }
+  const std::vector<std::string>& mesh_links() const { return mesh_links_; }
 };
+
+// One line for the links whose principal moments miss the triangle inequality (largest first).
+std::string triangle_warning(std::vector<std::pair<std::string, double>> violations,
+                             const std::string& source, InertiaCheck check) {
+  std::sort(violations.begin(), violations.end(),
+            [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::string text = source + ": " + std::to_string(violations.size()) +
+                     (violations.size() == 1 ? " link's" : " links'") +
+                     " principal moments miss the triangle inequality I1 + I2 >= I3 (by the "
+                     "share of I3): ";
+  for (std::size_t k = 0; k < violations.size(); ++k) {
+    text += (k == 0 ? "" : ", ") + violations[k].first + " " + percent(violations[k].second);
+  }
+  text += check == InertiaCheck::balance
+              ? "; balanced: I3 raised to I1 + I2 (MuJoCo's balanceinertia)"
+              : "; loaded as given (inertia_check: error refuses them, balance raises I3 to "
+                "I1 + I2)";
+  return text;
+}
+
+// One line for the links with mesh collision geometry: the first few names, or all of them.
+std::string mesh_warning(const std::vector<std::string>& links, const std::string& source,
+                         bool all_names) {
+  constexpr std::size_t kShown = 5;
+  const std::size_t shown = all_names ? links.size() : std::min(links.size(), kShown);
+  std::string text = source + ": mesh collision geometry is not loaded for " +
+                     std::to_string(links.size()) + (links.size() == 1 ? " link" : " links") +
+                     " (only box, sphere, cylinder and capsule primitives are kept): ";
+  for (std::size_t k = 0; k < shown; ++k) text += (k == 0 ? "" : ", ") + links[k];
+  if (shown < links.size()) {
+    text += " and " + std::to_string(links.size() - shown) + " more (--verbose lists them)";
+  }
+  return text;
+}
 
 // Reorders the bodies so that q follows `order`; every parent must come before its children.
 void reorder(Model& model, const std::vector<std::string>& order, const std::string& source) {
@@ -412,6 +481,13 @@ void reorder(Model& model, const std::vector<std::string>& order, const std::str
 
 }  // namespace
 
+InertiaCheck parse_inertia_check(const std::string& text, const std::string& where) {
+  if (text == "warn") return InertiaCheck::warn;
+  if (text == "error") return InertiaCheck::error;
+  if (text == "balance") return InertiaCheck::balance;
+  throw ConfigError(where + ": inertia check '" + text + "' is not warn, error or balance");
+}
+
 const std::vector<std::string>& last_load_warnings() {
   return load_warnings;
 }
@@ -437,8 +513,15 @@ Model load_urdf_string(const std::string& xml, const std::string& source,
   model.name = urdf->getName();
   model.source = source;
   model.floating_base = options.floating_base;
-  Flattener flattener(*urdf, joints, link_lines, source, model);
+  Flattener flattener(*urdf, joints, link_lines, source, options.inertia, model);
   flattener.run();
+  if (!flattener.triangle_violations().empty()) {
+    load_warnings.push_back(
+        triangle_warning(flattener.triangle_violations(), source, options.inertia));
+  }
+  if (!flattener.mesh_links().empty()) {
+    load_warnings.push_back(mesh_warning(flattener.mesh_links(), source, options.all_warnings));
+  }
 
   // Every body that moves must have mass: a massless moving body makes the dynamics singular.
   for (std::size_t i = 0; i < model.bodies.size(); ++i) {

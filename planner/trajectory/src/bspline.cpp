@@ -8,6 +8,8 @@
 
 #include <Eigen/LU>
 
+#include "mcpc/model/polynomial.hpp"
+
 namespace mcpc::planner {
 namespace {
 
@@ -51,8 +53,7 @@ Eigen::Matrix4d basis_on_span(int a) {
 }
 
 Eigen::Vector3d value_and_derivatives(const Eigen::Vector4d& c, double s) {
-  return {c(0) + s * (c(1) + s * (c(2) + s * c(3))), c(1) + s * (2 * c(2) + 3 * s * c(3)),
-          2 * c(2) + 6 * s * c(3)};
+  return {model::horner(c, 4, s), c(1) + s * (2 * c(2) + 3 * s * c(3)), 2 * c(2) + 6 * s * c(3)};
 }
 
 }  // namespace

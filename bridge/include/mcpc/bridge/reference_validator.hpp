@@ -20,9 +20,9 @@ enum class RejectReason : std::uint8_t {
   stale,           // sequence number not newer than the last one from the same controller
   joint_count,     // an array does not have the robot's joint count
   non_finite,      // NaN or infinity anywhere
-  position_limit,  // a position outside [position_min_rad, position_max_rad]
-  velocity_limit,  // |velocity| above velocity_max_rad_s
-  torque_limit,    // |feed-forward torque| above effort_max_nm
+  position_limit,  // a position outside [position_min, position_max]
+  velocity_limit,  // |velocity| above velocity_max
+  torque_limit,    // |feed-forward torque| above effort_max
   gain_scale,      // outside [0, 1]
 };
 inline constexpr std::size_t kRejectReasonCount = 7;

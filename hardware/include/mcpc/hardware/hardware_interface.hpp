@@ -18,6 +18,8 @@
 #include <string_view>
 #include <vector>
 
+#include "mcpc/model/model.hpp"
+
 namespace mcpc::hardware {
 
 enum class LifecycleState : std::uint8_t { unconfigured, inactive, active, error, finalized };
@@ -88,12 +90,9 @@ struct JointCommand {
   double gain_scale = 1.0;  // multiplies the configured PD gains, in [0, 1]
 };
 
-struct JointLimits {
-  double position_min_rad = 0.0;
-  double position_max_rad = 0.0;
-  double velocity_max_rad_s = 0.0;
-  double effort_max_nm = 0.0;
-};
+// Joint limits and PD gains: the model layer's types (rad, rad/s, N·m; N·m/rad, N·m·s/rad).
+using JointLimits = model::JointLimits;
+using PdGains = model::PdGains;
 
 // Where a backend knows them: the floating base's pose and twist and, per contact surface, its
 // force and position, all in the world frame. The mock robot fills it from its ground truth; a
@@ -112,11 +111,6 @@ struct BaseSample {
   std::array<double, 3> linear_velocity_m_s{};
   std::array<double, 3> angular_velocity_rad_s{};
   std::vector<ContactSample> contacts;
-};
-
-struct PdGains {
-  double kp = 0.0;  // N·m/rad
-  double kd = 0.0;  // N·m·s/rad
 };
 
 // What a backend implements. All methods but configure() are real-time safe.
@@ -166,7 +160,7 @@ struct SafetyConfig {
   // The tracking check starts once the servo-on ramp passes this fraction: at the first gains of
   // the ramp a joint cannot hold against gravity by design (it is pulled back as gains rise).
   double tracking_check_from_ramp = 0.5;
-  double velocity_margin = 1.0;  // commands may move at margin * velocity_max_rad_s
+  double velocity_margin = 1.0;  // commands may move at margin * velocity_max
   int stale_state_periods = 3;   // state stamps not advancing this many periods -> alarm
 };
 

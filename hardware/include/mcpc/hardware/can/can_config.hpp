@@ -61,7 +61,8 @@ struct CanConfig {
   std::vector<PdGains> joint_gains() const;
 };
 
-// Loads and validates a configuration; throws std::runtime_error naming the file and field.
+// Loads and validates a configuration; throws model::ConfigError (a std::runtime_error) naming
+// the file, line and field.
 CanConfig load_can_config(const std::string& path);
 
 // Worst-case load of bus `bus` at `rate_hz` (fraction of its bit rate): per cycle one SYNC and,

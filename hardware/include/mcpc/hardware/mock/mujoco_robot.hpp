@@ -21,6 +21,7 @@
 #include "mcpc/hardware/can/can_config.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/model/robot.hpp"
 #include "mcpc/rt/clock.hpp"
 #include "mcpc/rt/periodic_timer.hpp"
 #include "mcpc/rt/thread.hpp"
@@ -32,7 +33,7 @@ namespace mcpc::hardware::mock {
 
 struct MockOptions {
   std::string source;               // file loaded from, for messages
-  std::string robot_yaml;           // config/robots/hrp2/hrp2.yaml: URDF, half-sitting, base pose
+  std::string robot_yaml;           // config/robots/hrp2/hrp2.yaml: the robot description
   std::string servo_map;            // config/hardware/hrp2.yaml: joints, gains, limits, armature
   double rate_hz = 200.0;           // interface period (the bridge's servo rate)
   double physics_rate_hz = 1000.0;  // physics step and PD servo rate
@@ -46,11 +47,12 @@ struct MockOptions {
   double fall_tilt_rad = 0.6;          // base tilted beyond this: fallen
 };
 
-// Loads config/hardware/mock.yaml (relative paths resolved against the file's directory).
+// Loads config/hardware/mock.yaml (relative paths resolved against the file's directory); throws
+// model::ConfigError naming the file, line and key.
 MockOptions load_mock_options(const std::string& path);
 
 struct FootTruth {
-  std::string name;                     // contact name from the robot file (right_foot, ...)
+  std::string name;                     // its contact in the robot file (right_foot, ...)
   int body = -1;                        // MuJoCo body id
   std::array<double, 3> force_world{};  // total contact force on the foot, world frame, N
   std::array<double, 3> position{};     // foot body origin, world frame
@@ -75,7 +77,11 @@ using ServoTarget = can::DriveTarget;
 
 class MujocoRobot {
  public:
+  // The robot description loaded from options.robot_yaml.
   explicit MujocoRobot(const MockOptions& options);
+  // From a robot description the caller has loaded already (options.robot_yaml is not read): its
+  // URDF, half-sitting posture and base pose, capsules, armature, root link and feet.
+  MujocoRobot(const MockOptions& options, const model::Robot& robot);
   ~MujocoRobot();
   MujocoRobot(const MujocoRobot&) = delete;
   MujocoRobot& operator=(const MujocoRobot&) = delete;

@@ -132,11 +132,8 @@ bool IntervalDynamicsTpl<S>::evaluate(const VectorXs& x, const VectorXs& dx, con
   for (std::size_t i = 0; i < contacts_.size(); ++i)
     external_[i].f_world = model::times(contacts_[i].R_world, forces_local_[i]);
   base_p_ = base.p;
-  // Γ = τ₀ − Σᵢ Jᵢᵀ fᵢ. Column j of Jᵢ (linear part) is aⱼ × (pᵢ − oⱼ) for a revolute joint and aⱼ
-  // for a prismatic one (aⱼ the world axis, oⱼ the joint origin); it is non-zero only for the
-  // ancestors of the point's body. The points of one body are summed first: with its origin o,
-  // F = Σᵢ fᵢ and M = Σᵢ (pᵢ − o) × fᵢ, joint j receives aⱼ · (M + (o − oⱼ) × F) (revolute) or
-  // aⱼ · F (prismatic).
+  // Γ = τ₀ − Σᵢ Jᵢᵀ fᵢ, the points of one body summed first: with its origin o, F = Σᵢ fᵢ and
+  // M = Σᵢ (pᵢ − o) × fᵢ go through model::subtract_wrench_torques.
   for (std::size_t g = 0; g < group_bodies_.size(); ++g) {
     const int body_of_points = group_bodies_[g];
     const model::Vector3<S>& origin = data_.oPi[static_cast<std::size_t>(body_of_points)];
@@ -147,23 +144,7 @@ bool IntervalDynamicsTpl<S>::evaluate(const VectorXs& x, const VectorXs& dx, con
       F += f;
       M += model::cross<S>(model::Vector3<S>(contacts_[i].p_world - origin), f);
     }
-    for (int b = body_of_points; b > 0; b = model_->bodies[static_cast<std::size_t>(b)].parent) {
-      const model::Body& body = model_->bodies[static_cast<std::size_t>(b)];
-      const model::Matrix3<S>& oRb = data_.oRi[static_cast<std::size_t>(b)];
-      const model::Vector3<S> axis = body.axis_index >= 0
-                                         ? model::Vector3<S>(oRb.col(body.axis_index))
-                                         : model::times_constant_vector(oRb, body.axis);
-      const model::Vector3<S>* load = &F;
-      model::Vector3<S> lever_moment;
-      if (body.joint_type == model::JointType::revolute) {
-        lever_moment = M;
-        if (b != body_of_points)
-          lever_moment += model::cross<S>(
-              model::Vector3<S>(origin - data_.oPi[static_cast<std::size_t>(b)]), F);
-        load = &lever_moment;
-      }
-      data_.tau(b - 1) -= axis(0) * (*load)(0) + axis(1) * (*load)(1) + axis(2) * (*load)(2);
-    }
+    model::subtract_wrench_torques(*model_, data_, body_of_points, F, M);
   }
   return true;
 }

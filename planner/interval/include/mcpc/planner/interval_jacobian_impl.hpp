@@ -5,6 +5,8 @@
 #include <array>
 #include <cmath>
 
+#include "mcpc/model/polynomial.hpp"
+
 namespace mcpc::planner {
 
 namespace detail {
@@ -301,7 +303,7 @@ bool IntervalEvaluator<N, K>::truncation_margin(const IntervalParameters& in,
   for (const double s : centre_ > 0.0 ? midpoint_points : start_points) {
     for (int c = 0; c < coordinates_; ++c) {
       const SegmentPolynomials seg = segment(in.interval, in.local.row(c).transpose(), h);
-      auto at = [s](const Cubic& p) { return p(0) + s * (p(1) + s * (p(2) + s * p(3))); };
+      auto at = [s](const Cubic& p) { return model::horner(p, 4, s); };
       x_ref_(c) = at(seg.q);
       dx_ref_(c) = at(seg.dq);
       ddx_ref_(c) = at(seg.ddq);
@@ -313,8 +315,7 @@ bool IntervalEvaluator<N, K>::truncation_margin(const IntervalParameters& in,
     }
     if (!reference_.evaluate(x_ref_, dx_ref_, ddx_ref_, beta_ref_)) return false;
     for (int o = 0; o < output_count(); ++o) {
-      double polynomial = coefficients(o, N);
-      for (int m = N - 1; m >= 0; --m) polynomial = polynomial * s + coefficients(o, m);
+      const double polynomial = model::horner(coefficients.row(o), N + 1, s);
       margin(o) = std::max(margin(o), safety * std::abs(reference_.output(o) - polynomial));
     }
   }

@@ -43,6 +43,16 @@ void frame_pose(const Model& model, const DataTpl<S>& data, int frame, Matrix3<S
 template <typename S>
 void frame_jacobian(const Model& model, const DataTpl<S>& data, int frame, MatrixX<S>& J);
 
+// Joint torques of a wrench on one body, subtracted from data.tau: τ ← τ − J_bᵀ (F; M), with F
+// the total force on body `body` and M its moment about the body's origin oPi[body] (world
+// coordinates), after forward_kinematics. Joint j, with world axis aⱼ and origin oⱼ, receives
+// aⱼ · (M + (o − oⱼ) × F) when revolute, aⱼ · F when prismatic, and only the body's ancestors
+// receive anything (the walk of frame_jacobian). Summed over the bodies that carry contact points
+// this is Γ = τ₀ − Σᵢ Jᵢᵀ fᵢ (the paper's torques from the distributed contact forces).
+template <typename S>
+void subtract_wrench_torques(const Model& model, DataTpl<S>& data, int body,
+                             const Vector3<S>& force, const Vector3<S>& moment);
+
 // Centre of mass in world coordinates, from the last forward_kinematics; stored in data.com_world.
 template <typename S>
 const Vector3<S>& center_of_mass(const Model& model, DataTpl<S>& data);

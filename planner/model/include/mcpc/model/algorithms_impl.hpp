@@ -214,6 +214,25 @@ void frame_jacobian(const Model& model, const DataTpl<S>& data, int frame, Matri
 }
 
 template <typename S>
+void subtract_wrench_torques(const Model& model, DataTpl<S>& data, int body,
+                             const Vector3<S>& force, const Vector3<S>& moment) {
+  const Vector3<S>& origin = data.oPi[static_cast<std::size_t>(body)];
+  for (int b = body; b > 0; b = model.bodies[static_cast<std::size_t>(b)].parent) {
+    const Body& joint_body = model.bodies[static_cast<std::size_t>(b)];
+    const Vector3<S> axis = detail::world_axis(joint_body, data.oRi[static_cast<std::size_t>(b)]);
+    const Vector3<S>* load = &force;
+    Vector3<S> lever_moment;
+    if (joint_body.joint_type == JointType::revolute) {
+      lever_moment = moment;
+      if (b != body)
+        lever_moment += cross<S>(Vector3<S>(origin - data.oPi[static_cast<std::size_t>(b)]), force);
+      load = &lever_moment;
+    }
+    data.tau(b - 1) -= axis(0) * (*load)(0) + axis(1) * (*load)(1) + axis(2) * (*load)(2);
+  }
+}
+
+template <typename S>
 const Vector3<S>& center_of_mass(const Model& model, DataTpl<S>& data) {
   Vector3<S> weighted = Vector3<S>::Zero();
   double mass = 0.0;
@@ -432,8 +451,9 @@ bool distribute_contact_forces(std::type_identity_t<std::span<const ContactPoint
     const Vector3<S> r = contact.p_world - reference;
     const Vector3<S> g =
         transpose_times(contact.R_world, Vector3<S>(lambda_f + cross<S>(lambda_m, r)));
-    forces_local[i] = Vector3<S>(g(0) * contact.share * (1.0 / contact.alpha),
-                                 g(1) * contact.share * (1.0 / contact.alpha), g(2) * contact.share);
+    forces_local[i] =
+        Vector3<S>(g(0) * contact.share * (1.0 / contact.alpha),
+                   g(1) * contact.share * (1.0 / contact.alpha), g(2) * contact.share);
   }
   return true;
 }

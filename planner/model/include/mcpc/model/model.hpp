@@ -33,11 +33,19 @@ struct Inertia {
                       const Eigen::Vector3d& parent_p_this) const;
 };
 
+// A joint's limits, used by the planner (the URDF's, with the robot YAML's overrides) and by the
+// hardware layer (the servo map's). Unset: no limit.
 struct JointLimits {
   double position_min = -std::numeric_limits<double>::infinity();  // rad or m
   double position_max = std::numeric_limits<double>::infinity();
   double velocity_max = std::numeric_limits<double>::infinity();  // rad/s or m/s
   double effort_max = std::numeric_limits<double>::infinity();    // N·m or N
+};
+
+// A joint servo's PD gains: τ = kp (q_ref − q) + kd (v_ref − v) + τ_ff.
+struct PdGains {
+  double kp = 0.0;  // N·m/rad (N/m for a prismatic joint)
+  double kd = 0.0;  // N·m·s/rad (N·s/m)
 };
 
 struct Body {

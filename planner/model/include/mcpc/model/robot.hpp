@@ -10,6 +10,7 @@
 
 #include "mcpc/model/data.hpp"
 #include "mcpc/model/model.hpp"
+#include "mcpc/model/urdf.hpp"
 
 namespace mcpc::model {
 
@@ -24,35 +25,37 @@ struct ContactSurface {
   double friction = 0.5;  // Coulomb coefficient μ
 };
 
-struct ServoGains {
-  double kp = 0.0;  // N·m/rad
-  double kd = 0.0;  // N·m·s/rad
-};
-
 struct Robot {
   Model model;
   std::string config_path;
   Eigen::VectorXd half_sitting;  // joint positions in model order (zero where not given)
   BaseState half_sitting_base;   // base pose in half-sitting (velocities zero)
   std::vector<ContactSurface> contacts;
-  std::vector<ServoGains> servo_gains;  // one per joint (zero where not given)
+  std::vector<PdGains> servo_gains;  // one per joint (zero where not given)
   std::vector<std::pair<std::string, std::string>> self_collision_exclude;
+  // Per joint, the reflected rotor inertia a simulator adds (kg·m²), where the YAML gives one.
+  std::vector<std::optional<double>> armature;
+  std::vector<std::string> capsule_links;  // links whose <cylinder> collision is a capsule
+  // The contacts (indices into `contacts`) the robot stands on in half-sitting: the planar ones
+  // whose centre lies on the ground plane z = 0 in that posture.
+  std::vector<int> feet;
 
   const ContactSurface& contact(const std::string& name) const;  // throws when unknown
+  const std::string& root_link() const;  // the URDF link of the base (body 0)
 };
 
 struct RobotLoadOptions {
-  std::optional<bool> floating_base;  // overrides the YAML's `base:` when set
+  std::optional<bool> floating_base;    // overrides the YAML's `base:` when set
+  std::optional<InertiaCheck> inertia;  // overrides the YAML's `inertia_check:` when set
+  bool all_warnings = false;            // LoadOptions::all_warnings
 };
 
-// Loads config/robots/NAME/NAME.yaml and the URDF it names. Throws ModelError naming the file,
-// line and key of anything wrong (unknown joint, unknown link in a contact definition, …).
+// Loads config/robots/NAME/NAME.yaml and the URDF it names. Throws ModelError (ConfigError for
+// the YAML) naming the file, line and key of anything wrong (an unknown key, an unknown joint, an
+// unknown link in a contact definition, …).
 Robot load_robot(const std::string& yaml_path, const RobotLoadOptions& options = {});
 
 // A robot from a bare URDF (no YAML): the model, zero posture, no contacts.
 Robot robot_from_urdf(const std::string& urdf_path, const RobotLoadOptions& options = {});
-
-// Rotation matrix from roll, pitch, yaw (URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll)).
-Eigen::Matrix3d rpy_to_matrix(double roll, double pitch, double yaw);
 
 }  // namespace mcpc::model

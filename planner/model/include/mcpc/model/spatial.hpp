@@ -3,6 +3,7 @@
 // overloads found by argument-dependent lookup works without a copy of any algorithm.
 #pragma once
 
+#include <cmath>
 #include <type_traits>
 
 #include <Eigen/Core>
@@ -107,6 +108,30 @@ inline Matrix3<S> axis_angle(const Eigen::Vector3d& k, const S& theta) {
   R(2, 0) = t * (k.x() * k.z()) - s * k.y();
   R(1, 2) = t * (k.y() * k.z()) - s * k.x();
   R(2, 1) = t * (k.y() * k.z()) + s * k.x();
+  return R;
+}
+
+// Roll, pitch, yaw (the URDF convention): R = Rz(yaw) Ry(pitch) Rx(roll), from the cosines and
+// sines of the three angles (callers on polynomial scalars reuse them for the angular velocity).
+template <typename S>
+inline void rpy_rotation(const S& cr, const S& sr, const S& cp, const S& sp, const S& cy,
+                         const S& sy, Matrix3<S>& R) {
+  R(0, 0) = cy * cp;
+  R(0, 1) = cy * sp * sr - sy * cr;
+  R(0, 2) = cy * sp * cr + sy * sr;
+  R(1, 0) = sy * cp;
+  R(1, 1) = sy * sp * sr + cy * cr;
+  R(1, 2) = sy * sp * cr - cy * sr;
+  R(2, 0) = -sp;
+  R(2, 1) = cp * sr;
+  R(2, 2) = cp * cr;
+}
+
+// The same from the angles (rad).
+inline Eigen::Matrix3d rpy_to_matrix(double roll, double pitch, double yaw) {
+  Eigen::Matrix3d R;
+  rpy_rotation(std::cos(roll), std::sin(roll), std::cos(pitch), std::sin(pitch), std::cos(yaw),
+               std::sin(yaw), R);
   return R;
 }
 

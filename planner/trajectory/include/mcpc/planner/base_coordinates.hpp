@@ -32,16 +32,7 @@ model::BaseStateTpl<S> base_state_from_coordinates(const Vec& x, const Vec& dx, 
   const S cp = cos(x(4)), sp = sin(x(4));
   const S cy = cos(x(5)), sy = sin(x(5));
   model::BaseStateTpl<S> base;
-  // R = Rz(yaw) Ry(pitch) Rx(roll).
-  base.R(0, 0) = cy * cp;
-  base.R(0, 1) = cy * sp * sr - sy * cr;
-  base.R(0, 2) = cy * sp * cr + sy * sr;
-  base.R(1, 0) = sy * cp;
-  base.R(1, 1) = sy * sp * sr + cy * cr;
-  base.R(1, 2) = sy * sp * cr - cy * sr;
-  base.R(2, 0) = -sp;
-  base.R(2, 1) = cp * sr;
-  base.R(2, 2) = cp * cr;
+  model::rpy_rotation(cr, sr, cp, sp, cy, sy, base.R);
   const V3 a_z(S(0.0), S(0.0), S(1.0));
   const V3 a_y(-sy, cy, S(0.0));
   const V3 a_x(cy * cp, sy * cp, -sp);
