@@ -25,7 +25,7 @@ std::string_view to_string(RejectReason reason) {
   return "unknown";
 }
 
-std::string describe(const Rejection& rejection, const JointReference& reference) {
+std::string describe(const Rejection& rejection, const dds::JointReference& reference) {
   std::ostringstream text;
   text << "reference seq " << reference.seq << " (plan " << reference.plan_id
        << ") rejected: " << to_string(rejection.reason);
@@ -47,7 +47,8 @@ std::string describe(const Rejection& rejection, const JointReference& reference
 ReferenceValidator::ReferenceValidator(std::vector<hardware::JointLimits> limits)
     : limits_(std::move(limits)) {}
 
-std::optional<Rejection> ReferenceValidator::check(const JointReference& reference) const noexcept {
+std::optional<Rejection> ReferenceValidator::check(
+    const dds::JointReference& reference) const noexcept {
   const std::size_t n = limits_.size();
   for (const auto* values :
        {&reference.position_rad, &reference.velocity_rad_s, &reference.torque_ff_nm}) {
@@ -67,13 +68,13 @@ std::optional<Rejection> ReferenceValidator::check(const JointReference& referen
   for (std::size_t j = 0; j < n; ++j) {
     const hardware::JointLimits& limit = limits_[j];
     const double q = reference.position_rad[j];
-    if (q < limit.position_min_rad || q > limit.position_max_rad) {
+    if (q < limit.position_min || q > limit.position_max) {
       return Rejection{RejectReason::position_limit, j, q};
     }
-    if (std::abs(reference.velocity_rad_s[j]) > limit.velocity_max_rad_s) {
+    if (std::abs(reference.velocity_rad_s[j]) > limit.velocity_max) {
       return Rejection{RejectReason::velocity_limit, j, reference.velocity_rad_s[j]};
     }
-    if (std::abs(reference.torque_ff_nm[j]) > limit.effort_max_nm) {
+    if (std::abs(reference.torque_ff_nm[j]) > limit.effort_max) {
       return Rejection{RejectReason::torque_limit, j, reference.torque_ff_nm[j]};
     }
   }

@@ -1,13 +1,13 @@
 #include "mcpc/hardware/backends.hpp"
 
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <stdexcept>
 
 #include "mcpc/hardware/can/can_backend.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/hardware/can/simulated_bus.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #endif
@@ -26,21 +26,10 @@ class SimulatedCanBackend final : public HardwareBackend {
  public:
   explicit SimulatedCanBackend(const mock::MockOptions& options)
       : robot_(std::make_unique<mock::MujocoRobot>(options)), plant_(*robot_) {
-    const can::CanConfig& config = robot_->servo_map();
-    std::vector<int> master, drives;
-    for (std::size_t b = 0; b < config.buses.size(); ++b) {
-      int pair[2];
-      if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair) != 0) {
-        for (int fd : master) ::close(fd);
-        for (int fd : drives) ::close(fd);
-        throw std::runtime_error("hrp2-sim: socketpair failed");
-      }
-      master.push_back(pair[0]);
-      drives.push_back(pair[1]);
-    }
-    simulator_ = std::make_unique<can::DriveSimulator>(config, drives, &plant_);
-    simulator_->set_positions(robot_->half_sitting());
-    can_ = std::make_unique<can::CanBackend>(config, master);
+    can::SimulatedBus bus =
+        can::make_simulated_bus(robot_->servo_map(), &plant_, robot_->half_sitting());
+    simulator_ = std::move(bus.drives);
+    can_ = std::move(bus.backend);
   }
   ~SimulatedCanBackend() override { simulator_->stop(); }
 
@@ -52,7 +41,7 @@ class SimulatedCanBackend final : public HardwareBackend {
     can_->configure();
     // The drives are the far side of the bus: not on the servo thread's CPU, when there is another.
     // A CPU that cannot be had leaves the simulator unpinned, which only costs speed.
-    static_cast<void>(simulator_->start(0, another_cpu(robot_->servo_map().servo_cpu)));
+    static_cast<void>(simulator_->start(0, rt::another_cpu(robot_->servo_map().servo_cpu)));
   }
   Result power(bool on) override { return can_->power(on); }
   Result servo(bool on) override { return can_->servo(on); }
@@ -64,8 +53,8 @@ class SimulatedCanBackend final : public HardwareBackend {
   std::uint32_t alarms() const override { return can_->alarms(); }
   void clear_alarms() override { can_->clear_alarms(); }
   Result wait_for_period() override { return can_->wait_for_period(); }
-  std::uint64_t last_deadline_ns() const override { return can_->last_deadline_ns(); }
-  std::uint64_t last_wake_ns() const override { return can_->last_wake_ns(); }
+  std::int64_t last_deadline_ns() const override { return can_->last_deadline_ns(); }
+  std::int64_t last_wake_ns() const override { return can_->last_wake_ns(); }
 
  private:
   std::unique_ptr<mock::MujocoRobot> robot_;

@@ -18,6 +18,8 @@
 #include <string_view>
 #include <vector>
 
+#include "mcpc/model/model.hpp"
+
 namespace mcpc::hardware {
 
 enum class LifecycleState : std::uint8_t { unconfigured, inactive, active, error, finalized };
@@ -77,7 +79,7 @@ struct JointState {
   std::vector<double> position_rad;
   std::vector<double> velocity_rad_s;
   std::vector<double> torque_nm;
-  std::uint64_t stamp_ns = 0;  // CLOCK_MONOTONIC time of the measurement
+  std::int64_t stamp_ns = 0;  // CLOCK_MONOTONIC time of the measurement
 };
 
 // Joint references, in joint order. Sized once at configure().
@@ -88,12 +90,9 @@ struct JointCommand {
   double gain_scale = 1.0;  // multiplies the configured PD gains, in [0, 1]
 };
 
-struct JointLimits {
-  double position_min_rad = 0.0;
-  double position_max_rad = 0.0;
-  double velocity_max_rad_s = 0.0;
-  double effort_max_nm = 0.0;
-};
+// Joint limits and PD gains: the model layer's types (rad, rad/s, N·m; N·m/rad, N·m·s/rad).
+using JointLimits = model::JointLimits;
+using PdGains = model::PdGains;
 
 // Where a backend knows them: the floating base's pose and twist and, per contact surface, its
 // force and position, all in the world frame. The mock robot fills it from its ground truth; a
@@ -106,17 +105,12 @@ struct ContactSample {
 };
 
 struct BaseSample {
-  std::uint64_t stamp_ns = 0;
+  std::int64_t stamp_ns = 0;
   std::array<double, 3> position_m{};
   std::array<double, 4> orientation_wxyz{1.0, 0.0, 0.0, 0.0};
   std::array<double, 3> linear_velocity_m_s{};
   std::array<double, 3> angular_velocity_rad_s{};
   std::vector<ContactSample> contacts;
-};
-
-struct PdGains {
-  double kp = 0.0;  // N·m/rad
-  double kd = 0.0;  // N·m·s/rad
 };
 
 // What a backend implements. All methods but configure() are real-time safe.
@@ -145,9 +139,9 @@ class HardwareBackend {
   virtual Result wait_for_period() = 0;
   // The absolute CLOCK_MONOTONIC deadline (ns) the last wait_for_period() slept to, or 0 when the
   // backend does not keep one; the wrapper measures wake-up lateness against it.
-  virtual std::uint64_t last_deadline_ns() const { return 0; }
+  virtual std::int64_t last_deadline_ns() const { return 0; }
   // When the last wait_for_period() woke up (before any I/O it does), or 0 when not kept.
-  virtual std::uint64_t last_wake_ns() const { return 0; }
+  virtual std::int64_t last_wake_ns() const { return 0; }
   // Fills `sample` and returns true when the backend knows the base state (see BaseSample);
   // false, writing nothing, otherwise. Real-time safe once `sample` has been filled once.
   virtual bool base_state(BaseSample& sample) const {
@@ -166,17 +160,17 @@ struct SafetyConfig {
   // The tracking check starts once the servo-on ramp passes this fraction: at the first gains of
   // the ramp a joint cannot hold against gravity by design (it is pulled back as gains rise).
   double tracking_check_from_ramp = 0.5;
-  double velocity_margin = 1.0;  // commands may move at margin * velocity_max_rad_s
+  double velocity_margin = 1.0;  // commands may move at margin * velocity_max
   int stale_state_periods = 3;   // state stamps not advancing this many periods -> alarm
 };
 
 // Durations of one kind of call, in nanoseconds (CLOCK_MONOTONIC). No allocation.
 struct TimingStats {
   std::uint64_t count = 0;
-  std::uint64_t last_ns = 0;
-  std::uint64_t max_ns = 0;
+  std::int64_t last_ns = 0;
+  std::int64_t max_ns = 0;
   double mean_ns = 0.0;  // running mean
-  void add(std::uint64_t duration_ns);
+  void add(std::int64_t duration_ns);
 };
 
 // What the wrapper measured: durations of read/write, wake-up lateness of wait_for_period (the
@@ -266,15 +260,12 @@ class HardwareInterface {
   std::vector<PdGains> scaled_gains_;  // sent this cycle
   JointCommand command_;               // last accepted command (sent again if none is written)
   std::vector<double> measured_rad_;   // last measured positions
-  std::uint64_t last_stamp_ns_ = 0;
+  std::int64_t last_stamp_ns_ = 0;
   int stale_periods_ = 0;
   bool have_measurement_ = false;
   double ramp_ = 0.0;
   std::uint64_t ramp_periods_ = 0;
   CycleStats stats_;
 };
-
-// CLOCK_MONOTONIC in nanoseconds.
-std::uint64_t monotonic_ns();
 
 }  // namespace mcpc::hardware

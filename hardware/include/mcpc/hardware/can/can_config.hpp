@@ -50,8 +50,8 @@ struct CanConfig {
   double state_wait_fraction = 0.5;  // read() waits at most this share of the period
   double stop_hold_s = 0.2;          // controlled stop: hold position this long, then disable
   double max_bus_load = 0.70;        // refused above this, at rate_hz
-  double wake_spin_us = 0.0;         // PeriodicTimer::set_spin: poll the clock this long
-  int servo_cpu = -1;  // CPU the servo thread is pinned to (pin_thread_to_cpu); -1: none
+  double wake_spin_us = 0.0;         // rt::PeriodicTimer::set_spin: poll the clock this long
+  int servo_cpu = -1;  // CPU the servo thread is pinned to (rt::pin_thread_to_cpu); -1: none
   SafetyConfig safety;
   std::vector<BusConfig> buses;
   std::vector<JointConfig> joints;
@@ -61,7 +61,8 @@ struct CanConfig {
   std::vector<PdGains> joint_gains() const;
 };
 
-// Loads and validates a configuration; throws std::runtime_error naming the file and field.
+// Loads and validates a configuration; throws model::ConfigError (a std::runtime_error) naming
+// the file, line and field.
 CanConfig load_can_config(const std::string& path);
 
 // Worst-case load of bus `bus` at `rate_hz` (fraction of its bit rate): per cycle one SYNC and,

@@ -21,7 +21,10 @@
 #include "mcpc/hardware/can/can_config.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
-#include "mcpc/hardware/realtime.hpp"
+#include "mcpc/model/robot.hpp"
+#include "mcpc/rt/clock.hpp"
+#include "mcpc/rt/periodic_timer.hpp"
+#include "mcpc/rt/thread.hpp"
 
 struct mjModel_;
 struct mjData_;
@@ -30,7 +33,7 @@ namespace mcpc::hardware::mock {
 
 struct MockOptions {
   std::string source;               // file loaded from, for messages
-  std::string robot_yaml;           // config/robots/hrp2/hrp2.yaml: URDF, half-sitting, base pose
+  std::string robot_yaml;           // config/robots/hrp2/hrp2.yaml: the robot description
   std::string servo_map;            // config/hardware/hrp2.yaml: joints, gains, limits, armature
   double rate_hz = 200.0;           // interface period (the bridge's servo rate)
   double physics_rate_hz = 1000.0;  // physics step and PD servo rate
@@ -44,11 +47,12 @@ struct MockOptions {
   double fall_tilt_rad = 0.6;          // base tilted beyond this: fallen
 };
 
-// Loads config/hardware/mock.yaml (relative paths resolved against the file's directory).
+// Loads config/hardware/mock.yaml (relative paths resolved against the file's directory); throws
+// model::ConfigError naming the file, line and key.
 MockOptions load_mock_options(const std::string& path);
 
 struct FootTruth {
-  std::string name;                     // contact name from the robot file (right_foot, ...)
+  std::string name;                     // its contact in the robot file (right_foot, ...)
   int body = -1;                        // MuJoCo body id
   std::array<double, 3> force_world{};  // total contact force on the foot, world frame, N
   std::array<double, 3> position{};     // foot body origin, world frame
@@ -73,7 +77,11 @@ using ServoTarget = can::DriveTarget;
 
 class MujocoRobot {
  public:
+  // The robot description loaded from options.robot_yaml.
   explicit MujocoRobot(const MockOptions& options);
+  // From a robot description the caller has loaded already (options.robot_yaml is not read): its
+  // URDF, half-sitting posture and base pose, capsules, armature, root link and feet.
+  MujocoRobot(const MockOptions& options, const model::Robot& robot);
   ~MujocoRobot();
   MujocoRobot(const MujocoRobot&) = delete;
   MujocoRobot& operator=(const MujocoRobot&) = delete;
@@ -147,10 +155,10 @@ class MockBackend final : public HardwareBackend {
   std::uint32_t alarms() const override { return alarms_; }
   void clear_alarms() override { alarms_ = alarm_none; }
   Result wait_for_period() override;
-  std::uint64_t last_deadline_ns() const override {
+  std::int64_t last_deadline_ns() const override {
     return options_.realtime ? timer_.deadline_ns() : 0;
   }
-  std::uint64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
+  std::int64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
   bool base_state(BaseSample& sample) const override;  // the ground truth
 
   MujocoRobot& robot() { return *robot_; }
@@ -163,7 +171,7 @@ class MockBackend final : public HardwareBackend {
  private:
   MockOptions options_;
   std::unique_ptr<MujocoRobot> robot_;
-  PeriodicTimer timer_;
+  rt::PeriodicTimer timer_;
   std::vector<ServoTarget> targets_;
   std::vector<double> q_, v_, tau_;  // scratch for the controlled stop
   bool powered_ = false;
@@ -171,7 +179,7 @@ class MockBackend final : public HardwareBackend {
   int stop_periods_left_ = 0;
   double servo_on_time_s_ = -1.0;
   std::uint32_t alarms_ = alarm_none;
-  std::uint64_t stamp_ns_ = 0;
+  std::int64_t stamp_ns_ = 0;
   int frozen_periods_ = 0;
 };
 
