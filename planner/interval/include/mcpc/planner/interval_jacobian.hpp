@@ -93,8 +93,8 @@ class IntervalEvaluator {
 
   // Truncation-error margin per output (docs/taylor.md): the Taylor polynomial is exact at its
   // expansion point c and its remainder grows like (s − c)^(N+1), so the gap to the true model is
-  // measured a posteriori with the plain double model at four check points reaching the far ends
-  // of the interval (s = 1/4, 1/2, 3/4, 1 for c = 0; s = 0, 1/4, 3/4, 1 for c = 1/2), and
+  // measured a posteriori with the plain double model at eight check points reaching the far ends
+  // of the interval (s = k/8 for k = 1..8 when c = 0, k = 0..8 but 4 when c = 1/2), and
   //     margin_o = safety · max_k |o_true(s_k) − P_o(s_k)|.
   // The planner tightens every limit of output o by margin_o (held constant within a solver
   // iteration; it has no derivative). `coefficients` from evaluate*. Returns false when the

@@ -297,9 +297,10 @@ bool IntervalEvaluator<N, K>::truncation_margin(const IntervalParameters& in,
   const double h = in.phase_s / kIntervalsPerPhase;
   margin.setZero(output_count());
   // The remainder grows like (s − c)^(N+1) away from the expansion point c, so the check points
-  // reach the far end(s): s = 1/4, 1/2, 3/4, 1 for c = 0 and s = 0, 1/4, 3/4, 1 for c = 1/2.
-  const std::array<double, 4> start_points = {0.25, 0.5, 0.75, 1.0};
-  const std::array<double, 4> midpoint_points = {0.0, 0.25, 0.75, 1.0};
+  // reach the far end(s); eight of them, every 1/8 of the interval except c itself: four missed
+  // a gap 4.6 times their largest on a random HRP-2 interval at N = 4 (docs/taylor.md).
+  const std::array<double, 8> start_points = {0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0};
+  const std::array<double, 8> midpoint_points = {0.0, 0.125, 0.25, 0.375, 0.625, 0.75, 0.875, 1.0};
   for (const double s : centre_ > 0.0 ? midpoint_points : start_points) {
     for (int c = 0; c < coordinates_; ++c) {
       const SegmentPolynomials seg = segment(in.interval, in.local.row(c).transpose(), h);

@@ -228,8 +228,8 @@ void IntervalKinematics<N>::truncation_margin(const IntervalParameters& in,
                                               double safety) {
   margin.setZero(outputs_);
   const double h = in.phase_s / kIntervalsPerPhase;
-  const std::array<double, 4> start_points = {0.25, 0.5, 0.75, 1.0};
-  const std::array<double, 4> midpoint_points = {0.0, 0.25, 0.75, 1.0};
+  const std::array<double, 8> start_points = {0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0};
+  const std::array<double, 8> midpoint_points = {0.0, 0.125, 0.25, 0.375, 0.625, 0.75, 0.875, 1.0};
   Eigen::VectorXd x(coordinates_);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(coordinates_);
   const int n = model_->joint_count();
