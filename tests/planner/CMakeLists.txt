@@ -1,5 +1,6 @@
 mcpc_add_test(mcpc_planner_tests
   SOURCES test_bspline.cpp test_interval_dynamics.cpp test_interval_jacobian.cpp test_truncation.cpp
+          test_rnea_derivatives.cpp
   LIBS mcpc_planner
   LABELS planner
   TIMEOUT 180)

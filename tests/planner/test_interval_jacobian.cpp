@@ -123,6 +123,47 @@ TEST(IntervalJacobian, ProductionChunkingMatchesFiniteDifferences) {
   check_jacobian<5, 36>(7, TaylorExpansion::interval_midpoint);
 }
 
+// The closed-form path (model::rnea_derivatives, duals only for the contact part) against the
+// forward-mode reference through the whole model: the same derivatives computed along different
+// roundings, so they agree to rounding (≈ 1e-15 relative per operation, amplified by the LDLᵀ of Ω
+// with κ ≲ 1e6 as in test_interval_dynamics): 1e-9 of the output's largest |ρ| plus 1e-9 of the
+// row's largest entry, a thousand times below the finite-difference tolerance.
+template <int N, int K>
+void check_against_forward_mode(std::uint64_t seed, TaylorExpansion expansion) {
+  const test::Hrp2Fixture& hrp2 = test::hrp2();
+  IntervalEvaluator<N, K> evaluator(hrp2.robot.model, hrp2.feet, expansion);
+  const test::RandomInterval interval = test::random_interval(hrp2, seed, 0.8 + 0.1 * seed);
+  const IntervalParameters p = parameters_of(interval);
+  Eigen::MatrixXd a, rho, jacobian, a_ref, rho_ref, jacobian_ref;
+  ASSERT_TRUE(evaluator.evaluate_with_jacobian(p, a, rho, jacobian));
+  ASSERT_TRUE(evaluator.evaluate_with_jacobian_forward_mode(p, a_ref, rho_ref, jacobian_ref));
+  EXPECT_LT((a - a_ref).cwiseAbs().maxCoeff(), 1e-12 * (1 + a.cwiseAbs().maxCoeff()));
+  double worst = 0.0;
+  for (int o = 0; o < evaluator.output_count(); ++o) {
+    const double output_scale = rho.row(o).cwiseAbs().maxCoeff();
+    for (int m = 0; m <= N; ++m) {
+      const int row = o * (N + 1) + m;
+      const double row_scale = jacobian_ref.row(row).cwiseAbs().maxCoeff();
+      const double tol = 1e-9 * (1.0 + output_scale) + 1e-9 * row_scale;
+      for (int column = 0; column < evaluator.parameter_count(); ++column) {
+        worst =
+            std::fmax(worst, std::fabs(jacobian(row, column) - jacobian_ref(row, column)) / tol);
+        ASSERT_NEAR(jacobian(row, column), jacobian_ref(row, column), tol)
+            << "seed " << seed << " output " << o << " rho " << m << " column " << column;
+      }
+    }
+  }
+  std::printf(
+      "order %d seed %llu: closed form vs forward mode, worst |difference|/tolerance %.3g\n", N,
+      static_cast<unsigned long long>(seed), worst);
+}
+
+TEST(IntervalJacobian, ClosedFormMatchesForwardMode) {
+  check_against_forward_mode<5, 36>(8, TaylorExpansion::interval_midpoint);
+  check_against_forward_mode<5, 12>(9, TaylorExpansion::interval_start);
+  check_against_forward_mode<3, 36>(10, TaylorExpansion::interval_midpoint);
+}
+
 TEST(IntervalJacobian, SparsityFollowsTheKinematicTree) {
   const test::Hrp2Fixture& hrp2 = test::hrp2();
   const IntervalEvaluator<5, 12> evaluator(hrp2.robot.model, hrp2.feet);

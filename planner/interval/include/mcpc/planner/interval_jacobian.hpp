@@ -34,18 +34,54 @@
 // subtree; contact forces depend on everything.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "mcpc/model/model.hpp"
+#include "mcpc/model/rnea_derivatives.hpp"
 #include "mcpc/planner/bspline.hpp"
-#include "mcpc/taylor/dual.hpp"
 #include "mcpc/planner/interval_dynamics.hpp"
 #include "mcpc/taylor/bernstein.hpp"
+#include "mcpc/taylor/dual.hpp"
 #include "mcpc/taylor/taylor.hpp"
 
 namespace mcpc::planner {
+
+// The floating base's coordinates (x, y, z, roll, pitch, yaw; R = Rz(yaw) Ry(pitch) Rx(roll)) as
+// the chain of virtual joints model::rnea_derivatives takes: translations along e_x, e_y, e_z, then
+// yaw about a_z = e_z, pitch about a_y = Rz e_y, roll about a_x = Rz Ry e_x, each through the base
+// origin p (S = (a; p × a)); ω = ψ̇ a_z + θ̇ a_y + φ̇ a_x as in base_state_from_coordinates.
+template <typename S, typename Vec>
+model::BaseJointsTpl<S> base_joints_from_coordinates(const Vec& x, const Vec& dx, const Vec& ddx) {
+  using std::cos;
+  using std::sin;
+  using V3 = model::Vector3<S>;
+  const S cp = cos(x(4)), sp = sin(x(4));
+  const S cy = cos(x(5)), sy = sin(x(5));
+  const V3 p(x(0), x(1), x(2));
+  const V3 axes[3] = {V3(S(0.0), S(0.0), S(1.0)), V3(-sy, cy, S(0.0)), V3(cy * cp, sy * cp, -sp)};
+  model::BaseJointsTpl<S> base;
+  constexpr int rotation_coordinate[3] = {5, 4, 3};
+  for (int k = 0; k < 3; ++k) {
+    base.angular[k] = V3::Zero();
+    base.linear[k] = V3::Zero();
+    base.linear[k](k) = S(1.0);
+    base.coordinate[k] = k;
+    base.translation[k] = true;
+    const int r = 3 + k;
+    base.angular[r] = axes[k];
+    base.linear[r] = model::cross<S>(p, axes[k]);
+    base.coordinate[r] = rotation_coordinate[k];
+    base.translation[r] = false;
+  }
+  for (int k = 0; k < 6; ++k) {
+    base.dq[k] = dx(base.coordinate[k]);
+    base.ddq[k] = ddx(base.coordinate[k]);
+  }
+  return base;
+}
 
 // The parameters of one interval.
 struct IntervalParameters {
@@ -87,9 +123,18 @@ class IntervalEvaluator {
   bool evaluate(const IntervalParameters& in, Eigen::MatrixXd& coefficients, Eigen::MatrixXd& rho);
 
   // The same and ∂ρ/∂P (row_count × parameter_count; row o·(N+1) + m is ρ_{o,m}, columns as
-  // above). `jacobian` is resized once and overwritten.
+  // above). `jacobian` is resized once and overwritten. The RNEA's derivatives are closed-form
+  // (model::rnea_derivatives on Taylor scalars); only the contact-force distribution and the
+  // torques' contact term Γ = τ₀ − Σ Jᵀf run on duals, seeded with them.
   bool evaluate_with_jacobian(const IntervalParameters& in, Eigen::MatrixXd& coefficients,
                               Eigen::MatrixXd& rho, Eigen::MatrixXd& jacobian);
+
+  // The reference: the same Jacobian with every pointwise partial from forward-mode duals through
+  // the whole IntervalDynamicsTpl (model::rnea included), as before the closed-form derivatives.
+  // Slower; for tests and benchmarks. Its dual workspace is created on the first call.
+  bool evaluate_with_jacobian_forward_mode(const IntervalParameters& in,
+                                           Eigen::MatrixXd& coefficients, Eigen::MatrixXd& rho,
+                                           Eigen::MatrixXd& jacobian);
 
   // Truncation-error margin per output (docs/taylor.md): the Taylor polynomial is exact at its
   // expansion point c and its remainder grows like (s − c)^(N+1), so the gap to the true model is
@@ -112,14 +157,33 @@ class IntervalEvaluator {
   void derive_dependence(const model::Model& model,
                          const std::vector<ContactSurfacePoints>& surfaces);
   void schedule_directions();
+  // Builds basis_rho_, the β weight maps and duration_rho_ for this interval (after load_inputs).
+  void prepare_maps(const IntervalParameters& in);
+  // Seeds the duals of chunk `chunk` (inputs x, ẋ, ẍ, β) as schedule_ says.
+  void seed_chunk(int chunk);
+  // Writes the chunk's tangents of output `out(o)` into partials_ / beta_partials_.
+  template <typename Output>
+  void gather_chunk(int chunk, const Output& out);
+  // ρ, coefficients and the Jacobian from sigma_coefficients_ and the gathered partials.
+  void assemble(Eigen::MatrixXd& coefficients, Eigen::MatrixXd& rho, Eigen::MatrixXd& jacobian);
+  // The dual part of the closed-form path for one chunk: kinematics of the contact bodies'
+  // chains, the contact distribution and Γ = τ₀ − Σ Jᵀf, with τ₀ and the base wrench seeded from
+  // derivatives_. Returns false when the distribution is singular.
+  bool contact_pass(int chunk);
+  const D& contact_output(int o) const {
+    const int n = joints_;
+    return o < n ? torques_d_(o) : forces_d_[static_cast<std::size_t>((o - n) / 3)]((o - n) % 3);
+  }
 
   int coordinates_;
   int surfaces_;
   double centre_;                               // expansion point in s: 0 or 1/2
   Eigen::Matrix<double, N + 1, N + 1> to_s_;    // σ-coefficients -> s-coefficients
   Eigen::Matrix<double, N + 1, N + 1> to_rho_;  // σ-coefficients -> ρ (B⁻ᵀ to_s_)
+  const model::Model* model_;
+  int joints_;
   IntervalDynamicsTpl<P> values_;
-  IntervalDynamicsTpl<D> duals_;
+  std::unique_ptr<IntervalDynamicsTpl<D>> duals_;  // the forward-mode reference, created on use
   IntervalDynamicsTpl<double> reference_;
   Eigen::VectorXd x_ref_, dx_ref_, ddx_ref_;
   std::vector<double> beta_ref_;
@@ -136,6 +200,19 @@ class IntervalEvaluator {
   // Per coordinate c, the (N+1)×(2(N+1)) map from (∂a/∂ẋ_c; ∂a/∂ẍ_c) to the share of ∂ρ/∂T.
   Eigen::Matrix<double, N + 1, Eigen::Dynamic> duration_rho_;
   DependenceMatrix dependence_;
+  constexpr static int M_ = N + 1;
+  Eigen::Matrix<double, 4 * M_, 3 * M_> basis_rho_;
+  Eigen::Matrix<double, M_, M_> weight_start_rho_, weight_end_rho_;
+  // Closed-form path: the RNEA's derivatives, and the dual workspace of the contact part.
+  model::RneaDerivativesTpl<P> derivatives_;
+  std::vector<int> point_frames_, point_surfaces_, point_groups_, group_bodies_;
+  std::vector<int> contact_chain_;  // bodies carrying contact points and their ancestors, sorted
+  std::vector<model::Matrix3<D>> body_R_d_;
+  std::vector<model::Vector3<D>> body_p_d_;
+  std::vector<model::ContactPointTpl<D>> contacts_d_;
+  std::vector<model::Vector3<D>> forces_d_;  // contact frames
+  std::vector<model::Vector3<D>> forces_world_d_;
+  model::VectorX<D> torques_d_;
   std::vector<int> schedule_;     // seeded directions in pass order (see schedule_directions)
   std::vector<int> chunk_begin_;  // chunk k seeds schedule_[chunk_begin_[k] .. chunk_begin_[k+1])
 };

@@ -29,8 +29,9 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
       // p(s) = p̃(s − c): the σ-series shifted by −c.
       to_s_(taylor::shift_matrix<N>(-centre_)),
       to_rho_(taylor::monomial_to_bernstein<N>().transpose() * to_s_),
+      model_(&model),
+      joints_(model.joint_count()),
       values_(model, surfaces),
-      duals_(model, surfaces),
       reference_(model, surfaces),
       x_ref_(coordinates_),
       dx_ref_(coordinates_),
@@ -47,10 +48,36 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
       beta_d_(surfaces.size()),
       partials_(Eigen::MatrixXd::Zero(3 * (N + 1), values_.output_count() * coordinates_)),
       beta_partials_(Eigen::MatrixXd::Zero(N + 1, values_.output_count() * surfaces_)),
-      duration_rho_(N + 1, 2 * (N + 1) * coordinates_) {
+      duration_rho_(N + 1, 2 * (N + 1) * coordinates_),
+      derivatives_(model),
+      body_R_d_(model.bodies.size()),
+      body_p_d_(model.bodies.size()),
+      torques_d_(model.joint_count()) {
   static_assert(N >= 3, "the cubic segments need Taylor order N >= 3 to be represented exactly");
   derive_dependence(model, surfaces);
   schedule_directions();
+  // The contact points as IntervalDynamicsTpl orders them (surface order), grouped by body.
+  for (std::size_t surface = 0; surface < surfaces.size(); ++surface)
+    for (int frame : surfaces[surface].frames) {
+      point_frames_.push_back(frame);
+      point_surfaces_.push_back(static_cast<int>(surface));
+    }
+  std::vector<bool> on_chain(model.bodies.size(), false);
+  for (const int frame : point_frames_) {
+    const int body = model.frames[static_cast<std::size_t>(frame)].body;
+    const auto found = std::find(group_bodies_.begin(), group_bodies_.end(), body);
+    point_groups_.push_back(static_cast<int>(found - group_bodies_.begin()));
+    if (found == group_bodies_.end()) group_bodies_.push_back(body);
+    for (int b = body; b >= 0; b = model.bodies[static_cast<std::size_t>(b)].parent)
+      on_chain[static_cast<std::size_t>(b)] = true;
+  }
+  for (std::size_t b = 1; b < on_chain.size(); ++b)
+    if (on_chain[b]) contact_chain_.push_back(static_cast<int>(b));
+  contacts_d_.resize(point_frames_.size());
+  forces_d_.resize(point_frames_.size());
+  forces_world_d_.resize(point_frames_.size());
+  for (std::size_t i = 0; i < point_frames_.size(); ++i)
+    contacts_d_[i].alpha = surfaces[static_cast<std::size_t>(point_surfaces_[i])].alpha;
 }
 
 template <int N, int K>
@@ -153,36 +180,29 @@ bool IntervalEvaluator<N, K>::evaluate(const IntervalParameters& in, Eigen::Matr
 }
 
 template <int N, int K>
-bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& in,
-                                                     Eigen::MatrixXd& coefficients,
-                                                     Eigen::MatrixXd& rho,
-                                                     Eigen::MatrixXd& jacobian) {
-  load_inputs(in);
+void IntervalEvaluator<N, K>::prepare_maps(const IntervalParameters& in) {
   const int nc = coordinates_;
   const double T = in.phase_s;
   const double h = T / kIntervalsPerPhase;
   const int i = in.interval;
-
   // N_k, N_k'/h, N_k''/h² of this interval as σ-polynomials, folded with the map to ρ: block
   // (k, r) of basis_rho is to_rho · Π(N_k^(r)), Π(b) being the matrix of the truncated product by b
   // ((p b)_m = Σ_{i≤m} b_{m−i} p_i). The four ρ columns of coordinate c are then one product,
   //   ∂ρ_o/∂p_{c,k} = Σ_r to_rho Π(N_k^(r)) ∂a_o/∂(x, ẋ, ẍ)_c.
   constexpr int M = N + 1;
-  Eigen::Matrix<double, 4 * M, 3 * M> basis_rho;
   for (int r = 0; r < 3; ++r) {
     const Eigen::Matrix4d b = segment_basis(i, r, h);
     for (int k = 0; k < 4; ++k) {
       P poly;
       for (int m = 0; m < 4; ++m) poly[m] = b(k, m);
-      basis_rho.template block<M, M>(k * M, r * M).noalias() =
+      basis_rho_.template block<M, M>(k * M, r * M).noalias() =
           to_rho_ * detail::product_matrix(taylor::shifted(poly, centre_));
     }
   }
   // The β weights of eq. (3.7) over the phase: β(s) = β_start (1 − (i+s)/6) + β_end (i+s)/6.
   const P weight_end = P::variable((i + centre_) / kIntervalsPerPhase, 1.0 / kIntervalsPerPhase);
-  const Eigen::Matrix<double, M, M> weight_end_rho = to_rho_ * detail::product_matrix(weight_end);
-  const Eigen::Matrix<double, M, M> weight_start_rho =
-      to_rho_ * detail::product_matrix(P(1.0 - weight_end));
+  weight_end_rho_ = to_rho_ * detail::product_matrix(weight_end);
+  weight_start_rho_ = to_rho_ * detail::product_matrix(P(1.0 - weight_end));
 
   // ∂ẋ/∂T = −ẋ/T, ∂ẍ/∂T = −2ẍ/T at fixed control points (normalised time), so
   // ∂a_o/∂T = Σ_c −B_c ẋ_c/T − 2 C_c ẍ_c/T (truncated products): block c of duration_rho_ maps
@@ -193,72 +213,81 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
     duration_rho_.template middleCols<M>(2 * M * c + M).noalias() =
         to_rho_ * detail::product_matrix(ddx_(c)) * (-2.0 / T);
   }
+}
 
-  // Directions g (0..nc−1: x_c, nc..2nc−1: ẋ_c, 2nc..3nc−1: ẍ_c, then β per surface) in the chunk
-  // order of schedule_directions().
-  const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
-  for (int chunk = 0; chunk < chunk_count; ++chunk) {
-    const int first = chunk_begin_[static_cast<std::size_t>(chunk)];
-    const int last = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
-    for (int c = 0; c < nc; ++c) {
-      x_d_(c) = D(x_(c));
-      dx_d_(c) = D(dx_(c));
-      ddx_d_(c) = D(ddx_(c));
+template <int N, int K>
+void IntervalEvaluator<N, K>::seed_chunk(int chunk) {
+  const int nc = coordinates_;
+  const int first = chunk_begin_[static_cast<std::size_t>(chunk)];
+  const int last = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
+  for (int c = 0; c < nc; ++c) {
+    x_d_(c) = D(x_(c));
+    dx_d_(c) = D(dx_(c));
+    ddx_d_(c) = D(ddx_(c));
+  }
+  for (int s = 0; s < surfaces_; ++s)
+    beta_d_[static_cast<std::size_t>(s)] = D(beta_[static_cast<std::size_t>(s)]);
+  for (int e = first; e < last; ++e) {
+    const int g = schedule_[static_cast<std::size_t>(e)];
+    const int slot = e - first;
+    if (g < 3 * nc) {
+      const int c = g % nc;
+      switch (g / nc) {
+        case 0:
+          x_d_(c) = D::seeded(x_(c), slot);
+          break;
+        case 1:
+          dx_d_(c) = D::seeded(dx_(c), slot);
+          break;
+        default:
+          ddx_d_(c) = D::seeded(ddx_(c), slot);
+          break;
+      }
+    } else {
+      const auto s = static_cast<std::size_t>(g - 3 * nc);
+      beta_d_[s] = D::seeded(beta_[s], slot);
     }
-    for (int s = 0; s < surfaces_; ++s)
-      beta_d_[static_cast<std::size_t>(s)] = D(beta_[static_cast<std::size_t>(s)]);
+  }
+}
+
+template <int N, int K>
+template <typename Output>
+void IntervalEvaluator<N, K>::gather_chunk(int chunk, const Output& output) {
+  constexpr int M = N + 1;
+  const int nc = coordinates_;
+  const int first = chunk_begin_[static_cast<std::size_t>(chunk)];
+  const int last = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
+  // Structural zeros (dependence_) and inactive outputs are written as zeros, so every seeded
+  // entry is overwritten in each evaluation.
+  for (int o = 0; o < output_count(); ++o) {
+    const D& out = output(o);
     for (int e = first; e < last; ++e) {
       const int g = schedule_[static_cast<std::size_t>(e)];
       const int slot = e - first;
+      double* partial;
+      bool depends;
       if (g < 3 * nc) {
         const int c = g % nc;
-        switch (g / nc) {
-          case 0:
-            x_d_(c) = D::seeded(x_(c), slot);
-            break;
-          case 1:
-            dx_d_(c) = D::seeded(dx_(c), slot);
-            break;
-          default:
-            ddx_d_(c) = D::seeded(ddx_(c), slot);
-            break;
-        }
+        partial = &partials_(g / nc * M, o * nc + c);
+        depends = dependence_(o, control_point_column(c, 0));
       } else {
-        const auto s = static_cast<std::size_t>(g - 3 * nc);
-        beta_d_[s] = D::seeded(beta_[s], slot);
+        const int s = g - 3 * nc;
+        partial = &beta_partials_(0, o * surfaces_ + s);
+        depends = dependence_(o, beta_start_column(s));
       }
-    }
-    if (!duals_.evaluate(x_d_, dx_d_, ddx_d_, beta_d_)) return false;
-    if (chunk == 0)
-      for (int o = 0; o < output_count(); ++o)
-        for (int m = 0; m <= N; ++m) sigma_coefficients_(o, m) = duals_.output(o).value()[m];
-
-    // Gather the pointwise partials; structural zeros (dependence_) and inactive outputs are
-    // written as zeros, so every seeded entry is overwritten in each evaluation.
-    for (int o = 0; o < output_count(); ++o) {
-      const D& out = duals_.output(o);
-      for (int e = first; e < last; ++e) {
-        const int g = schedule_[static_cast<std::size_t>(e)];
-        const int slot = e - first;
-        double* partial;
-        bool depends;
-        if (g < 3 * nc) {
-          const int c = g % nc;
-          partial = &partials_(g / nc * M, o * nc + c);
-          depends = dependence_(o, control_point_column(c, 0));
-        } else {
-          const int s = g - 3 * nc;
-          partial = &beta_partials_(0, o * surfaces_ + s);
-          depends = dependence_(o, beta_start_column(s));
-        }
-        if (out.active() && depends)
-          for (int m = 0; m < M; ++m) partial[m] = out.tangent_coefficient(m, slot);
-        else
-          for (int m = 0; m < M; ++m) partial[m] = 0.0;
-      }
+      if (out.active() && depends)
+        for (int m = 0; m < M; ++m) partial[m] = out.tangent_coefficient(m, slot);
+      else
+        for (int m = 0; m < M; ++m) partial[m] = 0.0;
     }
   }
+}
 
+template <int N, int K>
+void IntervalEvaluator<N, K>::assemble(Eigen::MatrixXd& coefficients, Eigen::MatrixXd& rho,
+                                       Eigen::MatrixXd& jacobian) {
+  constexpr int M = N + 1;
+  const int nc = coordinates_;
   coefficients.resize(output_count(), M);
   rho.resize(output_count(), M);
   jacobian.resize(row_count(), parameter_count());
@@ -270,7 +299,7 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
     for (int c = 0; c < nc; ++c) {
       const double* partial = &partials_(0, o * nc + c);
       Eigen::Matrix<double, 4 * M, 1> by_point;
-      by_point.noalias() = basis_rho * Eigen::Map<const Eigen::Matrix<double, 3 * M, 1>>(partial);
+      by_point.noalias() = basis_rho_ * Eigen::Map<const Eigen::Matrix<double, 3 * M, 1>>(partial);
       for (int k = 0; k < 4; ++k)
         jacobian.template block<M, 1>(o * M, control_point_column(c, k)) =
             by_point.template segment<M>(k * M);
@@ -281,10 +310,158 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
     for (int s = 0; s < surfaces_; ++s) {
       const Eigen::Map<const Column> partial(&beta_partials_(0, o * surfaces_ + s));
       jacobian.template block<M, 1>(o * M, beta_start_column(s)).noalias() =
-          weight_start_rho * partial;
-      jacobian.template block<M, 1>(o * M, beta_end_column(s)).noalias() = weight_end_rho * partial;
+          weight_start_rho_ * partial;
+      jacobian.template block<M, 1>(o * M, beta_end_column(s)).noalias() =
+          weight_end_rho_ * partial;
     }
   }
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::evaluate_with_jacobian_forward_mode(const IntervalParameters& in,
+                                                                  Eigen::MatrixXd& coefficients,
+                                                                  Eigen::MatrixXd& rho,
+                                                                  Eigen::MatrixXd& jacobian) {
+  if (!duals_) {
+    std::vector<ContactSurfacePoints> surfaces;
+    for (int s = 0; s < surfaces_; ++s) {
+      ContactSurfacePoints surface;
+      for (std::size_t i = 0; i < point_frames_.size(); ++i)
+        if (point_surfaces_[i] == s) {
+          surface.frames.push_back(point_frames_[i]);
+          surface.alpha = contacts_d_[i].alpha;
+        }
+      surfaces.push_back(surface);
+    }
+    duals_ = std::make_unique<IntervalDynamicsTpl<D>>(*model_, surfaces);
+  }
+  load_inputs(in);
+  prepare_maps(in);
+  // Directions g (0..nc−1: x_c, nc..2nc−1: ẋ_c, 2nc..3nc−1: ẍ_c, then β per surface) in the chunk
+  // order of schedule_directions().
+  const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
+  for (int chunk = 0; chunk < chunk_count; ++chunk) {
+    seed_chunk(chunk);
+    if (!duals_->evaluate(x_d_, dx_d_, ddx_d_, beta_d_)) return false;
+    if (chunk == 0)
+      for (int o = 0; o < output_count(); ++o)
+        for (int m = 0; m <= N; ++m) sigma_coefficients_(o, m) = duals_->output(o).value()[m];
+    gather_chunk(chunk, [this](int o) -> const D& { return duals_->output(o); });
+  }
+  assemble(coefficients, rho, jacobian);
+  return true;
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::contact_pass(int chunk) {
+  const model::Model& model = *model_;
+  const int nc = coordinates_;
+  const int first = chunk_begin_[static_cast<std::size_t>(chunk)];
+  const int last = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
+  // Kinematics of the chains that carry contact points (positions seeded in this chunk or not).
+  const model::BaseStateTpl<D> base = base_state_from_coordinates<D>(x_d_, dx_d_, ddx_d_);
+  body_R_d_[0] = base.R;
+  body_p_d_[0] = base.p;
+  for (const int b : contact_chain_) {
+    const model::Body& body = model.bodies[static_cast<std::size_t>(b)];
+    const int parent = body.parent;
+    model::Matrix3<D> R;
+    model::Vector3<D> p;
+    model::detail::joint_transform(body, x_d_(kBaseCoordinates + b - 1), R, p);
+    body_R_d_[static_cast<std::size_t>(b)] =
+        model::detail::times_joint_rotation(body, body_R_d_[static_cast<std::size_t>(parent)], R);
+    const model::Matrix3<D>& parent_R = body_R_d_[static_cast<std::size_t>(parent)];
+    body_p_d_[static_cast<std::size_t>(b)] =
+        body_p_d_[static_cast<std::size_t>(parent)] +
+        (body.joint_type == model::JointType::revolute
+             ? model::times_constant_vector(parent_R, body.parent_p_joint)
+             : model::times(parent_R, p));
+  }
+  for (std::size_t i = 0; i < contacts_d_.size(); ++i) {
+    const model::Frame& f = model.frames[static_cast<std::size_t>(point_frames_[i])];
+    const model::Matrix3<D>& R = body_R_d_[static_cast<std::size_t>(f.body)];
+    contacts_d_[i].R_world = model::times_constant(R, f.body_R_frame);
+    contacts_d_[i].p_world = body_p_d_[static_cast<std::size_t>(f.body)] +
+                             model::times_constant_vector(R, f.body_p_frame);
+    contacts_d_[i].beta = beta_d_[static_cast<std::size_t>(point_surfaces_[i])];
+  }
+  // τ₀ and the base wrench D₂ with their closed-form tangents in this chunk's directions.
+  model::Vector3<D> force, moment;
+  for (int r = 0; r < 3; ++r) {
+    force(r) = D(derivatives_.base_force(r));
+    moment(r) = D(derivatives_.base_moment(r));
+  }
+  for (int j = 0; j < joints_; ++j) torques_d_(j) = D(derivatives_.tau(j));
+  for (int e = first; e < last; ++e) {
+    const int g = schedule_[static_cast<std::size_t>(e)];
+    if (g >= 3 * nc) continue;  // β: the RNEA does not depend on it
+    const int slot = e - first;
+    for (int r = 0; r < 3; ++r) {
+      force(r).set_tangent(slot, derivatives_.dwrench(r, g));
+      moment(r).set_tangent(slot, derivatives_.dwrench(3 + r, g));
+    }
+    for (int j = 0; j < joints_; ++j) torques_d_(j).set_tangent(slot, derivatives_.dtau(j, g));
+  }
+  if (!model::distribute_contact_forces<D>(contacts_d_, base.p, force, moment, forces_d_))
+    return false;
+  for (std::size_t i = 0; i < contacts_d_.size(); ++i)
+    forces_world_d_[i] = model::times(contacts_d_[i].R_world, forces_d_[i]);
+  // Γ = τ₀ − Σᵢ Jᵢᵀ fᵢ along the contact bodies' ancestors, as IntervalDynamicsTpl::evaluate: with
+  // the body origin o, F = Σᵢ fᵢ and M = Σᵢ (pᵢ − o) × fᵢ, joint j receives aⱼ · (M + (o − oⱼ) × F)
+  // (revolute) or aⱼ · F (prismatic).
+  for (std::size_t g = 0; g < group_bodies_.size(); ++g) {
+    const int body_of_points = group_bodies_[g];
+    const model::Vector3<D>& origin = body_p_d_[static_cast<std::size_t>(body_of_points)];
+    model::Vector3<D> F = model::Vector3<D>::Zero(), Mo = model::Vector3<D>::Zero();
+    for (std::size_t i = 0; i < contacts_d_.size(); ++i) {
+      if (point_groups_[i] != static_cast<int>(g)) continue;
+      const model::Vector3<D>& f = forces_world_d_[i];
+      F += f;
+      Mo += model::cross<D>(model::Vector3<D>(contacts_d_[i].p_world - origin), f);
+    }
+    for (int b = body_of_points; b > 0; b = model.bodies[static_cast<std::size_t>(b)].parent) {
+      const model::Body& body = model.bodies[static_cast<std::size_t>(b)];
+      const model::Matrix3<D>& oRb = body_R_d_[static_cast<std::size_t>(b)];
+      const model::Vector3<D> axis = body.axis_index >= 0
+                                         ? model::Vector3<D>(oRb.col(body.axis_index))
+                                         : model::times_constant_vector(oRb, body.axis);
+      const model::Vector3<D>* load = &F;
+      model::Vector3<D> lever_moment;
+      if (body.joint_type == model::JointType::revolute) {
+        lever_moment = Mo;
+        if (b != body_of_points)
+          lever_moment += model::cross<D>(
+              model::Vector3<D>(origin - body_p_d_[static_cast<std::size_t>(b)]), F);
+        load = &lever_moment;
+      }
+      torques_d_(b - 1) -= axis(0) * (*load)(0) + axis(1) * (*load)(1) + axis(2) * (*load)(2);
+    }
+  }
+  return true;
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& in,
+                                                     Eigen::MatrixXd& coefficients,
+                                                     Eigen::MatrixXd& rho,
+                                                     Eigen::MatrixXd& jacobian) {
+  load_inputs(in);
+  // Values: the plain Taylor pass (its RNEA also leaves the body poses for the derivatives).
+  if (!values_.evaluate(x_, dx_, ddx_, beta_)) return false;
+  for (int o = 0; o < output_count(); ++o)
+    for (int m = 0; m <= N; ++m) sigma_coefficients_(o, m) = values_.output(o)[m];
+  const auto dq = dx_.tail(joints_), ddq = ddx_.tail(joints_);
+  const model::BaseJointsTpl<P> base = base_joints_from_coordinates<P>(x_, dx_, ddx_);
+  const model::Vector3<P> origin(x_(0), x_(1), x_(2));
+  model::rnea_derivatives(*model_, values_.data(), base, origin, dq, ddq, derivatives_);
+  prepare_maps(in);
+  const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
+  for (int chunk = 0; chunk < chunk_count; ++chunk) {
+    seed_chunk(chunk);
+    if (!contact_pass(chunk)) return false;
+    gather_chunk(chunk, [this](int o) -> const D& { return contact_output(o); });
+  }
+  assemble(coefficients, rho, jacobian);
   return true;
 }
 

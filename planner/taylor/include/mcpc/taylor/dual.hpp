@@ -215,6 +215,13 @@ class Dual {
   }
   // Coefficient m of the stored tangent in direction d; meaningful only when active().
   double tangent_coefficient(int m, int d) const { return tangent_.data()[m * K + d]; }
+  // Sets the tangent in direction d (activating the dual, other directions zero if it was
+  // inactive): for quantities whose derivatives are known in closed form.
+  void set_tangent(int d, const S& t) {
+    activate();
+    const double* in = C::data(t);
+    for (int m = 0; m < M; ++m) tangent_.data()[m * K + d] = in[m];
+  }
   // Makes the tangents explicit zeros so they can be written.
   void activate() {
     if (!active_) {
