@@ -3,6 +3,10 @@ add_library(mcpc_bench_support STATIC bench/bench_support.cpp)
 target_include_directories(mcpc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bench)
 target_link_libraries(mcpc_bench_support PUBLIC benchmark::benchmark nlohmann_json::nlohmann_json
                                                 PRIVATE mcpc_warnings)
+# The build flags every figure is printed with (bench_support.hpp: machine()).
+string(TOUPPER "${CMAKE_BUILD_TYPE}" MCPC_BUILD_TYPE_UPPER)
+target_compile_definitions(mcpc_bench_support PRIVATE
+  MCPC_BUILD_FLAGS="${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS_${MCPC_BUILD_TYPE_UPPER}} ${CMAKE_CXX_FLAGS} MCPC_NATIVE=${MCPC_NATIVE} MCPC_SANITIZE=${MCPC_SANITIZE}")
 
 # The allocation counter of the tests that check a path allocates nothing (tests/support).
 add_library(mcpc_test_alloc_counter STATIC support/alloc_counter.cpp)

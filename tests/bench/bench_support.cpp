@@ -1,11 +1,14 @@
 #include "bench_support.hpp"
 
 #include <benchmark/benchmark.h>
+#include <cpuid.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 namespace mcpc::bench {
@@ -48,6 +51,114 @@ class CollectingReporter : public benchmark::BenchmarkReporter {
 };
 
 }  // namespace
+
+namespace {
+
+// std::ostringstream throughout: GCC 12 reports false -Wrestrict on chains of std::string
+// operator+ at -O3 (GCC PR 105329).
+std::string cpu_description() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  std::string brand;
+  if (__get_cpuid(0x80000000u, &a, &b, &c, &d) && a >= 0x80000004u) {
+    for (unsigned leaf = 0x80000002u; leaf <= 0x80000004u; ++leaf) {
+      unsigned r[4] = {0, 0, 0, 0};
+      __get_cpuid(leaf, &r[0], &r[1], &r[2], &r[3]);
+      brand.append(reinterpret_cast<const char*>(r), sizeof(r));
+    }
+    brand = brand.c_str();  // up to the terminating NUL
+    const auto first = brand.find_first_not_of(' ');
+    const auto last = brand.find_last_not_of(' ');
+    brand = first == std::string::npos ? std::string() : brand.substr(first, last - first + 1);
+  }
+  std::ostringstream out;
+  out << brand;
+  if (__get_cpuid(1, &a, &b, &c, &d)) {
+    unsigned family = (a >> 8) & 0xF, model = (a >> 4) & 0xF;
+    if (family == 0xF) family += (a >> 20) & 0xFF;
+    if (family == 0x6 || family >= 0xF) model += ((a >> 16) & 0xF) << 4;
+    out << " (family " << family << " model " << model << " stepping " << (a & 0xF) << ")";
+  }
+  return out.str();
+}
+
+// Deterministic cache parameters: Intel leaf 4, AMD leaf 0x8000001D (same layout); AMD's older
+// leaves 0x80000005 (L1) and 0x80000006 (L2, L3) when those are absent (as under some
+// hypervisors). Sizes as CPUID reports them.
+std::string cache_description() {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  __get_cpuid(0, &a, &b, &c, &d);
+  const bool amd = b == 0x68747541u;  // "Auth"enticAMD
+  const unsigned leaf = amd ? 0x8000001Du : 4u;
+  std::ostringstream out;
+  bool any = false;
+  for (unsigned index = 0; index < 16; ++index) {
+    if (!__get_cpuid_count(leaf, index, &a, &b, &c, &d)) break;
+    const unsigned type = a & 0x1F;
+    if (type == 0) break;
+    const unsigned level = (a >> 5) & 0x7;
+    const unsigned long long size = static_cast<unsigned long long>((b >> 22) + 1) *
+                                    (((b >> 12) & 0x3FF) + 1) * ((b & 0xFFF) + 1) * (c + 1ull);
+    const char* kind = type == 1 ? "d" : type == 2 ? "i" : "";
+    out << (any ? ", " : "") << "L" << level << kind << " " << size / 1024 << " KiB";
+    any = true;
+  }
+  if (!any && amd && __get_cpuid(0x80000006u, &a, &b, &c, &d)) {
+    unsigned l1a = 0, l1b = 0, l1c = 0, l1d = 0;
+    if (__get_cpuid(0x80000005u, &l1a, &l1b, &l1c, &l1d))
+      out << "L1d " << (l1c >> 24) << " KiB, L1i " << (l1d >> 24) << " KiB, ";
+    out << "L2 " << (c >> 16) << " KiB, L3 " << (d >> 18) * 512 << " KiB";
+    any = true;
+  }
+  return any ? out.str() : std::string("unknown");
+}
+
+std::string isa_description() {
+  std::ostringstream out;
+  __builtin_cpu_init();
+  out << "CPU:";
+  if (__builtin_cpu_supports("avx512f")) out << " AVX-512F";
+  if (__builtin_cpu_supports("avx2")) out << " AVX2";
+  if (__builtin_cpu_supports("fma")) out << " FMA";
+  const char* compiled =
+#if defined(__AVX512F__)
+      "AVX-512F";
+#elif defined(__AVX2__)
+      "AVX2";
+#elif defined(__AVX__)
+      "AVX";
+#else
+      "SSE2";
+#endif
+  out << "; compiled for " << compiled;
+  return out.str();
+}
+
+}  // namespace
+
+const Machine& machine() {
+  static const Machine m = [] {
+    std::ostringstream build;
+    build << "GCC " << __VERSION__;
+#ifdef MCPC_BUILD_FLAGS
+    build << ", " << MCPC_BUILD_FLAGS;
+#endif
+    return Machine{cpu_description(), cache_description(), isa_description(), build.str()};
+  }();
+  return m;
+}
+
+std::string machine_text() {
+  const Machine& m = machine();
+  std::ostringstream text;
+  text << "machine: " << m.cpu << "; caches " << m.caches << "; " << m.isa << "; build " << m.build;
+  return text.str();
+}
+
+std::string machine_json() {
+  const Machine& m = machine();
+  return nlohmann::json{{"cpu", m.cpu}, {"caches", m.caches}, {"isa", m.isa}, {"build", m.build}}
+      .dump();
+}
 
 double percentile(std::vector<double>& samples, double fraction) {
   if (samples.empty()) return std::nan("");

@@ -20,6 +20,21 @@ struct Summary {
   int repetitions = 0;
 };
 
+// The machine and build every figure was measured on, so that figures from different machines
+// are never compared blind: CPU brand string and family/model/stepping (CPUID), cache sizes per
+// level (CPUID leaf 4 on Intel, 0x8000001D on AMD), the vector ISA the CPU offers and the one the
+// program was compiled for, compiler and build flags.
+struct Machine {
+  std::string cpu;     // e.g. "AMD EPYC 9R14 96-Core Processor (family 25 model 17 stepping 1)"
+  std::string caches;  // e.g. "L1d 32 KiB, L1i 32 KiB, L2 1024 KiB, L3 32768 KiB"
+  std::string isa;     // e.g. "CPU: AVX-512F AVX2 FMA; compiled for AVX-512F"
+  std::string build;   // compiler and flags
+};
+const Machine& machine();
+// One line of text ("machine: ..."), and a JSON object with the four fields.
+std::string machine_text();
+std::string machine_json();
+
 // Order statistics of raw samples (any unit); `samples` is sorted in place.
 double percentile(std::vector<double>& samples, double fraction);
 

@@ -3,8 +3,11 @@
 //   rnea_double       model::rnea on doubles (the reference)
 //   rnea_taylor       the same templated rnea on Taylor<double, 5> (values only; bar ≤ 20× double)
 //   interval_values   one interval: torques + contact forces as order-5 polynomials and their ρ
-//   interval_jacobian the same with the exact Jacobian of every ρ (bar ≤ 1 ms); chunk sizes
-//                     K = 36 (the default, reported), 12, 18, 24 for comparison
+//   interval_jacobian the same with the exact Jacobian of every ρ (closed-form RNEA derivatives,
+//                     duals for the contact part; bar ≤ 300× the double RNEA, goal 150×)
+//   interval_jacobian_forward_mode
+//                     the same by the forward-mode reference (duals through the whole model,
+//                     K = 36), the previous production path, for the before/after in one run
 //   window            a receding-horizon window of 20 independent intervals with their Jacobians,
 //                     once on one thread and once on a pool of 2 threads (one evaluator each);
 //                     reported as wall time per interval beside the single-thread figure, which
@@ -102,9 +105,18 @@ void BM_IntervalJacobian(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_IntervalJacobian<36>)->MinTime(0.05);
-BENCHMARK(BM_IntervalJacobian<12>)->MinTime(0.05);
-BENCHMARK(BM_IntervalJacobian<18>)->MinTime(0.05);
-BENCHMARK(BM_IntervalJacobian<24>)->MinTime(0.05);
+
+void BM_IntervalJacobianForwardMode(benchmark::State& state) {
+  planner::IntervalEvaluator<5, 36> evaluator(hrp2().robot.model, hrp2().feet);
+  const planner::IntervalParameters p = parameters();
+  Eigen::MatrixXd a, rho, jacobian;
+  for (auto _ : state) {
+    const bool ok = evaluator.evaluate_with_jacobian_forward_mode(p, a, rho, jacobian);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(jacobian.data());
+  }
+}
+BENCHMARK(BM_IntervalJacobianForwardMode)->MinTime(0.05);
 
 constexpr int kWindowIntervals = 20;
 
@@ -220,6 +232,9 @@ int main(int argc, char** argv) {
     const auto& rnea_taylor = results.at("BM_RneaTaylor");
     const auto& values = results.at("BM_IntervalValues");
     const auto& jacobian = results.at("BM_IntervalJacobian<36>");
+    const auto found_forward = results.find("BM_IntervalJacobianForwardMode");
+    const double forward_mode =
+        found_forward == results.end() ? 0.0 : found_forward->second.median_ns;
     // Per-interval wall time of the 20-interval window (absent when filtered out).
     auto per_interval = [&](const char* name) {
       const auto found = results.find(name);
@@ -231,12 +246,16 @@ int main(int argc, char** argv) {
       std::printf(
           "{\"rnea_double_ns\": %.1f, \"rnea_taylor_ns\": %.1f, \"interval_jacobian_ns\": %.1f, "
           "\"interval_values_ns\": %.1f, \"rnea_taylor_ratio\": %.2f, "
+          "\"interval_jacobian_ratio\": %.1f, \"interval_jacobian_max_ns\": %.1f, "
+          "\"interval_jacobian_forward_mode_ns\": %.1f, "
           "\"window20_1thread_ns_per_interval\": %.1f, \"window20_2threads_ns_per_interval\": "
           "%.1f, "
-          "\"repetitions\": %d}\n",
+          "\"window20_2threads_ns\": %.1f, \"repetitions\": %d, \"machine\": %s}\n",
           rnea_double.median_ns, rnea_taylor.median_ns, jacobian.median_ns, values.median_ns,
-          rnea_taylor.median_ns / rnea_double.median_ns, window_serial, window_parallel,
-          rnea_double.repetitions);
+          rnea_taylor.median_ns / rnea_double.median_ns, jacobian.median_ns / rnea_double.median_ns,
+          jacobian.max_ns, forward_mode, window_serial, window_parallel,
+          window_parallel * kWindowIntervals, rnea_double.repetitions,
+          mcpc::bench::machine_json().c_str());
       return 0;
     }
     const planner::IntervalEvaluator<5> evaluator(hrp2().robot.model, hrp2().feet);
@@ -251,13 +270,14 @@ int main(int argc, char** argv) {
     row("RNEA, double", rnea_double, "");
     row("RNEA, Taylor<double, 5> (values only)", rnea_taylor, "bar: <= 20x");
     row("interval: torques+forces rho, values", values, "");
-    row("interval: rho + full Jacobian (K = 36)", jacobian, "bar: <= 1e6 ns");
-    row("interval: rho + full Jacobian (K = 12)", results.at("BM_IntervalJacobian<12>"), "");
-    row("interval: rho + full Jacobian (K = 18)", results.at("BM_IntervalJacobian<18>"), "");
-    row("interval: rho + full Jacobian (K = 24)", results.at("BM_IntervalJacobian<24>"), "");
+    std::printf("  %s\n", mcpc::bench::machine_text().c_str());
+    row("interval: rho + full Jacobian", jacobian, "bar: <= 300x, goal 150x");
+    if (found_forward != results.end())
+      row("the same by forward mode (previous path)", found_forward->second, "");
     std::printf(
         "  window of %d intervals with Jacobians, wall time per interval: %.1f ns on 1 thread, "
-        "%.1f ns on a pool of 2 threads (not the headline figure)\n",
+        "%.1f ns on a pool of 2 threads (not the headline figure; the 10 Hz controller's budget "
+        "is about 10 ms for values, Jacobian and line search of an 18-interval window)\n",
         kWindowIntervals, window_serial, window_parallel);
     std::printf("  Jacobian: %d x %d, %d structurally non-zero entries\n", evaluator.row_count(),
                 evaluator.parameter_count(), evaluator.structural_nonzeros());

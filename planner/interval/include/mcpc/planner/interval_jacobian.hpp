@@ -16,15 +16,22 @@
 //     with the pointwise partials A_c = ∂o/∂x_c, B_c = ∂o/∂ẋ_c, C_c = ∂o/∂ẍ_c, G = ∂o/∂β as Taylor
 //     polynomials and N_k the interval's cubic basis (bspline.hpp). The truncated products give
 //     the exact derivatives of the computed coefficients a_o up to order N.
-//   * The pointwise partials come from one pass of the same templated model on Dual<Taylor, K>
-//     scalars per chunk of K seeded inputs (3 per coordinate, 1 per surface, less the base
-//     translation, to which every output is invariant): 3·36 − 3 + 2 = 107 directions for HRP-2
-//     in two-foot contact, instead of 4·36 + 1 + 4 = 149 parameters.
-//   * Chunks hold the positions x with the weights β, then the velocities ẋ, then the
-//     accelerations ẍ, in coordinate order (i.e. by limb); a quantity that does not depend on the
-//     chunk's inputs carries an inactive dual (no tangent arithmetic): a leg's directions cost
-//     little in the arms, and ẋ and ẍ chunks leave the kinematics and the contact geometry (Ω and
-//     its factorisation) inactive. With K = 36 that is 3 passes.
+//   * The pointwise partials (evaluate_with_jacobian): every output is Γ = τ₀ − Σ Jᵀf or a
+//     contact force f = dist(geometry, β, D₂), with τ₀ and the base wrench D₂ from the RNEA and
+//     the geometry the contact points' poses relative to the base (base orientation and the
+//     joints of the chains carrying them). So
+//        ∂o/∂u = ∂τ₀/∂u + Φ_o ∂D₂/∂u + ∂o/∂u|_{τ₀, D₂ fixed},   Φ = ∂o/∂D₂ (f is linear in D₂),
+//     where ∂τ₀/∂(x, ẋ, ẍ) and ∂D₂/∂(x, ẋ, ẍ) are closed-form (model::rnea_derivatives on Taylor
+//     scalars, no tangents), Φ comes from one contact pass on Dual<Taylor, 6> seeded in D₂'s six
+//     components, and the last term is non-zero only for the geometry directions and β (17 for
+//     HRP-2 on both feet): contact passes on Dual<Taylor, 18>, the RNEA not among them. The base
+//     translation is never seeded: every output is invariant to it (uniform gravity; positions
+//     enter relative to the base or to the bodies only), so ∂o/∂x_c = 0 for c < 3 exactly.
+//   * The forward-mode reference (evaluate_with_jacobian_forward_mode, kept for the tests): one
+//     pass of the whole IntervalDynamicsTpl on Dual<Taylor, K> scalars per chunk of K seeded
+//     inputs (3 per coordinate, 1 per surface, less the base translation: 107 directions for
+//     HRP-2, 3 passes with K = 36), positions with β, then velocities, then accelerations; a
+//     quantity that does not depend on the chunk's inputs carries an inactive dual.
 //   * ρ is linear in a: ∂ρ/∂P = B⁻ᵀ ∂a/∂P. The truncated products by N_k, N_k', N_k'' and the
 //     map to ρ are folded into one (4(N+1))×(3(N+1)) matrix per evaluation, so the four ρ columns
 //     of a coordinate are one matrix-vector product with its stacked partials (A_c; B_c; C_c).
@@ -34,6 +41,7 @@
 // subtree; contact forces depend on everything.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <vector>
 
@@ -96,8 +104,8 @@ struct IntervalParameters {
 // 2^(N+1) times smaller; docs/taylor.md). Coefficients and ρ are always reported in s ∈ [0, 1].
 enum class TaylorExpansion { interval_start, interval_midpoint };
 
-// K: directions per dual pass (chunk); 36 (3 passes on HRP-2) measured fastest
-// (tests/bench/bench_taylor.cpp).
+// K: directions per dual pass (chunk) of the forward-mode reference path; 36 (3 passes on HRP-2)
+// measured fastest for it. The closed-form path does not depend on K.
 template <int N = 5, int K = 36>
 class IntervalEvaluator {
  public:
@@ -166,15 +174,39 @@ class IntervalEvaluator {
   void gather_chunk(int chunk, const Output& out);
   // ρ, coefficients and the Jacobian from sigma_coefficients_ and the gathered partials.
   void assemble(Eigen::MatrixXd& coefficients, Eigen::MatrixXd& rho, Eigen::MatrixXd& jacobian);
-  // The dual part of the closed-form path for one chunk: kinematics of the contact bodies'
-  // chains, the contact distribution and Γ = τ₀ − Σ Jᵀf, with τ₀ and the base wrench seeded from
-  // derivatives_. Returns false when the distribution is singular.
-  bool contact_pass(int chunk);
-  const D& contact_output(int o) const {
-    const int n = joints_;
-    return o < n ? torques_d_(o) : forces_d_[static_cast<std::size_t>((o - n) / 3)]((o - n) % 3);
-  }
-
+  // The dual part of the closed-form path: kinematics of the contact bodies' chains from
+  // w.x, the contact distribution of the base wrench (force, moment) and the contact term of the
+  // torques on those chains, w.torques(j) −= (Jᵀf)_j (w.torques holds τ₀ on entry). Returns false
+  // when the distribution is singular.
+  template <typename Dn>
+  struct ContactWorkspace {
+    std::vector<model::Matrix3<Dn>> R;  // body orientations and origins (contact chains only)
+    std::vector<model::Vector3<Dn>> p;
+    std::vector<model::ContactPointTpl<Dn>> contacts;
+    std::vector<model::Vector3<Dn>> forces;  // contact frames
+    std::vector<model::Vector3<Dn>> forces_world;
+    model::VectorX<Dn> torques;
+    model::VectorX<Dn> x;  // coordinates
+    std::vector<Dn> beta;
+    void resize(const model::Model& model, std::size_t points, int surfaces);
+    const Dn& output(int o, int joints) const {
+      return o < joints ? torques(o)
+                        : forces[static_cast<std::size_t>((o - joints) / 3)]((o - joints) % 3);
+    }
+  };
+  template <typename Dn>
+  bool contact_pass(ContactWorkspace<Dn>& w, const model::Vector3<Dn>& force,
+                    const model::Vector3<Dn>& moment);
+  // The outputs depend on x, ẋ, ẍ, β through τ₀ and the base wrench D₂ (closed form,
+  // derivatives_), and through the contact geometry — the poses of the contact points relative to
+  // the base, i.e. the base orientation and the joints of the contact chains — and β. D₂ enters
+  // linearly at fixed geometry, so ∂o/∂u = ∂τ₀/∂u + Φ_o ∂D₂/∂u + (∂o/∂u at fixed τ₀, D₂) with
+  // Φ = ∂o/∂D₂ from one contact pass on Dual<P, 6> seeded in D₂'s six components; the last term is
+  // non-zero only for the geometry directions and comes from contact passes on Dual<P, G>.
+  // linear_partials writes the first two terms of every x, ẋ, ẍ partial; geometry_chunk adds the
+  // third for its directions and writes the β partials.
+  bool linear_partials();
+  bool geometry_chunk(int chunk);
   int coordinates_;
   int surfaces_;
   double centre_;                               // expansion point in s: 0 or 1/2
@@ -203,16 +235,22 @@ class IntervalEvaluator {
   constexpr static int M_ = N + 1;
   Eigen::Matrix<double, 4 * M_, 3 * M_> basis_rho_;
   Eigen::Matrix<double, M_, M_> weight_start_rho_, weight_end_rho_;
+  Eigen::MatrixXd by_point_;  // basis_rho_ · partials_ (4(N+1) × outputs·coordinates)
   // Closed-form path: the RNEA's derivatives, and the dual workspace of the contact part.
   model::RneaDerivativesTpl<P> derivatives_;
   std::vector<int> point_frames_, point_surfaces_, point_groups_, group_bodies_;
   std::vector<int> contact_chain_;  // bodies carrying contact points and their ancestors, sorted
-  std::vector<model::Matrix3<D>> body_R_d_;
-  std::vector<model::Vector3<D>> body_p_d_;
-  std::vector<model::ContactPointTpl<D>> contacts_d_;
-  std::vector<model::Vector3<D>> forces_d_;  // contact frames
-  std::vector<model::Vector3<D>> forces_world_d_;
-  model::VectorX<D> torques_d_;
+  std::vector<bool> on_chain_;      // per joint: an ancestor of a contact point (Γ ≠ τ₀)
+  // G: directions per geometry pass; 3 + 12 + 2 = 17 for HRP-2 on both feet fit one pass of 18.
+  static constexpr int G = 18;
+  using DG = ad::Dual<P, G>;
+  using D6 = ad::Dual<P, 6>;
+  ContactWorkspace<DG> contact_dg_;
+  ContactWorkspace<D6> contact_d6_;
+  std::vector<int> geometry_directions_;  // g as in schedule_ (x_c: c, β_s: 3 nc + s)
+  // Coefficient j of ∂D₂/∂(x, ẋ, ẍ) as (3 nc) × 6, Φ's coefficient i as 6 × outputs, and the
+  // coefficients m of Φ ∂D₂ as (3 nc) × outputs.
+  std::array<Eigen::MatrixXd, N + 1> wrench_partials_, phi_, phi_wrench_;
   std::vector<int> schedule_;     // seeded directions in pass order (see schedule_directions)
   std::vector<int> chunk_begin_;  // chunk k seeds schedule_[chunk_begin_[k] .. chunk_begin_[k+1])
 };

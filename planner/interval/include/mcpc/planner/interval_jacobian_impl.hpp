@@ -49,10 +49,8 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
       partials_(Eigen::MatrixXd::Zero(3 * (N + 1), values_.output_count() * coordinates_)),
       beta_partials_(Eigen::MatrixXd::Zero(N + 1, values_.output_count() * surfaces_)),
       duration_rho_(N + 1, 2 * (N + 1) * coordinates_),
-      derivatives_(model),
-      body_R_d_(model.bodies.size()),
-      body_p_d_(model.bodies.size()),
-      torques_d_(model.joint_count()) {
+      by_point_(4 * (N + 1), values_.output_count() * coordinates_),
+      derivatives_(model) {
   static_assert(N >= 3, "the cubic segments need Taylor order N >= 3 to be represented exactly");
   derive_dependence(model, surfaces);
   schedule_directions();
@@ -71,13 +69,42 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
     for (int b = body; b >= 0; b = model.bodies[static_cast<std::size_t>(b)].parent)
       on_chain[static_cast<std::size_t>(b)] = true;
   }
+  on_chain_.assign(static_cast<std::size_t>(joints_), false);
   for (std::size_t b = 1; b < on_chain.size(); ++b)
-    if (on_chain[b]) contact_chain_.push_back(static_cast<int>(b));
-  contacts_d_.resize(point_frames_.size());
-  forces_d_.resize(point_frames_.size());
-  forces_world_d_.resize(point_frames_.size());
-  for (std::size_t i = 0; i < point_frames_.size(); ++i)
-    contacts_d_[i].alpha = surfaces[static_cast<std::size_t>(point_surfaces_[i])].alpha;
+    if (on_chain[b]) {
+      contact_chain_.push_back(static_cast<int>(b));
+      on_chain_[b - 1] = true;
+    }
+  contact_dg_.resize(model, point_frames_.size(), surfaces_);
+  contact_d6_.resize(model, point_frames_.size(), surfaces_);
+  for (std::size_t i = 0; i < point_frames_.size(); ++i) {
+    const double alpha = surfaces[static_cast<std::size_t>(point_surfaces_[i])].alpha;
+    contact_dg_.contacts[i].alpha = alpha;
+    contact_d6_.contacts[i].alpha = alpha;
+  }
+  // Geometry: the base orientation, the contact chains' joints, β.
+  for (int c = 3; c < kBaseCoordinates; ++c) geometry_directions_.push_back(c);
+  for (const int b : contact_chain_) geometry_directions_.push_back(kBaseCoordinates + b - 1);
+  for (int s = 0; s < surfaces_; ++s) geometry_directions_.push_back(3 * coordinates_ + s);
+  for (int m = 0; m <= N; ++m) {
+    wrench_partials_[static_cast<std::size_t>(m)].setZero(3 * coordinates_, 6);
+    phi_[static_cast<std::size_t>(m)].setZero(6, output_count());
+    phi_wrench_[static_cast<std::size_t>(m)].setZero(3 * coordinates_, output_count());
+  }
+}
+
+template <int N, int K>
+template <typename Dn>
+void IntervalEvaluator<N, K>::ContactWorkspace<Dn>::resize(const model::Model& model,
+                                                           std::size_t points, int surfaces) {
+  R.resize(model.bodies.size());
+  p.resize(model.bodies.size());
+  contacts.resize(points);
+  forces.resize(points);
+  forces_world.resize(points);
+  torques.resize(model.joint_count());
+  x.resize(kBaseCoordinates + model.joint_count());
+  beta.resize(static_cast<std::size_t>(surfaces));
 }
 
 template <int N, int K>
@@ -293,16 +320,17 @@ void IntervalEvaluator<N, K>::assemble(Eigen::MatrixXd& coefficients, Eigen::Mat
   jacobian.resize(row_count(), parameter_count());
   using Column = Eigen::Matrix<double, M, 1>;
   for (int o = 0; o < output_count(); ++o) {
+    // The four ρ columns of every coordinate of this output at once (one product per output keeps
+    // Eigen's blocking buffers on the stack: no allocation).
+    by_point_.middleCols(o * nc, nc).noalias() = basis_rho_ * partials_.middleCols(o * nc, nc);
     coefficients.row(o) = sigma_coefficients_.row(o) * to_s_.transpose();
     rho.row(o) = sigma_coefficients_.row(o) * to_rho_.transpose();
     Column duration = Column::Zero();
     for (int c = 0; c < nc; ++c) {
       const double* partial = &partials_(0, o * nc + c);
-      Eigen::Matrix<double, 4 * M, 1> by_point;
-      by_point.noalias() = basis_rho_ * Eigen::Map<const Eigen::Matrix<double, 3 * M, 1>>(partial);
       for (int k = 0; k < 4; ++k)
         jacobian.template block<M, 1>(o * M, control_point_column(c, k)) =
-            by_point.template segment<M>(k * M);
+            by_point_.template block<M, 1>(k * M, o * nc + c);
       duration.noalias() += duration_rho_.template middleCols<2 * M>(2 * M * c) *
                             Eigen::Map<const Eigen::Matrix<double, 2 * M, 1>>(partial + M);
     }
@@ -329,7 +357,7 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian_forward_mode(const Interval
       for (std::size_t i = 0; i < point_frames_.size(); ++i)
         if (point_surfaces_[i] == s) {
           surface.frames.push_back(point_frames_[i]);
-          surface.alpha = contacts_d_[i].alpha;
+          surface.alpha = contact_dg_.contacts[i].alpha;
         }
       surfaces.push_back(surface);
     }
@@ -353,88 +381,188 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian_forward_mode(const Interval
 }
 
 template <int N, int K>
-bool IntervalEvaluator<N, K>::contact_pass(int chunk) {
+template <typename Dn>
+bool IntervalEvaluator<N, K>::contact_pass(ContactWorkspace<Dn>& w, const model::Vector3<Dn>& force,
+                                           const model::Vector3<Dn>& moment) {
+  using V3 = model::Vector3<Dn>;
   const model::Model& model = *model_;
-  const int nc = coordinates_;
-  const int first = chunk_begin_[static_cast<std::size_t>(chunk)];
-  const int last = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
-  // Kinematics of the chains that carry contact points (positions seeded in this chunk or not).
-  const model::BaseStateTpl<D> base = base_state_from_coordinates<D>(x_d_, dx_d_, ddx_d_);
-  body_R_d_[0] = base.R;
-  body_p_d_[0] = base.p;
+  // Base pose, R = Rz(yaw) Ry(pitch) Rx(roll) (base_state_from_coordinates without its motion).
+  {
+    using std::cos;
+    using std::sin;
+    const Dn cr = cos(w.x(3)), sr = sin(w.x(3));
+    const Dn cp = cos(w.x(4)), sp = sin(w.x(4));
+    const Dn cy = cos(w.x(5)), sy = sin(w.x(5));
+    model::Matrix3<Dn>& R = w.R[0];
+    const Dn cy_sp = cy * sp, sy_sp = sy * sp;
+    R(0, 0) = cy * cp;
+    R(0, 1) = cy_sp * sr - sy * cr;
+    R(0, 2) = cy_sp * cr + sy * sr;
+    R(1, 0) = sy * cp;
+    R(1, 1) = sy_sp * sr + cy * cr;
+    R(1, 2) = sy_sp * cr - cy * sr;
+    R(2, 0) = -sp;
+    R(2, 1) = cp * sr;
+    R(2, 2) = cp * cr;
+    for (int k = 0; k < 3; ++k) w.p[0](k) = w.x(k);
+  }
   for (const int b : contact_chain_) {
     const model::Body& body = model.bodies[static_cast<std::size_t>(b)];
-    const int parent = body.parent;
-    model::Matrix3<D> R;
-    model::Vector3<D> p;
-    model::detail::joint_transform(body, x_d_(kBaseCoordinates + b - 1), R, p);
-    body_R_d_[static_cast<std::size_t>(b)] =
-        model::detail::times_joint_rotation(body, body_R_d_[static_cast<std::size_t>(parent)], R);
-    const model::Matrix3<D>& parent_R = body_R_d_[static_cast<std::size_t>(parent)];
-    body_p_d_[static_cast<std::size_t>(b)] =
-        body_p_d_[static_cast<std::size_t>(parent)] +
-        (body.joint_type == model::JointType::revolute
-             ? model::times_constant_vector(parent_R, body.parent_p_joint)
-             : model::times(parent_R, p));
+    const auto parent = static_cast<std::size_t>(body.parent);
+    model::Matrix3<Dn> R;
+    V3 p;
+    model::detail::joint_transform(body, w.x(kBaseCoordinates + b - 1), R, p);
+    w.R[static_cast<std::size_t>(b)] = model::detail::times_joint_rotation(body, w.R[parent], R);
+    w.p[static_cast<std::size_t>(b)] =
+        w.p[parent] + (body.joint_type == model::JointType::revolute
+                           ? model::times_constant_vector(w.R[parent], body.parent_p_joint)
+                           : model::times(w.R[parent], p));
   }
-  for (std::size_t i = 0; i < contacts_d_.size(); ++i) {
+  for (std::size_t i = 0; i < w.contacts.size(); ++i) {
     const model::Frame& f = model.frames[static_cast<std::size_t>(point_frames_[i])];
-    const model::Matrix3<D>& R = body_R_d_[static_cast<std::size_t>(f.body)];
-    contacts_d_[i].R_world = model::times_constant(R, f.body_R_frame);
-    contacts_d_[i].p_world = body_p_d_[static_cast<std::size_t>(f.body)] +
-                             model::times_constant_vector(R, f.body_p_frame);
-    contacts_d_[i].beta = beta_d_[static_cast<std::size_t>(point_surfaces_[i])];
+    const model::Matrix3<Dn>& R = w.R[static_cast<std::size_t>(f.body)];
+    w.contacts[i].R_world = model::times_constant(R, f.body_R_frame);
+    w.contacts[i].p_world =
+        w.p[static_cast<std::size_t>(f.body)] + model::times_constant_vector(R, f.body_p_frame);
+    w.contacts[i].beta = w.beta[static_cast<std::size_t>(point_surfaces_[i])];
   }
-  // τ₀ and the base wrench D₂ with their closed-form tangents in this chunk's directions.
-  model::Vector3<D> force, moment;
-  for (int r = 0; r < 3; ++r) {
-    force(r) = D(derivatives_.base_force(r));
-    moment(r) = D(derivatives_.base_moment(r));
-  }
-  for (int j = 0; j < joints_; ++j) torques_d_(j) = D(derivatives_.tau(j));
-  for (int e = first; e < last; ++e) {
-    const int g = schedule_[static_cast<std::size_t>(e)];
-    if (g >= 3 * nc) continue;  // β: the RNEA does not depend on it
-    const int slot = e - first;
-    for (int r = 0; r < 3; ++r) {
-      force(r).set_tangent(slot, derivatives_.dwrench(r, g));
-      moment(r).set_tangent(slot, derivatives_.dwrench(3 + r, g));
-    }
-    for (int j = 0; j < joints_; ++j) torques_d_(j).set_tangent(slot, derivatives_.dtau(j, g));
-  }
-  if (!model::distribute_contact_forces<D>(contacts_d_, base.p, force, moment, forces_d_))
+  if (!model::distribute_contact_forces<Dn>(w.contacts, w.p[0], force, moment, w.forces))
     return false;
-  for (std::size_t i = 0; i < contacts_d_.size(); ++i)
-    forces_world_d_[i] = model::times(contacts_d_[i].R_world, forces_d_[i]);
+  for (std::size_t i = 0; i < w.contacts.size(); ++i)
+    w.forces_world[i] = model::times(w.contacts[i].R_world, w.forces[i]);
   // Γ = τ₀ − Σᵢ Jᵢᵀ fᵢ along the contact bodies' ancestors, as IntervalDynamicsTpl::evaluate: with
   // the body origin o, F = Σᵢ fᵢ and M = Σᵢ (pᵢ − o) × fᵢ, joint j receives aⱼ · (M + (o − oⱼ) × F)
   // (revolute) or aⱼ · F (prismatic).
   for (std::size_t g = 0; g < group_bodies_.size(); ++g) {
     const int body_of_points = group_bodies_[g];
-    const model::Vector3<D>& origin = body_p_d_[static_cast<std::size_t>(body_of_points)];
-    model::Vector3<D> F = model::Vector3<D>::Zero(), Mo = model::Vector3<D>::Zero();
-    for (std::size_t i = 0; i < contacts_d_.size(); ++i) {
+    const V3& origin = w.p[static_cast<std::size_t>(body_of_points)];
+    V3 F = V3::Zero(), Mo = V3::Zero();
+    for (std::size_t i = 0; i < w.contacts.size(); ++i) {
       if (point_groups_[i] != static_cast<int>(g)) continue;
-      const model::Vector3<D>& f = forces_world_d_[i];
+      const V3& f = w.forces_world[i];
       F += f;
-      Mo += model::cross<D>(model::Vector3<D>(contacts_d_[i].p_world - origin), f);
+      Mo += model::cross<Dn>(V3(w.contacts[i].p_world - origin), f);
     }
     for (int b = body_of_points; b > 0; b = model.bodies[static_cast<std::size_t>(b)].parent) {
       const model::Body& body = model.bodies[static_cast<std::size_t>(b)];
-      const model::Matrix3<D>& oRb = body_R_d_[static_cast<std::size_t>(b)];
-      const model::Vector3<D> axis = body.axis_index >= 0
-                                         ? model::Vector3<D>(oRb.col(body.axis_index))
-                                         : model::times_constant_vector(oRb, body.axis);
-      const model::Vector3<D>* load = &F;
-      model::Vector3<D> lever_moment;
+      const model::Matrix3<Dn>& oRb = w.R[static_cast<std::size_t>(b)];
+      const V3 axis = body.axis_index >= 0 ? V3(oRb.col(body.axis_index))
+                                           : model::times_constant_vector(oRb, body.axis);
+      const V3* load = &F;
+      V3 lever_moment;
       if (body.joint_type == model::JointType::revolute) {
         lever_moment = Mo;
         if (b != body_of_points)
-          lever_moment += model::cross<D>(
-              model::Vector3<D>(origin - body_p_d_[static_cast<std::size_t>(b)]), F);
+          lever_moment += model::cross<Dn>(V3(origin - w.p[static_cast<std::size_t>(b)]), F);
         load = &lever_moment;
       }
-      torques_d_(b - 1) -= axis(0) * (*load)(0) + axis(1) * (*load)(1) + axis(2) * (*load)(2);
+      w.torques(b - 1) -= axis(0) * (*load)(0) + axis(1) * (*load)(1) + axis(2) * (*load)(2);
+    }
+  }
+  return true;
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::linear_partials() {
+  constexpr int M = N + 1;
+  const int nc = coordinates_;
+  const int outputs = output_count();
+  // Φ = ∂o/∂D₂ at fixed geometry and τ₀ = 0: D₂'s components seeded.
+  ContactWorkspace<D6>& w = contact_d6_;
+  for (int c = 0; c < nc; ++c) w.x(c) = D6(x_(c));
+  for (int s = 0; s < surfaces_; ++s)
+    w.beta[static_cast<std::size_t>(s)] = D6(beta_[static_cast<std::size_t>(s)]);
+  for (int j = 0; j < joints_; ++j) w.torques(j) = D6(0.0);
+  model::Vector3<D6> force, moment;
+  for (int r = 0; r < 3; ++r) {
+    force(r) = D6::seeded(derivatives_.base_force(r), r);
+    moment(r) = D6::seeded(derivatives_.base_moment(r), 3 + r);
+  }
+  if (!contact_pass(w, force, moment)) return false;
+  for (int o = 0; o < outputs; ++o) {
+    const D6& out = w.output(o, joints_);
+    for (int m = 0; m < M; ++m)
+      for (int r = 0; r < 6; ++r)
+        phi_[static_cast<std::size_t>(m)](r, o) =
+            out.active() ? out.tangent_coefficient(m, r) : 0.0;
+  }
+  // ∂D₂/∂(x, ẋ, ẍ) by coefficient, then Φ ∂D₂ as truncated products of the coefficient matrices.
+  for (int g = 0; g < 3 * nc; ++g)
+    for (int r = 0; r < 6; ++r) {
+      const P& d = derivatives_.dwrench(r, g);
+      for (int m = 0; m < M; ++m) wrench_partials_[static_cast<std::size_t>(m)](g, r) = d[m];
+    }
+  for (int m = 0; m < M; ++m) {
+    Eigen::MatrixXd& product = phi_wrench_[static_cast<std::size_t>(m)];
+    product.noalias() = wrench_partials_[static_cast<std::size_t>(m)] * phi_[0];
+    for (int i = 1; i <= m; ++i)
+      product.noalias() +=
+          wrench_partials_[static_cast<std::size_t>(m - i)] * phi_[static_cast<std::size_t>(i)];
+  }
+  // Structural zeros (dependence_) are written as zeros, so every entry is overwritten in each
+  // evaluation; the base translation x_0..x_2 is invariant (its partials stay zero).
+  for (int o = 0; o < outputs; ++o)
+    for (int g = 0; g < 3 * nc; ++g) {
+      const int kind = g / nc, c = g % nc;
+      double* partial = &partials_(kind * M, o * nc + c);
+      if (!dependence_(o, control_point_column(c, 0)) || (kind == 0 && c < 3)) {
+        for (int m = 0; m < M; ++m) partial[m] = 0.0;
+        continue;
+      }
+      for (int m = 0; m < M; ++m) partial[m] = phi_wrench_[static_cast<std::size_t>(m)](g, o);
+      if (o < joints_) {
+        const P& d = derivatives_.dtau(o, g);
+        for (int m = 0; m < M; ++m) partial[m] += d[m];
+      }
+    }
+  return true;
+}
+
+template <int N, int K>
+bool IntervalEvaluator<N, K>::geometry_chunk(int chunk) {
+  constexpr int M = N + 1;
+  const int nc = coordinates_;
+  const int count = static_cast<int>(geometry_directions_.size());
+  const int first = chunk * G;
+  const int last = std::min(count, first + G);
+  ContactWorkspace<DG>& w = contact_dg_;
+  for (int c = 0; c < nc; ++c) w.x(c) = DG(x_(c));
+  for (int s = 0; s < surfaces_; ++s)
+    w.beta[static_cast<std::size_t>(s)] = DG(beta_[static_cast<std::size_t>(s)]);
+  for (int e = first; e < last; ++e) {
+    const int g = geometry_directions_[static_cast<std::size_t>(e)];
+    if (g < nc) {
+      w.x(g) = DG::seeded(x_(g), e - first);
+    } else {
+      const auto s = static_cast<std::size_t>(g - 3 * nc);
+      w.beta[s] = DG::seeded(beta_[s], e - first);
+    }
+  }
+  // τ₀ and D₂ held fixed (their share is in linear_partials).
+  model::Vector3<DG> force, moment;
+  for (int r = 0; r < 3; ++r) {
+    force(r) = DG(derivatives_.base_force(r));
+    moment(r) = DG(derivatives_.base_moment(r));
+  }
+  for (int j = 0; j < joints_; ++j)
+    if (on_chain_[static_cast<std::size_t>(j)]) w.torques(j) = DG(derivatives_.tau(j));
+  if (!contact_pass(w, force, moment)) return false;
+  for (int o = 0; o < output_count(); ++o) {
+    if (o < joints_ && !on_chain_[static_cast<std::size_t>(o)]) continue;  // Γ = τ₀ there
+    const DG& out = w.output(o, joints_);
+    for (int e = first; e < last; ++e) {
+      const int g = geometry_directions_[static_cast<std::size_t>(e)];
+      const int slot = e - first;
+      if (g < nc) {
+        if (!out.active() || !dependence_(o, control_point_column(g, 0))) continue;
+        double* partial = &partials_(0, o * nc + g);
+        for (int m = 0; m < M; ++m) partial[m] += out.tangent_coefficient(m, slot);
+      } else {
+        const int s = g - 3 * nc;
+        double* partial = &beta_partials_(0, o * surfaces_ + s);
+        const bool depends = out.active() && dependence_(o, beta_start_column(s));
+        for (int m = 0; m < M; ++m) partial[m] = depends ? out.tangent_coefficient(m, slot) : 0.0;
+      }
     }
   }
   return true;
@@ -455,12 +583,10 @@ bool IntervalEvaluator<N, K>::evaluate_with_jacobian(const IntervalParameters& i
   const model::Vector3<P> origin(x_(0), x_(1), x_(2));
   model::rnea_derivatives(*model_, values_.data(), base, origin, dq, ddq, derivatives_);
   prepare_maps(in);
-  const int chunk_count = static_cast<int>(chunk_begin_.size()) - 1;
-  for (int chunk = 0; chunk < chunk_count; ++chunk) {
-    seed_chunk(chunk);
-    if (!contact_pass(chunk)) return false;
-    gather_chunk(chunk, [this](int o) -> const D& { return contact_output(o); });
-  }
+  if (!linear_partials()) return false;
+  const int geometry_chunks = (static_cast<int>(geometry_directions_.size()) + G - 1) / G;
+  for (int chunk = 0; chunk < geometry_chunks; ++chunk)
+    if (!geometry_chunk(chunk)) return false;
   assemble(coefficients, rho, jacobian);
   return true;
 }

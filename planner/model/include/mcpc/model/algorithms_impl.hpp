@@ -241,12 +241,17 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
   if (model.floating_base) {
     const Vector3<S> w0 = transpose_times(base.R, base.w);
     const Vector3<S> v0 = transpose_times(base.R, base.v);
-    data.v[0] << w0, v0;
-    data.a[0] << transpose_times(base.R, base.dw),
+    // Halves written one at a time (Eigen's comma initialiser trips GCC 12's -Warray-bounds when
+    // built for AVX2, and copies each block once more).
+    data.v[0].template head<3>() = w0;
+    data.v[0].template tail<3>() = v0;
+    data.a[0].template head<3>() = transpose_times(base.R, base.dw);
+    data.a[0].template tail<3>() =
         transpose_times(base.R, Vector3<S>(base.a + minus_g)) - cross<S>(w0, v0);
   } else {
     data.v[0].setZero();
-    data.a[0] << Vector3<S>::Zero(), transpose_times(base.R, minus_g);
+    data.a[0].template head<3>().setZero();
+    data.a[0].template tail<3>() = transpose_times(base.R, minus_g);
   }
 
   const int body_count = static_cast<int>(model.bodies.size());
@@ -299,8 +304,10 @@ void rnea(const Model& model, DataTpl<S>& data, const BaseStateTpl<S>& base,
         v += detail::along_axis(body, dq(j));
         dv += s_ddq + detail::cross_along_axis(body, w, dq(j));
       }
-      data.v[i] << w, v;
-      data.a[i] << dw, dv;
+      data.v[i].template head<3>() = w;
+      data.v[i].template tail<3>() = v;
+      data.a[i].template head<3>() = dw;
+      data.a[i].template tail<3>() = dv;
     }
     // f = I a + v ×* I v, with the inertia about the body origin written through the centre of
     // mass c: linear momentum h = m (v + ω × c), angular momentum L = I_c ω + c × h.
