@@ -426,7 +426,7 @@ bool IntervalEvaluator<N, K>::contact_pass(ContactWorkspace<Dn>& w, const model:
     w.contacts[i].R_world = model::times_constant(R, f.body_R_frame);
     w.contacts[i].p_world =
         w.p[static_cast<std::size_t>(f.body)] + model::times_constant_vector(R, f.body_p_frame);
-    w.contacts[i].beta = w.beta[static_cast<std::size_t>(point_surfaces_[i])];
+    w.contacts[i].share = w.beta[static_cast<std::size_t>(point_surfaces_[i])];
   }
   if (!model::distribute_contact_forces<Dn>(w.contacts, w.p[0], force, moment, w.forces))
     return false;
