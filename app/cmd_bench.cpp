@@ -70,7 +70,8 @@ Action setup_bench(CLI::App& cli) {
       "           --rates 200,1000, --series LIST, --cpu LIST: pin all processes, --far-cpu\n"
       "           LIST: the far ends, --bridge-priority N, --send direct|decoupled)\n"
       "  bridge   bridge servo-loop jitter over the CAN layer");
-  cli.add_option("NAME", options->name, "the benchmark: model, taylor, plan, dds, bridge")->required();
+  cli.add_option("NAME", options->name, "the benchmark: model, taylor, plan, dds, bridge")
+      ->required();
   // What follows NAME (--json, the benchmark's options) belongs to the benchmark program.
   cli.prefix_command();
   std::string available;
@@ -85,8 +86,8 @@ Action setup_bench(CLI::App& cli) {
 
 }  // namespace
 
-MCPC_REGISTER_CLI_COMMAND(bench, "bench",
-                          "run a benchmark (model, taylor, plan, dds, bridge) and print its figures",
-                          setup_bench);
+MCPC_REGISTER_CLI_COMMAND(
+    bench, "bench", "run a benchmark (model, taylor, plan, dds, bridge) and print its figures",
+    setup_bench);
 
 }  // namespace mcpc::app

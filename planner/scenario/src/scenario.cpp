@@ -1,5 +1,5 @@
-#include <limits>
 #include "mcpc/planner/scenario.hpp"
+#include <limits>
 
 #include <algorithm>
 #include <charconv>
@@ -607,6 +607,5 @@ double Scenario::ground_height(const Eigen::Vector3d& p_world) const {
   if (!any_plane) ground = std::max(ground, 0.0);
   return ground;
 }
-
 
 }  // namespace mcpc::planner

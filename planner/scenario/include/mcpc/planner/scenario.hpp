@@ -39,14 +39,14 @@ struct Obstacle {
 };
 
 struct ContactBody {
-  std::string name;           // e.g. right_foot; columns of `mcpc sample` use it
-  std::string link;           // the URDF link it is fixed to
-  int frame = -1;             // model frame of the contact body (its placement refers to it)
-  std::vector<int> points;    // model frames of its contact points (≥ 1)
-  bool planar = true;         // a sole (≥ 3 non-collinear points) or a point contact
-  double friction = 0.5;      // default μ for its placements
+  std::string name;         // e.g. right_foot; columns of `mcpc sample` use it
+  std::string link;         // the URDF link it is fixed to
+  int frame = -1;           // model frame of the contact body (its placement refers to it)
+  std::vector<int> points;  // model frames of its contact points (≥ 1)
+  bool planar = true;       // a sole (≥ 3 non-collinear points) or a point contact
+  double friction = 0.5;    // default μ for its placements
   double max_normal_force_N = std::numeric_limits<double>::infinity();  // per contact point
-  double min_normal_force_N = 0.0;                                       // per contact point
+  double min_normal_force_N = 0.0;                                      // per contact point
 };
 
 // Components of a placement, in the order of `Placement::target` and `Placement::kappa`.
@@ -59,8 +59,8 @@ struct Placement {
   // R = Rz(yaw) Ry(pitch) Rx(roll). Free components (κ = 0) hold the initial guess.
   Eigen::Matrix<double, 6, 1> target = Eigen::Matrix<double, 6, 1>::Zero();
   std::array<bool, 6> kappa{true, true, true, true, true, true};  // true: imposed (κ = 1)
-  double friction = 0.5;  // μ
-  int first_phase = 0;    // the contiguous run of phases it is active in (derived by the reader)
+  double friction = 0.5;                                          // μ
+  int first_phase = 0;  // the contiguous run of phases it is active in (derived by the reader)
   int last_phase = 0;
 };
 
@@ -82,8 +82,8 @@ using SolverOption = std::variant<std::string, int, double>;
 
 struct Scenario {
   std::string name;
-  std::string file;  // the YAML it was read from
-  std::string text;  // its full text (plan.json embeds it so a plan can be resampled alone)
+  std::string file;    // the YAML it was read from
+  std::string text;    // its full text (plan.json embeds it so a plan can be resampled alone)
   model::Robot robot;  // with the scenario's limit overrides applied and contact frames added
   Eigen::VectorXd initial_joints;  // joint positions in model order at t = 0 (at rest)
   std::vector<bool> locked;        // per joint: held at its initial value over the whole motion
@@ -92,7 +92,7 @@ struct Scenario {
   std::vector<Placement> placements;
   std::vector<Phase> phases;
   CostWeights cost;
-  double position_tolerance_m = 1e-3;      // ε on the contact frames' position error
+  double position_tolerance_m = 1e-3;       // ε on the contact frames' position error
   double orientation_tolerance_rad = 1e-2;  // ε on their orientation error
   // Swing contact bodies (not active in a phase) keep their points this high above the floor and
   // any platform under them.

@@ -43,10 +43,10 @@ struct SolveSettings {
   int acceptable_iterations = 10;
   double acceptable_violation = 1e-6;
   double objective_scaling = 0.01;  // IPOPT `obj_scaling_factor`
-  int max_margin_rounds = 4;    // solves until the margins settle, at most
-  double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
-  bool limited_memory = true;   // L-BFGS Hessian (the paper); exact is not available
-  int print_level = 0;          // IPOPT's own output
+  int max_margin_rounds = 4;        // solves until the margins settle, at most
+  double margin_settle = 1e-6;      // scaled row units: a bound that moves less counts as settled
+  bool limited_memory = true;       // L-BFGS Hessian (the paper); exact is not available
+  int print_level = 0;              // IPOPT's own output
   std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
   std::function<void(const SolveProgress&)> progress;         // called every iteration
 };
