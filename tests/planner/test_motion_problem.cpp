@@ -33,10 +33,11 @@ Eigen::VectorXd perturbed_start(const MotionProblem& problem, const Scenario& s,
   return z;
 }
 
-void expect_jacobian_matches_differences(const Discretisation discretisation) {
+void expect_jacobian_matches_differences(const Discretisation discretisation, int order = 5) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
   ProblemOptions options;
   options.discretisation = discretisation;
+  options.taylor_order = order;
   options.threads = 2;
   auto problem = MotionProblem::create(s, options);
   const int n = problem->variable_count(), m = problem->constraint_count();
@@ -86,6 +87,14 @@ void expect_jacobian_matches_differences(const Discretisation discretisation) {
 
 TEST(MotionProblem, TaylorJacobianMatchesFiniteDifferences) {
   expect_jacobian_matches_differences(Discretisation::taylor);
+}
+
+TEST(MotionProblem, EveryCompiledOrderHasAnExactJacobian) {
+  for (const int order : kTaylorOrders) {
+    if (order == 5) continue;  // above
+    SCOPED_TRACE("order " + std::to_string(order));
+    expect_jacobian_matches_differences(Discretisation::taylor, order);
+  }
 }
 
 TEST(MotionProblem, GridJacobianMatchesFiniteDifferences) {

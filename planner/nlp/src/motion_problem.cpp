@@ -7,7 +7,9 @@
 namespace mcpc::planner {
 namespace detail {
 std::unique_ptr<MotionProblem> make_grid_problem(const Scenario&, const ProblemOptions&);
+std::unique_ptr<MotionProblem> make_taylor_problem_4(const Scenario&, const ProblemOptions&);
 std::unique_ptr<MotionProblem> make_taylor_problem_5(const Scenario&, const ProblemOptions&);
+std::unique_ptr<MotionProblem> make_taylor_problem_6(const Scenario&, const ProblemOptions&);
 }  // namespace detail
 
 std::unique_ptr<MotionProblem> MotionProblem::create(const Scenario& scenario,
@@ -16,11 +18,15 @@ std::unique_ptr<MotionProblem> MotionProblem::create(const Scenario& scenario,
   if (options.discretisation == Discretisation::grid)
     return detail::make_grid_problem(scenario, options);
   switch (options.taylor_order) {
+    case 4:
+      return detail::make_taylor_problem_4(scenario, options);
     case 5:
       return detail::make_taylor_problem_5(scenario, options);
+    case 6:
+      return detail::make_taylor_problem_6(scenario, options);
     default:
       throw std::invalid_argument("Taylor order " + std::to_string(options.taylor_order) +
-                                  " is not compiled into this build (available: 5)");
+                                  " is not compiled into this build (available: 4, 5, 6)");
   }
 }
 
