@@ -32,8 +32,11 @@ std::string read_text(const std::string& path) {
 
 // Runs `mcpc ARGS`, standard output into `out`, error output into `err`; the exit status.
 int mcpc(const std::string& args, std::string& out, std::string& err) {
-  const std::string out_path = path_in_build("mcpc_command_test.out");
-  const std::string err_path = path_in_build("mcpc_command_test.err");
+  // Files of their own per test: ctest runs this program's tests in parallel processes.
+  const std::string stem = std::string("mcpc_command_test_") +
+                           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::string out_path = path_in_build(stem + ".out");
+  const std::string err_path = path_in_build(stem + ".err");
   const std::string command =
       std::string(MCPC_BINARY_DIR) + "/bin/mcpc " + args + " > " + out_path + " 2> " + err_path;
   const int status = std::system(command.c_str());
