@@ -307,8 +307,6 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
     const Placement& placement = s.placements[static_cast<std::size_t>(p)];
     const ContactBody& body = s.contacts[static_cast<std::size_t>(placement.body)];
     ph.surfaces.push_back({body.points, 1000.0});
-    const bool made = k > 0 && !s.active(p, k - 1);
-    const bool broken = k + 1 < layout_.phases() && !s.active(p, k + 1);
     const double mu = placement.friction / std::sqrt(2.0);
     for (std::size_t q = 0; q < body.points.size(); ++q, ++point) {
       const int fx = n + 3 * point, fy = fx + 1, fz = fx + 2;
@@ -325,16 +323,11 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
       friction.family = Family::friction;
       friction.lower = 0.0;
       friction.upper = 2e19;
-      // Rows at a vanishing-force end (ρ_0 where made, ρ_N where broken) are relaxed below.
-      const std::size_t first_row = ph.rows.size();
       add_row(normal, {{0, fz, 1.0}});
       add_row(friction, {{0, fz, mu}, {0, fx, -1.0}});
       add_row(friction, {{0, fz, mu}, {0, fx, 1.0}});
       add_row(friction, {{0, fz, mu}, {0, fy, -1.0}});
       add_row(friction, {{0, fz, mu}, {0, fy, 1.0}});
-      (void)first_row;
-      (void)made;
-      (void)broken;
     }
   }
   // Kinematic frames: the contact frame of every active placement, then the points of every
@@ -610,11 +603,9 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
       // force is zero there on the true model, so its control point carries only the truncation
       // error; the margin widens the row instead of tightening it (docs/planner.md).
       if (spec.family == Family::friction || spec.family == Family::normal_force) {
-        const Phase& phase = scenario_.phases[static_cast<std::size_t>(iv.phase)];
         const bool made = iv.phase > 0 && !scenario_.active(spec.placement, iv.phase - 1);
         const bool broken =
             iv.phase + 1 < layout_.phases() && !scenario_.active(spec.placement, iv.phase + 1);
-        (void)phase;
         const bool at_start = Grid ? iv.index == 0 : (iv.index == 0 && spec.m == 0);
         const bool at_end = !Grid && iv.index == kIntervalsPerPhase - 1 && spec.m == N;
         if ((made && at_start) || (broken && at_end)) margin = -margin;
