@@ -7,7 +7,10 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <tuple>
+#include <vector>
 
+#include "mcpc/planner/interval_dynamics.hpp"
 #include "mcpc/planner/interval_jacobian.hpp"
 #include "planner_test_support.hpp"
 
@@ -121,6 +124,40 @@ TEST(IntervalJacobian, MidpointExpansionMatchesFiniteDifferences) {
 
 TEST(IntervalJacobian, ProductionChunkingMatchesFiniteDifferences) {
   check_jacobian<5, 36>(7, TaylorExpansion::interval_midpoint);
+}
+
+TEST(IntervalJacobian, EndExpansionMatchesFiniteDifferences) {
+  check_jacobian<3>(11, TaylorExpansion::interval_end);
+}
+
+// The series is exact at its expansion point: the first control point of an interval expanded at
+// its start and the last of one expanded at its end are the plain double model's values there
+// (the grid discretisation's knots).
+TEST(IntervalJacobian, ExpansionPointValuesAreThePlainDoubleModel) {
+  const test::Hrp2Fixture& hrp2 = test::hrp2();
+  IntervalDynamicsTpl<double> plain(hrp2.robot.model, hrp2.feet);
+  const int nc = plain.coordinate_count();
+  for (std::uint64_t seed = 12; seed <= 14; ++seed) {
+    const test::RandomInterval interval = test::random_interval(hrp2, seed, 1.0);
+    for (const auto& [expansion, s, column] : {std::tuple{TaylorExpansion::interval_start, 0.0, 0},
+                                               std::tuple{TaylorExpansion::interval_end, 1.0, 3}}) {
+      IntervalEvaluator<3> evaluator(hrp2.robot.model, hrp2.feet, expansion);
+      Eigen::MatrixXd a, rho;
+      ASSERT_TRUE(evaluator.evaluate(parameters_of(interval), a, rho));
+      Eigen::VectorXd x(nc), dx(nc), ddx(nc);
+      interval.sample(s, x, dx, ddx);
+      std::vector<double> beta;
+      for (const auto& b : interval.beta) beta.push_back(b[0] + s * b[1]);
+      ASSERT_TRUE(plain.evaluate(x, dx, ddx, beta));
+      ASSERT_EQ(plain.output_count(), evaluator.output_count());
+      double scale = 1.0;
+      for (int o = 0; o < plain.output_count(); ++o)
+        scale = std::fmax(scale, std::fabs(plain.output(o)));
+      for (int o = 0; o < plain.output_count(); ++o)
+        EXPECT_NEAR(rho(o, column), plain.output(o), 1e-10 * scale)
+            << "seed " << seed << " s " << s << " output " << o;
+    }
+  }
 }
 
 // The closed-form path (model::rnea_derivatives, duals only for the contact part) against the

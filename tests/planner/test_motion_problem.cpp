@@ -123,14 +123,14 @@ TEST(MotionProblem, GradientMatchesFiniteDifferences) {
 }
 
 // Plans a shipped scenario cold and checks the plan with the independent verifier.
-SolveResult plan_and_verify(const std::string& name, Discretisation discretisation,
-                            VerificationReport& report) {
+PlanningOutcome plan_and_verify(const std::string& name, Discretisation discretisation,
+                                VerificationReport& report) {
   const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/" + name + ".yaml");
   ProblemOptions options;
   options.discretisation = discretisation;
   SolveSettings settings;
   settings.max_iterations = 1500;
-  const PlanningOutcome outcome = plan_scenario(s, options, settings);
+  PlanningOutcome outcome = plan_scenario(s, options, settings);
   const SolveResult& r = outcome.result;
   std::printf("%s (%s): %s in %d iterations, %d rounds, %.1f s (intervals %.1f s), cost %.4f\n",
               name.c_str(), discretisation == Discretisation::taylor ? "taylor" : "grid",
@@ -140,21 +140,48 @@ SolveResult plan_and_verify(const std::string& name, Discretisation discretisati
                 v.info.phase, v.info.interval, v.info.what.c_str(), v.amount);
   report = verify_plan(outcome.plan, s, 1000.0);
   std::printf("%s", format_report(report, s).c_str());
-  return r;
+  return outcome;
+}
+
+// Distance (s) from t to the nearest grid knot of the plan: the interval ends of every phase.
+double distance_to_knot(const Plan& plan, double t) {
+  double start = 0.0, best = 1e9;
+  for (const PlanPhase& phase : plan.phases) {
+    for (int i = 0; i <= kIntervalsPerPhase; ++i)
+      best = std::min(best, std::abs(t - (start + phase.duration_s * i / kIntervalsPerPhase)));
+    start += phase.duration_s;
+  }
+  return best;
 }
 
 TEST(PlanScenario, StandBothFeetSolvesAndVerifies) {
   VerificationReport report;
-  const SolveResult r = plan_and_verify("stand_both_feet", Discretisation::taylor, report);
+  const SolveResult r = plan_and_verify("stand_both_feet", Discretisation::taylor, report).result;
   EXPECT_TRUE(r.success) << r.status;
   EXPECT_TRUE(report.passed);
 }
 
-TEST(PlanScenario, WeightShiftSolvesAndVerifies) {
-  VerificationReport report;
-  const SolveResult r = plan_and_verify("weight_shift", Discretisation::taylor, report);
-  EXPECT_TRUE(r.success) << r.status;
-  EXPECT_TRUE(report.passed);
+// The paper's point, on the weight shift: the grid solution meets every constraint at the knots
+// and reports success, yet the dense verifier finds the feet leaving their targets between knots;
+// the Taylor solution of the same scenario passes everywhere.
+TEST(PlanScenario, WeightShiftSolvesAndVerifiesWhereTheGridSolutionFailsBetweenKnots) {
+  VerificationReport taylor_report;
+  const SolveResult taylor =
+      plan_and_verify("weight_shift", Discretisation::taylor, taylor_report).result;
+  EXPECT_TRUE(taylor.success) << taylor.status;
+  EXPECT_TRUE(taylor_report.passed);
+
+  VerificationReport grid_report;
+  const PlanningOutcome grid = plan_and_verify("weight_shift", Discretisation::grid, grid_report);
+  ASSERT_TRUE(grid.result.success) << grid.result.status;
+  EXPECT_FALSE(grid_report.passed);
+  const FamilyReport& contact = grid_report.family(ConstraintFamily::contact_position);
+  EXPECT_TRUE(contact.violated());
+  // The worst violation lies between knots (1 kHz samples: a knot is within 0.5 ms of one).
+  EXPECT_GT(distance_to_knot(grid.plan, contact.where.t_s), 2e-3) << contact.where.t_s;
+  std::printf("worst contact position margin: taylor %.3g m, grid %.3g m (t = %.3f s)\n",
+              taylor_report.family(ConstraintFamily::contact_position).worst_margin,
+              contact.worst_margin, contact.where.t_s);
 }
 
 }  // namespace

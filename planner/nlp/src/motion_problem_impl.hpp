@@ -136,6 +136,7 @@ class MotionProblemImpl final : public MotionProblem {
   };
   struct IntervalSetup {
     int phase = 0, index = 0;
+    bool end_knot = false;  // grid: the rows of the phase's final knot, on its last interval
     int row_begin = 0;
     long jac_begin = 0;
     std::vector<int> locals;                   // L: sorted global variables
@@ -145,6 +146,9 @@ class MotionProblemImpl final : public MotionProblem {
   struct Workspace {
     std::vector<std::unique_ptr<Dynamics>> dynamics;  // per phase
     std::vector<std::unique_ptr<Kinematics>> kinematics;
+    // Grid: per phase, the same expanded at the end of the last interval (the final knot).
+    std::vector<std::unique_ptr<Dynamics>> dynamics_end;
+    std::vector<std::unique_ptr<Kinematics>> kinematics_end;
     IntervalParameters in;
     Eigen::MatrixXd coefficients, rho_dyn, jac_dyn, rho_kin, jac_kin, jl_dyn, jl_kin;
     std::vector<std::pair<int, double>> entries;
@@ -222,6 +226,12 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
           std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces, expansion()));
       w.kinematics.push_back(std::make_unique<Kinematics>(
           scenario.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
+      if (!Grid) continue;
+      w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces,
+                                                          TaylorExpansion::interval_end));
+      w.kinematics_end.push_back(std::make_unique<Kinematics>(scenario.robot.model, ph.frames,
+                                                              static_cast<int>(ph.surfaces.size()),
+                                                              TaylorExpansion::interval_end));
     }
     w.in.local.resize(layout_.coordinates(), 4);
     w.gradient.setZero(layout_.variable_count());
@@ -231,10 +241,12 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     small_nonzeros_ += static_cast<long>(row.vars.size());
   rows_ = small_rows_;
   long nonzeros = small_nonzeros_;
+  // Grid: the knots are the interval starts and, on one more setup, the phase's end.
   for (int k = 0; k < layout_.phases(); ++k)
-    for (int i = 0; i < kIntervalsPerPhase; ++i) {
-      setup_interval(k, i);
+    for (int i = 0; i < kIntervalsPerPhase + (Grid ? 1 : 0); ++i) {
+      setup_interval(k, std::min(i, kIntervalsPerPhase - 1));
       IntervalSetup& iv = intervals_.back();
+      iv.end_knot = i == kIntervalsPerPhase;
       iv.row_begin = rows_;
       iv.jac_begin = nonzeros;
       rows_ += static_cast<int>(phases_[static_cast<std::size_t>(k)].rows.size());
@@ -606,8 +618,8 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
         const bool made = iv.phase > 0 && !scenario_.active(spec.placement, iv.phase - 1);
         const bool broken =
             iv.phase + 1 < layout_.phases() && !scenario_.active(spec.placement, iv.phase + 1);
-        const bool at_start = Grid ? iv.index == 0 : (iv.index == 0 && spec.m == 0);
-        const bool at_end = !Grid && iv.index == kIntervalsPerPhase - 1 && spec.m == N;
+        const bool at_start = iv.index == 0 && spec.m == 0 && !iv.end_knot;
+        const bool at_end = Grid ? iv.end_knot : iv.index == kIntervalsPerPhase - 1 && spec.m == N;
         if ((made && at_start) || (broken && at_end)) margin = -margin;
       }
       if (lower > -1e19) lower += margin;
@@ -642,8 +654,10 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
     const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
     const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
-    Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
-    Kinematics& kin = *w.kinematics[static_cast<std::size_t>(iv.phase)];
+    Dynamics& dyn =
+        *(iv.end_knot ? w.dynamics_end : w.dynamics)[static_cast<std::size_t>(iv.phase)];
+    Kinematics& kin =
+        *(iv.end_knot ? w.kinematics_end : w.kinematics)[static_cast<std::size_t>(iv.phase)];
     fill_parameters(iv, w, z);
     const bool ok = with_jacobian
                         ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho_dyn, w.jac_dyn)
@@ -656,7 +670,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
     const double h = w.in.phase_s / kIntervalsPerPhase;
     // The contact regularisation: weight · h · (error / ε)² per contact row (docs/planner.md).
-    const double contact_weight = options_.contact_regularisation / (Grid ? 1 : M);
+    // The final knot of a grid phase only carries constraints: the cost sums over interval starts.
+    const double contact_weight =
+        iv.end_knot ? 0.0 : options_.contact_regularisation / (Grid ? 1 : M);
+    const double a_iv = iv.end_knot ? 0.0 : a;
+    const int at = iv.end_knot ? N : 0;  // grid: the column of ρ at the knot
     w.contact_sq = 0.0;
     // Torque cost: a h ∫₀¹ Σ_j P_j(s)² ds = a h Σ_j ρ_jᵀ G ρ_j (taylor); a h Σ_j τ_j(0)² (grid).
     double torque_sq = 0.0;
@@ -668,14 +686,14 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         torque_sq += r.dot(gram_ * r);
       }
     }
-    w.cost += a * h * torque_sq;
+    w.cost += a_iv * h * torque_sq;
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double value = 0.0;
       for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
         const Eigen::MatrixXd& rho = term.source == 0 ? w.rho_dyn : w.rho_kin;
-        value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m);
+        value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m + at);
       }
       if (spec.family == Family::contact_position)
         value -= layout_.placement_pose(spec.placement, z)(spec.component);
@@ -716,15 +734,16 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       if (Grid) {
         for (int l = 0; l < nl; ++l)
           grad(iv.locals[static_cast<std::size_t>(l)]) +=
-              2.0 * a * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
+              2.0 * a_iv * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
       } else {
-        const Eigen::Matrix<double, M, 1> gr = 2.0 * a * h * (gram_ * w.rho_dyn.row(j).transpose());
+        const Eigen::Matrix<double, M, 1> gr =
+            2.0 * a_iv * h * (gram_ * w.rho_dyn.row(j).transpose());
         for (int l = 0; l < nl; ++l)
           grad(iv.locals[static_cast<std::size_t>(l)]) +=
               gr.dot(w.jl_dyn.template block<M, 1>(j * M, l));
       }
     }
-    grad(layout_.duration_var(iv.phase)) += a / kIntervalsPerPhase * torque_sq;
+    grad(layout_.duration_var(iv.phase)) += a_iv / kIntervalsPerPhase * torque_sq;
     // Row entries.
     double* out = jac + iv.jac_begin;
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
@@ -735,7 +754,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
           const Term& term = ph.terms[static_cast<std::size_t>(t)];
           const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
-          d += coef[static_cast<std::size_t>(t)] * jl(term.output * M + spec.m, l);
+          d += coef[static_cast<std::size_t>(t)] * jl(term.output * M + spec.m + at, l);
         }
         const int var = iv.locals[static_cast<std::size_t>(l)];
         if (spec.family == Family::contact_position &&
@@ -748,7 +767,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
                 const Term& term = ph.terms[static_cast<std::size_t>(t)];
                 d += coefficient_derivatives_[static_cast<std::size_t>(
                          iv.phase)][static_cast<std::size_t>(t)][static_cast<std::size_t>(e)] *
-                     w.rho_kin(term.output, spec.m);
+                     w.rho_kin(term.output, spec.m + at);
               }
         *out++ = d * spec.scale;
         if (is_contact_row(spec))
@@ -877,7 +896,8 @@ ConstraintInfo MotionProblemImpl<N, Grid>::describe(int row) const {
   const IntervalSetup& iv = *(it - 1);
   const RowSpec& spec = phases_[static_cast<std::size_t>(iv.phase)]
                             .rows[static_cast<std::size_t>(row - iv.row_begin)];
-  return {family_name(spec.family), iv.phase, iv.index, spec.what};
+  return {family_name(spec.family), iv.phase, iv.index,
+          iv.end_knot ? spec.what + " at the phase end" : spec.what};
 }
 
 }  // namespace mcpc::planner::detail

@@ -102,7 +102,27 @@ struct IntervalParameters {
 // Where the Taylor series of an interval is expanded: at its start (the paper; exact at s = 0) or
 // at its midpoint s = 1/2 (the remainder over [0, 1] is then that of a half-length interval, about
 // 2^(N+1) times smaller; docs/taylor.md). Coefficients and ρ are always reported in s ∈ [0, 1].
-enum class TaylorExpansion { interval_start, interval_midpoint };
+// The grid discretisation also expands the last interval of a phase at its end (s = 1), where
+// the series is exact, to impose its constraints at the phase's final knot.
+enum class TaylorExpansion { interval_start, interval_midpoint, interval_end };
+
+// The expansion point c in s ∈ [0, 1].
+constexpr double expansion_centre(TaylorExpansion expansion) {
+  return expansion == TaylorExpansion::interval_start      ? 0.0
+         : expansion == TaylorExpansion::interval_midpoint ? 0.5
+                                                           : 1.0;
+}
+
+// The points where the truncation margin is measured: every 1/8 of the interval except c itself.
+// The remainder grows like (s − c)^(N+1) away from c, so they reach the far end(s); four missed a
+// gap 4.6 times their largest on a random HRP-2 interval at N = 4 (docs/taylor.md).
+inline std::array<double, 8> margin_check_points(double centre) {
+  std::array<double, 8> points{};
+  std::size_t n = 0;
+  for (int k = 0; k <= 8 && n < points.size(); ++k)
+    if (k != static_cast<int>(centre * 8.0 + 0.5)) points[n++] = k / 8.0;
+  return points;
+}
 
 // K: directions per dual pass (chunk) of the forward-mode reference path; 36 (3 passes on HRP-2)
 // measured fastest for it. The closed-form path does not depend on K.
@@ -209,7 +229,7 @@ class IntervalEvaluator {
   bool geometry_chunk(int chunk);
   int coordinates_;
   int surfaces_;
-  double centre_;                               // expansion point in s: 0 or 1/2
+  double centre_;                               // expansion point in s: 0, 1/2 or 1
   Eigen::Matrix<double, N + 1, N + 1> to_s_;    // σ-coefficients -> s-coefficients
   Eigen::Matrix<double, N + 1, N + 1> to_rho_;  // σ-coefficients -> ρ (B⁻ᵀ to_s_)
   const model::Model* model_;

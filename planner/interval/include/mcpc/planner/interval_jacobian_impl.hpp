@@ -27,7 +27,7 @@ IntervalEvaluator<N, K>::IntervalEvaluator(const model::Model& model,
                                            TaylorExpansion expansion)
     : coordinates_(kBaseCoordinates + model.joint_count()),
       surfaces_(static_cast<int>(surfaces.size())),
-      centre_(expansion == TaylorExpansion::interval_midpoint ? 0.5 : 0.0),
+      centre_(expansion_centre(expansion)),
       // p(s) = p̃(s − c): the σ-series shifted by −c.
       to_s_(taylor::shift_matrix<N>(-centre_)),
       to_rho_(taylor::monomial_to_bernstein<N>().transpose() * to_s_),
@@ -599,12 +599,7 @@ bool IntervalEvaluator<N, K>::truncation_margin(const IntervalParameters& in,
                                                 Eigen::VectorXd& margin, double safety) {
   const double h = in.phase_s / kIntervalsPerPhase;
   margin.setZero(output_count());
-  // The remainder grows like (s − c)^(N+1) away from the expansion point c, so the check points
-  // reach the far end(s); eight of them, every 1/8 of the interval except c itself: four missed
-  // a gap 4.6 times their largest on a random HRP-2 interval at N = 4 (docs/taylor.md).
-  const std::array<double, 8> start_points = {0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0};
-  const std::array<double, 8> midpoint_points = {0.0, 0.125, 0.25, 0.375, 0.625, 0.75, 0.875, 1.0};
-  for (const double s : centre_ > 0.0 ? midpoint_points : start_points) {
+  for (const double s : margin_check_points(centre_)) {
     for (int c = 0; c < coordinates_; ++c) {
       const SegmentPolynomials seg = segment(in.interval, in.local.row(c).transpose(), h);
       auto at = [s](const Cubic& p) { return model::horner(p, 4, s); };

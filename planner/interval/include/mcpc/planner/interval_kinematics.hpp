@@ -96,7 +96,7 @@ IntervalKinematics<N>::IntervalKinematics(const model::Model& model,
       frames_(std::move(frames)),
       coordinates_(kBaseCoordinates + model.joint_count()),
       surfaces_(surface_count),
-      centre_(expansion == TaylorExpansion::interval_midpoint ? 0.5 : 0.0),
+      centre_(expansion_centre(expansion)),
       to_rho_(taylor::monomial_to_bernstein<N>().transpose() * taylor::shift_matrix<N>(-centre_)),
       data_(model),
       reference_(model),
@@ -228,12 +228,10 @@ void IntervalKinematics<N>::truncation_margin(const IntervalParameters& in,
                                               double safety) {
   margin.setZero(outputs_);
   const double h = in.phase_s / kIntervalsPerPhase;
-  const std::array<double, 8> start_points = {0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0};
-  const std::array<double, 8> midpoint_points = {0.0, 0.125, 0.25, 0.375, 0.625, 0.75, 0.875, 1.0};
   Eigen::VectorXd x(coordinates_);
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(coordinates_);
   const int n = model_->joint_count();
-  for (const double s : centre_ > 0.0 ? midpoint_points : start_points) {
+  for (const double s : margin_check_points(centre_)) {
     for (int c = 0; c < coordinates_; ++c) {
       const SegmentPolynomials seg = segment(in.interval, in.local.row(c).transpose(), h);
       x(c) = seg.q(0) + s * (seg.q(1) + s * (seg.q(2) + s * seg.q(3)));
