@@ -121,7 +121,19 @@ class Adapter final : public Ipopt::TNLP {
     if (settings_.progress)
       settings_.progress({round_, iter, obj, inf_pr,
                           std::chrono::duration<double>(Clock::now() - start_).count()});
-    return true;
+    return !stalled(iter, obj, inf_pr);
+  }
+  // Feasible, and no relative decrease of stall_decrease since the last one that was.
+  bool stalled(int iter, double obj, double inf_pr) {
+    if (settings_.stall_iterations <= 0 || inf_pr > settings_.acceptable_violation) return false;
+    if (reference_iteration_ < 0 ||
+        obj < reference_cost_ - settings_.stall_decrease * std::abs(reference_cost_)) {
+      reference_cost_ = obj;
+      reference_iteration_ = iter;
+      return false;
+    }
+    stalled_ = iter - reference_iteration_ >= settings_.stall_iterations;
+    return stalled_;
   }
   void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
                          const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
@@ -136,6 +148,7 @@ class Adapter final : public Ipopt::TNLP {
   }
 
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
+  bool stalled_ = false;  // the round was ended by stalled()
   double cost_ = 0.0;
   int iterations_ = 0;
   WarmStart solution_;
@@ -147,6 +160,8 @@ class Adapter final : public Ipopt::TNLP {
   const SolveSettings& settings_;
   int round_;
   Clock::time_point start_;
+  double reference_cost_ = 0.0;  // the feasible cost of the last significant decrease
+  int reference_iteration_ = -1;
 };
 
 void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bool warm) {
@@ -161,6 +176,10 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetNumericValue("constr_viol_tol", settings.acceptable_violation);
   o.SetStringValue("hessian_approximation", "limited-memory");
   o.SetStringValue("linear_solver", "mumps");
+  // MUMPS's ordering: approximate minimum fill (AMF) factorised the walk's KKT systems in 60 %
+  // of the time of MUMPS's automatic choice, and 25–40 % of SCOTCH's, PORD's and METIS's
+  // (docs/planner.md).
+  o.SetIntegerValue("mumps_pivot_order", 2);
   // The monotone barrier: the adaptive one's quality-function probes took about 70 % of IPOPT's
   // time per iteration on these problems (docs/planner.md).
   o.SetStringValue("mu_strategy", "monotone");
@@ -234,10 +253,13 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
     result.iterations += adapter->iterations_;
     result.rounds = round + 1;
-    result.status = status_name(adapter->status_);
+    const bool stalled = adapter->stalled_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
+    result.status = stalled ? "Feasible_Cost_Stalled" : status_name(adapter->status_);
     result.cost = adapter->cost_;
-    result.success =
-        adapter->status_ == Ipopt::SUCCESS || adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT;
+    // IPOPT's infeasibility is in its own row scaling: a stalled point must meet ours as well.
+    result.success = adapter->status_ == Ipopt::SUCCESS ||
+                     adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT ||
+                     (stalled && worst_rows(problem, adapter->solution_.z).empty());
     if (adapter->solution_.valid()) {
       current = adapter->solution_;
       result.solution = current;

@@ -43,10 +43,17 @@ struct SolveSettings {
   int acceptable_iterations = 10;
   double acceptable_violation = 1e-6;
   double objective_scaling = 0.01;  // IPOPT `obj_scaling_factor`
-  int max_margin_rounds = 4;        // solves until the margins settle, at most
-  double margin_settle = 1e-6;      // scaled row units: a bound that moves less counts as settled
-  bool limited_memory = true;       // L-BFGS Hessian (the paper); exact is not available
-  int print_level = 0;              // IPOPT's own output
+  // A feasible iterate (IPOPT's primal infeasibility within acceptable_violation) whose cost has
+  // not fallen by stall_decrease (relative) over stall_iterations iterations ends the round with
+  // the status "Feasible_Cost_Stalled": every constraint holds, optimality is not certified. The
+  // L-BFGS Hessian creeps for hundreds of iterations near the walk's optimum (docs/planner.md).
+  // 0 iterations: never.
+  int stall_iterations = 100;
+  double stall_decrease = 0.01;
+  int max_margin_rounds = 4;    // solves until the margins settle, at most
+  double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
+  bool limited_memory = true;   // L-BFGS Hessian (the paper); exact is not available
+  int print_level = 0;          // IPOPT's own output
   std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
   std::function<void(const SolveProgress&)> progress;         // called every iteration
 };
@@ -58,9 +65,9 @@ struct Violation {
 };
 
 struct SolveResult {
-  bool success = false;
-  std::string status;  // IPOPT's, e.g. "Solve_Succeeded"
-  int iterations = 0;  // all rounds
+  bool success = false;  // every constraint met (optimal, acceptable, or feasible and stalled)
+  std::string status;    // IPOPT's, e.g. "Solve_Succeeded", or "Feasible_Cost_Stalled"
+  int iterations = 0;    // all rounds
   int rounds = 0;
   double seconds = 0.0;
   double solver_seconds = 0.0;  // inside IPOPT (its linear algebra, line search, L-BFGS)
