@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <set>
 
@@ -182,6 +183,26 @@ TEST(PlanScenario, WeightShiftSolvesAndVerifiesWhereTheGridSolutionFailsBetweenK
   std::printf("worst contact position margin: taylor %.3g m, grid %.3g m (t = %.3f s)\n",
               taylor_report.family(ConstraintFamily::contact_position).worst_margin,
               contact.worst_margin, contact.where.t_s);
+}
+
+// The walk and the kick take 10–40 minutes each on a 2-core machine (docs/planner.md), beyond
+// ctest's 600 s and the suite's budget: they run with MCPC_LONG_TESTS=1 (`MCPC_LONG_TESTS=1
+// scripts/test -R Long`), and are skipped otherwise.
+void plan_long_scenario(const std::string& name) {
+  const char* enabled = std::getenv("MCPC_LONG_TESTS");
+  if (!enabled || std::string(enabled) != "1") GTEST_SKIP() << "set MCPC_LONG_TESTS=1 to run";
+  VerificationReport report;
+  const SolveResult r = plan_and_verify(name, Discretisation::taylor, report).result;
+  EXPECT_TRUE(r.success) << r.status;
+  EXPECT_TRUE(report.passed);
+}
+
+TEST(PlanScenarioLong, WalkFourStepsSolvesAndVerifies) {
+  plan_long_scenario("walk_4_steps");
+}
+
+TEST(PlanScenarioLong, KickHandOnTableSolvesAndVerifies) {
+  plan_long_scenario("kick_hand_on_table");
 }
 
 }  // namespace
