@@ -296,4 +296,22 @@ TEST(Rnea, ExternalContactForcesRemoveTheBaseWrench) {
   EXPECT_LT((data.tau - tau_expected).cwiseAbs().maxCoeff(), 1e-9 * tau_free.cwiseAbs().maxCoeff());
 }
 
+// rpy_from_matrix inverts rpy_to_matrix for pitch inside (−π/2, π/2), over seeded random angles;
+// 1e-12 rad is a few hundred ε, what three trigonometric round trips can lose.
+TEST(RollPitchYaw, FromMatrixInvertsToMatrix) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> angle(-3.1, 3.1), pitch(-1.5, 1.5);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Eigen::Vector3d rpy(angle(rng), pitch(rng), angle(rng));
+    const Eigen::Vector3d back =
+        mcpc::model::rpy_from_matrix(mcpc::model::rpy_to_matrix(rpy(0), rpy(1), rpy(2)));
+    ASSERT_LT((back - rpy).cwiseAbs().maxCoeff(), 1e-12)
+        << "trial " << trial << ": rpy " << rpy.transpose();
+  }
+  // Rounding may push |R(2, 0)| just past 1 at pitch = ±π/2: the pitch stays finite.
+  Eigen::Matrix3d R = mcpc::model::rpy_to_matrix(0.0, -M_PI / 2, 0.0);
+  R(2, 0) = 1.0 + 1e-15;
+  EXPECT_DOUBLE_EQ(mcpc::model::rpy_from_matrix(R)(1), -M_PI / 2);
+}
+
 }  // namespace

@@ -11,20 +11,9 @@
 #include "mcpc/model/robot.hpp"
 #include "mcpc/planner/motion_problem.hpp"
 #include "mcpc/planner/scenario.hpp"
+#include "scenario_test_support.hpp"
 
 namespace mcpc::planner::test {
-
-inline Eigen::Matrix<double, 6, 1> frame_pose_in_half_sitting(const model::Robot& robot,
-                                                              int frame) {
-  model::Data data(robot.model);
-  model::forward_kinematics<double>(robot.model, data, robot.half_sitting_base, robot.half_sitting);
-  Eigen::Matrix3d R;
-  Eigen::Vector3d p;
-  model::frame_pose<double>(robot.model, data, frame, R, p);
-  Eigen::Matrix<double, 6, 1> pose;
-  pose << p, std::atan2(R(2, 1), R(2, 2)), -std::asin(R(2, 0)), std::atan2(R(1, 0), R(0, 0));
-  return pose;
-}
 
 // Phases: each a list of placement names among rf0, lf0 (the half-sitting sole poses).
 inline Scenario legs_scenario(const std::string& config_dir,
@@ -42,23 +31,12 @@ inline Scenario legs_scenario(const std::string& config_dir,
     s.locked[static_cast<std::size_t>(j)] = name.find("LEG") == std::string::npos;
   }
   for (const char* name : {"right_foot", "left_foot"}) {
-    const model::ContactSurface& surface = s.robot.contact(name);
-    ContactBody body;
-    body.name = name;
-    body.link = surface.link;
-    body.frame = surface.frame;
-    body.points = surface.points;
-    body.planar = true;
-    body.friction = surface.friction;
-    s.contacts.push_back(body);
-    Placement placement;
-    placement.name = std::string(name) == "right_foot" ? "rf0" : "lf0";
-    placement.body = static_cast<int>(s.contacts.size()) - 1;
-    placement.target = frame_pose_in_half_sitting(s.robot, surface.frame);
-    placement.friction = surface.friction;
-    placement.first_phase = 1 << 20;
-    placement.last_phase = -1;
-    s.placements.push_back(placement);
+    HalfSittingFoot foot = half_sitting_foot(s.robot, name, static_cast<int>(s.contacts.size()));
+    s.contacts.push_back(foot.body);
+    foot.placement.name = std::string(name) == "right_foot" ? "rf0" : "lf0";
+    foot.placement.first_phase = 1 << 20;  // set from the phases below
+    foot.placement.last_phase = -1;
+    s.placements.push_back(foot.placement);
   }
   for (std::size_t k = 0; k < phases.size(); ++k) {
     Phase phase;
@@ -85,15 +63,6 @@ inline TrajectoryGuess standing_guess(const Scenario& s, const Eigen::VectorXd& 
   }
   for (const Placement& p : s.placements) guess.placements.push_back(p.target);
   return guess;
-}
-
-inline Eigen::VectorXd half_sitting_coordinates(const model::Robot& robot) {
-  const int n = robot.model.joint_count();
-  Eigen::VectorXd x(6 + n);
-  const Eigen::Matrix3d& R = robot.half_sitting_base.R;
-  x << robot.half_sitting_base.p, std::atan2(R(2, 1), R(2, 2)), -std::asin(R(2, 0)),
-      std::atan2(R(1, 0), R(0, 0)), robot.half_sitting;
-  return x;
 }
 
 }  // namespace mcpc::planner::test

@@ -13,22 +13,9 @@
 #include "mcpc/model/robot.hpp"
 #include "mcpc/planner/plan.hpp"
 #include "mcpc/planner/scenario.hpp"
+#include "scenario_test_support.hpp"
 
 namespace mcpc::planner::test {
-
-// Inverse of R = Rz(yaw) Ry(pitch) Rx(roll) away from pitch = ±π/2.
-inline Eigen::Vector3d rpy_of(const Eigen::Matrix3d& R) {
-  return {std::atan2(R(2, 1), R(2, 2)), -std::asin(R(2, 0)), std::atan2(R(1, 0), R(0, 0))};
-}
-
-inline Eigen::VectorXd half_sitting_coordinates(const model::Robot& robot) {
-  const int n = robot.model.joint_count();
-  Eigen::VectorXd x(6 + n);
-  x.head<3>() = robot.half_sitting_base.p;
-  x.segment<3>(3) = rpy_of(robot.half_sitting_base.R);
-  x.tail(n) = robot.half_sitting;
-  return x;
-}
 
 // Phase 0: both feet (σ 0.5 each). With `second_phase`, phase 1 on the left foot alone (the right
 // foot is a swing foot, its placement broken at the end of phase 0).
@@ -44,28 +31,13 @@ inline Scenario standing_scenario(bool second_phase = false) {
   floor.name = "floor";
   floor.type = ObstacleType::plane;
   s.obstacles.push_back(floor);
-  model::Data data(m);
-  model::forward_kinematics(m, data, s.robot.half_sitting_base, s.robot.half_sitting);
   for (const char* name : {"right_foot", "left_foot"}) {
-    const model::ContactSurface& surface = s.robot.contact(name);
-    ContactBody body;
-    body.name = name;
-    body.link = surface.link;
-    body.frame = surface.frame;
-    body.points = surface.points;
-    body.friction = surface.friction;
-    s.contacts.push_back(body);
-    Placement placement;
-    placement.name = std::string(name) + "_start";
-    placement.body = static_cast<int>(s.contacts.size()) - 1;
-    Eigen::Matrix3d R;
-    Eigen::Vector3d p;
-    model::frame_pose(m, data, surface.frame, R, p);
-    placement.target << p, rpy_of(R);
-    placement.friction = surface.friction;
-    placement.first_phase = 0;
-    placement.last_phase = second_phase && placement.body == 1 ? 1 : 0;
-    s.placements.push_back(placement);
+    HalfSittingFoot foot = half_sitting_foot(s.robot, name, static_cast<int>(s.contacts.size()));
+    s.contacts.push_back(foot.body);
+    foot.placement.name = std::string(name) + "_start";
+    foot.placement.first_phase = 0;
+    foot.placement.last_phase = second_phase && foot.placement.body == 1 ? 1 : 0;
+    s.placements.push_back(foot.placement);
   }
   Phase both;
   both.placements = {0, 1};

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "mcpc/model/robot.hpp"
+#include "mcpc/model/spatial.hpp"
 #include "mcpc/planner/bspline.hpp"
 #include "mcpc/planner/interval_dynamics.hpp"
 #include "mcpc/taylor/taylor.hpp"
@@ -34,10 +35,7 @@ inline Hrp2Fixture load_hrp2(const std::string& config_dir) {
   const int n = f.robot.model.joint_count();
   f.half_sitting = Eigen::VectorXd::Zero(kBaseCoordinates + n);
   f.half_sitting.head<3>() = f.robot.half_sitting_base.p;
-  // Inverse of R = Rz(yaw) Ry(pitch) Rx(roll) away from pitch = ±π/2.
-  const Eigen::Matrix3d& R = f.robot.half_sitting_base.R;
-  f.half_sitting.segment<3>(3) = Eigen::Vector3d(std::atan2(R(2, 1), R(2, 2)), -std::asin(R(2, 0)),
-                                                 std::atan2(R(1, 0), R(0, 0)));
+  f.half_sitting.segment<3>(3) = model::rpy_from_matrix(f.robot.half_sitting_base.R);
   f.half_sitting.tail(n) = f.robot.half_sitting;
   return f;
 }

@@ -28,10 +28,6 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 constexpr double kTolerance = 1e-6;  // what quasi_static_guess promises for every placement
 
-Eigen::Vector3d rpy_of(const Eigen::Matrix3d& R) {
-  return {std::atan2(R(2, 1), R(2, 2)), -std::asin(R(2, 0)), std::atan2(R(1, 0), R(0, 0))};
-}
-
 const model::Robot& hrp2() {
   static const model::Robot robot = model::load_robot(MCPC_CONFIG_DIR "/robots/hrp2/hrp2.yaml");
   return robot;
@@ -53,7 +49,7 @@ struct Kinematics {
     Eigen::Vector3d p;
     model::frame_pose(model, data, frame, R, p);
     Vector6d out;
-    out << p, rpy_of(R);
+    out << p, model::rpy_from_matrix(R);
     return out;
   }
   Eigen::Vector3d position(int frame) const { return pose(frame).head<3>(); }

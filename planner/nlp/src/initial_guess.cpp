@@ -34,11 +34,7 @@ constexpr double kBaseTiltWeight = 1e-2;
 // Softening δ of the contact equalities (the equalities as a penalty of weight 1/δ).
 constexpr double kEqualitySoftening = 1e-10;
 
-Eigen::Vector3d rpy_from_matrix(const Eigen::Matrix3d& R) {
-  // Inverse of R = Rz(yaw) Ry(pitch) Rx(roll) away from pitch = ±π/2.
-  return {std::atan2(R(2, 1), R(2, 2)), -std::asin(std::clamp(R(2, 0), -1.0, 1.0)),
-          std::atan2(R(1, 0), R(0, 0))};
-}
+using model::rpy_from_matrix;
 
 // Columns a_x, a_y, a_z (world coordinates): ω = E (roll, pitch, yaw)˙ (base_coordinates.hpp).
 Eigen::Matrix3d rpy_rate_matrix(const Eigen::Vector3d& rpy) {

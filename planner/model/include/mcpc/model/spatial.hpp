@@ -3,6 +3,7 @@
 // overloads found by argument-dependent lookup works without a copy of any algorithm.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <type_traits>
 
@@ -133,6 +134,14 @@ inline Eigen::Matrix3d rpy_to_matrix(double roll, double pitch, double yaw) {
   rpy_rotation(std::cos(roll), std::sin(roll), std::cos(pitch), std::sin(pitch), std::cos(yaw),
                std::sin(yaw), R);
   return R;
+}
+
+// The inverse: (roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll), with pitch in [−π/2, π/2]
+// (rad). Singular at pitch = ±π/2, where only roll ± yaw is defined. R(2, 0) = −sin(pitch) is
+// clamped to [−1, 1] so that rounding in a product of rotations cannot give NaN.
+inline Eigen::Vector3d rpy_from_matrix(const Eigen::Matrix3d& R) {
+  return {std::atan2(R(2, 1), R(2, 2)), -std::asin(std::clamp(R(2, 0), -1.0, 1.0)),
+          std::atan2(R(1, 0), R(0, 0))};
 }
 
 // Constant double data lifted to the scalar type S (a no-op for S = double).
