@@ -7,6 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace mcpc::hardware::can {
 
@@ -28,7 +29,8 @@ SimulatedBus make_simulated_bus(const CanConfig& config, DrivePlant* plant,
   SimulatedBus bus;
   bus.drives = std::make_unique<DriveSimulator>(config, far_end, plant);
   if (!positions_rad.empty()) bus.drives->set_positions(positions_rad);
-  bus.backend = std::make_unique<CanBackend>(config, master);
+  bus.backend_fds = master;
+  bus.backend = std::make_unique<CanBackend>(config, std::move(master));
   return bus;
 }
 

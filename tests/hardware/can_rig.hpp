@@ -1,9 +1,8 @@
-// Test rig: the HRP-2 CAN backend behind a HardwareInterface, one socket pair per bus, and the
-// drive simulator on the other ends, pumped from the test's thread (deterministic).
+// Test rig: the simulated HRP-2 CAN chain (can::make_simulated_bus: the CAN backend, one socket
+// pair per bus, the drive simulator on the other ends) with the backend behind a
+// HardwareInterface; the drives are pumped from the test's thread (deterministic) unless
+// `threaded`.
 #pragma once
-
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <memory>
 #include <stdexcept>
@@ -13,6 +12,7 @@
 #include "mcpc/hardware/can/can_backend.hpp"
 #include "mcpc/hardware/can/can_config.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
+#include "mcpc/hardware/can/simulated_bus.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
 
 namespace mcpc::hardware::testing {
@@ -35,19 +35,10 @@ inline std::vector<double> half_sitting() {
 struct CanRig {
   explicit CanRig(can::CanConfig config, bool threaded = false, bool check_bus_load = true)
       : config_(config) {
-    std::vector<int> master;
-    std::vector<int> drives;
-    for (std::size_t b = 0; b < config.buses.size(); ++b) {
-      int pair[2];
-      if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair) != 0)
-        throw std::runtime_error("socketpair");
-      master.push_back(pair[0]);
-      drives.push_back(pair[1]);
-    }
-    master_fds = master;
-    simulator = std::make_unique<can::DriveSimulator>(config, drives);
-    simulator->set_positions(half_sitting());
-    auto backend = std::make_unique<can::CanBackend>(config, master);
+    can::SimulatedBus bus = can::make_simulated_bus(config, nullptr, half_sitting());
+    master_fds = bus.backend_fds;
+    simulator = std::move(bus.drives);
+    std::unique_ptr<can::CanBackend> backend = std::move(bus.backend);
     can_backend = backend.get();
     can_backend->set_bus_load_check(check_bus_load);
     iface = std::make_unique<HardwareInterface>(std::move(backend), config.safety);

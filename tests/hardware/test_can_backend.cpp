@@ -1,7 +1,11 @@
 // The HRP-2 CAN backend end to end over socket pairs, with simulated CiA 402 drives: lifecycle,
 // the safety rules of HardwareInterface, and every injected fault mapped to its alarm.
+#include <dirent.h>
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <string>
@@ -285,16 +289,45 @@ TEST(CanBackend, ThreadedSimulatorKeepsUp) {
 TEST(CanBackend, RefusesOverloadedConfigurationAtStartUp) {
   can::CanConfig config = test_config();
   config.rate_hz = 1000.0;
-  std::vector<int> fds;
-  for (std::size_t b = 0; b < config.buses.size(); ++b) {
-    int pair[2];
-    ASSERT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair), 0);
-    fds.push_back(pair[0]);
-    ::close(pair[1]);
-  }
-  HardwareInterface hw(std::make_unique<can::CanBackend>(config, fds), config.safety);
+  can::SimulatedBus bus = can::make_simulated_bus(config, nullptr);
+  HardwareInterface hw(std::move(bus.backend), config.safety);
   EXPECT_THROW(hw.configure(), std::runtime_error);
   EXPECT_EQ(hw.state(), LifecycleState::unconfigured);
+}
+
+// Descriptors open in this process (those of /proc/self/fd, less the one reading it).
+int open_descriptors() {
+  DIR* dir = ::opendir("/proc/self/fd");
+  if (dir == nullptr) return -1;
+  int count = 0;
+  while (const dirent* entry = ::readdir(dir)) count += entry->d_name[0] != '.';
+  ::closedir(dir);
+  return count - 1;
+}
+
+TEST(SimulatedBus, ClosesEveryDescriptorWhenASocketPairCannotBeOpened) {
+  const can::CanConfig config = test_config();
+  ASSERT_GE(config.buses.size(), 3u);
+  const int before = open_descriptors();
+  ASSERT_GT(before, 0);
+  rlimit limit{};
+  ASSERT_EQ(::getrlimit(RLIMIT_NOFILE, &limit), 0);
+  // Room for two socket pairs: new descriptors take the lowest free numbers below the soft
+  // limit, so a limit just above the fourth free number makes the third socketpair() fail.
+  rlimit tight = limit;
+  int free_found = 0, fd = 0;
+  for (; free_found < 4; ++fd) free_found += ::fcntl(fd, F_GETFD) == -1;
+  tight.rlim_cur = static_cast<rlim_t>(fd);
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &tight), 0);
+  bool threw = false;
+  try {
+    (void)can::make_simulated_bus(config, nullptr);
+  } catch (const std::runtime_error& error) {
+    threw = std::string(error.what()).find("socketpair failed") != std::string::npos;
+  }
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &limit), 0);
+  EXPECT_TRUE(threw);
+  EXPECT_EQ(open_descriptors(), before);
 }
 
 TEST(SocketCan, RealInterface) {

@@ -167,16 +167,9 @@ TEST(MockRobot, BehindTheCanLayer) {
   MujocoRobot robot(o);
   MujocoPlant plant(robot);
   auto config = hardware::testing::test_config(0.2);
-  std::vector<int> master, drives;
-  for (std::size_t b = 0; b < config.buses.size(); ++b) {
-    int pair[2];
-    ASSERT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, pair), 0);
-    master.push_back(pair[0]);
-    drives.push_back(pair[1]);
-  }
-  can::DriveSimulator simulator(config, drives, &plant);
-  simulator.set_positions(robot.half_sitting());
-  HardwareInterface hw(std::make_unique<can::CanBackend>(config, master), config.safety);
+  can::SimulatedBus bus = can::make_simulated_bus(config, &plant, robot.half_sitting());
+  can::DriveSimulator& simulator = *bus.drives;
+  HardwareInterface hw(std::move(bus.backend), config.safety);
   hw.set_gains(config.joint_gains());
   hw.configure();
   JointState state = hw.make_state();

@@ -16,6 +16,9 @@ namespace mcpc::hardware::can {
 struct SimulatedBus {
   std::unique_ptr<DriveSimulator> drives;  // pumped by the caller, or start()ed on a thread
   std::unique_ptr<CanBackend> backend;
+  // The backend's ends of the socket pairs, one per bus in the map's order. The backend owns
+  // them; they are here for tests that tune a socket (e.g. a small send buffer).
+  std::vector<int> backend_fds;
 };
 
 // Opens the socket pairs (closing every descriptor again if one cannot be opened, then throwing
