@@ -78,4 +78,14 @@ double tilt_of(const std::array<double, 4>& q) {
   return std::acos(std::max(-1.0, std::min(1.0, up_z)));
 }
 
+void ReplaySummary::take_measurements(const ReplayRecorder& recorder) {
+  samples = recorder.samples();
+  max_tracking_rad = recorder.max_tracking_rad();
+  max_tracking_joint.clear();
+  if (recorder.max_tracking_joint() >= 0)
+    max_tracking_joint = joint_names.at(static_cast<std::size_t>(recorder.max_tracking_joint()));
+  max_drift_m = recorder.max_drift_m();
+  max_slip_m = recorder.max_slip_m();
+}
+
 }  // namespace mcpc::hardware::session

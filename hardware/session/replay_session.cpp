@@ -148,14 +148,7 @@ ReplayResult replay_motion(const std::string& motion_path, const std::string& ba
   }
 
   const auto& stats = robot.stats();
-  result.samples = recorder.samples();
-  result.max_tracking_rad = recorder.max_tracking_rad();
-  if (recorder.max_tracking_joint() >= 0) {
-    result.max_tracking_joint =
-        robot.joint_names()[static_cast<std::size_t>(recorder.max_tracking_joint())];
-  }
-  result.max_drift_m = recorder.max_drift_m();
-  result.max_slip_m = recorder.max_slip_m();
+  result.take_measurements(recorder);
   result.final_base_height_m = truth.base_position[2];
   result.alarms = robot.alarms();
   result.read_mean_us = stats.read.mean_ns * 1e-3;

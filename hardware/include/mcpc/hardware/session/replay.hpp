@@ -80,6 +80,25 @@ class ReplayTrajectory {
   double blend_s_ = 0.0, total_s_ = 0.0;
 };
 
+// What a replay measured, whatever drove the robot (in process: replay_session.hpp; through a
+// running bridge: mcpc/bridge/remote_replay.hpp); what replay.json and replay.csv report.
+struct ReplaySummary {
+  std::vector<std::string> joint_names;
+  std::vector<ReplaySample> samples;
+  bool fell = false;
+  double max_tracking_rad = 0.0;
+  std::string max_tracking_joint;  // empty when no sample was taken
+  double max_drift_m = 0.0;
+  double max_slip_m = 0.0;
+  double final_base_height_m = 0.0;
+  double motion_duration_s = 0.0;
+  double blend_s = 0.0;
+  double servo_rate_hz = 0.0;
+
+  // Copies the recorder's samples and maxima (the worst joint by name from joint_names).
+  void take_measurements(const ReplayRecorder& recorder);
+};
+
 // Angle between the base's z axis and the world's, from a unit quaternion (w, x, y, z).
 double tilt_of(const std::array<double, 4>& wxyz);
 

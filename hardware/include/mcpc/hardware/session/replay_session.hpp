@@ -13,24 +13,13 @@
 
 namespace mcpc::hardware::session {
 
-struct ReplayResult {
+struct ReplayResult : ReplaySummary {
   // Set when the robot could not be brought up (servo-on, crane lowering): why, naming the
   // lifecycle state, the alarm bits and the joint. Nothing was measured then.
   std::string startup_failure;
-  bool fell = false;
   bool completed = false;   // the whole motion ran
   std::string stop_reason;  // the hardware result that stopped it early, if any
   std::string failure;      // as startup_failure, when it stopped during the motion
-  std::vector<std::string> joint_names;
-  std::vector<ReplaySample> samples;
-  double max_tracking_rad = 0.0;
-  std::string max_tracking_joint;  // empty when no sample was taken
-  double max_drift_m = 0.0;
-  double max_slip_m = 0.0;
-  double final_base_height_m = 0.0;
-  double motion_duration_s = 0.0;
-  double blend_s = 0.0;
-  double servo_rate_hz = 0.0;
   std::uint32_t alarms = 0;
   double read_mean_us = 0.0;
   double write_mean_us = 0.0;
