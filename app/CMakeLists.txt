@@ -22,11 +22,11 @@ add_executable(mcpc main.cpp ${command_sources})
 if(TARGET mcpc_hardware)
   target_sources(mcpc PRIVATE replay_report.cpp)
 endif()
-# Replay over DDS measures the mock robot's ground truth: it needs the mock (hardware/mock/, built
-# only with the model layer and MuJoCo).
+# Replay over DDS (mcpc_bridge_client) measures the mock robot's ground truth and reads its fall
+# criteria from the mock's configuration: it needs the mock (hardware/mock/, built only with the
+# model layer and MuJoCo).
 get_property(hardware_has_mock GLOBAL PROPERTY MCPC_HARDWARE_HAS_MOCK)
-if(TARGET mcpc_bridge AND TARGET mcpc_hardware AND hardware_has_mock)
-  target_sources(mcpc PRIVATE replay_dds.cpp)
+if(TARGET mcpc_bridge_client AND hardware_has_mock)
   target_compile_definitions(mcpc PRIVATE MCPC_HAVE_BRIDGE=1)
 endif()
 target_include_directories(mcpc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -34,7 +34,8 @@ find_package(CLI11 CONFIG REQUIRED)
 target_link_libraries(mcpc PRIVATE mcpc_warnings nlohmann_json::nlohmann_json CLI11::CLI11
                                    Threads::Threads)
 foreach(layer mcpc_model mcpc_taylor mcpc_scenario mcpc_plan mcpc_verify mcpc_planner mcpc_ipopt
-              mcpc_mpc mcpc_rt mcpc_hardware mcpc_dds mcpc_bridge mcpc_viewer)
+              mcpc_mpc mcpc_rt mcpc_hardware mcpc_dds mcpc_bridge mcpc_bridge_client
+              mcpc_viewer)
   if(TARGET ${layer})
     target_link_libraries(mcpc PRIVATE ${layer})
   endif()

@@ -1,7 +1,8 @@
 // `mcpc replay MOTION --backend mock|hrp2-sim [--inproc] [-o DIR]`: streams a motion's joint
 // references at the servo rate to the mock robot and reports tracking error, base drift, contact
 // slip and whether the robot fell (replay.json, replay.csv, replay.png in DIR). In process the
-// session is hardware::session::replay_motion; over DDS, replay_over_dds (replay_dds.cpp).
+// session is hardware::session::replay_motion; over DDS to a running `mcpc bridge`,
+// bridge::replay_through_bridge (mcpc_bridge_client).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -17,6 +18,9 @@
 #endif
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include "mcpc/hardware/session/replay_session.hpp"
+#endif
+#if defined(MCPC_HAVE_BRIDGE)
+#include "mcpc/bridge/remote_replay.hpp"
 #endif
 
 namespace mcpc::app {
@@ -46,28 +50,14 @@ int replay_in_process(const ReplayOptions& o) {
     return 1;
   }
   if (!r.failure.empty()) std::cerr << "mcpc replay: " << r.failure << "\n";
-  const nlohmann::json report = {
-      {"motion", o.motion},
-      {"backend", o.backend},
-      {"mode", "inproc"},
-      {"fell", r.fell},
-      {"completed", r.completed},
-      {"stop_reason", r.stop_reason},
-      {"max_tracking_error_rad", r.max_tracking_rad},
-      {"max_tracking_error_joint", r.max_tracking_joint},
-      {"max_base_drift_m", r.max_drift_m},
-      {"max_contact_slip_m", r.max_slip_m},
-      {"final_base_height_m", r.final_base_height_m},
-      {"motion_duration_s", r.motion_duration_s},
-      {"blend_s", r.blend_s},
-      {"servo_rate_hz", r.servo_rate_hz},
-      {"physics_rate_hz", options.physics_rate_hz},
-      {"alarms", r.alarms},
-      {"cycles", r.samples.size()},
-      {"read_mean_us", r.read_mean_us},
-      {"write_mean_us", r.write_mean_us},
-  };
-  write_replay_outputs(o.out, r.samples, r.joint_names, report, !o.no_plots);
+  nlohmann::json report = replay_report(r, o.motion, o.backend, "inproc");
+  report["completed"] = r.completed;
+  report["stop_reason"] = r.stop_reason;
+  report["physics_rate_hz"] = options.physics_rate_hz;
+  report["alarms"] = r.alarms;
+  report["read_mean_us"] = r.read_mean_us;
+  report["write_mean_us"] = r.write_mean_us;
+  write_replay_outputs(o.out, r, report, !o.no_plots);
 #if defined(MCPC_HAVE_VIEWER)
   viewer::write_output_report(o.out, std::cerr);
 #endif
@@ -75,18 +65,39 @@ int replay_in_process(const ReplayOptions& o) {
 }
 #endif
 
+#if defined(MCPC_HAVE_BRIDGE)
+// The bridge's first joint state can take a while: it starts its robot before it publishes.
+constexpr double kWaitForBridge_s = 20.0;
+
+int replay_over_dds(const ReplayOptions& o) {
+  namespace hw = mcpc::hardware;
+  // The bridge's mock robot runs with this configuration: its servo rate and fall criteria.
+  const hw::mock::MockOptions mock = hw::mock::load_mock_options(o.config);
+  bridge::BridgeClient client({o.domain, o.topic_suffix, dds::Reliability::reliable});
+  std::cerr << "mcpc replay: waiting for `mcpc bridge` on " << client.joint_states_topic() << "\n";
+  client.connect(kWaitForBridge_s);
+  bridge::RemoteReplayOptions options;
+  options.motion_path = o.motion;
+  options.servo_rate_hz = mock.rate_hz;
+  options.fall_height_m = mock.fall_height_m;
+  options.fall_tilt_rad = mock.fall_tilt_rad;
+  if (o.settle_s >= 0.0) options.settle_s = o.settle_s;
+  const bridge::RemoteReplayResult r = bridge::replay_through_bridge(client, options);
+  nlohmann::json report = replay_report(r, o.motion, "mock", "dds");
+  report["completed"] = true;
+  report["cycles_without_fresh_state"] = r.cycles_without_fresh_state;
+  report["references_sent"] = r.references_sent;
+  report["references_superseded"] = r.references_superseded;
+  report["missed_deadlines"] = r.missed_deadlines;
+  write_replay_outputs(o.out, r, report, !o.no_plots);
+  return r.fell ? 1 : 0;
+}
+#endif
+
 int run_replay(const ReplayOptions& o) {
   if (!o.inproc) {
 #if defined(MCPC_HAVE_BRIDGE)
-    DdsReplayOptions dds;
-    dds.motion_path = o.motion;
-    dds.out_dir = o.out;
-    dds.mock_config = o.config;
-    dds.domain = o.domain;
-    dds.topic_suffix = o.topic_suffix;
-    dds.plots = !o.no_plots;
-    if (o.settle_s >= 0.0) dds.settle_s = o.settle_s;
-    return replay_over_dds(dds);
+    return replay_over_dds(o);
 #else
     std::cerr << "mcpc replay: over DDS needs the bridge layer and the mock robot (the model "
                  "layer and MuJoCo), not both in this build\n";

@@ -14,10 +14,33 @@ extern char** environ;
 
 namespace mcpc::app {
 
+using hardware::session::ReplaySample;
+
+nlohmann::json replay_report(const hardware::session::ReplaySummary& summary,
+                             const std::string& motion, const std::string& backend,
+                             const std::string& mode) {
+  return {
+      {"motion", motion},
+      {"backend", backend},
+      {"mode", mode},
+      {"fell", summary.fell},
+      {"max_tracking_error_rad", summary.max_tracking_rad},
+      {"max_tracking_error_joint", summary.max_tracking_joint},
+      {"max_base_drift_m", summary.max_drift_m},
+      {"max_contact_slip_m", summary.max_slip_m},
+      {"final_base_height_m", summary.final_base_height_m},
+      {"motion_duration_s", summary.motion_duration_s},
+      {"blend_s", summary.blend_s},
+      {"servo_rate_hz", summary.servo_rate_hz},
+      {"cycles", summary.samples.size()},
+  };
+}
+
 void write_replay_outputs(const std::filesystem::path& out_dir,
-                          const std::vector<ReplaySample>& samples,
-                          const std::vector<std::string>& joint_names, const nlohmann::json& report,
-                          bool plots) {
+                          const hardware::session::ReplaySummary& summary,
+                          const nlohmann::json& report, bool plots) {
+  const std::vector<ReplaySample>& samples = summary.samples;
+  const std::vector<std::string>& joint_names = summary.joint_names;
   std::filesystem::create_directories(out_dir);
   {
     std::ofstream csv(out_dir / "replay.csv");

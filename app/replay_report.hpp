@@ -14,29 +14,16 @@
 
 namespace mcpc::app {
 
-using hardware::session::ReplayRecorder;
-using hardware::session::ReplaySample;
-using hardware::session::ReplayTrajectory;
+// The fields of replay.json that every mode reports: the motion, the backend, the mode ("inproc"
+// or "dds") and what the session measured. Each mode adds its own.
+nlohmann::json replay_report(const hardware::session::ReplaySummary& summary,
+                             const std::string& motion, const std::string& backend,
+                             const std::string& mode);
 
 // Writes DIR/replay.csv and DIR/replay.json (and prints the summary), then DIR/replay.png with
 // scripts/plot_replay.py unless `plots` is false.
 void write_replay_outputs(const std::filesystem::path& out_dir,
-                          const std::vector<ReplaySample>& samples,
-                          const std::vector<std::string>& joint_names, const nlohmann::json& report,
-                          bool plots);
-
-struct DdsReplayOptions {
-  std::string motion_path;
-  std::filesystem::path out_dir;
-  std::string mock_config;  // the bridge's mock robot configuration (fall criteria)
-  int domain = -1;          // −1: the domain of CYCLONEDDS_URI
-  std::string topic_suffix;
-  double settle_s = 8.0;      // hold while the bridge's robot comes up (servo-on, crane)
-  double wait_bridge_s = 20;  // for the bridge's first joint state
-  bool plots = true;
-};
-
-// Streams the motion over DDS to a running `mcpc bridge` (defined when the bridge is built).
-int replay_over_dds(const DdsReplayOptions& options);
+                          const hardware::session::ReplaySummary& summary,
+                          const nlohmann::json& report, bool plots);
 
 }  // namespace mcpc::app

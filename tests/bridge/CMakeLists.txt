@@ -43,3 +43,9 @@ if(TARGET mcpc)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_dds_smoke.sh $<TARGET_FILE:mcpc_bench_dds>)
   set_tests_properties(BenchDds.EverySeriesMeasures PROPERTIES TIMEOUT 120)
 endif()
+
+# The controller's end (mcpc_bridge_client) against a Bridge in this process.
+mcpc_add_test(test_bridge_client
+  SOURCES test_remote_replay.cpp
+  LIBS mcpc_bridge mcpc_bridge_client GTest::gtest_main
+  TIMEOUT 60)

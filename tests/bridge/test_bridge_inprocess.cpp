@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "bridge_test_support.hpp"
+#include "forwarding_loopback.hpp"
 #include "mcpc/bridge/bridge.hpp"
 #include "mcpc/bridge/loopback_backend.hpp"
 #include "mcpc/dds/endpoint.hpp"
@@ -289,40 +290,27 @@ TEST(Endpoints, DirectPublisherAndReusedSamplesCarryChangingShapes) {
 // A bus-like robot: like the loopback stand-in, but it has state only once `periods_to_state`
 // periods have passed since power-on (a CAN bus answers a SYNC; drives boot), and none at all
 // with a negative count.
-class LateStateBackend final : public hardware::HardwareBackend {
+class LateStateBackend final : public testing::ForwardingLoopback {
  public:
   explicit LateStateBackend(int periods_to_state)
-      : robot_(kLoopback), periods_to_state_(periods_to_state) {}
+      : ForwardingLoopback(kLoopback), periods_to_state_(periods_to_state) {}
   std::string_view name() const override { return "late-state"; }
-  const std::vector<std::string>& joint_names() const override { return robot_.joint_names(); }
-  const std::vector<hardware::JointLimits>& limits() const override { return robot_.limits(); }
-  double period_s() const override { return robot_.period_s(); }
-  void configure() override { robot_.configure(); }
   hardware::Result power(bool on) override {
     periods_ = 0;
     return robot_.power(on);
   }
-  hardware::Result servo(bool on) override { return robot_.servo(on); }
   hardware::Result read(hardware::JointState& state) override {
     if (periods_to_state_ < 0 || periods_ < periods_to_state_) {
       return hardware::Result::stale_state;
     }
     return robot_.read(state);
   }
-  hardware::Result write(const hardware::JointCommand& command,
-                         const std::vector<hardware::PdGains>& gains) override {
-    return robot_.write(command, gains);
-  }
-  hardware::Result controlled_stop() override { return robot_.controlled_stop(); }
-  std::uint32_t alarms() const override { return robot_.alarms(); }
-  void clear_alarms() override { robot_.clear_alarms(); }
   hardware::Result wait_for_period() override {
     ++periods_;
     return robot_.wait_for_period();
   }
 
  private:
-  LoopbackBackend robot_;
   int periods_to_state_;
   int periods_ = 0;
 };
