@@ -14,6 +14,7 @@
 #include <string>
 #include <string_view>
 
+#include "cli_parse.hpp"
 #include "command.hpp"
 #include "mcpc/bridge/bridge.hpp"
 #include "mcpc/bridge/loopback_backend.hpp"
@@ -198,11 +199,11 @@ Action setup_bridge(CLI::App& cli) {
   cli.add_option("--duration", o->duration_s, "seconds to run (0: until SIGINT/SIGTERM)")
       ->check(CLI::Range(0.0, 1e6));
   cli.add_option("--stop-after", o->stop_after_s, "watchdog: seconds without a reference")
-      ->check(CLI::PositiveNumber);
+      ->check(mcpc::cli::positive);
   cli.add_option("--hold-after", o->hold_after, "watchdog: missed periods before holding")
-      ->check(CLI::PositiveNumber);
-  cli.add_option("--joints", o->joints, "loopback joint count")->check(CLI::PositiveNumber);
-  cli.add_option("--period-ms", o->period_ms, "loopback servo period")->check(CLI::PositiveNumber);
+      ->check(mcpc::cli::positive);
+  cli.add_option("--joints", o->joints, "loopback joint count")->check(mcpc::cli::positive);
+  cli.add_option("--period-ms", o->period_ms, "loopback servo period")->check(mcpc::cli::positive);
   cli.add_option("--tick", o->tick,
                  "period (default), or reference: tick on each reference (benchmark only)")
       ->check(CLI::IsMember({"period", "reference"}));

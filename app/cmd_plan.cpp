@@ -5,14 +5,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "cli_parse.hpp"
 #include "command.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/plan_outputs.hpp"
@@ -58,27 +59,16 @@ void define_options(CLI::App& app, PlanArguments& a) {
                  "only); overrides the scenario's")
       ->check(CLI::IsMember({"taylor", "grid"}));
   app.add_option("--threads", a.threads, "interval evaluation threads (0: one per core)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(mcpc::cli::non_negative);
   app.add_option("--max-iterations", a.max_iterations, "IPOPT iterations per margin round")
-      ->check(CLI::PositiveNumber);
+      ->check(mcpc::cli::positive);
   app.add_flag("--quiet", a.quiet, "no progress output");
   app.add_option("--ipopt", a.ipopt,
                  "an IPOPT option NAME=VALUE (repeatable; overrides the "
                  "scenario's)");
 }
 
-int run(int argc, char** argv) {
-  CLI::App app{"Plans a multi-contact motion with IPOPT over Taylor intervals", "mcpc plan"};
-  PlanArguments a;
-  define_options(app, a);
-  std::vector<std::string> args(argv, argv + argc);
-  std::reverse(args.begin(), args.end());
-  try {
-    app.parse(args);
-  } catch (const CLI::ParseError& error) {
-    std::cerr << "mcpc plan: " << error.what() << " (see mcpc plan --help)\n";
-    return 2;
-  }
+int plan(const PlanArguments& a) {
   planner::Scenario scenario = planner::load_scenario(a.scenario);
   planner::ProblemOptions options;
   options.discretisation = scenario.discretisation;
@@ -135,19 +125,22 @@ int run(int argc, char** argv) {
   return written.verified ? 0 : 1;
 }
 
+Action setup_plan(CLI::App& cli) {
+  auto a = std::make_shared<PlanArguments>();
+  cli.description(
+      "Plans the scenario's contact sequence: base and joint B-splines, force shares and phase\n"
+      "durations minimising eq. (6.1) with torque, friction, contact and swing constraints on\n"
+      "every interval (taylor) or at interval ends (grid). Writes DIR/plan.json, DIR/plan.csv\n"
+      "(200 Hz), DIR/plan_*.png and DIR/verification.json (the dense check at 1 kHz). Exits 1\n"
+      "when the solve fails (naming the constraint family and phase not met) or the verifier\n"
+      "finds a violation; a failed plan is written with success false.");
+  define_options(cli, *a);
+  return [a] { return plan(*a); };
+}
+
 }  // namespace
 
-MCPC_REGISTER_COMMAND(plan, "plan", "plan a multi-contact motion (IPOPT over Taylor intervals)",
-                      "usage: mcpc plan SCENARIO.yaml -o DIR [--discretisation taylor|grid]\n"
-                      "                 [--threads N] [--max-iterations N] [--quiet]\n"
-                      "                 [--ipopt NAME=VALUE ...]\n\n"
-                      "Plans the scenario's contact sequence: base and joint B-splines, force\n"
-                      "shares and phase durations minimising eq. (6.1) with torque, friction,\n"
-                      "contact and swing constraints on every interval (taylor) or at interval\n"
-                      "ends (grid). Writes DIR/plan.json, DIR/plan.csv (200 Hz), DIR/plan_*.png\n"
-                      "and DIR/verification.json (the dense check at 1 kHz). Exits 1 when the\n"
-                      "solve fails (naming the constraint family and phase not met) or the\n"
-                      "verifier finds a violation; a failed plan is written with success false.\n",
-                      run);
+MCPC_REGISTER_CLI_COMMAND(plan, "plan", "plan a multi-contact motion (IPOPT over Taylor intervals)",
+                          setup_plan);
 
 }  // namespace mcpc::app

@@ -2,13 +2,11 @@
 // motion, or a run or replay directory on 127.0.0.1 and prints the address to open.
 #include <CLI/CLI.hpp>
 
-#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <iostream>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "command.hpp"
 #include "mcpc/viewer/http_server.hpp"
@@ -23,29 +21,6 @@ struct ViewArguments {
   std::string robot;
 };
 
-void define_options(CLI::App& app, ViewArguments& args) {
-  app.description(
-      "Serves, on 127.0.0.1 only, a page that plays the motion of FILE: the robot from its URDF,\n"
-      "the scenario's obstacles, contact points and forces with their friction cones, the centre\n"
-      "of mass, and charts of joint torques against their limits, contact forces, collision\n"
-      "distances and planned against measured joint angles, linked to the time line.\n"
-      "FILE: a plan.json, a sampled CSV (`mcpc sample`), a motion CSV (config/motions/), or an\n"
-      "output directory of `mcpc plan`, `mcpc run` or `mcpc replay`. Ctrl-C stops the server.");
-  app.add_option("FILE", args.input, "what to show")->required();
-  app.add_option("--port", args.port, "port to listen on (0: any free port)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 65535));
-  app.add_option("--robot", args.robot,
-                 "robot YAML or URDF (default: the plan's, else config/robots/hrp2/hrp2.yaml)");
-}
-
-std::string usage() {
-  CLI::App app("", "mcpc view");
-  ViewArguments args;
-  define_options(app, args);
-  return app.help();
-}
-
 std::atomic<bool> stop_requested{false};
 
 void on_signal(int) {
@@ -58,18 +33,7 @@ std::string content_type(const std::string& name) {
   return "application/octet-stream";
 }
 
-int run_view(int argc, char** argv) {
-  CLI::App app("", "mcpc view");
-  ViewArguments args;
-  define_options(app, args);
-  std::vector<std::string> arguments(argv, argv + argc);
-  std::reverse(arguments.begin(), arguments.end());  // CLI11 takes them last first
-  try {
-    app.parse(arguments);
-  } catch (const CLI::ParseError& error) {
-    return app.exit(error);
-  }
-
+int view(const ViewArguments& args) {
   viewer::ViewOptions options;
   options.robot = args.robot;
   nlohmann::json data;
@@ -113,11 +77,27 @@ int run_view(int argc, char** argv) {
   return 0;
 }
 
-const std::string usage_text = usage();
+Action setup_view(CLI::App& cli) {
+  auto o = std::make_shared<ViewArguments>();
+  cli.description(
+      "Serves, on 127.0.0.1 only, a page that plays the motion of FILE: the robot from its URDF,\n"
+      "the scenario's obstacles, contact points and forces with their friction cones, the centre\n"
+      "of mass, and charts of joint torques against their limits, contact forces, collision\n"
+      "distances and planned against measured joint angles, linked to the time line.\n"
+      "FILE: a plan.json, a sampled CSV (`mcpc sample`), a motion CSV (config/motions/), or an\n"
+      "output directory of `mcpc plan`, `mcpc run` or `mcpc replay`. Ctrl-C stops the server.");
+  cli.add_option("FILE", o->input, "what to show")->required();
+  cli.add_option("--port", o->port, "port to listen on (0: any free port)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  cli.add_option("--robot", o->robot,
+                 "robot YAML or URDF (default: the plan's, else config/robots/hrp2/hrp2.yaml)");
+  return [o] { return view(*o); };
+}
 
 }  // namespace
 
-MCPC_REGISTER_COMMAND(view, "view", "serve a web viewer of a plan, run, replay or motion",
-                      usage_text, run_view);
+MCPC_REGISTER_CLI_COMMAND(view, "view", "serve a web viewer of a plan, run, replay or motion",
+                          setup_view);
 
 }  // namespace mcpc::app

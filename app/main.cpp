@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <exception>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "cli_parse.hpp"
 #include "command.hpp"
 
 namespace mcpc::app {
@@ -27,41 +29,14 @@ void print_help(std::ostream& out) {
   }
 }
 
-// " (expected TYPE)" when `message` is about the value of an option of `cli` or one of its
-// subcommands (CLI11 names the option; its type name says what it takes, e.g. INT,
-// FLOAT:POSITIVE, TEXT:{mock,hrp2-sim}); empty otherwise.
-std::string expected_value(const CLI::App& cli, const std::string& message) {
-  for (const CLI::Option* option : cli.get_options()) {
-    for (const std::string& name : option->get_lnames()) {
-      if (message.find("--" + name + " ") != std::string::npos ||
-          message.find("--" + name + ":") != std::string::npos) {
-        return option->get_type_name().empty() ? "" : " (expected " + option->get_type_name() + ")";
-      }
-    }
-  }
-  for (const CLI::App* sub : cli.get_subcommands({})) {
-    const std::string found = expected_value(*sub, message);
-    if (!found.empty()) return found;
-  }
-  return "";
-}
-
 // Parses the arguments after the command's name with its CLI11 definitions and runs its action.
 int run_cli_command(const Command& command, int argc, char** argv) {
   CLI::App cli(std::string(command.summary), "mcpc " + std::string(command.name));
   const Action action = command.setup(cli);
-  std::vector<std::string> arguments(argv, argv + argc);
-  std::reverse(arguments.begin(), arguments.end());  // CLI11 takes them last first
-  try {
-    cli.parse(arguments);
-  } catch (const CLI::CallForHelp& help) {
-    return cli.exit(help);
-  } catch (const CLI::ParseError& error) {
-    std::cerr << "mcpc " << command.name << ": " << error.what()
-              << expected_value(cli, error.what()) << "\nRun mcpc " << command.name
-              << " --help for more information.\n";
-    return 2;
-  }
+  const std::vector<std::string> arguments(argv, argv + argc);
+  if (const std::optional<int> done =
+          mcpc::cli::parse(cli, arguments, "mcpc " + std::string(command.name)))
+    return *done;
   return action();
 }
 
@@ -69,14 +44,6 @@ int run_cli_command(const Command& command, int argc, char** argv) {
 
 const std::vector<Command>& commands() {
   return registry();
-}
-
-bool wants_help(int argc, char** argv) {
-  for (int i = 0; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    if (arg == "--help" || arg == "-h") return true;
-  }
-  return false;
 }
 
 CommandRegistrar::CommandRegistrar(const Command& command) {
@@ -99,12 +66,7 @@ int main(int argc, char** argv) {
   for (const auto& command : commands()) {
     if (command.name != name) continue;
     try {
-      if (command.setup != nullptr) return mcpc::app::run_cli_command(command, argc - 2, argv + 2);
-      if (mcpc::app::wants_help(argc - 2, argv + 2)) {
-        std::cout << command.usage;
-        return 0;
-      }
-      return command.run(argc - 2, argv + 2);
+      return mcpc::app::run_cli_command(command, argc - 2, argv + 2);
     } catch (const std::exception& error) {
       std::cerr << "mcpc " << name << ": error: " << error.what() << "\n";
       return 1;
