@@ -1,8 +1,12 @@
 # Test suites per layer, and the benchmarks. Each folder joins when it has a CMakeLists.txt.
+# Each benchmark program reads its options with CLI11 as the mcpc commands do (app/cli_parse.hpp,
+# header-only, so that a build without the app still builds the benchmarks).
+find_package(CLI11 CONFIG REQUIRED)
 add_library(mcpc_bench_support STATIC bench/bench_support.cpp)
-target_include_directories(mcpc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+target_include_directories(mcpc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/bench
+                                                     ${MCPC_SOURCE_DIR}/app)
 target_link_libraries(mcpc_bench_support PUBLIC benchmark::benchmark nlohmann_json::nlohmann_json
-                                                PRIVATE mcpc_warnings)
+                                                CLI11::CLI11 PRIVATE mcpc_warnings)
 # The build flags every figure is printed with (bench_support.hpp: machine()).
 string(TOUPPER "${CMAKE_BUILD_TYPE}" MCPC_BUILD_TYPE_UPPER)
 target_compile_definitions(mcpc_bench_support PRIVATE

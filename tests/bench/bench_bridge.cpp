@@ -281,25 +281,42 @@ std::string causes_json(const Figures::Causes& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const bool json = mcpc::bench::take_flag(argc, argv, "--json");
-  const double seconds = std::stod(mcpc::bench::take_option(argc, argv, "--seconds", "30"));
-  // --spin-us N: sleep to N µs before each deadline and poll the clock for the rest; without it
-  // the configuration's wake_spin_us (config/hardware/hrp2.yaml) applies.
-  const std::string spin_option = mcpc::bench::take_option(argc, argv, "--spin-us", "");
+  CLI::App cli(
+      "Bridge servo-loop jitter over the simulated HRP-2 CAN chain (CAN backend, socket "
+      "pairs, simulated drives on another thread), at 200 and 1000 Hz.",
+      "mcpc bench bridge");
+  bool json = false;
+  double seconds = 30.0, spin_us = 0.0, rate_hz = 0.0;
+  int servo_cpu_option = -1, drives_cpu_option = -1;
+  std::string trace_path;
+  cli.add_flag("--json", json, "print the summary as one JSON object");
+  cli.add_option("--seconds", seconds, "seconds per rate")
+      ->check(mcpc::cli::positive)
+      ->capture_default_str();
+  // Sleep to N µs before each deadline and poll the clock for the rest; without it the
+  // configuration's wake_spin_us (config/hardware/hrp2.yaml) applies.
+  CLI::Option* spin_option =
+      cli.add_option("--spin-us", spin_us, "µs of clock polling before each deadline")
+          ->check(mcpc::cli::non_negative);
+  // One CSV line per measured cycle (timestamps, scheduler accounting of the servo and simulator
+  // threads), to attribute every late cycle afterwards.
+  cli.add_option("--trace", trace_path, "CSV file of every measured cycle");
+  CLI::Option* rate_option =
+      cli.add_option("--rate", rate_hz, "only this rate (default: 200 and 1000)")
+          ->check(mcpc::cli::positive);
+  // The servo thread runs on the configuration's servo_cpu unless --servo-cpu; the drive
+  // simulator on --drives-cpu, by default the first other CPU this process may use.
+  CLI::Option* servo_option =
+      cli.add_option("--servo-cpu", servo_cpu_option, "CPU of the servo thread (-1: not pinned)")
+          ->check(CLI::Range(-1, 4095));
+  CLI::Option* drives_option =
+      cli.add_option("--drives-cpu", drives_cpu_option, "CPU of the drive simulator")
+          ->check(CLI::Range(-1, 4095));
+  if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, false)) return *done;
   const std::int64_t spin_ns =
-      spin_option.empty()
-          ? static_cast<std::int64_t>(
-                std::llround(1000.0 * mcpc::hardware::testing::test_config().wake_spin_us))
-          : static_cast<std::int64_t>(std::llround(1000.0 * std::stod(spin_option)));
-  if (!(seconds > 0.0)) {
-    std::cerr << "mcpc bench bridge: --seconds must be positive\n";
-    return 2;
-  }
-  // --trace FILE: one CSV line per measured cycle (timestamps, scheduler accounting of the servo
-  // and simulator threads), to attribute every late cycle afterwards.
-  const std::string trace_path = mcpc::bench::take_option(argc, argv, "--trace", "");
-  // --rate HZ: only this rate (default both 200 and 1000).
-  const std::string rate_option = mcpc::bench::take_option(argc, argv, "--rate", "");
+      spin_option->count() == 0 ? static_cast<std::int64_t>(std::llround(
+                                      1000.0 * mcpc::hardware::testing::test_config().wake_spin_us))
+                                : static_cast<std::int64_t>(std::llround(1000.0 * spin_us));
   std::FILE* trace = nullptr;
   if (!trace_path.empty()) {
     trace = std::fopen(trace_path.c_str(), "w");
@@ -313,19 +330,15 @@ int main(int argc, char** argv) {
                  "servo_nivcsw,servo_cpu,drives_cpu,drives_sync,missed,spin_gap_end\n");
   }
   std::vector<double> rates = {200.0, 1000.0};
-  if (!rate_option.empty()) rates = {std::stod(rate_option)};
-  // The servo thread runs on the configuration's servo_cpu (--servo-cpu N overrides it; -1: not
-  // pinned); the drive simulator on --drives-cpu N, by default the first other CPU this process
-  // may use.
+  if (rate_option->count() > 0) rates = {rate_hz};
   const auto config = mcpc::hardware::testing::test_config();
-  const std::string servo_option = mcpc::bench::take_option(argc, argv, "--servo-cpu", "");
-  const int servo_cpu = servo_option.empty() ? config.servo_cpu : std::stoi(servo_option);
-  const int drives_cpu = std::stoi(mcpc::bench::take_option(
-      argc, argv, "--drives-cpu", std::to_string(rt::another_cpu(servo_cpu))));
+  const bool servo_given = servo_option->count() > 0;
+  const int servo_cpu = servo_given ? servo_cpu_option : config.servo_cpu;
+  const int drives_cpu =
+      drives_option->count() > 0 ? drives_cpu_option : rt::another_cpu(servo_cpu);
   if (const std::string error = rt::pin_thread_to_cpu(servo_cpu); !error.empty()) {
     std::cerr << "mcpc bench bridge: "
-              << (servo_option.empty() ? config.source + ": servo_cpu: " : "--servo-cpu: ") << error
-              << "\n";
+              << (servo_given ? "--servo-cpu: " : config.source + ": servo_cpu: ") << error << "\n";
     return 2;
   }
   const int rt_priority = 80;

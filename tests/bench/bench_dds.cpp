@@ -477,62 +477,60 @@ std::vector<std::string> split_list(const std::string& text) {
   return items;
 }
 
-std::vector<double> parse_rates(const std::string& text) {
-  std::vector<double> rates;
-  for (const std::string& item : split_list(text)) rates.push_back(std::stod(item));
-  return rates;
-}
-
 int run(int argc, char** argv) {
   if (argc == 5 && std::string(argv[1]) == "--echo") {
     return run_echo(static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3],
                     dds::parse_reliability(argv[4]));
   }
-  const bool json_only = take_flag(argc, argv, "--json");
-  const double seconds = std::stod(take_option(argc, argv, "--seconds", "30"));
-  const int rounds = std::stoi(take_option(argc, argv, "--rounds", "6"));
-  const std::vector<double> rates = parse_rates(take_option(argc, argv, "--rates", "200,1000"));
-  const std::string ddsperf = take_option(argc, argv, "--ddsperf", "");
-  Setup setup;
-  setup.receive = dds::parse_receive_mode(take_option(argc, argv, "--receive", "listener"));
-  setup.reliability = dds::parse_reliability(take_option(argc, argv, "--reliability", "reliable"));
-  const std::string cpu_text = take_option(argc, argv, "--cpu", "");
-  setup.far_cpu = take_option(argc, argv, "--far-cpu", "");
-  if (!setup.far_cpu.empty()) static_cast<void>(rt::parse_cpu_list(setup.far_cpu));
-  const std::string priority_text = take_option(argc, argv, "--bridge-priority", "0");
-  if (priority_text.empty() || priority_text.size() > 2 ||
-      priority_text.find_first_not_of("0123456789") != std::string::npos) {
-    throw std::invalid_argument("--bridge-priority must be 0 (default scheduler) to 99, not '" +
-                                priority_text + "'");
-  }
-  setup.bridge_priority = std::stoi(priority_text);
-  const std::string send_text = take_option(argc, argv, "--send", "direct");
-  const std::string series_text = take_option(argc, argv, "--series", kSeriesList);
-  const std::vector<std::string> series = split_list(series_text);
+  CLI::App cli(
+      "Reference -> bridge -> state round trips beside ddsperf, an echo with our message "
+      "types and two bare thread hand-offs (docs/bridge.md).",
+      "mcpc bench dds");
+  bool json_only = false;
+  double seconds = 30.0;
+  int rounds = 6;
+  std::vector<double> rates = {200.0, 1000.0};
+  std::string ddsperf, receive_text = "listener", reliability_text = "reliable", cpu_text;
+  std::string send_text = "direct";
   const std::vector<std::string> known = split_list(kSeriesList);
-  for (const std::string& item : series) {
-    if (std::find(known.begin(), known.end(), item) == known.end()) {
-      throw std::invalid_argument("--series takes " + std::string(kSeriesList) + ", not '" + item +
-                                  "'");
-    }
-  }
-
-  if (send_text != "direct" && send_text != "decoupled")
-    throw std::invalid_argument("--send must be 'direct' or 'decoupled', not '" + send_text + "'");
+  std::vector<std::string> series = known;
+  Setup setup;
+  cli.add_flag("--json", json_only, "print only the JSON summary");
+  cli.add_option("--seconds", seconds, "seconds per rate and series, over all rounds")
+      ->check(mcpc::cli::positive)
+      ->capture_default_str();
+  cli.add_option("--rounds", rounds, "rounds the series take in turn")
+      ->check(mcpc::cli::positive)
+      ->capture_default_str();
+  cli.add_option("--rates", rates, "reference rates in Hz, comma-separated")
+      ->delimiter(',')
+      ->check(mcpc::cli::positive)
+      ->capture_default_str();
+  cli.add_option("--ddsperf", ddsperf, "the ddsperf program (default: found on PATH)");
+  cli.add_option("--receive", receive_text, "how the bridge takes references")
+      ->check(CLI::IsMember({"listener", "waitset"}))
+      ->capture_default_str();
+  cli.add_option("--reliability", reliability_text, "QoS of every topic")
+      ->check(CLI::IsMember({"reliable", "best_effort"}))
+      ->capture_default_str();
+  cli.add_option("--cpu", cpu_text, "CPUs of every process (e.g. 0 or 0-3,6)");
+  cli.add_option("--far-cpu", setup.far_cpu, "CPUs of the far ends (default: as --cpu)");
+  cli.add_option("--bridge-priority", setup.bridge_priority,
+                 "SCHED_FIFO priority of the bridge's servo thread (0: default scheduler)")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  cli.add_option("--send", send_text, "how the controller writes its references")
+      ->check(CLI::IsMember({"direct", "decoupled"}))
+      ->capture_default_str();
+  cli.add_option("--series", series, "the series to measure, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::IsMember(known))
+      ->capture_default_str();
+  if (const auto done = parse_command_line(cli, argc, argv, false)) return *done;
+  if (!setup.far_cpu.empty()) static_cast<void>(rt::parse_cpu_list(setup.far_cpu));
+  setup.receive = dds::parse_receive_mode(receive_text);
+  setup.reliability = dds::parse_reliability(reliability_text);
   setup.send = send_text == "direct" ? dds::SendMode::direct : dds::SendMode::decoupled;
-  if (argc > 1) {
-    std::cerr
-        << "usage: mcpc bench dds [--json] [--seconds N] [--rates 200,1000] [--ddsperf PATH]\n"
-           "                      [--cpu LIST] [--send direct|decoupled] [--receive "
-           "listener|waitset]\n"
-           "                      [--reliability reliable|best_effort]\n"
-           "                      [--series "
-        << kSeriesList << "]\n"
-        << "                      [--rounds N] [--far-cpu LIST] [--bridge-priority N]\n";
-    return 2;
-  }
-  if (!(seconds > 0.0) || rates.empty() || rounds < 1)
-    throw std::invalid_argument("--seconds, --rates and --rounds must be > 0");
   if (seconds / rounds < 2.0)
     throw std::invalid_argument("--seconds / --rounds must be at least 2 s (ddsperf's windows)");
   // Pins this process before any thread exists; the bridge, the echo and ddsperf inherit it.

@@ -45,8 +45,12 @@ BENCHMARK(BM_RneaFloatingBase)->MinTime(0.05);
 
 int main(int argc, char** argv) {
   try {
-    const bool json = mcpc::bench::take_flag(argc, argv, "--json");
-    const int repetitions = std::stoi(mcpc::bench::take_option(argc, argv, "--repetitions", "30"));
+    CLI::App cli("RNEA on the HRP-2 model, floating base: median and worst case over repetitions.",
+                 "mcpc bench model");
+    bool json = false;
+    int repetitions = 30;
+    mcpc::bench::add_summary_options(cli, json, repetitions);
+    if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, true)) return *done;
     const auto results = mcpc::bench::run_benchmarks(argc, argv, repetitions, json);
     const auto& rnea = results.at("BM_RneaFloatingBase");
     if (json) {

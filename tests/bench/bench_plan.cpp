@@ -81,11 +81,21 @@ std::vector<std::string> split(const std::string& list) {
 
 int main(int argc, char** argv) {
   try {
-    const bool json = mcpc::bench::take_flag(argc, argv, "--json");
-    const bool no_solves = mcpc::bench::take_flag(argc, argv, "--no-solves");
-    const int max_iterations =
-        std::stoi(mcpc::bench::take_option(argc, argv, "--max-iterations", "3000"));
-    std::vector<std::string> names = split(mcpc::bench::take_option(argc, argv, "--scenarios", ""));
+    CLI::App cli(
+        "Cold solves of the shipped scenarios (taylor and grid) and the walk's NLP "
+        "evaluation on 1 and all threads.",
+        "mcpc bench plan");
+    bool json = false, no_solves = false;
+    int max_iterations = 3000, repetitions = 9;
+    std::string scenarios;
+    mcpc::bench::add_summary_options(cli, json, repetitions);
+    cli.add_flag("--no-solves", no_solves, "skip the cold solves");
+    cli.add_option("--max-iterations", max_iterations, "IPOPT iterations per solve")
+        ->check(mcpc::cli::positive)
+        ->capture_default_str();
+    cli.add_option("--scenarios", scenarios, "a,b: these scenarios (default: every shipped one)");
+    if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, true)) return *done;
+    std::vector<std::string> names = split(scenarios);
     if (names.empty())
       for (const auto& entry : std::filesystem::directory_iterator(kScenarioDir))
         if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
@@ -119,7 +129,6 @@ int main(int argc, char** argv) {
                          100.0 * row["eval_fraction"].get<double>());
           out["scenarios"].push_back(row);
         }
-    const int repetitions = std::stoi(mcpc::bench::take_option(argc, argv, "--repetitions", "9"));
     const auto results = mcpc::bench::run_benchmarks(argc, argv, repetitions, json);
     const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     const auto& one = results.at("BM_WalkEvaluation/1");

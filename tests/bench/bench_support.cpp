@@ -170,38 +170,26 @@ double percentile(std::vector<double>& samples, double fraction) {
   return samples[below] * (1.0 - weight) + samples[above] * weight;
 }
 
-bool take_flag(int& argc, char** argv, std::string_view flag) {
-  for (int i = 1; i < argc; ++i) {
-    if (flag == argv[i]) {
-      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
-      --argc;
-      return true;
-    }
-  }
-  return false;
+std::optional<int> parse_command_line(CLI::App& cli, int& argc, char** argv, bool benchmark_flags) {
+  cli.allow_extras(benchmark_flags);
+  if (const std::optional<int> done =
+          mcpc::cli::parse(cli, std::vector<std::string>(argv + 1, argv + argc), cli.get_name()))
+    return done;
+  // What is left keeps its order; the pointers are argv's own, so they stay valid.
+  const std::vector<std::string> left = cli.remaining();
+  int kept = 1;
+  for (int i = 1; i < argc && static_cast<std::size_t>(kept - 1) < left.size(); ++i)
+    if (left[static_cast<std::size_t>(kept - 1)] == argv[i]) argv[kept++] = argv[i];
+  argc = kept;
+  return std::nullopt;
 }
 
-std::string take_option(int& argc, char** argv, std::string_view name, std::string fallback) {
-  const std::string prefix = std::string(name) + "=";
-  for (int i = 1; i < argc; ++i) {
-    std::string_view arg = argv[i];
-    int consumed = 0;
-    std::string value;
-    if (arg.starts_with(prefix)) {
-      value = std::string(arg.substr(prefix.size()));
-      consumed = 1;
-    } else if (arg == name) {
-      if (i + 1 >= argc) throw std::invalid_argument(std::string(name) + " needs a value");
-      value = argv[i + 1];
-      consumed = 2;
-    }
-    if (consumed > 0) {
-      for (int j = i; j + consumed < argc; ++j) argv[j] = argv[j + consumed];
-      argc -= consumed;
-      return value;
-    }
-  }
-  return fallback;
+void add_summary_options(CLI::App& cli, bool& json, int& repetitions) {
+  cli.add_flag("--json", json, "print the summary as one JSON object");
+  cli.add_option("--repetitions", repetitions, "repetitions of each benchmark")
+      ->check(mcpc::cli::positive)
+      ->capture_default_str();
+  cli.footer("Google Benchmark's --benchmark_* flags pass through (e.g. --benchmark_filter=RE).");
 }
 
 std::map<std::string, Summary> run_benchmarks(int argc, char** argv, int repetitions, bool quiet) {

@@ -2,13 +2,19 @@
 //
 // Each program registers ordinary Google Benchmark functions and then, in its own main(), calls
 // run_benchmarks() to run them with repetitions and obtain per-benchmark medians and worst cases.
-// `mcpc bench NAME [--json]` runs the program mcpc_bench_NAME and passes its arguments on.
+// `mcpc bench NAME [--json]` runs the program mcpc_bench_NAME and passes its arguments on; each
+// program defines its options with CLI11 and reads them with parse_command_line().
 #pragma once
 
+#include <CLI/CLI.hpp>
+
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "cli_parse.hpp"  // app/: how every mcpc program parses (CLI11)
 
 namespace mcpc::bench {
 
@@ -38,11 +44,18 @@ std::string machine_json();
 // Order statistics of raw samples (any unit); `samples` is sorted in place.
 double percentile(std::vector<double>& samples, double fraction);
 
-// Removes `flag` from argv if present and says whether it was there.
-bool take_flag(int& argc, char** argv, std::string_view flag);
+// Parses the program's own options, defined on `cli` (named "mcpc bench NAME"), with CLI11 as
+// every mcpc command does (app/cli_parse.hpp): --help prints the generated help, a bad value
+// names the option and what it expects. With `benchmark_flags`, what CLI11 does not know (Google
+// Benchmark's --benchmark_* flags) stays in argc/argv for run_benchmarks(); without, it is an
+// error. Returns the exit status when the program should end now (0 after --help, 2 on an
+// error), nothing otherwise.
+std::optional<int> parse_command_line(CLI::App& cli, int& argc, char** argv, bool benchmark_flags);
 
-// Removes `--name=VALUE` (or `--name VALUE`) from argv and returns VALUE, or `fallback`.
-std::string take_option(int& argc, char** argv, std::string_view name, std::string fallback);
+// The options of every program that runs Google Benchmark functions through run_benchmarks():
+// --json (print the summary as one JSON object) and --repetitions N (> 0; `repetitions` holds
+// the program's default).
+void add_summary_options(CLI::App& cli, bool& json, int& repetitions);
 
 // Runs the registered benchmarks (Google Benchmark flags in argv are honoured) with the given
 // number of repetitions and returns, per benchmark name, the statistics over repetitions. When

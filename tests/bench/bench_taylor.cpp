@@ -225,8 +225,13 @@ BENCHMARK(BM_Window)->Arg(1)->Arg(2)->MinTime(0.2)->UseRealTime();
 
 int main(int argc, char** argv) {
   try {
-    const bool json = mcpc::bench::take_flag(argc, argv, "--json");
-    const int repetitions = std::stoi(mcpc::bench::take_option(argc, argv, "--repetitions", "15"));
+    CLI::App cli(
+        "Taylor-interval RNEA and interval Jacobians of the HRP-2 model: medians and worst cases.",
+        "mcpc bench taylor");
+    bool json = false;
+    int repetitions = 15;
+    mcpc::bench::add_summary_options(cli, json, repetitions);
+    if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, true)) return *done;
     const auto results = mcpc::bench::run_benchmarks(argc, argv, repetitions, json);
     const auto& rnea_double = results.at("BM_RneaDouble");
     const auto& rnea_taylor = results.at("BM_RneaTaylor");

@@ -31,4 +31,5 @@ if "$bench" --bridge-priority high > /dev/null 2> "$out"; then
   echo "bench dds accepted --bridge-priority high" >&2
   exit 1
 fi
-grep -q -- "--bridge-priority must be 0 (default scheduler) to 99, not 'high'" "$out"
+# CLI11 names the option and what it takes.
+grep -q -- "--bridge-priority: Value high not in range 0 to 99 (expected INT" "$out"
