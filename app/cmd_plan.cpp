@@ -130,7 +130,7 @@ Action setup_plan(CLI::App& cli) {
   cli.description(
       "Plans the scenario's contact sequence: base and joint B-splines, force shares and phase\n"
       "durations minimising eq. (6.1) with torque, friction, contact and swing constraints on\n"
-      "every interval (taylor) or at interval ends (grid). Writes DIR/plan.json, DIR/plan.csv\n"
+      "every interval (taylor) or at the knots only (grid). Writes DIR/plan.json, DIR/plan.csv\n"
       "(200 Hz), DIR/plan_*.png and DIR/verification.json (the dense check at 1 kHz). Exits 1\n"
       "when the solve fails (naming the constraint family and phase not met) or the verifier\n"
       "finds a violation; a failed plan is written with success false.");
