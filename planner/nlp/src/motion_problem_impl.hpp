@@ -354,31 +354,28 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
     const int p = phase.placements[a];
     const Placement& placement = s.placements[static_cast<std::size_t>(p)];
     const std::string& body = s.contacts[static_cast<std::size_t>(placement.body)].name;
-    for (int e = 0; e < 3; ++e) {
+    // |error component| ≤ ε, scaled by ε.
+    auto contact_row = [&](Family family, double tolerance, int component) {
       RowSpec spec;
-      spec.family = Family::contact_position;
-      spec.lower = -s.position_tolerance_m;
-      spec.upper = s.position_tolerance_m;
-      spec.scale = 1.0 / s.position_tolerance_m;
-      spec.range = 2.0 * s.position_tolerance_m;
+      spec.family = family;
+      spec.lower = -tolerance;
+      spec.upper = tolerance;
+      spec.scale = 1.0 / tolerance;
+      spec.range = 2.0 * tolerance;
       spec.placement = p;
-      spec.component = e;
-      spec.what = placement.name + " (" + body + ") " + component_name(e);
-      add_row(spec, {{1, kin_output + e, 1.0}});
-    }
+      spec.component = component;
+      spec.what = placement.name + " (" + body + ") " + component_name(component);
+      return spec;
+    };
+    for (int e = 0; e < 3; ++e)
+      add_row(contact_row(Family::contact_position, s.position_tolerance_m, e),
+              {{1, kin_output + e, 1.0}});
     // Orientation error e = ½ vee(E − Eᵀ), E = R_targetᵀ R: component x uses R(c,1), R(c,2) etc.
     // The coefficients depend on the target angles and are set per evaluation
     // (phase_coefficients).
     for (int e = 0; e < 3; ++e) {
-      RowSpec spec;
-      spec.family = Family::contact_orientation;
-      spec.lower = -s.orientation_tolerance_rad;
-      spec.upper = s.orientation_tolerance_rad;
-      spec.scale = 1.0 / s.orientation_tolerance_rad;
-      spec.range = 2.0 * s.orientation_tolerance_rad;
-      spec.placement = p;
-      spec.component = 3 + e;
-      spec.what = placement.name + " (" + body + ") " + component_name(3 + e);
+      const RowSpec spec =
+          contact_row(Family::contact_orientation, s.orientation_tolerance_rad, 3 + e);
       const int R0 = kin_output + 3;
       std::vector<Term> terms;
       for (int c = 0; c < 3; ++c)
