@@ -177,7 +177,7 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetStringValue("hessian_approximation", "limited-memory");
   o.SetStringValue("linear_solver", "mumps");
   // MUMPS's ordering: approximate minimum fill (AMF) factorised the walk's KKT systems in 60 %
-  // of the time of MUMPS's automatic choice, and 25–40 % of SCOTCH's, PORD's and METIS's
+  // of the time of MUMPS's automatic choice, and 25–42 % of SCOTCH's, PORD's and METIS's
   // (docs/planner.md).
   o.SetIntegerValue("mumps_pivot_order", 2);
   // The monotone barrier: the adaptive one's quality-function probes took about 70 % of IPOPT's
