@@ -92,6 +92,18 @@ int plan(const PlanArguments& a) {
         std::fflush(stdout);
       }
     };
+  if (!a.quiet)
+    settings.margin_round = [tty](int round, double shortfall, bool settled,
+                                  const std::vector<planner::MarginShortfall>& rows) {
+      if (tty) std::printf("\n");
+      std::printf("round %d: margins re-measured at its solution, %s (largest shortfall %.3g)\n",
+                  round + 1, settled ? "settled" : "not settled", shortfall);
+      for (const planner::MarginShortfall& m : rows)
+        std::printf("  %s, phase %d, interval %d: %s: shortfall %.3g, margin %.3g -> %.3g\n",
+                    m.info.family.c_str(), m.info.phase, m.info.interval, m.info.what.c_str(),
+                    m.shortfall, m.margin_before, m.margin_after);
+      std::fflush(stdout);
+    };
   std::printf("mcpc plan: %s (%s, order %d), %zu phases\n", scenario.name.c_str(),
               options.discretisation == planner::Discretisation::taylor ? "taylor" : "grid",
               options.taylor_order, scenario.phases.size());

@@ -123,6 +123,43 @@ TEST(MotionProblem, GradientMatchesFiniteDifferences) {
   }
 }
 
+// Shares: a contact that persists through a phase end keeps at least minimum_share there; one made
+// or broken there is held at zero. The weight shift (both feet, then the left foot alone) has five
+// persisting ends: both feet at the start, the left foot at the first phase's end, and the left
+// foot at both ends of the second phase.
+TEST(MotionProblem, PersistingContactsKeepTheMinimumShare) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  for (const double floor : {0.0371, 0.0}) {
+    SCOPED_TRACE("minimum share " + std::to_string(floor));
+    ProblemOptions options;
+    options.minimum_share = floor;
+    auto problem = MotionProblem::create(s, options);
+    const int n = problem->variable_count(), m = problem->constraint_count();
+    Eigen::VectorXd lower(n), upper(n), gl(m), gu(m);
+    problem->bounds(lower.data(), upper.data(), gl.data(), gu.data());
+    int at_floor = 0, held_at_zero = 0;
+    for (int i = 0; i < n; ++i) {
+      at_floor += floor > 0.0 && lower(i) == floor && upper(i) == 1.0;
+      held_at_zero += lower(i) == 0.0 && upper(i) == 0.0;
+    }
+    EXPECT_EQ(at_floor, floor > 0.0 ? 5 : 0);
+    EXPECT_EQ(held_at_zero, 1);  // the right foot at the first phase's end
+  }
+}
+
+// After the first measurement at a solution, the margins only grow.
+TEST(MotionProblem, MarginsMeasuredAtSolutionsOnlyGrow) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  auto problem = MotionProblem::create(s, {});
+  const Eigen::VectorXd z1 = perturbed_start(*problem, s, 3), z2 = perturbed_start(*problem, s, 5);
+  problem->update_margins(z1.data(), false);
+  problem->update_margins(z2.data(), false);
+  const std::vector<MarginShortfall> rows = problem->margin_shortfalls(1 << 30);
+  ASSERT_FALSE(rows.empty());
+  for (const MarginShortfall& r : rows)
+    EXPECT_GE(r.margin_after, r.margin_before) << r.info.family << ", " << r.info.what;
+}
+
 // Plans a shipped scenario cold and checks the plan with the independent verifier.
 PlanningOutcome plan_and_verify(const std::string& name, Discretisation discretisation,
                                 VerificationReport& report) {

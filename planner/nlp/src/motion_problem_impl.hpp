@@ -11,6 +11,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -92,6 +93,7 @@ class MotionProblemImpl final : public MotionProblem {
   void jacobian_structure(int* rows, int* columns) const override;
   bool jacobian(const double* z, double* values) override;
   double update_margins(const double* z, bool cap) override;
+  std::vector<MarginShortfall> margin_shortfalls(int count) const override;
   ConstraintInfo describe(int row) const override;
   Plan plan(const double* z) const override {
     layout_.load(z);
@@ -196,6 +198,9 @@ class MotionProblemImpl final : public MotionProblem {
   // Per interval: the margins of its dynamics and kinematics outputs.
   std::vector<Eigen::VectorXd> margin_dyn_, margin_kin_;
   bool margins_capped_ = false;
+  bool measured_at_solution_ = false;  // the margins were last measured uncapped (at a solution)
+  // Per row, at the last update_margins: (shortfall, margin before, margin after), scaled.
+  std::vector<std::array<double, 3>> shortfalls_;
   // Cache of the last evaluation.
   Eigen::VectorXd z_cached_;
   bool values_valid_ = false, jacobian_valid_ = false, eval_ok_ = false;
@@ -847,6 +852,21 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
   if (Grid) return 0.0;
   layout_.load(z);
   phase_coefficients(z);
+  shortfalls_.assign(static_cast<std::size_t>(rows_), {0.0, 0.0, 0.0});
+  for (const IntervalSetup& iv : intervals_) {
+    const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
+    for (std::size_t r = 0; r < ph.rows.size(); ++r)
+      shortfalls_[static_cast<std::size_t>(iv.row_begin) + r][1] =
+          std::abs(row_margin(iv, ph.rows[r])) * ph.rows[r].scale;
+  }
+  // After the first measurement at a solution, margins only grow: a round whose solution moved
+  // where a margin shrank could otherwise spend that slack and raise the margin again, and the
+  // rounds oscillated on the kick (docs/planner.md).
+  const bool monotone = !cap && measured_at_solution_;
+  const std::vector<Eigen::VectorXd> previous_dyn =
+      monotone ? margin_dyn_ : std::vector<Eigen::VectorXd>{};
+  const std::vector<Eigen::VectorXd> previous_kin =
+      monotone ? margin_kin_ : std::vector<Eigen::VectorXd>{};
   std::atomic<bool> ok{true};
   pool_.run(static_cast<int>(intervals_.size()), [&](int v, int worker) {
     Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
@@ -865,6 +885,12 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
                           options_.margin_safety);
   });
   if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");
+  if (monotone)
+    for (std::size_t v = 0; v < intervals_.size(); ++v) {
+      margin_dyn_[v] = margin_dyn_[v].cwiseMax(previous_dyn[v]);
+      margin_kin_[v] = margin_kin_[v].cwiseMax(previous_kin[v]);
+    }
+  measured_at_solution_ = !cap;
   margins_capped_ = cap;
   Eigen::VectorXd g(rows_), zl(variable_count()), zu(variable_count()), gl(rows_), gu(rows_);
   values_valid_ = false;
@@ -879,10 +905,36 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const int row = iv.row_begin + static_cast<int>(r);
       const double margin = std::abs(row_margin(iv, ph.rows[r])) * ph.rows[r].scale;
-      worst = std::max({worst, g(row) - gu(row) - margin / 3.0, gl(row) - g(row) - margin / 3.0});
+      const double shortfall =
+          std::max(g(row) - gu(row) - margin / 3.0, gl(row) - g(row) - margin / 3.0);
+      worst = std::max(worst, shortfall);
+      auto& entry = shortfalls_[static_cast<std::size_t>(row)];
+      entry[0] = shortfall;
+      entry[2] = margin;
     }
   }
   return worst;
+}
+
+template <int N, bool Grid>
+std::vector<MarginShortfall> MotionProblemImpl<N, Grid>::margin_shortfalls(int count) const {
+  std::vector<int> rows;
+  for (int r = 0; r < static_cast<int>(shortfalls_.size()); ++r) {
+    const auto& e = shortfalls_[static_cast<std::size_t>(r)];
+    if (e[0] > 0.0 || e[1] != e[2]) rows.push_back(r);
+  }
+  const auto larger = [&](int a, int b) {
+    return shortfalls_[static_cast<std::size_t>(a)][0] >
+           shortfalls_[static_cast<std::size_t>(b)][0];
+  };
+  const std::size_t kept = std::min(rows.size(), static_cast<std::size_t>(std::max(0, count)));
+  std::partial_sort(rows.begin(), rows.begin() + static_cast<long>(kept), rows.end(), larger);
+  std::vector<MarginShortfall> out;
+  for (std::size_t i = 0; i < kept; ++i) {
+    const auto& e = shortfalls_[static_cast<std::size_t>(rows[i])];
+    out.push_back({describe(rows[i]), e[0], e[1], e[2]});
+  }
+  return out;
 }
 
 template <int N, bool Grid>

@@ -331,9 +331,14 @@ void ProblemLayout::variable_bounds(double* lower, double* upper) const {
       const bool broken = k + 1 < phases() && !s.active(p, k + 1);
       const int start = share_var(k, static_cast<int>(a), false);
       const int end = share_var(k, static_cast<int>(a), true);
-      lower[start] = 0.0;
+      // A contact that persists through a phase end keeps a share of at least minimum_share
+      // there (docs/planner.md: a share near zero puts a pole of the force distribution next to
+      // the phase end, where the Taylor polynomials stop converging).
+      const double floor =
+          std::min(options_.minimum_share, 0.5 / static_cast<double>(phase.placements.size()));
+      lower[start] = made ? 0.0 : floor;
       upper[start] = made ? 0.0 : 1.0;
-      lower[end] = 0.0;
+      lower[end] = broken ? 0.0 : floor;
       upper[end] = broken ? 0.0 : 1.0;
     }
   }

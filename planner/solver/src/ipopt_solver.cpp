@@ -3,9 +3,14 @@
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
 
+#include <dlfcn.h>
+#include <malloc.h>
+
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <map>
+#include <mutex>
 #include <tuple>
 #include <variant>
 
@@ -49,6 +54,25 @@ const char* status_name(Ipopt::SolverReturn status) {
     default:
       return "Internal_Error";
   }
+}
+
+// Process-wide settings for the linear algebra, made once before the first solve:
+// - glibc's malloc keeps what MUMPS frees: no mmap for large blocks and no trimming of the heap.
+//   MUMPS allocates and frees its workspaces at every factorisation; served by fresh mmap'd
+//   pages, each one was page-faulted and zeroed again, which took 38 % of the walk's IPOPT time
+//   on this kernel (docs/planner.md). The heap then stays at its high-water mark.
+// - OpenBLAS on one thread, when it is the BLAS loaded: MUMPS's fronts are too small for its
+//   threads, which spun on the other core (wall time unchanged, twice the CPU) beside the
+//   interval thread pool and, in the preview controller, the bridge.
+void configure_linear_algebra_once() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, INT_MAX);
+    using SetThreads = void (*)(int);
+    if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+      set(1);
+  });
 }
 
 // The TNLP adapter: forwards to the MotionProblem, records the final primal-dual point.
@@ -231,6 +255,7 @@ std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd&
 
 SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const SolveSettings& settings,
                   const WarmStart* warm) {
+  configure_linear_algebra_once();
   const Clock::time_point start = Clock::now();
   SolveResult result;
   problem.reset_times();
@@ -267,6 +292,9 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     if (!result.success || !taylor) break;
     // Margins at the solution: settled when the solution satisfies the bounds they give.
     const double moved = problem.update_margins(current.z.data(), false);
+    if (settings.margin_round)
+      settings.margin_round(round, moved, moved <= settings.margin_settle,
+                            problem.margin_shortfalls(5));
     if (moved <= settings.margin_settle) break;
     if (round + 1 == std::max(1, settings.max_margin_rounds)) {
       result.success = false;

@@ -48,6 +48,12 @@ struct ProblemOptions {
   // static contact (every control point of a constant error at once) are degenerate and IPOPT
   // crawls (docs/planner.md).
   double contact_regularisation = 1.0;
+  // The smallest force share σ of a contact at a phase end it persists through (made or broken
+  // there: 0). Where σ → 0 at an end, the contact's weight in the force distribution vanishes
+  // and, when the contacts left cannot carry the wrench alone (a hand with one point beside a
+  // foot whose share also vanishes), the distribution has a pole just past the end: the Taylor
+  // polynomials diverge there and the truncation margins explode (docs/planner.md).
+  double minimum_share = 0.05;
 };
 
 // What a constraint row is, for messages: family ("torque", "friction", "contact position", …),
@@ -65,6 +71,14 @@ struct EvaluationTimes {
   double rest = 0.0;       // everything else of the NLP's evaluation
   int evaluations = 0;     // value evaluations
   int jacobians = 0;       // Jacobian evaluations
+};
+
+// A row after a margin update: how far its value breaks its new bound beyond a third of its new
+// margin (> 0 asks for another solve), and its margin before and after (scaled row units).
+struct MarginShortfall {
+  ConstraintInfo info;
+  double shortfall = 0.0;
+  double margin_before = 0.0, margin_after = 0.0;
 };
 
 // The initial trajectory the solver starts from (a quasi-static guess, a previous plan).
@@ -108,6 +122,9 @@ class MotionProblem {
   // which a row's value at z breaks its new bound beyond a third of its new margin (so that the
   // measured gap stays covered at least twice): > 0 asks for a re-solve with the new margins.
   virtual double update_margins(const double* z, bool cap) = 0;
+  // The rows with the largest shortfalls at the last update_margins, largest first (at most
+  // `count`, and only rows whose margin changed or that break their bound).
+  virtual std::vector<MarginShortfall> margin_shortfalls(int count) const = 0;
 
   virtual ConstraintInfo describe(int row) const = 0;
   virtual Plan plan(const double* z) const = 0;

@@ -56,6 +56,10 @@ struct SolveSettings {
   int print_level = 0;          // IPOPT's own output
   std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
   std::function<void(const SolveProgress&)> progress;         // called every iteration
+  // Called after the margins are re-measured at a round's solution: the round (0: the first),
+  // the largest shortfall, whether that is settled (≤ margin_settle), and the rows that fall
+  // shortest.
+  std::function<void(int, double, bool, const std::vector<MarginShortfall>&)> margin_round;
 };
 
 // A constraint row at the final point and how far it is outside its bounds (scaled units).
