@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <random>
 #include <set>
 
@@ -145,6 +146,38 @@ TEST(MotionProblem, PersistingContactsKeepTheMinimumShare) {
     EXPECT_EQ(at_floor, floor > 0.0 ? 5 : 0);
     EXPECT_EQ(held_at_zero, 1);  // the right foot at the first phase's end
   }
+}
+
+// Swing rows of a body with a surface on one side only: the kick's hand comes from the air (the
+// initial posture) onto the table top in phase 0 and leaves it for the air in phase 4. It keeps its
+// clearance above the table from phase 0's second interval on (above the floor in the first, where
+// it starts below the table top), only the top itself in the landing interval, and above the top
+// all through phase 4 (only the top itself in the interval it lifts off in).
+TEST(MotionProblem, SwingRowsOfABodyFromOrIntoTheAirKeepClearanceAboveItsSurface) {
+  const Scenario s =
+      load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/kick_hand_on_table.yaml");
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  const double top = 0.70, c = s.swing_clearance_m, scale = 1.0 / c;  // before any margin
+  std::map<std::pair<int, int>, std::set<double>> lower;              // (phase, interval)
+  for (int r = 0; r < m; ++r) {
+    const ConstraintInfo info = problem->describe(r);
+    if (info.family == "swing clearance" && info.what.rfind("right_hand", 0) == 0)
+      lower[{info.phase, info.interval}].insert(gl(r) / scale);
+  }
+  auto expect = [&](int phase, int interval, double height) {
+    SCOPED_TRACE("phase " + std::to_string(phase) + ", interval " + std::to_string(interval));
+    const std::set<double>& values = lower[{phase, interval}];
+    ASSERT_EQ(values.size(), 1u);
+    EXPECT_NEAR(*values.begin(), height, 1e-12);
+  };
+  expect(0, 0, c);
+  for (int i = 1; i < 5; ++i) expect(0, i, top + c);
+  expect(0, 5, top);
+  expect(4, 0, top);
+  for (int i = 1; i < 6; ++i) expect(4, i, top + c);
 }
 
 // After the first measurement at a solution, the margins only grow.

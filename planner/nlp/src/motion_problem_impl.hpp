@@ -606,7 +606,14 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
       double lower = spec.lower, upper = spec.upper;
       if (spec.family == Family::swing) {
         const bool second_half = 2 * iv.index >= kIntervalsPerPhase;
-        const double ground = second_half ? spec.ground_after : spec.ground_before;
+        double ground = second_half ? spec.ground_after : spec.ground_before;
+        // A body that comes from the air (the initial posture) onto a surface keeps its clearance
+        // above that surface from the second interval on; one that leaves a surface for the air
+        // (the final rest) keeps it above the surface left all phase. The surface it passes
+        // over on the way is the other one (a hand rising onto a table beside it went through
+        // the table's side when the first half counted the floor; docs/planner.md).
+        if (!spec.relax_first && spec.relax_last && iv.index > 0) ground = spec.ground_after;
+        if (spec.relax_first && !spec.relax_last) ground = spec.ground_before;
         lower = ground + scenario_.swing_clearance_m;
         if ((spec.relax_first && iv.index == 0) ||
             (spec.relax_last && iv.index == kIntervalsPerPhase - 1))
