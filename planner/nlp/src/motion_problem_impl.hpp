@@ -118,13 +118,12 @@ class MotionProblemImpl final : public MotionProblem {
     bool relaxed = false;  // at a vanishing-force end: the margin widens instead of tightening
     int placement = -1;    // contact rows: the placement; position rows: its component
     int component = -1;
-    // Swing rows: lower bound in the phase's first (last) interval when the body was (will be) in
-    // contact next to it.
-    // Swing rows: the first half of the phase keeps the clearance above the surface left, the
-    // second half above the one landed on; the first (last) interval only keeps the points above
-    // that surface when the body leaves (lands) there.
+    // Swing rows: intervals before first_after keep the clearance above the surface left
+    // (ground_before), the others above the one landed on (ground_after); the first (last)
+    // interval only keeps the points above that surface when the body leaves (lands) there.
     bool relax_first = false, relax_last = false;
     double ground_before = 0.0, ground_after = 0.0;
+    int first_after = 0;
     std::string what;
   };
   struct PhaseSetup {
@@ -432,6 +431,15 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
       spec.relax_first = before;
       spec.relax_last = after;
       spec.ground_before = ground_before;
+      // Between two surfaces, half the phase above each. A body that comes from the air (the
+      // initial posture) onto a surface keeps its clearance above that surface from the second
+      // interval on; one that leaves a surface for the air (the final rest) keeps it above the
+      // surface left all phase. The surface it passes over on the way is the other one (a hand
+      // rising onto a table beside it went through the table's side when the first half counted
+      // the floor; docs/planner.md).
+      spec.first_after = before == after ? (kIntervalsPerPhase + 1) / 2
+                         : after         ? 1
+                                         : kIntervalsPerPhase;
       spec.what = body.name + " point " + std::to_string(q);
       add_row(spec, {{1, kin_output + 2, 1.0}});
       kin_output += 3;
@@ -605,15 +613,7 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
       const RowSpec& spec = ph.rows[r];
       double lower = spec.lower, upper = spec.upper;
       if (spec.family == Family::swing) {
-        const bool second_half = 2 * iv.index >= kIntervalsPerPhase;
-        double ground = second_half ? spec.ground_after : spec.ground_before;
-        // A body that comes from the air (the initial posture) onto a surface keeps its clearance
-        // above that surface from the second interval on; one that leaves a surface for the air
-        // (the final rest) keeps it above the surface left all phase. The surface it passes
-        // over on the way is the other one (a hand rising onto a table beside it went through
-        // the table's side when the first half counted the floor; docs/planner.md).
-        if (!spec.relax_first && spec.relax_last && iv.index > 0) ground = spec.ground_after;
-        if (spec.relax_first && !spec.relax_last) ground = spec.ground_before;
+        const double ground = iv.index >= spec.first_after ? spec.ground_after : spec.ground_before;
         lower = ground + scenario_.swing_clearance_m;
         if ((spec.relax_first && iv.index == 0) ||
             (spec.relax_last && iv.index == kIntervalsPerPhase - 1))

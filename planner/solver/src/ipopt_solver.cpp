@@ -59,8 +59,8 @@ const char* status_name(Ipopt::SolverReturn status) {
 // Process-wide settings for the linear algebra, made once before the first solve:
 // - glibc's malloc keeps what MUMPS frees: no mmap for large blocks and no trimming of the heap.
 //   MUMPS allocates and frees its workspaces at every factorisation; served by fresh mmap'd
-//   pages, each one was page-faulted and zeroed again, which took 38 % of the walk's IPOPT time
-//   on this kernel (docs/planner.md). The heap then stays at its high-water mark.
+//   pages, each one was page-faulted and zeroed again: keeping them cut the walk's IPOPT time by
+//   36 % on this kernel (docs/planner.md). The heap then stays at its high-water mark.
 // - OpenBLAS on one thread, when it is the BLAS loaded: MUMPS's fronts are too small for its
 //   threads, which spun on the other core (wall time unchanged, twice the CPU) beside the
 //   interval thread pool and, in the preview controller, the bridge.
