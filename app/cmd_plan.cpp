@@ -31,6 +31,7 @@ struct PlanArguments {
   std::string discretisation;
   int threads = 0;
   int max_iterations = 3000;
+  std::string hessian;
   bool quiet = false;
   std::vector<std::string> ipopt;
 };
@@ -62,6 +63,10 @@ void define_options(CLI::App& app, PlanArguments& a) {
       ->check(mcpc::cli::non_negative);
   app.add_option("--max-iterations", a.max_iterations, "IPOPT iterations per margin round")
       ->check(mcpc::cli::positive);
+  app.add_option("--hessian", a.hessian,
+                 "limited-memory (L-BFGS, the paper's) or gauss-newton (the cost's, without the "
+                 "constraints' curvature); overrides the scenario's")
+      ->check(CLI::IsMember({"limited-memory", "gauss-newton"}));
   app.add_flag("--quiet", a.quiet, "no progress output");
   app.add_option("--ipopt", a.ipopt,
                  "an IPOPT option NAME=VALUE (repeatable; overrides the "
@@ -78,6 +83,8 @@ int plan(const PlanArguments& a) {
   options.threads = a.threads;
   planner::SolveSettings settings;
   settings.max_iterations = a.max_iterations;
+  if (a.hessian == "gauss-newton") settings.hessian = planner::Hessian::gauss_newton;
+  if (a.hessian == "limited-memory") settings.hessian = planner::Hessian::limited_memory;
   for (const std::string& option : a.ipopt) settings.options.push_back(solver_option(option));
   const bool tty = isatty(STDOUT_FILENO);
   if (!a.quiet)

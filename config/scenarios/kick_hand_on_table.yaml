@@ -1,7 +1,8 @@
 # Kick with the right hand resting on a table (the paper's figure 9): a non-gaited sequence.
-# HRP-2 stands on both feet in half-sitting beside a table in front of it on its right; it puts
-# its right hand on the table top, shifts onto the left foot and the hand, swings the right foot
-# (the kick: it lifts by swing_clearance), puts it back where it was, and lifts the hand again.
+# HRP-2 stands on both feet in half-sitting, its right forearm raised (elbow at -1.3 rad, the palm
+# over the table in front of it on its right); it puts its right hand on the table top, shifts
+# onto the left foot and the hand, swings the right foot (the kick: it lifts by swing_clearance),
+# puts it back where it was, and lifts the hand again.
 #
 #   phase 0: both feet                  phase 3: both feet + right hand (the foot is back)
 #   phase 1: both feet + right hand     phase 4: both feet
@@ -15,15 +16,19 @@
 # the shoulder, within the 0.50 m of the upper arm and forearm: the right arm alone reaches it
 # with the legs, chest and base in half-sitting (checked with the model, tests/planner/
 # test_scenario.cpp: KickHandTargetIsReachableFromHalfSitting).
-# The table's near edge is at x = 0.08 m, clear of the hand in half-sitting (palm at
-# (0.033, −0.319, 0.608)), and its left side at y = −0.24 m, clear of the right sole (y ≥ −0.165).
+# The palm starts at (0.256, −0.281, 0.775), over the table's top and 2.5 cm above its clearance
+# there (0.75 m), so the hand never has to pass the table's side: swing-clearance rows are height
+# bounds, not collisions (docs/planner.md). With the arm hanging in half-sitting the palm would be
+# at (0.033, −0.319, 0.608), beside the table 9 cm below its top. The table's left side is at
+# y = −0.24 m, clear of the right sole (y ≥ −0.165).
 # The right foot's return is a new placement (right_foot_1): a placement covers one stay.
 #
 # The head and the left arm are locked at half-sitting; free: 12 leg joints, 2 chest joints and
 # the 7 of the right arm (21 joints) and the floating base. Schema: docs/scenarios.md.
 name: kick_hand_on_table
 robot: ../robots/hrp2/hrp2.yaml
-initial_posture: half_sitting
+initial_posture:                 # half-sitting, the right forearm raised over the table
+  RARM_JOINT3: -1.3
 locked_joints: [HEAD_JOINT0, HEAD_JOINT1,
                 LARM_JOINT0, LARM_JOINT1, LARM_JOINT2, LARM_JOINT3, LARM_JOINT4, LARM_JOINT5,
                 LARM_JOINT6]

@@ -27,3 +27,6 @@ phases:
 swing_clearance: 0.02
 discretisation: taylor
 taylor_order: 5
+# The cost's Gauss–Newton Hessian: 373 iterations and 17 s against 695 and 57 s with L-BFGS
+# (docs/planner.md).
+hessian: gauss-newton

@@ -124,6 +124,72 @@ TEST(MotionProblem, GradientMatchesFiniteDifferences) {
   }
 }
 
+// The cost is its residuals squared plus the time term, and its Gauss–Newton Hessian is 2 JᵀJ with
+// J the residuals' Jacobian by central differences (the whole matrix, inside the structure).
+void expect_gauss_newton_hessian_matches_differences(Discretisation discretisation) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  ProblemOptions options;
+  options.discretisation = discretisation;
+  options.threads = 2;
+  auto problem = MotionProblem::create(s, options);
+  const int n = problem->variable_count(), nr = problem->cost_residual_count();
+  const Eigen::VectorXd z = perturbed_start(*problem, s, 13);
+  Eigen::VectorXd r(nr);
+  double f = 0.0, time_cost = 0.0;
+  ASSERT_TRUE(problem->cost_residuals(z.data(), r.data()));
+  ASSERT_TRUE(problem->objective(z.data(), f));
+  for (const PlanPhase& phase : problem->plan(z.data()).phases)
+    time_cost += s.cost.time * phase.duration_s;
+  EXPECT_NEAR(f, r.squaredNorm() + time_cost, 1e-10 * f);
+
+  std::vector<int> rows(static_cast<std::size_t>(problem->hessian_nonzeros())), cols(rows.size());
+  problem->hessian_structure(rows.data(), cols.data());
+  Eigen::VectorXd values(rows.size());
+  ASSERT_TRUE(problem->hessian(z.data(), values.data()));
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
+      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(n, n, false);
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    ASSERT_GE(rows[e], cols[e]) << "entry " << e << " above the diagonal";
+    ASSERT_FALSE(structural(rows[e], cols[e])) << "entry " << e << " twice";
+    H(rows[e], cols[e]) = values(static_cast<Eigen::Index>(e));
+    structural(rows[e], cols[e]) = true;
+  }
+  const double h = 6e-6;
+  Eigen::MatrixXd J(nr, n);
+  Eigen::VectorXd rp(nr), rm(nr), zp = z, zm = z;
+  for (int j = 0; j < n; ++j) {
+    zp(j) = z(j) + h;
+    zm(j) = z(j) - h;
+    ASSERT_TRUE(problem->cost_residuals(zp.data(), rp.data()));
+    ASSERT_TRUE(problem->cost_residuals(zm.data(), rm.data()));
+    zp(j) = zm(j) = z(j);
+    J.col(j) = (rp - rm) / (2 * h);
+  }
+  const Eigen::MatrixXd expected = (2.0 * J.transpose() * J).triangularView<Eigen::Lower>();
+  const double scale = std::max(1.0, expected.cwiseAbs().maxCoeff());
+  int outside = 0;
+  double worst = 0.0;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b <= a; ++b) {
+      worst = std::max(worst, std::abs(H(a, b) - expected(a, b)) / scale);
+      if (!structural(a, b) && std::abs(expected(a, b)) > 1e-9 * scale) ++outside;
+    }
+  std::printf("%d variables, %d residuals, %d Hessian entries; worst relative error %.2e\n", n, nr,
+              problem->hessian_nonzeros(), worst);
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_EQ(outside, 0) << "non-zeros outside the structure";
+  EXPECT_GT(H.diagonal().maxCoeff(), 0.0);
+}
+
+TEST(MotionProblem, TaylorGaussNewtonHessianMatchesDifferencesOfItsResiduals) {
+  expect_gauss_newton_hessian_matches_differences(Discretisation::taylor);
+}
+
+TEST(MotionProblem, GridGaussNewtonHessianMatchesDifferencesOfItsResiduals) {
+  expect_gauss_newton_hessian_matches_differences(Discretisation::grid);
+}
+
 // Shares: a contact that persists through a phase end keeps at least minimum_share there; one made
 // or broken there is held at zero. The weight shift (both feet, then the left foot alone) has five
 // persisting ends: both feet at the start, the left foot at the first phase's end, and the left
@@ -150,34 +216,41 @@ TEST(MotionProblem, PersistingContactsKeepTheMinimumShare) {
 
 // Swing rows of a body with a surface on one side only: the kick's hand comes from the air (the
 // initial posture) onto the table top in phase 0 and leaves it for the air in phase 4. It keeps its
-// clearance above the table from phase 0's second interval on (above the floor in the first, where
-// it starts below the table top), only the top itself in the landing interval, and above the top
-// all through phase 4 (only the top itself in the interval it lifts off in).
+// clearance above the table all through phase 0 when it starts over it higher than that (the
+// shipped posture, the forearm raised), and from the second interval on when it starts lower
+// (the arm hanging, beside and below the top: the floor's clearance in the first); only the top
+// itself in the landing interval; and above the top all through phase 4 (only the top itself in
+// the interval it lifts off in).
 TEST(MotionProblem, SwingRowsOfABodyFromOrIntoTheAirKeepClearanceAboveItsSurface) {
-  const Scenario s =
-      load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/kick_hand_on_table.yaml");
-  auto problem = MotionProblem::create(s, {});
-  const int n = problem->variable_count(), m = problem->constraint_count();
-  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
-  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/kick_hand_on_table.yaml");
   const double top = 0.70, c = s.swing_clearance_m, scale = 1.0 / c;  // before any margin
-  std::map<std::pair<int, int>, std::set<double>> lower;              // (phase, interval)
-  for (int r = 0; r < m; ++r) {
-    const ConstraintInfo info = problem->describe(r);
-    if (info.family == "swing clearance" && info.what.rfind("right_hand", 0) == 0)
-      lower[{info.phase, info.interval}].insert(gl(r) / scale);
+  for (const bool raised : {true, false}) {
+    SCOPED_TRACE(raised ? "forearm raised" : "arm hanging");
+    if (!raised)
+      s.initial_joints(s.robot.model.joint_index("RARM_JOINT3")) =
+          s.robot.half_sitting(s.robot.model.joint_index("RARM_JOINT3"));
+    auto problem = MotionProblem::create(s, {});
+    const int n = problem->variable_count(), m = problem->constraint_count();
+    Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+    problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+    std::map<std::pair<int, int>, std::set<double>> lower;  // (phase, interval)
+    for (int r = 0; r < m; ++r) {
+      const ConstraintInfo info = problem->describe(r);
+      if (info.family == "swing clearance" && info.what.rfind("right_hand", 0) == 0)
+        lower[{info.phase, info.interval}].insert(gl(r) / scale);
+    }
+    auto expect = [&](int phase, int interval, double height) {
+      SCOPED_TRACE("phase " + std::to_string(phase) + ", interval " + std::to_string(interval));
+      const std::set<double>& values = lower[{phase, interval}];
+      ASSERT_EQ(values.size(), 1u);
+      EXPECT_NEAR(*values.begin(), height, 1e-12);
+    };
+    expect(0, 0, raised ? top + c : c);
+    for (int i = 1; i < 5; ++i) expect(0, i, top + c);
+    expect(0, 5, top);
+    expect(4, 0, top);
+    for (int i = 1; i < 6; ++i) expect(4, i, top + c);
   }
-  auto expect = [&](int phase, int interval, double height) {
-    SCOPED_TRACE("phase " + std::to_string(phase) + ", interval " + std::to_string(interval));
-    const std::set<double>& values = lower[{phase, interval}];
-    ASSERT_EQ(values.size(), 1u);
-    EXPECT_NEAR(*values.begin(), height, 1e-12);
-  };
-  expect(0, 0, c);
-  for (int i = 1; i < 5; ++i) expect(0, i, top + c);
-  expect(0, 5, top);
-  expect(4, 0, top);
-  for (int i = 1; i < 6; ++i) expect(4, i, top + c);
 }
 
 // After the first measurement at a solution, the margins only grow.

@@ -80,6 +80,7 @@ TEST(Scenario, BaseReadsWithDefaults) {
   EXPECT_DOUBLE_EQ(s.position_tolerance_m, 1e-3);
   EXPECT_DOUBLE_EQ(s.orientation_tolerance_rad, 1e-2);
   EXPECT_EQ(s.discretisation, Discretisation::taylor);
+  EXPECT_EQ(s.hessian, Hessian::limited_memory);
   EXPECT_EQ(s.taylor_order, 5);
   ASSERT_EQ(s.phases.size(), 2u);
   EXPECT_DOUBLE_EQ(s.phases[0].duration_min_s, 0.3);
@@ -160,8 +161,8 @@ TEST(Scenario, KickHandPlacementIsPartlyFree) {
 }
 
 // The hand's target (and its orientation: the hand frame's z axis vertical) is reachable by the
-// right arm alone, the legs, chest and base in half-sitting: damped least squares over the 7 arm
-// joints within their limits converges to it.
+// right arm alone from the initial posture, the legs, chest and base in half-sitting: damped least
+// squares over the 7 arm joints within their limits converges to it.
 TEST(Scenario, KickHandTargetIsReachableFromHalfSitting) {
   const Scenario s = load_scenario(kScenarios + "/kick_hand_on_table.yaml");
   const auto& model = s.robot.model;
@@ -200,6 +201,27 @@ TEST(Scenario, KickHandTargetIsReachableFromHalfSitting) {
   EXPECT_LT(error_norm, 1e-6);
 }
 
+// In the initial posture the hand is over the table's top, higher than its swing clearance there
+// by more than the allowance the swing rows need to count the table from phase 0's first interval
+// (docs/planner.md): it never has to pass the table's side, which height bounds cannot forbid.
+TEST(Scenario, KickHandStartsOverTheTableAboveItsClearance) {
+  const Scenario s = load_scenario(kScenarios + "/kick_hand_on_table.yaml");
+  const auto& model = s.robot.model;
+  mcpc::model::Data data(model);
+  mcpc::model::forward_kinematics(model, data, s.robot.half_sitting_base, s.initial_joints);
+  const Obstacle& table = s.obstacles[1];
+  const double top = table.p_world.z() + 0.5 * table.size.z();
+  for (const int point : s.contacts[s.placements[2].body].points) {
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p;
+    mcpc::model::frame_pose(model, data, point, R, p);
+    EXPECT_GT(p.x(), table.p_world.x() - 0.5 * table.size.x());
+    EXPECT_LT(p.y(), table.p_world.y() + 0.5 * table.size.y());
+    EXPECT_NEAR(s.ground_height(p), top, 1e-12);
+    EXPECT_GT(p.z(), top + s.swing_clearance_m + 0.01);
+  }
+}
+
 TEST(Scenario, OptionsLimitsLocksAndForces) {
   std::string text = kBase;
   text = edited("contacts: [right_foot, left_foot]",
@@ -216,6 +238,7 @@ tolerances: {position: 0.002, orientation: 0.02}
 swing_clearance: 0.05
 discretisation: grid
 taylor_order: 6
+hessian: gauss-newton
 ipopt:
   max_iter: 300
   tol: 1.0e-6
@@ -247,6 +270,7 @@ environment:
   EXPECT_DOUBLE_EQ(s.swing_clearance_m, 0.05);
   EXPECT_EQ(s.discretisation, Discretisation::grid);
   EXPECT_EQ(s.taylor_order, 6);
+  EXPECT_EQ(s.hessian, Hessian::gauss_newton);
   ASSERT_EQ(s.solver_options.size(), 4u);
   EXPECT_EQ(s.solver_options[0].first, "max_iter");
   EXPECT_EQ(std::get<int>(s.solver_options[0].second), 300);
@@ -332,7 +356,7 @@ TEST(ScenarioErrors, UnknownKeysAnywhere) {
                 ":10: unknown key 'swing_clearence' (expected one of: name, description, "
                 "robot, initial_posture, locked_joints, limits, contacts, environment, "
                 "placements, phases, cost, tolerances, swing_clearance, discretisation, "
-                "taylor_order, ipopt)");
+                "taylor_order, hessian, ipopt)");
   EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: [lf]\n    duraton: 1")),
               HasSubstr(kFile + ":10: phases[1]: unknown key 'duraton'"));
   EXPECT_THAT(error_of(edited("body: right_foot,", "bdy: right_foot,")),
@@ -452,6 +476,12 @@ TEST(ScenarioErrors, SettingsOutOfRange) {
       HasSubstr(":10: taylor_order: taylor_order 7 is not compiled, expected one of 4, 5, 6"));
   EXPECT_THAT(error_of(kBase + "discretisation: collocation\n"),
               HasSubstr(":10: discretisation: unknown discretisation 'collocation'"));
+  EXPECT_THAT(error_of(kBase + "hessian: exact\n"),
+              HasSubstr(":10: hessian: unknown hessian 'exact', expected limited-memory or "
+                        "gauss-newton"));
+  EXPECT_THAT(error_of(kBase + "ipopt:\n  hessian_approximation: exact\n"),
+              HasSubstr(":11: ipopt.hessian_approximation: set the Hessian with the scenario's "
+                        "`hessian`"));
   EXPECT_THAT(error_of(kBase + "tolerances: {position: -1}\n"),
               HasSubstr("tolerances.position: position must be > 0"));
   EXPECT_THAT(error_of(kBase + "limits:\n  RLEG_JOINT0: {lower: 1, upper: 0}\n"),

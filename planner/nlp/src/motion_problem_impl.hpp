@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "mcpc/model/robot.hpp"
@@ -55,6 +56,10 @@ inline const char* family_name(Family f) {
   }
   return "?";
 }
+
+// A body that starts in the air this far above its clearance over the surface it lands on keeps
+// that clearance from phase 0's first interval (its swing rows; setup_phase), m.
+inline constexpr double kStartAllowance = 0.005;
 
 // ∫₀¹ b_i b_j ds for the order-N Bernstein basis: C(N,i) C(N,j) / ((2N+1) C(2N, i+j)).
 template <int N>
@@ -92,6 +97,11 @@ class MotionProblemImpl final : public MotionProblem {
   bool constraints(const double* z, double* g) override;
   void jacobian_structure(int* rows, int* columns) const override;
   bool jacobian(const double* z, double* values) override;
+  int cost_residual_count() const override { return residuals_; }
+  bool cost_residuals(const double* z, double* r) override;
+  int hessian_nonzeros() const override { return static_cast<int>(hess_rows_.size()); }
+  void hessian_structure(int* rows, int* columns) const override;
+  bool hessian(const double* z, double* values) override;
   double update_margins(const double* z, bool cap) override;
   std::vector<MarginShortfall> margin_shortfalls(int count) const override;
   ConstraintInfo describe(int row) const override;
@@ -143,6 +153,8 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<int> locals;                   // L: sorted global variables
     std::vector<std::vector<int>> row_locals;  // per row: indices into locals
     std::vector<int> placement_free_local;     // per (active a, component e): local or −1
+    int residual_begin = 0;                    // its cost residuals (torque, contact, jerk)
+    std::vector<int> hessian_index;  // per local pair l ≥ l' (packed l(l+1)/2 + l'): entry
   };
   struct Workspace {
     std::vector<std::unique_ptr<Dynamics>> dynamics;  // per phase
@@ -155,6 +167,7 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
     Eigen::VectorXd gradient;
+    Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals
     double cost = 0.0;
     double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
@@ -165,6 +178,8 @@ class MotionProblemImpl final : public MotionProblem {
   void fill_parameters(const IntervalSetup& iv, Workspace& w, const double* z) const;
   void phase_coefficients(const double* z);
   bool evaluate(const double* z, bool with_jacobian);
+  int residuals_of(const PhaseSetup& ph) const;
+  void setup_hessian();
   double row_margin(const IntervalSetup& iv, const RowSpec& spec) const;
   int local_of(const IntervalSetup& iv, int var) const {
     const auto it = std::lower_bound(iv.locals.begin(), iv.locals.end(), var);
@@ -188,6 +203,7 @@ class MotionProblemImpl final : public MotionProblem {
   int nonzeros_ = 0;
   double weight_N_ = 1.0;  // m·g
   Eigen::Matrix<double, M, M> gram_;
+  Eigen::Matrix<double, M, M> gram_root_;  // Lᵀ with gram_ = L Lᵀ: ρᵀGρ = |Lᵀρ|²
   ThreadPool pool_;
   std::vector<Workspace> workspaces_;
   // Current coefficients of the orientation rows (per phase, parallel to terms) and their
@@ -205,6 +221,13 @@ class MotionProblemImpl final : public MotionProblem {
   bool values_valid_ = false, jacobian_valid_ = false, eval_ok_ = false;
   double cost_ = 0.0;
   Eigen::VectorXd g_, grad_, jac_;
+  // The cost's residuals and, once hessian() has been asked for, its Gauss–Newton Hessian: per
+  // interval a dense block over its locals (evaluated with the Jacobian), summed into the entries.
+  int residuals_ = 0;
+  Eigen::VectorXd residual_;
+  std::vector<int> hess_rows_, hess_cols_;
+  std::vector<Eigen::MatrixXd> hess_blocks_;
+  bool hessian_mode_ = false, hessian_valid_ = false;
   EvaluationTimes times_;
 };
 
@@ -253,6 +276,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       iv.end_knot = i == kIntervalsPerPhase;
       iv.row_begin = rows_;
       iv.jac_begin = nonzeros;
+      iv.residual_begin = residuals_;
+      residuals_ += residuals_of(phases_[static_cast<std::size_t>(k)]);
       rows_ += static_cast<int>(phases_[static_cast<std::size_t>(k)].rows.size());
       for (const auto& r : iv.row_locals) nonzeros += static_cast<long>(r.size());
     }
@@ -282,6 +307,45 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   g_.setZero(rows_);
   grad_.setZero(layout_.variable_count());
   jac_.setZero(nonzeros_);
+  gram_root_ = gram_.llt().matrixL().transpose();
+  residual_.setZero(residuals_);
+  setup_hessian();
+}
+
+// Per interval: one torque residual per joint and control point (grid: per joint), one per
+// contact row, one jerk residual per free joint.
+template <int N, bool Grid>
+int MotionProblemImpl<N, Grid>::residuals_of(const PhaseSetup& ph) const {
+  int count = ph.torque_outputs * (Grid ? 1 : M);
+  for (const RowSpec& spec : ph.rows) count += is_contact_row(spec);
+  for (int c = 6; c < layout_.coordinates(); ++c) count += !layout_.locked(c);
+  return count;
+}
+
+// The Hessian's entries: every pair of variables that share an interval (the lower triangle).
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::setup_hessian() {
+  const long n = layout_.variable_count();
+  std::vector<long> keys;
+  for (const IntervalSetup& iv : intervals_)
+    for (std::size_t a = 0; a < iv.locals.size(); ++a)
+      for (std::size_t b = 0; b <= a; ++b) keys.push_back(iv.locals[a] * n + iv.locals[b]);
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  if (keys.size() > 2'000'000'000UL) throw std::invalid_argument("problem too large");
+  for (const long key : keys) {
+    hess_rows_.push_back(static_cast<int>(key / n));
+    hess_cols_.push_back(static_cast<int>(key % n));
+  }
+  for (IntervalSetup& iv : intervals_) {
+    iv.hessian_index.clear();
+    for (std::size_t a = 0; a < iv.locals.size(); ++a)
+      for (std::size_t b = 0; b <= a; ++b)
+        iv.hessian_index.push_back(static_cast<int>(
+            std::lower_bound(keys.begin(), keys.end(), iv.locals[a] * n + iv.locals[b]) -
+            keys.begin()));
+  }
+  hess_blocks_.resize(intervals_.size());
 }
 
 template <int N, bool Grid>
@@ -419,6 +483,24 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
         ground_after = s.ground_height(target);
       }
     }
+    // Phase 0 starts from the initial posture at rest: the height of each point there.
+    std::vector<double> start_height(body.points.size(), -1e9);
+    if (k == 0) {
+      model::Data data(model);
+      const Eigen::VectorXd& x0 = layout_.initial_coordinates();
+      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(kBaseCoordinates);
+      model::forward_kinematics<double>(
+          model, data,
+          base_state_from_coordinates<double>(Eigen::VectorXd(x0.head<kBaseCoordinates>()), zero,
+                                              zero),
+          x0.tail(n));
+      for (std::size_t q = 0; q < body.points.size(); ++q) {
+        Eigen::Matrix3d R;
+        Eigen::Vector3d p;
+        model::frame_pose(model, data, body.points[q], R, p);
+        start_height[q] = p.z();
+      }
+    }
     for (std::size_t q = 0; q < body.points.size(); ++q) {
       ph.frames.push_back({body.points[q], false});
       RowSpec spec;
@@ -433,12 +515,15 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
       spec.ground_before = ground_before;
       // Between two surfaces, half the phase above each. A body that comes from the air (the
       // initial posture) onto a surface keeps its clearance above that surface from the second
-      // interval on; one that leaves a surface for the air (the final rest) keeps it above the
-      // surface left all phase. The surface it passes over on the way is the other one (a hand
-      // rising onto a table beside it went through the table's side when the first half counted
-      // the floor; docs/planner.md).
+      // interval on, or from the first when it starts that high (with kStartAllowance to spare
+      // for the truncation margin); one that leaves a surface for the air (the final rest) keeps
+      // it above the surface left all phase. The surface it passes over on the way is the other
+      // one (a hand rising onto a table beside it went through the table's side when the first
+      // half counted the floor; docs/planner.md).
+      const bool starts_clear =
+          start_height[q] >= ground_after + s.swing_clearance_m + kStartAllowance;
       spec.first_after = before == after ? (kIntervalsPerPhase + 1) / 2
-                         : after         ? 1
+                         : after         ? (starts_clear ? 0 : 1)
                                          : kIntervalsPerPhase;
       spec.what = body.name + " point " + std::to_string(q);
       add_row(spec, {{1, kin_output + 2, 1.0}});
@@ -646,6 +731,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   const int nz = layout_.variable_count();
   const bool same = z_cached_.size() == nz && std::equal(z, z + nz, z_cached_.data());
   if (same && values_valid_ && (!with_jacobian || jacobian_valid_)) return eval_ok_;
+  hessian_valid_ = false;
   const auto start = std::chrono::steady_clock::now();
   z_cached_ = Eigen::Map<const Eigen::VectorXd>(z, nz);
   layout_.load(z);
@@ -696,6 +782,17 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       }
     }
     w.cost += a_iv * h * torque_sq;
+    // The cost's residuals: torque (√(a h) Lᵀρ_j), contact rows (in the loop below), jerk.
+    double* residual = residual_.data() + iv.residual_begin;
+    const double root_a = std::sqrt(a_iv * h), root_c = std::sqrt(contact_weight * h);
+    for (int j = 0; j < ph.torque_outputs; ++j) {
+      if (Grid) {
+        *residual++ = root_a * w.rho_dyn(j, 0);
+      } else {
+        const Eigen::Matrix<double, M, 1> r = gram_root_ * w.rho_dyn.row(j).transpose();
+        for (int m = 0; m < M; ++m) *residual++ = root_a * r(m);
+      }
+    }
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double value = 0.0;
@@ -711,14 +808,26 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const double e = value * spec.scale;
         w.cost += contact_weight * h * e * e;
         w.contact_sq += contact_weight * e * e;
+        *residual++ = root_c * e;
       }
+    }
+    // Jerk (the cost itself is ProblemLayout::jerk_and_time_cost's): √b (Σ_m p_{i+m} d_m) h^(−5/2).
+    const int nc = layout_.coordinates();
+    const Eigen::Matrix4d d3 = segment_basis(iv.index, 3, 1.0);
+    const Eigen::MatrixXd& pts = layout_.points(iv.phase);
+    const double jerk_scale =
+        iv.end_knot ? 0.0 : std::sqrt(scenario_.cost.jerk) * std::pow(h, -2.5);
+    for (int c = 6; c < nc; ++c) {
+      if (layout_.locked(c)) continue;
+      double sum = 0.0;
+      for (int m = 0; m < 4; ++m) sum += pts(c, iv.index + m) * d3(m, 0);
+      *residual++ = jerk_scale * sum;
     }
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
     const int nl = static_cast<int>(iv.locals.size());
     w.jl_dyn.setZero(w.jac_dyn.rows(), nl);
     w.jl_kin.setZero(w.jac_kin.rows(), nl);
-    const int nc = layout_.coordinates();
     auto chain = [&](int column, int local, double d) {
       w.jl_dyn.col(local).noalias() += d * w.jac_dyn.col(column);
       if (column < 4 * nc) w.jl_kin.col(local).noalias() += d * w.jac_kin.col(column);
@@ -785,6 +894,49 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       }
     }
     grad(layout_.duration_var(iv.phase)) += w.contact_sq / kIntervalsPerPhase;
+    if (!hessian_mode_) return;
+    // Gauss–Newton: the residuals' Jacobian J over the locals, then 2 JᵀJ. A residual √(w h)·x
+    // also depends on T through √h: r / (2T); a jerk residual through h^(−5/2): −5r / (2T).
+    Eigen::MatrixXd& J = w.residual_jacobian;
+    J.setZero(residuals_of(ph), nl);
+    const double* res = residual_.data() + iv.residual_begin;
+    const int duration_local = local_of(iv, layout_.duration_var(iv.phase));
+    const double T = w.in.phase_s;
+    int row = 0;
+    for (int j = 0; j < ph.torque_outputs; ++j) {
+      if (Grid) {
+        J.row(row++) = root_a * w.jl_dyn.row(j * M);
+      } else {
+        J.middleRows(row, M).noalias() = root_a * gram_root_ * w.jl_dyn.middleRows(j * M, M);
+        row += M;
+      }
+    }
+    const double* values = jac + iv.jac_begin;
+    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+      const std::vector<int>& locals = iv.row_locals[r];
+      if (is_contact_row(ph.rows[r])) {
+        for (std::size_t t = 0; t < locals.size(); ++t) J(row, locals[t]) += root_c * values[t];
+        ++row;
+      }
+      values += locals.size();
+    }
+    const int torque_and_contact = row;
+    for (int c = 6; c < nc; ++c) {
+      if (layout_.locked(c)) continue;
+      for (int m = 0; m < 4; ++m) {
+        const PointExpression e = layout_.point(iv.phase, c, iv.index + m);
+        for (int t = 0; t < e.count; ++t)
+          J(row, local_of(iv, e.vars[t])) += jerk_scale * d3(m, 0) * e.grads[t];
+      }
+      ++row;
+    }
+    if (duration_local >= 0) {
+      for (int r = 0; r < torque_and_contact; ++r) J(r, duration_local) += res[r] / (2.0 * T);
+      for (int r = torque_and_contact; r < row; ++r) J(r, duration_local) += -2.5 * res[r] / T;
+    }
+    Eigen::MatrixXd& H = hess_blocks_[static_cast<std::size_t>(v)];
+    H.setZero(nl, nl);
+    H.template selfadjointView<Eigen::Lower>().rankUpdate(J.transpose(), 2.0);
   });
   const auto intervals_end = std::chrono::steady_clock::now();
   eval_ok_ = true;
@@ -800,6 +952,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   if (with_jacobian) layout_.small_row_jacobian(z, jac_.data());
   values_valid_ = true;
   jacobian_valid_ = with_jacobian;
+  hessian_valid_ = with_jacobian && hessian_mode_;
   const auto end = std::chrono::steady_clock::now();
   const double intervals_s = std::chrono::duration<double>(intervals_end - intervals_start).count();
   times_.intervals += intervals_s;
@@ -813,6 +966,36 @@ template <int N, bool Grid>
 bool MotionProblemImpl<N, Grid>::objective(const double* z, double& f) {
   if (!evaluate(z, false)) return false;
   f = cost_;
+  return true;
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::cost_residuals(const double* z, double* r) {
+  if (!evaluate(z, false)) return false;
+  std::copy(residual_.data(), residual_.data() + residuals_, r);
+  return true;
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::hessian_structure(int* rows, int* columns) const {
+  std::copy(hess_rows_.begin(), hess_rows_.end(), rows);
+  std::copy(hess_cols_.begin(), hess_cols_.end(), columns);
+}
+
+// From the first call on, every Jacobian evaluation also computes the intervals' blocks.
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::hessian(const double* z, double* values) {
+  hessian_mode_ = true;
+  if (!hessian_valid_) jacobian_valid_ = false;
+  if (!evaluate(z, true)) return false;
+  std::fill(values, values + hess_rows_.size(), 0.0);
+  for (std::size_t v = 0; v < intervals_.size(); ++v) {
+    const std::vector<int>& index = intervals_[v].hessian_index;
+    const Eigen::MatrixXd& H = hess_blocks_[v];
+    std::size_t p = 0;
+    for (Eigen::Index a = 0; a < H.rows(); ++a)
+      for (Eigen::Index b = 0; b <= a; ++b) values[index[p++]] += H(a, b);
+  }
   return true;
 }
 

@@ -290,7 +290,7 @@ std::vector<Eigen::Vector3d> world_points(const Scenario& scenario, const Placem
 Scenario read(const Node& root, const std::string& text, const std::string& file) {
   root.expect_keys({"name", "description", "robot", "initial_posture", "locked_joints", "limits",
                     "contacts", "environment", "placements", "phases", "cost", "tolerances",
-                    "swing_clearance", "discretisation", "taylor_order", "ipopt"});
+                    "swing_clearance", "discretisation", "taylor_order", "hessian", "ipopt"});
   Scenario scenario;
   scenario.file = file;
   scenario.text = text;
@@ -550,6 +550,16 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       discretisation->fail("unknown discretisation '" + value + "', expected taylor or grid");
     }
   }
+  if (const auto hessian = root.optional("hessian")) {
+    const std::string value = hessian->as<std::string>();
+    if (value == "limited-memory") {
+      scenario.hessian = Hessian::limited_memory;
+    } else if (value == "gauss-newton") {
+      scenario.hessian = Hessian::gauss_newton;
+    } else {
+      hessian->fail("unknown hessian '" + value + "', expected limited-memory or gauss-newton");
+    }
+  }
   if (const auto order = root.optional("taylor_order")) {
     scenario.taylor_order = order->as<int>();
     if (std::find(kTaylorOrders.begin(), kTaylorOrders.end(), scenario.taylor_order) ==
@@ -562,6 +572,11 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
   }
   if (const auto ipopt = root.optional("ipopt")) {
     for (const auto& [key, value] : ipopt->entries()) {
+      // Its Hessian comes from the problem (MotionProblem::hessian): chosen with `hessian`.
+      if (key == "hessian_approximation")
+        value.fail(
+            "set the Hessian with the scenario's `hessian` (limited-memory or "
+            "gauss-newton), not with ipopt.hessian_approximation");
       scenario.solver_options.emplace_back(key, solver_option(value));
     }
   }

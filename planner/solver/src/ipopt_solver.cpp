@@ -11,6 +11,7 @@
 #include <climits>
 #include <map>
 #include <mutex>
+#include <stdexcept>
 #include <tuple>
 #include <variant>
 
@@ -92,7 +93,7 @@ class Adapter final : public Ipopt::TNLP {
     n = problem_.variable_count();
     m = problem_.constraint_count();
     nnz_jac_g = problem_.jacobian_nonzeros();
-    nnz_h_lag = 0;
+    nnz_h_lag = gauss_newton() ? problem_.hessian_nonzeros() : 0;
     index_style = C_STYLE;
     return true;
   }
@@ -137,6 +138,19 @@ class Adapter final : public Ipopt::TNLP {
     }
     return problem_.jacobian(x, values);
   }
+  // The cost's Gauss–Newton Hessian times obj_factor; the multipliers' part is left out.
+  bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
+              const Ipopt::Number*, bool, Ipopt::Index nele_hess, Ipopt::Index* rows,
+              Ipopt::Index* cols, Ipopt::Number* values) override {
+    if (!gauss_newton()) return false;
+    if (!values) {
+      problem_.hessian_structure(rows, cols);
+      return true;
+    }
+    if (!problem_.hessian(x, values)) return false;
+    for (Ipopt::Index k = 0; k < nele_hess; ++k) values[k] *= obj_factor;
+    return true;
+  }
   bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number obj,
                              Ipopt::Number inf_pr, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                              Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
@@ -178,6 +192,8 @@ class Adapter final : public Ipopt::TNLP {
   WarmStart solution_;
 
  private:
+  bool gauss_newton() const { return settings_.hessian == Hessian::gauss_newton; }
+
   MotionProblem& problem_;
   const Eigen::VectorXd& z0_;
   const WarmStart* warm_;
@@ -198,7 +214,8 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetIntegerValue("acceptable_iter", settings.acceptable_iterations);
   o.SetNumericValue("acceptable_constr_viol_tol", settings.acceptable_violation);
   o.SetNumericValue("constr_viol_tol", settings.acceptable_violation);
-  o.SetStringValue("hessian_approximation", "limited-memory");
+  o.SetStringValue("hessian_approximation",
+                   settings.hessian == Hessian::gauss_newton ? "exact" : "limited-memory");
   o.SetStringValue("linear_solver", "mumps");
   // MUMPS's ordering: approximate minimum fill (AMF) factorised the walk's KKT systems in 60 %
   // of the time of MUMPS's automatic choice, and 25–42 % of SCOTCH's, PORD's and METIS's
@@ -255,6 +272,11 @@ std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd&
 
 SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const SolveSettings& settings,
                   const WarmStart* warm) {
+  for (const auto& option : settings.options)
+    if (option.first == "hessian_approximation")
+      throw std::invalid_argument(
+          "IPOPT option hessian_approximation: the Hessian is SolveSettings::hessian (a "
+          "scenario's `hessian`, mcpc plan --hessian)");
   configure_linear_algebra_once();
   const Clock::time_point start = Clock::now();
   SolveResult result;
@@ -325,6 +347,7 @@ PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& op
   const Eigen::VectorXd z0 = problem->variables(start);
   settings.options.insert(settings.options.begin(), scenario.solver_options.begin(),
                           scenario.solver_options.end());
+  if (!settings.hessian) settings.hessian = scenario.hessian;
   PlanningOutcome outcome;
   outcome.variables = problem->variable_count();
   outcome.constraints = problem->constraint_count();

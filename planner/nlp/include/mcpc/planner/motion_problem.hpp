@@ -116,6 +116,17 @@ class MotionProblem {
   virtual void jacobian_structure(int* rows, int* columns) const = 0;
   virtual bool jacobian(const double* z, double* values) = 0;
 
+  // The cost as squares and its time term: f = Σ r_i² + c Σ_k T_k, the residuals r being the
+  // torque term's (√(a h) Lᵀρ_j per joint and interval, G = L Lᵀ), the contact regularisation's
+  // and the jerks' (docs/planner.md). Their Gauss–Newton Hessian H = 2 Σ ∇r_i ∇r_iᵀ is the lower
+  // triangle of a structure computed once from the layout: IPOPT's hessian_approximation=exact
+  // with it leaves out the curvature of the residuals and of the constraints.
+  virtual int cost_residual_count() const = 0;
+  virtual bool cost_residuals(const double* z, double* r) = 0;
+  virtual int hessian_nonzeros() const = 0;
+  virtual void hessian_structure(int* rows, int* columns) const = 0;
+  virtual bool hessian(const double* z, double* values) = 0;
+
   // Recomputes the truncation margins at z (taylor only). With `cap`, each margin is limited to
   // options().margin_cap of its limit's range (a margin measured at an infeasible start could
   // otherwise make the problem infeasible). Returns, in scaled row units, the largest amount by

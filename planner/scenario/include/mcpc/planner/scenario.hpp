@@ -26,6 +26,10 @@ namespace mcpc::planner {
 
 enum class Discretisation { taylor, grid };
 
+// The Hessian IPOPT works with: L-BFGS (the paper's), or the Gauss–Newton Hessian of the cost
+// (MotionProblem::hessian; the constraints' curvature left out).
+enum class Hessian { limited_memory, gauss_newton };
+
 enum class ObstacleType { box, cylinder, plane };
 
 struct Obstacle {
@@ -99,6 +103,7 @@ struct Scenario {
   double swing_clearance_m = 0.02;
   Discretisation discretisation = Discretisation::taylor;
   int taylor_order = 5;  // one of planner::kTaylorOrders
+  Hessian hessian = Hessian::limited_memory;
   std::vector<std::pair<std::string, SolverOption>> solver_options;  // passed to IPOPT as given
 
   int joint_count() const { return robot.model.joint_count(); }

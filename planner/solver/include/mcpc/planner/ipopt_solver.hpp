@@ -6,6 +6,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -52,8 +53,9 @@ struct SolveSettings {
   double stall_decrease = 0.01;
   int max_margin_rounds = 4;    // solves until the margins settle, at most
   double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
-  bool limited_memory = true;   // L-BFGS Hessian (the paper); exact is not available
-  int print_level = 0;          // IPOPT's own output
+  // The Hessian IPOPT works with; unset: the scenario's in plan_scenario, L-BFGS in solve().
+  std::optional<Hessian> hessian;
+  int print_level = 0;                                        // IPOPT's own output
   std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
   std::function<void(const SolveProgress&)> progress;         // called every iteration
   // Called after the margins are re-measured at a round's solution: the round (0: the first),
