@@ -273,7 +273,7 @@ PlanningOutcome plan_and_verify(const std::string& name, Discretisation discreti
   ProblemOptions options;
   options.discretisation = discretisation;
   SolveSettings settings;
-  settings.max_iterations = 1500;
+  settings.max_iterations = 3000;  // the kick's first round takes about 1,600 (docs/planner.md)
   PlanningOutcome outcome = plan_scenario(s, options, settings);
   const SolveResult& r = outcome.result;
   std::printf("%s (%s): %s in %d iterations, %d rounds, %.1f s (intervals %.1f s), cost %.4f\n",
