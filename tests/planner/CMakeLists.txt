@@ -19,6 +19,12 @@ mcpc_add_test(mcpc_nlp_tests
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)
+# The walk and the kick planned and verified: only with MCPC_LONG_TESTS=1 (minutes each).
+mcpc_add_test(mcpc_long_plan_tests
+  SOURCES test_long_plans.cpp
+  LIBS mcpc_ipopt mcpc_verify
+  LABELS planner
+  TIMEOUT 7200)
 # Scenario files (planner/scenario): the shipped ones and every error.
 mcpc_add_test(mcpc_scenario_tests SOURCES test_scenario.cpp LIBS mcpc_scenario LABELS planner)
 mcpc_add_test(mcpc_initial_guess_tests

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <random>
 #include <set>
@@ -13,11 +12,13 @@
 #include "mcpc/planner/motion_problem.hpp"
 #include "mcpc/planner/verify.hpp"
 #include "nlp_test_support.hpp"
+#include "solve_test_support.hpp"
 
 namespace mcpc::planner {
 namespace {
 
 using test::legs_scenario;
+using test::plan_and_verify;
 
 Eigen::VectorXd perturbed_start(const MotionProblem& problem, const Scenario& s, unsigned seed) {
   Eigen::VectorXd z =
@@ -266,27 +267,6 @@ TEST(MotionProblem, MarginsMeasuredAtSolutionsOnlyGrow) {
     EXPECT_GE(r.margin_after, r.margin_before) << r.info.family << ", " << r.info.what;
 }
 
-// Plans a shipped scenario cold and checks the plan with the independent verifier.
-PlanningOutcome plan_and_verify(const std::string& name, Discretisation discretisation,
-                                VerificationReport& report) {
-  const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/" + name + ".yaml");
-  ProblemOptions options;
-  options.discretisation = discretisation;
-  SolveSettings settings;
-  settings.max_iterations = 3000;  // the kick's first round takes about 1,600 (docs/planner.md)
-  PlanningOutcome outcome = plan_scenario(s, options, settings);
-  const SolveResult& r = outcome.result;
-  std::printf("%s (%s): %s in %d iterations, %d rounds, %.1f s (intervals %.1f s), cost %.4f\n",
-              name.c_str(), discretisation == Discretisation::taylor ? "taylor" : "grid",
-              r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.cost);
-  for (const Violation& v : r.worst)
-    std::printf("  not met: %s phase %d interval %d %s by %.3g\n", v.info.family.c_str(),
-                v.info.phase, v.info.interval, v.info.what.c_str(), v.amount);
-  report = verify_plan(outcome.plan, s, 1000.0);
-  std::printf("%s", format_report(report, s).c_str());
-  return outcome;
-}
-
 // Distance (s) from t to the nearest grid knot of the plan: the interval ends of every phase.
 double distance_to_knot(const Plan& plan, double t) {
   double start = 0.0, best = 1e9;
@@ -326,26 +306,6 @@ TEST(PlanScenario, WeightShiftSolvesAndVerifiesWhereTheGridSolutionFailsBetweenK
   std::printf("worst contact position margin: taylor %.3g m, grid %.3g m (t = %.3f s)\n",
               taylor_report.family(ConstraintFamily::contact_position).worst_margin,
               contact.worst_margin, contact.where.t_s);
-}
-
-// The walk and the kick take 10–40 minutes each on a 2-core machine (docs/planner.md), beyond
-// ctest's 600 s and the suite's budget: they run with MCPC_LONG_TESTS=1 (`MCPC_LONG_TESTS=1
-// scripts/test -R Long`), and are skipped otherwise.
-void plan_long_scenario(const std::string& name) {
-  const char* enabled = std::getenv("MCPC_LONG_TESTS");
-  if (!enabled || std::string(enabled) != "1") GTEST_SKIP() << "set MCPC_LONG_TESTS=1 to run";
-  VerificationReport report;
-  const SolveResult r = plan_and_verify(name, Discretisation::taylor, report).result;
-  EXPECT_TRUE(r.success) << r.status;
-  EXPECT_TRUE(report.passed);
-}
-
-TEST(PlanScenarioLong, WalkFourStepsSolvesAndVerifies) {
-  plan_long_scenario("walk_4_steps");
-}
-
-TEST(PlanScenarioLong, KickHandOnTableSolvesAndVerifies) {
-  plan_long_scenario("kick_hand_on_table");
 }
 
 }  // namespace
