@@ -167,7 +167,7 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
     Eigen::VectorXd gradient;
-    Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals
+    Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
     double cost = 0.0;
     double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
@@ -310,6 +310,14 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   gram_root_ = gram_.llt().matrixL().transpose();
   residual_.setZero(residuals_);
   setup_hessian();
+  // The residuals' Jacobian of the largest interval, so that no evaluation allocates.
+  int most_residuals = 0, most_locals = 0;
+  for (const IntervalSetup& iv : intervals_) {
+    most_residuals =
+        std::max(most_residuals, residuals_of(phases_[static_cast<std::size_t>(iv.phase)]));
+    most_locals = std::max(most_locals, static_cast<int>(iv.locals.size()));
+  }
+  for (Workspace& w : workspaces_) w.residual_jacobian.setZero(most_residuals, most_locals);
 }
 
 // Per interval: one torque residual per joint and control point (grid: per joint), one per
@@ -897,8 +905,8 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     if (!hessian_mode_) return;
     // Gauss–Newton: the residuals' Jacobian J over the locals, then 2 JᵀJ. A residual √(w h)·x
     // also depends on T through √h: r / (2T); a jerk residual through h^(−5/2): −5r / (2T).
-    Eigen::MatrixXd& J = w.residual_jacobian;
-    J.setZero(residuals_of(ph), nl);
+    auto J = w.residual_jacobian.topLeftCorner(residuals_of(ph), nl);
+    J.setZero();
     const double* res = residual_.data() + iv.residual_begin;
     const int duration_local = local_of(iv, layout_.duration_var(iv.phase));
     const double T = w.in.phase_s;
