@@ -36,6 +36,23 @@ Eigen::VectorXd perturbed_start(const MotionProblem& problem, const Scenario& s,
   return z;
 }
 
+// A matrix given as triplets, dense (repeated entries summed, as IPOPT sums them), and where its
+// structure has entries.
+struct DenseMatrix {
+  Eigen::MatrixXd values;
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural;
+};
+DenseMatrix dense(const std::vector<int>& rows, const std::vector<int>& cols,
+                  const Eigen::VectorXd& values, int m, int n) {
+  DenseMatrix out{Eigen::MatrixXd::Zero(m, n),
+                  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false)};
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    out.values(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
+    out.structural(rows[e], cols[e]) = true;
+  }
+  return out;
+}
+
 void expect_jacobian_matches_differences(const Discretisation discretisation, int order = 5) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
   ProblemOptions options;
@@ -49,13 +66,9 @@ void expect_jacobian_matches_differences(const Discretisation discretisation, in
   problem->jacobian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(rows.size());
   ASSERT_TRUE(problem->jacobian(z.data(), values.data()));
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
-  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
-      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false);
-  for (std::size_t e = 0; e < rows.size(); ++e) {
-    J(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
-    structural(rows[e], cols[e]) = true;
-  }
+  const DenseMatrix jacobian = dense(rows, cols, values, m, n);
+  const Eigen::MatrixXd& J = jacobian.values;
+  const auto& structural = jacobian.structural;
   // Central differences: truncation O(h²) and rounding O(ε/h) balance at h ≈ ε^(1/3) ≈ 6e-6;
   // the error is then about ε^(2/3) ≈ 4e-11 relative to the second derivatives' scale, so 1e-5
   // of a row's largest entry (rows are scaled to O(1)) leaves a wide berth and still catches a
@@ -147,15 +160,13 @@ void expect_gauss_newton_hessian_matches_differences(Discretisation discretisati
   problem->hessian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(rows.size());
   ASSERT_TRUE(problem->hessian(z.data(), values.data()));
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
-  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
-      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(n, n, false);
-  for (std::size_t e = 0; e < rows.size(); ++e) {
+  for (std::size_t e = 0; e < rows.size(); ++e)
     ASSERT_GE(rows[e], cols[e]) << "entry " << e << " above the diagonal";
-    ASSERT_FALSE(structural(rows[e], cols[e])) << "entry " << e << " twice";
-    H(rows[e], cols[e]) = values(static_cast<Eigen::Index>(e));
-    structural(rows[e], cols[e]) = true;
-  }
+  const DenseMatrix hessian = dense(rows, cols, values, n, n);
+  ASSERT_EQ(static_cast<std::size_t>(hessian.structural.count()), rows.size())
+      << "an entry given twice";
+  const Eigen::MatrixXd& H = hessian.values;
+  const auto& structural = hessian.structural;
   const double h = 6e-6;
   Eigen::MatrixXd J(nr, n);
   Eigen::VectorXd rp(nr), rm(nr), zp = z, zm = z;

@@ -144,6 +144,7 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<Term> terms;
     std::vector<int> orientation_rows;  // indices in rows
     int torque_outputs = 0;
+    int residuals = 0;  // cost residuals per interval (residuals_of)
   };
   struct IntervalSetup {
     int phase = 0, index = 0;
@@ -277,7 +278,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       iv.row_begin = rows_;
       iv.jac_begin = nonzeros;
       iv.residual_begin = residuals_;
-      residuals_ += residuals_of(phases_[static_cast<std::size_t>(k)]);
+      residuals_ += phases_[static_cast<std::size_t>(k)].residuals;
       rows_ += static_cast<int>(phases_[static_cast<std::size_t>(k)].rows.size());
       for (const auto& r : iv.row_locals) nonzeros += static_cast<long>(r.size());
     }
@@ -314,7 +315,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   int most_residuals = 0, most_locals = 0;
   for (const IntervalSetup& iv : intervals_) {
     most_residuals =
-        std::max(most_residuals, residuals_of(phases_[static_cast<std::size_t>(iv.phase)]));
+        std::max(most_residuals, phases_[static_cast<std::size_t>(iv.phase)].residuals);
     most_locals = std::max(most_locals, static_cast<int>(iv.locals.size()));
   }
   for (Workspace& w : workspaces_) w.residual_jacobian.setZero(most_residuals, most_locals);
@@ -538,6 +539,7 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
       kin_output += 3;
     }
   }
+  ph.residuals = residuals_of(ph);
   phases_.push_back(std::move(ph));
 }
 
@@ -905,7 +907,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     if (!hessian_mode_) return;
     // Gauss–Newton: the residuals' Jacobian J over the locals, then 2 JᵀJ. A residual √(w h)·x
     // also depends on T through √h: r / (2T); a jerk residual through h^(−5/2): −5r / (2T).
-    auto J = w.residual_jacobian.topLeftCorner(residuals_of(ph), nl);
+    auto J = w.residual_jacobian.topLeftCorner(ph.residuals, nl);
     J.setZero();
     const double* res = residual_.data() + iv.residual_begin;
     const int duration_local = local_of(iv, layout_.duration_var(iv.phase));
