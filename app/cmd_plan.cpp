@@ -32,6 +32,7 @@ struct PlanArguments {
   int threads = 0;
   int max_iterations = 3000;
   std::string hessian;
+  std::string linear_solver = "condensed";
   bool quiet = false;
   std::vector<std::string> ipopt;
 };
@@ -67,6 +68,10 @@ void define_options(CLI::App& app, PlanArguments& a) {
                  "limited-memory (L-BFGS, the paper's) or gauss-newton (the cost's, without the "
                  "constraints' curvature); overrides the scenario's")
       ->check(CLI::IsMember({"limited-memory", "gauss-newton"}));
+  app.add_option("--linear-solver", a.linear_solver,
+                 "condensed (mcpc's: the rows' slacks eliminated, the variables' Schur "
+                 "complement dense; the default) or mumps (IPOPT's sparse solver)")
+      ->check(CLI::IsMember({"condensed", "mumps"}));
   app.add_flag("--quiet", a.quiet, "no progress output");
   app.add_option("--ipopt", a.ipopt,
                  "an IPOPT option NAME=VALUE (repeatable; overrides the "
@@ -85,6 +90,8 @@ int plan(const PlanArguments& a) {
   settings.max_iterations = a.max_iterations;
   if (a.hessian == "gauss-newton") settings.hessian = planner::Hessian::gauss_newton;
   if (a.hessian == "limited-memory") settings.hessian = planner::Hessian::limited_memory;
+  settings.linear_solver =
+      a.linear_solver == "mumps" ? planner::LinearSolver::mumps : planner::LinearSolver::condensed;
   for (const std::string& option : a.ipopt) settings.options.push_back(solver_option(option));
   const bool tty = isatty(STDOUT_FILENO);
   if (!a.quiet)

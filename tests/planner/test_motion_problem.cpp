@@ -319,5 +319,36 @@ TEST(PlanScenario, WeightShiftSolvesAndVerifiesWhereTheGridSolutionFailsBetweenK
               contact.worst_margin, contact.where.t_s);
 }
 
+// mcpc's KKT solver (condensed_kkt.hpp) in IPOPT: the same systems solved, so the same iterates
+// as with MUMPS up to rounding.
+TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumps) {
+  const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/weight_shift.yaml");
+  ProblemOptions options;
+  SolveSettings settings;
+  settings.max_iterations = 25;
+  settings.max_margin_rounds = 1;
+  settings.linear_solver = LinearSolver::condensed;
+  const PlanningOutcome condensed = plan_scenario(s, options, settings);
+  settings.linear_solver = LinearSolver::mumps;
+  const PlanningOutcome mumps = plan_scenario(s, options, settings);
+  EXPECT_EQ(condensed.result.iterations, mumps.result.iterations);
+  ASSERT_TRUE(condensed.result.solution.valid());
+  ASSERT_TRUE(mumps.result.solution.valid());
+  const Eigen::VectorXd& a = condensed.result.solution.z;
+  const Eigen::VectorXd& b = mumps.result.solution.z;
+  EXPECT_LT((a - b).norm(), 1e-5 * b.norm()) << (a - b).norm();
+  EXPECT_NEAR(condensed.result.cost, mumps.result.cost, 1e-6 * std::abs(mumps.result.cost));
+}
+
+TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {
+  const Scenario s =
+      load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/stand_both_feet.yaml");
+  std::unique_ptr<MotionProblem> problem = MotionProblem::create(s, ProblemOptions{});
+  SolveSettings settings;
+  settings.options.emplace_back("linear_solver", std::string("ma57"));
+  const Eigen::VectorXd z0 = Eigen::VectorXd::Zero(problem->variable_count());
+  EXPECT_THROW(solve(*problem, z0, settings), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace mcpc::planner

@@ -242,7 +242,7 @@ hessian: gauss-newton
 ipopt:
   max_iter: 300
   tol: 1.0e-6
-  linear_solver: mumps
+  mu_strategy: adaptive
   quoted: "12"
 environment:
   - {name: floor, type: plane}
@@ -275,7 +275,7 @@ environment:
   EXPECT_EQ(s.solver_options[0].first, "max_iter");
   EXPECT_EQ(std::get<int>(s.solver_options[0].second), 300);
   EXPECT_DOUBLE_EQ(std::get<double>(s.solver_options[1].second), 1e-6);
-  EXPECT_EQ(std::get<std::string>(s.solver_options[2].second), "mumps");
+  EXPECT_EQ(std::get<std::string>(s.solver_options[2].second), "adaptive");
   EXPECT_EQ(std::get<std::string>(s.solver_options[3].second), "12");
   ASSERT_EQ(s.obstacles.size(), 2u);
   EXPECT_EQ(s.obstacles[1].type, ObstacleType::cylinder);
@@ -482,6 +482,9 @@ TEST(ScenarioErrors, SettingsOutOfRange) {
   EXPECT_THAT(error_of(kBase + "ipopt:\n  hessian_approximation: exact\n"),
               HasSubstr(":11: ipopt.hessian_approximation: set the Hessian with the scenario's "
                         "`hessian`"));
+  EXPECT_THAT(error_of(kBase + "ipopt:\n  linear_solver: ma57\n"),
+              HasSubstr(":11: ipopt.linear_solver: the KKT systems' solver is chosen with `mcpc "
+                        "plan --linear-solver`"));
   EXPECT_THAT(error_of(kBase + "tolerances: {position: -1}\n"),
               HasSubstr("tolerances.position: position must be > 0"));
   EXPECT_THAT(error_of(kBase + "limits:\n  RLEG_JOINT0: {lower: 1, upper: 0}\n"),

@@ -577,6 +577,12 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
         value.fail(
             "set the Hessian with the scenario's `hessian` (limited-memory or "
             "gauss-newton), not with ipopt.hessian_approximation");
+      // The KKT systems' solver is mcpc's (or MUMPS): SolveSettings::linear_solver.
+      if (key == "linear_solver" || key == "linear_system_scaling")
+        value.fail(
+            "the KKT systems' solver is chosen with `mcpc plan --linear-solver` "
+            "(condensed or mumps), not with ipopt." +
+            key);
       scenario.solver_options.emplace_back(key, solver_option(value));
     }
   }

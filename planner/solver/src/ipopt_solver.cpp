@@ -1,5 +1,7 @@
 #include "mcpc/planner/ipopt_solver.hpp"
 
+#include "mcpc/planner/condensed_kkt.hpp"
+
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpTNLP.hpp>
 
@@ -216,7 +218,14 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetNumericValue("constr_viol_tol", settings.acceptable_violation);
   o.SetStringValue("hessian_approximation",
                    settings.hessian == Hessian::gauss_newton ? "exact" : "limited-memory");
-  o.SetStringValue("linear_solver", "mumps");
+  if (settings.linear_solver == LinearSolver::condensed) {
+    // mcpc's solver, handed to IPOPT as its MA27 (condensed_kkt.hpp); IPOPT's default scaling
+    // for MA27 would be HSL's MC19.
+    o.SetStringValue("linear_solver", "ma27");
+    o.SetStringValue("linear_system_scaling", "none");
+  } else {
+    o.SetStringValue("linear_solver", "mumps");
+  }
   // MUMPS's ordering: approximate minimum fill (AMF) factorised the walk's KKT systems in 60 %
   // of the time of MUMPS's automatic choice, and 25–42 % of SCOTCH's, PORD's and METIS's
   // (docs/planner.md).
@@ -245,6 +254,15 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
     else
       o.SetNumericValue(name, std::get<double>(value));
   }
+}
+
+// The variables IPOPT keeps (it removes those with equal bounds): the first block of its KKT
+// systems.
+int free_variables(MotionProblem& problem) {
+  const int m = problem.constraint_count(), n = problem.variable_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem.bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  return static_cast<int>((zl.array() != zu.array()).count());
 }
 
 // The worst violated rows at z, one per (family, phase).
@@ -277,7 +295,12 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
       throw std::invalid_argument(
           "IPOPT option hessian_approximation: the Hessian is SolveSettings::hessian (a "
           "scenario's `hessian`, mcpc plan --hessian)");
+    else if (option.first == "linear_solver" || option.first == "linear_system_scaling")
+      throw std::invalid_argument("IPOPT option " + option.first +
+                                  ": the KKT systems' solver is SolveSettings::linear_solver "
+                                  "(mcpc plan --linear-solver)");
   configure_linear_algebra_once();
+  kkt::register_with_ipopt();
   const Clock::time_point start = Clock::now();
   SolveResult result;
   problem.reset_times();
@@ -297,7 +320,10 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     }
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
-    app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
+    {
+      const kkt::PrimalBlock primal(free_variables(problem));
+      app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
+    }
     result.iterations += adapter->iterations_;
     result.rounds = round + 1;
     const bool stalled = adapter->stalled_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;

@@ -34,6 +34,11 @@ struct WarmStart {
   bool valid() const { return z.size() > 0; }
 };
 
+// The solver of IPOPT's KKT systems: mcpc's own, which eliminates every inequality row's slack
+// and multiplier and factorises the dense Schur complement on the variables (docs/planner.md), or
+// MUMPS, IPOPT's general sparse solver.
+enum class LinearSolver { condensed, mumps };
+
 struct SolveSettings {
   int max_iterations = 3000;  // per round
   double tolerance = 1e-4;    // IPOPT `tol`
@@ -55,6 +60,7 @@ struct SolveSettings {
   double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
   // The Hessian IPOPT works with; unset: the scenario's in plan_scenario, L-BFGS in solve().
   std::optional<Hessian> hessian;
+  LinearSolver linear_solver = LinearSolver::condensed;
   int print_level = 0;                                        // IPOPT's own output
   std::vector<std::pair<std::string, SolverOption>> options;  // passed through (the scenario's)
   std::function<void(const SolveProgress&)> progress;         // called every iteration

@@ -1,0 +1,99 @@
+// mcpc's own solver for IPOPT's KKT systems (the `condensed` linear solver).
+//
+// IPOPT factorises, at every iteration, the augmented system of the barrier problem over the
+// primal variables x, the inequality rows' slacks s and the multipliers y_c, y_d of the equality
+// and inequality rows:
+//
+//     [ W + Σx    0    J_cᵀ   J_dᵀ ]
+//     [   0      Σs     0     −I   ]
+//     [  J_c      0   −δ_c     0   ]
+//     [  J_d     −I     0    −δ_d  ]
+//
+// The motion problem has ~1,000 variables and ~25,000 inequality rows, each row over the few
+// dozen locals of one interval. A general sparse solver (MUMPS) sees a 50,000-dimensional system;
+// this one eliminates every slack with its multiplier (a 2×2 block, always invertible, inertia
+// +1 −1) and factorises the Schur complement on x, W + Σx + Σ_rows σ_r a_r a_rᵀ, densely with
+// LAPACK: for the walk that is a 1,009×1,009 matrix instead of MUMPS's multifrontal tree.
+//
+// Generally: the first `primal` indices (the TNLP's free variables, which IPOPT orders first) and
+// every index that couples to nothing but them are kept; the others fall into small connected
+// components (a slack and its multiplier; in IPOPT's restoration phase also the p, n relaxation
+// variables of a row) that are eliminated block by block. The inertia (IPOPT needs the number of
+// negative eigenvalues) is the components' plus the Schur complement's, by Sylvester's law.
+//
+// IPOPT 3.11 takes an external solver only through its HSL loader, so the solver is handed to
+// IPOPT as the MA27 entry points (LSL_setMA27) and selected with `linear_solver ma27`. It is not
+// HSL's MA27 and shares no code with it: only MA27's calling convention (arrays, INFO fields)
+// is followed, as IPOPT's Ma27TSolverInterface uses it. The entry points have no handle argument:
+// each analysis stores its solver's index in IKEEP and IW, and the solvers live in a registry of
+// the calling thread, kept while a PrimalBlock is alive (one per IPOPT solve).
+#pragma once
+
+#include <vector>
+
+namespace mcpc::planner::kkt {
+
+// Makes the condensed solver IPOPT's `ma27` (once per process).
+void register_with_ipopt();
+
+// While alive, IPOPT's KKT systems factorised on this thread keep their first `primal` indices
+// (the free variables). Ends the solvers created under it.
+class PrimalBlock {
+ public:
+  explicit PrimalBlock(int primal);
+  ~PrimalBlock();
+  PrimalBlock(const PrimalBlock&) = delete;
+  PrimalBlock& operator=(const PrimalBlock&) = delete;
+};
+
+// The solver itself, also usable directly (tests): a symmetric matrix in triplets (0-based, each
+// off-diagonal entry once, in either triangle; duplicates are summed).
+class CondensedSystem {
+ public:
+  enum class Status { ok, singular, unsupported };
+
+  // Structure: keeps [0, primal) and what couples only to it; the rest in components of at most
+  // `max_block` indices, or Status::unsupported.
+  Status analyse(int dimension, int primal, const std::vector<int>& rows,
+                 const std::vector<int>& cols, int max_block = 8);
+  // Values in the order of the analysed triplets. Fills negative_eigenvalues.
+  Status factorise(const double* values);
+  // Solves in place with the last factorisation.
+  void solve(double* rhs);
+
+  int negative_eigenvalues() const { return negative_; }
+  int kept() const { return kept_; }  // the dimension of the dense Schur complement
+  int components() const { return static_cast<int>(block_offset_.size()) - 1; }
+  int groups() const { return static_cast<int>(neighbour_offset_.size()) - 1; }
+
+ private:
+  void assemble(const double* values);  // scatter the values, form the Schur complement
+
+  int dimension_ = 0, primal_ = 0, kept_ = 0, negative_ = 0;
+  // The last factorisation: Cholesky of the variables' block and of the negated complement of the
+  // lone multipliers (else Bunch–Kaufman of the whole).
+  bool cholesky_ = false;
+  bool try_cholesky_ = true;     // false while factorise() falls back to Bunch–Kaufman
+  std::vector<int> position_;    // per index: its position in the kept block, or −1
+  std::vector<int> kept_index_;  // per kept position: the index
+  // Components: members [member_offset_[c], member_offset_[c+1]) of member_, their blocks
+  // (b×b, column-major) at block_offset_[c] of block_ (their inverses in inverse_).
+  std::vector<int> member_offset_, member_, block_offset_;
+  std::vector<double> block_, inverse_;
+  // Groups: the components coupled to the same kept positions neighbour_[neighbour_offset_[g],
+  // …) (ascending). Column j of a group is one member coupled to them, column_member_[
+  // column_offset_[g] + j] (its slot in member_); the couplings, neighbours × columns,
+  // column-major, at coupling_offset_[g] of coupling_.
+  std::vector<int> neighbour_offset_, neighbour_, column_offset_, column_member_;
+  std::vector<long> coupling_offset_;
+  std::vector<double> coupling_;
+  std::vector<int> member_component_;  // per member slot: its component
+  // Where each triplet's value goes: into schur_ (dense, column-major lower triangle), block_ or
+  // coupling_ (kind 0, 1, 2), a second place for off-diagonal block entries.
+  std::vector<unsigned char> kind_;
+  std::vector<long> target_, second_;
+  std::vector<double> schur_, work_, kept_rhs_, member_value_, product_, gathered_, scaled_;
+  std::vector<int> pivots_;
+};
+
+}  // namespace mcpc::planner::kkt

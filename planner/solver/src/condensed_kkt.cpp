@@ -1,0 +1,543 @@
+#include "mcpc/planner/condensed_kkt.hpp"
+
+#include <coin/HSLLoader.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+extern "C" {
+void dpotrf_(const char* uplo, const int* n, double* a, const int* lda, int* info);
+void dpotrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda,
+             double* b, const int* ldb, int* info);
+void dsytrf_(const char* uplo, const int* n, double* a, const int* lda, int* ipiv, double* work,
+             const int* lwork, int* info);
+void dgemm_(const char* ta, const char* tb, const int* m, const int* n, const int* k,
+            const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+            const double* beta, double* c, const int* ldc);
+void dgemv_(const char* t, const int* m, const int* n, const double* alpha, const double* a,
+            const int* lda, const double* x, const int* incx, const double* beta, double* y,
+            const int* incy);
+void dtrsm_(const char* side, const char* uplo, const char* ta, const char* diag, const int* m,
+            const int* n, const double* alpha, const double* a, const int* lda, double* b,
+            const int* ldb);
+void dtrsv_(const char* uplo, const char* ta, const char* diag, const int* n, const double* a,
+            const int* lda, double* x, const int* incx);
+void dsyrk_(const char* uplo, const char* t, const int* n, const int* k, const double* alpha,
+            const double* a, const int* lda, const double* beta, double* c, const int* ldc);
+void dsytrs_(const char* uplo, const int* n, const int* nrhs, const double* a, const int* lda,
+             const int* ipiv, double* b, const int* ldb, int* info);
+}
+
+namespace mcpc::planner::kkt {
+namespace {
+
+constexpr int kMaxBlock = 8;
+
+int find_root(std::vector<int>& parent, int i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+// The inverse (column-major, in place of `inverse`) and the number of negative eigenvalues of a
+// small symmetric block; false when it is singular.
+bool invert_block(const double* block, int b, double* inverse, int& negative) {
+  if (b == 2) {
+    const double a = block[0], c = block[1], d = block[3];
+    const double det = a * d - c * c;
+    if (!(std::abs(det) > 0.0) || !std::isfinite(det)) return false;
+    inverse[0] = d / det;
+    inverse[1] = inverse[2] = -c / det;
+    inverse[3] = a / det;
+    negative = det < 0.0 ? 1 : (a < 0.0 ? 2 : 0);
+    return true;
+  }
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxBlock, kMaxBlock>;
+  const Small m = Eigen::Map<const Eigen::MatrixXd>(block, b, b);
+  Eigen::SelfAdjointEigenSolver<Small> eigen(m);
+  if (eigen.info() != Eigen::Success) return false;
+  const auto& lambda = eigen.eigenvalues();
+  const double largest = lambda.cwiseAbs().maxCoeff();
+  negative = 0;
+  for (int k = 0; k < b; ++k) {
+    if (!(std::abs(lambda(k)) > 1e-14 * largest)) return false;
+    if (lambda(k) < 0.0) ++negative;
+  }
+  const Small inv =
+      eigen.eigenvectors() * lambda.cwiseInverse().asDiagonal() * eigen.eigenvectors().transpose();
+  Eigen::Map<Eigen::MatrixXd>(inverse, b, b) = inv;
+  return true;
+}
+
+}  // namespace
+
+CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
+                                                 const std::vector<int>& rows,
+                                                 const std::vector<int>& cols, int max_block) {
+  const std::size_t nz = rows.size();
+  if (cols.size() != nz || primal < 0 || primal > dimension || max_block > kMaxBlock)
+    return Status::unsupported;
+  for (std::size_t k = 0; k < nz; ++k)
+    if (rows[k] < 0 || rows[k] >= dimension || cols[k] < 0 || cols[k] >= dimension)
+      return Status::unsupported;
+  dimension_ = dimension;
+  // Components of the indices past the primal block, joined by their entries among themselves.
+  std::vector<int> parent(dimension);
+  std::iota(parent.begin(), parent.end(), 0);
+  for (std::size_t k = 0; k < nz; ++k) {
+    const int i = rows[k], j = cols[k];
+    if (i == j || i < primal || j < primal) continue;
+    const int ri = find_root(parent, i), rj = find_root(parent, j);
+    if (ri != rj) parent[std::max(ri, rj)] = std::min(ri, rj);
+  }
+  std::vector<int> size(dimension, 0);
+  for (int i = primal; i < dimension; ++i) ++size[find_root(parent, i)];
+  // Kept: the primal block, then the lone indices (a multiplier of an equality row).
+  position_.assign(dimension, -1);
+  kept_index_.clear();
+  for (int i = 0; i < primal; ++i) {
+    position_[i] = i;
+    kept_index_.push_back(i);
+  }
+  primal_ = primal;
+  for (int i = primal; i < dimension; ++i)
+    if (size[find_root(parent, i)] == 1) {
+      position_[i] = static_cast<int>(kept_index_.size());
+      kept_index_.push_back(i);
+    }
+  kept_ = static_cast<int>(kept_index_.size());
+  // Eliminated components, numbered by their smallest index.
+  std::vector<int> component(dimension, -1), local(dimension, -1);
+  member_offset_.assign(1, 0);
+  member_.clear();
+  for (int i = primal; i < dimension; ++i) {
+    const int root = find_root(parent, i);
+    if (size[root] == 1) continue;
+    if (size[root] > max_block) return Status::unsupported;
+    if (component[root] < 0) {
+      component[root] = static_cast<int>(member_offset_.size()) - 1;
+      member_offset_.push_back(member_offset_.back());
+    }
+    component[i] = component[root];
+  }
+  const int count = static_cast<int>(member_offset_.size()) - 1;
+  std::vector<int> members_of(count, 0);
+  for (int i = primal; i < dimension; ++i)
+    if (component[i] >= 0) ++members_of[component[i]];
+  for (int c = 0; c < count; ++c) member_offset_[c + 1] = member_offset_[c] + members_of[c];
+  member_.assign(member_offset_.back(), 0);
+  std::fill(members_of.begin(), members_of.end(), 0);
+  for (int i = primal; i < dimension; ++i)
+    if (const int c = component[i]; c >= 0) {
+      local[i] = members_of[c]++;
+      member_[member_offset_[c] + local[i]] = i;
+    }
+  block_offset_.assign(count + 1, 0);
+  for (int c = 0; c < count; ++c) {
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    block_offset_[c + 1] = block_offset_[c] + b * b;
+  }
+  member_component_.assign(member_.size(), 0);
+  for (int c = 0; c < count; ++c)
+    for (int k = member_offset_[c]; k < member_offset_[c + 1]; ++k) member_component_[k] = c;
+  // Each component's kept neighbours (ascending) and its members coupled to them.
+  std::vector<std::pair<int, int>> links;  // (component, kept position)
+  std::vector<char> coupled(member_.size(), 0);
+  for (std::size_t k = 0; k < nz; ++k)
+    for (const auto& [e, r] : {std::pair{rows[k], cols[k]}, std::pair{cols[k], rows[k]}})
+      if (component[e] >= 0 && position_[r] >= 0) {
+        links.emplace_back(component[e], position_[r]);
+        coupled[member_offset_[component[e]] + local[e]] = 1;
+      }
+  std::sort(links.begin(), links.end());
+  links.erase(std::unique(links.begin(), links.end()), links.end());
+  // Groups of components with the same neighbours.
+  std::map<std::vector<int>, int> group_of;
+  std::vector<std::vector<int>> group_columns;
+  std::vector<int> component_group(count, -1);
+  for (std::size_t k = 0; k < links.size();) {
+    const int c = links[k].first;
+    std::vector<int> neighbours;
+    for (; k < links.size() && links[k].first == c; ++k) neighbours.push_back(links[k].second);
+    const auto [it, added] = group_of.emplace(std::move(neighbours), group_of.size());
+    if (added) group_columns.emplace_back();
+    component_group[c] = it->second;
+    for (int m = member_offset_[c]; m < member_offset_[c + 1]; ++m)
+      if (coupled[m]) group_columns[it->second].push_back(m);
+  }
+  const int group_count = static_cast<int>(group_of.size());
+  std::vector<const std::vector<int>*> group_neighbours(group_count);
+  for (const auto& [neighbours, g] : group_of) group_neighbours[g] = &neighbours;
+  neighbour_offset_.assign(group_count + 1, 0);
+  column_offset_.assign(group_count + 1, 0);
+  coupling_offset_.assign(group_count + 1, 0);
+  neighbour_.clear();
+  column_member_.clear();
+  std::vector<int> column_of(member_.size(), -1);  // per member slot: its column in its group
+  std::size_t widest = 0, tallest = 0;
+  for (int g = 0; g < group_count; ++g) {
+    const std::vector<int>& neighbours = *group_neighbours[g];
+    neighbour_.insert(neighbour_.end(), neighbours.begin(), neighbours.end());
+    for (std::size_t j = 0; j < group_columns[g].size(); ++j)
+      column_of[group_columns[g][j]] = static_cast<int>(j);
+    column_member_.insert(column_member_.end(), group_columns[g].begin(), group_columns[g].end());
+    const std::size_t rows_g = neighbours.size(), cols_g = group_columns[g].size();
+    neighbour_offset_[g + 1] = static_cast<int>(neighbour_.size());
+    column_offset_[g + 1] = static_cast<int>(column_member_.size());
+    coupling_offset_[g + 1] = coupling_offset_[g] + static_cast<long>(rows_g * cols_g);
+    widest = std::max(widest, rows_g * cols_g);
+    tallest = std::max(tallest, rows_g);
+  }
+  // Where each triplet's value goes.
+  kind_.resize(nz);
+  target_.resize(nz);
+  second_.assign(nz, -1);
+  const long kept = kept_;
+  for (std::size_t k = 0; k < nz; ++k) {
+    const int i = rows[k], j = cols[k];
+    if (position_[i] >= 0 && position_[j] >= 0) {
+      const long hi = std::max(position_[i], position_[j]),
+                 lo = std::min(position_[i], position_[j]);
+      kind_[k] = 0;
+      target_[k] = hi + lo * kept;
+    } else if (position_[i] < 0 && position_[j] < 0) {
+      const int c = component[i];
+      const int b = member_offset_[c + 1] - member_offset_[c];
+      kind_[k] = 1;
+      target_[k] = block_offset_[c] + local[i] + local[j] * b;
+      if (i != j) second_[k] = block_offset_[c] + local[j] + local[i] * b;
+    } else {
+      const int e = position_[i] < 0 ? i : j, r = position_[i] < 0 ? j : i;
+      const int g = component_group[component[e]];
+      const int* first = neighbour_.data() + neighbour_offset_[g];
+      const int* last = neighbour_.data() + neighbour_offset_[g + 1];
+      const long row = std::lower_bound(first, last, position_[r]) - first;
+      const long column = column_of[member_offset_[component[e]] + local[e]];
+      kind_[k] = 2;
+      target_[k] = coupling_offset_[g] + row + column * (last - first);
+    }
+  }
+  block_.assign(block_offset_.back(), 0.0);
+  inverse_.assign(block_offset_.back(), 0.0);
+  coupling_.assign(coupling_offset_.back(), 0.0);
+  schur_.assign(static_cast<std::size_t>(kept_) * kept_, 0.0);
+  kept_rhs_.assign(kept_, 0.0);
+  member_value_.assign(member_.size(), 0.0);
+  scaled_.assign(std::max<std::size_t>(widest, 1), 0.0);
+  product_.assign(std::max<std::size_t>(tallest * tallest, 1), 0.0);
+  gathered_.assign(std::max<std::size_t>(tallest, 1), 0.0);
+  pivots_.assign(kept_, 0);
+  // Bunch–Kaufman's workspace, as LAPACK asks for it.
+  int lwork = -1, info = 0;
+  double query = 0.0;
+  const int n = std::max(kept_, 1);
+  dsytrf_("L", &n, schur_.data(), &n, pivots_.data(), &query, &lwork, &info);
+  work_.assign(std::max<std::size_t>(static_cast<std::size_t>(query), kept_ + 1), 0.0);
+  return Status::ok;
+}
+
+void CondensedSystem::assemble(const double* values) {
+  std::fill(schur_.begin(), schur_.end(), 0.0);
+  std::fill(block_.begin(), block_.end(), 0.0);
+  std::fill(coupling_.begin(), coupling_.end(), 0.0);
+  const std::size_t nz = kind_.size();
+  for (std::size_t k = 0; k < nz; ++k) {
+    double* into = kind_[k] == 0 ? schur_.data() : kind_[k] == 1 ? block_.data() : coupling_.data();
+    into[target_[k]] += values[k];
+    if (second_[k] >= 0) block_[second_[k]] += values[k];
+  }
+}
+
+CondensedSystem::Status CondensedSystem::factorise(const double* values) {
+  assemble(values);
+  negative_ = 0;
+  const int count = components();
+  for (int c = 0; c < count; ++c) {
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    int negative = 0;
+    if (!invert_block(block_.data() + block_offset_[c], b, inverse_.data() + block_offset_[c],
+                      negative))
+      return Status::singular;
+    negative_ += negative;
+  }
+  const long kept = kept_;
+  const int n = kept_;
+  // S −= U B⁻¹ Uᵀ, group by group: V = U (−B⁻¹) over the coupled members, P = V Uᵀ, S += P.
+  for (int g = 0; g < groups(); ++g) {
+    const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
+    const int cols_g = column_offset_[g + 1] - column_offset_[g];
+    const int* nb = neighbour_.data() + neighbour_offset_[g];
+    const int* columns = column_member_.data() + column_offset_[g];
+    const double* u = coupling_.data() + coupling_offset_[g];
+    double* v = scaled_.data();
+    for (int j = 0; j < cols_g; ++j) {
+      const int c = member_component_[columns[j]];
+      const int b = member_offset_[c + 1] - member_offset_[c];
+      const int p = columns[j] - member_offset_[c];
+      const double* inv = inverse_.data() + block_offset_[c];
+      double* vj = v + static_cast<long>(j) * rows_g;
+      std::fill(vj, vj + rows_g, 0.0);
+      // The component's coupled members are consecutive columns of the group.
+      for (int i = j; i >= 0 && member_component_[columns[i]] == c; --i) {
+        const double w = -inv[(columns[i] - member_offset_[c]) + p * b];
+        const double* ui = u + static_cast<long>(i) * rows_g;
+        for (int a = 0; a < rows_g; ++a) vj[a] += w * ui[a];
+      }
+      for (int i = j + 1; i < cols_g && member_component_[columns[i]] == c; ++i) {
+        const double w = -inv[(columns[i] - member_offset_[c]) + p * b];
+        const double* ui = u + static_cast<long>(i) * rows_g;
+        for (int a = 0; a < rows_g; ++a) vj[a] += w * ui[a];
+      }
+    }
+    const double one = 1.0, zero = 0.0;
+    dgemm_("N", "T", &rows_g, &rows_g, &cols_g, &one, v, &rows_g, u, &rows_g, &zero,
+           product_.data(), &rows_g);
+    for (int j = 0; j < rows_g; ++j) {
+      double* column = schur_.data() + nb[j] * kept;
+      const double* pj = product_.data() + static_cast<long>(j) * rows_g;
+      for (int a = j; a < rows_g; ++a) column[nb[a]] += pj[a];
+    }
+  }
+  int info = 0;
+  cholesky_ = false;
+  if (n == 0) return Status::ok;
+  if (try_cholesky_) {
+    // The inertia IPOPT wants, when it is there: the variables' block A positive definite and
+    // the lone multipliers' complement T = C − B A⁻¹ Bᵀ negative definite.
+    const int p = primal_, m = n - p;
+    const double one = 1.0, minus_one = -1.0;
+    double* c = schur_.data() + p + p * kept;
+    dpotrf_("L", &p, schur_.data(), &n, &info);
+    if (info == 0 && m > 0) {
+      dtrsm_("R", "L", "T", "N", &m, &p, &one, schur_.data(), &n, schur_.data() + p, &n);  // B L⁻ᵀ
+      dsyrk_("L", "N", &m, &p, &one, schur_.data() + p, &n, &minus_one, c, &n);            // −T
+      dpotrf_("L", &m, c, &n, &info);
+    }
+    if (info == 0) {
+      cholesky_ = true;
+      negative_ += m;
+      return Status::ok;
+    }
+    // Otherwise the inertia from Bunch–Kaufman on the complement formed again.
+    try_cholesky_ = false;
+    const Status again = factorise(values);
+    try_cholesky_ = true;
+    return again;
+  }
+  const int lwork = static_cast<int>(work_.size());
+  dsytrf_("L", &n, schur_.data(), &n, pivots_.data(), work_.data(), &lwork, &info);
+  if (info != 0) return Status::singular;
+  // The inertia of D: a 1×1 pivot counts by its sign, a 2×2 block by its determinant.
+  for (int k = 0; k < n;) {
+    const double a = schur_[k + k * kept];
+    if (pivots_[k] > 0) {
+      if (a < 0.0) ++negative_;
+      k += 1;
+    } else {
+      const double b = schur_[k + 1 + k * kept], d = schur_[k + 1 + (k + 1) * kept];
+      const double det = a * d - b * b;
+      negative_ += det < 0.0 ? 1 : (a + d < 0.0 ? 2 : 0);
+      k += 2;
+    }
+  }
+  return Status::ok;
+}
+
+void CondensedSystem::solve(double* rhs) {
+  const int count = components();
+  const int one_i = 1;
+  const double one = 1.0, zero = 0.0;
+  // Forward: y = B⁻¹ b_E into the components' places, then b_R −= U y group by group.
+  for (int c = 0; c < count; ++c) {
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    const int* members = member_.data() + member_offset_[c];
+    const double* inv = inverse_.data() + block_offset_[c];
+    double y[kMaxBlock];
+    for (int p = 0; p < b; ++p) {
+      double sum = 0.0;
+      for (int q = 0; q < b; ++q) sum += inv[p + q * b] * rhs[members[q]];
+      y[p] = sum;
+    }
+    for (int p = 0; p < b; ++p) rhs[members[p]] = y[p];
+  }
+  for (int g = 0; g < groups(); ++g) {
+    const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
+    const int cols_g = column_offset_[g + 1] - column_offset_[g];
+    const int* nb = neighbour_.data() + neighbour_offset_[g];
+    const int* columns = column_member_.data() + column_offset_[g];
+    double* y = scaled_.data();
+    for (int j = 0; j < cols_g; ++j) y[j] = rhs[member_[columns[j]]];
+    dgemv_("N", &rows_g, &cols_g, &one, coupling_.data() + coupling_offset_[g], &rows_g, y, &one_i,
+           &zero, gathered_.data(), &one_i);
+    for (int a = 0; a < rows_g; ++a) rhs[kept_index_[nb[a]]] -= gathered_[a];
+  }
+  // The Schur complement.
+  const int n = kept_;
+  int info = 0;
+  for (int k = 0; k < n; ++k) kept_rhs_[k] = rhs[kept_index_[k]];
+  if (n > 0 && cholesky_) {
+    // A = L Lᵀ, Y = B L⁻ᵀ, −T = M Mᵀ: z = L⁻¹ r₁, x₂ = (M Mᵀ)⁻¹ (Y z − r₂), x₁ = L⁻ᵀ (z − Yᵀ x₂).
+    const int p = primal_, m = n - p;
+    const double minus_one = -1.0;
+    double* r1 = kept_rhs_.data();
+    double* r2 = kept_rhs_.data() + p;
+    const double* y_block = schur_.data() + p;
+    dtrsv_("L", "N", "N", &p, schur_.data(), &n, r1, &one_i);
+    if (m > 0) {
+      dgemv_("N", &m, &p, &one, y_block, &n, r1, &one_i, &minus_one, r2, &one_i);
+      dpotrs_("L", &m, &one_i, schur_.data() + p + static_cast<long>(p) * n, &n, r2, &m, &info);
+      dgemv_("T", &m, &p, &minus_one, y_block, &n, r2, &one_i, &one, r1, &one_i);
+    }
+    dtrsv_("L", "T", "N", &p, schur_.data(), &n, r1, &one_i);
+  } else if (n > 0) {
+    dsytrs_("L", &n, &one_i, schur_.data(), &n, pivots_.data(), kept_rhs_.data(), &n, &info);
+  }
+  for (int k = 0; k < n; ++k) rhs[kept_index_[k]] = kept_rhs_[k];
+  // Back: t = Uᵀ x_R per coupled member, x_E = y − B⁻¹ t.
+  for (int g = 0; g < groups(); ++g) {
+    const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
+    const int cols_g = column_offset_[g + 1] - column_offset_[g];
+    const int* nb = neighbour_.data() + neighbour_offset_[g];
+    const int* columns = column_member_.data() + column_offset_[g];
+    for (int a = 0; a < rows_g; ++a) gathered_[a] = kept_rhs_[nb[a]];
+    double* t = scaled_.data();
+    dgemv_("T", &rows_g, &cols_g, &one, coupling_.data() + coupling_offset_[g], &rows_g,
+           gathered_.data(), &one_i, &zero, t, &one_i);
+    for (int j = 0; j < cols_g; ++j) member_value_[columns[j]] = t[j];
+  }
+  for (int c = 0; c < count; ++c) {
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    const int* members = member_.data() + member_offset_[c];
+    const double* inv = inverse_.data() + block_offset_[c];
+    const double* t = member_value_.data() + member_offset_[c];
+    for (int p = 0; p < b; ++p) {
+      double sum = 0.0;
+      for (int q = 0; q < b; ++q) sum += inv[p + q * b] * t[q];
+      rhs[members[p]] -= sum;
+    }
+  }
+}
+
+// ---- IPOPT's MA27 entry points ------------------------------------------------------------------
+
+namespace {
+
+// The solvers of one IPOPT solve on this thread.
+struct Registry {
+  int primal = 0;
+  unsigned generation = 0;
+  std::vector<std::unique_ptr<CondensedSystem>> systems;
+};
+thread_local Registry* current = nullptr;
+unsigned generations = 0;
+std::mutex generation_mutex;
+
+// IKEEP and IW carry (index, generation) of the solver they belong to.
+CondensedSystem* lookup(const int* keep) {
+  if (!current || keep[1] != static_cast<int>(current->generation) || keep[0] < 0 ||
+      keep[0] >= static_cast<int>(current->systems.size()))
+    return nullptr;
+  return current->systems[keep[0]].get();
+}
+
+void report(const char* what) {
+  std::fprintf(stderr, "mcpc: condensed KKT solver: %s\n", what);
+}
+
+extern "C" void condensed_ma27id(int* icntl, double* cntl) {
+  std::fill(icntl, icntl + 30, 0);
+  std::fill(cntl, cntl + 5, 0.0);
+}
+
+extern "C" void condensed_ma27ad(int* n, int* nz, const int* irn, const int* icn, int*, int*,
+                                 int* ikeep, int*, int* nsteps, int*, int*, double*, int* info,
+                                 double* ops) {
+  std::fill(info, info + 20, 0);
+  *ops = 0.0;
+  *nsteps = 1;
+  if (!current) {
+    report("used outside mcpc::planner::solve() (IPOPT's linear_solver ma27 is mcpc's own)");
+    info[0] = -1;
+    return;
+  }
+  std::vector<int> rows(irn, irn + *nz), cols(icn, icn + *nz);
+  for (int k = 0; k < *nz; ++k) {
+    --rows[k];
+    --cols[k];
+  }
+  auto system = std::make_unique<CondensedSystem>();
+  if (system->analyse(*n, std::min(current->primal, *n), rows, cols) !=
+      CondensedSystem::Status::ok) {
+    report("the KKT matrix does not split into the primal block and small components");
+    info[0] = -1;
+    return;
+  }
+  ikeep[0] = static_cast<int>(current->systems.size());
+  ikeep[1] = static_cast<int>(current->generation);
+  current->systems.push_back(std::move(system));
+  info[4] = 1;  // the real workspace IPOPT should allocate (unused)
+  info[5] = 2;  // the integer workspace: (index, generation) for the solves
+}
+
+extern "C" void condensed_ma27bd(int*, int*, const int*, const int*, double* a, int*, int* iw,
+                                 int* liw, int* ikeep, int*, int* maxfrt, int*, int*, double*,
+                                 int* info) {
+  std::fill(info, info + 20, 0);
+  *maxfrt = 1;
+  CondensedSystem* system = lookup(ikeep);
+  if (!system || *liw < 2) {
+    info[0] = -1;
+    return;
+  }
+  iw[0] = ikeep[0];
+  iw[1] = ikeep[1];
+  const CondensedSystem::Status status = system->factorise(a);
+  info[0] = status == CondensedSystem::Status::ok ? 0 : 3;  // 3: singular, as MA27 says it
+  info[14] = system->negative_eigenvalues();
+}
+
+extern "C" void condensed_ma27cd(int* n, double*, int*, int* iw, int*, double*, int*, double* rhs,
+                                 int*, int*, int*, double*) {
+  CondensedSystem* system = lookup(iw);
+  if (!system) {
+    std::fill(rhs, rhs + *n, std::nan(""));  // IPOPT then reports an invalid number
+    return;
+  }
+  system->solve(rhs);
+}
+
+}  // namespace
+
+void register_with_ipopt() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    LSL_setMA27(condensed_ma27ad, condensed_ma27bd, condensed_ma27cd, condensed_ma27id);
+  });
+}
+
+PrimalBlock::PrimalBlock(int primal) {
+  if (current) throw std::logic_error("kkt::PrimalBlock: one per thread at a time");
+  current = new Registry;
+  current->primal = primal;
+  std::lock_guard<std::mutex> lock(generation_mutex);
+  current->generation = ++generations;
+}
+
+PrimalBlock::~PrimalBlock() {
+  delete current;
+  current = nullptr;
+}
+
+}  // namespace mcpc::planner::kkt

@@ -1,0 +1,181 @@
+// mcpc's KKT solver (planner/solver, condensed_kkt.hpp) against Eigen's dense LU and eigenvalues
+// on systems shaped as IPOPT builds them: the primal block, each inequality row's slack and
+// multiplier, lone equality multipliers, and the restoration phase's four-index components.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
+
+#include <random>
+#include <vector>
+
+#include "mcpc/planner/condensed_kkt.hpp"
+
+namespace mcpc::planner::kkt {
+namespace {
+
+// A symmetric matrix as triplets (one triangle, chosen at random per entry, and some entries
+// split into two duplicates) and as a dense matrix.
+struct System {
+  int dimension = 0;
+  std::vector<int> rows, cols;
+  std::vector<double> values;
+  Eigen::MatrixXd dense;
+  std::mt19937 random{7};
+
+  explicit System(int n) : dimension(n), dense(Eigen::MatrixXd::Zero(n, n)) {}
+  int add_index() {
+    dense.conservativeResize(dimension + 1, dimension + 1);
+    dense.row(dimension).setZero();
+    dense.col(dimension).setZero();
+    return dimension++;
+  }
+  void add(int i, int j, double v) {
+    dense(i, j) += v;
+    if (i != j) dense(j, i) += v;
+    if (random() % 2) std::swap(i, j);
+    if (random() % 4 == 0) {  // a duplicate: summed
+      rows.push_back(i);
+      cols.push_back(j);
+      values.push_back(0.25 * v);
+      v *= 0.75;
+    }
+    rows.push_back(i);
+    cols.push_back(j);
+    values.push_back(v);
+  }
+  int negative_eigenvalues() const {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(dense);
+    return static_cast<int>((eigen.eigenvalues().array() < 0.0).count());
+  }
+};
+
+// IPOPT's barrier KKT: W + Σx on n variables, `inequalities` rows over a few columns each (rows
+// in groups sharing their columns), each with its slack (Σs, −1) and multiplier (−δ_d), and
+// `equalities` rows with a lone multiplier (−δ_c, here 0).
+System ipopt_shaped(int n, int inequalities, int equalities, double w_shift, unsigned seed,
+                    bool restoration = false) {
+  System s(n);
+  s.random.seed(seed);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0), positive(0.1, 10.0);
+  for (int i = 0; i < n; ++i) s.add(i, i, positive(s.random) + w_shift);
+  for (int i = 0; i + 1 < n; i += 3) s.add(i + 1, i, 0.1 * uniform(s.random));
+  auto row = [&](int multiplier, const std::vector<int>& columns) {
+    for (const int c : columns) s.add(multiplier, c, uniform(s.random));
+    if (restoration) {  // the row's p and n relaxation variables
+      const int p = s.add_index(), q = s.add_index();
+      s.add(p, p, positive(s.random));
+      s.add(q, q, positive(s.random));
+      s.add(multiplier, p, -1.0);
+      s.add(multiplier, q, 1.0);
+    }
+  };
+  for (int r = 0; r < inequalities; ++r) {
+    std::vector<int> columns;
+    const int start = (r / 4) % (n - 4);  // four rows per set of columns
+    for (int k = 0; k < 4; ++k) columns.push_back(start + k);
+    const int slack = s.add_index(), multiplier = s.add_index();
+    s.add(slack, slack, positive(s.random) * (r % 7 == 0 ? 1e6 : 1.0));
+    s.add(slack, multiplier, -1.0);
+    s.add(multiplier, multiplier, r % 3 == 0 ? -1e-8 : 0.0);
+    row(multiplier, columns);
+  }
+  for (int r = 0; r < equalities; ++r) {
+    const int multiplier = s.add_index();
+    if (!restoration) s.add(multiplier, multiplier, 0.0);  // −δ_c, present and zero
+    row(multiplier, {(3 * r) % n, (3 * r + 5) % n});
+  }
+  return s;
+}
+
+// Solves with the condensed system and checks the solution and the inertia.
+void expect_solves(const System& s, int primal, int expected_kept) {
+  CondensedSystem solver;
+  ASSERT_EQ(solver.analyse(s.dimension, primal, s.rows, s.cols), CondensedSystem::Status::ok);
+  EXPECT_EQ(solver.kept(), expected_kept);
+  ASSERT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::ok);
+  EXPECT_EQ(solver.negative_eigenvalues(), s.negative_eigenvalues());
+  for (int trial = 0; trial < 2; ++trial) {
+    const Eigen::VectorXd b = Eigen::VectorXd::Random(s.dimension);
+    Eigen::VectorXd x = b;
+    solver.solve(x.data());
+    const Eigen::VectorXd reference = s.dense.fullPivLu().solve(b);
+    EXPECT_LT((x - reference).norm(), 1e-8 * reference.norm());
+    EXPECT_LT((s.dense * x - b).norm(), 1e-8 * (s.dense.norm() * x.norm() + b.norm()));
+  }
+}
+
+TEST(CondensedKkt, InequalityRowsAreEliminatedAndTheSchurComplementIsCholeskyFactorised) {
+  const System s = ipopt_shaped(24, 60, 0, 0.0, 1);
+  expect_solves(s, 24, 24);
+}
+
+TEST(CondensedKkt, LoneEqualityMultipliersAreKeptAndTheInertiaCountsThem) {
+  const System s = ipopt_shaped(24, 60, 6, 0.0, 2);
+  expect_solves(s, 24, 30);
+  EXPECT_EQ(s.negative_eigenvalues(), 66);  // one per row: the inertia IPOPT asks for
+}
+
+TEST(CondensedKkt, AnIndefinitePrimalBlockFallsBackFromCholeskyWithItsInertia) {
+  // W shifted down: the Schur complement has negative eigenvalues, as when IPOPT must perturb.
+  const System s = ipopt_shaped(24, 10, 0, -6.0, 3);
+  ASSERT_GT(s.negative_eigenvalues(), 10);
+  expect_solves(s, 24, 24);
+}
+
+TEST(CondensedKkt, TheRestorationPhasesComponentsOfFourIndicesAreEliminated) {
+  const System s = ipopt_shaped(20, 30, 4, 0.0, 4, true);
+  // Equality rows now form components with their p and n: nothing but the primal block is kept.
+  expect_solves(s, 20, 20);
+}
+
+TEST(CondensedKkt, AnyPrimalSplitGivesTheSameSolution) {
+  // Keeping none joins everything into one component, too large; keeping the variables and the
+  // first two rows' slacks and multipliers (indices 12–15) solves the same.
+  const System s = ipopt_shaped(12, 8, 2, 0.0, 5);
+  CondensedSystem solver;
+  EXPECT_EQ(solver.analyse(s.dimension, 0, s.rows, s.cols), CondensedSystem::Status::unsupported);
+  expect_solves(s, 16, 16 + 2);  // and the two equality multipliers
+}
+
+TEST(CondensedKkt, ASingularComponentIsReported) {
+  System s(2);
+  s.add(0, 0, 1.0);
+  s.add(1, 1, 1.0);
+  const int a = s.add_index(), b = s.add_index();
+  s.add(a, a, 1.0);
+  s.add(a, b, 1.0);
+  s.add(b, b, 1.0);  // det 0
+  s.add(b, 0, 1.0);
+  CondensedSystem solver;
+  ASSERT_EQ(solver.analyse(s.dimension, 2, s.rows, s.cols), CondensedSystem::Status::ok);
+  EXPECT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::singular);
+}
+
+TEST(CondensedKkt, ASingularSchurComplementIsReported) {
+  System s(2);
+  s.add(0, 0, 0.0);
+  s.add(1, 1, 0.0);
+  const int y = s.add_index();
+  s.add(y, y, 0.0);
+  s.add(y, 0, 1.0);
+  CondensedSystem solver;
+  ASSERT_EQ(solver.analyse(s.dimension, 2, s.rows, s.cols), CondensedSystem::Status::ok);
+  EXPECT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::singular);
+}
+
+TEST(CondensedKkt, BadStructureIsRefused) {
+  CondensedSystem solver;
+  EXPECT_EQ(solver.analyse(3, 1, {0, 5}, {0, 1}), CondensedSystem::Status::unsupported);
+  EXPECT_EQ(solver.analyse(3, 4, {0}, {0}), CondensedSystem::Status::unsupported);
+  // A chain of 10 indices past the primal block: one component larger than the limit.
+  std::vector<int> rows, cols;
+  for (int i = 1; i < 10; ++i) {
+    rows.push_back(i + 1);
+    cols.push_back(i);
+  }
+  EXPECT_EQ(solver.analyse(11, 1, rows, cols), CondensedSystem::Status::unsupported);
+}
+
+}  // namespace
+}  // namespace mcpc::planner::kkt
