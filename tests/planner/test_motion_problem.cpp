@@ -320,17 +320,18 @@ TEST(PlanScenario, WeightShiftSolvesAndVerifiesWhereTheGridSolutionFailsBetweenK
 }
 
 // mcpc's KKT solver (condensed_kkt.hpp) in IPOPT: the same systems solved, so the same iterates
-// as with MUMPS up to rounding.
-TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumps) {
+// as with MUMPS up to rounding; also from a start in IPOPT's restoration phase, whose systems
+// have components of four indices (a row's slack, multiplier and p, n relaxations).
+void expect_iterates_of_mumps(int iterations, bool restoration) {
   const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/weight_shift.yaml");
-  ProblemOptions options;
   SolveSettings settings;
-  settings.max_iterations = 25;
+  settings.max_iterations = iterations;
   settings.max_margin_rounds = 1;
+  if (restoration) settings.options.emplace_back("start_with_resto", std::string("yes"));
   settings.linear_solver = LinearSolver::condensed;
-  const PlanningOutcome condensed = plan_scenario(s, options, settings);
+  const PlanningOutcome condensed = plan_scenario(s, ProblemOptions{}, settings);
   settings.linear_solver = LinearSolver::mumps;
-  const PlanningOutcome mumps = plan_scenario(s, options, settings);
+  const PlanningOutcome mumps = plan_scenario(s, ProblemOptions{}, settings);
   EXPECT_EQ(condensed.result.iterations, mumps.result.iterations);
   ASSERT_TRUE(condensed.result.solution.valid());
   ASSERT_TRUE(mumps.result.solution.valid());
@@ -338,6 +339,14 @@ TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumps) {
   const Eigen::VectorXd& b = mumps.result.solution.z;
   EXPECT_LT((a - b).norm(), 1e-5 * b.norm()) << (a - b).norm();
   EXPECT_NEAR(condensed.result.cost, mumps.result.cost, 1e-6 * std::abs(mumps.result.cost));
+}
+
+TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumps) {
+  expect_iterates_of_mumps(25, false);
+}
+
+TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumpsThroughRestoration) {
+  expect_iterates_of_mumps(12, true);
 }
 
 TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {
