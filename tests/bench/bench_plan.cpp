@@ -1,16 +1,20 @@
 // The planner's speed: the cold solve of every shipped scenario with both discretisations, and one
 // NLP evaluation (all constraints and the Jacobian) of the four-step walk on one thread and on
-// all. `mcpc bench plan [--json] [--scenarios a,b] [--no-solves] [--max-iterations N]`.
+// all; and the first 30 IPOPT iterations of the walk with each KKT solver (mcpc's condensed one
+// and MUMPS). `mcpc bench plan [--json] [--scenarios a,b] [--no-solves] [--max-iterations N]`.
 //
 // JSON: {"scenarios": [{"scenario", "discretisation", "seconds", "iterations", "variables",
 // "constraints", "status", "eval_fraction"}, …], "parallel": {"threads", "one_thread_ms",
-// "all_threads_ms"}}; eval_fraction is the share of the solve spent in the NLP's evaluation.
+// "all_threads_ms"}, "linear_solvers": {"iterations", "repetitions", "condensed_s", "mumps_s",
+// "condensed_ipopt_s", "mumps_ipopt_s", …_max}}; eval_fraction is the share of the solve spent
+// in the NLP's evaluation, *_ipopt_s the time inside IPOPT (its linear algebra above all).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -69,6 +73,44 @@ BENCHMARK(BM_WalkEvaluation)
     ->MinTime(0.2)
     ->Unit(benchmark::kMillisecond);
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+// The walk's first `iterations` IPOPT iterations, cold, with each KKT solver, the two alternating.
+nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
+  const Scenario scenario = load_scenario(kScenarioDir + "/walk_4_steps.yaml");
+  std::map<LinearSolver, std::vector<double>> wall, ipopt;
+  for (int r = 0; r < repetitions; ++r)
+    for (const LinearSolver solver : {LinearSolver::condensed, LinearSolver::mumps}) {
+      SolveSettings settings;
+      settings.max_iterations = iterations;
+      settings.max_margin_rounds = 1;
+      settings.linear_solver = solver;
+      const PlanningOutcome o = plan_scenario(scenario, ProblemOptions{}, settings);
+      wall[solver].push_back(o.result.seconds);
+      ipopt[solver].push_back(o.result.solver_seconds);
+      if (!quiet)
+        std::fprintf(stderr, "walk_4_steps, %d iterations, %-9s %6.2f s (IPOPT %.2f s)\n",
+                     o.result.iterations, solver == LinearSolver::condensed ? "condensed" : "mumps",
+                     o.result.seconds, o.result.solver_seconds);
+    }
+  auto worst = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+  const LinearSolver c = LinearSolver::condensed, m = LinearSolver::mumps;
+  return {{"scenario", "walk_4_steps"},
+          {"iterations", iterations},
+          {"repetitions", repetitions},
+          {"condensed_s", median(wall[c])},
+          {"condensed_s_max", worst(wall[c])},
+          {"mumps_s", median(wall[m])},
+          {"mumps_s_max", worst(wall[m])},
+          {"condensed_ipopt_s", median(ipopt[c])},
+          {"condensed_ipopt_s_max", worst(ipopt[c])},
+          {"mumps_ipopt_s", median(ipopt[m])},
+          {"mumps_ipopt_s_max", worst(ipopt[m])}};
+}
+
 std::vector<std::string> split(const std::string& list) {
   std::vector<std::string> out;
   std::stringstream in(list);
@@ -82,8 +124,8 @@ std::vector<std::string> split(const std::string& list) {
 int main(int argc, char** argv) {
   try {
     CLI::App cli(
-        "Cold solves of the shipped scenarios (taylor and grid) and the walk's NLP "
-        "evaluation on 1 and all threads.",
+        "Cold solves of the shipped scenarios (taylor and grid), the walk's NLP evaluation on 1 "
+        "and all threads, and the walk's first 30 IPOPT iterations with each KKT solver.",
         "mcpc bench plan");
     bool json = false, no_solves = false;
     int max_iterations = 3000, repetitions = 9;
@@ -129,6 +171,8 @@ int main(int argc, char** argv) {
                          100.0 * row["eval_fraction"].get<double>());
           out["scenarios"].push_back(row);
         }
+    if (!no_solves && std::find(names.begin(), names.end(), "walk_4_steps") != names.end())
+      out["linear_solvers"] = linear_solvers(30, 3, json);
     // The 1- and 2-thread repetitions interleaved: on a shared machine whose speed drifts over
     // minutes their ratio is then measured under the same conditions (1.47–2.16× in five runs
     // one after the other, 1.77–1.91× in three interleaved ones).
@@ -154,6 +198,14 @@ int main(int argc, char** argv) {
           "worst %.1f ms (speed-up %.2f, bar 1.7)\n",
           one.repetitions, one.median_ns * 1e-6, one.max_ns * 1e-6, threads, all.median_ns * 1e-6,
           all.max_ns * 1e-6, one.median_ns / all.median_ns);
+      if (out.contains("linear_solvers")) {
+        const nlohmann::json& k = out["linear_solvers"];
+        std::printf(
+            "walk_4_steps, 30 IPOPT iterations (median of 3): condensed %.2f s (IPOPT %.2f s), "
+            "mumps %.2f s (IPOPT %.2f s)\n",
+            k["condensed_s"].get<double>(), k["condensed_ipopt_s"].get<double>(),
+            k["mumps_s"].get<double>(), k["mumps_ipopt_s"].get<double>());
+      }
     }
   } catch (const std::exception& error) {
     std::cerr << "mcpc bench plan: " << error.what() << "\n";
