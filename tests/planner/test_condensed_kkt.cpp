@@ -129,6 +129,41 @@ TEST(CondensedKkt, TheRestorationPhasesComponentsOfFourIndicesAreEliminated) {
   expect_solves(s, 20, 20);
 }
 
+TEST(CondensedKkt, RestorationComponentsWithBarrierTermsFarApartAreEliminatedAccurately) {
+  // A row's slack near its bound (Σs 1e12) and relaxations far from theirs (1e-8) beside ones
+  // near (1e8): the block's eigenvalues span 20 orders of magnitude.
+  System s(6);
+  for (int i = 0; i < 6; ++i) s.add(i, i, 1.0 + i);
+  const double slack[] = {1e12, 1e-6, 3.0, 1e9};
+  const double relax[][2] = {{1e-8, 1e8}, {1e8, 1e-8}, {1e-8, 1e-8}, {2.0, 1e10}};
+  for (int r = 0; r < 4; ++r) {
+    const int sl = s.add_index(), y = s.add_index(), p = s.add_index(), q = s.add_index();
+    s.add(sl, sl, slack[r]);
+    s.add(sl, y, -1.0);
+    s.add(y, y, r == 2 ? -1e-9 : 0.0);
+    s.add(p, p, relax[r][0]);
+    s.add(q, q, relax[r][1]);
+    s.add(y, p, -1.0);
+    s.add(y, q, 1.0);
+    s.add(y, r, 0.5);
+    s.add(y, r + 2, -0.25);
+  }
+  CondensedSystem solver;
+  ASSERT_EQ(solver.analyse(s.dimension, 6, s.rows, s.cols), CondensedSystem::Status::ok);
+  ASSERT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::ok);
+  EXPECT_EQ(solver.negative_eigenvalues(), 4);  // one per row
+  const Eigen::VectorXd b = Eigen::VectorXd::Random(s.dimension);
+  Eigen::VectorXd x = b;
+  solver.solve(x.data());
+  // Entry by entry, the residual against the magnitudes that meet in each row: within 1e-9 (a
+  // relaxation's x = (b + x_y)/Σ with Σ = 1e-8 cancels; a dense LU with full pivoting left
+  // residuals of 0.7 against a scale of 0.9 on the same system).
+  const Eigen::VectorXd residual = s.dense * x - b;
+  const Eigen::VectorXd scale = s.dense.cwiseAbs() * x.cwiseAbs() + b.cwiseAbs();
+  for (int i = 0; i < s.dimension; ++i)
+    EXPECT_LT(std::abs(residual(i)), 1e-9 * scale(i)) << "row " << i;
+}
+
 TEST(CondensedKkt, AnyPrimalSplitGivesTheSameSolution) {
   // Keeping none joins everything into one component, too large; keeping the variables and the
   // first two rows' slacks and multipliers (indices 12–15) solves the same.

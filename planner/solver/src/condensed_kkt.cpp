@@ -51,9 +51,20 @@ int find_root(std::vector<int>& parent, int i) {
   return i;
 }
 
-// The inverse (column-major, in place of `inverse`) and the number of negative eigenvalues of a
-// small symmetric block; false when it is singular.
-bool invert_block(const double* block, int b, double* inverse, int& negative) {
+// The inverse (column-major, into `inverse`) and the number of negative eigenvalues of a small
+// symmetric block; false when it is singular.
+//
+// A 2×2 block in closed form: IPOPT's [Σs, −1; −1, −δ] has det = −(Σs δ + 1), without
+// cancellation. Larger blocks (the restoration phase's: a multiplier with its slack and its p, n
+// relaxations, each coupled only to the multiplier, diagonals from 1e-8 to 1e12) by LDLᵀ whose
+// pivots are the members not coupled to the kept indices first, leaves first among them (fewest
+// couplings left, then the largest diagonal): the slack and the relaxations, then the multiplier,
+// whose pivot −δ − Σ 1/Σ sums terms of one sign, so the solves are accurate entry by entry however
+// far apart the diagonals are. A pivot too small against its column is left to the eigenvalues (a
+// 2×2 pivot would be needed).
+bool invert_block(const double* block, int b, const char* coupled, double* inverse, double* factor,
+                  int* pivot_order, bool& factored, int& negative) {
+  factored = false;
   if (b == 2) {
     const double a = block[0], c = block[1], d = block[3];
     const double det = a * d - c * c;
@@ -66,6 +77,66 @@ bool invert_block(const double* block, int b, double* inverse, int& negative) {
   }
   using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxBlock, kMaxBlock>;
   const Small m = Eigen::Map<const Eigen::MatrixXd>(block, b, b);
+  // LDLᵀ with diagonal pivoting, in place: after step k, column k below the pivot holds L.
+  Small f = m;
+  int order[kMaxBlock];
+  for (int k = 0; k < b; ++k) order[k] = k;
+  bool pivoted = true;
+  for (int k = 0; k < b && pivoted; ++k) {
+    // The pivot: a member not coupled to the kept indices before one that is, then the fewest
+    // couplings left (a leaf of the block), then the largest diagonal.
+    int best = -1, best_rank = 2 * kMaxBlock + 2;
+    for (int i = k; i < b; ++i) {
+      int rank = coupled[order[i]] ? kMaxBlock + 1 : 0;
+      for (int j = k; j < b; ++j) rank += j != i && f(i, j) != 0.0;
+      if (f(i, i) != 0.0 && (rank < best_rank ||
+                             (rank == best_rank && std::abs(f(i, i)) > std::abs(f(best, best))))) {
+        best = i;
+        best_rank = rank;
+      }
+    }
+    if (best < 0) {
+      pivoted = false;
+      break;
+    }
+    if (best != k) {
+      f.row(k).swap(f.row(best));
+      f.col(k).swap(f.col(best));
+      std::swap(order[k], order[best]);
+    }
+    const double d = f(k, k);
+    double column = 0.0;
+    for (int i = k + 1; i < b; ++i) column = std::max(column, std::abs(f(i, k)));
+    if (!std::isfinite(d) || !(std::abs(d) > 1e-12 * column) || d == 0.0) {
+      pivoted = false;
+      break;
+    }
+    for (int i = k + 1; i < b; ++i) f(i, k) /= d;
+    for (int j = k + 1; j < b; ++j)  // both triangles: the next pivot's swaps need them
+      for (int i = k + 1; i < b; ++i) f(i, j) -= f(i, k) * f(j, k) * d;
+    for (int j = k + 1; j < b; ++j) f(k, j) = f(j, k);
+  }
+  if (pivoted) {
+    factored = true;
+    Eigen::Map<Eigen::MatrixXd>(factor, b, b) = f;
+    std::copy(order, order + b, pivot_order);
+    negative = 0;
+    for (int k = 0; k < b; ++k)
+      if (f(k, k) < 0.0) ++negative;
+    // B⁻¹ = Pᵀ L⁻ᵀ D⁻¹ L⁻¹ P, column by column.
+    Eigen::Map<Eigen::MatrixXd> out(inverse, b, b);
+    for (int col = 0; col < b; ++col) {
+      double x[kMaxBlock];
+      for (int k = 0; k < b; ++k) x[k] = order[k] == col ? 1.0 : 0.0;
+      for (int k = 0; k < b; ++k)
+        for (int i = k + 1; i < b; ++i) x[i] -= f(i, k) * x[k];
+      for (int k = 0; k < b; ++k) x[k] /= f(k, k);
+      for (int k = b - 1; k >= 0; --k)
+        for (int i = k + 1; i < b; ++i) x[k] -= f(i, k) * x[i];
+      for (int k = 0; k < b; ++k) out(order[k], col) = x[k];
+    }
+    return true;
+  }
   Eigen::SelfAdjointEigenSolver<Small> eigen(m);
   if (eigen.info() != Eigen::Success) return false;
   const auto& lambda = eigen.eigenvalues();
@@ -81,7 +152,35 @@ bool invert_block(const double* block, int b, double* inverse, int& negative) {
   return true;
 }
 
+// x := B⁻¹ x with invert_block's factors (P B Pᵀ = L D Lᵀ, L below the diagonal of `factor`).
+void solve_factored(const double* factor, const int* order, int b, double* x) {
+  double y[kMaxBlock];
+  for (int k = 0; k < b; ++k) y[k] = x[order[k]];
+  for (int k = 0; k < b; ++k)
+    for (int i = k + 1; i < b; ++i) y[i] -= factor[i + k * b] * y[k];
+  for (int k = 0; k < b; ++k) y[k] /= factor[k + k * b];
+  for (int k = b - 1; k >= 0; --k)
+    for (int i = k + 1; i < b; ++i) y[k] -= factor[i + k * b] * y[i];
+  for (int k = 0; k < b; ++k) x[order[k]] = y[k];
+}
+
 }  // namespace
+
+void CondensedSystem::solve_block(int c, double* x) const {
+  const int b = member_offset_[c + 1] - member_offset_[c];
+  if (factored_[c]) {
+    solve_factored(factor_.data() + block_offset_[c], order_.data() + member_offset_[c], b, x);
+    return;
+  }
+  const double* inv = inverse_.data() + block_offset_[c];
+  double y[kMaxBlock];
+  for (int p = 0; p < b; ++p) {
+    double sum = 0.0;
+    for (int q = 0; q < b; ++q) sum += inv[p + q * b] * x[q];
+    y[p] = sum;
+  }
+  std::copy(y, y + b, x);
+}
 
 CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
                                                  const std::vector<int>& rows,
@@ -163,6 +262,7 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
       }
   std::sort(links.begin(), links.end());
   links.erase(std::unique(links.begin(), links.end()), links.end());
+  coupled_ = coupled;
   // Groups of components with the same neighbours.
   std::map<std::vector<int>, int> group_of;
   std::vector<std::vector<int>> group_columns;
@@ -231,6 +331,10 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
   }
   block_.assign(block_offset_.back(), 0.0);
   inverse_.assign(block_offset_.back(), 0.0);
+  factor_.assign(block_offset_.back(), 0.0);
+  order_.assign(member_.size(), 0);
+  factored_.assign(count, 0);
+  member_rhs_.assign(member_.size(), 0.0);
   coupling_.assign(coupling_offset_.back(), 0.0);
   schur_.assign(static_cast<std::size_t>(kept_) * kept_, 0.0);
   kept_rhs_.assign(kept_, 0.0);
@@ -267,9 +371,12 @@ CondensedSystem::Status CondensedSystem::factorise(const double* values) {
   for (int c = 0; c < count; ++c) {
     const int b = member_offset_[c + 1] - member_offset_[c];
     int negative = 0;
-    if (!invert_block(block_.data() + block_offset_[c], b, inverse_.data() + block_offset_[c],
-                      negative))
+    bool factored = false;
+    if (!invert_block(block_.data() + block_offset_[c], b, coupled_.data() + member_offset_[c],
+                      inverse_.data() + block_offset_[c], factor_.data() + block_offset_[c],
+                      order_.data() + member_offset_[c], factored, negative))
       return Status::singular;
+    factored_[c] = factored;
     negative_ += negative;
   }
   const long kept = kept_;
@@ -359,17 +466,14 @@ void CondensedSystem::solve(double* rhs) {
   const int count = components();
   const int one_i = 1;
   const double one = 1.0, zero = 0.0;
-  // Forward: y = B⁻¹ b_E into the components' places, then b_R −= U y group by group.
+  // Forward: y = B⁻¹ b_E into the components' places (b_E kept), then b_R −= U y group by group.
   for (int c = 0; c < count; ++c) {
     const int b = member_offset_[c + 1] - member_offset_[c];
     const int* members = member_.data() + member_offset_[c];
-    const double* inv = inverse_.data() + block_offset_[c];
+    double* kept_b = member_rhs_.data() + member_offset_[c];
     double y[kMaxBlock];
-    for (int p = 0; p < b; ++p) {
-      double sum = 0.0;
-      for (int q = 0; q < b; ++q) sum += inv[p + q * b] * rhs[members[q]];
-      y[p] = sum;
-    }
+    for (int p = 0; p < b; ++p) y[p] = kept_b[p] = rhs[members[p]];
+    solve_block(c, y);
     for (int p = 0; p < b; ++p) rhs[members[p]] = y[p];
   }
   for (int g = 0; g < groups(); ++g) {
@@ -405,7 +509,7 @@ void CondensedSystem::solve(double* rhs) {
     dsytrs_("L", &n, &one_i, schur_.data(), &n, pivots_.data(), kept_rhs_.data(), &n, &info);
   }
   for (int k = 0; k < n; ++k) rhs[kept_index_[k]] = kept_rhs_[k];
-  // Back: t = Uᵀ x_R per coupled member, x_E = y − B⁻¹ t.
+  // Back: t = Uᵀ x_R per coupled member, x_E = B⁻¹ (b_E − t).
   for (int g = 0; g < groups(); ++g) {
     const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
     const int cols_g = column_offset_[g + 1] - column_offset_[g];
@@ -420,13 +524,12 @@ void CondensedSystem::solve(double* rhs) {
   for (int c = 0; c < count; ++c) {
     const int b = member_offset_[c + 1] - member_offset_[c];
     const int* members = member_.data() + member_offset_[c];
-    const double* inv = inverse_.data() + block_offset_[c];
+    const double* kept_b = member_rhs_.data() + member_offset_[c];
     const double* t = member_value_.data() + member_offset_[c];
-    for (int p = 0; p < b; ++p) {
-      double sum = 0.0;
-      for (int q = 0; q < b; ++q) sum += inv[p + q * b] * t[q];
-      rhs[members[p]] -= sum;
-    }
+    double x[kMaxBlock];
+    for (int p = 0; p < b; ++p) x[p] = kept_b[p] - t[p];
+    solve_block(c, x);
+    for (int p = 0; p < b; ++p) rhs[members[p]] = x[p];
   }
 }
 

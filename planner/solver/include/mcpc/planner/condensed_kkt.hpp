@@ -67,7 +67,8 @@ class CondensedSystem {
   int groups() const { return static_cast<int>(neighbour_offset_.size()) - 1; }
 
  private:
-  void assemble(const double* values);  // scatter the values, form the Schur complement
+  void assemble(const double* values);       // scatter the values into their places
+  void solve_block(int c, double* x) const;  // x := B⁻¹ x for component c's members
 
   int dimension_ = 0, primal_ = 0, kept_ = 0, negative_ = 0;
   // The last factorisation: Cholesky of the variables' block and of the negated complement of the
@@ -77,9 +78,13 @@ class CondensedSystem {
   std::vector<int> position_;    // per index: its position in the kept block, or −1
   std::vector<int> kept_index_;  // per kept position: the index
   // Components: members [member_offset_[c], member_offset_[c+1]) of member_, their blocks
-  // (b×b, column-major) at block_offset_[c] of block_ (their inverses in inverse_).
-  std::vector<int> member_offset_, member_, block_offset_;
-  std::vector<double> block_, inverse_;
+  // (b×b, column-major) at block_offset_[c] of block_, their inverses in inverse_ and, for
+  // blocks larger than 2×2 that pivot on their diagonal, the LDLᵀ factors in factor_ with the
+  // pivot order in order_ (factored_[c]): the solves use those, more accurate than the inverse
+  // when the barrier terms of one block lie orders of magnitude apart.
+  std::vector<int> member_offset_, member_, block_offset_, order_;
+  std::vector<double> block_, inverse_, factor_, member_rhs_;
+  std::vector<char> factored_, coupled_;  // coupled_: per member slot, coupled to a kept index
   // Groups: the components coupled to the same kept positions neighbour_[neighbour_offset_[g],
   // …) (ascending). Column j of a group is one member coupled to them, column_member_[
   // column_offset_[g] + j] (its slot in member_); the couplings, neighbours × columns,
