@@ -138,6 +138,32 @@ TEST(MotionProblem, GradientMatchesFiniteDifferences) {
   }
 }
 
+// Each interval's share of the cost and its gradient is summed in interval order after the
+// parallel evaluation: the same bits on one thread and on three (whichever thread takes which
+// interval), so a plan does not depend on the machine's cores.
+TEST(MotionProblem, TheEvaluationIsTheSameOnAnyNumberOfThreads) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  ProblemOptions one, three;
+  one.threads = 1;
+  three.threads = 3;
+  auto a = MotionProblem::create(s, one);
+  auto b = MotionProblem::create(s, three);
+  const int n = a->variable_count(), m = a->constraint_count();
+  for (int seed = 0; seed < 4; ++seed) {
+    const Eigen::VectorXd z = perturbed_start(*a, s, 20 + seed);
+    double fa = 0.0, fb = 0.0;
+    Eigen::VectorXd ga(n), gb(n), ca(m), cb(m), ja(a->jacobian_nonzeros()), jb(ja.size());
+    ASSERT_TRUE(a->objective(z.data(), fa) && b->objective(z.data(), fb));
+    ASSERT_TRUE(a->gradient(z.data(), ga.data()) && b->gradient(z.data(), gb.data()));
+    ASSERT_TRUE(a->constraints(z.data(), ca.data()) && b->constraints(z.data(), cb.data()));
+    ASSERT_TRUE(a->jacobian(z.data(), ja.data()) && b->jacobian(z.data(), jb.data()));
+    EXPECT_EQ(fa, fb);
+    EXPECT_TRUE(ga == gb) << (ga - gb).cwiseAbs().maxCoeff();
+    EXPECT_TRUE(ca == cb);
+    EXPECT_TRUE(ja == jb);
+  }
+}
+
 // The cost is its residuals squared plus the time term, and its Gauss–Newton Hessian is 2 JᵀJ with
 // J the residuals' Jacobian by central differences (the whole matrix, inside the structure).
 void expect_gauss_newton_hessian_matches_differences(Discretisation discretisation) {

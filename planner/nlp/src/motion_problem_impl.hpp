@@ -167,9 +167,7 @@ class MotionProblemImpl final : public MotionProblem {
     Eigen::MatrixXd coefficients, rho_dyn, jac_dyn, rho_kin, jac_kin, jl_dyn, jl_kin;
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
-    Eigen::VectorXd gradient;
     Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
-    double cost = 0.0;
     double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
   };
@@ -228,6 +226,12 @@ class MotionProblemImpl final : public MotionProblem {
   Eigen::VectorXd residual_;
   std::vector<int> hess_rows_, hess_cols_;
   std::vector<Eigen::MatrixXd> hess_blocks_;
+  // Per interval: its cost, its cost gradient over its locals and the duration's part.
+  struct IntervalCost {
+    double cost = 0.0, duration = 0.0;
+    Eigen::VectorXd gradient;
+  };
+  std::vector<IntervalCost> interval_costs_;
   bool hessian_mode_ = false, hessian_valid_ = false;
   EvaluationTimes times_;
 };
@@ -262,7 +266,6 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
                                                               TaylorExpansion::interval_end));
     }
     w.in.local.resize(layout_.coordinates(), 4);
-    w.gradient.setZero(layout_.variable_count());
   }
   small_rows_ = static_cast<int>(layout_.small_rows().size());
   for (const SmallRow& row : layout_.small_rows())
@@ -311,6 +314,9 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   gram_root_ = gram_.llt().matrixL().transpose();
   residual_.setZero(residuals_);
   setup_hessian();
+  interval_costs_.resize(intervals_.size());
+  for (std::size_t v = 0; v < intervals_.size(); ++v)
+    interval_costs_[v].gradient.setZero(static_cast<long>(intervals_[v].locals.size()));
   // The residuals' Jacobian of the largest interval, so that no evaluation allocates.
   int most_residuals = 0, most_locals = 0;
   for (const IntervalSetup& iv : intervals_) {
@@ -747,11 +753,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   layout_.load(z);
   phase_coefficients(z);
   const double a = scenario_.cost.torque;
-  for (Workspace& w : workspaces_) {
-    w.gradient.setZero();
-    w.cost = 0.0;
-    w.ok = true;
-  }
+  for (Workspace& w : workspaces_) w.ok = true;
   double* jac = jac_.data();
   double* g = g_.data();
   const auto intervals_start = std::chrono::steady_clock::now();
@@ -759,6 +761,10 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
     const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
     const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
+    // This interval's share of the cost and its gradient (over its locals, and its phase's
+    // duration), summed in interval order after the pool: the same sums on any number of threads.
+    IntervalCost& share = interval_costs_[static_cast<std::size_t>(v)];
+    share.cost = share.duration = 0.0;
     Dynamics& dyn =
         *(iv.end_knot ? w.dynamics_end : w.dynamics)[static_cast<std::size_t>(iv.phase)];
     Kinematics& kin =
@@ -791,7 +797,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         torque_sq += r.dot(gram_ * r);
       }
     }
-    w.cost += a_iv * h * torque_sq;
+    share.cost += a_iv * h * torque_sq;
     // The cost's residuals: torque (√(a h) Lᵀρ_j), contact rows (in the loop below), jerk.
     double* residual = residual_.data() + iv.residual_begin;
     const double root_a = std::sqrt(a_iv * h), root_c = std::sqrt(contact_weight * h);
@@ -816,7 +822,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       g[static_cast<std::size_t>(iv.row_begin) + r] = value * spec.scale;
       if (is_contact_row(spec)) {
         const double e = value * spec.scale;
-        w.cost += contact_weight * h * e * e;
+        share.cost += contact_weight * h * e * e;
         w.contact_sq += contact_weight * e * e;
         *residual++ = root_c * e;
       }
@@ -857,21 +863,19 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
             local_of(iv, layout_.share_var(iv.phase, static_cast<int>(s), true)), 1.0);
     }
     // Torque cost gradient.
-    Eigen::VectorXd& grad = w.gradient;
+    Eigen::VectorXd& grad = share.gradient;  // over the locals
+    grad.setZero(nl);
     for (int j = 0; j < ph.torque_outputs; ++j) {
       if (Grid) {
         for (int l = 0; l < nl; ++l)
-          grad(iv.locals[static_cast<std::size_t>(l)]) +=
-              2.0 * a_iv * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
+          grad(l) += 2.0 * a_iv * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
       } else {
         const Eigen::Matrix<double, M, 1> gr =
             2.0 * a_iv * h * (gram_ * w.rho_dyn.row(j).transpose());
-        for (int l = 0; l < nl; ++l)
-          grad(iv.locals[static_cast<std::size_t>(l)]) +=
-              gr.dot(w.jl_dyn.template block<M, 1>(j * M, l));
+        for (int l = 0; l < nl; ++l) grad(l) += gr.dot(w.jl_dyn.template block<M, 1>(j * M, l));
       }
     }
-    grad(layout_.duration_var(iv.phase)) += a_iv / kIntervalsPerPhase * torque_sq;
+    share.duration += a_iv / kIntervalsPerPhase * torque_sq;
     // Row entries.
     double* out = jac + iv.jac_begin;
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
@@ -899,11 +903,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
               }
         *out++ = d * spec.scale;
         if (is_contact_row(spec))
-          grad(var) += 2.0 * contact_weight * h * g[static_cast<std::size_t>(iv.row_begin) + r] *
-                       d * spec.scale;
+          grad(l) += 2.0 * contact_weight * h * g[static_cast<std::size_t>(iv.row_begin) + r] * d *
+                     spec.scale;
       }
     }
-    grad(layout_.duration_var(iv.phase)) += w.contact_sq / kIntervalsPerPhase;
+    share.duration += w.contact_sq / kIntervalsPerPhase;
     if (!hessian_mode_) return;
     // Gauss–Newton: the residuals' Jacobian J over the locals, then 2 JᵀJ. A residual √(w h)·x
     // also depends on T through √h: r / (2T); a jerk residual through h^(−5/2): −5r / (2T).
@@ -953,9 +957,13 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   for (const Workspace& w : workspaces_) eval_ok_ = eval_ok_ && w.ok;
   cost_ = 0.0;
   grad_.setZero();
-  for (const Workspace& w : workspaces_) {
-    cost_ += w.cost;
-    if (with_jacobian) grad_ += w.gradient;
+  for (std::size_t v = 0; v < intervals_.size(); ++v) {
+    const IntervalCost& share = interval_costs_[v];
+    cost_ += share.cost;
+    if (!with_jacobian) continue;
+    const std::vector<int>& locals = intervals_[v].locals;
+    for (std::size_t l = 0; l < locals.size(); ++l) grad_(locals[l]) += share.gradient(l);
+    grad_(layout_.duration_var(intervals_[v].phase)) += share.duration;
   }
   cost_ += layout_.jerk_and_time_cost(grad_.data());
   layout_.small_row_values(z, g_.data());

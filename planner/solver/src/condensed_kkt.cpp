@@ -464,17 +464,27 @@ CondensedSystem::Status CondensedSystem::factorise(const double* values) {
 
 void CondensedSystem::solve(double* rhs) {
   const int count = components();
-  const int one_i = 1;
+  const int n = kept_, one_i = 1;
   const double one = 1.0, zero = 0.0;
-  // Forward: y = B⁻¹ b_E into the components' places (b_E kept), then b_R −= U y group by group.
+  for (int k = 0; k < n; ++k) kept_rhs_[k] = rhs[kept_index_[k]];
+  // Forward: y = B⁻¹ b_E per component (b_E kept, y in member_value_), then b_R −= U y group by
+  // group. A 2×2 block (IPOPT's slack and multiplier) in place, from its inverse.
   for (int c = 0; c < count; ++c) {
-    const int b = member_offset_[c + 1] - member_offset_[c];
-    const int* members = member_.data() + member_offset_[c];
-    double* kept_b = member_rhs_.data() + member_offset_[c];
-    double y[kMaxBlock];
+    const int first = member_offset_[c], b = member_offset_[c + 1] - first;
+    const int* members = member_.data() + first;
+    double* kept_b = member_rhs_.data() + first;
+    double* y = member_value_.data() + first;
+    if (b == 2 && !factored_[c]) {
+      const double* inv = inverse_.data() + block_offset_[c];
+      const double b0 = rhs[members[0]], b1 = rhs[members[1]];
+      kept_b[0] = b0;
+      kept_b[1] = b1;
+      y[0] = inv[0] * b0 + inv[2] * b1;
+      y[1] = inv[1] * b0 + inv[3] * b1;
+      continue;
+    }
     for (int p = 0; p < b; ++p) y[p] = kept_b[p] = rhs[members[p]];
     solve_block(c, y);
-    for (int p = 0; p < b; ++p) rhs[members[p]] = y[p];
   }
   for (int g = 0; g < groups(); ++g) {
     const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
@@ -482,15 +492,13 @@ void CondensedSystem::solve(double* rhs) {
     const int* nb = neighbour_.data() + neighbour_offset_[g];
     const int* columns = column_member_.data() + column_offset_[g];
     double* y = scaled_.data();
-    for (int j = 0; j < cols_g; ++j) y[j] = rhs[member_[columns[j]]];
+    for (int j = 0; j < cols_g; ++j) y[j] = member_value_[columns[j]];
     dgemv_("N", &rows_g, &cols_g, &one, coupling_.data() + coupling_offset_[g], &rows_g, y, &one_i,
            &zero, gathered_.data(), &one_i);
-    for (int a = 0; a < rows_g; ++a) rhs[kept_index_[nb[a]]] -= gathered_[a];
+    for (int a = 0; a < rows_g; ++a) kept_rhs_[nb[a]] -= gathered_[a];
   }
   // The Schur complement.
-  const int n = kept_;
   int info = 0;
-  for (int k = 0; k < n; ++k) kept_rhs_[k] = rhs[kept_index_[k]];
   if (n > 0 && cholesky_) {
     // A = L Lᵀ, Y = B L⁻ᵀ, −T = M Mᵀ: z = L⁻¹ r₁, x₂ = (M Mᵀ)⁻¹ (Y z − r₂), x₁ = L⁻ᵀ (z − Yᵀ x₂).
     const int p = primal_, m = n - p;
@@ -509,7 +517,8 @@ void CondensedSystem::solve(double* rhs) {
     dsytrs_("L", &n, &one_i, schur_.data(), &n, pivots_.data(), kept_rhs_.data(), &n, &info);
   }
   for (int k = 0; k < n; ++k) rhs[kept_index_[k]] = kept_rhs_[k];
-  // Back: t = Uᵀ x_R per coupled member, x_E = B⁻¹ (b_E − t).
+  // Back: t = Uᵀ x_R per coupled member (in member_value_, 0 for the others), x_E = B⁻¹ (b_E − t).
+  std::fill(member_value_.begin(), member_value_.end(), 0.0);
   for (int g = 0; g < groups(); ++g) {
     const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
     const int cols_g = column_offset_[g + 1] - column_offset_[g];
@@ -522,10 +531,17 @@ void CondensedSystem::solve(double* rhs) {
     for (int j = 0; j < cols_g; ++j) member_value_[columns[j]] = t[j];
   }
   for (int c = 0; c < count; ++c) {
-    const int b = member_offset_[c + 1] - member_offset_[c];
-    const int* members = member_.data() + member_offset_[c];
-    const double* kept_b = member_rhs_.data() + member_offset_[c];
-    const double* t = member_value_.data() + member_offset_[c];
+    const int first = member_offset_[c], b = member_offset_[c + 1] - first;
+    const int* members = member_.data() + first;
+    const double* kept_b = member_rhs_.data() + first;
+    const double* t = member_value_.data() + first;
+    if (b == 2 && !factored_[c]) {
+      const double* inv = inverse_.data() + block_offset_[c];
+      const double r0 = kept_b[0] - t[0], r1 = kept_b[1] - t[1];
+      rhs[members[0]] = inv[0] * r0 + inv[2] * r1;
+      rhs[members[1]] = inv[1] * r0 + inv[3] * r1;
+      continue;
+    }
     double x[kMaxBlock];
     for (int p = 0; p < b; ++p) x[p] = kept_b[p] - t[p];
     solve_block(c, x);
