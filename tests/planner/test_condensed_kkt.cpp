@@ -89,9 +89,10 @@ System ipopt_shaped(int n, int inequalities, int equalities, double w_shift, uns
 }
 
 // Solves with the condensed system and checks the solution and the inertia.
-void expect_solves(const System& s, int primal, int expected_kept) {
+void expect_solves(const System& s, int primal, int expected_kept, int tile = 64) {
   CondensedSystem solver;
-  ASSERT_EQ(solver.analyse(s.dimension, primal, s.rows, s.cols), CondensedSystem::Status::ok);
+  ASSERT_EQ(solver.analyse(s.dimension, primal, s.rows, s.cols, 8, tile),
+            CondensedSystem::Status::ok);
   EXPECT_EQ(solver.kept(), expected_kept);
   ASSERT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::ok);
   EXPECT_EQ(solver.negative_eigenvalues(), s.negative_eigenvalues());
@@ -162,6 +163,27 @@ TEST(CondensedKkt, RestorationComponentsWithBarrierTermsFarApartAreEliminatedAcc
   const Eigen::VectorXd scale = s.dense.cwiseAbs() * x.cwiseAbs() + b.cwiseAbs();
   for (int i = 0; i < s.dimension; ++i)
     EXPECT_LT(std::abs(residual(i)), 1e-9 * scale(i)) << "row " << i;
+}
+
+TEST(CondensedKkt, TheVariablesBlockIsFactorisedByTilesInsideItsEnvelope) {
+  // 64 variables, rows over 4 consecutive columns (a band), two rows over variables far apart
+  // (to the end of the order: a border), lone equality multipliers; tiles of 8 and of 5 (the
+  // last tile short), the whole block as one tile.
+  System s = ipopt_shaped(64, 200, 5, 0.0, 6);
+  for (const auto& [a, b] : {std::pair{3, 60}, std::pair{10, 50}}) {
+    const int slack = s.add_index(), multiplier = s.add_index();
+    s.add(slack, slack, 2.0);
+    s.add(slack, multiplier, -1.0);
+    s.add(multiplier, a, 0.7);
+    s.add(multiplier, b, -0.3);
+  }
+  for (const int tile : {8, 5, 64}) {
+    SCOPED_TRACE(tile);
+    expect_solves(s, 64, 69, tile);
+  }
+  // Indefinite: Cholesky fails in some tile, Bunch–Kaufman counts.
+  const System indefinite = ipopt_shaped(64, 40, 3, -6.0, 7);
+  expect_solves(indefinite, 64, 67, 8);
 }
 
 TEST(CondensedKkt, AnyPrimalSplitGivesTheSameSolution) {

@@ -182,12 +182,56 @@ void CondensedSystem::solve_block(int c, double* x) const {
   std::copy(y, y + b, x);
 }
 
+// The primal block's order: the indices coupled to others far from them (a phase's duration, a
+// placement held over several phases: reach more than twice the median) move to its end, the
+// rest keep their order, so the Schur complement is a narrow envelope with a dense border.
+void CondensedSystem::order_primal(std::vector<std::pair<int, int>>& links,
+                                   const std::vector<int>& rows, const std::vector<int>& cols) {
+  const int p = primal_;
+  std::vector<int> reach(p, 0);
+  for (std::size_t k = 0; k < links.size();) {
+    std::size_t end = k;
+    int low = p, high = -1;
+    for (; end < links.size() && links[end].first == links[k].first; ++end)
+      if (links[end].second < p) {
+        low = std::min(low, links[end].second);
+        high = std::max(high, links[end].second);
+      }
+    for (std::size_t e = k; e < end; ++e)
+      if (const int a = links[e].second; a < p) reach[a] = std::max({reach[a], a - low, high - a});
+    k = end;
+  }
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows[k] < p && cols[k] < p) {
+      const int d = std::abs(rows[k] - cols[k]);
+      reach[rows[k]] = std::max(reach[rows[k]], d);
+      reach[cols[k]] = std::max(reach[cols[k]], d);
+    }
+  std::vector<int> sorted(reach);
+  std::nth_element(sorted.begin(), sorted.begin() + p / 2, sorted.end());
+  const int limit = std::max(2 * (p > 0 ? sorted[p / 2] : 0), tile_);
+  std::vector<int> order;
+  for (int a = 0; a < p; ++a)
+    if (reach[a] <= limit) order.push_back(a);
+  for (int a = 0; a < p; ++a)
+    if (reach[a] > limit) order.push_back(a);
+  for (int pos = 0; pos < p; ++pos) {
+    position_[order[pos]] = pos;
+    kept_index_[pos] = order[pos];
+  }
+  for (auto& link : links)
+    if (link.second < p) link.second = position_[link.second];
+  std::sort(links.begin(), links.end());
+}
+
 CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
                                                  const std::vector<int>& rows,
-                                                 const std::vector<int>& cols, int max_block) {
+                                                 const std::vector<int>& cols, int max_block,
+                                                 int tile) {
   const std::size_t nz = rows.size();
-  if (cols.size() != nz || primal < 0 || primal > dimension || max_block > kMaxBlock)
+  if (cols.size() != nz || primal < 0 || primal > dimension || max_block > kMaxBlock || tile < 1)
     return Status::unsupported;
+  tile_ = tile;
   for (std::size_t k = 0; k < nz; ++k)
     if (rows[k] < 0 || rows[k] >= dimension || cols[k] < 0 || cols[k] >= dimension)
       return Status::unsupported;
@@ -263,6 +307,7 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
   std::sort(links.begin(), links.end());
   links.erase(std::unique(links.begin(), links.end()), links.end());
   coupled_ = coupled;
+  order_primal(links, rows, cols);
   // Groups of components with the same neighbours.
   std::map<std::vector<int>, int> group_of;
   std::vector<std::vector<int>> group_columns;
@@ -328,6 +373,28 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
       kind_[k] = 2;
       target_[k] = coupling_offset_[g] + row + column * (last - first);
     }
+  }
+  // The primal block's envelope (the first column of each row), by tiles: fill stays inside.
+  std::vector<int> lowest(primal, 0);
+  for (int a = 0; a < primal; ++a) lowest[a] = a;
+  for (int g = 0; g < group_count; ++g) {
+    const int* first = neighbour_.data() + neighbour_offset_[g];
+    const int* last = neighbour_.data() + neighbour_offset_[g + 1];
+    for (const int* a = first; a != last && *a < primal; ++a)
+      lowest[*a] = std::min(lowest[*a], *first);
+  }
+  for (std::size_t k = 0; k < nz; ++k) {
+    const int a = position_[rows[k]], b = position_[cols[k]];
+    if (a >= 0 && b >= 0 && a < primal && b < primal)
+      lowest[std::max(a, b)] = std::min(lowest[std::max(a, b)], std::min(a, b));
+  }
+  const int tiles = (primal + tile_ - 1) / tile_;
+  first_tile_.assign(tiles, 0);
+  for (int t = 0; t < tiles; ++t) {
+    int low = t * tile_;
+    for (int a = t * tile_; a < std::min(primal, (t + 1) * tile_); ++a)
+      low = std::min(low, lowest[a]);
+    first_tile_[t] = low / tile_;
   }
   block_.assign(block_offset_.back(), 0.0);
   inverse_.assign(block_offset_.back(), 0.0);
@@ -426,10 +493,10 @@ CondensedSystem::Status CondensedSystem::factorise(const double* values) {
     const int p = primal_, m = n - p;
     const double one = 1.0, minus_one = -1.0;
     double* c = schur_.data() + p + p * kept;
-    dpotrf_("L", &p, schur_.data(), &n, &info);
+    info = tiled_cholesky() ? 0 : 1;
     if (info == 0 && m > 0) {
-      dtrsm_("R", "L", "T", "N", &m, &p, &one, schur_.data(), &n, schur_.data() + p, &n);  // B L⁻ᵀ
-      dsyrk_("L", "N", &m, &p, &one, schur_.data() + p, &n, &minus_one, c, &n);            // −T
+      tiled_right_solve(schur_.data() + p, m);                                   // B L⁻ᵀ
+      dsyrk_("L", "N", &m, &p, &one, schur_.data() + p, &n, &minus_one, c, &n);  // −T
       dpotrf_("L", &m, c, &n, &info);
     }
     if (info == 0) {
@@ -460,6 +527,100 @@ CondensedSystem::Status CondensedSystem::factorise(const double* values) {
     }
   }
   return Status::ok;
+}
+
+// The primal block's Cholesky factor by tiles of tile_ indices, in place (lower triangle):
+// tile (I, J) is zero unless J ≥ first_tile_[I], and the factor keeps that envelope.
+bool CondensedSystem::tiled_cholesky() {
+  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size());
+  const double one = 1.0, minus_one = -1.0;
+  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
+  auto at = [&](int i, int j) {
+    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
+  };
+  for (int k = 0; k < tiles; ++k) {
+    const int sk = size(k);
+    int info = 0;
+    dpotrf_("L", &sk, at(k, k), &n, &info);
+    if (info != 0) return false;
+    for (int i = k + 1; i < tiles; ++i)
+      if (first_tile_[i] <= k) {
+        const int si = size(i);
+        dtrsm_("R", "L", "T", "N", &si, &sk, &one, at(k, k), &n, at(i, k), &n);
+      }
+    for (int j = k + 1; j < tiles; ++j) {
+      if (first_tile_[j] > k) continue;
+      const int sj = size(j);
+      dsyrk_("L", "N", &sj, &sk, &minus_one, at(j, k), &n, &one, at(j, j), &n);
+      for (int i = j + 1; i < tiles; ++i)
+        if (first_tile_[i] <= k) {
+          const int si = size(i);
+          dgemm_("N", "T", &si, &sj, &sk, &minus_one, at(i, k), &n, at(j, k), &n, &one, at(i, j),
+                 &n);
+        }
+    }
+  }
+  return true;
+}
+
+// Y := Y L⁻ᵀ for the m rows at y (leading dimension kept_), tile by tile.
+void CondensedSystem::tiled_right_solve(double* y, int m) {
+  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size());
+  const double one = 1.0, minus_one = -1.0;
+  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
+  auto at = [&](int i, int j) {
+    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
+  };
+  for (int k = 0; k < tiles; ++k) {
+    const int sk = size(k);
+    double* yk = y + static_cast<long>(k) * tile_ * n;
+    dtrsm_("R", "L", "T", "N", &m, &sk, &one, at(k, k), &n, yk, &n);
+    for (int i = k + 1; i < tiles; ++i)
+      if (first_tile_[i] <= k) {
+        const int si = size(i);
+        dgemm_("N", "T", &m, &si, &sk, &minus_one, yk, &n, at(i, k), &n, &one,
+               y + static_cast<long>(i) * tile_ * n, &n);
+      }
+  }
+}
+
+// x := L⁻¹ x and x := L⁻ᵀ x over the primal block, tile by tile.
+void CondensedSystem::tiled_forward(double* x) {
+  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
+  const double one = 1.0, minus_one = -1.0;
+  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
+  auto at = [&](int i, int j) {
+    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
+  };
+  for (int k = 0; k < tiles; ++k) {
+    const int sk = size(k);
+    dtrsv_("L", "N", "N", &sk, at(k, k), &n, x + k * tile_, &one_i);
+    for (int i = k + 1; i < tiles; ++i)
+      if (first_tile_[i] <= k) {
+        const int si = size(i);
+        dgemv_("N", &si, &sk, &minus_one, at(i, k), &n, x + k * tile_, &one_i, &one, x + i * tile_,
+               &one_i);
+      }
+  }
+}
+
+void CondensedSystem::tiled_backward(double* x) {
+  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
+  const double one = 1.0, minus_one = -1.0;
+  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
+  auto at = [&](int i, int j) {
+    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
+  };
+  for (int k = tiles - 1; k >= 0; --k) {
+    const int sk = size(k);
+    for (int i = k + 1; i < tiles; ++i)
+      if (first_tile_[i] <= k) {
+        const int si = size(i);
+        dgemv_("T", &si, &sk, &minus_one, at(i, k), &n, x + i * tile_, &one_i, &one, x + k * tile_,
+               &one_i);
+      }
+    dtrsv_("L", "T", "N", &sk, at(k, k), &n, x + k * tile_, &one_i);
+  }
 }
 
 void CondensedSystem::solve(double* rhs) {
@@ -506,13 +667,13 @@ void CondensedSystem::solve(double* rhs) {
     double* r1 = kept_rhs_.data();
     double* r2 = kept_rhs_.data() + p;
     const double* y_block = schur_.data() + p;
-    dtrsv_("L", "N", "N", &p, schur_.data(), &n, r1, &one_i);
+    tiled_forward(r1);
     if (m > 0) {
       dgemv_("N", &m, &p, &one, y_block, &n, r1, &one_i, &minus_one, r2, &one_i);
       dpotrs_("L", &m, &one_i, schur_.data() + p + static_cast<long>(p) * n, &n, r2, &m, &info);
       dgemv_("T", &m, &p, &minus_one, y_block, &n, r2, &one_i, &one, r1, &one_i);
     }
-    dtrsv_("L", "T", "N", &p, schur_.data(), &n, r1, &one_i);
+    tiled_backward(r1);
   } else if (n > 0) {
     dsytrs_("L", &n, &one_i, schur_.data(), &n, pivots_.data(), kept_rhs_.data(), &n, &info);
   }

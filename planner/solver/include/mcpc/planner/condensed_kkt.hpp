@@ -29,6 +29,7 @@
 // the calling thread, kept while a PrimalBlock is alive (one per IPOPT solve).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 namespace mcpc::planner::kkt {
@@ -54,8 +55,10 @@ class CondensedSystem {
 
   // Structure: keeps [0, primal) and what couples only to it; the rest in components of at most
   // `max_block` indices, or Status::unsupported.
+  // The primal block is factorised by tiles of `tile` indices, skipping those outside its
+  // envelope.
   Status analyse(int dimension, int primal, const std::vector<int>& rows,
-                 const std::vector<int>& cols, int max_block = 8);
+                 const std::vector<int>& cols, int max_block = 8, int tile = 64);
   // Values in the order of the analysed triplets. Fills negative_eigenvalues.
   Status factorise(const double* values);
   // Solves in place with the last factorisation.
@@ -69,8 +72,15 @@ class CondensedSystem {
  private:
   void assemble(const double* values);       // scatter the values into their places
   void solve_block(int c, double* x) const;  // x := B⁻¹ x for component c's members
+  void order_primal(std::vector<std::pair<int, int>>& links, const std::vector<int>& rows,
+                    const std::vector<int>& cols);
+  bool tiled_cholesky();
+  void tiled_right_solve(double* y, int m);
+  void tiled_forward(double* x);
+  void tiled_backward(double* x);
 
-  int dimension_ = 0, primal_ = 0, kept_ = 0, negative_ = 0;
+  int dimension_ = 0, primal_ = 0, kept_ = 0, negative_ = 0, tile_ = 64;
+  std::vector<int> first_tile_;  // per tile row of the primal block: its first nonzero tile
   // The last factorisation: Cholesky of the variables' block and of the negated complement of the
   // lone multipliers (else Bunch–Kaufman of the whole).
   bool cholesky_ = false;
