@@ -375,6 +375,21 @@ TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumpsThroughRestoratio
   expect_iterates_of_mumps(12, true);
 }
 
+// IPOPT's restoration phase, called at a point where every row holds, cannot reduce the
+// infeasibility and fails: that point is kept, as a stalled one is (status Feasible_No_Progress),
+// and it passes the verifier. The stance's quasi-static guess is such a point.
+TEST(PlanScenario, ARestorationFailureAtAFeasiblePointKeepsThatPoint) {
+  const Scenario s =
+      load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/stand_both_feet.yaml");
+  SolveSettings settings;
+  settings.options.emplace_back("start_with_resto", std::string("yes"));
+  const PlanningOutcome o = plan_scenario(s, ProblemOptions{}, settings);
+  EXPECT_EQ(o.result.status, "Feasible_No_Progress");
+  EXPECT_TRUE(o.result.success);
+  EXPECT_TRUE(o.result.worst.empty());
+  EXPECT_TRUE(verify_plan(o.plan, s, 1000.0).passed);
+}
+
 TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {
   const Scenario s =
       load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/stand_both_feet.yaml");

@@ -158,6 +158,7 @@ class Adapter final : public Ipopt::TNLP {
                              Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
                              const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
+    last_violation_ = inf_pr;
     if (settings_.progress)
       settings_.progress({round_, iter, obj, inf_pr,
                           std::chrono::duration<double>(Clock::now() - start_).count()});
@@ -188,7 +189,8 @@ class Adapter final : public Ipopt::TNLP {
   }
 
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
-  bool stalled_ = false;  // the round was ended by stalled()
+  bool stalled_ = false;           // the round was ended by stalled()
+  double last_violation_ = 1e300;  // IPOPT's primal infeasibility at the last iteration
   double cost_ = 0.0;
   int iterations_ = 0;
   WarmStart solution_;
@@ -327,12 +329,21 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     result.iterations += adapter->iterations_;
     result.rounds = round + 1;
     const bool stalled = adapter->stalled_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
-    result.status = stalled ? "Feasible_Cost_Stalled" : status_name(adapter->status_);
+    // IPOPT's line search found no acceptable step and its restoration phase, called at a point
+    // that is almost feasible, could not reduce the infeasibility (or the step became too small):
+    // the iterate it stopped at is kept when every row holds there, as a stalled one is.
+    const bool stuck = (adapter->status_ == Ipopt::RESTORATION_FAILURE ||
+                        adapter->status_ == Ipopt::STOP_AT_TINY_STEP) &&
+                       adapter->last_violation_ <= settings.acceptable_violation;
+    result.status = stalled ? "Feasible_Cost_Stalled"
+                    : stuck ? "Feasible_No_Progress"
+                            : status_name(adapter->status_);
     result.cost = adapter->cost_;
     // IPOPT's infeasibility is in its own row scaling: a stalled point must meet ours as well.
     result.success = adapter->status_ == Ipopt::SUCCESS ||
                      adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT ||
-                     (stalled && worst_rows(problem, adapter->solution_.z).empty());
+                     ((stalled || stuck) && worst_rows(problem, adapter->solution_.z).empty());
+    if (stuck && !result.success) result.status = status_name(adapter->status_);
     if (adapter->solution_.valid()) {
       current = adapter->solution_;
       result.solution = current;
