@@ -529,34 +529,38 @@ CondensedSystem::Status CondensedSystem::factorise(const double* values) {
   return Status::ok;
 }
 
+// Tile t's size, and the start of tile (i, j) of the primal block in schur_.
+int CondensedSystem::tile_size(int t) const {
+  return std::min(tile_, primal_ - t * tile_);
+}
+double* CondensedSystem::tile_at(int i, int j) {
+  return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * kept_;
+}
+
 // The primal block's Cholesky factor by tiles of tile_ indices, in place (lower triangle):
 // tile (I, J) is zero unless J ≥ first_tile_[I], and the factor keeps that envelope.
 bool CondensedSystem::tiled_cholesky() {
-  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size());
+  const int n = kept_, tiles = static_cast<int>(first_tile_.size());
   const double one = 1.0, minus_one = -1.0;
-  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
-  auto at = [&](int i, int j) {
-    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
-  };
   for (int k = 0; k < tiles; ++k) {
-    const int sk = size(k);
+    const int sk = tile_size(k);
     int info = 0;
-    dpotrf_("L", &sk, at(k, k), &n, &info);
+    dpotrf_("L", &sk, tile_at(k, k), &n, &info);
     if (info != 0) return false;
     for (int i = k + 1; i < tiles; ++i)
       if (first_tile_[i] <= k) {
-        const int si = size(i);
-        dtrsm_("R", "L", "T", "N", &si, &sk, &one, at(k, k), &n, at(i, k), &n);
+        const int si = tile_size(i);
+        dtrsm_("R", "L", "T", "N", &si, &sk, &one, tile_at(k, k), &n, tile_at(i, k), &n);
       }
     for (int j = k + 1; j < tiles; ++j) {
       if (first_tile_[j] > k) continue;
-      const int sj = size(j);
-      dsyrk_("L", "N", &sj, &sk, &minus_one, at(j, k), &n, &one, at(j, j), &n);
+      const int sj = tile_size(j);
+      dsyrk_("L", "N", &sj, &sk, &minus_one, tile_at(j, k), &n, &one, tile_at(j, j), &n);
       for (int i = j + 1; i < tiles; ++i)
         if (first_tile_[i] <= k) {
-          const int si = size(i);
-          dgemm_("N", "T", &si, &sj, &sk, &minus_one, at(i, k), &n, at(j, k), &n, &one, at(i, j),
-                 &n);
+          const int si = tile_size(i);
+          dgemm_("N", "T", &si, &sj, &sk, &minus_one, tile_at(i, k), &n, tile_at(j, k), &n, &one,
+                 tile_at(i, j), &n);
         }
     }
   }
@@ -565,20 +569,16 @@ bool CondensedSystem::tiled_cholesky() {
 
 // Y := Y L⁻ᵀ for the m rows at y (leading dimension kept_), tile by tile.
 void CondensedSystem::tiled_right_solve(double* y, int m) {
-  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size());
+  const int n = kept_, tiles = static_cast<int>(first_tile_.size());
   const double one = 1.0, minus_one = -1.0;
-  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
-  auto at = [&](int i, int j) {
-    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
-  };
   for (int k = 0; k < tiles; ++k) {
-    const int sk = size(k);
+    const int sk = tile_size(k);
     double* yk = y + static_cast<long>(k) * tile_ * n;
-    dtrsm_("R", "L", "T", "N", &m, &sk, &one, at(k, k), &n, yk, &n);
+    dtrsm_("R", "L", "T", "N", &m, &sk, &one, tile_at(k, k), &n, yk, &n);
     for (int i = k + 1; i < tiles; ++i)
       if (first_tile_[i] <= k) {
-        const int si = size(i);
-        dgemm_("N", "T", &m, &si, &sk, &minus_one, yk, &n, at(i, k), &n, &one,
+        const int si = tile_size(i);
+        dgemm_("N", "T", &m, &si, &sk, &minus_one, yk, &n, tile_at(i, k), &n, &one,
                y + static_cast<long>(i) * tile_ * n, &n);
       }
   }
@@ -586,40 +586,32 @@ void CondensedSystem::tiled_right_solve(double* y, int m) {
 
 // x := L⁻¹ x and x := L⁻ᵀ x over the primal block, tile by tile.
 void CondensedSystem::tiled_forward(double* x) {
-  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
+  const int n = kept_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
   const double one = 1.0, minus_one = -1.0;
-  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
-  auto at = [&](int i, int j) {
-    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
-  };
   for (int k = 0; k < tiles; ++k) {
-    const int sk = size(k);
-    dtrsv_("L", "N", "N", &sk, at(k, k), &n, x + k * tile_, &one_i);
+    const int sk = tile_size(k);
+    dtrsv_("L", "N", "N", &sk, tile_at(k, k), &n, x + k * tile_, &one_i);
     for (int i = k + 1; i < tiles; ++i)
       if (first_tile_[i] <= k) {
-        const int si = size(i);
-        dgemv_("N", &si, &sk, &minus_one, at(i, k), &n, x + k * tile_, &one_i, &one, x + i * tile_,
-               &one_i);
+        const int si = tile_size(i);
+        dgemv_("N", &si, &sk, &minus_one, tile_at(i, k), &n, x + k * tile_, &one_i, &one,
+               x + i * tile_, &one_i);
       }
   }
 }
 
 void CondensedSystem::tiled_backward(double* x) {
-  const int n = kept_, p = primal_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
+  const int n = kept_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
   const double one = 1.0, minus_one = -1.0;
-  auto size = [&](int t) { return std::min(tile_, p - t * tile_); };
-  auto at = [&](int i, int j) {
-    return schur_.data() + i * tile_ + static_cast<long>(j) * tile_ * n;
-  };
   for (int k = tiles - 1; k >= 0; --k) {
-    const int sk = size(k);
+    const int sk = tile_size(k);
     for (int i = k + 1; i < tiles; ++i)
       if (first_tile_[i] <= k) {
-        const int si = size(i);
-        dgemv_("T", &si, &sk, &minus_one, at(i, k), &n, x + i * tile_, &one_i, &one, x + k * tile_,
-               &one_i);
+        const int si = tile_size(i);
+        dgemv_("T", &si, &sk, &minus_one, tile_at(i, k), &n, x + i * tile_, &one_i, &one,
+               x + k * tile_, &one_i);
       }
-    dtrsv_("L", "T", "N", &sk, at(k, k), &n, x + k * tile_, &one_i);
+    dtrsv_("L", "T", "N", &sk, tile_at(k, k), &n, x + k * tile_, &one_i);
   }
 }
 

@@ -74,6 +74,8 @@ class CondensedSystem {
   void solve_block(int c, double* x) const;  // x := B⁻¹ x for component c's members
   void order_primal(std::vector<std::pair<int, int>>& links, const std::vector<int>& rows,
                     const std::vector<int>& cols);
+  int tile_size(int t) const;
+  double* tile_at(int i, int j);
   bool tiled_cholesky();
   void tiled_right_solve(double* y, int m);
   void tiled_forward(double* x);
