@@ -12,14 +12,16 @@
 // The motion problem has ~1,000 variables and ~25,000 inequality rows, each row over the few
 // dozen locals of one interval. A general sparse solver (MUMPS) sees a 50,000-dimensional system;
 // this one eliminates every slack with its multiplier (a 2×2 block, always invertible, inertia
-// +1 −1) and factorises the Schur complement on x, W + Σx + Σ_rows σ_r a_r a_rᵀ, densely with
-// LAPACK: for the walk that is a 1,009×1,009 matrix instead of MUMPS's multifrontal tree.
+// +1 −1) and factorises the Schur complement on x and the equality multipliers, with
+// W + Σx + Σ_rows σ_r a_r a_rᵀ on x, by LAPACK on tiles of its envelope: for the walk a 1,055×1,055
+// matrix (1,001 free variables, 54 equality rows) instead of MUMPS's multifrontal tree.
 //
 // Generally: the first `primal` indices (the TNLP's free variables, which IPOPT orders first) and
-// every index that couples to nothing but them are kept; the others fall into small connected
-// components (a slack and its multiplier; in IPOPT's restoration phase also the p, n relaxation
-// variables of a row) that are eliminated block by block. The inertia (IPOPT needs the number of
-// negative eigenvalues) is the components' plus the Schur complement's, by Sylvester's law.
+// every other index coupled to none but those (an equality row's multiplier) are kept; the others
+// fall into small connected components (a slack and its multiplier; in IPOPT's restoration phase
+// also the p, n relaxation variables of a row) that are eliminated block by block. The inertia
+// (IPOPT needs the number of negative eigenvalues) is the components' plus the Schur complement's,
+// by Sylvester's law.
 //
 // IPOPT 3.11 takes an external solver only through its HSL loader, so the solver is handed to
 // IPOPT as the MA27 entry points (LSL_setMA27) and selected with `linear_solver ma27`. It is not
