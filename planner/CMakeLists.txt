@@ -8,7 +8,8 @@
 #   mcpc_verify      verify/                 mcpc_plan: the dense verifier; never the Taylor or NLP
 #                                            code, so the build keeps it independent of them
 #   mcpc_planner     interval/, nlp/         all of the above and mcpc_taylor: the NLP
-#   mcpc_ipopt       solver/                 mcpc_planner and IPOPT: the TNLP adapter only
+#   mcpc_ipopt       solver/                 mcpc_planner and IPOPT: the TNLP adapter, the margin
+#                                            rounds and the condensed KKT solver (LAPACK)
 # Each part's sources are the .cpp files of its src/ folder.
 function(mcpc_planner_part target)
   cmake_parse_arguments(ARG "" "" "FOLDERS;LIBS" ${ARGN})
