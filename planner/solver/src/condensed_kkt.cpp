@@ -166,13 +166,19 @@ void solve_factored(const double* factor, const int* order, int b, double* x) {
 
 }  // namespace
 
-void CondensedSystem::solve_block(int c, double* x) const {
+inline void CondensedSystem::solve_block(int c, double* x) const {
   const int b = member_offset_[c + 1] - member_offset_[c];
   if (factored_[c]) {
     solve_factored(factor_.data() + block_offset_[c], order_.data() + member_offset_[c], b, x);
     return;
   }
   const double* inv = inverse_.data() + block_offset_[c];
+  if (b == 2) {  // IPOPT's slack and multiplier, 24,552 of them per walk solve: unrolled
+    const double x0 = x[0], x1 = x[1];
+    x[0] = inv[0] * x0 + inv[2] * x1;
+    x[1] = inv[1] * x0 + inv[3] * x1;
+    return;
+  }
   double y[kMaxBlock];
   for (int p = 0; p < b; ++p) {
     double sum = 0.0;
@@ -419,35 +425,23 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
   return Status::ok;
 }
 
-void CondensedSystem::assemble(const double* values) {
+void CondensedSystem::assemble(const double* values, bool complement_only) {
   std::fill(schur_.begin(), schur_.end(), 0.0);
-  std::fill(block_.begin(), block_.end(), 0.0);
-  std::fill(coupling_.begin(), coupling_.end(), 0.0);
+  if (!complement_only) {
+    std::fill(block_.begin(), block_.end(), 0.0);
+    std::fill(coupling_.begin(), coupling_.end(), 0.0);
+  }
   const std::size_t nz = kind_.size();
   for (std::size_t k = 0; k < nz; ++k) {
+    if (complement_only && kind_[k] != 0) continue;
     double* into = kind_[k] == 0 ? schur_.data() : kind_[k] == 1 ? block_.data() : coupling_.data();
     into[target_[k]] += values[k];
     if (second_[k] >= 0) block_[second_[k]] += values[k];
   }
 }
 
-CondensedSystem::Status CondensedSystem::factorise(const double* values) {
-  assemble(values);
-  negative_ = 0;
-  const int count = components();
-  for (int c = 0; c < count; ++c) {
-    const int b = member_offset_[c + 1] - member_offset_[c];
-    int negative = 0;
-    bool factored = false;
-    if (!invert_block(block_.data() + block_offset_[c], b, coupled_.data() + member_offset_[c],
-                      inverse_.data() + block_offset_[c], factor_.data() + block_offset_[c],
-                      order_.data() + member_offset_[c], factored, negative))
-      return Status::singular;
-    factored_[c] = factored;
-    negative_ += negative;
-  }
+void CondensedSystem::add_component_updates() {
   const long kept = kept_;
-  const int n = kept_;
   // S −= U B⁻¹ Uᵀ, group by group: V = U (−B⁻¹) over the coupled members, P = V Uᵀ, S += P.
   for (int g = 0; g < groups(); ++g) {
     const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
@@ -484,33 +478,55 @@ CondensedSystem::Status CondensedSystem::factorise(const double* values) {
       for (int a = j; a < rows_g; ++a) column[nb[a]] += pj[a];
     }
   }
-  int info = 0;
-  cholesky_ = false;
-  if (n == 0) return Status::ok;
-  if (try_cholesky_) {
-    // The inertia IPOPT wants, when it is there: the variables' block A positive definite and
-    // the lone multipliers' complement T = C − B A⁻¹ Bᵀ negative definite.
-    const int p = primal_, m = n - p;
-    const double one = 1.0, minus_one = -1.0;
-    double* c = schur_.data() + p + p * kept;
-    info = tiled_cholesky() ? 0 : 1;
-    if (info == 0 && m > 0) {
-      tiled_right_solve(schur_.data() + p, m);                                   // B L⁻ᵀ
-      dsyrk_("L", "N", &m, &p, &one, schur_.data() + p, &n, &minus_one, c, &n);  // −T
-      dpotrf_("L", &m, c, &n, &info);
-    }
-    if (info == 0) {
-      cholesky_ = true;
-      negative_ += m;
-      return Status::ok;
-    }
-    // Otherwise the inertia from Bunch–Kaufman on the complement formed again.
-    try_cholesky_ = false;
-    const Status again = factorise(values);
-    try_cholesky_ = true;
-    return again;
+}
+
+CondensedSystem::Status CondensedSystem::factorise(const double* values) {
+  assemble(values, false);
+  negative_ = 0;
+  const int count = components();
+  for (int c = 0; c < count; ++c) {
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    int negative = 0;
+    bool factored = false;
+    if (!invert_block(block_.data() + block_offset_[c], b, coupled_.data() + member_offset_[c],
+                      inverse_.data() + block_offset_[c], factor_.data() + block_offset_[c],
+                      order_.data() + member_offset_[c], factored, negative))
+      return Status::singular;
+    factored_[c] = factored;
+    negative_ += negative;
   }
-  const int lwork = static_cast<int>(work_.size());
+  add_component_updates();
+  cholesky_ = kept_ == 0 || factorise_cholesky();
+  if (cholesky_) return Status::ok;
+  // Otherwise the inertia from Bunch–Kaufman on the complement formed again (the Cholesky
+  // overwrote it; the components' blocks and couplings stand).
+  assemble(values, true);
+  add_component_updates();
+  return factorise_bunch_kaufman();
+}
+
+// The inertia IPOPT wants, when it is there: the variables' block A positive definite and the
+// lone multipliers' complement T = C − B A⁻¹ Bᵀ negative definite. Counts T's negatives.
+bool CondensedSystem::factorise_cholesky() {
+  const int n = kept_, p = primal_, m = n - p;
+  const double one = 1.0, minus_one = -1.0;
+  if (!tiled_cholesky()) return false;
+  int info = 0;
+  if (m > 0) {
+    double* c = schur_.data() + p + static_cast<long>(p) * n;
+    tiled_right_solve(schur_.data() + p, m);                                   // B L⁻ᵀ
+    dsyrk_("L", "N", &m, &p, &one, schur_.data() + p, &n, &minus_one, c, &n);  // −T
+    dpotrf_("L", &m, c, &n, &info);
+  }
+  if (info != 0) return false;
+  negative_ += m;
+  return true;
+}
+
+CondensedSystem::Status CondensedSystem::factorise_bunch_kaufman() {
+  const long kept = kept_;
+  const int n = kept_, lwork = static_cast<int>(work_.size());
+  int info = 0;
   dsytrf_("L", &n, schur_.data(), &n, pivots_.data(), work_.data(), &lwork, &info);
   if (info != 0) return Status::singular;
   // The inertia of D: a 1×1 pivot counts by its sign, a 2×2 block by its determinant.
@@ -621,21 +637,12 @@ void CondensedSystem::solve(double* rhs) {
   const double one = 1.0, zero = 0.0;
   for (int k = 0; k < n; ++k) kept_rhs_[k] = rhs[kept_index_[k]];
   // Forward: y = B⁻¹ b_E per component (b_E kept, y in member_value_), then b_R −= U y group by
-  // group. A 2×2 block (IPOPT's slack and multiplier) in place, from its inverse.
+  // group.
   for (int c = 0; c < count; ++c) {
     const int first = member_offset_[c], b = member_offset_[c + 1] - first;
     const int* members = member_.data() + first;
     double* kept_b = member_rhs_.data() + first;
     double* y = member_value_.data() + first;
-    if (b == 2 && !factored_[c]) {
-      const double* inv = inverse_.data() + block_offset_[c];
-      const double b0 = rhs[members[0]], b1 = rhs[members[1]];
-      kept_b[0] = b0;
-      kept_b[1] = b1;
-      y[0] = inv[0] * b0 + inv[2] * b1;
-      y[1] = inv[1] * b0 + inv[3] * b1;
-      continue;
-    }
     for (int p = 0; p < b; ++p) y[p] = kept_b[p] = rhs[members[p]];
     solve_block(c, y);
   }
@@ -688,13 +695,6 @@ void CondensedSystem::solve(double* rhs) {
     const int* members = member_.data() + first;
     const double* kept_b = member_rhs_.data() + first;
     const double* t = member_value_.data() + first;
-    if (b == 2 && !factored_[c]) {
-      const double* inv = inverse_.data() + block_offset_[c];
-      const double r0 = kept_b[0] - t[0], r1 = kept_b[1] - t[1];
-      rhs[members[0]] = inv[0] * r0 + inv[2] * r1;
-      rhs[members[1]] = inv[1] * r0 + inv[3] * r1;
-      continue;
-    }
     double x[kMaxBlock];
     for (int p = 0; p < b; ++p) x[p] = kept_b[p] - t[p];
     solve_block(c, x);

@@ -72,7 +72,11 @@ class CondensedSystem {
   int groups() const { return static_cast<int>(neighbour_offset_.size()) - 1; }
 
  private:
-  void assemble(const double* values);       // scatter the values into their places
+  // Scatters the values into their places (complement_only: into the Schur complement only).
+  void assemble(const double* values, bool complement_only);
+  void add_component_updates();  // S −= U B⁻¹ Uᵀ for every group
+  bool factorise_cholesky();
+  Status factorise_bunch_kaufman();
   void solve_block(int c, double* x) const;  // x := B⁻¹ x for component c's members
   void order_primal(std::vector<std::pair<int, int>>& links, const std::vector<int>& rows,
                     const std::vector<int>& cols);
@@ -88,7 +92,6 @@ class CondensedSystem {
   // The last factorisation: Cholesky of the variables' block and of the negated complement of the
   // lone multipliers (else Bunch–Kaufman of the whole).
   bool cholesky_ = false;
-  bool try_cholesky_ = true;     // false while factorise() falls back to Bunch–Kaufman
   std::vector<int> position_;    // per index: its position in the kept block, or −1
   std::vector<int> kept_index_;  // per kept position: the index
   // Components: members [member_offset_[c], member_offset_[c+1]) of member_, their blocks
