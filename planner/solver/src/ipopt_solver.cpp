@@ -335,15 +335,14 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     const bool stuck = (adapter->status_ == Ipopt::RESTORATION_FAILURE ||
                         adapter->status_ == Ipopt::STOP_AT_TINY_STEP) &&
                        adapter->last_violation_ <= settings.acceptable_violation;
-    result.status = stalled ? "Feasible_Cost_Stalled"
-                    : stuck ? "Feasible_No_Progress"
-                            : status_name(adapter->status_);
-    result.cost = adapter->cost_;
     // IPOPT's infeasibility is in its own row scaling: a stalled point must meet ours as well.
+    const bool kept = (stalled || stuck) && worst_rows(problem, adapter->solution_.z).empty();
+    result.status = stalled         ? "Feasible_Cost_Stalled"
+                    : stuck && kept ? "Feasible_No_Progress"
+                                    : status_name(adapter->status_);
+    result.cost = adapter->cost_;
     result.success = adapter->status_ == Ipopt::SUCCESS ||
-                     adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT ||
-                     ((stalled || stuck) && worst_rows(problem, adapter->solution_.z).empty());
-    if (stuck && !result.success) result.status = status_name(adapter->status_);
+                     adapter->status_ == Ipopt::STOP_AT_ACCEPTABLE_POINT || kept;
     if (adapter->solution_.valid()) {
       current = adapter->solution_;
       result.solution = current;
