@@ -73,11 +73,6 @@ BENCHMARK(BM_WalkEvaluation)
     ->MinTime(0.2)
     ->Unit(benchmark::kMillisecond);
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
-
 // The walk's first `iterations` IPOPT iterations, cold, with each KKT solver, the two alternating.
 nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
   const Scenario scenario = load_scenario(kScenarioDir + "/walk_4_steps.yaml");
@@ -96,7 +91,8 @@ nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
                      o.result.iterations, solver == LinearSolver::condensed ? "condensed" : "mumps",
                      o.result.seconds, o.result.solver_seconds);
     }
-  auto worst = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+  auto median = [](std::vector<double>& v) { return mcpc::bench::percentile(v, 0.5); };
+  auto worst = [](std::vector<double>& v) { return mcpc::bench::percentile(v, 1.0); };
   const LinearSolver c = LinearSolver::condensed, m = LinearSolver::mumps;
   return {{"scenario", "walk_4_steps"},
           {"iterations", iterations},
