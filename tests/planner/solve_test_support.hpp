@@ -10,9 +10,14 @@
 
 namespace mcpc::planner::test {
 
+// A scenario of config/scenarios by its name.
+inline Scenario shipped_scenario(const std::string& name) {
+  return load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/" + name + ".yaml");
+}
+
 inline PlanningOutcome plan_and_verify(const std::string& name, Discretisation discretisation,
                                        VerificationReport& report) {
-  const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/" + name + ".yaml");
+  const Scenario s = shipped_scenario(name);
   ProblemOptions options;
   options.discretisation = discretisation;
   SolveSettings settings;

@@ -19,6 +19,7 @@ namespace {
 
 using test::legs_scenario;
 using test::plan_and_verify;
+using test::shipped_scenario;
 
 Eigen::VectorXd perturbed_start(const MotionProblem& problem, const Scenario& s, unsigned seed) {
   Eigen::VectorXd z =
@@ -260,7 +261,7 @@ TEST(MotionProblem, PersistingContactsKeepTheMinimumShare) {
 // itself in the landing interval; and above the top all through phase 4 (only the top itself in
 // the interval it lifts off in).
 TEST(MotionProblem, SwingRowsOfABodyFromOrIntoTheAirKeepClearanceAboveItsSurface) {
-  Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/kick_hand_on_table.yaml");
+  Scenario s = shipped_scenario("kick_hand_on_table");
   const double top = 0.70, c = s.swing_clearance_m, scale = 1.0 / c;  // before any margin
   for (const bool raised : {true, false}) {
     SCOPED_TRACE(raised ? "forearm raised" : "arm hanging");
@@ -349,7 +350,7 @@ TEST(PlanScenario, WeightShiftSolvesAndVerifiesWhereTheGridSolutionFailsBetweenK
 // as with MUMPS up to rounding; also from a start in IPOPT's restoration phase, whose systems
 // have components of four indices (a row's slack, multiplier and p, n relaxations).
 void expect_iterates_of_mumps(int iterations, bool restoration) {
-  const Scenario s = load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/weight_shift.yaml");
+  const Scenario s = shipped_scenario("weight_shift");
   SolveSettings settings;
   settings.max_iterations = iterations;
   settings.max_margin_rounds = 1;
@@ -379,8 +380,7 @@ TEST(PlanScenario, TheCondensedKktSolverTakesTheIteratesOfMumpsThroughRestoratio
 // infeasibility and fails: that point is kept, as a stalled one is (status Feasible_No_Progress),
 // and it passes the verifier. The stance's quasi-static guess is such a point.
 TEST(PlanScenario, ARestorationFailureAtAFeasiblePointKeepsThatPoint) {
-  const Scenario s =
-      load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/stand_both_feet.yaml");
+  const Scenario s = shipped_scenario("stand_both_feet");
   SolveSettings settings;
   settings.options.emplace_back("start_with_resto", std::string("yes"));
   const PlanningOutcome o = plan_scenario(s, ProblemOptions{}, settings);
@@ -391,8 +391,7 @@ TEST(PlanScenario, ARestorationFailureAtAFeasiblePointKeepsThatPoint) {
 }
 
 TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {
-  const Scenario s =
-      load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/stand_both_feet.yaml");
+  const Scenario s = shipped_scenario("stand_both_feet");
   std::unique_ptr<MotionProblem> problem = MotionProblem::create(s, ProblemOptions{});
   SolveSettings settings;
   settings.options.emplace_back("linear_solver", std::string("ma57"));
