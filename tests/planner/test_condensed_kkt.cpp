@@ -88,21 +88,32 @@ System ipopt_shaped(int n, int inequalities, int equalities, double w_shift, uns
   return s;
 }
 
-// Solves with the condensed system and checks the solution and the inertia.
+// Solves with the condensed system and checks the solution and the inertia; on two and three
+// threads, the same bits as on one.
 void expect_solves(const System& s, int primal, int expected_kept, int tile = 64) {
-  CondensedSystem solver;
-  ASSERT_EQ(solver.analyse(s.dimension, primal, s.rows, s.cols, 8, tile),
-            CondensedSystem::Status::ok);
-  EXPECT_EQ(solver.kept(), expected_kept);
-  ASSERT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::ok);
-  EXPECT_EQ(solver.negative_eigenvalues(), s.negative_eigenvalues());
-  for (int trial = 0; trial < 2; ++trial) {
-    const Eigen::VectorXd b = Eigen::VectorXd::Random(s.dimension);
-    Eigen::VectorXd x = b;
-    solver.solve(x.data());
-    const Eigen::VectorXd reference = s.dense.fullPivLu().solve(b);
-    EXPECT_LT((x - reference).norm(), 1e-8 * reference.norm());
-    EXPECT_LT((s.dense * x - b).norm(), 1e-8 * (s.dense.norm() * x.norm() + b.norm()));
+  std::vector<Eigen::VectorXd> rhs, one_thread;
+  for (int trial = 0; trial < 2; ++trial) rhs.push_back(Eigen::VectorXd::Random(s.dimension));
+  for (const int threads : {1, 2, 3}) {
+    SCOPED_TRACE(threads);
+    CondensedSystem solver(threads);
+    ASSERT_EQ(solver.analyse(s.dimension, primal, s.rows, s.cols, 8, tile),
+              CondensedSystem::Status::ok);
+    EXPECT_EQ(solver.kept(), expected_kept);
+    ASSERT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::ok);
+    EXPECT_EQ(solver.negative_eigenvalues(), s.negative_eigenvalues());
+    for (std::size_t trial = 0; trial < rhs.size(); ++trial) {
+      const Eigen::VectorXd& b = rhs[trial];
+      Eigen::VectorXd x = b;
+      solver.solve(x.data());
+      const Eigen::VectorXd reference = s.dense.fullPivLu().solve(b);
+      EXPECT_LT((x - reference).norm(), 1e-8 * reference.norm());
+      EXPECT_LT((s.dense * x - b).norm(), 1e-8 * (s.dense.norm() * x.norm() + b.norm()));
+      if (threads == 1)
+        one_thread.push_back(x);
+      else
+        EXPECT_TRUE(x == one_thread[trial])
+            << "differs from one thread by " << (x - one_thread[trial]).cwiseAbs().maxCoeff();
+    }
   }
 }
 
@@ -184,6 +195,37 @@ TEST(CondensedKkt, TheVariablesBlockIsFactorisedByTilesInsideItsEnvelope) {
   // Indefinite: Cholesky fails in some tile, Bunch–Kaufman counts.
   const System indefinite = ipopt_shaped(64, 40, 3, -6.0, 7);
   expect_solves(indefinite, 64, 67, 8);
+}
+
+TEST(CondensedKkt, SeveralRightSidesAreSolvedTogether) {
+  // 19 right sides (a batch of 16, then 3) at a leading dimension past the system's, some with
+  // nothing past the variables (as IPOPT's limited-memory columns: the rows' groups are skipped),
+  // on one and two threads, against dense LU and against one right side at a time.
+  const System s = ipopt_shaped(40, 120, 4, 0.0, 8);
+  const int count = 19;
+  const long ld = s.dimension + 3;
+  Eigen::MatrixXd b = Eigen::MatrixXd::Random(ld, count);
+  for (int r = 0; r < count; r += 3) b.col(r).tail(ld - 40).setZero();
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    CondensedSystem solver(threads);
+    ASSERT_EQ(solver.analyse(s.dimension, 40, s.rows, s.cols), CondensedSystem::Status::ok);
+    ASSERT_EQ(solver.factorise(s.values.data()), CondensedSystem::Status::ok);
+    Eigen::MatrixXd x = b;
+    solver.solve(x.data(), count, ld);
+    for (int r = 0; r < count; ++r) {
+      SCOPED_TRACE(r);
+      const Eigen::VectorXd rhs = b.col(r).head(s.dimension);
+      const Eigen::VectorXd reference = s.dense.fullPivLu().solve(rhs);
+      EXPECT_LT((x.col(r).head(s.dimension) - reference).norm(), 1e-8 * reference.norm());
+      EXPECT_TRUE(x.col(r).tail(3) == b.col(r).tail(3));  // past the dimension: untouched
+      Eigen::VectorXd single = rhs;
+      solver.solve(single.data());
+      // Not the same bits: the batch's products are dgemm's, the single's dgemv's (the system's
+      // Σs of 1e6 beside 1e-1 amplify their rounding to ~1e-11).
+      EXPECT_LT((x.col(r).head(s.dimension) - single).norm(), 1e-9 * single.norm());
+    }
+  }
 }
 
 TEST(CondensedKkt, AnyPrimalSplitGivesTheSameSolution) {

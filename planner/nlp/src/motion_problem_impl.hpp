@@ -29,9 +29,9 @@
 #include "mcpc/planner/interval_jacobian.hpp"
 #include "mcpc/planner/interval_kinematics.hpp"
 #include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/thread_pool.hpp"
 #include "mcpc/taylor/bernstein.hpp"
 #include "problem_layout.hpp"
-#include "thread_pool.hpp"
 
 namespace mcpc::planner::detail {
 
@@ -84,6 +84,7 @@ class MotionProblemImpl final : public MotionProblem {
 
   const Scenario& scenario() const override { return scenario_; }
   const ProblemOptions& options() const override { return options_; }
+  int threads() const override { return pool_.size(); }
   int variable_count() const override { return layout_.variable_count(); }
   int constraint_count() const override { return rows_; }
   int jacobian_nonzeros() const override { return nonzeros_; }
@@ -168,6 +169,7 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
     Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
+    std::vector<double> row_entries;    // one row's Jacobian entries, while they are summed
     double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
   };
@@ -324,7 +326,10 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
         std::max(most_residuals, phases_[static_cast<std::size_t>(iv.phase)].residuals);
     most_locals = std::max(most_locals, static_cast<int>(iv.locals.size()));
   }
-  for (Workspace& w : workspaces_) w.residual_jacobian.setZero(most_residuals, most_locals);
+  for (Workspace& w : workspaces_) {
+    w.residual_jacobian.setZero(most_residuals, most_locals);
+    w.row_entries.assign(static_cast<std::size_t>(most_locals), 0.0);
+  }
 }
 
 // Per interval: one torque residual per joint and control point (grid: per joint), one per
@@ -876,18 +881,26 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       }
     }
     share.duration += a_iv / kIntervalsPerPhase * torque_sq;
-    // Row entries.
+    // Row entries: each row's terms summed over all its locals, term by term (per entry the same
+    // additions in the same order as entry by entry), then what the placements add.
     double* out = jac + iv.jac_begin;
+    double* sums = w.row_entries.data();
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       const std::vector<int>& locals = iv.row_locals[r];
-      for (const int l : locals) {
-        double d = 0.0;
-        for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
-          const Term& term = ph.terms[static_cast<std::size_t>(t)];
-          const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
-          d += coef[static_cast<std::size_t>(t)] * jl(term.output * M + spec.m + at, l);
-        }
+      const std::size_t count = locals.size();
+      std::fill(sums, sums + count, 0.0);
+      for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+        const Term& term = ph.terms[static_cast<std::size_t>(t)];
+        const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
+        const double c = coef[static_cast<std::size_t>(t)];
+        const double* row = jl.data() + (term.output * M + spec.m + at);
+        const long stride = jl.outerStride();
+        for (std::size_t i = 0; i < count; ++i) sums[i] += c * row[locals[i] * stride];
+      }
+      for (std::size_t i = 0; i < count; ++i) {
+        const int l = locals[i];
+        double d = sums[i];
         const int var = iv.locals[static_cast<std::size_t>(l)];
         if (spec.family == Family::contact_position &&
             var == layout_.free_var(spec.placement, spec.component))

@@ -1,5 +1,7 @@
 #include "mcpc/planner/condensed_kkt.hpp"
 
+#include "mcpc/planner/thread_pool.hpp"
+
 #include <coin/HSLLoader.h>
 
 #include <Eigen/Eigenvalues>
@@ -42,6 +44,7 @@ namespace mcpc::planner::kkt {
 namespace {
 
 constexpr int kMaxBlock = 8;
+constexpr int kBatch = 16;  // right sides solved together (more are taken in batches)
 
 int find_root(std::vector<int>& parent, int i) {
   while (parent[i] != i) {
@@ -187,6 +190,11 @@ inline void CondensedSystem::solve_block(int c, double* x) const {
   }
   std::copy(y, y + b, x);
 }
+
+CondensedSystem::CondensedSystem(int threads)
+    : pool_(std::make_unique<detail::ThreadPool>(threads)) {}
+
+CondensedSystem::~CondensedSystem() = default;
 
 // The primal block's order: the indices coupled to others far from them (a phase's duration, a
 // placement held over several phases: reach more than twice the median) move to its end, the
@@ -351,6 +359,31 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
     widest = std::max(widest, rows_g * cols_g);
     tallest = std::max(tallest, rows_g);
   }
+  // The tasks: each group's components, then those coupled to no kept index.
+  const int tasks = group_count + 1;
+  task_component_offset_.assign(tasks + 1, 0);
+  for (int c = 0; c < count; ++c)
+    ++task_component_offset_[(component_group[c] < 0 ? group_count : component_group[c]) + 1];
+  std::partial_sum(task_component_offset_.begin(), task_component_offset_.end(),
+                   task_component_offset_.begin());
+  task_component_.assign(count, 0);
+  {
+    std::vector<int> next(task_component_offset_.begin(), task_component_offset_.end() - 1);
+    for (int c = 0; c < count; ++c)
+      task_component_[next[component_group[c] < 0 ? group_count : component_group[c]]++] = c;
+  }
+  task_negative_.assign(tasks, 0);
+  task_singular_.assign(tasks, 0);
+  product_offset_.assign(group_count + 1, 0);
+  gathered_offset_.assign(group_count + 1, 0);
+  widest_columns_ = 0;
+  for (int g = 0; g < group_count; ++g) {
+    const long rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
+    product_offset_[g + 1] = product_offset_[g] + rows_g * rows_g;
+    gathered_offset_[g + 1] = gathered_offset_[g] + static_cast<int>(rows_g);
+    widest_columns_ = std::max(widest_columns_, column_offset_[g + 1] - column_offset_[g]);
+  }
+  tallest_ = static_cast<int>(tallest);
   // Where each triplet's value goes.
   kind_.resize(nz);
   target_.resize(nz);
@@ -380,6 +413,22 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
       target_[k] = coupling_offset_[g] + row + column * (last - first);
     }
   }
+  // The first value into each place of block_ and coupling_ is assigned.
+  {
+    std::vector<char> in_block(block_offset_.back(), 0), in_coupling(coupling_offset_.back(), 0);
+    for (std::size_t k = 0; k < nz; ++k) {
+      if (kind_[k] == 0) continue;
+      std::vector<char>& written = kind_[k] == 1 ? in_block : in_coupling;
+      if (!written[target_[k]]) {
+        written[target_[k]] = 1;
+        kind_[k] |= 4;
+      }
+      if (second_[k] >= 0 && !written[second_[k]]) {
+        written[second_[k]] = 1;
+        kind_[k] |= 8;
+      }
+    }
+  }
   // The primal block's envelope (the first column of each row), by tiles: fill stays inside.
   std::vector<int> lowest(primal, 0);
   for (int a = 0; a < primal; ++a) lowest[a] = a;
@@ -402,19 +451,31 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
       low = std::min(low, lowest[a]);
     first_tile_[t] = low / tile_;
   }
+  // What the Cholesky path reads of each primal column: from the diagonal to the end of the last
+  // tile whose envelope reaches the column's tile (the border rows are zeroed apart).
+  column_top_.assign(primal, 0);
+  column_end_.assign(primal, 0);
+  for (int j = 0; j < primal; ++j) {
+    int last = j / tile_;
+    for (int t = j / tile_; t < tiles; ++t)
+      if (first_tile_[t] <= j / tile_) last = t;
+    column_top_[j] = j;
+    column_end_[j] = std::min(primal, (last + 1) * tile_);
+  }
   block_.assign(block_offset_.back(), 0.0);
   inverse_.assign(block_offset_.back(), 0.0);
   factor_.assign(block_offset_.back(), 0.0);
   order_.assign(member_.size(), 0);
   factored_.assign(count, 0);
-  member_rhs_.assign(member_.size(), 0.0);
   coupling_.assign(coupling_offset_.back(), 0.0);
   schur_.assign(static_cast<std::size_t>(kept_) * kept_, 0.0);
-  kept_rhs_.assign(kept_, 0.0);
-  member_value_.assign(member_.size(), 0.0);
-  scaled_.assign(std::max<std::size_t>(widest, 1), 0.0);
-  product_.assign(std::max<std::size_t>(tallest * tallest, 1), 0.0);
-  gathered_.assign(std::max<std::size_t>(tallest, 1), 0.0);
+  kept_rhs_.assign(static_cast<std::size_t>(kept_) * kBatch, 0.0);
+  products_.assign(product_offset_.back(), 0.0);
+  gathered_.assign(static_cast<std::size_t>(gathered_offset_.back()) * kBatch, 0.0);
+  group_nonzero_.assign(group_count, 0);
+  scratch_stride_ =
+      std::max<long>(static_cast<long>(widest), (2L * widest_columns_ + tallest_) * kBatch) + 1;
+  scratch_.assign(static_cast<std::size_t>(scratch_stride_) * pool_->size(), 0.0);
   pivots_.assign(kept_, 0);
   // Bunch–Kaufman's workspace, as LAPACK asks for it.
   int lwork = -1, info = 0;
@@ -426,55 +487,100 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
 }
 
 void CondensedSystem::assemble(const double* values, bool complement_only) {
-  std::fill(schur_.begin(), schur_.end(), 0.0);
-  if (!complement_only) {
-    std::fill(block_.begin(), block_.end(), 0.0);
-    std::fill(coupling_.begin(), coupling_.end(), 0.0);
-  }
+  if (complement_only)
+    std::fill(schur_.begin(), schur_.end(), 0.0);  // Bunch–Kaufman reads the whole triangle
+  else
+    zero_envelope();
   const std::size_t nz = kind_.size();
   for (std::size_t k = 0; k < nz; ++k) {
-    if (complement_only && kind_[k] != 0) continue;
-    double* into = kind_[k] == 0 ? schur_.data() : kind_[k] == 1 ? block_.data() : coupling_.data();
-    into[target_[k]] += values[k];
-    if (second_[k] >= 0) block_[second_[k]] += values[k];
+    const unsigned char kind = kind_[k];
+    const double value = values[k];
+    if ((kind & 3) == 0) {
+      schur_[target_[k]] += value;
+      continue;
+    }
+    if (complement_only) continue;
+    double* into = (kind & 3) == 1 ? block_.data() : coupling_.data();
+    into[target_[k]] = (kind & 4) ? value : into[target_[k]] + value;
+    if (second_[k] >= 0) into[second_[k]] = (kind & 8) ? value : into[second_[k]] + value;
   }
 }
 
-void CondensedSystem::add_component_updates() {
+void CondensedSystem::zero_envelope() {
+  const long n = kept_;
+  const int p = primal_;
+  for (int j = 0; j < p; ++j) {
+    double* column = schur_.data() + j * n;
+    if (column_end_[j] == p) {
+      std::fill(column + column_top_[j], column + n, 0.0);
+    } else {
+      std::fill(column + column_top_[j], column + column_end_[j], 0.0);
+      std::fill(column + p, column + n, 0.0);
+    }
+  }
+  for (long j = p; j < n; ++j)
+    std::fill(schur_.data() + j * n + j, schur_.data() + (j + 1) * n, 0.0);
+}
+
+void CondensedSystem::factorise_task(int t, int worker) {
+  int negative_sum = 0;
+  bool singular = false;
+  for (int k = task_component_offset_[t]; k < task_component_offset_[t + 1]; ++k) {
+    const int c = task_component_[k];
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    int negative = 0;
+    bool factored = false;
+    if (!invert_block(block_.data() + block_offset_[c], b, coupled_.data() + member_offset_[c],
+                      inverse_.data() + block_offset_[c], factor_.data() + block_offset_[c],
+                      order_.data() + member_offset_[c], factored, negative)) {
+      singular = true;
+      continue;
+    }
+    factored_[c] = factored;
+    negative_sum += negative;
+  }
+  task_negative_[t] = negative_sum;
+  task_singular_[t] = singular;
+  if (singular || t == groups()) return;
+  // The group's U B⁻¹ Uᵀ: V = U (−B⁻¹) over the coupled members, P = V Uᵀ.
+  const int rows_g = neighbour_offset_[t + 1] - neighbour_offset_[t];
+  const int cols_g = column_offset_[t + 1] - column_offset_[t];
+  const int* columns = column_member_.data() + column_offset_[t];
+  const double* u = coupling_.data() + coupling_offset_[t];
+  double* v = scratch(worker);
+  for (int j = 0; j < cols_g; ++j) {
+    const int c = member_component_[columns[j]];
+    const int b = member_offset_[c + 1] - member_offset_[c];
+    const int p = columns[j] - member_offset_[c];
+    const double* inv = inverse_.data() + block_offset_[c];
+    double* vj = v + static_cast<long>(j) * rows_g;
+    std::fill(vj, vj + rows_g, 0.0);
+    // The component's coupled members are consecutive columns of the group.
+    for (int i = j; i >= 0 && member_component_[columns[i]] == c; --i) {
+      const double w = -inv[(columns[i] - member_offset_[c]) + p * b];
+      const double* ui = u + static_cast<long>(i) * rows_g;
+      for (int a = 0; a < rows_g; ++a) vj[a] += w * ui[a];
+    }
+    for (int i = j + 1; i < cols_g && member_component_[columns[i]] == c; ++i) {
+      const double w = -inv[(columns[i] - member_offset_[c]) + p * b];
+      const double* ui = u + static_cast<long>(i) * rows_g;
+      for (int a = 0; a < rows_g; ++a) vj[a] += w * ui[a];
+    }
+  }
+  const double one = 1.0, zero = 0.0;
+  dgemm_("N", "T", &rows_g, &rows_g, &cols_g, &one, v, &rows_g, u, &rows_g, &zero,
+         products_.data() + product_offset_[t], &rows_g);
+}
+
+void CondensedSystem::add_products() {
   const long kept = kept_;
-  // S −= U B⁻¹ Uᵀ, group by group: V = U (−B⁻¹) over the coupled members, P = V Uᵀ, S += P.
   for (int g = 0; g < groups(); ++g) {
     const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
-    const int cols_g = column_offset_[g + 1] - column_offset_[g];
     const int* nb = neighbour_.data() + neighbour_offset_[g];
-    const int* columns = column_member_.data() + column_offset_[g];
-    const double* u = coupling_.data() + coupling_offset_[g];
-    double* v = scaled_.data();
-    for (int j = 0; j < cols_g; ++j) {
-      const int c = member_component_[columns[j]];
-      const int b = member_offset_[c + 1] - member_offset_[c];
-      const int p = columns[j] - member_offset_[c];
-      const double* inv = inverse_.data() + block_offset_[c];
-      double* vj = v + static_cast<long>(j) * rows_g;
-      std::fill(vj, vj + rows_g, 0.0);
-      // The component's coupled members are consecutive columns of the group.
-      for (int i = j; i >= 0 && member_component_[columns[i]] == c; --i) {
-        const double w = -inv[(columns[i] - member_offset_[c]) + p * b];
-        const double* ui = u + static_cast<long>(i) * rows_g;
-        for (int a = 0; a < rows_g; ++a) vj[a] += w * ui[a];
-      }
-      for (int i = j + 1; i < cols_g && member_component_[columns[i]] == c; ++i) {
-        const double w = -inv[(columns[i] - member_offset_[c]) + p * b];
-        const double* ui = u + static_cast<long>(i) * rows_g;
-        for (int a = 0; a < rows_g; ++a) vj[a] += w * ui[a];
-      }
-    }
-    const double one = 1.0, zero = 0.0;
-    dgemm_("N", "T", &rows_g, &rows_g, &cols_g, &one, v, &rows_g, u, &rows_g, &zero,
-           product_.data(), &rows_g);
+    const double* product = products_.data() + product_offset_[g];
     for (int j = 0; j < rows_g; ++j) {
       double* column = schur_.data() + nb[j] * kept;
-      const double* pj = product_.data() + static_cast<long>(j) * rows_g;
+      const double* pj = product + static_cast<long>(j) * rows_g;
       for (int a = j; a < rows_g; ++a) column[nb[a]] += pj[a];
     }
   }
@@ -482,26 +588,20 @@ void CondensedSystem::add_component_updates() {
 
 CondensedSystem::Status CondensedSystem::factorise(const double* values) {
   assemble(values, false);
+  const int tasks = groups() + 1;
+  pool_->run(tasks, [this](int t, int worker) { factorise_task(t, worker); });
   negative_ = 0;
-  const int count = components();
-  for (int c = 0; c < count; ++c) {
-    const int b = member_offset_[c + 1] - member_offset_[c];
-    int negative = 0;
-    bool factored = false;
-    if (!invert_block(block_.data() + block_offset_[c], b, coupled_.data() + member_offset_[c],
-                      inverse_.data() + block_offset_[c], factor_.data() + block_offset_[c],
-                      order_.data() + member_offset_[c], factored, negative))
-      return Status::singular;
-    factored_[c] = factored;
-    negative_ += negative;
+  for (int t = 0; t < tasks; ++t) {
+    if (task_singular_[t]) return Status::singular;
+    negative_ += task_negative_[t];
   }
-  add_component_updates();
+  add_products();
   cholesky_ = kept_ == 0 || factorise_cholesky();
   if (cholesky_) return Status::ok;
   // Otherwise the inertia from Bunch–Kaufman on the complement formed again (the Cholesky
-  // overwrote it; the components' blocks and couplings stand).
+  // overwrote it; the components' blocks, couplings and the groups' products stand).
   assemble(values, true);
-  add_component_updates();
+  add_products();
   return factorise_bunch_kaufman();
 }
 
@@ -600,115 +700,237 @@ void CondensedSystem::tiled_right_solve(double* y, int m) {
   }
 }
 
-// x := L⁻¹ x and x := L⁻ᵀ x over the primal block, tile by tile.
-void CondensedSystem::tiled_forward(double* x) {
+// X := L⁻¹ X and X := L⁻ᵀ X over the primal block for k right sides (leading dimension
+// kept_), tile by tile.
+void CondensedSystem::tiled_forward(double* x, int k) {
   const int n = kept_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
   const double one = 1.0, minus_one = -1.0;
-  for (int k = 0; k < tiles; ++k) {
-    const int sk = tile_size(k);
-    dtrsv_("L", "N", "N", &sk, tile_at(k, k), &n, x + k * tile_, &one_i);
-    for (int i = k + 1; i < tiles; ++i)
-      if (first_tile_[i] <= k) {
+  for (int t = 0; t < tiles; ++t) {
+    const int st = tile_size(t);
+    double* xt = x + t * tile_;
+    if (k == 1)
+      dtrsv_("L", "N", "N", &st, tile_at(t, t), &n, xt, &one_i);
+    else
+      dtrsm_("L", "L", "N", "N", &st, &k, &one, tile_at(t, t), &n, xt, &n);
+    for (int i = t + 1; i < tiles; ++i)
+      if (first_tile_[i] <= t) {
         const int si = tile_size(i);
-        dgemv_("N", &si, &sk, &minus_one, tile_at(i, k), &n, x + k * tile_, &one_i, &one,
-               x + i * tile_, &one_i);
+        if (k == 1)
+          dgemv_("N", &si, &st, &minus_one, tile_at(i, t), &n, xt, &one_i, &one, x + i * tile_,
+                 &one_i);
+        else
+          dgemm_("N", "N", &si, &k, &st, &minus_one, tile_at(i, t), &n, xt, &n, &one, x + i * tile_,
+                 &n);
       }
   }
 }
 
-void CondensedSystem::tiled_backward(double* x) {
+void CondensedSystem::tiled_backward(double* x, int k) {
   const int n = kept_, tiles = static_cast<int>(first_tile_.size()), one_i = 1;
   const double one = 1.0, minus_one = -1.0;
-  for (int k = tiles - 1; k >= 0; --k) {
-    const int sk = tile_size(k);
-    for (int i = k + 1; i < tiles; ++i)
-      if (first_tile_[i] <= k) {
+  for (int t = tiles - 1; t >= 0; --t) {
+    const int st = tile_size(t);
+    double* xt = x + t * tile_;
+    for (int i = t + 1; i < tiles; ++i)
+      if (first_tile_[i] <= t) {
         const int si = tile_size(i);
-        dgemv_("T", &si, &sk, &minus_one, tile_at(i, k), &n, x + i * tile_, &one_i, &one,
-               x + k * tile_, &one_i);
+        if (k == 1)
+          dgemv_("T", &si, &st, &minus_one, tile_at(i, t), &n, x + i * tile_, &one_i, &one, xt,
+                 &one_i);
+        else
+          dgemm_("T", "N", &st, &k, &si, &minus_one, tile_at(i, t), &n, x + i * tile_, &n, &one, xt,
+                 &n);
       }
-    dtrsv_("L", "T", "N", &sk, tile_at(k, k), &n, x + k * tile_, &one_i);
+    if (k == 1)
+      dtrsv_("L", "T", "N", &st, tile_at(t, t), &n, xt, &one_i);
+    else
+      dtrsm_("L", "L", "T", "N", &st, &k, &one, tile_at(t, t), &n, xt, &n);
   }
 }
 
-void CondensedSystem::solve(double* rhs) {
-  const int count = components();
-  const int n = kept_, one_i = 1;
-  const double one = 1.0, zero = 0.0;
-  for (int k = 0; k < n; ++k) kept_rhs_[k] = rhs[kept_index_[k]];
-  // Forward: y = B⁻¹ b_E per component (b_E kept, y in member_value_), then b_R −= U y group by
-  // group.
-  for (int c = 0; c < count; ++c) {
+// Right side r of a batch of k: kept position i's value at i + r·kept_, group g's U y at
+// gathered_offset_[g]·k + a + r·rows. A group's columns (its coupled members) are its
+// components' coupled members in the order of task_component_.
+void CondensedSystem::forward_task(int t, int worker, const double* rhs, int k, long ld) {
+  const bool group = t < groups();
+  const int cols_g = group ? column_offset_[t + 1] - column_offset_[t] : 0;
+  double* y_columns = scratch(worker);  // y of the coupled members, cols_g × k
+  bool nonzero = false;
+  int column = 0;
+  for (int q = task_component_offset_[t]; q < task_component_offset_[t + 1]; ++q) {
+    const int c = task_component_[q];
     const int first = member_offset_[c], b = member_offset_[c + 1] - first;
     const int* members = member_.data() + first;
-    double* kept_b = member_rhs_.data() + first;
-    double* y = member_value_.data() + first;
-    for (int p = 0; p < b; ++p) y[p] = kept_b[p] = rhs[members[p]];
-    solve_block(c, y);
+    const char* coupled = coupled_.data() + first;
+    if (b == 2 && !factored_[c]) {  // a slack and its multiplier, in registers
+      const double* inv = inverse_.data() + block_offset_[c];
+      const int m0 = members[0], m1 = members[1];
+      for (int r = 0; r < k; ++r) {
+        const double b0 = rhs[r * ld + m0], b1 = rhs[r * ld + m1];
+        const double y0 = inv[0] * b0 + inv[2] * b1, y1 = inv[1] * b0 + inv[3] * b1;
+        int j = column + r * cols_g;
+        if (coupled[0]) y_columns[j++] = y0;
+        if (coupled[1]) y_columns[j] = y1;
+        nonzero = nonzero || (coupled[0] && y0 != 0.0) || (coupled[1] && y1 != 0.0);
+      }
+      column += coupled[0] + coupled[1];
+      continue;
+    }
+    for (int r = 0; r < k; ++r) {
+      double y[kMaxBlock];
+      for (int p = 0; p < b; ++p) y[p] = rhs[r * ld + members[p]];
+      solve_block(c, y);
+      for (int p = 0, j = column; p < b; ++p)
+        if (coupled[p]) {
+          y_columns[j++ + r * cols_g] = y[p];
+          nonzero = nonzero || y[p] != 0.0;
+        }
+    }
+    for (int p = 0; p < b; ++p) column += coupled[p];
   }
-  for (int g = 0; g < groups(); ++g) {
-    const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
-    const int cols_g = column_offset_[g + 1] - column_offset_[g];
-    const int* nb = neighbour_.data() + neighbour_offset_[g];
-    const int* columns = column_member_.data() + column_offset_[g];
-    double* y = scaled_.data();
-    for (int j = 0; j < cols_g; ++j) y[j] = member_value_[columns[j]];
-    dgemv_("N", &rows_g, &cols_g, &one, coupling_.data() + coupling_offset_[g], &rows_g, y, &one_i,
-           &zero, gathered_.data(), &one_i);
-    for (int a = 0; a < rows_g; ++a) kept_rhs_[nb[a]] -= gathered_[a];
+  if (!group) return;
+  // U y, unless y is zero (IPOPT's solves for its limited-memory Hessian's columns have no right
+  // side past the variables): the group then adds nothing.
+  group_nonzero_[t] = nonzero;
+  if (!nonzero) return;
+  const int rows_g = neighbour_offset_[t + 1] - neighbour_offset_[t];
+  const int one_i = 1;
+  const double one = 1.0, zero = 0.0;
+  const double* u = coupling_.data() + coupling_offset_[t];
+  double* out = gathered_.data() + static_cast<long>(gathered_offset_[t]) * k;
+  if (k == 1)
+    dgemv_("N", &rows_g, &cols_g, &one, u, &rows_g, y_columns, &one_i, &zero, out, &one_i);
+  else
+    dgemm_("N", "N", &rows_g, &k, &cols_g, &one, u, &rows_g, y_columns, &cols_g, &zero, out,
+           &rows_g);
+}
+
+// Reads b_E from rhs (the forward pass left the eliminated members' entries as they were).
+void CondensedSystem::back_task(int t, int worker, double* rhs, int k, long ld) {
+  const bool group = t < groups();
+  const int cols_g = group ? column_offset_[t + 1] - column_offset_[t] : 0;
+  double* product = scratch(worker);  // Uᵀ x_R of the coupled members, cols_g × k
+  if (group) {
+    const int rows_g = neighbour_offset_[t + 1] - neighbour_offset_[t];
+    const int* nb = neighbour_.data() + neighbour_offset_[t];
+    const long kept = kept_;
+    double* x_r = product + static_cast<long>(widest_columns_) * k;
+    for (int r = 0; r < k; ++r)
+      for (int a = 0; a < rows_g; ++a) x_r[a + r * rows_g] = kept_rhs_[nb[a] + r * kept];
+    const int one_i = 1;
+    const double one = 1.0, zero = 0.0;
+    const double* u = coupling_.data() + coupling_offset_[t];
+    if (k == 1)
+      dgemv_("T", &rows_g, &cols_g, &one, u, &rows_g, x_r, &one_i, &zero, product, &one_i);
+    else
+      dgemm_("T", "N", &cols_g, &k, &rows_g, &one, u, &rows_g, x_r, &rows_g, &zero, product,
+             &cols_g);
   }
-  // The Schur complement.
+  int column = 0;
+  for (int q = task_component_offset_[t]; q < task_component_offset_[t + 1]; ++q) {
+    const int c = task_component_[q];
+    const int first = member_offset_[c], b = member_offset_[c + 1] - first;
+    const int* members = member_.data() + first;
+    const char* coupled = coupled_.data() + first;
+    if (b == 2 && !factored_[c]) {
+      const double* inv = inverse_.data() + block_offset_[c];
+      const int m0 = members[0], m1 = members[1];
+      for (int r = 0; r < k; ++r) {
+        double x0 = rhs[r * ld + m0], x1 = rhs[r * ld + m1];
+        int j = column + r * cols_g;
+        if (coupled[0]) x0 -= product[j++];
+        if (coupled[1]) x1 -= product[j];
+        rhs[r * ld + m0] = inv[0] * x0 + inv[2] * x1;
+        rhs[r * ld + m1] = inv[1] * x0 + inv[3] * x1;
+      }
+      column += coupled[0] + coupled[1];
+      continue;
+    }
+    for (int r = 0; r < k; ++r) {
+      double x[kMaxBlock];
+      for (int p = 0, j = column; p < b; ++p) {
+        x[p] = rhs[r * ld + members[p]];
+        if (coupled[p]) x[p] -= product[j++ + r * cols_g];
+      }
+      solve_block(c, x);
+      for (int p = 0; p < b; ++p) rhs[r * ld + members[p]] = x[p];
+    }
+    for (int p = 0; p < b; ++p) column += coupled[p];
+  }
+}
+
+// The Schur complement's solve for k right sides at x (leading dimension kept_): by the
+// Cholesky factors (the single right side through the vector kernels) or Bunch–Kaufman's.
+void CondensedSystem::solve_complement(double* x, int k) {
+  const int n = kept_, one_i = 1;
+  const double one = 1.0, minus_one = -1.0;
   int info = 0;
-  if (n > 0 && cholesky_) {
-    // A = L Lᵀ, Y = B L⁻ᵀ, −T = M Mᵀ: z = L⁻¹ r₁, x₂ = (M Mᵀ)⁻¹ (Y z − r₂), x₁ = L⁻ᵀ (z − Yᵀ x₂).
-    const int p = primal_, m = n - p;
-    const double minus_one = -1.0;
-    double* r1 = kept_rhs_.data();
-    double* r2 = kept_rhs_.data() + p;
-    const double* y_block = schur_.data() + p;
-    tiled_forward(r1);
-    if (m > 0) {
+  if (n == 0) return;
+  if (!cholesky_) {
+    dsytrs_("L", &n, &k, schur_.data(), &n, pivots_.data(), x, &n, &info);
+    return;
+  }
+  // A = L Lᵀ, Y = B L⁻ᵀ, −T = M Mᵀ: z = L⁻¹ r₁, x₂ = (M Mᵀ)⁻¹ (Y z − r₂), x₁ = L⁻ᵀ (z − Yᵀ x₂).
+  const int p = primal_, m = n - p;
+  double* r1 = x;
+  double* r2 = x + p;
+  const double* y_block = schur_.data() + p;
+  tiled_forward(r1, k);
+  if (m > 0) {
+    if (k == 1) {
       dgemv_("N", &m, &p, &one, y_block, &n, r1, &one_i, &minus_one, r2, &one_i);
       dpotrs_("L", &m, &one_i, schur_.data() + p + static_cast<long>(p) * n, &n, r2, &m, &info);
       dgemv_("T", &m, &p, &minus_one, y_block, &n, r2, &one_i, &one, r1, &one_i);
+    } else {
+      dgemm_("N", "N", &m, &k, &p, &one, y_block, &n, r1, &n, &minus_one, r2, &n);
+      dpotrs_("L", &m, &k, schur_.data() + p + static_cast<long>(p) * n, &n, r2, &n, &info);
+      dgemm_("T", "N", &p, &k, &m, &minus_one, y_block, &n, r2, &n, &one, r1, &n);
     }
-    tiled_backward(r1);
-  } else if (n > 0) {
-    dsytrs_("L", &n, &one_i, schur_.data(), &n, pivots_.data(), kept_rhs_.data(), &n, &info);
   }
-  for (int k = 0; k < n; ++k) rhs[kept_index_[k]] = kept_rhs_[k];
-  // Back: t = Uᵀ x_R per coupled member (in member_value_, 0 for the others), x_E = B⁻¹ (b_E − t).
-  std::fill(member_value_.begin(), member_value_.end(), 0.0);
-  for (int g = 0; g < groups(); ++g) {
-    const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
-    const int cols_g = column_offset_[g + 1] - column_offset_[g];
-    const int* nb = neighbour_.data() + neighbour_offset_[g];
-    const int* columns = column_member_.data() + column_offset_[g];
-    for (int a = 0; a < rows_g; ++a) gathered_[a] = kept_rhs_[nb[a]];
-    double* t = scaled_.data();
-    dgemv_("T", &rows_g, &cols_g, &one, coupling_.data() + coupling_offset_[g], &rows_g,
-           gathered_.data(), &one_i, &zero, t, &one_i);
-    for (int j = 0; j < cols_g; ++j) member_value_[columns[j]] = t[j];
-  }
-  for (int c = 0; c < count; ++c) {
-    const int first = member_offset_[c], b = member_offset_[c + 1] - first;
-    const int* members = member_.data() + first;
-    const double* kept_b = member_rhs_.data() + first;
-    const double* t = member_value_.data() + first;
-    double x[kMaxBlock];
-    for (int p = 0; p < b; ++p) x[p] = kept_b[p] - t[p];
-    solve_block(c, x);
-    for (int p = 0; p < b; ++p) rhs[members[p]] = x[p];
-  }
+  tiled_backward(r1, k);
 }
 
-// ---- IPOPT's MA27 entry points ------------------------------------------------------------------
+void CondensedSystem::solve(double* rhs, int nrhs, long ld) {
+  if (ld <= 0) ld = dimension_;
+  for (int done = 0; done < nrhs; done += kBatch)
+    solve_batch(rhs + done * ld, std::min(kBatch, nrhs - done), ld);
+}
+
+void CondensedSystem::solve_batch(double* rhs, int k, long ld) {
+  const int n = kept_, tasks = groups() + 1;
+  const long kept = kept_;
+  for (int r = 0; r < k; ++r)
+    for (int i = 0; i < n; ++i) kept_rhs_[i + r * kept] = rhs[r * ld + kept_index_[i]];
+  // Forward: y = B⁻¹ b_E per component (b_E kept), then b_R −= U y, group by group in order.
+  batch_rhs_ = rhs;
+  batch_k_ = k;
+  batch_ld_ = ld;
+  pool_->run(tasks, [this](int t, int worker) {
+    forward_task(t, worker, batch_rhs_, batch_k_, batch_ld_);
+  });
+  for (int g = 0; g < groups(); ++g) {
+    if (!group_nonzero_[g]) continue;
+    const int rows_g = neighbour_offset_[g + 1] - neighbour_offset_[g];
+    const int* nb = neighbour_.data() + neighbour_offset_[g];
+    const double* gathered = gathered_.data() + static_cast<long>(gathered_offset_[g]) * k;
+    for (int r = 0; r < k; ++r)
+      for (int a = 0; a < rows_g; ++a) kept_rhs_[nb[a] + r * kept] -= gathered[a + r * rows_g];
+  }
+  solve_complement(kept_rhs_.data(), k);
+  for (int r = 0; r < k; ++r)
+    for (int i = 0; i < n; ++i) rhs[r * ld + kept_index_[i]] = kept_rhs_[i + r * kept];
+  // Back: t = Uᵀ x_R per coupled member, x_E = B⁻¹ (b_E − t).
+  pool_->run(tasks,
+             [this](int t, int worker) { back_task(t, worker, batch_rhs_, batch_k_, batch_ld_); });
+}
+
+// ---- IPOPT's MA57 entry points ------------------------------------------------------------------
 
 namespace {
 
 // The solvers of one IPOPT solve on this thread.
 struct Registry {
-  int primal = 0;
+  int primal = 0, threads = 1;
   unsigned generation = 0;
   std::vector<std::unique_ptr<CondensedSystem>> systems;
 };
@@ -716,7 +938,7 @@ thread_local Registry* current = nullptr;
 unsigned generations = 0;
 std::mutex generation_mutex;
 
-// IKEEP and IW carry (index, generation) of the solver they belong to.
+// KEEP and IFACT carry (index, generation) of the solver they belong to.
 CondensedSystem* lookup(const int* keep) {
   if (!current || keep[1] != static_cast<int>(current->generation) || keep[0] < 0 ||
       keep[0] >= static_cast<int>(current->systems.size()))
@@ -728,66 +950,83 @@ void report(const char* what) {
   std::fprintf(stderr, "mcpc: condensed KKT solver: %s\n", what);
 }
 
-extern "C" void condensed_ma27id(int* icntl, double* cntl) {
-  std::fill(icntl, icntl + 30, 0);
+// MA57's calling convention as IPOPT's Ma57TSolverInterface uses it: MA57AD analyses (the
+// handle goes into KEEP), MA57BD factorises (the handle into IFACT; INFO(1) 0, or 4 when
+// singular; INFO(24) the negative eigenvalues), MA57CD solves NRHS right sides at once.
+extern "C" void condensed_ma57id(double* cntl, int* icntl) {
+  std::fill(icntl, icntl + 20, 0);
   std::fill(cntl, cntl + 5, 0.0);
 }
 
-extern "C" void condensed_ma27ad(int* n, int* nz, const int* irn, const int* icn, int*, int*,
-                                 int* ikeep, int*, int* nsteps, int*, int*, double*, int* info,
-                                 double* ops) {
-  std::fill(info, info + 20, 0);
-  *ops = 0.0;
-  *nsteps = 1;
+extern "C" void condensed_ma57ad(int* n, int* ne, const int* irn, const int* jcn, int* lkeep,
+                                 int* keep, int*, int*, int* info, double* rinfo) {
+  std::fill(info, info + 40, 0);
+  std::fill(rinfo, rinfo + 20, 0.0);
   if (!current) {
-    report("used outside mcpc::planner::solve() (IPOPT's linear_solver ma27 is mcpc's own)");
+    report("used outside mcpc::planner::solve() (IPOPT's linear_solver ma57 is mcpc's own)");
     info[0] = -1;
     return;
   }
-  std::vector<int> rows(irn, irn + *nz), cols(icn, icn + *nz);
-  for (int k = 0; k < *nz; ++k) {
+  if (*lkeep < 2) {
+    info[0] = -1;
+    return;
+  }
+  std::vector<int> rows(irn, irn + *ne), cols(jcn, jcn + *ne);
+  for (int k = 0; k < *ne; ++k) {
     --rows[k];
     --cols[k];
   }
-  auto system = std::make_unique<CondensedSystem>();
+  auto system = std::make_unique<CondensedSystem>(current->threads);
   if (system->analyse(*n, std::min(current->primal, *n), rows, cols) !=
       CondensedSystem::Status::ok) {
     report("the KKT matrix does not split into the primal block and small components");
     info[0] = -1;
     return;
   }
-  ikeep[0] = static_cast<int>(current->systems.size());
-  ikeep[1] = static_cast<int>(current->generation);
+  keep[0] = static_cast<int>(current->systems.size());
+  keep[1] = static_cast<int>(current->generation);
   current->systems.push_back(std::move(system));
-  info[4] = 1;  // the real workspace IPOPT should allocate (unused)
-  info[5] = 2;  // the integer workspace: (index, generation) for the solves
+  info[8] = 1;  // INFO(9), INFO(10): the real and integer factor space IPOPT should allocate
+  info[9] = 2;  // (the integer space carries the handle to the solves)
 }
 
-extern "C" void condensed_ma27bd(int*, int*, const int*, const int*, double* a, int*, int* iw,
-                                 int* liw, int* ikeep, int*, int* maxfrt, int*, int*, double*,
-                                 int* info) {
-  std::fill(info, info + 20, 0);
-  *maxfrt = 1;
-  CondensedSystem* system = lookup(ikeep);
-  if (!system || *liw < 2) {
+extern "C" void condensed_ma57bd(int* n, int*, double* a, double*, int*, int* ifact, int* lifact,
+                                 int*, int* keep, int*, int*, double*, int* info, double* rinfo) {
+  std::fill(info, info + 40, 0);
+  std::fill(rinfo, rinfo + 20, 0.0);
+  CondensedSystem* system = lookup(keep);
+  if (!system || *lifact < 2) {
     info[0] = -1;
     return;
   }
-  iw[0] = ikeep[0];
-  iw[1] = ikeep[1];
+  ifact[0] = keep[0];
+  ifact[1] = keep[1];
   const CondensedSystem::Status status = system->factorise(a);
-  info[0] = status == CondensedSystem::Status::ok ? 0 : 3;  // 3: singular, as MA27 says it
-  info[14] = system->negative_eigenvalues();
+  info[0] = status == CondensedSystem::Status::ok ? 0 : 4;  // 4: singular, as MA57 says it
+  info[23] = system->negative_eigenvalues();
+  info[24] = status == CondensedSystem::Status::ok ? *n : 0;  // the rank, when it is full
 }
 
-extern "C" void condensed_ma27cd(int* n, double*, int*, int* iw, int*, double*, int*, double* rhs,
-                                 int*, int*, int*, double*) {
-  CondensedSystem* system = lookup(iw);
-  if (!system) {
-    std::fill(rhs, rhs + *n, std::nan(""));  // IPOPT then reports an invalid number
+extern "C" void condensed_ma57cd(int* job, int* n, double*, int*, int* ifact, int*, int* nrhs,
+                                 double* rhs, int* lrhs, double*, int*, int*, int*, int* info) {
+  std::fill(info, info + 40, 0);
+  CondensedSystem* system = lookup(ifact);
+  if (!system || *job != 1 || *lrhs < *n) {  // job 1: A x = b, the only one IPOPT asks for
+    for (int r = 0; r < *nrhs; ++r)
+      std::fill(rhs + static_cast<long>(r) * *lrhs, rhs + static_cast<long>(r) * *lrhs + *n,
+                std::nan(""));  // IPOPT then reports an invalid number
+    info[0] = -1;
     return;
   }
-  system->solve(rhs);
+  system->solve(rhs, *nrhs, *lrhs);
+}
+
+// MA57ED moves the factors into larger arrays after MA57BD asked for more space, which this
+// solver never does.
+extern "C" void condensed_ma57ed(int*, int*, int*, double*, int*, double*, int*, int*, int*, int*,
+                                 int*, int* info) {
+  report("asked to move its factors (MA57ED), which it never requests");
+  info[0] = -1;
 }
 
 }  // namespace
@@ -795,14 +1034,16 @@ extern "C" void condensed_ma27cd(int* n, double*, int*, int* iw, int*, double*, 
 void register_with_ipopt() {
   static std::once_flag once;
   std::call_once(once, [] {
-    LSL_setMA27(condensed_ma27ad, condensed_ma27bd, condensed_ma27cd, condensed_ma27id);
+    LSL_setMA57(condensed_ma57ad, condensed_ma57bd, condensed_ma57cd, condensed_ma57ed,
+                condensed_ma57id);
   });
 }
 
-PrimalBlock::PrimalBlock(int primal) {
+PrimalBlock::PrimalBlock(int primal, int threads) {
   if (current) throw std::logic_error("kkt::PrimalBlock: one per thread at a time");
   current = new Registry;
   current->primal = primal;
+  current->threads = std::max(1, threads);
   std::lock_guard<std::mutex> lock(generation_mutex);
   current->generation = ++generations;
 }

@@ -221,9 +221,9 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetStringValue("hessian_approximation",
                    settings.hessian == Hessian::gauss_newton ? "exact" : "limited-memory");
   if (settings.linear_solver == LinearSolver::condensed) {
-    // mcpc's solver, handed to IPOPT as its MA27 (condensed_kkt.hpp); IPOPT's default scaling
-    // for MA27 would be HSL's MC19.
-    o.SetStringValue("linear_solver", "ma27");
+    // mcpc's solver, handed to IPOPT as its MA57 (condensed_kkt.hpp), whose interface passes a
+    // multi-solve's right sides in one call; IPOPT's default scaling would be HSL's MC19.
+    o.SetStringValue("linear_solver", "ma57");
     o.SetStringValue("linear_system_scaling", "none");
   } else {
     o.SetStringValue("linear_solver", "mumps");
@@ -323,7 +323,7 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
     {
-      const kkt::PrimalBlock primal(free_variables(problem));
+      const kkt::PrimalBlock primal(free_variables(problem), problem.threads());
       app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
     }
     result.iterations += adapter->iterations_;

@@ -99,6 +99,7 @@ class MotionProblem {
 
   virtual const Scenario& scenario() const = 0;
   virtual const ProblemOptions& options() const = 0;
+  virtual int threads() const = 0;  // the evaluation's threads: options().threads, 0 resolved
   virtual int variable_count() const = 0;
   virtual int constraint_count() const = 0;
   virtual int jacobian_nonzeros() const = 0;

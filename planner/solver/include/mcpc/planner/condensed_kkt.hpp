@@ -24,26 +24,34 @@
 // by Sylvester's law.
 //
 // IPOPT 3.11 takes an external solver only through its HSL loader, so the solver is handed to
-// IPOPT as the MA27 entry points (LSL_setMA27) and selected with `linear_solver ma27`. It is not
-// HSL's MA27 and shares no code with it: only MA27's calling convention (arrays, INFO fields)
-// is followed, as IPOPT's Ma27TSolverInterface uses it. The entry points have no handle argument:
-// each analysis stores its solver's index in IKEEP and IW, and the solvers live in a registry of
-// the calling thread, kept while a PrimalBlock is alive (one per IPOPT solve).
+// IPOPT as the MA57 entry points (LSL_setMA57) and selected with `linear_solver ma57`: IPOPT's
+// MA57 interface passes all right sides of a multi-solve (its limited-memory Hessian's columns,
+// up to 2 × limited_memory_max_history of them at every iteration) in one call, its MA27
+// interface one by one. It is not HSL's MA57 and shares no code with it: only MA57's calling
+// convention (arrays, INFO fields) is followed, as IPOPT's Ma57TSolverInterface uses it. The
+// entry points have no handle argument: each analysis stores its solver's index in KEEP and
+// IFACT, and the solvers live in a registry of the calling thread, kept while a PrimalBlock is
+// alive (one per IPOPT solve).
 #pragma once
 
+#include <memory>
 #include <utility>
 #include <vector>
 
+namespace mcpc::planner::detail {
+class ThreadPool;
+}
+
 namespace mcpc::planner::kkt {
 
-// Makes the condensed solver IPOPT's `ma27` (once per process).
+// Makes the condensed solver IPOPT's `ma57` (once per process).
 void register_with_ipopt();
 
 // While alive, IPOPT's KKT systems factorised on this thread keep their first `primal` indices
-// (the free variables). Ends the solvers created under it.
+// (the free variables) and are solved on `threads` threads. Ends the solvers created under it.
 class PrimalBlock {
  public:
-  explicit PrimalBlock(int primal);
+  explicit PrimalBlock(int primal, int threads = 1);
   ~PrimalBlock();
   PrimalBlock(const PrimalBlock&) = delete;
   PrimalBlock& operator=(const PrimalBlock&) = delete;
@@ -51,9 +59,20 @@ class PrimalBlock {
 
 // The solver itself, also usable directly (tests): a symmetric matrix in triplets (0-based, each
 // off-diagonal entry once, in either triangle; duplicates are summed).
+//
+// On several threads, the components' blocks, the groups' updates of the Schur complement and
+// the groups' products in the solves are shared out group by group; whatever several groups add
+// into one place is summed afterwards in group order, so the results are the same bits on any
+// number of threads. A group whose components' right sides are all zero (IPOPT's solves for the
+// columns of its limited-memory Hessian) adds nothing and is skipped.
 class CondensedSystem {
  public:
   enum class Status { ok, singular, unsupported };
+
+  explicit CondensedSystem(int threads = 1);
+  ~CondensedSystem();
+  CondensedSystem(const CondensedSystem&) = delete;
+  CondensedSystem& operator=(const CondensedSystem&) = delete;
 
   // Structure: keeps [0, primal) and what couples only to it; the rest in components of at most
   // `max_block` indices, or Status::unsupported.
@@ -63,8 +82,9 @@ class CondensedSystem {
                  const std::vector<int>& cols, int max_block = 8, int tile = 64);
   // Values in the order of the analysed triplets. Fills negative_eigenvalues.
   Status factorise(const double* values);
-  // Solves in place with the last factorisation.
-  void solve(double* rhs);
+  // Solves in place with the last factorisation: nrhs right sides, the r-th at rhs + r·ld (ld 0:
+  // the dimension). Several right sides share each pass over the couplings.
+  void solve(double* rhs, int nrhs = 1, long ld = 0);
 
   int negative_eigenvalues() const { return negative_; }
   int kept() const { return kept_; }  // the dimension of the dense Schur complement
@@ -74,7 +94,18 @@ class CondensedSystem {
  private:
   // Scatters the values into their places (complement_only: into the Schur complement only).
   void assemble(const double* values, bool complement_only);
-  void add_component_updates();  // S −= U B⁻¹ Uᵀ for every group
+  void zero_envelope();  // zeroes what the Cholesky path reads of the Schur complement
+  // Task t of groups() + 1: inverts the blocks of group t's components (the last task: the
+  // components coupled to no kept index) and forms the group's product U B⁻¹ Uᵀ.
+  void factorise_task(int t, int worker);
+  void add_products();                            // S −= U B⁻¹ Uᵀ, group by group in order
+  void solve_batch(double* rhs, int k, long ld);  // k ≤ kBatch right sides
+  // y = B⁻¹ b per component of task t, then the group's U y.
+  void forward_task(int t, int worker, const double* rhs, int k, long ld);
+  // The group's t = Uᵀ x_R, then x_E = B⁻¹ (b_E − t) per component of task t.
+  void back_task(int t, int worker, double* rhs, int k, long ld);
+  void solve_complement(double* x, int k);
+  double* scratch(int worker) { return scratch_.data() + worker * scratch_stride_; }
   bool factorise_cholesky();
   Status factorise_bunch_kaufman();
   void solve_block(int c, double* x) const;  // x := B⁻¹ x for component c's members
@@ -84,9 +115,10 @@ class CondensedSystem {
   double* tile_at(int i, int j);
   bool tiled_cholesky();
   void tiled_right_solve(double* y, int m);
-  void tiled_forward(double* x);
-  void tiled_backward(double* x);
+  void tiled_forward(double* x, int k);
+  void tiled_backward(double* x, int k);
 
+  std::unique_ptr<detail::ThreadPool> pool_;
   int dimension_ = 0, primal_ = 0, kept_ = 0, negative_ = 0, tile_ = 64;
   std::vector<int> first_tile_;  // per tile row of the primal block: its first nonzero tile
   // The last factorisation: Cholesky of the variables' block and of the negated complement of the
@@ -100,7 +132,7 @@ class CondensedSystem {
   // pivot order in order_ (factored_[c]): the solves use those, more accurate than the inverse
   // when the barrier terms of one block lie orders of magnitude apart.
   std::vector<int> member_offset_, member_, block_offset_, order_;
-  std::vector<double> block_, inverse_, factor_, member_rhs_;
+  std::vector<double> block_, inverse_, factor_;
   std::vector<char> factored_, coupled_;  // coupled_: per member slot, coupled to a kept index
   // Groups: the components coupled to the same kept positions neighbour_[neighbour_offset_[g],
   // …) (ascending). Column j of a group is one member coupled to them, column_member_[
@@ -110,11 +142,33 @@ class CondensedSystem {
   std::vector<long> coupling_offset_;
   std::vector<double> coupling_;
   std::vector<int> member_component_;  // per member slot: its component
+  // Per task (a group, then the uncoupled components): its components task_component_[
+  // task_component_offset_[t], …), and what the last factorisation found in them.
+  std::vector<int> task_component_offset_, task_component_, task_negative_;
+  std::vector<char> task_singular_;
+  // Per group: its product U B⁻¹ Uᵀ (rows × rows) at product_offset_[g] of products_, its U y of
+  // the current batch of k at gathered_offset_[g]·k of gathered_ (group_nonzero_[g]: y ≠ 0).
+  std::vector<long> product_offset_;
+  std::vector<int> gathered_offset_;
+  std::vector<double> products_, gathered_;
+  std::vector<char> group_nonzero_;
   // Where each triplet's value goes: into schur_ (dense, column-major lower triangle), block_ or
-  // coupling_ (kind 0, 1, 2), a second place for off-diagonal block entries.
+  // coupling_ (kind & 3: 0, 1, 2), a second place for off-diagonal block entries; the first
+  // value into a place of block_ or coupling_ is assigned (kind & 4 for target_, & 8 for
+  // second_), the others added, so those two need no zeroing.
   std::vector<unsigned char> kind_;
   std::vector<long> target_, second_;
-  std::vector<double> schur_, work_, kept_rhs_, member_value_, product_, gathered_, scaled_;
+  // Per column of the primal block, the rows of its envelope's tiles: [column_top_, column_end_).
+  std::vector<int> column_top_, column_end_;
+  // kept_rhs_: the kept positions' right sides of a batch (kept × kBatch).
+  std::vector<double> schur_, work_, kept_rhs_, scratch_;
+  // Per worker, scratch_stride_ doubles: the widest group's V (factorising), or a batch's y or
+  // Uᵀ x_R over a group's columns and its x_R (solving).
+  long scratch_stride_ = 0;
+  int widest_columns_ = 0, tallest_ = 0;
+  double* batch_rhs_ = nullptr;  // the batch being solved, for the tasks
+  int batch_k_ = 1;
+  long batch_ld_ = 0;
   std::vector<int> pivots_;
 };
 

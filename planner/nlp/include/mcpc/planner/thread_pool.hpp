@@ -1,6 +1,7 @@
 // A fixed set of worker threads that run one indexed job over [0, count) at a time: the caller
 // takes part as worker 0, so a pool of one thread runs everything inline. Indices are handed out
-// by an atomic counter; run() returns when all are done. Private to planner/nlp.
+// by an atomic counter; run() returns when all are done. Shared by planner/nlp (the intervals)
+// and planner/solver (the condensed KKT solver); not part of mcpc's interface.
 #pragma once
 
 #include <algorithm>
