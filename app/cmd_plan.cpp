@@ -31,6 +31,7 @@ struct PlanArguments {
   std::string discretisation;
   int threads = 0;
   int max_iterations = 3000;
+  int stall_iterations = planner::SolveSettings{}.stall_iterations;
   std::string hessian;
   std::string linear_solver = "condensed";
   bool quiet = false;
@@ -64,6 +65,11 @@ void define_options(CLI::App& app, PlanArguments& a) {
       ->check(mcpc::cli::non_negative);
   app.add_option("--max-iterations", a.max_iterations, "IPOPT iterations per margin round")
       ->check(mcpc::cli::positive);
+  app.add_option("--stall-iterations", a.stall_iterations,
+                 "end a margin round when the cost, every row met, has not fallen by 1 % over "
+                 "this many iterations (0: never, IPOPT's own criteria only)")
+      ->check(mcpc::cli::non_negative)
+      ->capture_default_str();
   app.add_option("--hessian", a.hessian,
                  "limited-memory (L-BFGS, the paper's) or gauss-newton (the cost's, without the "
                  "constraints' curvature); overrides the scenario's")
@@ -88,6 +94,7 @@ int plan(const PlanArguments& a) {
   options.threads = a.threads;
   planner::SolveSettings settings;
   settings.max_iterations = a.max_iterations;
+  settings.stall_iterations = a.stall_iterations;
   if (a.hessian == "gauss-newton") settings.hessian = planner::Hessian::gauss_newton;
   if (a.hessian == "limited-memory") settings.hessian = planner::Hessian::limited_memory;
   settings.linear_solver =

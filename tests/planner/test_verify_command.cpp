@@ -90,6 +90,21 @@ TEST(VerifyCommand, ExitStatusSaysWhetherThePlanHolds) {
   EXPECT_EQ(mcpc("verify", out, err), 2) << err;
 }
 
+TEST(PlanCommand, StallIterationsEndARoundWhoseFeasibleCostStopsFalling) {
+  // The stance converges in 30 iterations; with a stall window of one iteration its first
+  // feasible iterate whose cost fell by less than 1 % ends the round, as the status says.
+  std::string out, err;
+  const std::string dir = path_in_build("plan_cmd_stall");
+  ASSERT_EQ(mcpc("plan " + kScenario + " -o " + dir + " --quiet", out, err), 0) << out << err;
+  EXPECT_NE(out.find("Solve_Succeeded"), std::string::npos) << out;
+  ASSERT_EQ(mcpc("plan " + kScenario + " -o " + dir + " --quiet --stall-iterations 1", out, err), 0)
+      << out << err;
+  EXPECT_NE(out.find("Feasible_Cost_Stalled"), std::string::npos) << out;
+  EXPECT_NE(read_text(dir + "/plan.json").find("Feasible_Cost_Stalled"), std::string::npos);
+  EXPECT_EQ(mcpc("plan " + kScenario + " -o " + dir + " --stall-iterations -1", out, err), 2);
+  EXPECT_NE(err.find("--stall-iterations"), std::string::npos) << err;
+}
+
 TEST(SampleCommand, PrintsTheDocumentedHeaderAndEveryRow) {
   std::string out, err;
   const std::string good = write_static_plan("plan_cmd_sample.json");

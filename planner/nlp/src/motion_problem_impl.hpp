@@ -198,6 +198,7 @@ class MotionProblemImpl final : public MotionProblem {
   mutable ProblemLayout layout_;
   std::vector<PhaseSetup> phases_;
   std::vector<IntervalSetup> intervals_;
+  std::vector<int> schedule_;  // the intervals in the order the pool takes them
   int small_rows_ = 0;
   long small_nonzeros_ = 0;
   int rows_ = 0;
@@ -289,6 +290,16 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     }
   if (nonzeros > 2'000'000'000L) throw std::invalid_argument("problem too large");
   nonzeros_ = static_cast<int>(nonzeros);
+  // The pool takes the intervals with the most Jacobian entries (the double supports) first, so
+  // that a short one ends the evaluation; each writes only its own rows, entries and share, and
+  // the shares are summed in interval order: the order of execution changes no result.
+  schedule_.resize(intervals_.size());
+  std::iota(schedule_.begin(), schedule_.end(), 0);
+  std::vector<long> entries(intervals_.size(), 0);
+  for (std::size_t v = 0; v < intervals_.size(); ++v)
+    for (const auto& r : intervals_[v].row_locals) entries[v] += static_cast<long>(r.size());
+  std::stable_sort(schedule_.begin(), schedule_.end(),
+                   [&](int a, int b) { return entries[a] > entries[b]; });
   margin_dyn_.resize(intervals_.size());
   margin_kin_.resize(intervals_.size());
   for (std::size_t v = 0; v < intervals_.size(); ++v) {
@@ -762,7 +773,8 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   double* jac = jac_.data();
   double* g = g_.data();
   const auto intervals_start = std::chrono::steady_clock::now();
-  pool_.run(static_cast<int>(intervals_.size()), [&](int v, int worker) {
+  pool_.run(static_cast<int>(intervals_.size()), [&](int k, int worker) {
+    const int v = schedule_[static_cast<std::size_t>(k)];
     Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
     const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
     const PhaseSetup& ph = phases_[static_cast<std::size_t>(iv.phase)];
@@ -1089,7 +1101,8 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
   const std::vector<Eigen::VectorXd> previous_kin =
       monotone ? margin_kin_ : std::vector<Eigen::VectorXd>{};
   std::atomic<bool> ok{true};
-  pool_.run(static_cast<int>(intervals_.size()), [&](int v, int worker) {
+  pool_.run(static_cast<int>(intervals_.size()), [&](int k, int worker) {
+    const int v = schedule_[static_cast<std::size_t>(k)];
     Workspace& w = workspaces_[static_cast<std::size_t>(worker)];
     const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
     Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
