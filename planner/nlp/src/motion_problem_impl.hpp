@@ -295,11 +295,13 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   // the shares are summed in interval order: the order of execution changes no result.
   schedule_.resize(intervals_.size());
   std::iota(schedule_.begin(), schedule_.end(), 0);
-  std::vector<long> entries(intervals_.size(), 0);
-  for (std::size_t v = 0; v < intervals_.size(); ++v)
-    for (const auto& r : intervals_[v].row_locals) entries[v] += static_cast<long>(r.size());
+  auto entries = [&](int v) {  // the interval's Jacobian entries, up to the next one's
+    const std::size_t next = static_cast<std::size_t>(v) + 1;
+    return (next < intervals_.size() ? intervals_[next].jac_begin : nonzeros) -
+           intervals_[static_cast<std::size_t>(v)].jac_begin;
+  };
   std::stable_sort(schedule_.begin(), schedule_.end(),
-                   [&](int a, int b) { return entries[a] > entries[b]; });
+                   [&](int a, int b) { return entries(a) > entries(b); });
   margin_dyn_.resize(intervals_.size());
   margin_kin_.resize(intervals_.size());
   for (std::size_t v = 0; v < intervals_.size(); ++v) {

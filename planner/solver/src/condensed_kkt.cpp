@@ -176,12 +176,6 @@ inline void CondensedSystem::solve_block(int c, double* x) const {
     return;
   }
   const double* inv = inverse_.data() + block_offset_[c];
-  if (b == 2) {  // IPOPT's slack and multiplier, 24,552 of them per walk solve: unrolled
-    const double x0 = x[0], x1 = x[1];
-    x[0] = inv[0] * x0 + inv[2] * x1;
-    x[1] = inv[1] * x0 + inv[3] * x1;
-    return;
-  }
   double y[kMaxBlock];
   for (int p = 0; p < b; ++p) {
     double sum = 0.0;
@@ -453,13 +447,11 @@ CondensedSystem::Status CondensedSystem::analyse(int dimension, int primal,
   }
   // What the Cholesky path reads of each primal column: from the diagonal to the end of the last
   // tile whose envelope reaches the column's tile (the border rows are zeroed apart).
-  column_top_.assign(primal, 0);
   column_end_.assign(primal, 0);
   for (int j = 0; j < primal; ++j) {
     int last = j / tile_;
     for (int t = j / tile_; t < tiles; ++t)
       if (first_tile_[t] <= j / tile_) last = t;
-    column_top_[j] = j;
     column_end_[j] = std::min(primal, (last + 1) * tile_);
   }
   block_.assign(block_offset_.back(), 0.0);
@@ -512,9 +504,9 @@ void CondensedSystem::zero_envelope() {
   for (int j = 0; j < p; ++j) {
     double* column = schur_.data() + j * n;
     if (column_end_[j] == p) {
-      std::fill(column + column_top_[j], column + n, 0.0);
+      std::fill(column + j, column + n, 0.0);
     } else {
-      std::fill(column + column_top_[j], column + column_end_[j], 0.0);
+      std::fill(column + j, column + column_end_[j], 0.0);
       std::fill(column + p, column + n, 0.0);
     }
   }

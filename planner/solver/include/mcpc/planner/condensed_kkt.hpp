@@ -108,7 +108,8 @@ class CondensedSystem {
   double* scratch(int worker) { return scratch_.data() + worker * scratch_stride_; }
   bool factorise_cholesky();
   Status factorise_bunch_kaufman();
-  void solve_block(int c, double* x) const;  // x := B⁻¹ x for component c's members
+  // x := B⁻¹ x for component c's members (the solves take an unfactored 2×2 in registers).
+  void solve_block(int c, double* x) const;
   void order_primal(std::vector<std::pair<int, int>>& links, const std::vector<int>& rows,
                     const std::vector<int>& cols);
   int tile_size(int t) const;
@@ -158,8 +159,8 @@ class CondensedSystem {
   // second_), the others added, so those two need no zeroing.
   std::vector<unsigned char> kind_;
   std::vector<long> target_, second_;
-  // Per column of the primal block, the rows of its envelope's tiles: [column_top_, column_end_).
-  std::vector<int> column_top_, column_end_;
+  // Per column j of the primal block, the rows of its envelope's tiles: [j, column_end_[j]).
+  std::vector<int> column_end_;
   // kept_rhs_: the kept positions' right sides of a batch (kept × kBatch).
   std::vector<double> schur_, work_, kept_rhs_, scratch_;
   // Per worker, scratch_stride_ doubles: the widest group's V (factorising), or a batch's y or
