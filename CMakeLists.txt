@@ -1,7 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(mcpc VERSION 0.1.0 LANGUAGES C CXX)
 
-# Layers (see ARCHITECTURE.md); each is one library target and may only use the layers listed
+# Layers (see docs/architecture.md); each is one library target and may only use the layers listed
 # before it: mcpc_model -> mcpc_taylor -> mcpc_planner -> mcpc_mpc; mcpc_hardware; mcpc_bridge.
 
 set(CMAKE_CXX_STANDARD 20)

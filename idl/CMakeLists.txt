@@ -1,4 +1,4 @@
-# The DDS types (see ARCHITECTURE.md, idl row): idlc compiles each .idl into C at build time and
+# The DDS types (see docs/architecture.md, idl row): idlc compiles each .idl into C at build time and
 # mcpc_idl is the static library of the generated code. Consumers include e.g. "mcpc_msgs.h".
 find_package(CycloneDDS REQUIRED)
 

@@ -1,4 +1,4 @@
-# The planner, one folder per part (ARCHITECTURE.md, docs/layers.md); planner/model (mcpc_model)
+# The planner, one folder per part (docs/architecture.md, docs/layers.md); planner/model (mcpc_model)
 # and planner/taylor (mcpc_taylor) are added by the top-level CMakeLists before this folder.
 #
 #   target           folders                 uses

@@ -24,7 +24,7 @@ inline can::CanConfig test_config(double ramp_s = 0.05) {
   return config;
 }
 
-// Half-sitting, in the configuration's joint order (FACTS.md).
+// Half-sitting, in the configuration's joint order (docs/architecture.md, "The robot").
 inline std::vector<double> half_sitting() {
   return {0,         0,        -0.453786, 0.872665,  -0.418879, 0,  0,   0,
           -0.453786, 0.872665, -0.418879, 0,         0,         0,  0,   0,

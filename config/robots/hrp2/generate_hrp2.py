@@ -4,7 +4,7 @@
 This is an APPROXIMATION of the Kawada/AIST HRP-2. The real dynamic model is proprietary and is
 not used here. Everything below comes from public figures or is an explicit assumption:
 
-Public figures (see ../../../../shared/reference/FACTS.md, HRP-2 section)
+Public figures (docs/architecture.md, "The robot"; config/robots/hrp2/README.md)
   * Kaneko et al., ICRA 2004: 30 degrees of freedom, about 1.54 m tall, about 58 kg.
   * Joint names and order of the stack-of-tasks software (sot-hrp2, hrp2_14/robot.py.in):
     RLEG_JOINT0-5, LLEG_JOINT0-5, CHEST_JOINT0-1, HEAD_JOINT0-1, RARM_JOINT0-6, LARM_JOINT0-6.

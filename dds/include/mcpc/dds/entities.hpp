@@ -72,7 +72,7 @@ class Qos {
 };
 
 // Owns a dds_listener_t; callbacks receive `arg`. Callbacks run on Cyclone's threads: they may
-// read statuses and update atomics, never create or delete entities (FACTS.md).
+// read statuses and update atomics, never create or delete entities (docs/architecture.md).
 class Listener {
  public:
   explicit Listener(void* arg);
@@ -94,10 +94,10 @@ enum class Reliability : std::uint8_t { reliable, best_effort };
 std::string_view to_string(Reliability reliability);
 Reliability parse_reliability(std::string_view text);  // "reliable" | "best_effort"; throws
 
-// QoS of the control topics (ARCHITECTURE.md, real-time parts): KEEP_LAST(1), VOLATILE, and the
-// given reliability, which must be the same at both ends. Latency budget, deadline and liveliness
-// stay at their defaults (0 / infinite / automatic): watchdogs in the application are the safety
-// mechanism, and non-default values either make writers asynchronous or fail to match.
+// QoS of the control topics (docs/architecture.md, real-time rules): KEEP_LAST(1), VOLATILE, and
+// the given reliability, which must be the same at both ends. Latency budget, deadline and
+// liveliness stay at their defaults (0 / infinite / automatic): watchdogs in the application are
+// the safety mechanism, and non-default values either make writers asynchronous or fail to match.
 Qos control_qos(Reliability reliability);
 
 // DDS QoS policy id (dds_qos_policy_id_t) as a name, for logs.

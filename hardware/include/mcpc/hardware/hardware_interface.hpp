@@ -153,7 +153,7 @@ class HardwareBackend {
 // ---------------------------------------------------------------------------------------------
 // The non-virtual wrapper.
 
-// Safety settings shared by every backend (hrpsys `robot.cpp` practice, see FACTS.md).
+// Safety settings shared by every backend (hrpsys `robot.cpp` practice, docs/architecture.md).
 struct SafetyConfig {
   double servo_on_ramp_s = 5.0;         // gains ramp linearly from 0 to 1 over this time
   double tracking_error_max_rad = 0.2;  // |q - q_cmd| above this on any joint -> stop + alarm
