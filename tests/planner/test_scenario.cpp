@@ -346,8 +346,47 @@ TEST(ScenarioErrors, MissingFile) {
 }
 
 TEST(ScenarioErrors, MissingRobot) {
-  EXPECT_THAT(error_of(edited("../robots/hrp2/hrp2.yaml", "nowhere.yaml")),
-              HasSubstr(kFile + ":2: robot: cannot load the robot"));
+  // The message names what the path resolved to and the scenario file it is relative to.
+  const std::string error = error_of(edited("../robots/hrp2/hrp2.yaml", "robots/hrp2.yaml"));
+  EXPECT_THAT(error, HasSubstr(kFile + ":2: robot: the robot 'robots/hrp2.yaml' resolves to " +
+                               kScenarios + "/robots/hrp2.yaml, no such file"));
+  EXPECT_THAT(error, HasSubstr("resolved against the scenario file's directory (" + kFile + ")"));
+}
+
+TEST(ScenarioErrors, AnglesBeyondTwoPiAreProbablyDegrees) {
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], rpy: [0, 0, 90]}")),
+              HasSubstr(":6: placements[1].rpy: yaw 90 is beyond 2π: angles are in radians "
+                        "(degrees? 90° is 1.5708 rad)"));
+  EXPECT_THAT(error_of(kBase + "environment:\n  - {name: ramp, type: plane, rpy: [0, -10, 0]}\n"),
+              HasSubstr("environment[0].rpy: pitch -10 is beyond 2π"));
+  EXPECT_THAT(error_of(kBase + "initial_posture: {RARM_JOINT0: 30}\n"),
+              HasSubstr("initial_posture.RARM_JOINT0: RARM_JOINT0 30 is beyond 2π"));
+  // 2π itself and everything within reads.
+  EXPECT_NO_THROW(
+      load_scenario_text(edited("position: [0.00949, 0.095, 0]}",
+                                "position: [0.00949, 0.095, 0], rpy: [0, 0, 6.283185307179586]}"),
+                         kFile));
+}
+
+TEST(ScenarioErrors, PlacementInsideAnObstacle) {
+  // A foot 5 cm into a box on the floor: refused, naming the placement and the obstacle.
+  const std::string box =
+      "environment:\n  - {name: floor, type: plane}\n"
+      "  - {name: crate, type: box, size: [0.4, 0.4, 0.2], position: [0, 0.1, "
+      "0.1]}\n";
+  const std::string sunk = edited("[0.00949, 0.095, 0]", "[0.00949, 0.095, 0.15]", kBase + box);
+  const std::string error = error_of(sunk);
+  EXPECT_THAT(error, HasSubstr(":6: placements[1]: the placement 'lf' puts its contact point"));
+  EXPECT_THAT(error, HasSubstr("m inside the obstacle 'crate' (environment[1]): a contact rests on "
+                               "a surface, not in it"));
+  // Below the floor plane.
+  EXPECT_THAT(error_of(edited("[0.00949, -0.095, 0]", "[0.00949, -0.095, -0.05]",
+                              kBase + "environment:\n  - {name: floor, type: plane}\n")),
+              HasSubstr("the placement 'rf' puts its contact point 0 at"));
+  // On top of the box (its surface, within the position tolerance) is fine.
+  EXPECT_NO_THROW(load_scenario_text(
+      edited("[0.00949, 0.095, 0]", "[0.00949, 0.095, 0.2005]", kBase + box), kFile));
 }
 
 TEST(ScenarioErrors, UnknownKeysAnywhere) {

@@ -56,9 +56,27 @@ double non_negative(const Node& node, const std::string& what) {
   return value;
 }
 
+// An angle in radians; beyond 2π it is refused as most likely given in degrees.
+double checked_angle(const Node& node, double value, const std::string& what) {
+  constexpr double two_pi = 2.0 * 3.14159265358979323846;
+  if (std::abs(value) > two_pi) {
+    node.fail(what + " " + number(value) + " is beyond 2π: angles are in radians (degrees? " +
+              number(value) + "° is " + number(value * 3.14159265358979323846 / 180.0) + " rad)");
+  }
+  return value;
+}
+
+// Roll, pitch, yaw (rad), each checked by checked_angle.
+Eigen::Vector3d angles_rpy(const Node& rpy) {
+  const Eigen::Vector3d angles = rpy.as_vector3();
+  const char* names[] = {"roll", "pitch", "yaw"};
+  for (int i = 0; i < 3; ++i) checked_angle(rpy, angles(i), names[i]);
+  return angles;
+}
+
 Eigen::Matrix3d rotation(const std::optional<Node>& rpy) {
   if (!rpy) return Eigen::Matrix3d::Identity();
-  const Eigen::Vector3d angles = rpy->as_vector3();
+  const Eigen::Vector3d angles = angles_rpy(*rpy);
   return model::rpy_to_matrix(angles(0), angles(1), angles(2));
 }
 
@@ -274,6 +292,22 @@ SolverOption solver_option(const Node& node) {
   return text;
 }
 
+// How deep a point lies inside an obstacle (m; ≤ 0: outside or on its surface). A plane's inside
+// is below it (local z < 0).
+double penetration_depth(const Obstacle& obstacle, const Eigen::Vector3d& p_world) {
+  const Eigen::Vector3d local = obstacle.R_world.transpose() * (p_world - obstacle.p_world);
+  switch (obstacle.type) {
+    case ObstacleType::plane:
+      return -local.z();
+    case ObstacleType::box:
+      return (0.5 * obstacle.size - local.cwiseAbs()).minCoeff();
+    case ObstacleType::cylinder:
+      return std::min(obstacle.size(0) - local.head<2>().norm(),
+                      0.5 * obstacle.size(1) - std::abs(local.z()));
+  }
+  return 0.0;
+}
+
 // Pose of placement p's contact points in the world, at its target.
 std::vector<Eigen::Vector3d> world_points(const Scenario& scenario, const Placement& placement) {
   const ContactBody& body = scenario.contacts[placement.body];
@@ -298,8 +332,16 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
 
   // The robot, relative to the scenario file.
   const Node robot_node = root.require("robot");
-  const std::filesystem::path robot_path =
-      std::filesystem::path(file).parent_path() / robot_node.as<std::string>();
+  const std::string robot_name = robot_node.as<std::string>();
+  const std::filesystem::path robot_path = std::filesystem::path(file).parent_path() / robot_name;
+  std::error_code missing;
+  if (!std::filesystem::exists(robot_path, missing)) {
+    robot_node.fail("the robot '" + robot_name + "' resolves to " +
+                    std::filesystem::absolute(robot_path).lexically_normal().string() +
+                    ", no such file: a relative robot path is resolved against the scenario "
+                    "file's directory (" +
+                    file + ")");
+  }
   try {
     scenario.robot = model::load_robot(robot_path.string());
   } catch (const model::ModelError& error) {
@@ -321,7 +363,7 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
     } else {
       for (const auto& [joint, value] : posture->entries()) {
         const int j = joint_of(robot, value, joint);
-        scenario.initial_joints(j) = value.as<double>();
+        scenario.initial_joints(j) = checked_angle(value, value.as<double>(), joint);
         given[j] = true;
       }
     }
@@ -413,7 +455,7 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
                 "' (the scenario's contacts: " + joined(names) + ")");
     }
     placement.target.head<3>() = item.require("position").as_vector3();
-    if (const auto rpy = item.optional("rpy")) placement.target.tail<3>() = rpy->as_vector3();
+    if (const auto rpy = item.optional("rpy")) placement.target.tail<3>() = angles_rpy(*rpy);
     if (const auto kappa = item.optional("kappa")) {
       if (!kappa->is_sequence() || kappa->size() != 6) {
         kappa->fail("expected a κ mask of 6 entries of 0 or 1 (x, y, z, roll, pitch, yaw), got " +
@@ -535,6 +577,24 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
     }
     if (const auto o = tolerances->optional("orientation")) {
       scenario.orientation_tolerance_rad = positive(*o, "orientation");
+    }
+  }
+  // A placement's contact points at its target must not lie inside an obstacle (a contact rests
+  // on a surface): deeper than the position tolerance is refused, naming both.
+  for (std::size_t p = 0; p < scenario.placements.size(); ++p) {
+    const std::vector<Eigen::Vector3d> points = world_points(scenario, scenario.placements[p]);
+    for (std::size_t o = 0; o < scenario.obstacles.size(); ++o) {
+      for (std::size_t k = 0; k < points.size(); ++k) {
+        const double depth = penetration_depth(scenario.obstacles[o], points[k]);
+        if (depth > scenario.position_tolerance_m) {
+          std::ostringstream what;
+          what << "the placement '" << scenario.placements[p].name << "' puts its contact point "
+               << k << " at (" << points[k].x() << ", " << points[k].y() << ", " << points[k].z()
+               << ") m, " << depth << " m inside the obstacle '" << scenario.obstacles[o].name
+               << "' (environment[" << o << "]): a contact rests on a surface, not in it";
+          placement_nodes[p].fail(what.str());
+        }
+      }
     }
   }
   if (const auto clearance = root.optional("swing_clearance")) {
