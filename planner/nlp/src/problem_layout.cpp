@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
@@ -408,10 +409,12 @@ Plan ProblemLayout::plan(const double* z) const {
   const Scenario& s = *scenario_;
   Plan plan;
   plan.scenario_name = s.name;
-  plan.scenario_file = s.file;
+  // Absolute paths: the embedded scenario's relative robot path resolves from any directory.
+  plan.scenario_file = std::filesystem::absolute(s.file).lexically_normal().string();
   plan.scenario_text = s.text;
   plan.robot = s.robot.model.name;
-  plan.robot_file = s.robot.config_path;
+  plan.robot_file = std::filesystem::absolute(s.robot.config_path).lexically_normal().string();
+  if (!s.robot.config_path.empty()) plan.robot_digest = robot_digest(s.robot);
   plan.discretisation = options_.discretisation;
   plan.taylor_order = options_.taylor_order;
   plan.coordinate_names = coordinate_names(s.robot.model);

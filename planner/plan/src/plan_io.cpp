@@ -199,6 +199,7 @@ void write_plan(const Plan& plan, const std::string& path) {
   j["scenario"] = {
       {"name", plan.scenario_name}, {"file", plan.scenario_file}, {"text", plan.scenario_text}};
   j["robot"] = {{"name", plan.robot}, {"file", plan.robot_file}};
+  if (!plan.robot_digest.empty()) j["robot"]["digest"] = plan.robot_digest;
   j["discretisation"] = discretisation_name(plan.discretisation);
   j["taylor_order"] = plan.taylor_order;
   j["coordinates"] = plan.coordinate_names;
@@ -268,6 +269,7 @@ Plan read_plan(const std::string& path) {
   const json& robot = r.member(j, "", "robot");
   plan.robot = r.string_at(robot, "robot", "name");
   plan.robot_file = r.string_at(robot, "robot", "file");
+  if (robot.contains("digest")) plan.robot_digest = r.string_at(robot, "robot", "digest");
   const std::string discretisation = r.string_at(j, "", "discretisation");
   if (discretisation == "taylor")
     plan.discretisation = Discretisation::taylor;

@@ -1,11 +1,40 @@
-// read_plan with its scenario: a translation unit of its own, so a program that reads only the
-// plan's own structure (read_plan(path)) needs no scenario reader.
+// read_plan with its scenario, and the robot digest it checks: a translation unit of its own, so
+// a program that reads only the plan's own structure (read_plan(path)) needs no scenario reader.
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "mcpc/planner/plan.hpp"
 
 namespace mcpc::planner {
+namespace {
+
+void digest_file(std::uint64_t& hash, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot read the robot file for its digest");
+  std::ostringstream text;
+  text << in.rdbuf();
+  for (const char c : text.str()) {
+    hash ^= static_cast<unsigned char>(c);
+    hash *= 1099511628211ULL;  // the FNV-1a 64-bit prime
+  }
+  hash ^= 0xffU;  // a separator, so moving bytes from one file to the other changes the digest
+  hash *= 1099511628211ULL;
+}
+
+}  // namespace
+
+std::string robot_digest(const model::Robot& robot) {
+  std::uint64_t hash = 14695981039346656037ULL;  // the FNV-1a 64-bit offset basis
+  digest_file(hash, robot.config_path);
+  if (robot.model.source != robot.config_path) digest_file(hash, robot.model.source);
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash));
+  return text;
+}
 
 Plan read_plan(const std::string& path, Scenario& scenario) {
   Plan plan = read_plan(path);
@@ -13,6 +42,15 @@ Plan read_plan(const std::string& path, Scenario& scenario) {
     scenario = load_scenario_text(plan.scenario_text, plan.scenario_file);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": scenario.text: " + e.what());
+  }
+  if (!plan.robot_digest.empty()) {
+    const std::string now = robot_digest(scenario.robot);
+    if (now != plan.robot_digest) {
+      throw std::runtime_error(path + ": robot.digest: the robot's files (" +
+                               scenario.robot.config_path + ", " + scenario.robot.model.source +
+                               ") changed since this plan was made (digest " + plan.robot_digest +
+                               ", now " + now + "): plan it again");
+    }
   }
   check_plan(plan, scenario, path);
   return plan;

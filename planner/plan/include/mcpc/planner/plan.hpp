@@ -75,7 +75,10 @@ struct Plan {
   std::vector<Eigen::Matrix<double, 6, 1>> placements;
   SolverReport solver;
   std::string robot;       // the robot model's name (Scenario::robot.model.name)
-  std::string robot_file;  // its YAML as the scenario named it (informative)
+  std::string robot_file;  // its YAML, absolute (informative)
+  // robot_digest() of the robot's YAML and URDF when planned; empty in older plans. Reading the
+  // plan with its scenario refuses a robot whose files changed since.
+  std::string robot_digest;
   VerificationSummary verification;
 
   // The phases as a SplineTrajectory: durations, phase 0's 9 control points and the 6 free ones
@@ -94,6 +97,11 @@ std::vector<std::string> coordinate_names(const model::Model& model);
 // std::runtime_error whose message starts with `where` and names the field (e.g.
 // `phases[1].share_end`).
 void check_plan(const Plan& plan, const Scenario& scenario, const std::string& where);
+
+// A digest (FNV-1a, 64 bits, 16 hex digits) of the text of the robot's YAML and of its URDF: what
+// plan.json's robot.digest records so a plan read elsewhere knows it resamples the same robot.
+// Throws std::runtime_error naming a file it cannot read.
+std::string robot_digest(const model::Robot& robot);
 
 // Writes plan.json (schema in docs/plans.md). Throws std::runtime_error naming the file.
 void write_plan(const Plan& plan, const std::string& path);
