@@ -19,6 +19,21 @@ void plan_long_scenario(const std::string& name) {
   const SolveResult r = test::plan_and_verify(name, Discretisation::taylor, report).result;
   EXPECT_TRUE(r.success) << r.status;
   EXPECT_TRUE(report.passed);
+  // The joint families' worst margins are the moving joints' (the locked ones apart), and a
+  // passing plan has no negative margin left (round-off within the tolerance counts as 0).
+  const Scenario s = test::shipped_scenario(name);
+  for (const ConstraintFamily f : {ConstraintFamily::joint_position,
+                                   ConstraintFamily::joint_velocity, ConstraintFamily::torque}) {
+    const FamilyReport& family = report.family(f);
+    ASSERT_GE(family.where.joint, 0) << family_name(f);
+    EXPECT_FALSE(s.locked[static_cast<std::size_t>(family.where.joint)])
+        << family_name(f) << ": " << describe(family.where, f, s);
+    EXPECT_GE(family.worst_margin, 0.0) << family_name(f);
+    if (family.locked_checks > 0) {
+      EXPECT_TRUE(s.locked[static_cast<std::size_t>(family.locked_where.joint)]);
+      EXPECT_GE(family.locked_worst_margin, 0.0) << family_name(f);
+    }
+  }
 }
 
 TEST(PlanScenarioLong, WalkFourStepsSolvesAndVerifies) {

@@ -16,12 +16,20 @@ namespace {
 
 constexpr double kRelativeTolerance = 1e-9;
 
-void consider(FamilyReport& report, double margin, double bound, const MarginLocation& where) {
+// `locked`: a locked joint's margin, kept apart from the moving joints'. A negative margin within
+// the tolerance is round-off: it counts as 0.
+void consider(FamilyReport& report, double margin, double bound, const MarginLocation& where,
+              bool locked = false) {
   ++report.checks;
-  if (margin < -kRelativeTolerance * std::max(1.0, std::abs(bound))) ++report.violations;
-  if (margin < report.worst_margin) {
-    report.worst_margin = margin;
-    report.where = where;
+  if (margin < -kRelativeTolerance * std::max(1.0, std::abs(bound)))
+    ++report.violations;
+  else if (margin < 0.0)
+    margin = 0.0;
+  double& worst = locked ? report.locked_worst_margin : report.worst_margin;
+  if (locked) ++report.locked_checks;
+  if (margin < worst) {
+    worst = margin;
+    (locked ? report.locked_where : report.where) = where;
   }
 }
 
@@ -145,20 +153,21 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
     for (int j = 0; j < n; ++j) {
       const model::JointLimits& limits = model.limits[static_cast<std::size_t>(j)];
       where.joint = j;
+      const bool locked = scenario.locked[static_cast<std::size_t>(j)];
       const double q = s.x(6 + j), v = s.dx(6 + j);
       if (std::isfinite(limits.position_min)) {
         where.component = 0;
-        consider(position, q - limits.position_min, limits.position_min, where);
+        consider(position, q - limits.position_min, limits.position_min, where, locked);
       }
       if (std::isfinite(limits.position_max)) {
         where.component = 1;
-        consider(position, limits.position_max - q, limits.position_max, where);
+        consider(position, limits.position_max - q, limits.position_max, where, locked);
       }
       where.component = -1;
       if (std::isfinite(limits.velocity_max))
-        consider(velocity, limits.velocity_max - std::abs(v), limits.velocity_max, where);
+        consider(velocity, limits.velocity_max - std::abs(v), limits.velocity_max, where, locked);
       if (s.forces_ok && std::isfinite(limits.effort_max))
-        consider(torque, limits.effort_max - std::abs(s.tau(j)), limits.effort_max, where);
+        consider(torque, limits.effort_max - std::abs(s.tau(j)), limits.effort_max, where, locked);
     }
     where.joint = -1;
     if (!s.forces_ok) {
@@ -264,13 +273,19 @@ std::string format_report(const VerificationReport& report, const Scenario& scen
                 "violations", "where");
   out << line;
   for (const auto& family : report.families) {
-    const bool checked = family.checks > 0;
+    const bool checked = family.checks > family.locked_checks;
     std::snprintf(
         line, sizeof line, "%-20s %14s %-8s %10ld  %s\n", family_name(family.family),
         checked ? number(family.worst_margin, "%.6g").c_str() : "-", family_unit(family.family),
         family.violations,
         checked ? describe(family.where, family.family, scenario).c_str() : "(nothing to check)");
     out << line;
+    if (family.locked_checks > 0) {
+      std::snprintf(line, sizeof line, "  %-18s %14s %-8s %10s  %s\n", "locked joints",
+                    number(family.locked_worst_margin, "%.6g").c_str(), family_unit(family.family),
+                    "", describe(family.locked_where, family.family, scenario).c_str());
+      out << line;
+    }
   }
   if (report.singular_samples > 0)
     out << "singular contact distribution at " << report.singular_samples
@@ -300,12 +315,19 @@ nlohmann::json report_json(const VerificationReport& report, const Scenario& sce
                {"point", w.point},
                {"placement", w.placement},
                {"component", w.component}};
-    families.push_back({{"name", family_name(family.family)},
-                        {"unit", family_unit(family.family)},
-                        {"worst_margin", checked ? json(family.worst_margin) : json(nullptr)},
-                        {"violations", family.violations},
-                        {"checks", family.checks},
-                        {"where", where}});
+    json entry = {
+        {"name", family_name(family.family)},
+        {"unit", family_unit(family.family)},
+        {"worst_margin", checked && family.checks > family.locked_checks ? json(family.worst_margin)
+                                                                         : json(nullptr)},
+        {"violations", family.violations},
+        {"checks", family.checks},
+        {"where", family.checks > family.locked_checks ? where : json(nullptr)}};
+    if (family.locked_checks > 0)
+      entry["locked_joints"] = {{"worst_margin", family.locked_worst_margin},
+                                {"checks", family.locked_checks},
+                                {"where", describe(family.locked_where, family.family, scenario)}};
+    families.push_back(entry);
   }
   return {{"passed", report.passed},
           {"rate_hz", report.rate_hz},
@@ -325,7 +347,8 @@ VerificationSummary summarize(const VerificationReport& report, const Scenario& 
     f.name = family_name(family.family);
     f.unit = family_unit(family.family);
     f.worst_margin = family.worst_margin;
-    f.where = family.checks > 0 ? describe(family.where, family.family, scenario) : "";
+    f.where =
+        family.checks > family.locked_checks ? describe(family.where, family.family, scenario) : "";
     f.violations = family.violations;
     summary.families.push_back(f);
   }

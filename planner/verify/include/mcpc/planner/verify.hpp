@@ -25,7 +25,9 @@
 // = 0 when the scenario has none) and of the tops of the boxes whose footprint holds (x, y) and
 // whose bottom lies below the point (a platform under the foot, not a table over it).
 // A margin is a violation when it is below −1e-9 · max(1, |bound|) (the bound: the limit, ε, μ f_n
-// or the target). A singular contact distribution at a sample fails the plan as well.
+// or the target); a negative margin within that tolerance is round-off and counts as 0. The joint
+// families keep the scenario's locked joints apart from the moving ones. A singular contact
+// distribution at a sample fails the plan as well.
 #pragma once
 
 #include <limits>
@@ -71,7 +73,13 @@ struct FamilyReport {
   double worst_margin = std::numeric_limits<double>::infinity();  // +inf: nothing to check
   MarginLocation where;
   long checks = 0;      // (sample, item) pairs evaluated
-  long violations = 0;  // of them, beyond the tolerance
+  long violations = 0;  // of them, beyond the tolerance (locked joints' included)
+  // Joint families: the scenario's locked joints apart (their position limits are their initial
+  // value, so their position margin is 0 by construction; worst_margin and where above are the
+  // moving joints'). locked_checks == 0: no locked joint was checked.
+  double locked_worst_margin = std::numeric_limits<double>::infinity();
+  MarginLocation locked_where;
+  long locked_checks = 0;
   bool violated() const { return violations > 0; }
 };
 
