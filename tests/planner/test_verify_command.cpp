@@ -1,10 +1,12 @@
 // `mcpc verify` and `mcpc sample` as programs: exit status 0 for a plan that holds, 1 on a
-// violation, 2 on bad input; the JSON report; the CSV header. The plan stands still on both feet
-// of the shipped stand_both_feet scenario, embedded as plan.json does.
+// violation, 2 on bad input; the JSON report; the CSV header; the moving joints' margins apart
+// from the locked ones; a plan made from a relative path used from another directory. The plan
+// stands still on both feet of the shipped stand_both_feet scenario, embedded as plan.json does.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -31,18 +33,25 @@ std::string read_text(const std::string& path) {
 }
 
 // Runs `mcpc ARGS`, standard output into `out`, error output into `err`; the exit status.
-int mcpc(const std::string& args, std::string& out, std::string& err) {
+// `prefix` goes before the program (e.g. `cd DIR && `).
+int mcpc(const std::string& args, std::string& out, std::string& err,
+         const std::string& prefix = "", const std::string& more_args = "") {
   // Files of their own per test: ctest runs this program's tests in parallel processes.
   const std::string stem = std::string("mcpc_command_test_") +
                            ::testing::UnitTest::GetInstance()->current_test_info()->name();
   const std::string out_path = path_in_build(stem + ".out");
   const std::string err_path = path_in_build(stem + ".err");
-  const std::string command =
-      std::string(MCPC_BINARY_DIR) + "/bin/mcpc " + args + " > " + out_path + " 2> " + err_path;
+  const std::string command = prefix + std::string(MCPC_BINARY_DIR) + "/bin/mcpc " + args +
+                              more_args + " > " + out_path + " 2> " + err_path;
   const int status = std::system(command.c_str());
   out = read_text(out_path);
   err = read_text(err_path);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Runs `mcpc ARGS` from the directory `cwd`.
+int mcpc_in(const std::string& cwd, const std::string& args, std::string& out, std::string& err) {
+  return mcpc("", out, err, "cd '" + cwd + "' && ", args);
 }
 
 // A static plan of the shipped scenario, written to `name`.
@@ -120,6 +129,72 @@ TEST(SampleCommand, PrintsTheDocumentedHeaderAndEveryRow) {
   for (std::string line; std::getline(lines, line);) ++rows;
   EXPECT_EQ(rows, 101);  // 1 s at 100 Hz, both ends
   EXPECT_EQ(mcpc("sample " + good + " --rate 0", out, err), 2);
+}
+
+// A real plan of the shipped stance, made from a relative scenario path in the repository root.
+std::string plan_stance_from_relative_path(const std::string& name) {
+  std::string out, err;
+  const std::string dir = path_in_build(name);
+  const std::string repository = std::filesystem::path(MCPC_CONFIG_DIR).parent_path().string();
+  EXPECT_EQ(mcpc_in(repository, "plan config/scenarios/stand_both_feet.yaml -o " + dir + " --quiet",
+                    out, err),
+            0)
+      << out << err;
+  return dir;
+}
+
+TEST(PlanCommand, APlanFromARelativePathVerifiesSamplesAndReportsFromAnotherDirectory) {
+  const std::string dir = plan_stance_from_relative_path("plan_cmd_relative");
+  const std::string plan = dir + "/plan.json";
+  const nlohmann::json written = nlohmann::json::parse(read_text(plan));
+  EXPECT_EQ(written["scenario"]["file"],
+            std::string(MCPC_CONFIG_DIR) + "/scenarios/stand_both_feet.yaml");
+  EXPECT_EQ(written["robot"]["digest"].get<std::string>().size(), 16u) << written["robot"].dump();
+
+  std::string out, err;
+  EXPECT_EQ(mcpc_in("/", "verify " + plan, out, err), 0) << out << err;
+  EXPECT_NE(out.find("PASS"), std::string::npos) << out;
+  ASSERT_EQ(mcpc_in("/", "sample " + plan + " --rate 50", out, err), 0) << err;
+  EXPECT_EQ(out.rfind("t_s,phase,base_x", 0), 0u) << out.substr(0, 200);
+  const std::string report = dir + "/report_from_root.html";
+  EXPECT_EQ(mcpc_in("/", "report " + dir + " -o " + report, out, err), 0) << out << err;
+  EXPECT_NE(read_text(report).find("\"kind\":\"plan\""), std::string::npos);
+
+  // A robot whose files changed since the plan (here: the digest the plan recorded) is refused.
+  nlohmann::json changed = written;
+  changed["robot"]["digest"] = "0123456789abcdef";
+  const std::string stale = dir + "/stale.json";
+  std::ofstream(stale) << changed.dump(1);
+  EXPECT_EQ(mcpc_in("/", "verify " + stale, out, err), 2) << out;
+  EXPECT_NE(err.find("robot.digest: the robot's files"), std::string::npos) << err;
+  EXPECT_NE(err.find("changed since this plan was made"), std::string::npos) << err;
+}
+
+TEST(VerifyCommand, NamesTheMovingJointsAndTheLockedOnesApart) {
+  // The stance locks chest, head and arms at half-sitting: their position margins are 0 by
+  // construction (±2e-16 of round-off before), so the summary's joint lines must name leg joints.
+  const std::string dir = plan_stance_from_relative_path("plan_cmd_locked");
+  std::string out, err;
+  ASSERT_EQ(mcpc("verify " + dir + "/plan.json --json", out, err), 0) << out << err;
+  const nlohmann::json report = nlohmann::json::parse(out);
+  for (const auto& family : report["families"]) {
+    const std::string name = family["name"];
+    if (name != "joint_position" && name != "joint_velocity" && name != "torque") continue;
+    const std::string joint = family["where"]["joint"];
+    EXPECT_TRUE(joint.rfind("RLEG_", 0) == 0 || joint.rfind("LLEG_", 0) == 0) << family.dump();
+    EXPECT_GE(family["worst_margin"].get<double>(), 0.0) << family.dump();
+    ASSERT_TRUE(family.contains("locked_joints")) << family.dump();
+    const std::string locked = family["locked_joints"]["where"];
+    EXPECT_EQ(locked.find("LEG_"), std::string::npos) << locked;
+    EXPECT_GE(family["locked_joints"]["worst_margin"].get<double>(), 0.0) << family.dump();
+    if (name == "joint_position") {  // the locked joints sit on their limits: 0, not −2e-16
+      EXPECT_EQ(family["locked_joints"]["worst_margin"].get<double>(), 0.0) << family.dump();
+    }
+  }
+  ASSERT_EQ(mcpc("verify " + dir + "/plan.json", out, err), 0) << out << err;
+  EXPECT_NE(out.find("  locked joints"), std::string::npos) << out;
+  EXPECT_EQ(out.find("e-16"), std::string::npos) << out;
+  EXPECT_EQ(out.find("e-17"), std::string::npos) << out;
 }
 
 }  // namespace
