@@ -8,5 +8,5 @@ foreach(part cli browser)
   add_test(NAME viewer_${part}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_viewer.py
                    $<TARGET_FILE:mcpc> ${MCPC_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/out ${part})
-  set_tests_properties(viewer_${part} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 LABELS viewer)
+  set_tests_properties(viewer_${part} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 LABELS viewer)
 endforeach()

@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """Tests of `mcpc view` and `mcpc report` (tests/viewer, registered with ctest).
 
-  test_viewer.py MCPC REPO OUT cli      bad input: clear messages, non-zero exit, an error report
-  test_viewer.py MCPC REPO OUT browser  headless Chromium: `mcpc view` of a shipped motion and a
-                                        report.html of a sampled plan opened from disk; the robot
+  test_viewer.py MCPC REPO OUT cli      bad input: clear messages, non-zero exit, an error report;
+                                        the reports of real plans (stand_both_feet, a reduced kick
+                                        with its table), of a run, and of the replay of a sampled
+                                        plan, read back from their data
+  test_viewer.py MCPC REPO OUT browser  headless Chromium: `mcpc view` of a shipped motion and the
+                                        report.html of a real plan opened from disk; the robot
                                         and charts drawn without console errors, the joint angles
-                                        the page reports at two times equal to the file's, a
-                                        screenshot that is not blank (saved in OUT)
+                                        the page reports at two times equal to `mcpc sample`'s, a
+                                        screenshot that is not blank (saved in OUT); the kick's
+                                        report draws its table
 The browser test exits 77 (ctest: skipped) when Chromium or chromedriver is not installed.
 """
 import bisect
@@ -14,6 +18,7 @@ import json
 import math
 import os
 import re
+import shutil
 import socket
 import subprocess
 import sys
@@ -77,57 +82,34 @@ def robot_joints(repo):
     return joints, half_sitting
 
 
-def write_plan_dir(repo, directory):
-    """A sampled plan in the planner's documented columns (issue 11, the README): a weight shift
-    onto the left foot with the right foot lifted, beside a table, with a collision distance."""
-    os.makedirs(directory, exist_ok=True)
-    joints, half_sitting = robot_joints(repo)
-    feet = {"right_foot": -0.095, "left_foot": 0.095}
-    corners = {"FR": (0.115, -0.07), "FL": (0.115, 0.07), "RL": (-0.115, 0.07), "RR": (-0.115, -0.07)}
-    header = ["t_s", "phase", "base_x", "base_y", "base_z", "base_qw", "base_qx", "base_qy", "base_qz",
-              "base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz",
-              "base_ax", "base_ay", "base_az", "base_dwx", "base_dwy", "base_dwz"]
-    for j in joints:
-        header += [f"q_{j}", f"v_{j}", f"a_{j}", f"tau_{j}"]
-    for foot in feet:
-        header.append(f"active_{foot}")
-        for k in corners:
-            header += [f"p_{foot}_{k}_{a}" for a in "xyz"] + [f"f_{foot}_{k}_{a}" for a in "xyz"]
-    header.append("dist_RARM_LINK5_table")
-    rows = []
-    weight = 58.5 * 9.81
-    for i in range(0, 301):
-        t = i * 0.01
-        phase = 0 if t < 1.0 else 1 if t < 2.0 else 2
-        shift = 0.5 * (1 - math.cos(math.pi * min(t, 1.0)))  # weight onto the left foot
-        row = [t, phase, 0.0, 0.09 * shift, 0.6487, math.cos(0.05 * t), 0.0, 0.0, math.sin(0.05 * t)]
-        row += [0.0] * 12
-        for n, j in enumerate(joints):
-            q = half_sitting.get(j, 0.0) + 0.3 * math.sin(1.7 * t + 0.4 * n) * (n % 3 == 0)
-            row += [q, 0.0, 0.0, 40.0 * math.sin(2.0 * t + n)]
-        for foot, y in feet.items():
-            active = 0 if (foot == "right_foot" and phase == 1) else 1
-            share = (1 - shift if foot == "right_foot" else shift) if phase != 1 else (0 if foot == "right_foot" else 1)
-            lift = 0.05 * math.sin(math.pi * (t - 1.0)) if (foot == "right_foot" and phase == 1) else 0.0
-            row.append(active)
-            for cx, cy in corners.values():
-                fz = active * share * weight / 4
-                row += [cx, y + cy, lift, 0.1 * fz, 0.05 * fz, fz]
-        row.append(0.3 - 0.1 * math.sin(t))
-        rows.append(row)
-    with open(os.path.join(directory, "plan.csv"), "w") as f:
-        f.write(",".join(header) + "\n")
-        for row in rows:
-            f.write(",".join(f"{v:.9g}" for v in row) + "\n")
-    plan = {"robot": "config/robots/hrp2/hrp2.yaml", "status": "success", "iterations": 42,
-            "scenario": {"name": "synthetic weight shift", "obstacles": [
-                {"name": "table", "type": "box", "size": [0.6, 0.8, 0.05],
-                 "pose": {"position": [0.55, 0.0, 0.72], "rpy": [0, 0, 0]}},
-                {"name": "post", "type": "cylinder", "size": [0.05, 1.0],
-                 "pose": [0.4, 0.6, 0.5]}]}}
-    with open(os.path.join(directory, "plan.json"), "w") as f:
-        json.dump(plan, f, indent=1)
-    return os.path.join(directory, "plan.csv")
+def plan_scenario(mcpc, repo, name, directory, *options):
+    """A real plan of a shipped scenario, made by `mcpc plan` from the repository root with the
+    scenario's relative path, as a user types it. Returns plan.json's path."""
+    result = subprocess.run([mcpc, "plan", f"config/scenarios/{name}.yaml", "-o", directory,
+                             "--quiet", *options], cwd=repo, capture_output=True, text=True,
+                            timeout=600)
+    plan = os.path.join(directory, "plan.json")
+    if not os.path.exists(plan):
+        fail(f"mcpc plan {name} wrote no plan.json: {result.stdout[-500:]} {result.stderr[-500:]}")
+    return plan
+
+
+def sample_plan(mcpc, plan, rate_hz, path):
+    """`mcpc sample PLAN --rate HZ` into `path`; its columns."""
+    result = run_mcpc(mcpc, "sample", plan, "--rate", str(rate_hz))
+    if result.returncode != 0:
+        fail(f"mcpc sample {plan}: {result.stderr.strip()[:300]}")
+    with open(path, "w") as f:
+        f.write(result.stdout)
+    return read_csv(path)
+
+
+def joints_at(samples):
+    """t -> {joint: rad} of a sampled CSV, interpolated as the page does."""
+    def at(t):
+        return {name[2:]: interpolate(samples["t_s"], x, t) for name, x in samples.items()
+                if name.startswith("q_") and not name.startswith("q_measured_")}
+    return at
 
 
 def run_mcpc(mcpc, *args):
@@ -173,14 +155,41 @@ def cli_tests(mcpc, repo, out):
     check("plan.json, replay.csv or run.csv" in text, "the error report carries the message")
 
     plan_dir = os.path.join(out, "plan")
-    write_plan_dir(repo, plan_dir)
+    plan = plan_scenario(mcpc, repo, "stand_both_feet", plan_dir)
+    samples = sample_plan(mcpc, plan, 100, os.path.join(out, "stand_100hz.csv"))
     result = run_mcpc(mcpc, "report", plan_dir)
     check(result.returncode == 0 and os.path.exists(os.path.join(plan_dir, "report.html")),
-          f"report of a sampled plan: {result.stdout.strip()}")
+          f"report of a real plan (stand_both_feet): {result.stdout.strip()}")
     with open(os.path.join(plan_dir, "report.html")) as f:
         text = f.read()
     check(not re.search(r"<script[^>]+src=", text) and "<link rel=\"stylesheet\" href" not in text,
           "report.html loads no script or style from elsewhere")
+    data = report_data(os.path.join(plan_dir, "report.html"))
+    check(data["kind"] == "plan" and [o["name"] for o in data["obstacles"]] == ["floor"]
+          and data["summary"]["scenario"] == "stand_both_feet",
+          "a plan's report: its scenario's obstacles (the floor) and name")
+    expected = joints_at(samples)
+    worst = max(abs(data["q"][j][i] - q) for i, t in enumerate(data["t"])
+                for j, q in expected(t).items())
+    check(len(data["t"]) == len(samples["t_s"]) and worst < 2e-6,
+          f"the plan's joint angles are mcpc sample's at 100 Hz, sampled in-process "
+          f"({len(data['t'])} samples, worst difference {worst:.1e} rad)")
+    weight = sum(p["f"][2][0] for c in data["contacts"] for p in c["points"])
+    check(data["contacts"] and all(c["forces_source"] == "file" for c in data["contacts"])
+          and abs(weight - 58.5 * 9.81) < 0.05 * 58.5 * 9.81,
+          f"a plan's contact forces are the sampler's: the feet carry {weight:.1f} N at rest")
+
+    not_plan = os.path.join(out, "not_a_plan")
+    os.makedirs(not_plan, exist_ok=True)
+    with open(os.path.join(not_plan, "plan.json"), "w") as f:
+        json.dump({"robot": "config/robots/hrp2/hrp2.yaml"}, f)
+    result = run_mcpc(mcpc, "view", os.path.join(not_plan, "plan.json"))
+    check(result.returncode != 0 and "not_a_plan/plan.json: format" in result.stderr,
+          f"a plan.json mcpc did not write is refused as planner::read_plan refuses it: "
+          f"{result.stderr.strip()[:200]}")
+
+    kick_tests(mcpc, repo, out)
+    replay_tests(mcpc, repo, out, plan)
     data_tests(mcpc, repo, out)
     server_tests(mcpc, repo)
 
@@ -256,14 +265,16 @@ def data_tests(mcpc, repo, out):
           "a joint the motion does not list is at half-sitting")
 
     run_dir = os.path.join(out, "run")
-    write_plan_dir(repo, run_dir)
-    os.rename(os.path.join(run_dir, "plan.csv"), os.path.join(run_dir, "run.csv"))
+    os.makedirs(run_dir, exist_ok=True)
+    plan = plan_scenario(mcpc, repo, "stand_both_feet", os.path.join(out, "run_plan"))
+    shutil.copy(plan, os.path.join(run_dir, "plan.json"))
+    sample_plan(mcpc, plan, 100, os.path.join(run_dir, "run.csv"))
     with open(os.path.join(run_dir, "run.csv")) as f:
         lines = f.read().splitlines()
     header = lines[0].split(",")
     column = header.index("q_RARM_JOINT0")
-    lines = [lines[0] + ",q_measured_RARM_JOINT0"] + [
-        line + "," + str(float(line.split(",")[column]) + 0.01) for line in lines[1:]]
+    lines = [lines[0] + ",q_measured_RARM_JOINT0,dist_RARM_LINK5_floor"] + [
+        line + "," + str(float(line.split(",")[column]) + 0.01) + ",0.3" for line in lines[1:]]
     with open(os.path.join(run_dir, "run.csv"), "w") as f:
         f.write("\n".join(lines) + "\n")
     result = run_mcpc(mcpc, "report", run_dir)
@@ -274,22 +285,54 @@ def data_tests(mcpc, repo, out):
           and max(abs(m - p - 0.01) for m, p in zip(measured, planned)) < 2e-6,
           "a run's measured angles (q_measured_<joint>) beside the planned ones")
     right = next(c for c in data["contacts"] if c["name"] == "right_foot")
-    check(len(right["points"]) == 4 and min(right["active"]) == 0 and max(right["active"]) == 1,
-          "the sampled columns' contacts: four points, the right foot lifted for a while")
+    check(len(right["points"]) == 4 and min(right["active"]) == 1,
+          "the sampled columns' contacts: four points per sole, in contact throughout")
     check([s["group"] for s in data["series"]] == ["Collision distances"], "collision distances")
-    check(data["kind"] == "run" and [o["name"] for o in data["obstacles"]] == ["table", "post"],
+    check(data["kind"] == "run" and [o["name"] for o in data["obstacles"]] == ["floor"],
           "a run directory shows run.csv with the obstacles of the plan.json beside it")
-    table = data["obstacles"][0]
-    check(table["type"] == "box" and table["position"] == [0.55, 0.0, 0.72]
-          and table["quaternion"] == [1.0, 0.0, 0.0, 0.0], "an obstacle's pose")
 
-    plan_only = os.path.join(out, "plan_only")
-    os.makedirs(plan_only, exist_ok=True)
-    with open(os.path.join(plan_only, "plan.json"), "w") as f:
-        json.dump({"robot": "config/robots/hrp2/hrp2.yaml"}, f)
-    result = run_mcpc(mcpc, "view", os.path.join(plan_only, "plan.json"))
-    check(result.returncode != 0 and "mcpc sample" in result.stderr,
-          f"a plan.json without plan.csv is sampled with mcpc sample: {result.stderr.strip()[:200]}")
+
+def kick_tests(mcpc, repo, out):
+    """The kick's report carries its table. A reduced kick (IPOPT stopped after a few iterations
+    per margin round: a real plan.json of the kick's scenario, not a solved one) keeps the test
+    fast; the long tests plan it fully."""
+    kick_dir = os.path.join(out, "kick")
+    plan = plan_scenario(mcpc, repo, "kick_hand_on_table", kick_dir, "--max-iterations", "3")
+    data = report_data(os.path.join(kick_dir, "report.html"))
+    names = [o["name"] for o in data["obstacles"]]
+    check(data["kind"] == "plan" and names == ["floor", "table"],
+          f"the kick's report.html (written by mcpc plan) carries its obstacles: {names}")
+    table = data["obstacles"][1]
+    check(table["type"] == "box" and table["size"] == [0.52, 0.56, 0.70]
+          and table["position"] == [0.34, -0.52, 0.35] and table["quaternion"] == [1.0, 0.0, 0.0, 0.0],
+          "the table's size and pose are the scenario's")
+    hand = next(c for c in data["contacts"] if c["name"] == "right_hand")
+    check(max(hand["active"]) == 1 and min(hand["active"]) == 0,
+          "the hand is in contact in some phases only")
+    return plan
+
+
+def replay_tests(mcpc, repo, out, plan):
+    """The demo's path: a plan sampled by `mcpc sample`, replayed on the mock robot in-process;
+    its report.html is written and shows the motion."""
+    sampled = os.path.join(out, "stand_sampled.csv")
+    samples = sample_plan(mcpc, plan, 200, sampled)
+    replay_dir = os.path.join(out, "stand_replay")
+    result = subprocess.run([mcpc, "replay", sampled, "--backend", "mock", "--inproc", "-o",
+                             replay_dir, "--no-plots"], capture_output=True, text=True, timeout=300)
+    output = result.stdout + result.stderr
+    check(result.returncode == 0 and "not written" not in output
+          and os.path.exists(os.path.join(replay_dir, "report.html")),
+          f"the replay of a sampled plan writes its report.html: {output.strip()[-200:]}")
+    data = report_data(os.path.join(replay_dir, "report.html"))
+    blend = data["summary"]["blend_s"]
+    expected = joints_at(samples)
+    i = next(k for k, t in enumerate(data["t"]) if t > blend + 0.5)
+    want = expected(data["t"][i] - blend)
+    worst = max(abs(data["q"][j][i] - q) for j, q in want.items())
+    check(data["kind"] == "replay" and data["error"] is None and worst < 1e-5,
+          f"the replay's page shows the sampled plan's joint angles after the blend "
+          f"(worst difference {worst:.1e} rad)")
 
 
 class ViewServer:
@@ -386,11 +429,10 @@ def browser_tests(mcpc, repo, out):
                 if name.startswith("q_")}
 
     plan_dir = os.path.join(out, "browser_plan")
-    plan = read_csv(write_plan_dir(repo, plan_dir))
-
-    def plan_at(t):
-        return {name[2:]: interpolate(plan["t_s"], x, t) for name, x in plan.items()
-                if name.startswith("q_")}
+    plan = plan_scenario(mcpc, repo, "stand_both_feet", plan_dir)
+    plan_at = joints_at(sample_plan(mcpc, plan, 100, os.path.join(out, "browser_plan.csv")))
+    kick_dir = os.path.join(out, "browser_kick")
+    plan_scenario(mcpc, repo, "kick_hand_on_table", kick_dir, "--max-iterations", "3")
 
     result = run_mcpc(mcpc, "report", plan_dir)
     check(result.returncode == 0, f"mcpc report {plan_dir}: {result.stdout.strip()}")
@@ -406,7 +448,20 @@ def browser_tests(mcpc, repo, out):
         check_page(b, server.url, "view_arm_wave", motion_at, [2.537, 6.25], out, min_charts=5,
                    kinematics=True)
         check_page(b, "file://" + os.path.join(plan_dir, "report.html"), "report_plan", plan_at,
-                   [0.4321, 1.5], out, min_charts=6)
+                   [0.25, 0.4321], out, min_charts=4)
+        kick_report = "file://" + os.path.join(kick_dir, "report.html")
+        b.open(kick_report)
+        b.wait_for("return window.mcpcViewer && window.mcpcViewer.ready", timeout_s=60)
+        drawn = b.run("return [window.mcpcViewer.error, window.mcpcViewer.obstacles,"
+                      " document.getElementById('show-obstacles').checked];")
+        check(drawn[0] is None and drawn[1] == ["floor", "table"] and drawn[2],
+              f"the kick's report draws its floor and table, the obstacles box ticked: {drawn}")
+        b.run("window.mcpcViewer.setTime(1.0);")
+        time.sleep(0.3)
+        shot = os.path.join(out, "report_kick.png")
+        with open(shot, "wb") as f:
+            f.write(b.screenshot())
+        print(f"ok: the kick's report, screenshot {shot}")
         b.open("file://" + os.path.join(error_dir, "report.html"))
         b.wait_for("return window.mcpcViewer && window.mcpcViewer.ready")
         shown = b.run("return [window.mcpcViewer.error, document.getElementById('banner').textContent];")

@@ -15,6 +15,9 @@
 
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/model/robot.hpp"
+#include "mcpc/planner/plan.hpp"
+#include "mcpc/planner/sampler.hpp"
+#include "mcpc/planner/scenario.hpp"
 
 namespace mcpc::viewer {
 namespace {
@@ -436,6 +439,13 @@ Track sample_track(const Csv& csv, const ViewRobot& robot, const std::string& ki
   return track;
 }
 
+// Whether a CSV is a sampled plan (`mcpc sample`'s columns) rather than a motion.
+bool sampled_plan(const Csv& csv) {
+  return csv.find("base_qw") >= 0 || csv.find("phase") >= 0 ||
+         std::any_of(csv.names.begin(), csv.names.end(),
+                     [](const std::string& n) { return starts_with(n, "active_"); });
+}
+
 // `mcpc replay`'s directory: replay.csv (measured base position, foot forces, tracking error) and
 // replay.json (the motion streamed, the blend before it). The joint angles shown are the
 // references the replay streamed: the motion's, after the blend from half-sitting.
@@ -459,7 +469,9 @@ Track replay_track(const fs::path& dir, const ViewRobot& robot) {
   track.q.assign(n, std::vector<double>(csv.rows()));
   std::optional<Track> motion;
   if (const auto path = resolve(motion_path, dir)) {
-    motion = motion_track(read_csv_file(*path), robot);
+    const Csv motion_csv = read_csv_file(*path);  // a motion, or a plan sampled by `mcpc sample`
+    motion = sampled_plan(motion_csv) ? sample_track(motion_csv, robot, "sample")
+                                      : motion_track(motion_csv, robot);
   } else {
     track.warnings.push_back("replay.json names the motion '" + motion_path +
                              "', which is not found: the joints are shown at half-sitting");
@@ -760,162 +772,88 @@ void estimate_torques(Track& track, const model::Robot& robot) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// plan.json: the robot, the scenario's obstacles, and the samples (plan.csv beside it, or
-// `mcpc sample`).
+// plan.json, read as mcpc reads it (planner::read_plan: the embedded scenario, checked against the
+// plan): its robot with the scenario's contact frames and limit overrides, the scenario's
+// obstacles, and its samples from planner::PlanSampler in this process.
 
-Eigen::Vector3d vector3(const json& value, const std::string& what) {
-  if (!value.is_array() || value.size() != 3) throw ViewerError(what + ": expected three numbers");
-  return {value[0].get<double>(), value[1].get<double>(), value[2].get<double>()};
+// The viewer's robot from the scenario's: its URDF text read from the file the model came from.
+ViewRobot scenario_view_robot(const model::Robot& robot) {
+  ViewRobot r;
+  r.robot = robot;
+  r.path = robot.config_path;
+  std::ifstream urdf(robot.model.source);
+  if (!urdf) throw ViewerError("robot " + r.path + ": cannot read its URDF " + robot.model.source);
+  std::stringstream text;
+  text << urdf.rdbuf();
+  r.urdf_text = text.str();
+  return r;
 }
 
-// {name, type: box|cylinder|plane, size, pose} with pose {position|xyz, rpy|quaternion (w x y z)}
-// or [x y z (r p y | qw qx qy qz)]: normalised to {name, type, size, position, quaternion}.
-json normalise_obstacle(const json& obstacle, std::size_t index) {
-  const std::string where = "scenario.obstacles[" + std::to_string(index) + "]";
-  const std::string type = obstacle.value("type", "");
-  if (type != "box" && type != "cylinder" && type != "plane")
-    throw ViewerError(where + ".type: expected box, cylinder or plane, got '" + type + "'");
+// {name, type: box|cylinder|plane, size: box (x, y, z) | cylinder (radius, length) | plane [],
+// position, quaternion (w x y z)}: what the page draws.
+json obstacle_json(const planner::Obstacle& obstacle) {
   json size = json::array();
-  if (obstacle.contains("size")) {
-    const json& s = obstacle["size"];
-    if (s.is_array()) {
-      size = s;
-    } else if (s.is_object()) {
-      for (const char* key : {"x", "y", "z", "radius", "length", "height"})
-        if (s.contains(key)) size.push_back(s[key]);
-    } else if (s.is_number()) {
-      size.push_back(s);
-    }
+  std::string type = "plane";
+  if (obstacle.type == planner::ObstacleType::box) {
+    type = "box";
+    size = {obstacle.size.x(), obstacle.size.y(), obstacle.size.z()};
+  } else if (obstacle.type == planner::ObstacleType::cylinder) {
+    type = "cylinder";
+    size = {obstacle.size(0), obstacle.size(1)};
   }
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
-  const json pose = obstacle.value("pose", json::object());
-  const auto from_rpy = [](const Eigen::Vector3d& rpy) {
-    return Eigen::Quaterniond(model::rpy_to_matrix(rpy(0), rpy(1), rpy(2)));
-  };
-  if (pose.is_array()) {
-    if (pose.size() != 3 && pose.size() != 6 && pose.size() != 7)
-      throw ViewerError(where + ".pose: expected 3, 6 (x y z r p y) or 7 (x y z qw qx qy qz)");
-    position = {pose[0].get<double>(), pose[1].get<double>(), pose[2].get<double>()};
-    if (pose.size() == 6)
-      orientation = from_rpy({pose[3].get<double>(), pose[4].get<double>(), pose[5].get<double>()});
-    if (pose.size() == 7)
-      orientation = Eigen::Quaterniond(pose[3].get<double>(), pose[4].get<double>(),
-                                       pose[5].get<double>(), pose[6].get<double>());
-  } else if (pose.is_object()) {
-    for (const char* key : {"position", "xyz", "p"})
-      if (pose.contains(key)) position = vector3(pose[key], where + ".pose." + key);
-    if (pose.contains("rpy")) orientation = from_rpy(vector3(pose["rpy"], where + ".pose.rpy"));
-    for (const char* key : {"quaternion", "wxyz"}) {
-      if (!pose.contains(key)) continue;
-      const json& qv = pose[key];
-      if (!qv.is_array() || qv.size() != 4) throw ViewerError(where + ".pose." + key + ": w x y z");
-      orientation = Eigen::Quaterniond(qv[0].get<double>(), qv[1].get<double>(),
-                                       qv[2].get<double>(), qv[3].get<double>());
-    }
-  }
-  orientation.normalize();
-  return {{"name", obstacle.value("name", type + std::to_string(index))},
+  const Eigen::Quaterniond q(obstacle.R_world);
+  return {{"name", obstacle.name},
           {"type", type},
           {"size", size},
-          {"position", {position.x(), position.y(), position.z()}},
-          {"quaternion", {orientation.w(), orientation.x(), orientation.y(), orientation.z()}}};
+          {"position", {obstacle.p_world.x(), obstacle.p_world.y(), obstacle.p_world.z()}},
+          {"quaternion", {q.w(), q.x(), q.y(), q.z()}}};
 }
 
-// The robot a plan names: "robot": "path.yaml", or {"yaml"|"config"|"path": ...}, or the
-// scenario's "robot".
-std::string plan_robot(const json& plan) {
-  for (const json* holder : {&plan, plan.contains("scenario") ? &plan["scenario"] : nullptr}) {
-    if (holder == nullptr || !holder->is_object() || !holder->contains("robot")) continue;
-    const json& robot = (*holder)["robot"];
-    if (robot.is_string()) return robot.get<std::string>();
-    if (robot.is_object()) {
-      for (const char* key : {"yaml", "config", "path", "file"})
-        if (robot.contains(key) && robot[key].is_string()) return robot[key].get<std::string>();
-    }
-  }
-  return "";
-}
-
-std::string self_program() {
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("mcpc") : self.string();
-}
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-Csv sample_plan(const fs::path& plan_path, const ViewOptions& options) {
-  const std::string program = options.mcpc_program.empty() ? self_program() : options.mcpc_program;
-  const std::string command =
-      shell_quote(program) + " sample " + shell_quote(plan_path.string()) + " --rate 100 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) throw ViewerError(plan_path.string() + ": cannot run " + command);
-  std::string output;
-  char buffer[65536];
-  std::size_t got = 0;
-  while ((got = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, got);
-  const int status = pclose(pipe);
-  if (status != 0) {
-    throw ViewerError(plan_path.string() + ": no plan.csv beside it, and `mcpc sample` failed: " +
-                      output.substr(0, 2000));
-  }
-  std::istringstream in(output);
-  return read_csv(in, "mcpc sample " + plan_path.string());
-}
+// The page's rate for a plan (Hz): fine enough to play, small enough to embed.
+constexpr double kPlanViewRate_hz = 100.0;
 
 // `samples_path`: the CSV to show instead of the plan's own samples (a run's run.csv).
 Track plan_track(const fs::path& plan_path, const ViewOptions& options, ViewRobot& robot_out,
                  const fs::path& samples_path = {}) {
-  std::ifstream file(plan_path);
-  if (!file) throw ViewerError(plan_path.string() + ": cannot open the file");
-  json plan;
+  planner::Scenario scenario;
+  planner::Plan plan;
   try {
-    plan = json::parse(file);
-  } catch (const json::exception& error) {
-    throw ViewerError(plan_path.string() + ": not JSON: " + error.what());
+    plan = planner::read_plan(plan_path.string(), scenario);
+  } catch (const std::exception& error) {  // its message names the file and the field
+    throw ViewerError(error.what());
   }
-  std::string robot_path = options.robot;
-  if (robot_path.empty()) {
-    const std::string named = plan_robot(plan);
-    if (!named.empty()) {
-      const auto found = resolve(named, plan_path.parent_path());
-      if (!found) throw ViewerError(plan_path.string() + ": its robot " + named + " is not found");
-      robot_path = found->string();
+  robot_out =
+      options.robot.empty() ? scenario_view_robot(scenario.robot) : load_view_robot(options.robot);
+  Csv csv;
+  if (samples_path.empty()) {
+    std::ostringstream samples;
+    try {
+      planner::write_samples_csv(samples, plan, scenario, kPlanViewRate_hz);
+    } catch (const std::exception& error) {
+      throw ViewerError(plan_path.string() + ": cannot be sampled: " + error.what());
     }
+    std::istringstream in(samples.str());
+    csv = read_csv(in, plan_path.string() + " (sampled at 100 Hz)");
+  } else {
+    csv = read_csv_file(samples_path);
   }
-  robot_out = load_view_robot(robot_path.empty() ? default_robot() : robot_path);
-  const fs::path csv_path =
-      samples_path.empty() ? plan_path.parent_path() / "plan.csv" : samples_path;
-  const Csv csv = fs::exists(csv_path) ? read_csv_file(csv_path) : sample_plan(plan_path, options);
   Track track = sample_track(csv, robot_out, samples_path.empty() ? "plan" : "run");
-  if (plan.contains("scenario") && plan["scenario"].is_object()) {
-    const json& scenario = plan["scenario"];
-    if (scenario.contains("obstacles") && scenario["obstacles"].is_array()) {
-      for (std::size_t i = 0; i < scenario["obstacles"].size(); ++i) {
-        try {
-          track.obstacles.push_back(normalise_obstacle(scenario["obstacles"][i], i));
-        } catch (const json::exception& error) {
-          throw ViewerError(plan_path.string() + ": scenario.obstacles[" + std::to_string(i) +
-                            "]: " + error.what());
-        } catch (const ViewerError& error) {
-          throw ViewerError(plan_path.string() + ": " + error.what());
-        }
-      }
+  for (const auto& obstacle : scenario.obstacles)
+    track.obstacles.push_back(obstacle_json(obstacle));
+  track.summary["scenario"] = plan.scenario_name;
+  track.summary["duration_s"] = plan.duration();
+  // The plan's other top-level scalars and its solver and verification summaries, as written.
+  std::ifstream file(plan_path);
+  const json document = json::parse(file, nullptr, false);
+  if (document.is_object()) {
+    for (const auto& [key, value] : document.items()) {
+      if (value.is_primitive()) track.summary[key] = value;
     }
-    if (scenario.contains("name")) track.summary["scenario"] = scenario["name"];
-  }
-  for (const auto& [key, value] : plan.items()) {
-    if (value.is_primitive()) track.summary[key] = value;
-  }
-  for (const char* key : {"solver", "verification", "statistics"}) {
-    if (plan.contains(key) && plan[key].is_object()) {
-      for (const auto& [k, v] : plan[key].items())
-        if (v.is_primitive()) track.summary[std::string(key) + "." + k] = v;
+    for (const char* key : {"solver", "verification", "statistics"}) {
+      if (document.contains(key) && document[key].is_object()) {
+        for (const auto& [k, v] : document[key].items())
+          if (v.is_primitive()) track.summary[std::string(key) + "." + k] = v;
+      }
     }
   }
   return track;
@@ -1023,10 +961,7 @@ json load_view_data_or_throw(const fs::path& input, const ViewOptions& options) 
   } else {
     robot = load_view_robot(robot_for(options));
     const Csv csv = read_csv_file(input);
-    const bool sampled = csv.find("base_qw") >= 0 || csv.find("phase") >= 0 ||
-                         std::any_of(csv.names.begin(), csv.names.end(), [](const std::string& n) {
-                           return starts_with(n, "active_");
-                         });
+    const bool sampled = sampled_plan(csv);
     if (csv.find("tracking_error_rad") >= 0) {
       track =
           replay_track(input.parent_path().empty() ? fs::path(".") : input.parent_path(), robot);

@@ -12,6 +12,7 @@
     duration: 0,
     charts: 0,
     robotMeshes: 0,
+    obstacles: [],       // names of the obstacles drawn in the 3D view
     timings_ms: { script: performance.now() },  // page time when each part was done
   };
   window.mcpcViewer = api;
@@ -216,6 +217,7 @@
     mesh.quaternion.set(q[1], q[2], q[3], q[0]);
     mesh.name = obstacle.name;
     obstacleGroup.add(mesh);
+    api.obstacles.push(obstacle.name);
   }
 
   // Contact points (coloured by state), forces (arrows, in newtons) and friction cones.

@@ -1,11 +1,11 @@
 // What the viewer page shows, read from mcpc's outputs: a motion CSV (config/motions/README.md),
-// a sampled plan CSV (`mcpc sample`, the planner's columns), a plan.json (its plan.csv, or
-// `mcpc sample` of it), a replay directory (replay.json + replay.csv of `mcpc replay`) or a run
-// directory (run.csv). The result is one JSON document whose schema is in viewer/README.md: the
-// robot (URDF text, joint order and limits), the time line, joint angles and torques per sample,
-// the base pose, the centre of mass and the contact points with their forces (both computed with
-// the model layer where the file does not give them), the scenario's obstacles and extra series
-// (collision distances, tracking error).
+// a sampled plan CSV (`mcpc sample`, the planner's columns), a plan.json (read with
+// planner::read_plan and sampled in-process with planner::PlanSampler at 100 Hz), a replay
+// directory (replay.json + replay.csv of `mcpc replay`) or a run directory (run.csv). The result is
+// one JSON document whose schema is in viewer/README.md: the robot (URDF text, joint order and
+// limits), the time line, joint angles and torques per sample, the base pose, the centre of mass
+// and the contact points with their forces (both computed with the model layer where the file does
+// not give them), the scenario's obstacles and extra series (collision distances, tracking error).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -24,12 +24,9 @@ class ViewerError : public std::runtime_error {
 };
 
 struct ViewOptions {
-  // Robot YAML (or bare URDF). Empty: the one the input names (plan.json), else the shipped
-  // HRP-2-class robot, config/robots/hrp2/hrp2.yaml.
+  // Robot YAML (or bare URDF). Empty: a plan's own (its scenario's, with the scenario's contact
+  // frames), else the shipped HRP-2-class robot, config/robots/hrp2/hrp2.yaml.
   std::string robot;
-  // The mcpc program, to sample a plan.json that has no plan.csv beside it (`mcpc sample`).
-  // Empty: this process's own executable.
-  std::string mcpc_program;
 };
 
 // Reads `input` (a file or a directory, see above) and returns the page's data. Throws
