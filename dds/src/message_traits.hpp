@@ -78,6 +78,7 @@ struct Traits<JointReference> {
     s.velocity = view(m.velocity_rad_s);
     s.torque_ff = view(m.torque_ff_nm);
     s.gain_scale = m.gain_scale;
+    s.active_contacts = m.active_contacts;
   }
 
   static bool from_sample(const Sample& s, JointReference& m) {
@@ -85,6 +86,7 @@ struct Traits<JointReference> {
     m.seq = s.seq;
     m.plan_id = s.plan_id;
     m.gain_scale = s.gain_scale;
+    m.active_contacts = s.active_contacts;
     return copy_sequence(s.position, m.position_rad) &&
            copy_sequence(s.velocity, m.velocity_rad_s) &&
            copy_sequence(s.torque_ff, m.torque_ff_nm);
@@ -153,6 +155,7 @@ struct Traits<BaseStateMessage> {
       scratch.contacts[i].position = {c.position_m[0], c.position_m[1], c.position_m[2]};
       scratch.contacts[i].wrench.force = {c.force_n[0], c.force_n[1], c.force_n[2]};
       scratch.contacts[i].wrench.torque = {c.torque_nm[0], c.torque_nm[1], c.torque_nm[2]};
+      scratch.contacts[i].in_contact = c.in_contact;
     }
     const auto count = static_cast<std::uint32_t>(m.contacts.size());
     s.contacts = {count, count, scratch.contacts.data(), false};
@@ -174,6 +177,7 @@ struct Traits<BaseStateMessage> {
       m.contacts[i].position_m = {c.position.x, c.position.y, c.position.z};
       copy_vector3(c.wrench.force, m.contacts[i].force_n);
       copy_vector3(c.wrench.torque, m.contacts[i].torque_nm);
+      m.contacts[i].in_contact = c.in_contact;
     }
     return true;
   }
@@ -224,7 +228,8 @@ struct Traits<ControllerStatusMessage> {
   X(rejected_non_finite) X(rejected_position_limit) X(rejected_velocity_limit)          \
   X(rejected_torque_limit) X(rejected_gain_scale) X(controllers_matched)                \
   X(incompatible_qos) X(last_incompatible_policy) X(watchdog_holds) X(watchdog_stops)   \
-  X(resumes) X(hardware_errors) X(hardware_alarms) X(servo_ticks) X(deadline_misses)
+  X(resumes) X(hardware_errors) X(hardware_alarms) X(servo_ticks) X(deadline_misses)     \
+  X(motion_time_s) X(robot_ready) X(fallen) X(pushes_applied)
 // clang-format on
 
 template <>

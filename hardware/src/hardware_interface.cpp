@@ -100,6 +100,27 @@ JointCommand HardwareInterface::make_command() const {
   return command;
 }
 
+SensorState HardwareInterface::make_sensor_state() const {
+  SensorState state;
+  if (const SensorLayout* layout = backend_->sensors()) {
+    state.wrenches.assign(layout->force_sensors.size(), WrenchSample{});
+  }
+  return state;
+}
+
+Result HardwareInterface::read_sensors(SensorState& state) {
+  if (state_ == LifecycleState::unconfigured || state_ == LifecycleState::finalized) {
+    return Result::wrong_state;
+  }
+  const SensorLayout* layout = backend_->sensors();
+  if (layout == nullptr) return Result::wrong_state;
+  if (state.wrenches.size() != layout->force_sensors.size()) return Result::invalid_command;
+  const std::int64_t begin = rt::monotonic_ns();
+  const Result result = backend_->read_sensors(state);
+  stats_.sensors.add(rt::monotonic_ns() - begin);
+  return result;
+}
+
 Result HardwareInterface::activate() {
   if (state_ != LifecycleState::inactive) return Result::wrong_state;
   if (alarms_ != alarm_none) return Result::alarm;

@@ -32,7 +32,7 @@ class StandingLoopback final : public testing::ForwardingLoopback {
       : ForwardingLoopback(LoopbackOptions{kJoints, 0.005, {-2.0, 2.0, 5.0, 100.0}}) {}
 
   std::string_view name() const override { return "standing-loopback"; }
-  bool base_state(hardware::BaseSample& sample) const override {
+  bool base_truth(hardware::BaseSample& sample) const override {
     sample.position_m = {0.0, 0.0, kBaseHeight_m};
     sample.contacts.resize(2);
     for (std::size_t f = 0; f < 2; ++f) {

@@ -18,6 +18,7 @@
 // first reference, like the one after a stop, must be within resume_max_position_error_rad.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -27,6 +28,7 @@
 #include "mcpc/dds/endpoint.hpp"
 #include "mcpc/dds/entities.hpp"
 #include "mcpc/dds/messages.hpp"
+#include "mcpc/hardware/estimation/base_estimator.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
 #include "mcpc/rt/latency_histogram.hpp"
 
@@ -38,6 +40,27 @@ namespace mcpc::bridge {
 // benchmark can time the full reference -> hardware -> state path without the wait for the next
 // period in the middle. Never use it with real hardware.
 enum class TickSource : std::uint8_t { period, reference };
+
+// What rt/mcpc/base_state carries. `estimate` (the default): the base estimator's output from the
+// backend's encoders, IMU and force sensors; when the backend has no sensors or no robot
+// description is given, the bridge says so in its log and publishes the backend's truth instead
+// (the loopback stand-in). `truth`: the backend's ground truth (tests, comparisons). Whatever the
+// choice, a backend that has a ground truth also publishes it on rt/mcpc/base_truth.
+enum class BaseSource : std::uint8_t { estimate, truth };
+BaseSource parse_base_source(const std::string& text);  // "estimate" | "truth"; throws
+
+// A push on the simulated robot's base: a horizontal force of `force_n` newtons along
+// `direction` (a unit vector in the world's x-y plane) for `duration_s`, starting when the
+// motion's own time reaches `at_s` (docs/bridge.md, "The motion's own time").
+struct Push {
+  double force_n = 0.0;
+  double at_s = 0.0;
+  std::array<double, 2> direction{1.0, 0.0};
+  double duration_s = 0.1;
+};
+// "N@T[:+x|-x|+y|-y]" (N > 0 newtons, T >= 0 seconds; +x, forward, by default). Throws
+// std::invalid_argument naming what is wrong.
+Push parse_push(const std::string& text);
 
 struct BridgeConfig {
   dds_domainid_t domain_id = DDS_DOMAIN_DEFAULT;
@@ -73,6 +96,14 @@ struct BridgeConfig {
   // and the hardware backend's own configuration file.
   std::string dds_profile;
   std::string hardware_config;
+  // The base state (see BaseSource), the robot description the estimator's kinematics come from
+  // (config/robots/hrp2/hrp2.yaml; `mcpc bridge` takes the backend's), and its settings.
+  BaseSource base_source = BaseSource::estimate;
+  std::string robot_yaml;
+  hardware::EstimatorConfig estimator;
+  // The scenario's contact bodies (hardware::World::contacts, in order), for the contact-wrench
+  // names the estimator does not know and for logging the active-contact mask. May be empty.
+  std::vector<std::string> scenario_contacts;
 };
 
 // Reads a bridge configuration (YAML, see config/dds/README.md) into `config`, keeping the
@@ -96,6 +127,14 @@ class Bridge {
 
   // A snapshot of the counters (any thread).
   dds::BridgeStatusMessage status() const;
+
+  // Pushes to apply to the backend's base (HardwareBackend::push_base) at the motion's own
+  // times; call before run() (not thread-safe against a running loop). Throws
+  // std::invalid_argument on a bad push; a backend that cannot be pushed logs it at the time.
+  void schedule_push(const Push& push);
+
+  // Whether rt/mcpc/base_state carries the estimate (false: the backend's truth, see BaseSource).
+  bool publishes_estimate() const;
 
   // Where a reference's time goes inside the bridge, so far: from its acceptance on the receive
   // thread to the servo tick that takes it (with tick: period, the wait for the tick), from the

@@ -21,6 +21,8 @@ struct JointReference {
   std::vector<double> velocity_rad_s;
   std::vector<double> torque_ff_nm;
   double gain_scale = 1.0;
+  // Bit i: the scenario's contact body i (its `contacts:` order) is active now; 0: not given.
+  std::uint32_t active_contacts = 0;
 
   void resize_joints(std::size_t joint_count);
 };
@@ -40,11 +42,14 @@ struct JointStateMessage {
 struct ContactWrench {
   std::string frame_id;
   std::array<double, 3> position_m{};  // where the wrench acts (world frame)
-  std::array<double, 3> force_n{};
-  std::array<double, 3> torque_nm{};
+  std::array<double, 3> force_n{};     // on the robot, world frame
+  std::array<double, 3> torque_nm{};   // about position_m, world frame
+  bool in_contact = false;             // detected from the force sensor
 };
 
-// mcpc_msgs::msg::dds_::BaseState_ on rt/mcpc/base_state: base pose and twist in the world frame.
+// mcpc_msgs::msg::dds_::BaseState_ on rt/mcpc/base_state (the robot side's estimate) and
+// rt/mcpc/base_truth (a simulator's ground truth): base pose and twist in the world frame.
+// Unlike the other messages, stamp_ns is CLOCK_MONOTONIC: the measurement's time on the robot.
 struct BaseStateMessage {
   std::int64_t stamp_ns = 0;
   std::string frame_id = "world";
@@ -107,6 +112,10 @@ struct BridgeStatusMessage {
   std::uint32_t hardware_alarms = 0;
   std::uint64_t servo_ticks = 0;
   std::uint64_t deadline_misses = 0;
+  double motion_time_s = -1.0;  // the motion's own time T; -1 before the motion starts
+  bool robot_ready = false;     // servo-on ramp done, off the crane
+  bool fallen = false;          // the simulated robot fell (latched)
+  std::uint32_t pushes_applied = 0;
   std::string last_event;
 };
 
@@ -120,6 +129,10 @@ inline std::string joint_states(const std::string& suffix = {}) {
 }
 inline std::string base_state(const std::string& suffix = {}) {
   return "rt/mcpc/base_state" + suffix;
+}
+// A simulator's ground truth of the base (mock backends only): recording, comparison.
+inline std::string base_truth(const std::string& suffix = {}) {
+  return "rt/mcpc/base_truth" + suffix;
 }
 inline std::string controller_status(const std::string& suffix = {}) {
   return "rt/mcpc/controller_status" + suffix;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/hardware/world.hpp"
 
 namespace mcpc::hardware {
 
@@ -23,14 +24,18 @@ struct BackendSetup {
   SafetyConfig safety;         // from the configuration
   std::vector<PdGains> gains;  // configured gains, for HardwareInterface::set_gains
   int servo_cpu = -1;          // the servo map's servo_cpu: where the servo thread belongs
+  std::string robot_yaml;      // the robot description (estimator kinematics); "" if unknown
 };
 
 // Names accepted by make_backend.
 std::vector<std::string> backend_names();
 
 // Builds the named backend from its configuration file ("" = the default file for that name,
-// under MCPC_CONFIG_DIR/hardware/).
-BackendSetup make_backend(const std::string& name, const std::string& config_path = "");
+// under MCPC_CONFIG_DIR/hardware/). `world`: the scenario's obstacles and contact bodies for the
+// simulated backends (mock, hrp2-sim); nullptr: the floor alone, the feet as contact bodies.
+// hrp2 refuses a world (the real one is what it is).
+BackendSetup make_backend(const std::string& name, const std::string& config_path = "",
+                          const World* world = nullptr);
 
 // Convenience: a configured HardwareInterface (gains set, configure() done) for the backend.
 std::unique_ptr<HardwareInterface> make_interface(const std::string& name,

@@ -94,23 +94,59 @@ struct JointCommand {
 using JointLimits = model::JointLimits;
 using PdGains = model::PdGains;
 
-// Where a backend knows them: the floating base's pose and twist and, per contact surface, its
-// force and position, all in the world frame. The mock robot fills it from its ground truth; a
-// real robot would from its IMU, estimator and force sensors. Sized once (configuration time).
+// The floating base's pose and twist and, per contact surface, its force and position, all in
+// the world frame: what the mock robot knows as MuJoCo's ground truth (HardwareBackend::
+// base_truth), or what the base estimator (estimation/base_estimator.hpp) makes of the sensors.
+// Sized once (configuration time).
 struct ContactSample {
   std::string name;  // contact surface (right_foot, ...)
   std::array<double, 3> force_world_n{};
+  std::array<double, 3> torque_world_nm{};  // about position_world_m
   std::array<double, 3> position_world_m{};
   bool in_contact = false;
 };
 
 struct BaseSample {
-  std::int64_t stamp_ns = 0;
+  std::int64_t stamp_ns = 0;  // CLOCK_MONOTONIC
   std::array<double, 3> position_m{};
   std::array<double, 4> orientation_wxyz{1.0, 0.0, 0.0, 0.0};
   std::array<double, 3> linear_velocity_m_s{};
   std::array<double, 3> angular_velocity_rad_s{};
   std::vector<ContactSample> contacts;
+};
+
+// What HRP-2 measures beside its joint encoders, and nothing more: the chest IMU (rate gyro and
+// accelerometer, no attitude: attitude is estimated) and one 6-axis force/torque sensor per
+// ankle and wrist. Names and frames are the backend's SensorLayout.
+struct ImuSample {
+  // In the IMU's frame (the IMU link's frame): rad/s, and the specific force a - g in m/s²
+  // (at rest on flat ground it reads +9.81 along the world's up axis).
+  std::array<double, 3> angular_velocity_rad_s{};
+  std::array<double, 3> linear_acceleration_m_s2{};
+};
+
+struct WrenchSample {
+  // The wrench the environment exerts on the robot through the sensor, expressed in the contact
+  // surface's frame (SensorLayout::force_sensors[i].frame) and taken about its origin (N, N·m).
+  std::array<double, 3> force_n{};
+  std::array<double, 3> torque_nm{};
+};
+
+struct SensorState {
+  std::int64_t stamp_ns = 0;  // CLOCK_MONOTONIC time of the measurement
+  ImuSample imu;
+  std::vector<WrenchSample> wrenches;  // in SensorLayout::force_sensors order
+};
+
+struct ForceSensorInfo {
+  std::string contact;  // the robot file's contact surface it measures (right_foot, ...)
+  std::string link;     // the link it is mounted in (RLEG_LINK5, ...)
+  std::string frame;    // the model frame its wrench is expressed in (RLEG_SOLE, ...)
+};
+
+struct SensorLayout {
+  std::string imu_link;  // the link the IMU is fixed to (CHEST_LINK1); its frame is the link's
+  std::vector<ForceSensorInfo> force_sensors;
 };
 
 // What a backend implements. All methods but configure() are real-time safe.
@@ -142,12 +178,38 @@ class HardwareBackend {
   virtual std::int64_t last_deadline_ns() const { return 0; }
   // When the last wait_for_period() woke up (before any I/O it does), or 0 when not kept.
   virtual std::int64_t last_wake_ns() const { return 0; }
-  // Fills `sample` and returns true when the backend knows the base state (see BaseSample);
-  // false, writing nothing, otherwise. Real-time safe once `sample` has been filled once.
-  virtual bool base_state(BaseSample& sample) const {
+  // Fills `sample` with the base's ground truth and returns true when the backend knows it (a
+  // simulation: the mock's MuJoCo state); false, writing nothing, otherwise. For recording and
+  // comparison only: no real robot has it. Real-time safe once `sample` has been filled once.
+  virtual bool base_truth(BaseSample& sample) const {
     static_cast<void>(sample);
     return false;
   }
+  // The backend's IMU and force sensors, or nullptr when it has none (configuration time; the
+  // layout stays valid for the backend's life).
+  virtual const SensorLayout* sensors() const { return nullptr; }
+  // Reads the sensors of the last period into `state` (sized from sensors()). wrong_state when
+  // the backend has none; stale_state when no new measurement arrived. Real-time safe.
+  virtual Result read_sensors(SensorState& state) {
+    static_cast<void>(state);
+    return Result::wrong_state;
+  }
+  // False while the robot cannot start a motion although its servos are on: the mock hanging
+  // from its crane. A real robot's crane is the operator's: true.
+  virtual bool ready_for_motion() const { return true; }
+  // A horizontal (world x, y) force on the base for `duration_s`, from the next period on: a push
+  // (simulated robots only; wrong_state elsewhere). Real-time safe.
+  virtual Result push_base(const std::array<double, 3>& force_world_n, double duration_s) {
+    static_cast<void>(force_world_n);
+    static_cast<void>(duration_s);
+    return Result::wrong_state;
+  }
+  // True once the simulated robot has fallen (fall rule of the mock, mujoco_robot.hpp). Latched
+  // until the backend is configured again; always false for a real robot.
+  virtual bool fallen() const { return false; }
+  // The contact bodies active now (bit i: the world's contact body i, see mock::World), for the
+  // fall rule; 0: not known. Real-time safe.
+  virtual void set_active_contacts(std::uint32_t mask) { static_cast<void>(mask); }
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -178,6 +240,7 @@ struct TimingStats {
 struct CycleStats {
   TimingStats read;
   TimingStats write;
+  TimingStats sensors;
   TimingStats wake_latency;
   std::uint64_t missed_deadlines = 0;
   std::uint64_t refused_commands = 0;
@@ -234,8 +297,13 @@ class HardwareInterface {
   int first_bad_joint() const { return first_bad_joint_; }  // joint of the last alarm, or -1
   const CycleStats& stats() const { return stats_; }
   const SafetyConfig& safety() const { return safety_; }
-  // The backend's base state where it has one (HardwareBackend::base_state).
-  bool base_state(BaseSample& sample) const { return backend_->base_state(sample); }
+  // The backend's ground truth where it has one (HardwareBackend::base_truth).
+  bool base_truth(BaseSample& sample) const { return backend_->base_truth(sample); }
+  // The IMU and force sensors (HardwareBackend::sensors, read_sensors): nullptr without sensors.
+  const SensorLayout* sensors() const { return backend_->sensors(); }
+  // Reads the sensors (timed in stats().sensors); refused before configure() and after shutdown.
+  Result read_sensors(SensorState& state);
+  SensorState make_sensor_state() const;  // sized for sensors() (configuration time)
   HardwareBackend& backend() { return *backend_; }
   const HardwareBackend& backend() const { return *backend_; }
   // Configured PD gains (full scale); set once before activate() (not during the cycle).
