@@ -36,7 +36,8 @@ inline hardware::World world_from_scenario(const planner::Scenario& scenario) {
     world.contacts.push_back({c.name, c.link});
   }
   if (world.contacts.size() > 32) {
-    throw std::runtime_error(scenario.file + ": more than 32 contact bodies (the active-contact "
+    throw std::runtime_error(scenario.file +
+                             ": more than 32 contact bodies (the active-contact "
                              "mask has 32 bits)");
   }
   return world;

@@ -6,6 +6,7 @@ add_library(mcpc_hardware
   src/hardware_interface.cpp
   src/motion.cpp
   src/backends.cpp
+  estimation/base_estimator.cpp
   can/can_config.cpp
   can/can_backend.cpp
   can/drive_simulator.cpp

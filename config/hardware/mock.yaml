@@ -11,6 +11,26 @@ floor_friction: 1.0
 crane: true
 crane_release_after_s: 5.5        # the servo-on gain ramp (5 s) plus a margin
 crane_lower_s: 1.0
-fall_height_m: 0.35               # base lower than this, or tilted more, or a link other than the
-fall_tilt_rad: 0.6                # feet on the floor: fallen
-obstacles_mjcf: ""                # extra <worldbody> MJCF for a scenario's obstacles
+# Fall rule (latched, once the crane has let go): the base lower than fall_height_m or tilted more
+# than fall_tilt_rad, or a link that is no contact body (the scenario's contacts, `mcpc bridge
+# --scenario`; else the feet) touching the floor or an obstacle, or a contact body not active in
+# the current phase (JointReference.active_contacts) pressing on the world with more than
+# unplanned_contact_force_n.
+fall_height_m: 0.35
+fall_tilt_rad: 0.6
+unplanned_contact_force_n: 100.0
+obstacles_mjcf: ""                # extra <worldbody> MJCF (a scenario's obstacles come by --scenario)
+# The sensors HRP-2 has: the chest IMU (gyro, accelerometer) on imu_link, a 6-axis force sensor in
+# every ankle and wrist (measured in the contact frame). MuJoCo's values plus white Gaussian noise
+# of these standard deviations (per axis, per servo period) and a constant gyro bias, drawn from
+# one generator seeded with `seed` (repeatable runs). enabled: false gives the exact values.
+imu_link: CHEST_LINK1
+sensor_noise:
+  enabled: true
+  seed: 1
+  gyro_rad_s: 0.002               # a MEMS rate gyro at 200 Hz
+  gyro_bias_rad_s: [0.004, -0.003, 0.002]
+  accel_m_s2: 0.03
+  force_n: 2.0                    # 6-axis force sensor (JR3-class), per axis
+  torque_nm: 0.2
+  encoder_rad: 0.0                # the joint encoders: exact (HRP-2: ~1e-5 rad after the gears)

@@ -22,6 +22,39 @@ constexpr double crane_c = 3'000.0;
 constexpr double crane_kr = 3'000.0;
 constexpr double crane_cr = 300.0;
 
+constexpr double gravity_z = -9.81;
+
+// The world's obstacles as static MuJoCo geoms that collide with the robot.
+std::string obstacles_mjcf(const World& world, const std::string& friction) {
+  std::string xml;
+  for (const WorldObstacle& o : world.obstacles) {
+    const auto& p = o.position_m;
+    const auto& q = o.orientation_wxyz;
+    std::string size;
+    if (o.type == WorldObstacle::Type::box) {
+      if (!(o.size[0] > 0.0 && o.size[1] > 0.0 && o.size[2] > 0.0)) {
+        throw std::runtime_error(world.source + ": obstacle '" + o.name +
+                                 "': a box needs three positive extents");
+      }
+      size = std::to_string(o.size[0] / 2) + " " + std::to_string(o.size[1] / 2) + " " +
+             std::to_string(o.size[2] / 2);
+    } else {
+      if (!(o.size[0] > 0.0 && o.size[1] > 0.0)) {
+        throw std::runtime_error(world.source + ": obstacle '" + o.name +
+                                 "': a cylinder needs a positive radius and length");
+      }
+      size = std::to_string(o.size[0]) + " " + std::to_string(o.size[1] / 2);
+    }
+    xml += "    <geom name=\"obstacle_" + o.name + "\" type=\"" +
+           (o.type == WorldObstacle::Type::box ? "box" : "cylinder") + "\" size=\"" + size +
+           "\" pos=\"" + std::to_string(p[0]) + " " + std::to_string(p[1]) + " " +
+           std::to_string(p[2]) + "\" quat=\"" + std::to_string(q[0]) + " " + std::to_string(q[1]) +
+           " " + std::to_string(q[2]) + " " + std::to_string(q[3]) +
+           "\" contype=\"1\" conaffinity=\"1\" friction=\"" + friction + "\"/>\n";
+  }
+  return xml;
+}
+
 std::string resolve(const fs::path& base, const std::string& path) {
   if (path.empty()) return path;
   const fs::path p(path);
@@ -34,7 +67,8 @@ MockOptions load_mock_options(const std::string& path) {
   const model::config::Node root = model::config::Node::load_file(path);
   root.expect_keys({"robot", "servo_map", "rate_hz", "physics_rate_hz", "realtime",
                     "floor_friction", "obstacles_mjcf", "crane", "crane_release_after_s",
-                    "crane_lower_s", "fall_height_m", "fall_tilt_rad"});
+                    "crane_lower_s", "fall_height_m", "fall_tilt_rad", "unplanned_contact_force_n",
+                    "imu_link", "sensor_noise"});
   const fs::path dir = fs::path(path).parent_path();
   MockOptions o;
   o.source = path;
@@ -50,6 +84,29 @@ MockOptions load_mock_options(const std::string& path) {
   o.crane_lower_s = root.get("crane_lower_s", o.crane_lower_s);
   o.fall_height_m = root.get("fall_height_m", o.fall_height_m);
   o.fall_tilt_rad = root.get("fall_tilt_rad", o.fall_tilt_rad);
+  o.unplanned_contact_force_n = root.get("unplanned_contact_force_n", o.unplanned_contact_force_n);
+  o.imu_link = root.get("imu_link", o.imu_link);
+  if (const auto noise = root.optional("sensor_noise")) {
+    noise->expect_keys({"enabled", "seed", "gyro_rad_s", "gyro_bias_rad_s", "accel_m_s2", "force_n",
+                        "torque_nm", "encoder_rad"});
+    SensorNoise& n = o.noise;
+    n.enabled = noise->get("enabled", n.enabled);
+    const int seed = noise->get("seed", static_cast<int>(n.seed));
+    if (seed < 0) noise->require("seed").fail("must be >= 0");
+    n.seed = static_cast<std::uint64_t>(seed);
+    n.gyro_rad_s = noise->get("gyro_rad_s", n.gyro_rad_s);
+    if (const auto bias = noise->optional("gyro_bias_rad_s")) {
+      const std::vector<double> b = bias->as_doubles(3);
+      n.gyro_bias_rad_s = {b[0], b[1], b[2]};
+    }
+    n.accel_m_s2 = noise->get("accel_m_s2", n.accel_m_s2);
+    n.force_n = noise->get("force_n", n.force_n);
+    n.torque_nm = noise->get("torque_nm", n.torque_nm);
+    n.encoder_rad = noise->get("encoder_rad", n.encoder_rad);
+    for (const double sigma : {n.gyro_rad_s, n.accel_m_s2, n.force_n, n.torque_nm, n.encoder_rad}) {
+      if (!(sigma >= 0.0)) noise->fail("noise standard deviations must be >= 0");
+    }
+  }
   const double ratio = o.physics_rate_hz / o.rate_hz;
   if (!(o.rate_hz > 0.0) || !(o.physics_rate_hz >= o.rate_hz) ||
       std::abs(ratio - std::round(ratio)) > 1e-9) {
@@ -78,7 +135,7 @@ MujocoRobot::MujocoRobot(const MockOptions& options, const model::Robot& robot)
   mjcf.extra_worldbody =
       "    <geom name=\"floor\" type=\"plane\" size=\"20 20 0.1\" contype=\"1\" "
       "conaffinity=\"1\" friction=\"" +
-      friction + "\"/>\n" + options_.extra_worldbody;
+      friction + "\"/>\n" + obstacles_mjcf(options_.world, friction) + options_.extra_worldbody;
   const std::string xml = model::urdf_to_mjcf(urdf, mjcf);
 
   auto vfs = std::make_unique<mjVFS>();
@@ -127,18 +184,61 @@ MujocoRobot::MujocoRobot(const MockOptions& options, const model::Robot& robot)
   }
   floor_geom_ = mj_name2id(model_, mjOBJ_GEOM, "floor");
 
-  // Feet: the contacts the robot stands on in half-sitting (Robot::feet).
+  // Contact bodies: the world's (a scenario's contacts), else the feet the robot stands on in
+  // half-sitting (Robot::feet). A link that is none of them touching the world is a fall.
   foot_of_body_.assign(static_cast<std::size_t>(model_->nbody), -1);
-  for (const int c : robot.feet) {
-    const model::ContactSurface& surface = robot.contacts[static_cast<std::size_t>(c)];
-    const int body = mj_name2id(model_, mjOBJ_BODY, surface.link.c_str());
-    if (body < 0) continue;
+  const auto add_contact_body = [&](const std::string& name, const std::string& link) {
+    const int body = mj_name2id(model_, mjOBJ_BODY, link.c_str());
+    if (body < 0) {
+      throw std::runtime_error("mock: contact body '" + name + "': no MuJoCo body for link '" +
+                               link + "' (" + urdf + ")");
+    }
     foot_of_body_[static_cast<std::size_t>(body)] = static_cast<int>(truth_.feet.size());
     FootTruth foot;
-    foot.name = surface.name;
+    foot.name = name;
     foot.body = body;
     truth_.feet.push_back(foot);
+    int site = -1;
+    for (const auto& surface : robot.contacts) {
+      if (surface.name == name && surface.frame >= 0) {
+        site = mj_name2id(model_, mjOBJ_SITE,
+                          robot.model.frames[static_cast<std::size_t>(surface.frame)].name.c_str());
+      }
+    }
+    foot_site_.push_back(site);
+  };
+  if (!options_.world.contacts.empty()) {
+    for (const WorldContact& c : options_.world.contacts) add_contact_body(c.name, c.link);
+  } else {
+    for (const int c : robot.feet) {
+      const model::ContactSurface& surface = robot.contacts[static_cast<std::size_t>(c)];
+      add_contact_body(surface.name, surface.link);
+    }
   }
+
+  // Sensors: the IMU on imu_link; a 6-axis force sensor in every contact surface of the robot
+  // that is not on the base link (ankles and wrists; the seat has none), in its contact frame.
+  imu_body_ = mj_name2id(model_, mjOBJ_BODY, options_.imu_link.c_str());
+  if (imu_body_ < 0) {
+    throw std::runtime_error(options_.source + ": imu_link '" + options_.imu_link +
+                             "' is not a link of " + urdf);
+  }
+  layout_.imu_link = options_.imu_link;
+  for (const model::ContactSurface& surface : robot.contacts) {
+    if (surface.link == robot.root_link() || surface.frame < 0) continue;
+    const std::string& frame = robot.model.frames[static_cast<std::size_t>(surface.frame)].name;
+    const int body = mj_name2id(model_, mjOBJ_BODY, surface.link.c_str());
+    const int site = mj_name2id(model_, mjOBJ_SITE, frame.c_str());
+    if (body < 0 || site < 0) {
+      throw std::runtime_error("mock: force sensor of '" + surface.name + "': no MuJoCo body '" +
+                               surface.link + "' or site '" + frame + "'");
+    }
+    layout_.force_sensors.push_back({surface.name, surface.link, frame});
+    sensor_body_.push_back(body);
+    sensor_site_.push_back(site);
+  }
+  sensors_.wrenches.assign(layout_.force_sensors.size(), WrenchSample{});
+  truth_.fall_reason.reserve(256);  // set on the servo path when a fall latches
   reset();
 }
 
@@ -158,7 +258,18 @@ void MujocoRobot::reset() {
   mj_forward(model_, data_);
   crane_weight_ = options_.crane ? 1.0 : 0.0;
   crane_lowering_ = false;
+  push_steps_left_ = 0;
+  push_force_ = {0, 0, 0};
+  active_contacts_ = 0;
+  truth_.fallen = false;
+  truth_.fall_reason.clear();
+  imu_time_prev_ = -1.0;
   update_truth();
+}
+
+void MujocoRobot::push(const std::array<double, 3>& force_world_n, double duration_s) {
+  push_force_ = force_world_n;
+  push_steps_left_ = std::max<long>(1, std::lround(duration_s / model_->opt.timestep));
 }
 
 void MujocoRobot::engage_crane() {
@@ -224,6 +335,10 @@ void MujocoRobot::step_once(std::span<const ServoTarget> targets) {
       crane_weight_ = std::max(0.0, crane_weight_ - model_->opt.timestep / options_.crane_lower_s);
     }
   }
+  if (push_steps_left_ > 0) {
+    for (int i = 0; i < 3; ++i) wrench[i] += push_force_[static_cast<std::size_t>(i)];
+    --push_steps_left_;
+  }
   mj_step(model_, data_);
 }
 
@@ -253,13 +368,19 @@ void MujocoRobot::update_truth() {
     t.base_angular_velocity[static_cast<std::size_t>(i)] =
         R[3 * i] * data_->qvel[3] + R[3 * i + 1] * data_->qvel[4] + R[3 * i + 2] * data_->qvel[5];
   }
-  for (auto& foot : t.feet) {
+  for (std::size_t i = 0; i < t.feet.size(); ++i) {
+    FootTruth& foot = t.feet[i];
     foot.force_world = {0, 0, 0};
+    foot.torque_world = {0, 0, 0};
     foot.in_contact = false;
-    for (int i = 0; i < 3; ++i)
-      foot.position[static_cast<std::size_t>(i)] = data_->xpos[3 * foot.body + i];
+    const int site = foot_site_[i];
+    for (int k = 0; k < 3; ++k) {
+      foot.position[static_cast<std::size_t>(k)] =
+          site >= 0 ? data_->site_xpos[3 * site + k] : data_->xpos[3 * foot.body + k];
+    }
   }
   t.other_contact = false;
+  const char* other_link = nullptr;
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& contact = data_->contact[c];
     const int b1 = model_->geom_bodyid[contact.geom1];
@@ -270,6 +391,7 @@ void MujocoRobot::update_truth() {
     const int foot = foot_of_body_[static_cast<std::size_t>(robot_body)];
     if (foot < 0) {
       t.other_contact = true;
+      other_link = mj_id2name(model_, mjOBJ_BODY, robot_body);
       continue;
     }
     mjtNum local[6];
@@ -277,11 +399,18 @@ void MujocoRobot::update_truth() {
     // The force geom1 exerts on geom2, in the contact frame (rows: normal, tangents).
     const double sign = robot_body == b2 ? 1.0 : -1.0;
     FootTruth& f = t.feet[static_cast<std::size_t>(foot)];
+    std::array<double, 3> force{};
     for (int k = 0; k < 3; ++k) {
-      f.force_world[static_cast<std::size_t>(k)] +=
+      force[static_cast<std::size_t>(k)] =
           sign * (contact.frame[k] * local[0] + contact.frame[3 + k] * local[1] +
                   contact.frame[6 + k] * local[2]);
+      f.force_world[static_cast<std::size_t>(k)] += force[static_cast<std::size_t>(k)];
     }
+    const std::array<double, 3> r{contact.pos[0] - f.position[0], contact.pos[1] - f.position[1],
+                                  contact.pos[2] - f.position[2]};
+    f.torque_world[0] += r[1] * force[2] - r[2] * force[1];
+    f.torque_world[1] += r[2] * force[0] - r[0] * force[2];
+    f.torque_world[2] += r[0] * force[1] - r[1] * force[0];
     f.in_contact = true;
   }
   const double qx = t.base_quaternion[1], qy = t.base_quaternion[2];
@@ -290,8 +419,112 @@ void MujocoRobot::update_truth() {
   const double* wrench = data_->xfrc_applied + 6 * base_body_;
   t.crane_force_n =
       std::sqrt(wrench[0] * wrench[0] + wrench[1] * wrench[1] + wrench[2] * wrench[2]);
-  t.fallen = t.base_position[2] < options_.fall_height_m || tilt > options_.fall_tilt_rad ||
-             (t.other_contact && crane_weight_ == 0.0);
+  t.push_force_n =
+      push_steps_left_ > 0
+          ? std::sqrt(push_force_[0] * push_force_[0] + push_force_[1] * push_force_[1])
+          : 0.0;
+  // The fall rule, once the crane has let go; latched (reasons are set once, off the servo path
+  // only in the sense that they are short literals and link names: no allocation beyond the
+  // string's first capacity, reserved below).
+  if (!t.fallen && crane_weight_ == 0.0) {
+    const char* reason = nullptr;
+    const char* link = nullptr;
+    if (t.base_position[2] < options_.fall_height_m) {
+      reason = "base below fall_height_m";
+    } else if (tilt > options_.fall_tilt_rad) {
+      reason = "base tilted beyond fall_tilt_rad";
+    } else if (t.other_contact) {
+      reason = "a link that is no contact body touches the world: ";
+      link = other_link;
+    } else if (active_contacts_ != 0) {
+      for (std::size_t i = 0; i < t.feet.size() && i < 32; ++i) {
+        if ((active_contacts_ >> i) & 1u) continue;
+        const auto& f = t.feet[i].force_world;
+        const double n = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+        if (n > options_.unplanned_contact_force_n) {
+          reason = "a contact body not active in this phase presses on the world: ";
+          link = t.feet[i].name.c_str();
+          break;
+        }
+      }
+    }
+    if (reason != nullptr) {
+      t.fallen = true;
+      t.fall_reason = reason;
+      if (link != nullptr) t.fall_reason += link;
+    }
+  }
+  update_sensors();
+}
+
+void MujocoRobot::update_sensors() {
+  // IMU: angular velocity of its link in the link frame; specific force a - g in the link frame,
+  // a the link origin's acceleration averaged over the last period (its velocity's difference).
+  mjtNum velocity[6];
+  mj_objectVelocity(model_, data_, mjOBJ_BODY, imu_body_, velocity, 0);  // world frame
+  const double* R = data_->xmat + 9 * imu_body_;
+  std::array<double, 3> omega_world{velocity[0], velocity[1], velocity[2]};
+  std::array<double, 3> accel_world{0.0, 0.0, 0.0};
+  const double dt = data_->time - imu_time_prev_;
+  if (imu_time_prev_ >= 0.0 && dt > 0.0) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      accel_world[k] = (velocity[3 + k] - imu_velocity_prev_[k]) / dt;
+    }
+  }
+  for (std::size_t k = 0; k < 3; ++k) imu_velocity_prev_[k] = velocity[3 + k];
+  imu_time_prev_ = data_->time;
+  accel_world[2] -= gravity_z;
+  for (std::size_t i = 0; i < 3; ++i) {
+    // R is row-major: R[3 * row + col], world_R_link; link vector = Rᵀ world vector.
+    sensors_.imu.angular_velocity_rad_s[i] =
+        R[i] * omega_world[0] + R[3 + i] * omega_world[1] + R[6 + i] * omega_world[2];
+    sensors_.imu.linear_acceleration_m_s2[i] =
+        R[i] * accel_world[0] + R[3 + i] * accel_world[1] + R[6 + i] * accel_world[2];
+  }
+  // Force sensors: the world's contact forces on the sensor's link, about its frame's origin,
+  // in its frame (the sole's or palm's own weight and inertia are not in it).
+  for (std::size_t s = 0; s < sensor_site_.size(); ++s) {
+    std::array<double, 3> f{}, tau{};
+    const int site = sensor_site_[s];
+    const double* o = data_->site_xpos + 3 * site;
+    for (int c = 0; c < data_->ncon; ++c) {
+      const mjContact& contact = data_->contact[c];
+      const int b1 = model_->geom_bodyid[contact.geom1];
+      const int b2 = model_->geom_bodyid[contact.geom2];
+      if ((b1 == 0) == (b2 == 0)) continue;
+      const int robot_body = b1 == 0 ? b2 : b1;
+      if (robot_body != sensor_body_[s]) continue;
+      mjtNum local[6];
+      mj_contactForce(model_, data_, c, local);
+      const double sign = robot_body == b2 ? 1.0 : -1.0;
+      std::array<double, 3> force{};
+      for (int k = 0; k < 3; ++k) {
+        force[static_cast<std::size_t>(k)] =
+            sign * (contact.frame[k] * local[0] + contact.frame[3 + k] * local[1] +
+                    contact.frame[6 + k] * local[2]);
+      }
+      const std::array<double, 3> r{contact.pos[0] - o[0], contact.pos[1] - o[1],
+                                    contact.pos[2] - o[2]};
+      for (std::size_t k = 0; k < 3; ++k) f[k] += force[k];
+      tau[0] += r[1] * force[2] - r[2] * force[1];
+      tau[1] += r[2] * force[0] - r[0] * force[2];
+      tau[2] += r[0] * force[1] - r[1] * force[0];
+    }
+    const double* Rs = data_->site_xmat + 9 * site;
+    WrenchSample& w = sensors_.wrenches[s];
+    for (std::size_t i = 0; i < 3; ++i) {
+      w.force_n[i] = Rs[i] * f[0] + Rs[3 + i] * f[1] + Rs[6 + i] * f[2];
+      w.torque_nm[i] = Rs[i] * tau[0] + Rs[3 + i] * tau[1] + Rs[6 + i] * tau[2];
+    }
+  }
+  sensors_.stamp_ns = static_cast<std::int64_t>(std::llround(data_->time * 1e9)) + 1;
+}
+
+void MujocoRobot::read_sensors(SensorState& state) const {
+  state.stamp_ns = sensors_.stamp_ns;
+  state.imu = sensors_.imu;
+  const std::size_t n = std::min(state.wrenches.size(), sensors_.wrenches.size());
+  for (std::size_t i = 0; i < n; ++i) state.wrenches[i] = sensors_.wrenches[i];
 }
 
 // ------------------------------------------------------------------------------------------------
@@ -309,6 +542,8 @@ void MockBackend::configure() {
   tau_.assign(robot_->joint_count(), 0.0);
   timer_.set_period(static_cast<std::uint64_t>(std::llround(1e9 / options_.rate_hz)));
   stamp_ns_ = 1;
+  noise_rng_.seed(options_.noise.seed);
+  unit_normal_.reset();
 }
 
 Result MockBackend::power(bool on) {
@@ -363,7 +598,7 @@ Result MockBackend::controlled_stop() {
   return Result::ok;
 }
 
-bool MockBackend::base_state(BaseSample& sample) const {
+bool MockBackend::base_truth(BaseSample& sample) const {
   const GroundTruth& truth = robot_->ground_truth();
   sample.stamp_ns = stamp_ns_;
   sample.position_m = truth.base_position;
@@ -378,10 +613,44 @@ bool MockBackend::base_state(BaseSample& sample) const {
   }
   for (std::size_t i = 0; i < truth.feet.size(); ++i) {
     sample.contacts[i].force_world_n = truth.feet[i].force_world;
+    sample.contacts[i].torque_world_nm = truth.feet[i].torque_world;
     sample.contacts[i].position_world_m = truth.feet[i].position;
     sample.contacts[i].in_contact = truth.feet[i].in_contact;
   }
   return true;
+}
+
+Result MockBackend::read_sensors(SensorState& state) {
+  if (!powered_) return Result::wrong_state;
+  if (state.wrenches.size() != robot_->sensor_layout().force_sensors.size()) {
+    return Result::invalid_command;
+  }
+  robot_->read_sensors(state);
+  const SensorNoise& n = options_.noise;
+  if (n.enabled) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      state.imu.angular_velocity_rad_s[i] +=
+          n.gyro_bias_rad_s[i] + n.gyro_rad_s * unit_normal_(noise_rng_);
+      state.imu.linear_acceleration_m_s2[i] += n.accel_m_s2 * unit_normal_(noise_rng_);
+    }
+    for (auto& w : state.wrenches) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        w.force_n[i] += n.force_n * unit_normal_(noise_rng_);
+        w.torque_nm[i] += n.torque_nm * unit_normal_(noise_rng_);
+      }
+    }
+  }
+  return alarms_ != alarm_none ? Result::drive_fault : Result::ok;
+}
+
+Result MockBackend::push_base(const std::array<double, 3>& force_world_n, double duration_s) {
+  if (!powered_) return Result::wrong_state;
+  if (!std::isfinite(force_world_n[0]) || !std::isfinite(force_world_n[1]) ||
+      !std::isfinite(force_world_n[2]) || !(duration_s > 0.0)) {
+    return Result::invalid_command;
+  }
+  robot_->push(force_world_n, duration_s);
+  return Result::ok;
 }
 
 Result MockBackend::wait_for_period() {
@@ -405,6 +674,9 @@ Result MockBackend::read(JointState& state) {
   const std::size_t n = targets_.size();
   if (state.position_rad.size() != n) return Result::invalid_command;
   robot_->joint_state(state.position_rad, state.velocity_rad_s, state.torque_nm);
+  if (options_.noise.enabled && options_.noise.encoder_rad > 0.0) {
+    for (double& q : state.position_rad) q += options_.noise.encoder_rad * unit_normal_(noise_rng_);
+  }
   if (frozen_periods_ > 0) {
     --frozen_periods_;
   } else {

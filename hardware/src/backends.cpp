@@ -74,9 +74,15 @@ std::vector<std::string> backend_names() {
 #endif
 }
 
-BackendSetup make_backend(const std::string& name, const std::string& config_path) {
+BackendSetup make_backend(const std::string& name, const std::string& config_path,
+                          const World* world) {
   BackendSetup setup;
   if (name == "hrp2") {
+    if (world != nullptr && (!world->obstacles.empty() || !world->contacts.empty())) {
+      throw std::runtime_error("hardware backend hrp2: a simulated world (" + world->source +
+                               ") cannot be given to the real robot");
+    }
+    setup.robot_yaml = std::string(MCPC_CONFIG_DIR) + "/robots/hrp2/hrp2.yaml";
     can::CanConfig config =
         can::load_can_config(config_path.empty() ? default_config("hrp2.yaml") : config_path);
     setup.safety = config.safety;
@@ -93,6 +99,8 @@ BackendSetup make_backend(const std::string& name, const std::string& config_pat
     setup.safety = map.safety;
     setup.gains = map.joint_gains();
     setup.servo_cpu = map.servo_cpu;
+    setup.robot_yaml = options.robot_yaml;
+    if (world != nullptr) options.world = *world;
     if (name == "mock") {
       options.realtime = true;
       setup.backend = std::make_unique<mock::MockBackend>(options);

@@ -16,7 +16,7 @@ struct WorldObstacle {
   Type type = Type::box;
   // box: full extents along its local x, y, z; cylinder: radius, length along local z, unused.
   std::array<double, 3> size{};
-  std::array<double, 3> position_m{};                 // centre, world frame
+  std::array<double, 3> position_m{};                  // centre, world frame
   std::array<double, 4> orientation_wxyz{1, 0, 0, 0};  // local frame in the world
 };
 

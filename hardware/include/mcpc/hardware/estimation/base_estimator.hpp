@@ -84,7 +84,7 @@ class BaseEstimator {
   const model::Robot& robot_;
   EstimatorConfig config_;
   std::vector<int> model_index_;  // backend joint -> model joint
-  int imu_body_ = -1;
+  int imu_frame_ = -1;
   std::vector<Foot> feet_;
   model::Data data_;
   Eigen::VectorXd q_;

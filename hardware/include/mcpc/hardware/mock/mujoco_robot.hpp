@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <random>
 #include <span>
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "mcpc/hardware/can/can_config.hpp"
 #include "mcpc/hardware/can/drive_simulator.hpp"
 #include "mcpc/hardware/hardware_interface.hpp"
+#include "mcpc/hardware/world.hpp"
 #include "mcpc/model/robot.hpp"
 #include "mcpc/rt/clock.hpp"
 #include "mcpc/rt/periodic_timer.hpp"
@@ -31,6 +33,20 @@ struct mjData_;
 
 namespace mcpc::hardware::mock {
 
+// The mock's sensors: what HRP-2 has (hardware_interface.hpp, SensorState), from MuJoCo's state
+// plus white Gaussian noise (standard deviations below, per axis, drawn from one std::mt19937_64
+// seeded with noise_seed at configure(), so a run is repeatable) and a constant gyro bias.
+struct SensorNoise {
+  bool enabled = true;
+  std::uint64_t seed = 1;
+  double gyro_rad_s = 0.002;                                    // white noise
+  std::array<double, 3> gyro_bias_rad_s{0.004, -0.003, 0.002};  // constant, IMU frame
+  double accel_m_s2 = 0.03;
+  double force_n = 2.0;
+  double torque_nm = 0.2;
+  double encoder_rad = 0.0;  // HRP-2's encoders resolve ~1e-5 rad after the gear: 0 by default
+};
+
 struct MockOptions {
   std::string source;               // file loaded from, for messages
   std::string robot_yaml;           // config/robots/hrp2/hrp2.yaml: the robot description
@@ -39,12 +55,18 @@ struct MockOptions {
   double physics_rate_hz = 1000.0;  // physics step and PD servo rate
   bool realtime = false;            // wait_for_period sleeps to absolute deadlines
   double floor_friction = 1.0;
-  std::string extra_worldbody;         // obstacles (MJCF)
+  std::string extra_worldbody;         // obstacles (MJCF), beside world.obstacles
+  World world;                         // the scenario's obstacles and contact bodies
   bool crane = true;                   // start hanging from the crane
   double crane_release_after_s = 5.5;  // after servo-on (ramp + margin), start lowering
   double crane_lower_s = 1.0;          // the crane's force fades out over this time
   double fall_height_m = 0.35;         // base below this: fallen
   double fall_tilt_rad = 0.6;          // base tilted beyond this: fallen
+  // A contact body of the world not active in the current phase pressing with more than this on
+  // the world: fallen (a hand still touching its table while it lifts is not).
+  double unplanned_contact_force_n = 100.0;
+  std::string imu_link = "CHEST_LINK1";  // where the IMU sits (its link frame)
+  SensorNoise noise;
 };
 
 // Loads config/hardware/mock.yaml (relative paths resolved against the file's directory); throws
@@ -52,10 +74,12 @@ struct MockOptions {
 MockOptions load_mock_options(const std::string& path);
 
 struct FootTruth {
-  std::string name;                     // its contact in the robot file (right_foot, ...)
-  int body = -1;                        // MuJoCo body id
-  std::array<double, 3> force_world{};  // total contact force on the foot, world frame, N
-  std::array<double, 3> position{};     // foot body origin, world frame
+  std::string name;                      // its contact in the robot file (right_foot, ...)
+  int body = -1;                         // MuJoCo body id
+  std::array<double, 3> force_world{};   // total contact force on the foot, world frame, N
+  std::array<double, 3> torque_world{};  // about `position`, world frame, N·m
+  std::array<double, 3> position{};      // the contact frame's origin (the foot body origin when
+                                         // the frame has no site), world frame
   bool in_contact = false;
 };
 
@@ -65,10 +89,13 @@ struct GroundTruth {
   std::array<double, 4> base_quaternion{1, 0, 0, 0};  // w x y z
   std::array<double, 3> base_linear_velocity{};       // world frame
   std::array<double, 3> base_angular_velocity{};      // world frame
+  // The contact bodies: the world's (the scenario's contacts), else the robot's feet.
   std::vector<FootTruth> feet;
-  bool other_contact = false;  // a link other than the feet touches the floor or an obstacle
-  bool fallen = false;
+  bool other_contact = false;  // a link that is not a contact body touches the floor or an obstacle
+  std::string fall_reason;     // why `fallen` (set once, when it latches)
+  bool fallen = false;         // latched from the first fall after the crane let go
   double crane_force_n = 0.0;  // |force| the crane applies now
+  double push_force_n = 0.0;   // |force| of a push now
 };
 
 // One PD servo per joint: torque = kp (q_ref - q) + kd (v_ref - v) + tau_ff, clamped at the
@@ -108,10 +135,21 @@ class MujocoRobot {
   bool crane_engaged() const { return crane_weight_ > 0.0; }
   // Shifts a joint's angle instantly (tests: a knock on the robot).
   void disturb(std::size_t joint, double offset_rad);
+  // A force on the base body's origin (world frame) for `duration_s` from the next step on.
+  void push(const std::array<double, 3>& force_world_n, double duration_s);
+  // The contact bodies active now (bit i: options.world.contacts[i]; 0: not known).
+  void set_active_contacts(std::uint32_t mask) { active_contacts_ = mask; }
+  bool crane_gone() const { return crane_weight_ == 0.0; }
+
+  // Sensors (SensorState order: layout().force_sensors). Exact values of the last period; the
+  // backend adds the noise.
+  const SensorLayout& sensor_layout() const { return layout_; }
+  void read_sensors(SensorState& state) const;
 
  private:
   void step_once(std::span<const ServoTarget> targets);
   void update_truth();
+  void update_sensors();
 
   MockOptions options_;
   can::CanConfig servo_map_;
@@ -125,12 +163,24 @@ class MujocoRobot {
   std::vector<int> qpos_address_;
   std::vector<int> dof_address_;
   std::vector<double> applied_torque_;
-  std::vector<int> foot_of_body_;  // body id -> foot index, -1 otherwise
+  std::vector<int> foot_of_body_;  // body id -> contact body index (truth_.feet), -1 otherwise
+  std::vector<int> foot_site_;     // per contact body: the MuJoCo site of its frame, or -1
   int base_body_ = -1;
   int floor_geom_ = -1;
   double crane_weight_ = 0.0;  // 1 engaged, fading to 0 while lowering
   bool crane_lowering_ = false;
+  std::array<double, 3> push_force_{};
+  long push_steps_left_ = 0;
+  std::uint32_t active_contacts_ = 0;
   GroundTruth truth_;
+  // Sensors.
+  SensorLayout layout_;
+  std::vector<int> sensor_body_;  // per force sensor: MuJoCo body
+  std::vector<int> sensor_site_;  // per force sensor: the site of its frame
+  int imu_body_ = -1;
+  std::array<double, 3> imu_velocity_prev_{};  // world frame, at the IMU link origin
+  double imu_time_prev_ = -1.0;
+  SensorState sensors_;
 };
 
 // The mock robot as a HardwareBackend. Physics advances in wait_for_period() by one period with
@@ -159,7 +209,13 @@ class MockBackend final : public HardwareBackend {
     return options_.realtime ? timer_.deadline_ns() : 0;
   }
   std::int64_t last_wake_ns() const override { return options_.realtime ? timer_.wake_ns() : 0; }
-  bool base_state(BaseSample& sample) const override;  // the ground truth
+  bool base_truth(BaseSample& sample) const override;  // the ground truth
+  const SensorLayout* sensors() const override { return &robot_->sensor_layout(); }
+  Result read_sensors(SensorState& state) override;  // MuJoCo's values plus SensorNoise
+  bool ready_for_motion() const override { return robot_->crane_gone(); }
+  Result push_base(const std::array<double, 3>& force_world_n, double duration_s) override;
+  bool fallen() const override { return robot_->ground_truth().fallen; }
+  void set_active_contacts(std::uint32_t mask) override { robot_->set_active_contacts(mask); }
 
   MujocoRobot& robot() { return *robot_; }
   const GroundTruth& ground_truth() const { return robot_->ground_truth(); }
@@ -181,6 +237,8 @@ class MockBackend final : public HardwareBackend {
   std::uint32_t alarms_ = alarm_none;
   std::int64_t stamp_ns_ = 0;
   int frozen_periods_ = 0;
+  std::mt19937_64 noise_rng_;
+  std::normal_distribution<double> unit_normal_{0.0, 1.0};
 };
 
 // The mock robot behind the CAN drive simulator: each SYNC advances the physics by the period.
