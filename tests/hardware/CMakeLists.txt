@@ -17,7 +17,7 @@ target_include_directories(mcpc_bench_bridge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 
 if(TARGET mcpc_model)
   mcpc_add_test(test_hardware_mock
-    SOURCES test_mock.cpp test_estimator.cpp
+    SOURCES test_mock.cpp test_estimator.cpp test_mock_world.cpp
     LIBS mcpc_hardware yaml-cpp GTest::gtest_main
     TIMEOUT 120)
   target_include_directories(test_hardware_mock PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
