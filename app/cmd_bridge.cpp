@@ -24,6 +24,10 @@
 #include "mcpc/rt/handoff.hpp"
 #include "mcpc/rt/latency_histogram.hpp"
 #include "mcpc/rt/thread.hpp"
+#if __has_include("mcpc/planner/scenario.hpp")
+#include "scenario_world.hpp"
+#define MCPC_BRIDGE_HAS_SCENARIO 1
+#endif
 
 namespace mcpc::app {
 namespace {
@@ -46,6 +50,9 @@ struct Options {
   std::optional<double> stop_after_s, period_ms;
   std::optional<int> hold_after, realtime_priority;
   std::optional<std::size_t> joints;
+  std::string scenario;             // the mock's world
+  std::vector<std::string> pushes;  // N@T[:dir]
+  std::optional<std::string> base_source;
 };
 
 nlohmann::json to_json(const dds::BridgeStatusMessage& s) {
@@ -74,6 +81,10 @@ nlohmann::json to_json(const dds::BridgeStatusMessage& s) {
           {"hardware_alarms", s.hardware_alarms},
           {"servo_ticks", s.servo_ticks},
           {"deadline_misses", s.deadline_misses},
+          {"motion_time_s", s.motion_time_s},
+          {"robot_ready", s.robot_ready},
+          {"fallen", s.fallen},
+          {"pushes_applied", s.pushes_applied},
           {"last_event", s.last_event}};
 }
 
@@ -84,17 +95,24 @@ nlohmann::json to_json(const dds::BridgeStatusMessage& s) {
 std::unique_ptr<hardware::HardwareInterface> make_robot(const std::string& name,
                                                         const std::string& config_path,
                                                         bridge::BridgeConfig& config,
-                                                        const bridge::LoopbackOptions& loopback) {
+                                                        const bridge::LoopbackOptions& loopback,
+                                                        const hardware::World* world) {
   hardware::BackendSetup setup;
   if (name == "loopback") {
+    if (world != nullptr)
+      throw std::invalid_argument("--scenario needs --backend mock or hrp2-sim");
     setup.backend = std::make_unique<bridge::LoopbackBackend>(loopback);
     setup.gains.assign(loopback.joint_count, config.gains);
   } else {
     if (name == "hrp2" && config.hardware_config.empty()) {
       throw std::runtime_error(config_path + ": hardware_config must name the hrp2 CAN map");
     }
-    setup = hardware::make_backend(name, name == "hrp2" ? config.hardware_config : "");
+    if (world != nullptr && name == "hrp2") {
+      throw std::invalid_argument("--scenario needs --backend mock or hrp2-sim, not hrp2");
+    }
+    setup = hardware::make_backend(name, name == "hrp2" ? config.hardware_config : "", world);
     config.servo_cpu = setup.servo_cpu;
+    if (config.robot_yaml.empty()) config.robot_yaml = setup.robot_yaml;
   }
   auto robot =
       std::make_unique<hardware::HardwareInterface>(std::move(setup.backend), setup.safety);
@@ -126,6 +144,19 @@ int run_bridge(const Options& options) {
     }
   }
   if (options.realtime_priority) config.realtime_priority = *options.realtime_priority;
+  if (options.base_source) config.base_source = bridge::parse_base_source(*options.base_source);
+  std::vector<bridge::Push> pushes;
+  for (const std::string& text : options.pushes) pushes.push_back(bridge::parse_push(text));
+  std::optional<hardware::World> world;
+  if (!options.scenario.empty()) {
+#if defined(MCPC_BRIDGE_HAS_SCENARIO)
+    const planner::Scenario scenario = planner::load_scenario(options.scenario);
+    world = world_from_scenario(scenario);
+    for (const auto& contact : world->contacts) config.scenario_contacts.push_back(contact.name);
+#else
+    throw std::invalid_argument("--scenario: this build has no scenario layer");
+#endif
+  }
   if (std::getenv("CYCLONEDDS_URI") == nullptr && !config.dds_profile.empty()) {
     const std::string uri = "file://" + std::filesystem::absolute(config.dds_profile).string();
     setenv("CYCLONEDDS_URI", uri.c_str(), 1);
@@ -148,8 +179,15 @@ int run_bridge(const Options& options) {
     }
   }
   const std::unique_ptr<hardware::HardwareInterface> robot =
-      make_robot(options.backend, options.config_path, config, loopback);
+      make_robot(options.backend, options.config_path, config, loopback, world ? &*world : nullptr);
   bridge::Bridge bridge(*robot, config);
+  for (const bridge::Push& push : pushes) bridge.schedule_push(push);
+  if (world) {
+    std::string names;
+    for (const auto& c : world->contacts) names += " " + c.name;
+    dds::log_line("world of " + options.scenario + ": " + std::to_string(world->obstacles.size()) +
+                  " obstacle(s); contact bodies (active_contacts bits 0..):" + names);
+  }
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
   dds::log_line("bridge up: backend " + std::string(robot->backend().name()) + ", " +
@@ -219,6 +257,17 @@ Action setup_bridge(CLI::App& cli) {
                  "CPUs the whole process runs on, e.g. 1 or 0,2 (config cpu_affinity; default: "
                  "all). One CPU keeps the reference -> state hand-overs on an awake CPU "
                  "(docs/bridge.md)");
+  cli.add_option("--scenario", o->scenario,
+                 "mock, hrp2-sim: the scenario's obstacles become the simulated world and its "
+                 "contact bodies the ones allowed to touch it (fall rule, docs/bridge.md)")
+      ->check(CLI::ExistingFile);
+  cli.add_option("--push", o->pushes,
+                 "N@T[:+x|-x|+y|-y]: a horizontal force of N newtons for 0.1 s on the mock's base "
+                 "at the motion's own time T (docs/bridge.md); +x by default; repeatable");
+  cli.add_option("--base-source", o->base_source,
+                 "what rt/mcpc/base_state carries: estimate (default: the robot side's "
+                 "estimator) or truth (the simulator's ground truth, also on rt/mcpc/base_truth)")
+      ->check(CLI::IsMember({"estimate", "truth"}));
   cli.add_flag("--guarded", o->guarded,
                "accepted for old scripts: every backend runs behind the HardwareInterface");
   cli.add_flag("--quiet", o->quiet, "no log lines on stderr");

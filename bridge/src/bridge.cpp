@@ -14,6 +14,7 @@
 #include "mcpc/bridge/reference_validator.hpp"
 #include "mcpc/dds/endpoint.hpp"
 #include "mcpc/dds/log.hpp"
+#include "mcpc/model/robot.hpp"
 #include "mcpc/rt/clock.hpp"
 #include "mcpc/rt/handoff.hpp"
 #include "mcpc/rt/latency_histogram.hpp"
@@ -35,6 +36,9 @@ struct ServoEvent {
     resume,
     resume_refused,
     hardware_error,
+    motion_start,
+    push,
+    fell,
     finished,
   };
   Kind kind = Kind::started;
@@ -71,6 +75,21 @@ std::string describe(const ServoEvent& event) {
     case ServoEvent::Kind::hardware_error:
       text << "hardware " << event.call << " returned " << hardware::to_string(event.result);
       break;
+    case ServoEvent::Kind::motion_start:
+      text << "motion time T = 0: first reference of plan " << event.seq
+           << " after servo-on and the crane";
+      break;
+    case ServoEvent::Kind::push:
+      if (event.result == Result::ok) {
+        text << "push: " << event.value << " N along " << event.call << " on the base";
+      } else {
+        text << "push of " << event.value
+             << " N refused by the backend: " << hardware::to_string(event.result);
+      }
+      break;
+    case ServoEvent::Kind::fell:
+      text << "the robot fell at motion time " << event.value << " s";
+      break;
     case ServoEvent::Kind::finished:
       text << "servo loop finished, controlled stop";
       break;
@@ -79,6 +98,58 @@ std::string describe(const ServoEvent& event) {
 }
 
 }  // namespace
+
+BaseSource parse_base_source(const std::string& text) {
+  if (text == "estimate") return BaseSource::estimate;
+  if (text == "truth") return BaseSource::truth;
+  throw std::invalid_argument("base source '" + text + "' is neither estimate nor truth");
+}
+
+Push parse_push(const std::string& text) {
+  const auto fail = [&text](const std::string& why) {
+    throw std::invalid_argument("--push '" + text + "': " + why +
+                                " (expected N@T[:+x|-x|+y|-y], e.g. 60@2.5:+y)");
+  };
+  const std::size_t at = text.find('@');
+  if (at == std::string::npos) fail("no '@'");
+  const std::size_t colon = text.find(':', at);
+  const std::string force = text.substr(0, at);
+  const std::string time =
+      text.substr(at + 1, colon == std::string::npos ? std::string::npos : colon - at - 1);
+  Push push;
+  const auto number = [&fail](const std::string& field, const char* what) {
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(field, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != field.size() || !std::isfinite(value)) {
+      fail(std::string(what) + " '" + field + "' is not a number");
+    }
+    return value;
+  };
+  push.force_n = number(force, "force");
+  push.at_s = number(time, "time");
+  if (!(push.force_n > 0.0)) fail("the force must be > 0 N");
+  if (!(push.at_s >= 0.0)) fail("the time must be >= 0 s");
+  if (colon != std::string::npos) {
+    const std::string direction = text.substr(colon + 1);
+    if (direction == "+x") {
+      push.direction = {1.0, 0.0};
+    } else if (direction == "-x") {
+      push.direction = {-1.0, 0.0};
+    } else if (direction == "+y") {
+      push.direction = {0.0, 1.0};
+    } else if (direction == "-y") {
+      push.direction = {0.0, -1.0};
+    } else {
+      fail("direction '" + direction + "' is not one of +x, -x, +y, -y");
+    }
+  }
+  return push;
+}
 
 struct Bridge::Impl {
   Impl(hardware::HardwareInterface& robot, BridgeConfig settings)
@@ -92,9 +163,13 @@ struct Bridge::Impl {
                state_prototype()),
         status_out(participant, dds::topics::bridge_status(config.topic_suffix), config.reliability,
                    dds::BridgeStatusMessage{}),
-        has_base_state(hardware.base_state(base_sample)),
+        has_truth(hardware.base_truth(truth_sample)),
+        estimator(make_estimator()),
+        has_base_state(estimator != nullptr || has_truth),
         base_out(participant, dds::topics::base_state(config.topic_suffix), config.reliability,
-                 base_prototype()),
+                 base_prototype(estimator != nullptr ? estimator->estimate() : truth_sample)),
+        truth_out(participant, dds::topics::base_truth(config.topic_suffix), config.reliability,
+                  base_prototype(truth_sample)),
         references(
             participant, dds::topics::joint_reference(config.topic_suffix), config.reliability,
             reference_prototype(),
@@ -124,7 +199,19 @@ struct Bridge::Impl {
     current = reference_prototype();
     incoming = reference_prototype();
     state_message = state_prototype();
-    base_message = base_prototype();
+    base_message = base_prototype(estimator != nullptr ? estimator->estimate() : truth_sample);
+    truth_message = base_prototype(truth_sample);
+    if (estimator != nullptr) sensor_state = hardware.make_sensor_state();
+    if (estimator != nullptr) {
+      dds::log_line("base_state: the estimate from the encoders, IMU and " +
+                    std::to_string(sensor_state.wrenches.size()) + " force sensors" +
+                    (has_truth ? "; the ground truth on base_truth" : ""));
+    } else if (has_truth) {
+      dds::log_line(config.base_source == BaseSource::truth
+                        ? "base_state: the backend's ground truth (base source: truth)"
+                        : "base_state: the backend's ground truth (no sensors or no robot "
+                          "description for an estimate)");
+    }
     if (config.realtime_priority > 0) {
       const int p = config.realtime_priority;
       const bool ok = references.set_thread_priority(std::max(1, p - 1)) &&
@@ -148,11 +235,22 @@ struct Bridge::Impl {
     return reference;
   }
 
-  // The base state message, shaped by the backend's first BaseSample (empty when it has none).
-  dds::BaseStateMessage base_prototype() const {
+  // The estimator, when the base state is to be estimated and can be: sensors and a robot.
+  std::unique_ptr<hardware::BaseEstimator> make_estimator() {
+    if (config.base_source != BaseSource::estimate || config.robot_yaml.empty() ||
+        hardware.sensors() == nullptr) {
+      return nullptr;
+    }
+    estimator_robot = std::make_unique<model::Robot>(model::load_robot(config.robot_yaml));
+    return std::make_unique<hardware::BaseEstimator>(*estimator_robot, hardware.joint_names(),
+                                                     *hardware.sensors(), config.estimator);
+  }
+
+  // A base state message shaped like `sample` (no contacts when it has none).
+  static dds::BaseStateMessage base_prototype(const hardware::BaseSample& sample) {
     dds::BaseStateMessage message;
     message.frame_id = "world";
-    for (const auto& contact : base_sample.contacts) {
+    for (const auto& contact : sample.contacts) {
       dds::ContactWrench wrench;
       wrench.frame_id = contact.name;
       message.contacts.push_back(wrench);
@@ -341,20 +439,86 @@ struct Bridge::Impl {
     std::copy(measured.torque_nm.begin(), measured.torque_nm.end(),
               state_message.effort_nm.begin());
     states.publish(state_message);
-    if (has_base_state && hardware.base_state(base_sample)) {
-      base_message.stamp_ns = state_message.stamp_ns;
-      base_message.position_m = base_sample.position_m;
-      const auto& q = base_sample.orientation_wxyz;
-      base_message.orientation_xyzw = {q[1], q[2], q[3], q[0]};
-      base_message.linear_velocity_m_s = base_sample.linear_velocity_m_s;
-      base_message.angular_velocity_rad_s = base_sample.angular_velocity_rad_s;
-      const std::size_t count = std::min(base_message.contacts.size(), base_sample.contacts.size());
-      for (std::size_t i = 0; i < count; ++i) {
-        base_message.contacts[i].position_m = base_sample.contacts[i].position_world_m;
-        base_message.contacts[i].force_n = base_sample.contacts[i].force_world_n;
+    const std::int64_t now_ns = rt::monotonic_ns();
+    const bool truth = has_truth && hardware.base_truth(truth_sample);
+    if (truth) {
+      fill_base(truth_message, truth_sample, now_ns);
+      truth_out.publish(truth_message);
+    }
+    if (estimator != nullptr) {
+      const Result sensors = hardware.read_sensors(sensor_state);
+      hardware_result(sensors, "read_sensors");
+      if (sensors == Result::ok) {
+        const Result update = estimator->update(measured, sensor_state, hardware.period_s());
+        hardware_result(update, "estimator");
+        if (update == Result::ok) {
+          fill_base(base_message, estimator->estimate(), now_ns);
+          base_out.publish(base_message);
+        }
       }
+    } else if (truth) {
+      fill_base(base_message, truth_sample, now_ns);
       base_out.publish(base_message);
     }
+  }
+
+  static void fill_base(dds::BaseStateMessage& message, const hardware::BaseSample& sample,
+                        std::int64_t stamp_ns) noexcept {
+    message.stamp_ns = stamp_ns;
+    message.position_m = sample.position_m;
+    const auto& q = sample.orientation_wxyz;
+    message.orientation_xyzw = {q[1], q[2], q[3], q[0]};
+    message.linear_velocity_m_s = sample.linear_velocity_m_s;
+    message.angular_velocity_rad_s = sample.angular_velocity_rad_s;
+    const std::size_t count = std::min(message.contacts.size(), sample.contacts.size());
+    for (std::size_t i = 0; i < count; ++i) {
+      message.contacts[i].position_m = sample.contacts[i].position_world_m;
+      message.contacts[i].force_n = sample.contacts[i].force_world_n;
+      message.contacts[i].torque_nm = sample.contacts[i].torque_world_nm;
+      message.contacts[i].in_contact = sample.contacts[i].in_contact;
+    }
+  }
+
+  // The motion's own time (docs/bridge.md), the active contacts, the pushes and the fall flag:
+  // once per tick, after the command was written.
+  void motion_tick() noexcept {
+    const bool ready = hardware.state() == hardware::LifecycleState::active &&
+                       hardware.gain_ramp() >= 1.0 && hardware.backend().ready_for_motion();
+    robot_ready.store(ready, std::memory_order_relaxed);
+    if (fresh_this_tick) hardware.backend().set_active_contacts(current.active_contacts);
+    if (motion_ticks < 0 && ready && fresh_this_tick && current.plan_id != 0 &&
+        get_mode() == dds::BridgeMode::streaming) {
+      motion_ticks = 0;
+      event(ServoEvent::Kind::motion_start, current.plan_id);
+    } else if (motion_ticks >= 0) {
+      ++motion_ticks;
+    }
+    const double t = motion_ticks < 0 ? -1.0 : static_cast<double>(motion_ticks) * period_s;
+    motion_time_bits.store(t, std::memory_order_relaxed);
+    if (motion_ticks >= 0) {
+      for (std::size_t i = 0; i < push_count; ++i) {
+        PendingPush& p = pushes[i];
+        if (p.done || t + 1e-9 < p.push.at_s) continue;
+        p.done = true;
+        const std::array<double, 3> force{p.push.force_n * p.push.direction[0],
+                                          p.push.force_n * p.push.direction[1], 0.0};
+        const Result result = hardware.backend().push_base(force, p.push.duration_s);
+        if (result == Result::ok) pushes_applied.fetch_add(1, std::memory_order_relaxed);
+        event(ServoEvent::Kind::push, 0, p.push.force_n, result, direction_name(p.push));
+      }
+    }
+    if (!fallen_reported && hardware.backend().fallen()) {
+      fallen_reported = true;
+      fallen.store(true, std::memory_order_relaxed);
+      event(ServoEvent::Kind::fell, 0, t);
+    }
+  }
+
+  static const char* direction_name(const Push& push) noexcept {
+    if (push.direction[0] > 0.5) return "+x";
+    if (push.direction[0] < -0.5) return "-x";
+    if (push.direction[1] > 0.5) return "+y";
+    return "-y";
   }
 
   // Servo on with the interface's gain ramp from the measured position (inactive -> active).
@@ -451,6 +615,7 @@ struct Bridge::Impl {
       }
       watchdog(now_ns);
       write_command();
+      motion_tick();
       if (read_measured()) {
         publish_state();
         tick_to_state.record(rt::monotonic_ns() - now_ns);
@@ -532,6 +697,10 @@ struct Bridge::Impl {
     s.hardware_alarms = alarms.load(std::memory_order_relaxed);
     s.servo_ticks = ticks.load(std::memory_order_relaxed);
     s.deadline_misses = deadline_misses.load(std::memory_order_relaxed);
+    s.motion_time_s = motion_time_bits.load(std::memory_order_relaxed);
+    s.robot_ready = robot_ready.load(std::memory_order_relaxed);
+    s.fallen = fallen.load(std::memory_order_relaxed);
+    s.pushes_applied = pushes_applied.load(std::memory_order_relaxed);
     const std::lock_guard lock(event_mutex);
     s.last_event = last_event;
     return s;
@@ -561,6 +730,10 @@ struct Bridge::Impl {
   rt::LatencyHistogram reference_to_tick;    // recorded by the servo thread
   rt::LatencyHistogram tick_to_state;
   std::atomic<std::uint64_t> deadline_misses{0};
+  std::atomic<double> motion_time_bits{-1.0};
+  std::atomic<bool> robot_ready{false};
+  std::atomic<bool> fallen{false};
+  std::atomic<std::uint32_t> pushes_applied{0};
 
   // Receive thread only.
   dds_instance_handle_t last_writer = 0;
@@ -581,6 +754,17 @@ struct Bridge::Impl {
   std::int64_t last_fresh_ns = 0;
   bool fresh_this_tick = false;
   bool resume_refused_reported = false;
+  std::int64_t motion_ticks = -1;  // servo ticks since T = 0; -1 before
+  bool fallen_reported = false;
+  double period_s = hardware.period_s();
+  struct PendingPush {
+    Push push;
+    bool done = false;
+  };
+  static constexpr std::size_t kMaxPushes = 16;
+  std::array<PendingPush, kMaxPushes> pushes{};
+  std::size_t push_count = 0;
+  hardware::SensorState sensor_state;
   // Per hardware call (name, last result); five calls are made, slots to spare.
   std::array<std::pair<const char*, Result>, 8> last_results{};
 
@@ -595,9 +779,14 @@ struct Bridge::Impl {
   dds::Participant participant;
   dds::Publisher<dds::JointStateMessage> states;
   dds::Publisher<dds::BridgeStatusMessage> status_out;
-  hardware::BaseSample base_sample;  // filled by the backend; sized at construction
+  hardware::BaseSample truth_sample;  // filled by the backend; sized at construction
+  bool has_truth = false;
+  std::unique_ptr<model::Robot> estimator_robot;
+  std::unique_ptr<hardware::BaseEstimator> estimator;
   bool has_base_state = false;
   dds::Publisher<dds::BaseStateMessage> base_out;
+  dds::Publisher<dds::BaseStateMessage> truth_out;
+  dds::BaseStateMessage truth_message;
   dds::Subscriber<dds::JointReference> references;
   std::thread status_thread;
 };
@@ -613,6 +802,21 @@ void Bridge::run(const std::atomic<bool>& stop, double duration_s) {
 
 dds::BridgeStatusMessage Bridge::status() const {
   return impl_->snapshot();
+}
+
+void Bridge::schedule_push(const Push& push) {
+  if (!(push.force_n > 0.0) || !(push.at_s >= 0.0) || !(push.duration_s > 0.0) ||
+      !std::isfinite(push.force_n) || !std::isfinite(push.at_s)) {
+    throw std::invalid_argument("bridge: a push needs force_n > 0, at_s >= 0, duration_s > 0");
+  }
+  if (impl_->push_count == Impl::kMaxPushes) {
+    throw std::invalid_argument("bridge: at most " + std::to_string(Impl::kMaxPushes) + " pushes");
+  }
+  impl_->pushes[impl_->push_count++] = Impl::PendingPush{push, false};
+}
+
+bool Bridge::publishes_estimate() const {
+  return impl_->estimator != nullptr;
 }
 
 Bridge::Latency Bridge::latency() const {

@@ -47,6 +47,7 @@ buses:
   - {name: rarm, interface: can2, bitrate: 1000000}
   - {name: larm, interface: can3, bitrate: 1000000}
   - {name: torso, interface: can4, bitrate: 1000000}   # chest, head, both grippers
+  - {name: sensors, interface: can5, bitrate: 1000000} # the IMU and the four force sensors
 joints:
   - {name: RLEG_JOINT0, bus: rleg, node: 1, encoder_counts_per_rad: 2546.48, gear_ratio: 160, direction: 1, offset_rad: 0.0, motor_rated_torque_nm: 0.125, rotor_inertia_kgm2: 7.8125e-06, kp: 3000, kd: 54.4, position_min_rad: -0.785, position_max_rad: 0.524, velocity_max_rad_s: 4.0, effort_max_nm: 100.0}
   - {name: RLEG_JOINT1, bus: rleg, node: 2, encoder_counts_per_rad: 2546.48, gear_ratio: 160, direction: 1, offset_rad: 0.0, motor_rated_torque_nm: 0.25, rotor_inertia_kgm2: 1.9531e-05, kp: 5000, kd: 171, position_min_rad: -0.611, position_max_rad: 0.367, velocity_max_rad_s: 4.0, effort_max_nm: 200.0}
@@ -78,3 +79,17 @@ joints:
   - {name: LARM_JOINT4, bus: larm, node: 5, encoder_counts_per_rad: 2546.48, gear_ratio: 120, direction: 1, offset_rad: 0.0, motor_rated_torque_nm: 0.0333, rotor_inertia_kgm2: 1.3889e-06, kp: 200, kd: 4.09, position_min_rad: -1.605, position_max_rad: 1.605, velocity_max_rad_s: 5.0, effort_max_nm: 20.0}
   - {name: LARM_JOINT5, bus: larm, node: 6, encoder_counts_per_rad: 2546.48, gear_ratio: 120, direction: 1, offset_rad: 0.0, motor_rated_torque_nm: 0.0333, rotor_inertia_kgm2: 1.3889e-06, kp: 200, kd: 4.25, position_min_rad: -1.396, position_max_rad: 1.396, velocity_max_rad_s: 5.0, effort_max_nm: 20.0}
   - {name: LARM_JOINT6, bus: torso, node: 6, encoder_counts_per_rad: 2546.48, gear_ratio: 100, direction: 1, offset_rad: 0.0, motor_rated_torque_nm: 0.02, rotor_inertia_kgm2: 5.0000e-07, kp: 20, kd: 0.651, position_min_rad: -0.5, position_max_rad: 0.3, velocity_max_rad_s: 3.0, effort_max_nm: 10.0}
+# The sensors HRP-2 has beside its encoders, as CAN nodes answering every SYNC with two PDOs of
+# three int16 (TPDO1 = 0x180 + node, TPDO2 = 0x280 + node; no NMT, no heartbeat): the chest IMU
+# (TPDO1: rate gyro x, y, z in counts of scale_1 rad/s; TPDO2: accelerometer in counts of scale_2
+# m/s², specific force, IMU link frame) first, then one 6-axis force/torque sensor per ankle and
+# wrist (TPDO1: force in counts of scale_1 N; TPDO2: torque in counts of scale_2 N·m; in `frame`,
+# about its origin, the wrench the environment exerts on the robot). On a bus of their own: the
+# leg buses are at 66 % with their drives, and two more PDOs would pass the 70 % ceiling; here 5
+# nodes x 2 PDOs are about 24 %. Ranges: ±3.3 rad/s, ±33 m/s², ±3277 N, ±328 N·m.
+sensors:
+  - {kind: imu, link: CHEST_LINK1, bus: sensors, node: 1, scale_1: 1.0e-4, scale_2: 1.0e-3}
+  - {kind: force_torque, contact: right_foot, link: RLEG_LINK5, frame: RLEG_SOLE, bus: sensors, node: 2, scale_1: 0.1, scale_2: 0.01}
+  - {kind: force_torque, contact: left_foot, link: LLEG_LINK5, frame: LLEG_SOLE, bus: sensors, node: 3, scale_1: 0.1, scale_2: 0.01}
+  - {kind: force_torque, contact: right_hand, link: RARM_LINK5, frame: RARM_PALM, bus: sensors, node: 4, scale_1: 0.1, scale_2: 0.01}
+  - {kind: force_torque, contact: left_hand, link: LARM_LINK5, frame: LARM_PALM, bus: sensors, node: 5, scale_1: 0.1, scale_2: 0.01}

@@ -89,6 +89,42 @@ CanBackend::CanBackend(CanConfig config, std::vector<int> bus_fds)
   if (fds_.size() > max_buses) throw std::invalid_argument("CanBackend: at most 16 buses");
   names_ = config_.joint_names();
   limits_ = config_.joint_limits();
+  layout_ = config_.sensor_layout();
+  sensor_raw_.assign(config_.sensors.size(), {});
+  sensor_received_.assign(config_.sensors.size(), 0);
+  node_to_sensor_.assign(fds_.size() * 128, -1);
+  for (std::size_t i = 0; i < config_.sensors.size(); ++i) {
+    const SensorNodeConfig& sensor = config_.sensors[i];
+    if (sensor.bus < fds_.size()) {
+      node_to_sensor_[sensor.bus * 128 + sensor.node] = static_cast<std::int16_t>(i);
+    }
+  }
+}
+
+Result CanBackend::read_sensors(SensorState& state) {
+  if (!powered_) return Result::wrong_state;
+  if (config_.sensors.empty()) return Result::wrong_state;
+  if (state.wrenches.size() + 1 != config_.sensors.size()) return Result::invalid_command;
+  bool complete = true;
+  for (std::size_t i = 0; i < config_.sensors.size(); ++i) {
+    const SensorNodeConfig& sensor = config_.sensors[i];
+    const auto& raw = sensor_raw_[i];
+    complete = complete && sensor_received_[i] == 3u;
+    std::array<double, 3> first{}, second{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      first[k] = raw[k] * sensor.scale_1;
+      second[k] = raw[3 + k] * sensor.scale_2;
+    }
+    if (i == 0) {
+      state.imu.angular_velocity_rad_s = first;
+      state.imu.linear_acceleration_m_s2 = second;
+    } else {
+      state.wrenches[i - 1].force_n = first;
+      state.wrenches[i - 1].torque_nm = second;
+    }
+  }
+  state.stamp_ns = sync_ns_;
+  return complete ? Result::ok : Result::stale_state;
 }
 
 CanBackend::~CanBackend() {
@@ -261,6 +297,19 @@ void CanBackend::handle_frame(std::size_t bus, const can_frame& frame, bool late
   const canid_t id = frame.can_id & CAN_SFF_MASK;
   const canid_t function = id & 0x780;
   const auto node = static_cast<std::uint8_t>(id & 0x7F);
+  if (const int sensor = node_to_sensor_[bus * 128 + node];
+      sensor >= 0 && (function == cob_tpdo1 || function == cob_tpdo2)) {
+    if (frame.can_dlc != 6) return;
+    if (late) {
+      ++counters.late_frames;
+      return;
+    }
+    const auto s = static_cast<std::size_t>(sensor);
+    const std::size_t offset = function == cob_tpdo1 ? 0 : 3;
+    for (std::size_t k = 0; k < 3; ++k) sensor_raw_[s][offset + k] = get_i16(frame.data + 2 * k);
+    sensor_received_[s] |= function == cob_tpdo1 ? 1u : 2u;
+    return;
+  }
   const int joint = joint_of(bus, node);
   if (joint < 0) return;  // not one of ours (another master's traffic, our own echo)
   const auto j = static_cast<std::size_t>(joint);
@@ -348,6 +397,7 @@ Result CanBackend::wait_for_period() {
     send(bus, encode_rpdo2(node, pdo));
     received_[j] = 0;
   }
+  std::fill(sensor_received_.begin(), sensor_received_.end(), std::uint8_t{0});
   sync_ns_ = rt::monotonic_ns();
   for (std::size_t b = 0; b < fds_.size(); ++b) send(b, encode_sync());
   if (sync_ns_ >= next_heartbeat_ns_) {
@@ -378,6 +428,9 @@ Result CanBackend::read(JointState& state) {
     bool complete = true;
     for (std::size_t j = 0; j < n && complete; ++j) {
       complete = received_[j] == 3u || bus_counters_[config_.joints[j].bus].bus_off;
+    }
+    for (std::size_t i = 0; i < sensor_received_.size() && complete; ++i) {
+      complete = sensor_received_[i] == 3u || bus_counters_[config_.sensors[i].bus].bus_off;
     }
     const std::int64_t now = rt::monotonic_ns();
     if (complete || sync_ns_ == 0 || now >= give_up_ns) break;

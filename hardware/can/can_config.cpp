@@ -65,7 +65,7 @@ CanConfig load_can_config(const std::string& path) {
   const Node root = Node::load_file(path);
   root.expect_keys({"robot", "rate_hz", "master_node", "heartbeat", "stale_state_cycles",
                     "state_wait_fraction", "stop_hold_s", "max_bus_load", "wake_spin_us",
-                    "servo_cpu", "safety", "buses", "joints"});
+                    "servo_cpu", "safety", "buses", "joints", "sensors"});
   CanConfig config;
   config.source = path;
   config.robot = root.get<std::string>("robot", "");
@@ -177,15 +177,69 @@ CanConfig load_can_config(const std::string& path) {
     }
     config.joints.push_back(joint);
   }
+
+  if (const auto sensors = root.optional("sensors")) {
+    if (!sensors->is_sequence()) sensors->fail("must be a list");
+    for (const Node& n : sensors->items()) {
+      n.expect_keys({"kind", "contact", "link", "frame", "bus", "node", "scale_1", "scale_2"});
+      SensorNodeConfig sensor;
+      const Node kind = n.require("kind");
+      const auto kind_name = kind.as<std::string>();
+      if (kind_name == "imu") {
+        sensor.kind = SensorNodeConfig::Kind::imu;
+      } else if (kind_name == "force_torque") {
+        sensor.kind = SensorNodeConfig::Kind::force_torque;
+        sensor.contact = n.require("contact").as<std::string>();
+        sensor.frame = n.require("frame").as<std::string>();
+      } else {
+        kind.fail("must be imu or force_torque");
+      }
+      sensor.link = n.require("link").as<std::string>();
+      const Node bus_node = n.require("bus");
+      const auto bus_name = bus_node.as<std::string>();
+      bool found = false;
+      for (std::size_t b = 0; b < config.buses.size(); ++b) {
+        if (config.buses[b].name == bus_name) {
+          sensor.bus = b;
+          found = true;
+        }
+      }
+      if (!found) bus_node.fail("unknown bus '" + bus_name + "'");
+      const Node node_id = n.require("node");
+      const int node = node_id.as<int>();
+      if (node < 1 || node > 127) node_id.fail("must be in 1..127");
+      sensor.node = static_cast<std::uint8_t>(node);
+      sensor.scale_1 = n.require("scale_1").as<double>();
+      sensor.scale_2 = n.require("scale_2").as<double>();
+      if (!(sensor.scale_1 > 0.0) || !(sensor.scale_2 > 0.0)) n.fail("scales must be > 0");
+      const bool imu = sensor.kind == SensorNodeConfig::Kind::imu;
+      if (imu && !config.sensors.empty()) n.fail("the IMU must come first, and only once");
+      if (!imu && config.sensors.empty()) n.fail("the IMU must come first");
+      config.sensors.push_back(sensor);
+    }
+  }
   check_configuration(config);
   return config;
+}
+
+SensorLayout CanConfig::sensor_layout() const {
+  SensorLayout layout;
+  if (sensors.empty()) return layout;
+  layout.imu_link = sensors.front().link;
+  for (std::size_t i = 1; i < sensors.size(); ++i) {
+    layout.force_sensors.push_back({sensors[i].contact, sensors[i].link, sensors[i].frame});
+  }
+  return layout;
 }
 
 double bus_load(const CanConfig& config, std::size_t bus, double rate_hz) {
   std::size_t drives = 0;
   for (const auto& joint : config.joints) drives += joint.bus == bus ? 1 : 0;
-  const double cyclic_bits =
-      frame_bits_worst_case(0) + static_cast<double>(drives) * 4.0 * frame_bits_worst_case(8);
+  std::size_t sensors = 0;
+  for (const auto& sensor : config.sensors) sensors += sensor.bus == bus ? 1 : 0;
+  const double cyclic_bits = frame_bits_worst_case(0) +
+                             static_cast<double>(drives) * 4.0 * frame_bits_worst_case(8) +
+                             static_cast<double>(sensors) * 2.0 * frame_bits_worst_case(6);
   const double heartbeat_bits = static_cast<double>(drives + 1) * frame_bits_worst_case(1);
   const double bits_per_s = cyclic_bits * rate_hz + heartbeat_bits / config.heartbeat_period_s;
   return bits_per_s / static_cast<double>(config.buses.at(bus).bitrate);
@@ -206,12 +260,19 @@ void check_configuration(const CanConfig& config) {
                  << " uses the master's node id; ";
       }
     }
+    for (const auto& sensor : config.sensors) {
+      if (sensor.bus != b) continue;
+      if (!nodes.insert(sensor.node).second || sensor.node == config.master_node) {
+        problems << "bus '" << config.buses[b].name << "': sensor node " << int(sensor.node) << " ("
+                 << sensor.link << ") clashes with another node; ";
+      }
+    }
     const double load = bus_load(config, b, config.rate_hz);
     if (load > config.max_bus_load) {
       problems << "bus '" << config.buses[b].name << "' ("
                << config.buses[b].interface << "): computed load "
                << std::lround(load * 1000.0) / 10.0 << " % at " << config.rate_hz << " Hz exceeds "
-               << config.max_bus_load * 100.0 << " % with " << nodes.size() << " drives at "
+               << config.max_bus_load * 100.0 << " % with " << nodes.size() << " nodes at "
                << config.buses[b].bitrate
                << " bit/s; move joints to another bus or lower the rate; ";
     }

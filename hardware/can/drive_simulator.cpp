@@ -68,6 +68,7 @@ DriveSimulator::DriveSimulator(const CanConfig& config, std::vector<int> bus_fds
   bus_silent_.assign(fds_.size(), false);
   bus_stalled_.assign(fds_.size(), false);
   sync_pending_.assign(fds_.size(), false);
+  sensor_state_.wrenches.assign(config_.sensor_layout().force_sensors.size(), WrenchSample{});
   master_heartbeat_ns_.assign(fds_.size(), 0);
   heartbeat_period_s = config_.heartbeat_period_s;
 }
@@ -306,6 +307,33 @@ void DriveSimulator::on_sync(std::size_t, std::int64_t now) {
     }
     emit(cfg.bus, encode_tpdo1(cfg.node, pdo));
     emit(cfg.bus, encode_tpdo2(cfg.node, pdo));
+  }
+  // The sensor nodes: both PDOs on every SYNC, quantised to their scales.
+  if (!config_.sensors.empty()) {
+    if (plant_ != nullptr) plant_->read_sensors(sensor_state_);
+    for (std::size_t i = 0; i < config_.sensors.size(); ++i) {
+      const SensorNodeConfig& sensor = config_.sensors[i];
+      if (!sync_pending_[sensor.bus]) continue;
+      const std::array<double, 3>& first =
+          i == 0 ? sensor_state_.imu.angular_velocity_rad_s : sensor_state_.wrenches[i - 1].force_n;
+      const std::array<double, 3>& second = i == 0 ? sensor_state_.imu.linear_acceleration_m_s2
+                                                   : sensor_state_.wrenches[i - 1].torque_nm;
+      const auto counts = [](double value, double scale) {
+        return static_cast<std::int16_t>(std::clamp(std::lround(value / scale), -32768L, 32767L));
+      };
+      can_frame tpdo1{};
+      can_frame tpdo2{};
+      tpdo1.can_id = cob_tpdo1 + sensor.node;
+      tpdo2.can_id = cob_tpdo2 + sensor.node;
+      tpdo1.can_dlc = 6;
+      tpdo2.can_dlc = 6;
+      for (std::size_t k = 0; k < 3; ++k) {
+        put_i16(tpdo1.data + 2 * k, counts(first[k], sensor.scale_1));
+        put_i16(tpdo2.data + 2 * k, counts(second[k], sensor.scale_2));
+      }
+      emit(sensor.bus, tpdo1);
+      emit(sensor.bus, tpdo2);
+    }
   }
   std::fill(sync_pending_.begin(), sync_pending_.end(), false);
   last_sync_ns_.store(now);

@@ -626,21 +626,23 @@ Result MockBackend::read_sensors(SensorState& state) {
     return Result::invalid_command;
   }
   robot_->read_sensors(state);
-  const SensorNoise& n = options_.noise;
-  if (n.enabled) {
+  add_sensor_noise(options_.noise, noise_rng_, unit_normal_, state);
+  return alarms_ != alarm_none ? Result::drive_fault : Result::ok;
+}
+
+void add_sensor_noise(const SensorNoise& n, std::mt19937_64& rng,
+                      std::normal_distribution<double>& unit_normal, SensorState& state) {
+  if (!n.enabled) return;
+  for (std::size_t i = 0; i < 3; ++i) {
+    state.imu.angular_velocity_rad_s[i] += n.gyro_bias_rad_s[i] + n.gyro_rad_s * unit_normal(rng);
+    state.imu.linear_acceleration_m_s2[i] += n.accel_m_s2 * unit_normal(rng);
+  }
+  for (auto& w : state.wrenches) {
     for (std::size_t i = 0; i < 3; ++i) {
-      state.imu.angular_velocity_rad_s[i] +=
-          n.gyro_bias_rad_s[i] + n.gyro_rad_s * unit_normal_(noise_rng_);
-      state.imu.linear_acceleration_m_s2[i] += n.accel_m_s2 * unit_normal_(noise_rng_);
-    }
-    for (auto& w : state.wrenches) {
-      for (std::size_t i = 0; i < 3; ++i) {
-        w.force_n[i] += n.force_n * unit_normal_(noise_rng_);
-        w.torque_nm[i] += n.torque_nm * unit_normal_(noise_rng_);
-      }
+      w.force_n[i] += n.force_n * unit_normal(rng);
+      w.torque_nm[i] += n.torque_nm * unit_normal(rng);
     }
   }
-  return alarms_ != alarm_none ? Result::drive_fault : Result::ok;
 }
 
 Result MockBackend::push_base(const std::array<double, 3>& force_world_n, double duration_s) {
@@ -692,7 +694,27 @@ void MujocoPlant::step(std::span<const can::DriveTarget> targets, double dt_s,
   for (std::size_t j = 0; j < n && j < targets.size(); ++j) {
     targets_[j] = targets[j];
   }
+  if (push_pending_.exchange(false, std::memory_order_acquire)) {
+    robot_.push({push_x_.load(), push_y_.load(), 0.0}, push_duration_.load());
+  }
+  robot_.set_active_contacts(active_.load(std::memory_order_relaxed));
+  if (crane_release_after_s_ >= 0.0) {
+    bool all_enabled = n > 0;
+    for (std::size_t j = 0; j < n; ++j) all_enabled = all_enabled && targets_[j].enabled;
+    const double now = robot_.ground_truth().time_s;
+    if (!all_enabled) {
+      enabled_since_s_ = -1.0;
+    } else if (enabled_since_s_ < 0.0) {
+      enabled_since_s_ = now;
+    }
+    if (robot_.crane_engaged() && enabled_since_s_ >= 0.0 &&
+        now >= enabled_since_s_ + crane_release_after_s_) {
+      robot_.release_crane();
+    }
+  }
   robot_.advance(targets_, dt_s);
+  fallen_.store(robot_.ground_truth().fallen, std::memory_order_relaxed);
+  crane_gone_.store(robot_.crane_gone(), std::memory_order_relaxed);
   q_.resize(n);
   v_.resize(n);
   tau_.resize(n);
@@ -700,6 +722,22 @@ void MujocoPlant::step(std::span<const can::DriveTarget> targets, double dt_s,
   for (std::size_t j = 0; j < n && j < measured.size(); ++j) {
     measured[j] = can::DriveMeasurement{q_[j], v_[j], tau_[j]};
   }
+}
+
+}  // namespace mcpc::hardware::mock
+
+namespace mcpc::hardware::mock {
+
+void MujocoPlant::read_sensors(SensorState& state) {
+  robot_.read_sensors(state);
+  add_sensor_noise(noise_, rng_, unit_normal_, state);
+}
+
+void MujocoPlant::request_push(const std::array<double, 3>& force_world_n, double duration_s) {
+  push_x_.store(force_world_n[0], std::memory_order_relaxed);
+  push_y_.store(force_world_n[1], std::memory_order_relaxed);
+  push_duration_.store(duration_s, std::memory_order_relaxed);
+  push_pending_.store(true, std::memory_order_release);
 }
 
 }  // namespace mcpc::hardware::mock

@@ -1,5 +1,6 @@
 #include "mcpc/hardware/backends.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "mcpc/hardware/can/can_backend.hpp"
@@ -25,7 +26,8 @@ std::string default_config(const std::string& file) {
 class SimulatedCanBackend final : public HardwareBackend {
  public:
   explicit SimulatedCanBackend(const mock::MockOptions& options)
-      : robot_(std::make_unique<mock::MujocoRobot>(options)), plant_(*robot_) {
+      : robot_(std::make_unique<mock::MujocoRobot>(options)),
+        plant_(*robot_, options.noise, options.crane ? options.crane_release_after_s : -1.0) {
     can::SimulatedBus bus =
         can::make_simulated_bus(robot_->servo_map(), &plant_, robot_->half_sitting());
     simulator_ = std::move(bus.drives);
@@ -55,6 +57,21 @@ class SimulatedCanBackend final : public HardwareBackend {
   Result wait_for_period() override { return can_->wait_for_period(); }
   std::int64_t last_deadline_ns() const override { return can_->last_deadline_ns(); }
   std::int64_t last_wake_ns() const override { return can_->last_wake_ns(); }
+  // The sensors come over the CAN bus from the simulated sensor nodes (config/hardware/hrp2.yaml
+  // `sensors:`), fed by the mock's physics on the drives' thread.
+  const SensorLayout* sensors() const override { return can_->sensors(); }
+  Result read_sensors(SensorState& state) override { return can_->read_sensors(state); }
+  bool ready_for_motion() const override { return plant_.crane_gone(); }
+  Result push_base(const std::array<double, 3>& force_world_n, double duration_s) override {
+    if (!std::isfinite(force_world_n[0]) || !std::isfinite(force_world_n[1]) ||
+        !(duration_s > 0.0)) {
+      return Result::invalid_command;
+    }
+    plant_.request_push(force_world_n, duration_s);
+    return Result::ok;
+  }
+  bool fallen() const override { return plant_.fallen(); }
+  void set_active_contacts(std::uint32_t mask) override { plant_.set_active_contacts(mask); }
 
  private:
   std::unique_ptr<mock::MujocoRobot> robot_;

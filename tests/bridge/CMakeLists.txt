@@ -15,6 +15,14 @@ mcpc_add_test(test_bridge_inprocess
   LIBS mcpc_bridge mcpc_test_alloc_counter
   TIMEOUT 60)
 
+get_property(bridge_hardware_has_mock GLOBAL PROPERTY MCPC_HARDWARE_HAS_MOCK)
+if(bridge_hardware_has_mock)
+  mcpc_add_test(test_bridge_robot_side
+    SOURCES test_robot_side.cpp
+    LIBS mcpc_bridge GTest::gtest_main
+    TIMEOUT 90)
+endif()
+
 if(TARGET mcpc AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_two_processes.cpp)
   mcpc_add_test(test_bridge_processes
     SOURCES test_two_processes.cpp

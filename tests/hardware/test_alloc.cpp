@@ -10,7 +10,9 @@
 #include "alloc_counter.hpp"
 #include "can_rig.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
+#include "mcpc/hardware/estimation/base_estimator.hpp"
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
+#include "mcpc/model/robot.hpp"
 #endif
 
 namespace mcpc::hardware {
@@ -96,6 +98,50 @@ TEST(Allocation, MockServoCycleAllocatesNothing) {
   }
   EXPECT_EQ(hw.state(), LifecycleState::active);
   EXPECT_EQ(counted, 0u) << "allocations in 200 mock servo cycles";
+}
+
+// The robot side's sensor reads and the base estimator on the servo thread: nothing allocated,
+// through the crane's release, the noise generator and the contact changes of touch-down.
+TEST(Allocation, SensorReadsAndTheEstimatorAllocateNothing) {
+  MCPC_SKIP_WITHOUT_ALLOCATION_COUNTING();
+  mock::MockOptions options =
+      mock::load_mock_options(std::string(MCPC_CONFIG_DIR) + "/hardware/mock.yaml");
+  options.crane_release_after_s = 0.3;
+  options.crane_lower_s = 0.2;
+  const model::Robot robot = model::load_robot(options.robot_yaml);
+  auto backend = std::make_unique<mock::MockBackend>(options);
+  SafetyConfig safety = backend->robot().servo_map().safety;
+  safety.servo_on_ramp_s = 0.2;
+  const auto gains = backend->robot().gains();
+  HardwareInterface hw(std::move(backend), safety);
+  hw.set_gains(gains);
+  hw.configure();
+  BaseEstimator estimator(robot, hw.joint_names(), *hw.sensors());
+  JointState state = hw.make_state();
+  SensorState sensors = hw.make_sensor_state();
+  BaseSample truth;
+  (void)hw.wait_for_period();
+  ASSERT_EQ(hw.read(state), Result::ok);
+  ASSERT_TRUE(hw.base_truth(truth));  // sizes the sample
+  ASSERT_EQ(hw.activate(), Result::ok);
+  std::uint64_t counted = 0;
+  int ok = 0;
+  {
+    CountAllocations counter;
+    for (int k = 0; k < 300; ++k) {
+      (void)hw.wait_for_period();
+      (void)hw.read(state);
+      if (hw.read_sensors(sensors) == Result::ok &&
+          estimator.update(state, sensors, hw.period_s()) == Result::ok) {
+        ++ok;
+      }
+      (void)hw.base_truth(truth);
+    }
+    counted = counter.allocations();
+  }
+  EXPECT_EQ(ok, 300);
+  EXPECT_TRUE(estimator.estimate().contacts[0].in_contact);
+  EXPECT_EQ(counted, 0u) << "allocations in 300 cycles of sensor reads and estimates";
 }
 #endif
 

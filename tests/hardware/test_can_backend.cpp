@@ -342,5 +342,100 @@ TEST(SocketCan, RealInterface) {
   SUCCEED() << "vcan0 opened with the error filter";
 }
 
+// The sensor nodes of the CAN map (IMU, four force/torque sensors) read through the CAN backend
+// from the simulated nodes on their own bus: values within half a count of what the plant
+// measured, with the sign; a node that stops answering makes the read stale.
+class SensorPlant final : public can::DrivePlant {
+ public:
+  void step(std::span<const can::DriveTarget> targets, double /*dt_s*/,
+            std::span<can::DriveMeasurement> measured) override {
+    for (std::size_t j = 0; j < targets.size() && j < measured.size(); ++j) {
+      if (targets[j].enabled) measured[j].position_rad = targets[j].position_rad;
+    }
+  }
+  void read_sensors(SensorState& state) override {
+    state.imu.angular_velocity_rad_s = {0.01234, -0.5, 3.0};
+    state.imu.linear_acceleration_m_s2 = {-0.3, 0.2, 9.81};
+    for (std::size_t i = 0; i < state.wrenches.size(); ++i) {
+      const double k = static_cast<double>(i + 1);
+      state.wrenches[i].force_n = {1.23 * k, -4.56 * k, 300.0 * k};
+      state.wrenches[i].torque_nm = {0.123 * k, -2.5, 10.0 * k};
+    }
+  }
+};
+
+TEST(CanSensors, ReadsTheImuAndForceSensorsFromTheirNodes) {
+  const can::CanConfig config = testing::test_config();
+  SensorPlant plant;
+  can::SimulatedBus bus = can::make_simulated_bus(config, &plant, testing::half_sitting());
+  HardwareInterface hw(std::move(bus.backend), config.safety);
+  hw.set_gains(config.joint_gains());
+  hw.configure();
+  ASSERT_NE(hw.sensors(), nullptr);
+  ASSERT_EQ(hw.sensors()->force_sensors.size(), 4u);
+  EXPECT_EQ(hw.sensors()->force_sensors[2].contact, "right_hand");
+  JointState state = hw.make_state();
+  SensorState sensors = hw.make_sensor_state();
+  Result read = Result::stale_state;
+  for (int k = 0; k < 5; ++k) {
+    (void)hw.wait_for_period();
+    bus.drives->process();
+    (void)hw.read(state);
+    read = hw.read_sensors(sensors);
+  }
+  ASSERT_EQ(read, Result::ok);
+  SensorState expected;
+  expected.wrenches.resize(4);
+  plant.read_sensors(expected);
+  const double gyro_count = config.sensors[0].scale_1, accel_count = config.sensors[0].scale_2;
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(sensors.imu.angular_velocity_rad_s[i], expected.imu.angular_velocity_rad_s[i],
+                gyro_count / 2 + 1e-12);
+    EXPECT_NEAR(sensors.imu.linear_acceleration_m_s2[i], expected.imu.linear_acceleration_m_s2[i],
+                accel_count / 2 + 1e-12);
+    for (std::size_t s = 0; s < 4; ++s) {
+      EXPECT_NEAR(sensors.wrenches[s].force_n[i], expected.wrenches[s].force_n[i],
+                  config.sensors[s + 1].scale_1 / 2 + 1e-12);
+      EXPECT_NEAR(sensors.wrenches[s].torque_nm[i], expected.wrenches[s].torque_nm[i],
+                  config.sensors[s + 1].scale_2 / 2 + 1e-12);
+    }
+  }
+  EXPECT_GT(sensors.stamp_ns, 0);
+  // The sensor bus stops answering: the next read is stale, the last values are kept.
+  bus.drives->bus_off(5);
+  (void)hw.wait_for_period();
+  bus.drives->process();
+  (void)hw.read(state);
+  EXPECT_NE(hw.read_sensors(sensors), Result::ok);
+  SensorState wrong;
+  EXPECT_EQ(hw.read_sensors(wrong), Result::invalid_command);
+}
+
+TEST(CanSensors, RefusesASensorMapWithoutTheImuFirst) {
+  const std::string path = ::testing::TempDir() + "/bad_sensors.yaml";
+  std::string text;
+  {
+    FILE* f = std::fopen((std::string(MCPC_CONFIG_DIR) + "/hardware/hrp2.yaml").c_str(), "r");
+    ASSERT_NE(f, nullptr);
+    char buffer[4096];
+    std::size_t got = 0;
+    while ((got = std::fread(buffer, 1, sizeof(buffer), f)) > 0) text.append(buffer, got);
+    std::fclose(f);
+  }
+  const std::size_t imu = text.find("  - {kind: imu");
+  ASSERT_NE(imu, std::string::npos);
+  text.erase(imu, text.find('\n', imu) - imu + 1);
+  FILE* out = std::fopen(path.c_str(), "w");
+  ASSERT_NE(out, nullptr);
+  std::fwrite(text.data(), 1, text.size(), out);
+  std::fclose(out);
+  try {
+    (void)can::load_can_config(path);
+    FAIL() << "accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("IMU must come first"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace mcpc::hardware

@@ -91,16 +91,28 @@ TEST(CanOpen, WorstCaseFrameBits) {
 TEST(CanConfig, LoadsHrp2Map) {
   const CanConfig config = hardware::testing::test_config();
   ASSERT_EQ(config.joints.size(), 30u);
-  EXPECT_EQ(config.buses.size(), 5u);
+  EXPECT_EQ(config.buses.size(), 6u);  // five of drives, one of sensors
   EXPECT_EQ(config.joints.front().name, "RLEG_JOINT0");
   EXPECT_EQ(config.joints[12].name, "CHEST_JOINT0");
   EXPECT_EQ(config.joints.back().name, "LARM_JOINT6");
   EXPECT_DOUBLE_EQ(config.rate_hz, 200.0);
-  for (std::size_t b = 0; b < config.buses.size(); ++b) {
+  for (std::size_t b = 0; b + 1 < config.buses.size(); ++b) {
     const double load = bus_load(config, b, config.rate_hz);
     EXPECT_GT(load, 0.5) << config.buses[b].name;
     EXPECT_LE(load, 0.70) << config.buses[b].name;
   }
+  // The sensor bus: one SYNC and 5 nodes x 2 PDOs of 6 bytes at 200 Hz, and the master's
+  // heartbeat every 0.1 s (sensor nodes send none).
+  EXPECT_EQ(config.buses.back().name, "sensors");
+  EXPECT_NEAR(bus_load(config, 5, 200.0),
+              ((55 + 10 * frame_bits_worst_case(6)) * 200.0 + frame_bits_worst_case(1) / 0.1) / 1e6,
+              1e-9);
+  ASSERT_EQ(config.sensors.size(), 5u);
+  const SensorLayout layout = config.sensor_layout();
+  EXPECT_EQ(layout.imu_link, "CHEST_LINK1");
+  ASSERT_EQ(layout.force_sensors.size(), 4u);
+  EXPECT_EQ(layout.force_sensors[1].contact, "left_foot");
+  EXPECT_EQ(layout.force_sensors[1].frame, "LLEG_SOLE");
 }
 
 TEST(CanConfig, RefusesOverloadedBus) {

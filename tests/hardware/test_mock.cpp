@@ -251,6 +251,32 @@ TEST(Backends, SimulatedCanPathServoOn) {
   EXPECT_GT(hw->stats().wake_latency.count, 0u);
 }
 
+// hrp2-sim: the mock's IMU and force sensors come over the CAN layer from the simulated sensor
+// nodes (config/hardware/hrp2.yaml `sensors:`), quantised and with the mock's noise model.
+TEST(Backends, SimulatedCanPathCarriesTheSensors) {
+  auto hw = make_interface("hrp2-sim");
+  ASSERT_NE(hw->sensors(), nullptr);
+  ASSERT_EQ(hw->sensors()->force_sensors.size(), 4u);
+  JointState state = hw->make_state();
+  SensorState sensors = hw->make_sensor_state();
+  int ok = 0;
+  double g = 0.0;
+  for (int i = 0; i < 20; ++i) {
+    (void)hw->wait_for_period();
+    (void)hw->read(state);
+    if (hw->read_sensors(sensors) == Result::ok) {
+      ++ok;
+      const auto& a = sensors.imu.linear_acceleration_m_s2;
+      g = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    }
+  }
+  // On a loaded machine a late drive thread may cost a stale cycle; most cycles are clean.
+  EXPECT_GT(ok, 10);
+  // Hanging from the crane, at rest: the specific force is gravity (noise 0.03 m/s² per axis,
+  // counts of 1e-3 m/s²).
+  EXPECT_NEAR(g, 9.81, 0.2);
+}
+
 TEST(Backends, MockInRealTime) {
   auto hw = make_interface("mock");
   JointState state = hw->make_state();

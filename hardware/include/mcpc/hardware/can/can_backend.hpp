@@ -13,6 +13,7 @@
 //             write(): convert the command to drive units (no I/O; sent at the next SYNC).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -79,6 +80,12 @@ class CanBackend final : public HardwareBackend {
   Result wait_for_period() override;
   std::int64_t last_deadline_ns() const override { return timer_.deadline_ns(); }
   std::int64_t last_wake_ns() const override { return timer_.wake_ns(); }
+  // The configuration's sensor nodes (nullptr without any), read after each SYNC with the drives.
+  const SensorLayout* sensors() const override {
+    return config_.sensors.empty() ? nullptr : &layout_;
+  }
+  // stale_state when a sensor node's two PDOs did not both arrive for the last SYNC.
+  Result read_sensors(SensorState& state) override;
 
   // Skips the bus-load check (benchmarks over socket pairs at rates no real bus carries).
   void set_bus_load_check(bool enabled) { check_bus_load_ = enabled; }
@@ -123,6 +130,11 @@ class CanBackend final : public HardwareBackend {
   std::vector<std::int16_t> node_to_joint_;  // bus * 128 + node -> joint, -1 if none
   std::vector<double> measured_rad_;
   std::int64_t state_stamp_ns_ = 0;
+  // Sensor nodes: their layout, raw PDO values (three int16 per PDO) and arrivals this cycle.
+  SensorLayout layout_;
+  std::vector<std::array<std::int16_t, 6>> sensor_raw_;
+  std::vector<std::uint8_t> sensor_received_;  // bit 0: TPDO1, bit 1: TPDO2 this cycle
+  std::vector<std::int16_t> node_to_sensor_;   // bus * 128 + node -> sensor, -1 if none
 };
 
 }  // namespace mcpc::hardware::can

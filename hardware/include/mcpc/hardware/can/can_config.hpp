@@ -39,6 +39,23 @@ struct JointConfig {
   double permille_to_torque(std::int16_t permille) const;
 };
 
+// A sensor node (config/hardware/hrp2.yaml `sensors:`): answers every SYNC with two PDOs of
+// three int16 each, TPDO1 (0x180 + node) and TPDO2 (0x280 + node). IMU: TPDO1 the rate gyro
+// (x, y, z) in counts of scale_1 rad/s, TPDO2 the accelerometer in counts of scale_2 m/s².
+// Force/torque sensor: TPDO1 the force in counts of scale_1 N, TPDO2 the torque in counts of
+// scale_2 N·m; axes of its frame. Sensor nodes have no NMT state machine and no heartbeat.
+struct SensorNodeConfig {
+  enum class Kind : std::uint8_t { imu, force_torque };
+  Kind kind = Kind::force_torque;
+  std::string contact;  // force/torque: the contact surface it measures
+  std::string link;     // the link it is mounted in
+  std::string frame;    // force/torque: the frame of its axes
+  std::size_t bus = 0;
+  std::uint8_t node = 0;
+  double scale_1 = 0.0;  // per count: rad/s (IMU) or N (force)
+  double scale_2 = 0.0;  // per count: m/s² (IMU) or N·m (torque)
+};
+
 struct CanConfig {
   std::string source;  // file it was loaded from, for messages
   std::string robot;
@@ -55,7 +72,10 @@ struct CanConfig {
   SafetyConfig safety;
   std::vector<BusConfig> buses;
   std::vector<JointConfig> joints;
+  std::vector<SensorNodeConfig> sensors;  // the IMU first, then the force/torque sensors
 
+  // The sensors as the hardware interface names them (empty without an IMU node).
+  SensorLayout sensor_layout() const;
   std::vector<std::string> joint_names() const;
   std::vector<JointLimits> joint_limits() const;
   std::vector<PdGains> joint_gains() const;
@@ -66,8 +86,8 @@ struct CanConfig {
 CanConfig load_can_config(const std::string& path);
 
 // Worst-case load of bus `bus` at `rate_hz` (fraction of its bit rate): per cycle one SYNC and,
-// per drive, two command and two state PDOs of 8 bytes; plus the heartbeats of the master and
-// of every drive at heartbeat_period_s.
+// per drive, two command and two state PDOs of 8 bytes, per sensor node two PDOs of 6 bytes;
+// plus the heartbeats of the master and of every drive at heartbeat_period_s.
 double bus_load(const CanConfig& config, std::size_t bus, double rate_hz);
 
 // Throws std::runtime_error when a bus exceeds max_bus_load at config.rate_hz, or when node ids

@@ -46,6 +46,9 @@ class DrivePlant {
   // the measurement of every joint.
   virtual void step(std::span<const DriveTarget> targets, double dt_s,
                     std::span<DriveMeasurement> measured) = 0;
+  // What the sensor nodes measure after the last step (state sized for the configuration's
+  // sensor layout); the default measures nothing (zeros).
+  virtual void read_sensors(SensorState& state) { static_cast<void>(state); }
 };
 
 class DriveSimulator {
@@ -112,6 +115,7 @@ class DriveSimulator {
   std::vector<Drive> drives_;
   std::vector<DriveTarget> targets_;
   std::vector<DriveMeasurement> measured_;
+  SensorState sensor_state_;  // of the plant's sensors, sized for config_.sensor_layout()
   std::vector<Delayed> delayed_;
   std::vector<bool> bus_silent_;
   std::vector<bool> bus_stalled_;

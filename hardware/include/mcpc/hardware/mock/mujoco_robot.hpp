@@ -12,6 +12,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -68,6 +69,10 @@ struct MockOptions {
   std::string imu_link = "CHEST_LINK1";  // where the IMU sits (its link frame)
   SensorNoise noise;
 };
+
+// Adds the noise model to exact sensor values (white noise from `rng`, the constant gyro bias).
+void add_sensor_noise(const SensorNoise& noise, std::mt19937_64& rng,
+                      std::normal_distribution<double>& unit_normal, SensorState& state);
 
 // Loads config/hardware/mock.yaml (relative paths resolved against the file's directory); throws
 // model::ConfigError naming the file, line and key.
@@ -241,17 +246,45 @@ class MockBackend final : public HardwareBackend {
   std::normal_distribution<double> unit_normal_{0.0, 1.0};
 };
 
-// The mock robot behind the CAN drive simulator: each SYNC advances the physics by the period.
+// The mock robot behind the CAN drive simulator: each SYNC advances the physics by the period,
+// on the simulator's thread. What the servo thread asks of the robot (a push, the active
+// contacts) and what it may know (fallen, off the crane) crosses threads through atomics.
 class MujocoPlant final : public can::DrivePlant {
  public:
-  explicit MujocoPlant(MujocoRobot& robot) : robot_(robot), targets_(robot.joint_count()) {}
+  // `crane_release_after_s` >= 0: the plant releases the crane that long (simulated time) after
+  // every drive is enabled, as MockBackend does after servo-on; < 0: never (the caller does).
+  explicit MujocoPlant(MujocoRobot& robot, SensorNoise noise = {},
+                       double crane_release_after_s = -1.0)
+      : robot_(robot),
+        targets_(robot.joint_count()),
+        noise_(noise),
+        rng_(noise.seed),
+        crane_release_after_s_(crane_release_after_s) {}
   void step(std::span<const can::DriveTarget> targets, double dt_s,
             std::span<can::DriveMeasurement> measured) override;
+  // The robot's sensors with the noise model (on the simulator's thread, for the sensor nodes).
+  void read_sensors(SensorState& state) override;
+
+  // Any thread.
+  void request_push(const std::array<double, 3>& force_world_n, double duration_s);
+  void set_active_contacts(std::uint32_t mask) { active_.store(mask); }
+  bool fallen() const { return fallen_.load(); }
+  bool crane_gone() const { return crane_gone_.load(); }
 
  private:
   MujocoRobot& robot_;
   std::vector<ServoTarget> targets_;
   std::vector<double> q_, v_, tau_;
+  SensorNoise noise_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> unit_normal_{0.0, 1.0};
+  std::atomic<double> push_x_{0.0}, push_y_{0.0}, push_duration_{0.0};
+  std::atomic<bool> push_pending_{false};
+  std::atomic<std::uint32_t> active_{0};
+  std::atomic<bool> fallen_{false};
+  std::atomic<bool> crane_gone_{false};
+  double crane_release_after_s_ = -1.0;
+  double enabled_since_s_ = -1.0;
 };
 
 }  // namespace mcpc::hardware::mock
