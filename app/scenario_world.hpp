@@ -35,6 +35,13 @@ inline hardware::World world_from_scenario(const planner::Scenario& scenario) {
   for (const planner::ContactBody& c : scenario.contacts) {
     world.contacts.push_back({c.name, c.link});
   }
+  const std::vector<std::string> names = scenario.robot.model.joint_names();
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    const double q = scenario.initial_joints(static_cast<Eigen::Index>(j));
+    if (q != scenario.robot.half_sitting(static_cast<Eigen::Index>(j))) {
+      world.initial_joints.emplace_back(names[j], q);
+    }
+  }
   if (world.contacts.size() > 32) {
     throw std::runtime_error(scenario.file +
                              ": more than 32 contact bodies (the active-contact "

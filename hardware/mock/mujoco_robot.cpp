@@ -174,6 +174,15 @@ MujocoRobot::MujocoRobot(const MockOptions& options, const model::Robot& robot)
         armature ? *armature : joint.rotor_inertia_kgm2 * joint.gear_ratio * joint.gear_ratio;
     half_sitting_.push_back(robot.half_sitting(model_joint));
   }
+  // The world's initial posture replaces half-sitting where it gives a joint.
+  for (const auto& [name, q] : options_.world.initial_joints) {
+    const auto it = std::find(names_.begin(), names_.end(), name);
+    if (it == names_.end()) {
+      throw std::runtime_error(options_.world.source + ": initial posture: joint '" + name +
+                               "' is not one of the robot's");
+    }
+    half_sitting_[static_cast<std::size_t>(it - names_.begin())] = q;
+  }
   applied_torque_.assign(names_.size(), 0.0);
   const Eigen::Quaterniond q(robot.half_sitting_base.R);
   const Eigen::Vector3d& p = robot.half_sitting_base.p;

@@ -23,6 +23,15 @@ if(TARGET mcpc_model)
   target_include_directories(test_hardware_mock PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
+# The mock's world from a shipped scenario, through the app's conversion (app/scenario_world.hpp).
+if(TARGET mcpc_model AND TARGET mcpc_scenario)
+  mcpc_add_test(test_hardware_scenario_world
+    SOURCES test_scenario_world.cpp
+    LIBS mcpc_hardware mcpc_scenario GTest::gtest_main
+    TIMEOUT 60)
+  target_include_directories(test_hardware_scenario_world PRIVATE ${MCPC_SOURCE_DIR}/app)
+endif()
+
 mcpc_add_test(test_hardware_motion
   SOURCES test_motion_replay.cpp
   LIBS mcpc_hardware nlohmann_json::nlohmann_json GTest::gtest_main

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mcpc::hardware {
@@ -31,6 +32,10 @@ struct World {
   // The scenario's contact bodies in its `contacts:` order: bit i of an active-contact mask
   // (JointReference.active_contacts, HardwareBackend::set_active_contacts) is contacts[i].
   std::vector<WorldContact> contacts;
+  // The posture the simulated robot starts in (joint name, rad), where it differs from
+  // half-sitting: the scenario's initial posture (the kick's raised forearm, which a blend from
+  // half-sitting could only reach through the table).
+  std::vector<std::pair<std::string, double>> initial_joints;
 };
 
 }  // namespace mcpc::hardware

@@ -121,6 +121,7 @@ class MujocoRobot {
   const std::vector<std::string>& joint_names() const { return names_; }
   const std::vector<JointLimits>& limits() const { return limits_; }
   const std::vector<PdGains>& gains() const { return gains_; }
+  // The posture it starts in: half-sitting, or the world's initial posture where it gives one.
   const std::vector<double>& half_sitting() const { return half_sitting_; }
   const can::CanConfig& servo_map() const { return servo_map_; }
   std::size_t joint_count() const { return names_.size(); }
