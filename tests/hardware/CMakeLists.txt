@@ -17,10 +17,19 @@ target_include_directories(mcpc_bench_bridge PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 
 if(TARGET mcpc_model)
   mcpc_add_test(test_hardware_mock
-    SOURCES test_mock.cpp
+    SOURCES test_mock.cpp test_estimator.cpp test_mock_world.cpp
     LIBS mcpc_hardware yaml-cpp GTest::gtest_main
     TIMEOUT 120)
   target_include_directories(test_hardware_mock PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
+# The mock's world from a shipped scenario, through the app's conversion (app/scenario_world.hpp).
+if(TARGET mcpc_model AND TARGET mcpc_scenario)
+  mcpc_add_test(test_hardware_scenario_world
+    SOURCES test_scenario_world.cpp
+    LIBS mcpc_hardware mcpc_scenario GTest::gtest_main
+    TIMEOUT 60)
+  target_include_directories(test_hardware_scenario_world PRIVATE ${MCPC_SOURCE_DIR}/app)
 endif()
 
 mcpc_add_test(test_hardware_motion
