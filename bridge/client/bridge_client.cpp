@@ -55,10 +55,10 @@ void BridgeClient::connect(double timeout_s, bool need_base) {
 
 void BridgeClient::send(std::span<const double> position_rad,
                         std::span<const double> velocity_rad_s,
-                        std::span<const double> torque_ff_nm) noexcept {
+                        std::span<const double> torque_ff_nm, std::uint64_t plan_id) noexcept {
   if (!references_) return;
   ++reference_.seq;
-  reference_.plan_id = 1;
+  reference_.plan_id = plan_id;
   reference_.stamp_ns = rt::system_ns();
   const auto copy = [](std::span<const double> from, std::vector<double>& to) {
     std::copy_n(from.begin(), std::min(from.size(), to.size()), to.begin());

@@ -53,7 +53,16 @@ class BridgeClient {
   // with the system time. Each span holds joint_names().size() values. Real-time safe after
   // connect().
   void send(std::span<const double> position_rad, std::span<const double> velocity_rad_s,
-            std::span<const double> torque_ff_nm) noexcept;
+            std::span<const double> torque_ff_nm) noexcept {
+    send(position_rad, velocity_rad_s, torque_ff_nm, 1);
+  }
+  // The same with the id of the plan the reference was sampled from (the reference sampler's).
+  void send(std::span<const double> position_rad, std::span<const double> velocity_rad_s,
+            std::span<const double> torque_ff_nm, std::uint64_t plan_id) noexcept;
+
+  // The client's DDS participant, for a controller's further endpoints (e.g. the bridge status).
+  const dds::Participant& participant() const { return participant_; }
+  const BridgeClientOptions& options() const { return options_; }
 
   const std::string& joint_states_topic() const { return joint_states_topic_; }
   std::uint64_t references_sent() const { return reference_.seq; }
