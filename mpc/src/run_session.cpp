@@ -64,8 +64,9 @@ class RunPort final : public ReferencePort {
   RunPort(bridge::BridgeClient& client, dds::Subscriber<dds::BaseStateMessage>& truth,
           const planner::Scenario& scenario, const ExecutablePlan& plan,
           const std::vector<std::string>& joints, const RunOptions& options, std::size_t max_rows,
-          RunResult& result)
-      : client_(client),
+          bool have_base, RunResult& result)
+      : have_base_(have_base),
+        client_(client),
         truth_sub_(truth),
         truth_(client.base()),
         scenario_(scenario),
@@ -78,9 +79,12 @@ class RunPort final : public ReferencePort {
     c = {"t_s", "stage", "plan_id", "phase", "tracking_rad", "tracking_joint"};
     for (const char* kind : {"q_", "cmd_", "q_measured_", "tau_"})
       for (const auto& j : joints) c.push_back(kind + j);
-    for (const char* who : {"base_", "base_true_"})
-      for (const char* axis : {"x", "y", "z", "qw", "qx", "qy", "qz"})
-        c.push_back(std::string(who) + axis);
+    // Without a base state the pose columns are left out (the viewer then draws the base where
+    // the plan has it) rather than filled with what was never measured.
+    if (have_base_)
+      for (const char* who : {"base_", "base_true_"})
+        for (const char* axis : {"x", "y", "z", "qw", "qx", "qy", "qz"})
+          c.push_back(std::string(who) + axis);
     for (const char* axis : {"x", "y", "z"}) c.push_back(std::string("base_plan_") + axis);
     c.push_back("base_estimate_error_m");
     const dds::BaseStateMessage& base = client.base();
@@ -98,6 +102,7 @@ class RunPort final : public ReferencePort {
       for (std::size_t i = 0; i < base.contacts.size(); ++i)
         if (base.contacts[i].frame_id == name) measured = static_cast<int>(i);
       contacts_.push_back({measured});
+      if (measured < 0) result_.unmeasured_contacts.push_back(name);
     }
     (void)n;
     width_ = c.size();
@@ -131,7 +136,7 @@ class RunPort final : public ReferencePort {
     }
 
     const dds::BaseStateMessage& body = truth ? truth_ : base;
-    if (out.stage != Stage::waiting && !result_.fell) {
+    if (out.stage != Stage::waiting && !result_.fell && (truth || have_base_)) {
       if (body.position_m[2] < options_.fall_height_m) {
         result_.fell = true;
         fall_kind_ = 1;
@@ -178,8 +183,10 @@ class RunPort final : public ReferencePort {
       const auto& q = m.orientation_xyzw;
       for (const double v : {q[3], q[0], q[1], q[2]}) put(valid ? v : kNaN);
     };
-    put_pose(base, true);
-    put_pose(truth_, truth);
+    if (have_base_) {
+      put_pose(base, true);
+      put_pose(truth_, truth);
+    }
     for (int k = 0; k < 3; ++k) put(s != nullptr ? s->x(k) : kNaN);
     put(estimate_error);
 
@@ -253,6 +260,7 @@ class RunPort final : public ReferencePort {
     std::array<double, 3> anchor{};
   };
 
+  bool have_base_;
   bridge::BridgeClient& client_;
   dds::Subscriber<dds::BaseStateMessage>& truth_sub_;
   dds::BaseStateMessage truth_;
@@ -295,6 +303,7 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
 
   // Settle: the bridge's robot comes up (gain ramp, crane); the stamps of its last states give the
   // phase of its servo ticks.
+  bool have_base = client.take_base();
   std::vector<std::int64_t> stamps;
   stamps.reserve(static_cast<std::size_t>(options.settle_s / dt_s) + 2);
   rt::PeriodicTimer settle_timer(period_ns);
@@ -316,7 +325,9 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
 
   const double total_s = options.blend_s + executable.end_s() + options.hold_s;
   const std::size_t max_rows = static_cast<std::size_t>(total_s / dt_s * 1.05) + 400;
-  RunPort port(client, truth, scenario, executable, result.joint_names, options, max_rows, result);
+  result.base_state_seen = have_base;
+  RunPort port(client, truth, scenario, executable, result.joint_names, options, max_rows,
+               have_base, result);
 
   SamplerConfig config;
   config.period_ns = period_ns;
@@ -413,8 +424,15 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
 nlohmann::json RunResult::summary() const {
   nlohmann::json j;
   j["completed"] = completed;
-  j["fell"] = fell;
-  if (fell) j["fall_reason"] = fall_reason;
+  if (base_state_seen || max_base_estimate_error_m) {
+    j["fell"] = fell;
+    if (fell) j["fall_reason"] = fall_reason;
+  } else {
+    j["fell"] = nullptr;
+    j["fall_note"] =
+        "no base state from the bridge (rt/mcpc/base_state): its backend publishes none, so "
+        "falls, slip and contact forces were not measured";
+  }
   j["stream_gaps"] = stream_gaps;
   j["max_tracking_error_rad"] = max_tracking_error_rad;
   j["max_tracking_error_joint"] = max_tracking_joint;
@@ -427,6 +445,7 @@ nlohmann::json RunResult::summary() const {
   }
   j["contact_mismatches"] = contact_mismatches;
   j["contact_mismatch_periods"] = contact_mismatch_periods;
+  j["unmeasured_contacts"] = unmeasured_contacts;
   j["deadline_misses"] = deadline_misses;
   j["replans"] = nlohmann::json::array();
   j["motion_duration_s"] = motion_duration_s;

@@ -6,3 +6,20 @@ mcpc_add_test(mcpc_mpc_tests
   LABELS mpc
   TIMEOUT 120)
 target_include_directories(mcpc_mpc_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
+
+# `mcpc run --controller off` as a program (tests/mpc/run_command.sh): the weight shift planned
+# and streamed with the bridge in the process (CI), the same plan through the CAN layer
+# (hrp2-sim), the refusals; the walk over DDS and the kick with MCPC_LONG_TESTS=1.
+if(TARGET mcpc AND TARGET mcpc_hardware)
+  set(run_work ${CMAKE_CURRENT_BINARY_DIR}/run_command)
+  set(run_script ${CMAKE_CURRENT_SOURCE_DIR}/run_command.sh)
+  foreach(mode weight-shift-inproc weight-shift-hrp2sim refusals walk-dds kick)
+    add_test(NAME RunCommand.${mode}
+             COMMAND ${run_script} ${mode} $<TARGET_FILE:mcpc> ${MCPC_CONFIG_DIR} ${run_work})
+    set_tests_properties(RunCommand.${mode} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+                                                       LABELS mpc)
+  endforeach()
+  set_tests_properties(RunCommand.weight-shift-inproc PROPERTIES FIXTURES_SETUP run_weight_shift)
+  set_tests_properties(RunCommand.weight-shift-hrp2sim PROPERTIES FIXTURES_REQUIRED run_weight_shift)
+  set_tests_properties(RunCommand.walk-dds RunCommand.kick PROPERTIES TIMEOUT 1800)
+endif()

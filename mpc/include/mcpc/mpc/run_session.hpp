@@ -63,8 +63,9 @@ struct RunOptions {
 
 struct RunResult {
   bool completed = false;  // the whole plan and the hold were streamed
-  bool fell = false;
+  bool fell = false;       // meaningful only with a base state (or the truth)
   std::string fall_reason;
+  bool base_state_seen = false;  // the bridge published rt/mcpc/base_state
   std::uint64_t stream_gaps = 0;
   std::uint64_t sampler_skipped_periods = 0;
   std::uint64_t sampler_cycles = 0;
@@ -79,6 +80,8 @@ struct RunResult {
   std::string base_truth_note;                      // why it is empty
   std::uint64_t contact_mismatches = 0;
   std::uint64_t contact_mismatch_periods = 0;
+  // Contact bodies of the scenario the bridge's base state has no wrench for (not judged).
+  std::vector<std::string> unmeasured_contacts;
   double motion_duration_s = 0.0;
   bool sampler_realtime = false;
   rt::LatencyHistogram::Summary cycle_time;
@@ -90,8 +93,10 @@ struct RunResult {
   nlohmann::json summary() const;  // run.json's measured fields
 };
 
-// Streams `plan` (checked against `scenario`) through `client`, which must be connect()ed with the
-// base state. Throws std::runtime_error when the plan does not fit the bridge's joints.
+// Streams `plan` (checked against `scenario`) through `client`, which must be connect()ed. Without
+// a base state from the bridge (a backend that has none) the run streams all the same and reports
+// what depends on the base (fall, slip, contact forces) as not measured. Throws std::runtime_error
+// when the plan does not fit the bridge's joints.
 RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
                    const planner::Scenario& scenario, const RunOptions& options);
 

@@ -1,0 +1,467 @@
+// `mcpc run SCENARIO.yaml --backend mock|hrp2-sim -o DIR [--inproc] [--controller off]
+// [--plan PLAN.json] [--push N@T[:+x|-x|+y|-y]]`: plans the scenario (or takes a plan), then
+// streams it through the reference sampler (mcpc_mpc) to a bridge over DDS, the bridge in its own
+// process (`mcpc bridge`, started and stopped here) or with --inproc in this one; writes run.json,
+// run.csv, run.png and report.html in DIR. The session is mpc::run_plan; this file parses, starts
+// the bridge and writes.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "command.hpp"
+#include "mcpc/bridge/bridge.hpp"
+#include "mcpc/bridge/bridge_client.hpp"
+#include "mcpc/hardware/backends.hpp"
+#include "mcpc/mpc/run_session.hpp"
+#include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/plan.hpp"
+#include "mcpc/planner/plan_outputs.hpp"
+#include "mcpc/planner/scenario.hpp"
+#include "mcpc/rt/thread.hpp"
+#if defined(MCPC_HARDWARE_HAS_MOCK)
+#include "mcpc/hardware/mock/mujoco_robot.hpp"
+#endif
+#if defined(MCPC_HAVE_VIEWER)
+#include "mcpc/viewer/page.hpp"
+#endif
+
+extern char** environ;
+
+namespace mcpc::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunArguments {
+  std::string scenario;
+  std::string plan;
+  std::string backend = "mock";
+  std::string out = "run_out";
+  std::string controller = "off";
+  std::string push;
+  std::string mock_config = std::string(MCPC_CONFIG_DIR) + "/hardware/mock.yaml";
+  std::string bridge_config = std::string(MCPC_CONFIG_DIR) + "/dds/bridge.yaml";
+  bool inproc = false;
+  bool no_plots = false;
+  bool quiet = false;
+  int domain = -1;
+  std::string topic_suffix;
+  double settle_s = 8.0;
+  double hold_s = 1.0;
+  int realtime_priority = 80;
+  int threads = 0;
+};
+
+// N@T[:+x|-x|+y|-y]: N newtons for 0.1 s at motion time T, +x (forward) by default.
+void check_push(const std::string& push) {
+  static const std::regex form(R"(^([0-9]+(\.[0-9]*)?)@([0-9]+(\.[0-9]*)?)(:([+-][xy]))?$)");
+  if (!std::regex_match(push, form)) {
+    throw std::invalid_argument("--push " + push +
+                                ": expected N@T[:+x|-x|+y|-y] (newtons, motion time in s), e.g. "
+                                "150@1.2:-y");
+  }
+}
+
+// The bridge in its own process: `mcpc bridge` (this executable) on the same backend and topics;
+// its final status line goes to DIR/bridge.json, its log to DIR/bridge.log.
+class BridgeProcess {
+ public:
+  BridgeProcess(const RunArguments& a, const std::string& suffix, const fs::path& out) {
+    std::vector<std::string> args{fs::read_symlink("/proc/self/exe").string(),
+                                  "bridge",
+                                  "--backend",
+                                  a.backend,
+                                  "--topic-suffix",
+                                  suffix,
+                                  "--config",
+                                  a.bridge_config};
+    if (a.domain >= 0) {
+      args.push_back("--domain");
+      args.push_back(std::to_string(a.domain));
+    }
+    if (a.realtime_priority > 0) {
+      args.push_back("--realtime-priority");
+      args.push_back(std::to_string(a.realtime_priority));
+    }
+    if (!a.push.empty()) {
+      args.push_back("--push");
+      args.push_back(a.push);
+    }
+    log_ = out / "bridge.log";
+    status_ = out / "bridge.json";
+    posix_spawn_file_actions_t files;
+    posix_spawn_file_actions_init(&files);
+    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, status_.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&files, STDERR_FILENO, log_.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<char*> argv;
+    for (auto& arg : args) argv.push_back(arg.data());
+    argv.push_back(nullptr);
+    const int error = posix_spawn(&pid_, argv[0], &files, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&files);
+    if (error != 0)
+      throw std::runtime_error("cannot start `mcpc bridge`: " + std::to_string(error));
+    command_ = "mcpc bridge --backend " + a.backend + " --topic-suffix " + suffix +
+               (a.push.empty() ? "" : " --push " + a.push);
+  }
+  ~BridgeProcess() { stop(); }
+  BridgeProcess(const BridgeProcess&) = delete;
+  BridgeProcess& operator=(const BridgeProcess&) = delete;
+
+  const std::string& command() const { return command_; }
+  // The exit status when it has ended already (it should not before stop()).
+  std::optional<int> exited() {
+    if (pid_ <= 0) return status_code_;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      status_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+    return pid_ <= 0 ? status_code_ : std::nullopt;
+  }
+  // SIGTERM, then up to 10 s for it to stop its robot and print its status.
+  void stop() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGTERM);
+    for (int i = 0; i < 1000 && !exited(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+      pid_ = -1;
+    }
+  }
+  std::string log_tail() const {
+    std::ifstream in(log_);
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string all = text.str();
+    return all.size() > 1500 ? all.substr(all.size() - 1500) : all;
+  }
+  nlohmann::json final_status() const {
+    std::ifstream in(status_);
+    std::string line, last;
+    while (std::getline(in, line))
+      if (!line.empty() && line[0] == '{') last = line;
+    const nlohmann::json j = nlohmann::json::parse(last, nullptr, false);
+    return j.is_discarded() ? nlohmann::json(nullptr) : j;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  std::optional<int> status_code_;
+  fs::path log_, status_;
+  std::string command_;
+};
+
+// The bridge in this process: the backend behind its HardwareInterface, the loop on a thread.
+class InProcessBridge {
+ public:
+  InProcessBridge(const std::string& backend, bridge::BridgeConfig config)
+      : robot_(hardware::make_interface(backend)),
+        bridge_(*robot_, std::move(config)),
+        thread_([this] { bridge_.run(stop_); }) {}
+  ~InProcessBridge() { stop(); }
+  InProcessBridge(const InProcessBridge&) = delete;
+  InProcessBridge& operator=(const InProcessBridge&) = delete;
+  void stop() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  dds::BridgeStatusMessage status() const { return bridge_.status(); }
+
+ private:
+  std::unique_ptr<hardware::HardwareInterface> robot_;
+  bridge::Bridge bridge_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, const fs::path& out) {
+  if (!a.plan.empty()) {
+    planner::Plan plan = planner::read_plan(a.plan, scenario);
+    if (!a.scenario.empty() && fs::path(a.scenario).stem() != fs::path(plan.scenario_file).stem())
+      std::cerr << "mcpc run: note: " << a.plan << " was planned for " << plan.scenario_file
+                << "; its own scenario is used\n";
+    if (!plan.solver.success)
+      throw std::runtime_error(a.plan + ": the plan's solve did not succeed (" +
+                               plan.solver.status + "); not streaming it");
+    planner::write_plan(plan, (out / "plan.json").string());
+    return plan;
+  }
+  scenario = planner::load_scenario(a.scenario);
+  planner::ProblemOptions options;
+  options.discretisation = scenario.discretisation;
+  options.taylor_order = scenario.taylor_order;
+  options.threads = a.threads;
+  planner::SolveSettings settings;
+  if (!a.quiet) {
+    settings.progress = [](const planner::SolveProgress& p) {
+      if (p.iteration % 25 == 0) {
+        std::printf("  planning: round %d iteration %d cost %.6g violation %.3g %.1f s\n",
+                    p.round + 1, p.iteration, p.cost, p.violation, p.elapsed_s);
+        std::fflush(stdout);
+      }
+    };
+  }
+  std::printf("mcpc run: planning %s (%zu phases)\n", scenario.name.c_str(),
+              scenario.phases.size());
+  const planner::PlanningOutcome outcome = planner::plan_scenario(scenario, options, settings);
+  const planner::SolveResult& r = outcome.result;
+  std::printf("mcpc run: %s, %d iterations, %.1f s\n", r.status.c_str(), r.iterations, r.seconds);
+  const std::string plot_script =
+      (fs::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_plan.py").string();
+  const planner::PlanOutputs written = planner::write_plan_outputs(
+      outcome.plan, scenario, out.string(), a.no_plots ? std::string() : plot_script);
+  std::printf("%s\n", written.summary.c_str());
+  if (!r.success)
+    throw std::runtime_error("the solve failed (" + r.status + "); nothing was streamed");
+  if (!written.verified)
+    throw std::runtime_error("the verifier rejected the plan (" + (out / "plan.json").string() +
+                             "); nothing was streamed");
+  return outcome.plan;
+}
+
+void plot(const fs::path& out) {
+  const auto script = fs::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_run.py";
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::vector<std::string> arguments{python, script.string(), out.string()};
+  std::vector<char*> argv;
+  for (auto& argument : arguments) argv.push_back(argument.data());
+  argv.push_back(nullptr);
+  pid_t child = -1;
+  int status = 0;
+  const bool ran = posix_spawnp(&child, argv[0], nullptr, nullptr, argv.data(), environ) == 0 &&
+                   waitpid(child, &status, 0) == child && WIFEXITED(status) &&
+                   WEXITSTATUS(status) == 0;
+  if (!ran) std::cerr << "mcpc run: plotting failed (" << python << " " << script.string() << ")\n";
+}
+
+int run(const RunArguments& a) {
+#if !defined(MCPC_HARDWARE_HAS_MOCK)
+  static_cast<void>(a);
+  std::cerr << "mcpc run: this build has no mock robot (needs libmujoco)\n";
+  return 1;
+#else
+  if (a.controller == "preview") {
+    std::cerr << "mcpc run: --controller preview does not exist yet (the preview controller, "
+                 "issue 24); --controller off streams the offline plan\n";
+    return 2;
+  }
+  if (a.scenario.empty() && a.plan.empty()) {
+    std::cerr << "mcpc run: give a SCENARIO.yaml to plan, or --plan PLAN.json\n";
+    return 2;
+  }
+  if (!a.push.empty()) check_push(a.push);
+  if (!a.push.empty() && a.inproc) {
+    std::cerr << "mcpc run: --push with --inproc needs the bridge's push API, which this build's "
+                 "bridge does not have; run without --inproc (the push goes to `mcpc bridge "
+                 "--push`)\n";
+    return 2;
+  }
+  const fs::path out(a.out);
+  fs::create_directories(out);
+
+  bridge::BridgeConfig config;
+  bridge::load_bridge_config(a.bridge_config, config);
+  if (std::getenv("CYCLONEDDS_URI") == nullptr && !config.dds_profile.empty()) {
+    const std::string uri = "file://" + fs::absolute(config.dds_profile).string();
+    setenv("CYCLONEDDS_URI", uri.c_str(), 1);
+  }
+  const hardware::mock::MockOptions mock = hardware::mock::load_mock_options(a.mock_config);
+
+  planner::Scenario scenario;
+  const planner::Plan plan = make_plan(a, scenario, out);
+
+  // Topics of this run only: other runs and tests may share the machine and the domain.
+  const std::string suffix =
+      a.topic_suffix.empty() ? "_run" + std::to_string(getpid()) : a.topic_suffix;
+  config.topic_suffix = suffix;
+  if (a.domain >= 0) config.domain_id = static_cast<dds_domainid_t>(a.domain);
+  config.realtime_priority = a.realtime_priority;
+  // Cyclone DDS's threads (and the client's sender threads) inherit the policy of the thread that
+  // creates them: this one, raised for the time it takes to create them, below the sampler and
+  // the servo thread (as `mcpc bridge` does). The planner ran before, at the default policy.
+  const bool raised = a.realtime_priority > 0 &&
+                      rt::set_fifo_priority(pthread_self(), std::max(1, a.realtime_priority - 3));
+  if (a.realtime_priority > 0 && !raised)
+    std::fprintf(stderr,
+                 "mcpc run: SCHED_FIFO refused; the run's threads keep the default "
+                 "scheduler\n");
+  std::unique_ptr<InProcessBridge> inproc;
+  std::unique_ptr<BridgeProcess> process;
+  if (a.inproc) {
+    inproc = std::make_unique<InProcessBridge>(a.backend, config);
+    std::printf("mcpc run: bridge in this process, backend %s\n", a.backend.c_str());
+  } else {
+    process = std::make_unique<BridgeProcess>(a, suffix, out);
+    std::printf("mcpc run: started `%s` (log %s)\n", process->command().c_str(),
+                (out / "bridge.log").c_str());
+  }
+  std::fflush(stdout);
+
+  bridge::BridgeClient client({a.domain, suffix, config.reliability});
+  try {
+    client.connect(30.0, /*need_base=*/false);
+  } catch (const std::runtime_error& error) {
+    std::string why = error.what();
+    if (process) {
+      if (const std::optional<int> code = process->exited())
+        why += "; `mcpc bridge` exited with status " + std::to_string(*code) + ":\n" +
+               process->log_tail();
+    }
+    throw std::runtime_error(why);
+  }
+  if (raised) {
+    const sched_param normal{};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+  }
+  std::printf(
+      "mcpc run: connected to the bridge (%zu joints); settling %.1f s while its robot "
+      "comes up\n",
+      client.joint_names().size(), a.settle_s);
+  std::fflush(stdout);
+
+  mpc::RunOptions options;
+  options.servo_rate_hz = mock.rate_hz;
+  options.settle_s = a.settle_s;
+  options.hold_s = a.hold_s;
+  options.fall_height_m = mock.fall_height_m;
+  options.fall_tilt_rad = mock.fall_tilt_rad;
+  options.realtime_priority = a.realtime_priority;
+  if (!a.quiet) {
+    options.progress = [](const std::string& line) {
+      std::printf("  %s\n", line.c_str());
+      std::fflush(stdout);
+    };
+  }
+  const mpc::RunResult result = mpc::run_plan(client, plan, scenario, options);
+
+  nlohmann::json bridge_final = nullptr;
+  if (inproc) {
+    inproc->stop();
+  } else {
+    process->stop();
+    bridge_final = process->final_status();
+  }
+
+  nlohmann::json report = result.summary();
+  report["scenario"] = plan.scenario_name;
+  report["plan"] = (out / "plan.json").string();
+  report["backend"] = a.backend;
+  report["mode"] = a.inproc ? "inproc" : "dds";
+  report["controller"] = a.controller;
+  report["push"] = a.push.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.push);
+  report["servo_rate_hz"] = options.servo_rate_hz;
+  report["blend_s"] = options.blend_s;
+  report["hold_s"] = options.hold_s;
+  report["settle_s"] = options.settle_s;
+  if (!bridge_final.is_null()) report["bridge_final_status"] = bridge_final;
+  mpc::write_run_csv((out / "run.csv").string(), result);
+  std::ofstream(out / "run.json") << report.dump(2) << "\n";
+  std::printf(
+      "mcpc run: completed %s, fell %s, stream_gaps %llu, max tracking error %.4f rad (%s), "
+      "contact mismatches %llu\n",
+      result.completed ? "yes" : "no", result.fell ? "yes" : "no",
+      static_cast<unsigned long long>(result.stream_gaps), result.max_tracking_error_rad,
+      result.max_tracking_joint.c_str(),
+      static_cast<unsigned long long>(result.contact_mismatches));
+  if (result.fell) std::printf("mcpc run: fell: %s\n", result.fall_reason.c_str());
+  std::printf("mcpc run: wrote %s, %s\n", (out / "run.json").c_str(), (out / "run.csv").c_str());
+  if (!a.no_plots) plot(out);
+#if defined(MCPC_HAVE_VIEWER)
+  viewer::write_output_report(out, std::cerr);
+#endif
+  return result.completed && !result.fell ? 0 : 1;  // no base state: fell is unknown, not true
+#endif
+}
+
+Action setup_run(CLI::App& cli) {
+  auto o = std::make_shared<RunArguments>();
+  cli.description(
+      "Plans SCENARIO (or takes --plan) and streams the plan through the reference sampler at\n"
+      "the servo rate to the robot behind a bridge over DDS: `mcpc bridge` with the same\n"
+      "backend in its own process (started and stopped here), or with --inproc in this one.\n"
+      "Sequence: the bridge brings its robot up (servo-on ramp, crane) while the run settles\n"
+      "(--settle), a 2 s blend from the measured posture to the plan's first sample, the plan\n"
+      "(motion time 0 .. T), --hold seconds of its last sample. Writes in DIR:\n"
+      "  run.json   completed, fell, stream_gaps, max_tracking_error_rad, max_contact_slip_m,\n"
+      "             max_base_estimate_error_m, contact_mismatches, deadline_misses, replans\n"
+      "  run.csv    planned (q_), commanded (cmd_) and measured (q_measured_) joints, base\n"
+      "             estimated (base_) and true (base_true_), planned and measured contact forces\n"
+      "  run.png    plots (scripts/plot_run.py), report.html (the viewer), plan.json beside them\n"
+      "--controller preview (replanning, issue 24) does not exist yet and is refused.\n"
+      "Exit status 0 when the run completed and the robot did not fall. docs/run.md.");
+  cli.add_option("SCENARIO", o->scenario, "scenario YAML to plan (not needed with --plan)");
+  cli.add_option("--plan", o->plan, "stream this plan.json instead of planning");
+  cli.add_option("--backend", o->backend,
+                 "mock: the simulated robot (MuJoCo); hrp2-sim: the HRP-2 CAN layer over socket "
+                 "pairs and simulated CiA 402 drives moving the same simulated robot")
+      ->check(CLI::IsMember({"mock", "hrp2-sim"}))
+      ->capture_default_str();
+  cli.add_option("-o,--output", o->out, "output directory")->capture_default_str();
+  cli.add_flag("--inproc", o->inproc, "run the bridge and its robot in this process");
+  cli.add_option("--controller", o->controller,
+                 "off: stream the offline plan; preview: not available yet (issue 24)")
+      ->check(CLI::IsMember({"off", "preview"}))
+      ->capture_default_str();
+  cli.add_option("--push", o->push,
+                 "N@T[:+x|-x|+y|-y]: push the mock's base with N newtons for 0.1 s at motion "
+                 "time T (+x forward by default); passed to `mcpc bridge --push`");
+  cli.add_option("--config", o->mock_config, "mock robot configuration (servo rate, fall rule)")
+      ->capture_default_str();
+  cli.add_option("--bridge-config", o->bridge_config, "bridge YAML")->capture_default_str();
+  cli.add_option("--domain", o->domain, "DDS domain (-1: the profile's default)");
+  cli.add_option("--topic-suffix", o->topic_suffix,
+                 "appended to every topic name (default: _run<pid>)");
+  cli.add_option("--settle", o->settle_s, "seconds to hold while the robot comes up")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cli.add_option("--hold", o->hold_s, "seconds to hold the plan's last sample")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cli.add_option("--realtime-priority", o->realtime_priority,
+                 "SCHED_FIFO priority of the sampler's thread and of the bridge's servo thread "
+                 "(DDS threads 3 below) when the system allows it; 0: default scheduler")
+      ->check(CLI::Range(0, 99))
+      ->capture_default_str();
+  cli.add_option("--threads", o->threads, "planner threads (0: all cores)");
+  cli.add_flag("--no-plots", o->no_plots, "skip the plots");
+  cli.add_flag("--quiet", o->quiet, "no progress lines");
+  return [o] { return run(*o); };
+}
+
+}  // namespace
+
+MCPC_REGISTER_CLI_COMMAND(run, "run",
+                          "plan a scenario and stream it through the reference sampler to the "
+                          "mock robot",
+                          setup_run);
+
+}  // namespace mcpc::app

@@ -1,0 +1,126 @@
+#!/usr/bin/env bash
+# `mcpc run --controller off` as a program: the plan streamed through the reference sampler to the
+# mock robot, judged from the run.json and run.csv it writes.
+#   run_command.sh MODE MCPC CONFIG_DIR WORK_DIR
+#   weight-shift-inproc  plans the weight shift and runs it with the bridge in the process (CI)
+#   weight-shift-hrp2sim the same plan (from weight-shift-inproc) through the CAN layer and its
+#                        simulated drives
+#   refusals             --controller preview, a bad --push, neither scenario nor plan
+#   walk-dds, kick       long (MCPC_LONG_TESTS=1): the walk over DDS to `mcpc bridge`, the kick
+set -euo pipefail
+mode="$1"
+mcpc="$2"
+config_dir="$3"
+work="$4"
+export CYCLONEDDS_URI="file://$config_dir/dds/loopback.xml"
+mkdir -p "$work"
+
+long_only() {
+  if [ "${MCPC_LONG_TESTS:-0}" != "1" ]; then
+    echo "skipped: set MCPC_LONG_TESTS=1"
+    exit 77
+  fi
+}
+
+# check.py DIR: the properties every run must have; extra checks by name.
+check() {
+  /usr/bin/python3 - "$@" <<'PY'
+import csv, json, math, sys
+directory, checks = sys.argv[1], sys.argv[2:]
+r = json.load(open(directory + "/run.json"))
+print(json.dumps({k: v for k, v in r.items() if k not in ("bridge_final_status",)}, indent=1))
+for key in ("completed", "fell", "stream_gaps", "max_tracking_error_rad", "max_contact_slip_m",
+            "max_base_estimate_error_m", "contact_mismatches", "deadline_misses", "replans"):
+    assert key in r, "run.json has no " + key
+assert r["completed"] is True, "the run did not complete"
+base = r["fell"] is not None  # a backend without a base state: falls are not measured
+if "base" in checks:
+    assert base, "no base state: " + r.get("fall_note", "")
+assert r["fell"] is not True, "the robot fell: " + r.get("fall_reason", "")
+assert r["stream_gaps"] == 0, "stream gaps: %d" % r["stream_gaps"]
+assert r["replans"] == [], "replans without a controller"
+assert r["controller"] == "off"
+assert 0.0 < r["max_tracking_error_rad"] < 0.2, r["max_tracking_error_rad"]
+rows = list(csv.DictReader(open(directory + "/run.csv")))
+names = rows[0].keys()
+for prefix in ("q_", "cmd_", "q_measured_", "fplan_", "fmeas_", "mismatch_") + (
+        ("base_x", "base_true_x") if base else ()):
+    assert any(n.startswith(prefix) for n in names), "run.csv has no " + prefix + " column"
+t = [float(x["t_s"]) for x in rows]
+assert t[0] < 0.0 and t[-1] >= r["motion_duration_s"], (t[0], t[-1])
+# The commanded joints are the plan's once the blend is over.
+joint = next(n[2:] for n in names if n.startswith("q_") and not n.startswith("q_measured_"))
+inside = [x for x in rows if float(x["t_s"]) >= 0.0]
+assert all(float(x["q_" + joint]) == float(x["cmd_" + joint]) for x in inside)
+# The planned feet carry the robot: at rest at the end the measured normal forces sum to its
+# weight as the plan has it (the planned ones), within 10 %.
+if base:
+    last = rows[-1]
+    measured = sum(float(last[n]) for n in names if n.startswith("fmeas_") and n.endswith("_z")
+                   and not math.isnan(float(last[n])))
+    planned = sum(float(last[n]) for n in names if n.startswith("fplan_"))
+    assert abs(measured - planned) < 0.1 * planned, "normal forces at the end: measured %.1f N, " \
+        "planned %.1f N" % (measured, planned)
+if "dds" in checks:
+    assert r["mode"] == "dds", r["mode"]
+    assert r.get("bridge_final_status") is not None, "no final status from `mcpc bridge`"
+if "estimate" in checks and r["max_base_estimate_error_m"] is not None:
+    assert r["max_base_estimate_error_m"] < 0.02, r["max_base_estimate_error_m"]
+print("run checked:", directory)
+PY
+}
+
+case "$mode" in
+  weight-shift-inproc)
+    rm -rf "$work/weight_shift"
+    "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
+      --controller off --no-plots -o "$work/weight_shift"
+    check "$work/weight_shift" base
+    test -f "$work/weight_shift/plan.json"
+    ;;
+  weight-shift-hrp2sim)
+    rm -rf "$work/weight_shift_hrp2sim"
+    "$mcpc" run --plan "$work/weight_shift/plan.json" --backend hrp2-sim --inproc \
+      --controller off --no-plots -o "$work/weight_shift_hrp2sim"
+    check "$work/weight_shift_hrp2sim"
+    ;;
+  refusals)
+    set +e
+    out=$("$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --controller preview -o "$work/x" 2>&1)
+    status=$?
+    set -e
+    echo "$out"
+    [ "$status" -eq 2 ] && grep -q "does not exist yet" <<<"$out"
+    set +e
+    out=$("$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --push 150@x -o "$work/x" 2>&1)
+    status=$?
+    set -e
+    echo "$out"
+    [ "$status" -ne 0 ] && grep -q "expected N@T" <<<"$out"
+    set +e
+    out=$("$mcpc" run -o "$work/x" 2>&1)
+    status=$?
+    set -e
+    echo "$out"
+    [ "$status" -eq 2 ] && grep -q "SCENARIO.yaml" <<<"$out"
+    "$mcpc" run --help | grep -q "preview"
+    ;;
+  walk-dds)
+    long_only
+    rm -rf "$work/walk"
+    "$mcpc" run "$config_dir/scenarios/walk_4_steps.yaml" --backend mock --controller off \
+      --no-plots -o "$work/walk"
+    check "$work/walk" dds estimate base
+    ;;
+  kick)
+    long_only
+    rm -rf "$work/kick"
+    "$mcpc" run "$config_dir/scenarios/kick_hand_on_table.yaml" --backend mock --inproc \
+      --controller off --no-plots -o "$work/kick"
+    check "$work/kick" base
+    ;;
+  *)
+    echo "unknown mode $mode" >&2
+    exit 2
+    ;;
+esac
