@@ -194,7 +194,17 @@ class InProcessBridge {
     stop_.store(true);
     if (thread_.joinable()) thread_.join();
   }
-  dds::BridgeStatusMessage status() const { return bridge_.status(); }
+  // Where a reference's time went inside the bridge (Bridge::Latency), as `mcpc bridge` prints it.
+  nlohmann::json latency_us() const {
+    const auto stage = [](const rt::LatencyHistogram::Summary& s) {
+      return nlohmann::json{
+          {"count", s.count}, {"p50", s.p50_us}, {"p99", s.p99_us}, {"max", s.max_us}};
+    };
+    const bridge::Bridge::Latency latency = bridge_.latency();
+    return {{"reference_to_tick", stage(latency.reference_to_tick)},
+            {"tick_to_state", stage(latency.tick_to_state)},
+            {"state_handover", stage(latency.state_handover)}};
+  }
 
  private:
   std::unique_ptr<hardware::HardwareInterface> robot_;
@@ -366,6 +376,7 @@ int run(const RunArguments& a) {
   nlohmann::json bridge_final = nullptr;
   if (inproc) {
     inproc->stop();
+    bridge_final = {{"latency_us", inproc->latency_us()}};
   } else {
     process->stop();
     bridge_final = process->final_status();
