@@ -91,14 +91,14 @@ void check_push(const std::string& push) {
 class BridgeProcess {
  public:
   BridgeProcess(const RunArguments& a, const std::string& suffix, const fs::path& out) {
-    std::vector<std::string> args{fs::read_symlink("/proc/self/exe").string(),
-                                  "bridge",
-                                  "--backend",
-                                  a.backend,
-                                  "--topic-suffix",
-                                  suffix,
-                                  "--config",
-                                  a.bridge_config};
+    // This program; " (deleted)" when its file was replaced since it started (a rebuild): the
+    // new file at the same path is the one to start.
+    std::string self = fs::read_symlink("/proc/self/exe").string();
+    const std::string deleted = " (deleted)";
+    if (self.size() > deleted.size() && self.ends_with(deleted))
+      self.resize(self.size() - deleted.size());
+    std::vector<std::string> args{self,   "bridge",   "--backend",    a.backend, "--topic-suffix",
+                                  suffix, "--config", a.bridge_config};
     if (a.domain >= 0) {
       args.push_back("--domain");
       args.push_back(std::to_string(a.domain));
