@@ -70,6 +70,7 @@ struct RunArguments {
   bool quiet = false;
   int domain = -1;
   std::string topic_suffix;
+  std::string reliability;  // empty: the bridge configuration's
   double settle_s = 8.0;
   double hold_s = 1.0;
   int realtime_priority = 80;
@@ -102,6 +103,10 @@ class BridgeProcess {
     if (a.domain >= 0) {
       args.push_back("--domain");
       args.push_back(std::to_string(a.domain));
+    }
+    if (!a.reliability.empty()) {
+      args.push_back("--reliability");
+      args.push_back(a.reliability);
     }
     if (a.realtime_priority > 0) {
       args.push_back("--realtime-priority");
@@ -315,6 +320,7 @@ int run(const RunArguments& a) {
   config.topic_suffix = suffix;
   if (a.domain >= 0) config.domain_id = static_cast<dds_domainid_t>(a.domain);
   config.realtime_priority = a.realtime_priority;
+  if (!a.reliability.empty()) config.reliability = dds::parse_reliability(a.reliability);
   // Cyclone DDS's threads (and the client's sender threads) inherit the policy of the thread that
   // creates them: this one, raised for the time it takes to create them, below the sampler and
   // the servo thread (as `mcpc bridge` does). The planner ran before, at the default policy.
@@ -388,6 +394,7 @@ int run(const RunArguments& a) {
   report["backend"] = a.backend;
   report["mode"] = a.inproc ? "inproc" : "dds";
   report["controller"] = a.controller;
+  report["reliability"] = dds::to_string(config.reliability);
   report["push"] = a.push.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.push);
   report["servo_rate_hz"] = options.servo_rate_hz;
   report["blend_s"] = options.blend_s;
@@ -451,6 +458,10 @@ Action setup_run(CLI::App& cli) {
   cli.add_option("--domain", o->domain, "DDS domain (-1: the profile's default)");
   cli.add_option("--topic-suffix", o->topic_suffix,
                  "appended to every topic name (default: _run<pid>)");
+  cli.add_option("--reliability", o->reliability,
+                 "reliable or best_effort for every topic of the run, on both ends (default: the "
+                 "bridge configuration's)")
+      ->check(CLI::IsMember({"reliable", "best_effort"}));
   cli.add_option("--settle", o->settle_s, "seconds to hold while the robot comes up")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
