@@ -42,6 +42,7 @@
 #include "mcpc/planner/plan_outputs.hpp"
 #include "mcpc/planner/scenario.hpp"
 #include "mcpc/rt/thread.hpp"
+#include "scenario_world.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #endif
@@ -91,7 +92,8 @@ void check_push(const std::string& push) {
 // its final status line goes to DIR/bridge.json, its log to DIR/bridge.log.
 class BridgeProcess {
  public:
-  BridgeProcess(const RunArguments& a, const std::string& suffix, const fs::path& out) {
+  BridgeProcess(const RunArguments& a, const std::string& suffix, const fs::path& out,
+                const std::string& scenario_file) {
     // This program; " (deleted)" when its file was replaced since it started (a rebuild): the
     // new file at the same path is the one to start.
     std::string self = fs::read_symlink("/proc/self/exe").string();
@@ -116,6 +118,9 @@ class BridgeProcess {
       args.push_back("--push");
       args.push_back(a.push);
     }
+    // The simulated world and the fall rule's contact bodies: the plan's own scenario file.
+    args.push_back("--scenario");
+    args.push_back(scenario_file);
     log_ = out / "bridge.log";
     status_ = out / "bridge.json";
     posix_spawn_file_actions_t files;
@@ -131,8 +136,8 @@ class BridgeProcess {
     posix_spawn_file_actions_destroy(&files);
     if (error != 0)
       throw std::runtime_error("cannot start `mcpc bridge`: " + std::to_string(error));
-    command_ = "mcpc bridge --backend " + a.backend + " --topic-suffix " + suffix +
-               (a.push.empty() ? "" : " --push " + a.push);
+    command_ = "mcpc bridge --backend " + a.backend + " --topic-suffix " + suffix + " --scenario " +
+               scenario_file + (a.push.empty() ? "" : " --push " + a.push);
   }
   ~BridgeProcess() { stop(); }
   BridgeProcess(const BridgeProcess&) = delete;
@@ -188,16 +193,33 @@ class BridgeProcess {
 // The bridge in this process: the backend behind its HardwareInterface, the loop on a thread.
 class InProcessBridge {
  public:
-  InProcessBridge(const std::string& backend, bridge::BridgeConfig config)
-      : robot_(hardware::make_interface(backend)),
-        bridge_(*robot_, std::move(config)),
-        thread_([this] { bridge_.run(stop_); }) {}
+  // The backend's world is the scenario's (its obstacles, its contact bodies for the fall rule),
+  // as `mcpc bridge --scenario` builds it; the pushes are scheduled before the loop starts.
+  InProcessBridge(const std::string& backend, bridge::BridgeConfig config,
+                  const hardware::World& world, const std::vector<bridge::Push>& pushes)
+      : robot_(make_robot(backend, config, world)), bridge_(*robot_, std::move(config)) {
+    for (const bridge::Push& push : pushes) bridge_.schedule_push(push);
+    thread_ = std::thread([this] { bridge_.run(stop_); });
+  }
   ~InProcessBridge() { stop(); }
   InProcessBridge(const InProcessBridge&) = delete;
   InProcessBridge& operator=(const InProcessBridge&) = delete;
   void stop() {
     stop_.store(true);
     if (thread_.joinable()) thread_.join();
+  }
+  static std::unique_ptr<hardware::HardwareInterface> make_robot(const std::string& backend,
+                                                                 bridge::BridgeConfig& config,
+                                                                 const hardware::World& world) {
+    hardware::BackendSetup setup = hardware::make_backend(backend, "", &world);
+    config.servo_cpu = setup.servo_cpu;
+    if (config.robot_yaml.empty()) config.robot_yaml = setup.robot_yaml;
+    for (const auto& contact : world.contacts) config.scenario_contacts.push_back(contact.name);
+    auto robot =
+        std::make_unique<hardware::HardwareInterface>(std::move(setup.backend), setup.safety);
+    robot->set_gains(setup.gains);
+    robot->configure();
+    return robot;
   }
   // Where a reference's time went inside the bridge (Bridge::Latency), as `mcpc bridge` prints it.
   nlohmann::json latency_us() const {
@@ -294,12 +316,6 @@ int run(const RunArguments& a) {
     return 2;
   }
   if (!a.push.empty()) check_push(a.push);
-  if (!a.push.empty() && a.inproc) {
-    std::cerr << "mcpc run: --push with --inproc needs the bridge's push API, which this build's "
-                 "bridge does not have; run without --inproc (the push goes to `mcpc bridge "
-                 "--push`)\n";
-    return 2;
-  }
   const fs::path out(a.out);
   fs::create_directories(out);
 
@@ -333,10 +349,13 @@ int run(const RunArguments& a) {
   std::unique_ptr<InProcessBridge> inproc;
   std::unique_ptr<BridgeProcess> process;
   if (a.inproc) {
-    inproc = std::make_unique<InProcessBridge>(a.backend, config);
+    std::vector<bridge::Push> pushes;
+    if (!a.push.empty()) pushes.push_back(bridge::parse_push(a.push));
+    inproc =
+        std::make_unique<InProcessBridge>(a.backend, config, world_from_scenario(scenario), pushes);
     std::printf("mcpc run: bridge in this process, backend %s\n", a.backend.c_str());
   } else {
-    process = std::make_unique<BridgeProcess>(a, suffix, out);
+    process = std::make_unique<BridgeProcess>(a, suffix, out, scenario.file);
     std::printf("mcpc run: started `%s` (log %s)\n", process->command().c_str(),
                 (out / "bridge.log").c_str());
   }

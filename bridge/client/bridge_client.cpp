@@ -55,10 +55,12 @@ void BridgeClient::connect(double timeout_s, bool need_base) {
 
 void BridgeClient::send(std::span<const double> position_rad,
                         std::span<const double> velocity_rad_s,
-                        std::span<const double> torque_ff_nm, std::uint64_t plan_id) noexcept {
+                        std::span<const double> torque_ff_nm, std::uint64_t plan_id,
+                        std::uint32_t active_contacts) noexcept {
   if (!references_) return;
   ++reference_.seq;
   reference_.plan_id = plan_id;
+  reference_.active_contacts = active_contacts;
   reference_.stamp_ns = rt::system_ns();
   const auto copy = [](std::span<const double> from, std::vector<double>& to) {
     std::copy_n(from.begin(), std::min(from.size(), to.size()), to.begin());

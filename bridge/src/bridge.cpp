@@ -410,8 +410,19 @@ struct Bridge::Impl {
     const dds::BridgeMode now_mode = get_mode();
     if (now_mode == dds::BridgeMode::stopped) return;
     if (now_mode == dds::BridgeMode::streaming) {
-      std::copy(current.position_rad.begin(), current.position_rad.end(),
-                command.position_rad.begin());
+      // A tick without a fresh reference (fewer than hold_after_missed_periods in a row) goes on
+      // along the last one's velocity: q + v · (ticks since it) · period, inside the joint's
+      // limits. Writing the last position again would stop the command for a period, and the next
+      // fresh reference would then step two periods at once, which the hardware's step check
+      // refuses for a joint moving faster than half its velocity limit (docs/bridge.md).
+      const double ahead_s = static_cast<double>(ticks_since_fresh) * period_s;
+      const auto& limits = hardware.backend().limits();
+      for (std::size_t j = 0; j < joint_count; ++j) {
+        const double q = current.position_rad[j] + current.velocity_rad_s[j] * ahead_s;
+        command.position_rad[j] =
+            ahead_s > 0.0 ? std::clamp(q, limits[j].position_min, limits[j].position_max)
+                          : current.position_rad[j];
+      }
       std::copy(current.velocity_rad_s.begin(), current.velocity_rad_s.end(),
                 command.velocity_rad_s.begin());
       std::copy(current.torque_ff_nm.begin(), current.torque_ff_nm.end(),

@@ -95,6 +95,8 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
     out.t_s = t_s;
     out.plan_id = executing_->id();
     out.planned = &s;
+    for (std::size_t c = 0; c < s.contacts.size() && c < 32; ++c)
+      if (s.contacts[c].active) out.active_contacts |= std::uint32_t{1} << c;
     const double first_start_s = origin_s_ + config_.blend_s;
     if (t_s < first_start_s && config_.blend_s > 0.0) {
       // Cosine blend from the hold posture to the plan's first sample: s(u) = (1 − cos πu) / 2,
@@ -111,6 +113,9 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
         tau_[j] = s.forces_ok ? blend * s.tau(coordinate[j] - 6) : 0.0;
       }
       out.stage = Stage::blending;
+      // The blend is no plan's: plan id 0, so that the robot side's motion time (docs/bridge.md:
+      // from the first reference of a plan) starts with the plan's own t = 0, as pushes expect.
+      out.plan_id = 0;
     } else {
       for (std::size_t j = 0; j < q_.size(); ++j) {
         q_[j] = s.x(coordinate[j]);

@@ -111,7 +111,8 @@ class RunPort final : public ReferencePort {
   }
 
   void publish(const SamplerOutput& out) noexcept override {
-    client_.send(out.position_rad, out.velocity_rad_s, out.torque_ff_nm, out.plan_id);
+    client_.send(out.position_rad, out.velocity_rad_s, out.torque_ff_nm, out.plan_id,
+                 out.active_contacts);
     client_.take_state();
     client_.take_base();
     if (truth_sub_.take_latest(truth_)) have_truth_.store(true, std::memory_order_relaxed);

@@ -180,6 +180,9 @@ TEST_F(ReferenceSamplerTest, BlendsFromTheHoldPostureToTheFirstSample) {
   for (std::int64_t k = 0; k <= 100; ++k) sampler.cycle(k);
   EXPECT_DOUBLE_EQ(port.t(0), -0.5);
   EXPECT_EQ(port.stage(0), Stage::blending);
+  EXPECT_EQ(port.id(0), 0u);  // the blend is no plan's
+  EXPECT_EQ(port.id(99), 0u);
+  EXPECT_EQ(port.id(100), 1u);
   const planner::PlanSample& first = reference_a.sample(0.0);
   for (std::size_t j = 0; j < joints.size(); ++j) {
     EXPECT_EQ(port.q(0, j), c.hold_rad[j]);

@@ -56,9 +56,12 @@ class BridgeClient {
             std::span<const double> torque_ff_nm) noexcept {
     send(position_rad, velocity_rad_s, torque_ff_nm, 1);
   }
-  // The same with the id of the plan the reference was sampled from (the reference sampler's).
+  // The same with the id of the plan the reference was sampled from (the reference sampler's)
+  // and the contact bodies active at its instant (bit i: the scenario's contacts[i]; 0: not
+  // known, the robot side then checks no contact body against the phase).
   void send(std::span<const double> position_rad, std::span<const double> velocity_rad_s,
-            std::span<const double> torque_ff_nm, std::uint64_t plan_id) noexcept;
+            std::span<const double> torque_ff_nm, std::uint64_t plan_id,
+            std::uint32_t active_contacts = 0) noexcept;
 
   // The client's DDS participant, for a controller's further endpoints (e.g. the bridge status).
   const dds::Participant& participant() const { return participant_; }

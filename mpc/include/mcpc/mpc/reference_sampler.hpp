@@ -89,8 +89,10 @@ struct SamplerOutput {
   std::int64_t cycle = 0;  // servo period index of the sampler's schedule
   double t_s = 0.0;        // motion time (meaningless while waiting)
   Stage stage = Stage::waiting;
-  std::uint64_t plan_id = 0;                     // 0 while waiting
+  std::uint64_t plan_id = 0;                     // 0 while waiting and blending
   const planner::PlanSample* planned = nullptr;  // the executing plan at t (clamped); null waiting
+  // The contact bodies the plan has active at t (bit i: the scenario's contacts[i]); 0 waiting.
+  std::uint32_t active_contacts = 0;
   std::span<const double> position_rad, velocity_rad_s, torque_ff_nm;  // robot joint order
 };
 
