@@ -82,6 +82,11 @@ SOLE_X = 0.23             # sole length
 SOLE_Y = 0.14             # sole width
 SOLE_CENTRE_X = 0.0       # sole centre straight below the ankle axes
 FOOT_BOX_H = 0.04         # foot collision box height (bottom face on the sole plane)
+ANKLE_BLOCK_X = 0.10      # ankle block on the foot: sole plate to above the ankle axes
+ANKLE_BLOCK_Y = 0.08
+ANKLE_BLOCK_TOP = 0.015   # above the ankle axes
+THIGH_R = 0.055           # capsule radii (collision), hip to knee and knee to ankle
+SHANK_R = 0.05
 
 CHEST_YAW_Z = 0.13        # BODY -> chest yaw
 CHEST_PITCH_Z = 0.12      # chest yaw -> chest pitch (BODY z 0.25)
@@ -94,6 +99,15 @@ UPPER_ARM_L = 0.25
 FOREARM_L = 0.25
 PALM_Z = 0.12             # wrist -> palm contact point (end of the hand box)
 FINGER_X = 0.035          # wrist -> gripper joint
+UPPER_ARM_R = 0.045       # capsule radii (collision), shoulder to elbow and elbow to wrist
+FOREARM_R = 0.04
+HAND_X = 0.08             # hand box: wrist side to the palm point, holding the gripper joint
+HAND_Y = 0.08
+HAND_CENTRE_X = 0.01
+HAND_TOP = 0.005          # above the wrist axes
+CHEST_COLUMN_R = 0.06     # torso column capsule (chest yaw link)
+CHEST_BOX_TOP = 0.36      # chest box from the chest pitch axis up to just below the neck
+SELF_COLLISION_SAFETY_M = 0.01  # default self-collision safety distance (robot YAML)
 FINGER_Z = 0.04
 
 # Seat pad under the rear of the waist, and the seat contact surface on its bottom face.
@@ -211,11 +225,17 @@ def build_leg(prefix, side):
     for name, (m, com, inertia) in zip(names, specs):
         add_link(Link(name, m, com, inertia))
     lk = {l.name: l for l in links}
-    lk[names[2]].collisions.append(("cylinder", (0.0, 0.0, -0.16), (0.055, 0.14)))
-    lk[names[3]].collisions.append(("cylinder", (0.0, 0.0, -0.15), (0.05, 0.19)))
+    # Thigh and shank: capsules from the joint to the child's joint, so that the hemispheres
+    # meet at the knee and the robot has no gap there (the hip point is inside the thigh's).
+    lk[names[2]].collisions.append(("cylinder", (0.0, 0.0, -0.5 * THIGH_L), (THIGH_R, THIGH_L)))
+    lk[names[3]].collisions.append(("cylinder", (0.0, 0.0, -0.5 * SHANK_L), (SHANK_R, SHANK_L)))
     lk[names[5]].collisions.append(
         ("box", (SOLE_CENTRE_X, 0.0, -ANKLE_TO_SOLE + 0.5 * FOOT_BOX_H),
          (SOLE_X, SOLE_Y, FOOT_BOX_H)))
+    # The ankle block joins the sole plate to the ankle axes (which it contains).
+    lk[names[5]].collisions.append(
+        ("box", (0.0, 0.0, 0.5 * (ANKLE_BLOCK_TOP - ANKLE_TO_SOLE + FOOT_BOX_H)),
+         (ANKLE_BLOCK_X, ANKLE_BLOCK_Y, ANKLE_BLOCK_TOP + ANKLE_TO_SOLE - FOOT_BOX_H)))
     capsules.extend([names[2], names[3]])
     offsets = [(0.0, -s * HIP_YAW_Y, 0.0), (0.0, -s * HIP_ROLL_Y, 0.0), (0.0, 0.0, 0.0),
                (0.0, 0.0, -THIGH_L), (0.0, 0.0, -SHANK_L), (0.0, 0.0, 0.0)]
@@ -238,10 +258,15 @@ build_leg("RLEG", "R")
 build_leg("LLEG", "L")
 
 # --- chest and head ---------------------------------------------------------------------------
-add_link(Link("CHEST_LINK0", 1.0, (0.0, 0.0, 0.06), cylinder_z_inertia(1.0, 0.05, CHEST_PITCH_Z)))
+chest0 = add_link(Link("CHEST_LINK0", 1.0, (0.0, 0.0, 0.06),
+                      cylinder_z_inertia(1.0, 0.05, CHEST_PITCH_Z)))
+# The torso column between the waist box and the chest box: chest yaw to chest pitch.
+chest0.collisions.append(
+    ("cylinder", (0.0, 0.0, 0.5 * CHEST_PITCH_Z), (CHEST_COLUMN_R, CHEST_PITCH_Z)))
+capsules.append("CHEST_LINK0")
 chest = add_link(Link("CHEST_LINK1", 17.8, (-0.01, 0.0, 0.18),
                       box_inertia(17.8, 0.26, 0.30, 0.36)))
-chest.collisions.append(("box", (-0.03, 0.0, 0.17), (0.26, 0.30, 0.34)))
+chest.collisions.append(("box", (-0.03, 0.0, 0.5 * CHEST_BOX_TOP), (0.26, 0.30, CHEST_BOX_TOP)))
 add_revolute("CHEST_JOINT0", "BODY", "CHEST_LINK0", (0.0, 0.0, CHEST_YAW_Z), "z",
              (-0.785, 0.785, 150.0, 4.0))
 add_revolute("CHEST_JOINT1", "CHEST_LINK0", "CHEST_LINK1", (0.0, 0.0, CHEST_PITCH_Z), "y",
@@ -281,9 +306,16 @@ def build_arm(prefix, side):
     for name, (m, com, inertia) in zip(names, specs):
         add_link(Link(name, m, com, inertia))
     lk = {l.name: l for l in links}
-    lk[names[2]].collisions.append(("cylinder", (0.0, 0.0, -0.125), (0.045, 0.15)))
-    lk[names[3]].collisions.append(("cylinder", (0.0, 0.0, -0.125), (0.04, 0.16)))
-    lk[names[5]].collisions.append(("box", (0.0, 0.0, -0.07), (0.05, 0.08, 0.10)))
+    # Upper arm and forearm: capsules from the joint to the child's joint (shoulder to elbow,
+    # elbow to wrist). The hand box runs from just above the wrist axes to the palm point and
+    # holds the gripper joint.
+    lk[names[2]].collisions.append(
+        ("cylinder", (0.0, 0.0, -0.5 * UPPER_ARM_L), (UPPER_ARM_R, UPPER_ARM_L)))
+    lk[names[3]].collisions.append(
+        ("cylinder", (0.0, 0.0, -0.5 * FOREARM_L), (FOREARM_R, FOREARM_L)))
+    lk[names[5]].collisions.append(
+        ("box", (HAND_CENTRE_X, 0.0, 0.5 * (HAND_TOP - PALM_Z)),
+         (HAND_X, HAND_Y, HAND_TOP + PALM_Z)))
     lk[names[6]].collisions.append(("box", (0.0, 0.0, -0.04), (0.02, 0.03, 0.08)))
     capsules.extend([names[2], names[3]])
     offsets = [(0.0, -s * SHOULDER_Y, SHOULDER_Z), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
@@ -687,16 +719,27 @@ def write_yaml(path):
     for n in capsules:
         w(f"  - {n}")
     w("")
-    w("# Collision pairs to skip in self-collision checks, besides links joined by one joint:")
-    w("# the thigh meets the waist box whenever the hip flexes (sitting), the head sphere the")
-    w("# chest box when the head pitches, the hand the forearm at large wrist angles. None of")
-    w("# these collide at zero posture or in half-sitting.")
+    w("# Collision pairs to skip in self-collision checks, besides links joined by one joint")
+    w("# (parent and child). These always overlap or touch, whatever the posture, because the")
+    w("# links meet at a co-located multi-axis joint: the thigh capsule's hemisphere sits on the")
+    w("# 3-DoF hip inside the waist box; the head sphere on the neck against the chest box; the")
+    w("# shank's hemisphere inside the ankle block of the 2-DoF ankle; the forearm's inside the")
+    w("# hand box of the 2-DoF wrist, and within 1 cm of the gripper that the hand box holds.")
+    w("# The other co-located links of the hips (LINK0, LINK1),")
+    w("# shoulders (LINK0, LINK1), wrists and ankles (LINK4) carry no primitives.")
     w("self_collision_exclude:")
     w("  - [CHEST_LINK1, HEAD_LINK1]")
     for side in ("RLEG", "LLEG"):
         w(f"  - [BODY, {side}_LINK2]")
+    for side in ("RLEG", "LLEG"):
+        w(f"  - [{side}_LINK3, {side}_LINK5]")
     for side in ("RARM", "LARM"):
         w(f"  - [{side}_LINK3, {side}_LINK5]")
+        w(f"  - [{side}_LINK3, {side}_LINK6]")
+    w("")
+    w("# Distance (m) every self-collision pair not excluded above keeps at least; scenarios may")
+    w("# ask for more. In half-sitting every such pair is farther apart than this.")
+    w(f"self_collision_safety_distance: {fmt(SELF_COLLISION_SAFETY_M)}")
     w("")
     w(f"# PD servo gains (kp N m/rad, kd N m s/rad) for a {fmt(1.0 / DT_S)} Hz explicit PD loop")
     w("# (torque = kp (q_ref - q) + kd (dq_ref - dq), computed from the last measured state). With")

@@ -64,12 +64,12 @@
       <inertia ixx="0.0294" ixy="0" ixz="0" iyy="0.0294" iyz="0" izz="0.0063"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.16" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.055" length="0.14"/></geometry>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.3"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.16" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.055" length="0.14"/></geometry>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.3"/></geometry>
     </collision>
   </link>
   <joint name="RLEG_JOINT2" type="revolute">
@@ -87,11 +87,11 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.19"/></geometry>
+      <geometry><cylinder radius="0.05" length="0.3"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.19"/></geometry>
+      <geometry><cylinder radius="0.05" length="0.3"/></geometry>
     </collision>
   </link>
   <joint name="RLEG_JOINT3" type="revolute">
@@ -125,9 +125,17 @@
       <origin xyz="0 0 -0.084998" rpy="0 0 0"/>
       <geometry><box size="0.23 0.14 0.04"/></geometry>
     </visual>
+    <visual>
+      <origin xyz="0 0 -0.024999" rpy="0 0 0"/>
+      <geometry><box size="0.1 0.08 0.079998"/></geometry>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.084998" rpy="0 0 0"/>
       <geometry><box size="0.23 0.14 0.04"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 -0.024999" rpy="0 0 0"/>
+      <geometry><box size="0.1 0.08 0.079998"/></geometry>
     </collision>
   </link>
   <joint name="RLEG_JOINT5" type="revolute">
@@ -172,12 +180,12 @@
       <inertia ixx="0.0294" ixy="0" ixz="0" iyy="0.0294" iyz="0" izz="0.0063"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.16" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.055" length="0.14"/></geometry>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.3"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.16" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.055" length="0.14"/></geometry>
+      <origin xyz="0 0 -0.15" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.055" length="0.3"/></geometry>
     </collision>
   </link>
   <joint name="LLEG_JOINT2" type="revolute">
@@ -195,11 +203,11 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.19"/></geometry>
+      <geometry><cylinder radius="0.05" length="0.3"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 -0.15" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.05" length="0.19"/></geometry>
+      <geometry><cylinder radius="0.05" length="0.3"/></geometry>
     </collision>
   </link>
   <joint name="LLEG_JOINT3" type="revolute">
@@ -233,9 +241,17 @@
       <origin xyz="0 0 -0.084998" rpy="0 0 0"/>
       <geometry><box size="0.23 0.14 0.04"/></geometry>
     </visual>
+    <visual>
+      <origin xyz="0 0 -0.024999" rpy="0 0 0"/>
+      <geometry><box size="0.1 0.08 0.079998"/></geometry>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.084998" rpy="0 0 0"/>
       <geometry><box size="0.23 0.14 0.04"/></geometry>
+    </collision>
+    <collision>
+      <origin xyz="0 0 -0.024999" rpy="0 0 0"/>
+      <geometry><box size="0.1 0.08 0.079998"/></geometry>
     </collision>
   </link>
   <joint name="LLEG_JOINT5" type="revolute">
@@ -251,6 +267,14 @@
       <mass value="1"/>
       <inertia ixx="0.001825" ixy="0" ixz="0" iyy="0.001825" iyz="0" izz="0.00125"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+    </visual>
+    <collision>
+      <origin xyz="0 0 0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+    </collision>
   </link>
   <joint name="CHEST_JOINT0" type="revolute">
     <parent link="BODY"/>
@@ -266,12 +290,12 @@
       <inertia ixx="0.32574" ixy="0" ixz="0" iyy="0.292513" iyz="0" izz="0.233773"/>
     </inertial>
     <visual>
-      <origin xyz="-0.03 0 0.17" rpy="0 0 0"/>
-      <geometry><box size="0.26 0.3 0.34"/></geometry>
+      <origin xyz="-0.03 0 0.18" rpy="0 0 0"/>
+      <geometry><box size="0.26 0.3 0.36"/></geometry>
     </visual>
     <collision>
-      <origin xyz="-0.03 0 0.17" rpy="0 0 0"/>
-      <geometry><box size="0.26 0.3 0.34"/></geometry>
+      <origin xyz="-0.03 0 0.18" rpy="0 0 0"/>
+      <geometry><box size="0.26 0.3 0.36"/></geometry>
     </collision>
   </link>
   <joint name="CHEST_JOINT1" type="revolute">
@@ -353,11 +377,11 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.045" length="0.25"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.045" length="0.25"/></geometry>
     </collision>
   </link>
   <joint name="RARM_JOINT2" type="revolute">
@@ -375,11 +399,11 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.16"/></geometry>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.16"/></geometry>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
     </collision>
   </link>
   <joint name="RARM_JOINT3" type="revolute">
@@ -410,12 +434,12 @@
       <inertia ixx="0.00082" ixy="0" ixz="0" iyy="0.000625" iyz="0" izz="0.000445"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.08 0.1"/></geometry>
+      <origin xyz="0.01 0 -0.0575" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.125"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.08 0.1"/></geometry>
+      <origin xyz="0.01 0 -0.0575" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.125"/></geometry>
     </collision>
   </link>
   <joint name="RARM_JOINT5" type="revolute">
@@ -483,11 +507,11 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.045" length="0.25"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.045" length="0.15"/></geometry>
+      <geometry><cylinder radius="0.045" length="0.25"/></geometry>
     </collision>
   </link>
   <joint name="LARM_JOINT2" type="revolute">
@@ -505,11 +529,11 @@
     </inertial>
     <visual>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.16"/></geometry>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
     </visual>
     <collision>
       <origin xyz="0 0 -0.125" rpy="0 0 0"/>
-      <geometry><cylinder radius="0.04" length="0.16"/></geometry>
+      <geometry><cylinder radius="0.04" length="0.25"/></geometry>
     </collision>
   </link>
   <joint name="LARM_JOINT3" type="revolute">
@@ -540,12 +564,12 @@
       <inertia ixx="0.00082" ixy="0" ixz="0" iyy="0.000625" iyz="0" izz="0.000445"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.08 0.1"/></geometry>
+      <origin xyz="0.01 0 -0.0575" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.125"/></geometry>
     </visual>
     <collision>
-      <origin xyz="0 0 -0.07" rpy="0 0 0"/>
-      <geometry><box size="0.05 0.08 0.1"/></geometry>
+      <origin xyz="0.01 0 -0.0575" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.08 0.125"/></geometry>
     </collision>
   </link>
   <joint name="LARM_JOINT5" type="revolute">

@@ -133,21 +133,34 @@ capsules:
   - RLEG_LINK3
   - LLEG_LINK2
   - LLEG_LINK3
+  - CHEST_LINK0
   - RARM_LINK2
   - RARM_LINK3
   - LARM_LINK2
   - LARM_LINK3
 
-# Collision pairs to skip in self-collision checks, besides links joined by one joint:
-# the thigh meets the waist box whenever the hip flexes (sitting), the head sphere the
-# chest box when the head pitches, the hand the forearm at large wrist angles. None of
-# these collide at zero posture or in half-sitting.
+# Collision pairs to skip in self-collision checks, besides links joined by one joint
+# (parent and child). These always overlap or touch, whatever the posture, because the
+# links meet at a co-located multi-axis joint: the thigh capsule's hemisphere sits on the
+# 3-DoF hip inside the waist box; the head sphere on the neck against the chest box; the
+# shank's hemisphere inside the ankle block of the 2-DoF ankle; the forearm's inside the
+# hand box of the 2-DoF wrist, and within 1 cm of the gripper that the hand box holds.
+# The other co-located links of the hips (LINK0, LINK1),
+# shoulders (LINK0, LINK1), wrists and ankles (LINK4) carry no primitives.
 self_collision_exclude:
   - [CHEST_LINK1, HEAD_LINK1]
   - [BODY, RLEG_LINK2]
   - [BODY, LLEG_LINK2]
+  - [RLEG_LINK3, RLEG_LINK5]
+  - [LLEG_LINK3, LLEG_LINK5]
   - [RARM_LINK3, RARM_LINK5]
+  - [RARM_LINK3, RARM_LINK6]
   - [LARM_LINK3, LARM_LINK5]
+  - [LARM_LINK3, LARM_LINK6]
+
+# Distance (m) every self-collision pair not excluded above keeps at least; scenarios may
+# ask for more. In half-sitting every such pair is farther apart than this.
+self_collision_safety_distance: 0.01
 
 # PD servo gains (kp N m/rad, kd N m s/rad) for a 1000 Hz explicit PD loop
 # (torque = kp (q_ref - q) + kd (dq_ref - dq), computed from the last measured state). With

@@ -127,7 +127,8 @@ Robot load_robot(const std::string& path, const RobotLoadOptions& options) {
   const Node root = Node::load_file(path);
   root.expect_keys({"robot", "urdf", "base", "root_link", "total_mass", "joint_order",
                     "inertia_check", "half_sitting", "half_sitting_base", "limits_override",
-                    "contacts", "capsules", "self_collision_exclude", "armature", "servo_gains",
+                    "contacts", "capsules", "self_collision_exclude",
+                    "self_collision_safety_distance", "armature", "servo_gains",
                     "servo_gains_no_armature"});
   const std::filesystem::path urdf =
       std::filesystem::path(path).parent_path() / root.require("urdf").as<std::string>();
@@ -219,6 +220,10 @@ Robot load_robot(const std::string& path, const RobotLoadOptions& options) {
       }
       robot.self_collision_exclude.emplace_back(links[0], links[1]);
     }
+  }
+  if (const auto safety = root.optional("self_collision_safety_distance")) {
+    robot.self_collision_safety_distance = safety->as<double>();
+    if (!(robot.self_collision_safety_distance >= 0.0)) safety->fail("must be >= 0 (metres)");
   }
   robot.feet = standing_contacts(robot);
   return robot;

@@ -32,7 +32,11 @@ struct Robot {
   BaseState half_sitting_base;   // base pose in half-sitting (velocities zero)
   std::vector<ContactSurface> contacts;
   std::vector<PdGains> servo_gains;  // one per joint (zero where not given)
+  // Link pairs never checked for self-collision besides parent–child pairs: links that always
+  // overlap because they meet at a co-located multi-axis joint (robot YAML).
   std::vector<std::pair<std::string, std::string>> self_collision_exclude;
+  // The distance (m) every other self-collision pair keeps by default (robot YAML).
+  double self_collision_safety_distance = 0.0;
   // Per joint, the reflected rotor inertia a simulator adds (kg·m²), where the YAML gives one.
   std::vector<std::optional<double>> armature;
   std::vector<std::string> capsule_links;  // links whose <cylinder> collision is a capsule
