@@ -4,9 +4,14 @@
 #   target           folders                 uses
 #   mcpc_trajectory  trajectory/             Eigen: B-spline phases, base coordinates
 #   mcpc_scenario    scenario/               mcpc_model: scenario files
-#   mcpc_plan        plan/                   mcpc_scenario, mcpc_trajectory: plan.json, the sampler
-#   mcpc_verify      verify/                 mcpc_plan: the dense verifier; never the Taylor or NLP
-#                                            code, so the build keeps it independent of them
+#   mcpc_collision   collision/              mcpc_scenario: closed-form primitive distances on any
+#                                            scalar (header templates), the robot's primitives and
+#                                            the scenario's collision pairs resolved into them
+#   mcpc_plan        plan/                   mcpc_scenario, mcpc_trajectory, mcpc_collision:
+#                                            plan.json, the sampler (its distance columns)
+#   mcpc_verify      verify/                 mcpc_plan, mcpc_collision's pair list, FCL: the dense
+#                                            verifier; never the Taylor or NLP code, so the build
+#                                            keeps it independent of them
 #   mcpc_planner     interval/, nlp/         all of the above and mcpc_taylor: the NLP
 #   mcpc_ipopt       solver/                 mcpc_planner and IPOPT: the TNLP adapter, the margin
 #                                            rounds and the condensed KKT solver (LAPACK)
@@ -33,11 +38,14 @@ endfunction()
 
 mcpc_planner_part(mcpc_trajectory FOLDERS trajectory LIBS mcpc_model Eigen3::Eigen)
 mcpc_planner_part(mcpc_scenario FOLDERS scenario LIBS mcpc_model Eigen3::Eigen)
+find_package(fcl REQUIRED)
+mcpc_planner_part(mcpc_collision FOLDERS collision LIBS mcpc_scenario Eigen3::Eigen)
 mcpc_planner_part(mcpc_plan FOLDERS plan
-                  LIBS mcpc_scenario mcpc_trajectory nlohmann_json::nlohmann_json)
-mcpc_planner_part(mcpc_verify FOLDERS verify LIBS mcpc_plan)
+                  LIBS mcpc_scenario mcpc_trajectory mcpc_collision nlohmann_json::nlohmann_json)
+mcpc_planner_part(mcpc_verify FOLDERS verify LIBS mcpc_plan mcpc_collision fcl)
 mcpc_planner_part(mcpc_planner FOLDERS interval nlp
-                  LIBS mcpc_plan mcpc_trajectory mcpc_scenario mcpc_taylor Threads::Threads)
+                  LIBS mcpc_plan mcpc_trajectory mcpc_scenario mcpc_taylor mcpc_collision
+                       Threads::Threads)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)

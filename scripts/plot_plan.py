@@ -2,7 +2,9 @@
 """Plots a planned motion like the paper's figures 5-6: DIR/plan.csv (written by `mcpc plan`,
 the `mcpc sample` columns) and DIR/limits.json into DIR/plan_torques.png (every joint torque
 that moves, with its limit) and DIR/plan_forces.png (per contact body: the normal force and the
-tangential force against the friction bound mu * f_n, summed over its points)."""
+tangential force against the friction bound mu * f_n, summed over its points); with collision
+pairs (the `dist_` columns), DIR/plan_distances.png like the paper's figure 7: the signed
+distance over time of the closest pairs, with their safety distances."""
 import csv
 import json
 import math
@@ -68,6 +70,29 @@ def main():
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
     fig.savefig(os.path.join(directory, "plan_forces.png"), dpi=90)
+    plt.close(fig)
+
+    distances = [c for c in rows[0] if c.startswith("dist_")]
+    if distances:
+        plot_distances(directory, rows, t, distances, limits.get("collisions", {}))
+
+
+def plot_distances(directory, rows, t, columns, safety, closest=8):
+    """The `closest` pairs by their smallest distance over the motion, one curve each."""
+    lowest = {c: min(float(r[c]) for r in rows) for c in columns}
+    chosen = sorted(columns, key=lambda c: lowest[c])[:closest]
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for c in chosen:
+        line, = ax.plot(t, [float(r[c]) for r in rows], lw=1.2, label=c[5:])
+        if c in safety:
+            ax.axhline(safety[c], color=line.get_color(), ls="--", lw=0.7)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("signed distance [m] (safety dashed)")
+    ax.set_title(f"the {len(chosen)} closest of {len(columns)} collision pairs", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(os.path.join(directory, "plan_distances.png"), dpi=90)
     plt.close(fig)
 
 

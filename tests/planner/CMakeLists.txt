@@ -44,7 +44,7 @@ mcpc_add_test(mcpc_plan_tests
   TIMEOUT 120)
 
 mcpc_add_test(mcpc_verify_tests
-  SOURCES test_verify.cpp
+  SOURCES test_verify.cpp test_verify_collisions.cpp
   LIBS mcpc_verify
   LABELS planner
   TIMEOUT 120)
@@ -69,3 +69,18 @@ mcpc_add_test(mcpc_plan_allocation_tests
 # `mcpc bench plan`: cold solves of the shipped scenarios and the walk's evaluation on 1 and all
 # threads (tests/bench/bench_plan.cpp).
 mcpc_add_bench(plan SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_plan.cpp LIBS mcpc_ipopt)
+
+# Closed-form primitive distances (planner/collision) against FCL, their gradients against finite
+# differences, on double, dual and Taylor scalars; the HRP-2 collision geometry; the minimum
+# distance over an interval (planner/interval).
+mcpc_add_test(mcpc_collision_tests
+  SOURCES test_collision_distance.cpp test_robot_geometry.cpp test_interval_collision.cpp
+  LIBS mcpc_collision mcpc_planner fcl
+  LABELS planner collision
+  TIMEOUT 120)
+# The scenario's collision pairs (planner/scenario) and their primitives (planner/collision).
+mcpc_add_test(mcpc_scenario_collision_tests
+  SOURCES test_scenario_collisions.cpp
+  LIBS mcpc_collision
+  LABELS planner collision
+  TIMEOUT 120)

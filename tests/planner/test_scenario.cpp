@@ -356,7 +356,7 @@ TEST(ScenarioErrors, UnknownKeysAnywhere) {
                 ":10: unknown key 'swing_clearence' (expected one of: name, description, "
                 "robot, initial_posture, locked_joints, limits, contacts, environment, "
                 "placements, phases, cost, tolerances, swing_clearance, discretisation, "
-                "taylor_order, hessian, ipopt)");
+                "taylor_order, hessian, ipopt, collisions)");
   EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: [lf]\n    duraton: 1")),
               HasSubstr(kFile + ":10: phases[1]: unknown key 'duraton'"));
   EXPECT_THAT(error_of(edited("body: right_foot,", "bdy: right_foot,")),

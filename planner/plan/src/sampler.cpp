@@ -4,9 +4,11 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <ostream>
 #include <stdexcept>
 
+#include "mcpc/collision/scenario_pairs.hpp"
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/planner/base_coordinates.hpp"
 
@@ -159,6 +161,9 @@ std::vector<std::string> sample_csv_columns(const Scenario& scenario) {
       for (const char* axis : {"x", "y", "z"}) columns.push_back("f_" + point + axis);
     }
   }
+  // The scenario's collision pairs (closed-form signed distances, m).
+  for (const CollisionPair& pair : scenario.collision_pairs)
+    columns.push_back("dist_" + pair.link + "_" + pair.other);
   return columns;
 }
 
@@ -181,6 +186,9 @@ void write_samples_csv(std::ostream& out, const Plan& plan, const Scenario& scen
   for (std::size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
   out << "\n";
   const int n = scenario.joint_count();
+  std::optional<collision::ScenarioPairs> pairs;
+  if (!scenario.collision_pairs.empty()) pairs.emplace(scenario);
+  std::vector<double> distances;
   for (const double t : times) {
     const PlanSample& s = sampler.sample(t);
     if (!s.forces_ok)
@@ -211,6 +219,10 @@ void write_samples_csv(std::ostream& out, const Plan& plan, const Scenario& scen
         for (int i = 0; i < 3; ++i) comma(contact.p_world[k](i));
         for (int i = 0; i < 3; ++i) comma(contact.f_world[k](i));
       }
+    }
+    if (pairs) {
+      pairs->distances(sampler.data().oRi, sampler.data().oPi, distances);
+      for (const double d : distances) comma(d);
     }
     out << '\n';
   }

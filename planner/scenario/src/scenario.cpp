@@ -13,6 +13,8 @@
 #include "mcpc/model/config.hpp"
 #include "mcpc/model/error.hpp"
 
+#include "scenario_collisions.hpp"
+
 namespace mcpc::planner {
 namespace {
 
@@ -290,7 +292,8 @@ std::vector<Eigen::Vector3d> world_points(const Scenario& scenario, const Placem
 Scenario read(const Node& root, const std::string& text, const std::string& file) {
   root.expect_keys({"name", "description", "robot", "initial_posture", "locked_joints", "limits",
                     "contacts", "environment", "placements", "phases", "cost", "tolerances",
-                    "swing_clearance", "discretisation", "taylor_order", "hessian", "ipopt"});
+                    "swing_clearance", "discretisation", "taylor_order", "hessian", "ipopt",
+                    "collisions"});
   Scenario scenario;
   scenario.file = file;
   scenario.text = text;
@@ -570,6 +573,7 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
                   " is not compiled, expected one of " + orders);
     }
   }
+  read_collisions(root.optional("collisions"), scenario);
   if (const auto ipopt = root.optional("ipopt")) {
     for (const auto& [key, value] : ipopt->entries()) {
       // Its Hessian comes from the problem (MotionProblem::hessian): chosen with `hessian`.

@@ -47,6 +47,9 @@ void write_limits(const Scenario& scenario, const std::string& path) {
   }
   for (const ContactBody& body : scenario.contacts)
     limits["contacts"][body.name] = {{"friction", body.friction}, {"points", body.points.size()}};
+  // Safety distance per `dist_` column of plan.csv (the plots' dashed lines).
+  for (const CollisionPair& pair : scenario.collision_pairs)
+    limits["collisions"]["dist_" + pair.link + "_" + pair.other] = pair.safety_distance_m;
   std::ofstream out(path);
   out << limits.dump(1) << "\n";
   if (!out) throw std::runtime_error(path + ": cannot write");
@@ -85,7 +88,8 @@ PlanOutputs write_plan_outputs(Plan plan, const Scenario& scenario, const std::s
   write_limits(scenario, (fs::path(dir) / "limits.json").string());
   if (!plot_script.empty()) {
     if (run_python(plot_script, {dir}))
-      summary << ", plan_torques.png, plan_forces.png";
+      summary << ", plan_torques.png, plan_forces.png"
+              << (scenario.collision_pairs.empty() ? "" : ", plan_distances.png");
     else
       summary << "\nplots not written (" << plot_script << " failed; python3-matplotlib?)";
   }

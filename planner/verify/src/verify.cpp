@@ -5,10 +5,12 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "mcpc/model/robot.hpp"
+#include "mcpc/planner/collision_check.hpp"
 #include "mcpc/planner/sampler.hpp"
 
 namespace mcpc::planner {
@@ -58,6 +60,10 @@ const char* family_name(ConstraintFamily family) {
       return "swing_clearance";
     case ConstraintFamily::placement_target:
       return "placement_target";
+    case ConstraintFamily::self_collision:
+      return "self_collision";
+    case ConstraintFamily::environment_collision:
+      return "environment_collision";
   }
   return "?";
 }
@@ -75,6 +81,8 @@ const char* family_unit(ConstraintFamily family) {
       return "N";
     case ConstraintFamily::contact_position:
     case ConstraintFamily::swing_clearance:
+    case ConstraintFamily::self_collision:
+    case ConstraintFamily::environment_collision:
       return "m";
     case ConstraintFamily::contact_orientation:
       return "rad";
@@ -131,6 +139,14 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
     for (std::size_t c = 0; c < scenario.contacts.size(); ++c)
       lifts_lands[k].push_back({body_active(static_cast<int>(k) - 1, static_cast<int>(c)),
                                 body_active(static_cast<int>(k) + 1, static_cast<int>(c))});
+  auto& self_collision =
+      report.families[static_cast<std::size_t>(ConstraintFamily::self_collision)];
+  auto& environment_collision =
+      report.families[static_cast<std::size_t>(ConstraintFamily::environment_collision)];
+  std::optional<FclCollisionCheck> collisions;
+  if (!scenario.collision_pairs.empty()) collisions.emplace(scenario);
+  std::vector<double> distances, bounds(scenario.collision_pairs.size());
+  std::vector<bool> checked(scenario.collision_pairs.size());
   // Target frames of the placements (solved poses).
   std::vector<Eigen::Matrix3d> target_R;
   for (const auto& pose : plan.placements)
@@ -219,6 +235,24 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
       }
       where.component = -1;
     }
+    where.contact = where.placement = -1;
+    if (collisions) {
+      const double tau = phase_s > 0.0 ? s.phase_time_s / phase_s : 0.0;
+      for (std::size_t i = 0; i < bounds.size(); ++i) {
+        bounds[i] = collision_bound(scenario.collision_pairs[i], s.phase, tau, kIntervalsPerPhase);
+        checked[i] = !std::isnan(bounds[i]);  // not while touching
+      }
+      collisions->distances(sampler.data().oRi, sampler.data().oPi, distances, &checked);
+      for (std::size_t i = 0; i < distances.size(); ++i) {
+        const CollisionPair& pair = scenario.collision_pairs[i];
+        const double bound = bounds[i];
+        if (!checked[i]) continue;
+        where.pair = static_cast<int>(i);
+        consider(pair.self() ? self_collision : environment_collision, distances[i] - bound, bound,
+                 where);
+      }
+      where.pair = -1;
+    }
   }
   report.passed = report.singular_samples == 0;
   for (const auto& family : report.families)
@@ -242,6 +276,10 @@ std::string describe(const MarginLocation& where, ConstraintFamily family,
     add("placement " + (placement.name.empty() ? std::to_string(where.placement) : placement.name));
     if (where.component >= 0) add(kPoseComponents[where.component]);
     return text;
+  }
+  if (where.pair >= 0) {
+    const CollisionPair& pair = scenario.collision_pairs[static_cast<std::size_t>(where.pair)];
+    add("pair " + pair.link + " - " + pair.other);
   }
   if (where.contact >= 0) {
     add("contact " + scenario.contacts[static_cast<std::size_t>(where.contact)].name);
@@ -299,7 +337,12 @@ nlohmann::json report_json(const VerificationReport& report, const Scenario& sce
                                : json(nullptr)},
                {"point", w.point},
                {"placement", w.placement},
-               {"component", w.component}};
+               {"component", w.component},
+               {"pair",
+                w.pair >= 0
+                    ? json(scenario.collision_pairs[static_cast<std::size_t>(w.pair)].link + " - " +
+                           scenario.collision_pairs[static_cast<std::size_t>(w.pair)].other)
+                    : json(nullptr)}};
     families.push_back({{"name", family_name(family.family)},
                         {"unit", family_unit(family.family)},
                         {"worst_margin", checked ? json(family.worst_margin) : json(nullptr)},

@@ -73,6 +73,8 @@ class PlanSampler {
   // The sample at time t (clamped to [0, duration()]); allocation-free. The reference stays valid
   // until the next call.
   const PlanSample& sample(double t_s);
+  // The model's workspace after the last sample: the bodies' world poses (oRi, oPi) at it.
+  const model::Data& data() const { return data_; }
 
  private:
   struct PhaseContacts {

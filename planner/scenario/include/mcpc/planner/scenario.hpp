@@ -42,6 +42,28 @@ struct Obstacle {
   Eigen::Vector3d p_world = Eigen::Vector3d::Zero();      // centre (box, cylinder), a point (plane)
 };
 
+// One collision pair of the scenario (`collisions:`, docs/scenarios.md): two robot links
+// (self-collision) or a robot link and an obstacle, and the distance they keep.
+struct CollisionPair {
+  std::string link;     // a robot link with collision primitives
+  std::string other;    // a robot link (self-collision) or an obstacle's name
+  int body = -1;        // model body of `link`
+  int other_body = -1;  // model body of `other` (self-collision), −1 for an obstacle
+  int obstacle = -1;    // Scenario::obstacles index (robot–environment), −1 for self-collision
+  double safety_distance_m = 0.0;
+  // Per phase: `link` touches the obstacle in that phase (one of its contact bodies has an active
+  // placement on the obstacle's surface). The pair is dropped for such a phase, and its bound is 0
+  // in the interval before the contact is made and in the one after it is broken.
+  std::vector<bool> touching;
+
+  bool self() const { return obstacle < 0; }
+};
+
+// The distance the pair must keep at fraction `tau` in [0, 1] of phase `phase`: the safety
+// distance, 0 in the last interval (1/intervals_per_phase of the phase) before a phase where it
+// touches and in the first one after, NaN in a phase where it touches (not checked).
+double collision_bound(const CollisionPair& pair, int phase, double tau, int intervals_per_phase);
+
 struct ContactBody {
   std::string name;         // e.g. right_foot; columns of `mcpc sample` use it
   std::string link;         // the URDF link it is fixed to
@@ -92,6 +114,8 @@ struct Scenario {
   Eigen::VectorXd initial_joints;  // joint positions in model order at t = 0 (at rest)
   std::vector<bool> locked;        // per joint: held at its initial value over the whole motion
   std::vector<Obstacle> obstacles;
+  // The collision pairs (`collisions:`): self-collision pairs first, then robot–environment.
+  std::vector<CollisionPair> collision_pairs;
   std::vector<ContactBody> contacts;
   std::vector<Placement> placements;
   std::vector<Phase> phases;

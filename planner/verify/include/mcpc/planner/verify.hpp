@@ -20,6 +20,12 @@
 //                        (it lands), as the NLP relaxes them, m
 //   placement_target     −|pose_k − target_k|                    per imposed (κ = 1) component of
 //                        every placement: the plan's pose must be the scenario's target, m or rad
+//   self_collision       d − d_safe                              per self-collision pair of the
+//   environment_collision                                        scenario (`collisions:`); d the
+//                        FCL signed distance of the two links' primitives (the smallest over
+//                        their members, negative when they overlap), d_safe the pair's safety
+//                        distance, 0 in the last interval before a phase where a robot–environment
+//                        pair touches and in the first one after; not checked while it touches, m
 // The frame is the contact body's (ContactBody::frame), the target the plan's solved pose of the
 // placement (Plan::placements). ground(x, y) is the highest of the horizontal planes (the floor; z
 // = 0 when the scenario has none) and of the tops of the boxes whose footprint holds (x, y) and
@@ -49,8 +55,10 @@ enum class ConstraintFamily {
   contact_orientation,
   swing_clearance,
   placement_target,
+  self_collision,
+  environment_collision,
 };
-inline constexpr int kConstraintFamilies = 9;
+inline constexpr int kConstraintFamilies = 11;
 
 const char* family_name(ConstraintFamily family);
 const char* family_unit(ConstraintFamily family);
@@ -64,6 +72,7 @@ struct MarginLocation {
   int point = -1;      // index in that contact's points
   int placement = -1;  // Scenario::placements index
   int component = -1;  // family-specific: x, y, z (0..2), min/max (0, 1), pose component (0..5)
+  int pair = -1;       // Scenario::collision_pairs index
 };
 
 struct FamilyReport {
