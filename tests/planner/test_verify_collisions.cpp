@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "mcpc/collision/scenario_pairs.hpp"
 #include "mcpc/planner/collision_check.hpp"
@@ -17,8 +19,8 @@ namespace {
 
 using F = ConstraintFamily;
 
-CollisionPair self_pair(const Scenario& s, const std::string& a, const std::string& b,
-                        double safety) {
+inline CollisionPair self_pair(const Scenario& s, const std::string& a, const std::string& b,
+                               double safety) {
   CollisionPair p;
   p.link = a;
   p.other = b;
@@ -30,7 +32,7 @@ CollisionPair self_pair(const Scenario& s, const std::string& a, const std::stri
   return p;
 }
 
-CollisionPair floor_pair(const Scenario& s, const std::string& link, double safety) {
+inline CollisionPair floor_pair(const Scenario& s, const std::string& link, double safety) {
   CollisionPair p;
   p.link = link;
   p.other = "floor";
@@ -136,6 +138,38 @@ TEST(VerifyCollisions, FclAndClosedFormDistancesAgree) {
   const VerificationReport report = verify_plan(plan, s, 100.0);
   EXPECT_TRUE(report.family(F::environment_collision).violated());
   EXPECT_EQ(report.family(F::environment_collision).where.pair, 4);
+}
+
+}  // namespace
+}  // namespace mcpc::planner
+
+namespace mcpc::planner {
+namespace {
+
+// `mcpc sample` gains one dist_ column per pair, after the documented ones, with the closed-form
+// distances at each row; no pairs, no columns.
+TEST(VerifyCollisions, SampleCsvHasADistanceColumnPerPair) {
+  Scenario s = test::standing_scenario();
+  const std::size_t plain = sample_csv_columns(s).size();
+  s.collision_pairs = {self_pair(s, "RARM_LINK2", "CHEST_LINK1", 0.01),
+                       floor_pair(s, "RLEG_LINK3", 0.02)};
+  const std::vector<std::string> columns = sample_csv_columns(s);
+  ASSERT_EQ(columns.size(), plain + 2);
+  EXPECT_EQ(columns[plain], "dist_RARM_LINK2_CHEST_LINK1");
+  EXPECT_EQ(columns[plain + 1], "dist_RLEG_LINK3_floor");
+  const Plan plan = test::static_plan(s);
+  std::ostringstream csv;
+  write_samples_csv(csv, plan, s, 10.0);
+  std::istringstream lines(csv.str());
+  std::string header, row;
+  std::getline(lines, header);
+  std::getline(lines, row);
+  std::vector<std::string> cells;
+  std::stringstream cut(row);
+  for (std::string cell; std::getline(cut, cell, ',');) cells.push_back(cell);
+  ASSERT_EQ(cells.size(), columns.size());
+  EXPECT_NEAR(std::stod(cells[plain]), 0.025, 1e-6);
+  EXPECT_NEAR(std::stod(cells[plain + 1]), 0.104998 - 0.05, 1e-6);
 }
 
 }  // namespace
