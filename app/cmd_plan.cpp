@@ -1,15 +1,19 @@
 // `mcpc plan SCENARIO.yaml -o DIR [--discretisation taylor|grid]`: plans a scenario with IPOPT,
 // shows the solver's progress, writes DIR/plan.json, DIR/plan.csv (200 Hz), plots and the
-// verification report. A failed solve exits 1, says which constraint family and phase could not
-// be met, and writes no plan that claims success.
+// verification report. With `--from PLAN.json --at T [--state STATE.csv] [--transitions N]` it
+// plans the window of the preview controller at scenario time T instead (docs/windows.md); a bad
+// window (a time outside the plan, a state that slides a contact) exits 2. A failed solve exits 1,
+// says which constraint family and phase could not be met, and writes no plan that claims success.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -17,7 +21,9 @@
 #include "command.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/plan_outputs.hpp"
+#include "mcpc/planner/plan_window.hpp"
 #include "mcpc/planner/scenario.hpp"
+#include "mcpc/planner/state.hpp"
 #if defined(MCPC_HAVE_VIEWER)
 #include "mcpc/viewer/page.hpp"
 #endif
@@ -36,6 +42,10 @@ struct PlanArguments {
   std::string linear_solver = "condensed";
   bool quiet = false;
   std::vector<std::string> ipopt;
+  std::string from;  // a window: the executing plan, the scenario time, the state, transitions
+  double at = -1.0;
+  std::string state;
+  int transitions = 3;
 };
 
 // NAME=VALUE -> an IPOPT option typed as the scenario reader types them (int, number, string).
@@ -79,6 +89,23 @@ void define_options(CLI::App& app, PlanArguments& a) {
                  "complement dense; the default) or mumps (IPOPT's sparse solver)")
       ->check(CLI::IsMember({"condensed", "mumps"}));
   app.add_flag("--quiet", a.quiet, "no progress output");
+  CLI::Option* from = app.add_option(
+      "--from", a.from,
+      "plan a window (docs/windows.md) of this executing plan.json instead of the whole scenario");
+  from->check(CLI::ExistingFile);
+  app.add_option("--at", a.at, "the window's scenario time (s); with --from")
+      ->needs(from)
+      ->check(mcpc::cli::non_negative);
+  app.add_option("--state", a.state,
+                 "the window's starting state: a CSV with mcpc sample's header and one row "
+                 "(default: the executing plan's state at --at); with --from")
+      ->needs(from)
+      ->check(CLI::ExistingFile);
+  app.add_option("--transitions", a.transitions,
+                 "phase boundaries the window covers after its first phase; with --from")
+      ->needs(from)
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
   app.add_option("--ipopt", a.ipopt,
                  "an IPOPT option NAME=VALUE (repeatable; overrides the "
                  "scenario's)");
@@ -128,7 +155,42 @@ int plan(const PlanArguments& a) {
   std::printf("mcpc plan: %s (%s, order %d), %zu phases\n", scenario.name.c_str(),
               options.discretisation == planner::Discretisation::taylor ? "taylor" : "grid",
               options.taylor_order, scenario.phases.size());
-  const planner::PlanningOutcome outcome = planner::plan_scenario(scenario, options, settings);
+  const bool windowed = !a.from.empty();
+  planner::Window window;
+  if (windowed) try {
+      if (a.at < 0.0) throw std::invalid_argument("--at: a window (--from) needs its time --at T");
+      planner::Scenario executing_scenario;
+      const planner::Plan executing = planner::read_plan(a.from, executing_scenario);
+      if (executing.scenario_name != scenario.name)
+        throw std::invalid_argument("--from: " + a.from + " is a plan of scenario '" +
+                                    executing.scenario_name + "', not '" + scenario.name + "'");
+      planner::State state;
+      if (!a.state.empty()) state = planner::read_state_csv(a.state, scenario);
+      planner::WindowOptions window_options;
+      window_options.transitions = a.transitions;
+      window = planner::make_window(scenario, executing, executing_scenario, a.at,
+                                    a.state.empty() ? nullptr : &state, window_options);
+      std::printf("window at t = %.4f s: scenario phases %d..%d, starts at %.4f s%s, from %s\n",
+                  a.at, window.first_phase, window.first_phase + window.phase_count - 1,
+                  window.start_time_s,
+                  window.at_boundary ? " (less than 60 ms left: the next boundary)" : "",
+                  window.state_given ? "the given state" : "the executing plan's state");
+      for (const planner::StateCorrection& c : window.corrections)
+        std::printf("  contact %s: slide %.3g m/s, %.3g rad/s%s\n", c.contact.c_str(), c.slide_mps,
+                    c.slide_rad_s,
+                    c.projected ? ": velocities projected onto the contacts" : " (kept)");
+      if (window.state_given)
+        std::printf("  velocity correction |d(v, w, qdot)| = %.3g\n", window.velocity_correction);
+    } catch (const std::exception& e) {
+      // A bad window (a time outside the plan, a sliding state, a bad state file): like a bad
+      // option.
+      std::fprintf(stderr, "mcpc plan: window: %s\n", e.what());
+      return 2;
+    }
+  const planner::Scenario& planned = windowed ? window.scenario : scenario;
+  const planner::PlanningOutcome outcome =
+      windowed ? planner::plan_window(window, options, settings)
+               : planner::plan_scenario(scenario, options, settings);
   if (tty && !a.quiet) std::printf("\n");
   const planner::SolveResult& r = outcome.result;
   std::printf(
@@ -149,7 +211,7 @@ int plan(const PlanArguments& a) {
   const std::string plot_script =
       (std::filesystem::path(MCPC_CONFIG_DIR).parent_path() / "scripts" / "plot_plan.py").string();
   const planner::PlanOutputs written =
-      planner::write_plan_outputs(outcome.plan, scenario, a.output, plot_script);
+      planner::write_plan_outputs(outcome.plan, planned, a.output, plot_script);
   std::printf("%s\n", written.summary.c_str());
 #if defined(MCPC_HAVE_VIEWER)
   viewer::write_output_report(a.output, std::cerr);
@@ -166,7 +228,13 @@ Action setup_plan(CLI::App& cli) {
       "every interval (taylor) or at the knots only (grid). Writes DIR/plan.json, DIR/plan.csv\n"
       "(200 Hz), DIR/plan_*.png and DIR/verification.json (the dense check at 1 kHz). Exits 1\n"
       "when the solve fails (naming the constraint family and phase not met) or the verifier\n"
-      "finds a violation; a failed plan is written with success false.");
+      "finds a violation; a failed plan is written with success false.\n"
+      "With --from PLAN.json --at T it plans instead the preview controller's window at scenario\n"
+      "time T of that executed plan (the rest of the phase and the next --transitions boundaries,\n"
+      "ending at rest), from the plan's state at T or from --state STATE.csv (mcpc sample's\n"
+      "header and one row); its plan.json says which phases it covers and when it starts\n"
+      "(docs/windows.md). A bad window (T outside the plan, a state that slides a contact) exits "
+      "2.");
   define_options(cli, *a);
   return [a] { return plan(*a); };
 }

@@ -19,6 +19,13 @@ mcpc_add_test(mcpc_nlp_tests
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)
+# Windows of the preview controller: their derivatives, the weight shift's windows planned warm
+# and cold and verified (docs/windows.md).
+mcpc_add_test(mcpc_window_tests
+  SOURCES test_windows.cpp
+  LIBS mcpc_ipopt mcpc_verify
+  LABELS planner
+  TIMEOUT 900)
 # mcpc's KKT solver (planner/solver) against dense references.
 mcpc_add_test(mcpc_kkt_tests SOURCES test_condensed_kkt.cpp LIBS mcpc_ipopt LABELS planner)
 # The walk and the kick planned and verified: only with MCPC_LONG_TESTS=1 (minutes each).

@@ -7,6 +7,13 @@
 #include <cstdlib>
 #include <string>
 
+#include <cstdio>
+#include <vector>
+
+#include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/sampler.hpp"
+#include "mcpc/planner/shift.hpp"
+#include "mcpc/planner/state.hpp"
 #include "solve_test_support.hpp"
 
 namespace mcpc::planner {
@@ -27,6 +34,73 @@ TEST(PlanScenarioLong, WalkFourStepsSolvesAndVerifies) {
 
 TEST(PlanScenarioLong, KickHandOnTableSolvesAndVerifies) {
   plan_long_scenario("kick_hand_on_table");
+}
+
+// The walk's windows (docs/windows.md) at three instants — the middle of its second single support
+// (phase 3), 50 ms before that support's touchdown (less than 60 ms left: the window starts at the
+// boundary), the middle of the double support after it — planned cold and verified from the plan's
+// state; in the single support also from a state with the swing leg 0.2 rad/s faster (consistent
+// with the stance foot). Each window's solution is then shifted onto the window 0.1 s later and
+// re-solved warm. Prints the figures the controller's budget is set from.
+TEST(PlanScenarioLong, WalkWindowsPlanAndVerifyColdAndShiftedWarm) {
+  const char* enabled = std::getenv("MCPC_LONG_TESTS");
+  if (!enabled || std::string(enabled) != "1") GTEST_SKIP() << "set MCPC_LONG_TESTS=1 to run";
+  const Scenario full = test::shipped_scenario("walk_4_steps");
+  SolveSettings settings;
+  const PlanningOutcome offline = plan_scenario(full, ProblemOptions{}, settings);
+  ASSERT_TRUE(offline.result.success) << offline.result.status;
+  std::vector<double> starts = {0.0};
+  for (const PlanPhase& phase : offline.plan.phases)
+    starts.push_back(starts.back() + phase.duration_s);
+  const double t_single = starts[3] + 0.5 * offline.plan.phases[3].duration_s;
+  const double t_touchdown = starts[4] - 0.05;
+  const double t_double = starts[4] + 0.5 * offline.plan.phases[4].duration_s;
+  const auto solve_and_verify = [&](const Window& window, const WarmStart* warm,
+                                    const char* label) {
+    PlanningOutcome outcome = plan_window(window, ProblemOptions{}, settings, warm);
+    const VerificationReport report = verify_plan(outcome.plan, window.scenario, 1000.0);
+    std::printf(
+        "walk window %s at %.3f s (phases %d..%d): %d variables, %d rows; %s in %d "
+        "iterations, %.1f s; verification %s\n",
+        label, window.start_time_s, window.first_phase, window.first_phase + window.phase_count - 1,
+        outcome.variables, outcome.constraints, outcome.result.status.c_str(),
+        outcome.result.iterations, outcome.result.seconds, report.passed ? "PASS" : "FAIL");
+    EXPECT_TRUE(outcome.result.success) << label << ": " << outcome.result.status;
+    EXPECT_TRUE(report.passed) << label << "\n" << format_report(report, window.scenario);
+    return outcome;
+  };
+  PlanSampler sampler(offline.plan, full);
+  const std::vector<std::string> joints = full.robot.model.joint_names();
+  for (const double t : {t_single, t_touchdown, t_double}) {
+    const Window window = make_window(full, offline.plan, full, t, nullptr);
+    const PlanningOutcome cold = solve_and_verify(window, nullptr, "cold");
+    if (t == t_touchdown) EXPECT_TRUE(window.at_boundary);
+    if (t == t_single) {
+      State state = state_from_sample(sampler.sample(t));
+      // Each joint of the swing leg 0.2 rad/s faster, away from its nearer position limit.
+      const model::Model& model = full.robot.model;
+      for (std::size_t j = 0; j < joints.size(); ++j)
+        if (joints[j].rfind("RLEG", 0) == 0) {
+          const auto e = static_cast<Eigen::Index>(j);
+          const model::JointLimits& lim = model.limits[j];
+          state.v(e) += state.q(e) - lim.position_min < lim.position_max - state.q(e) ? 0.2 : -0.2;
+        }
+      const Window perturbed = make_window(full, offline.plan, full, t, &state);
+      EXPECT_TRUE(perturbed.state_given);
+      solve_and_verify(perturbed, nullptr, "cold, swing leg +0.2 rad/s");
+    }
+    if (!cold.result.success) continue;
+    const Window next =
+        make_window(full, cold.plan, window.scenario, window.start_time_s + 0.1, nullptr);
+    const auto from = MotionProblem::create(window.scenario, ProblemOptions{});
+    const auto to = MotionProblem::create(next.scenario, ProblemOptions{});
+    ShiftReport report;
+    const WarmStart warm =
+        shift(cold.result.solution, *from, *to, to->variables(next.guess), &report);
+    std::printf("  shift: %d of %d variables, %d of %d rows mapped\n", report.variables_mapped,
+                report.variables, report.rows_mapped, report.rows);
+    solve_and_verify(next, &warm, "shifted 0.1 s, warm");
+  }
 }
 
 }  // namespace

@@ -501,21 +501,17 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
     const ContactBody& body = s.contacts[b];
     // The surfaces it leaves and lands on: the ground under the placements of the phases before
     // and after (the floor, a platform, a table top), the floor when it has none there.
-    bool before = false, after = false;
     double ground_before = s.ground_height(Eigen::Vector3d(0.0, 0.0, -1e9));
     double ground_after = ground_before;
-    for (std::size_t p = 0; p < s.placements.size(); ++p) {
-      if (s.placements[p].body != static_cast<int>(b)) continue;
-      const Eigen::Vector3d target = s.placements[p].target.head<3>() + Eigen::Vector3d(0, 0, 1e-3);
-      if (k > 0 && s.active(static_cast<int>(p), k - 1)) {
-        before = true;
-        ground_before = s.ground_height(target);
-      }
-      if (k + 1 < layout_.phases() && s.active(static_cast<int>(p), k + 1)) {
-        after = true;
-        ground_after = s.ground_height(target);
-      }
-    }
+    const int left = s.placement_before(static_cast<int>(b), k);
+    const int lands = s.placement_after(static_cast<int>(b), k);
+    const bool before = left >= 0, after = lands >= 0;
+    const auto ground_under = [&](int p) {
+      return s.ground_height(s.placements[static_cast<std::size_t>(p)].target.head<3>() +
+                             Eigen::Vector3d(0, 0, 1e-3));
+    };
+    if (before) ground_before = ground_under(left);
+    if (after) ground_after = ground_under(lands);
     // Phase 0 starts from the initial posture at rest: the height of each point there.
     std::vector<double> start_height(body.points.size(), -1e9);
     if (k == 0) {
@@ -743,9 +739,8 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
       // force is zero there on the true model, so its control point carries only the truncation
       // error; the margin widens the row instead of tightening it (docs/planner.md).
       if (spec.family == Family::friction || spec.family == Family::normal_force) {
-        const bool made = iv.phase > 0 && !scenario_.active(spec.placement, iv.phase - 1);
-        const bool broken =
-            iv.phase + 1 < layout_.phases() && !scenario_.active(spec.placement, iv.phase + 1);
+        const bool made = scenario_.made_at_start(spec.placement, iv.phase);
+        const bool broken = scenario_.broken_at_end(spec.placement, iv.phase);
         const bool at_start = iv.index == 0 && spec.m == 0 && !iv.end_knot;
         const bool at_end = Grid ? iv.end_knot : iv.index == kIntervalsPerPhase - 1 && spec.m == N;
         if ((made && at_start) || (broken && at_end)) margin = -margin;

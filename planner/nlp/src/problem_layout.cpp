@@ -1,5 +1,6 @@
 #include "problem_layout.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -31,7 +32,7 @@ ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& opt
     : scenario_(&scenario),
       options_(options),
       coordinates_(scenario.coordinate_count()),
-      initial_(stance_coordinates(scenario)) {
+      initial_(scenario.cut.active ? scenario.cut.x : stance_coordinates(scenario)) {
   const int P = phases();
   point_vars_.assign(static_cast<std::size_t>(P * coordinates_ * 9), -1);
   for (int k = 0; k < P; ++k)
@@ -52,6 +53,16 @@ ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& opt
       if (!scenario.placements[p].kappa[static_cast<std::size_t>(e)])
         free_vars_[6 * p + static_cast<std::size_t>(e)] = variables_++;
   durations_.assign(static_cast<std::size_t>(P), 1.0);
+  start_.active = scenario.cut.active;
+  if (start_.active) {
+    if (scenario.cut.x.size() != coordinates_ || scenario.cut.dx.size() != coordinates_ ||
+        scenario.cut.ddx.size() != coordinates_)
+      throw std::invalid_argument("window of scenario '" + scenario.name +
+                                  "': the start state needs " + std::to_string(coordinates_) +
+                                  " coordinates and derivatives");
+    start_.value = Eigen::MatrixXd::Zero(coordinates_, 3);
+    start_.derivative = Eigen::MatrixXd::Zero(coordinates_, 3);
+  }
   continuity_.resize(static_cast<std::size_t>(P));
   points_.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
   add_small_rows();
@@ -60,6 +71,7 @@ ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& opt
 void ProblemLayout::load(const double* z) {
   const int P = phases();
   for (int k = 0; k < P; ++k) durations_[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
+  if (start_.active) start_.load(scenario_->cut, durations_.front());
   for (int k = 1; k < P; ++k)
     continuity_[static_cast<std::size_t>(k)] = continuity_map(
         durations_[static_cast<std::size_t>(k - 1)], durations_[static_cast<std::size_t>(k)]);
@@ -70,8 +82,10 @@ void ProblemLayout::load(const double* z) {
         const int var = point_var(k, c, j);
         if (var >= 0) {
           pts(c, j) = z[var];
-        } else if (locked(c) || k == 0) {
+        } else if (locked(c)) {
           pts(c, j) = initial_(c);
+        } else if (k == 0) {
+          pts(c, j) = start_.active ? start_.value(c, j) : initial_(c);
         } else {
           const Eigen::Matrix3d& C = continuity_[static_cast<std::size_t>(k)].C;
           const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(k - 1)];
@@ -103,7 +117,15 @@ PointExpression ProblemLayout::point(int phase, int coordinate, int index) const
     e.grads[0] = 1.0;
     return e;
   }
-  if (locked(coordinate) || phase == 0) return e;
+  if (locked(coordinate)) return e;
+  if (phase == 0) {
+    if (start_.active) {
+      e.count = 1;
+      e.vars[0] = duration_var(0);
+      e.grads[0] = start_.d_dT(coordinate, index);
+    }
+    return e;
+  }
   const ContinuityMap& map = continuity_[static_cast<std::size_t>(phase)];
   const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(phase - 1)];
   double d_prev = 0.0, d_next = 0.0;
@@ -124,7 +146,8 @@ PointExpression ProblemLayout::point(int phase, int coordinate, int index) const
 std::vector<int> ProblemLayout::point_structure(int phase, int coordinate, int index) const {
   const int var = point_var(phase, coordinate, index);
   if (var >= 0) return {var};
-  if (locked(coordinate) || phase == 0) return {};
+  if (locked(coordinate)) return {};
+  if (phase == 0) return start_.active ? std::vector<int>{duration_var(0)} : std::vector<int>{};
   return {point_var(phase - 1, coordinate, 6), point_var(phase - 1, coordinate, 7),
           point_var(phase - 1, coordinate, 8), duration_var(phase - 1), duration_var(phase)};
 }
@@ -139,13 +162,14 @@ void ProblemLayout::add_small_rows() {
     return v;
   };
   const int P = phases();
-  // Position limits of the points continuity computes.
-  for (int k = 1; k < P; ++k)
+  // Position limits of the points continuity computes, and of a window's p_1, p_2 in phase 0
+  // (the start map; p_0 is the state, which make_window checks).
+  for (int k = start_.active ? 0 : 1; k < P; ++k)
     for (int c = 6; c < coordinates_; ++c) {
       if (locked(c)) continue;
       const model::JointLimits& lim = model.limits[static_cast<std::size_t>(c - 6)];
       if (!std::isfinite(lim.position_min) && !std::isfinite(lim.position_max)) continue;
-      for (int j = 0; j < kSharedControlPoints; ++j) {
+      for (int j = k == 0 ? 1 : 0; j < kSharedControlPoints; ++j) {
         SmallRow row;
         row.vars = unique(point_structure(k, c, j));
         row.lower = std::isfinite(lim.position_min) ? lim.position_min : -kInfinity;
@@ -327,8 +351,8 @@ void ProblemLayout::variable_bounds(double* lower, double* upper) const {
     upper[duration_var(k)] = phase.duration_max_s;
     for (std::size_t a = 0; a < phase.placements.size(); ++a) {
       const int p = phase.placements[a];
-      const bool made = k > 0 && !s.active(p, k - 1);
-      const bool broken = k + 1 < phases() && !s.active(p, k + 1);
+      const bool made = s.made_at_start(p, k);
+      const bool broken = s.broken_at_end(p, k);
       const int start = share_var(k, static_cast<int>(a), false);
       const int end = share_var(k, static_cast<int>(a), true);
       // A contact that persists through a phase end keeps a share of at least minimum_share
@@ -415,6 +439,16 @@ Plan ProblemLayout::plan(const double* z) const {
   plan.discretisation = options_.discretisation;
   plan.taylor_order = options_.taylor_order;
   plan.coordinate_names = coordinate_names(s.robot.model);
+  if (s.cut.active) {
+    plan.window.active = true;
+    plan.window.first_phase = s.cut.first_phase;
+    plan.window.phase_count = phases();
+    plan.window.start_time_s = s.cut.start_time_s;
+    plan.window.elapsed_s = s.cut.elapsed_s;
+    plan.window.x = s.cut.x;
+    plan.window.dx = s.cut.dx;
+    plan.window.ddx = s.cut.ddx;
+  }
   for (int k = 0; k < phases(); ++k) {
     PlanPhase phase;
     phase.duration_s = duration(k);
@@ -429,6 +463,19 @@ Plan ProblemLayout::plan(const double* z) const {
   for (std::size_t p = 0; p < s.placements.size(); ++p)
     plan.placements.push_back(placement_pose(static_cast<int>(p), z));
   return plan;
+}
+
+void StartMap::load(const ScenarioCut& cut, double T) {
+  // [q, q', q''](0) = E (p_0, p_1, p_2), derivatives per interval unit: q' = h q̇, q'' = h² q̈.
+  const Eigen::Matrix3d E_inv = phase_start_matrix().inverse();
+  const double h = T / kIntervalsPerPhase;
+  for (int c = 0; c < cut.x.size(); ++c) {
+    const Eigen::Vector3d d(cut.x(c), h * cut.dx(c), h * h * cut.ddx(c));
+    const Eigen::Vector3d dd_dT(0.0, cut.dx(c) / kIntervalsPerPhase,
+                                2.0 * h * cut.ddx(c) / kIntervalsPerPhase);
+    value.row(c) = (E_inv * d).transpose();
+    derivative.row(c) = (E_inv * dd_dT).transpose();
+  }
 }
 
 const char* component_name(int e) {

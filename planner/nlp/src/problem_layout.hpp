@@ -31,6 +31,16 @@ struct SmallRow {
   ConstraintInfo info;
 };
 
+// Phase 0's first three control points of a window (Scenario::cut): from the state at its start,
+// p_{0..2} = E⁻¹ (x, h ẋ, h² ẍ) with h = T_0 / 6 (bspline.hpp's phase_start_matrix), so they depend
+// on phase 0's duration like the continuity maps on theirs.
+struct StartMap {
+  bool active = false;
+  Eigen::MatrixXd value, derivative;  // coordinates × 3: p_j and ∂p_j/∂T_0
+  void load(const ScenarioCut& cut, double T);
+  double d_dT(int coordinate, int index) const { return derivative(coordinate, index); }
+};
+
 class ProblemLayout {
  public:
   ProblemLayout(const Scenario& scenario, const ProblemOptions& options);
@@ -95,6 +105,7 @@ class ProblemLayout {
   std::vector<std::vector<int>> share_vars_;
   std::vector<int> free_vars_;
   Eigen::VectorXd initial_;
+  StartMap start_;
   // Loaded state.
   std::vector<double> durations_;
   std::vector<ContinuityMap> continuity_;  // continuity_[k]: from phase k−1 into phase k (k ≥ 1)

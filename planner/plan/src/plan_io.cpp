@@ -236,6 +236,17 @@ void write_plan(const Plan& plan, const std::string& path) {
                    {"nlp", s.nlp_seconds},
                    {"solver", s.solver_seconds}}}};
   j["verification"] = write_verification(plan.verification);
+  if (plan.window.active) {
+    const PlanWindow& w = plan.window;
+    const auto vector = [](const Eigen::VectorXd& v) {
+      return std::vector<double>(v.data(), v.data() + v.size());
+    };
+    j["window"] = {{"first_phase", w.first_phase},
+                   {"phase_count", w.phase_count},
+                   {"start_time_s", w.start_time_s},
+                   {"elapsed_s", w.elapsed_s},
+                   {"start", {{"x", vector(w.x)}, {"dx", vector(w.dx)}, {"ddx", vector(w.ddx)}}}};
+  }
 
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot open for writing");
@@ -333,6 +344,26 @@ Plan read_plan(const std::string& path) {
   }
   plan.solver = read_solver(r, r.member(j, "", "solver"), "solver");
   plan.verification = read_verification(r, r.member(j, "", "verification"), "verification");
+  if (j.contains("window")) {
+    const json& w = r.member(j, "", "window");
+    PlanWindow& window = plan.window;
+    window.active = true;
+    window.first_phase = static_cast<int>(r.integer_at(w, "window", "first_phase"));
+    window.phase_count = static_cast<int>(r.integer_at(w, "window", "phase_count"));
+    window.start_time_s = r.number_at(w, "window", "start_time_s");
+    window.elapsed_s = r.number_at(w, "window", "elapsed_s");
+    if (window.phase_count != static_cast<int>(plan.phases.size()))
+      r.fail("window.phase_count",
+             "expected the plan's " + std::to_string(plan.phases.size()) + " phases");
+    const json& start = r.member(w, "window", "start");
+    const auto vector = [&](const char* key) {
+      const std::vector<double> v = r.numbers_at(start, "window.start", key, coordinates);
+      return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), coordinates));
+    };
+    window.x = vector("x");
+    window.dx = vector("dx");
+    window.ddx = vector("ddx");
+  }
   return plan;
 }
 

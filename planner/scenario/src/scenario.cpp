@@ -596,6 +596,36 @@ bool Scenario::active(int placement, int phase) const {
   return p.first_phase <= phase && phase <= p.last_phase;
 }
 
+bool Scenario::made_at_start(int placement, int phase) const {
+  if (!active(placement, phase)) return false;
+  if (phase > 0) return !active(placement, phase - 1);
+  if (!cut.active || cut.elapsed_s > 0.0) return false;
+  return std::find(cut.before.begin(), cut.before.end(), placement) == cut.before.end();
+}
+
+bool Scenario::broken_at_end(int placement, int phase) const {
+  return active(placement, phase) && phase + 1 < static_cast<int>(phases.size()) &&
+         !active(placement, phase + 1);
+}
+
+int Scenario::placement_before(int body, int phase) const {
+  if (phase > 0) {
+    for (const int p : phases[static_cast<std::size_t>(phase - 1)].placements)
+      if (placements[static_cast<std::size_t>(p)].body == body) return p;
+    return -1;
+  }
+  for (const int p : cut.before)
+    if (placements[static_cast<std::size_t>(p)].body == body) return p;
+  return -1;
+}
+
+int Scenario::placement_after(int body, int phase) const {
+  if (phase + 1 >= static_cast<int>(phases.size())) return -1;
+  for (const int p : phases[static_cast<std::size_t>(phase + 1)].placements)
+    if (placements[static_cast<std::size_t>(p)].body == body) return p;
+  return -1;
+}
+
 Scenario load_scenario(const std::string& path) {
   const std::string text = model::config::read_text_file(path);
   return load_scenario_text(text, path);

@@ -159,9 +159,12 @@ class Adapter final : public Ipopt::TNLP {
                              const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     iterations_ = iter;
     last_violation_ = inf_pr;
-    if (settings_.progress)
-      settings_.progress({round_, iter, obj, inf_pr,
-                          std::chrono::duration<double>(Clock::now() - start_).count()});
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    if (settings_.progress) settings_.progress({round_, iter, obj, inf_pr, elapsed});
+    if (settings_.deadline_s > 0.0 && elapsed >= settings_.deadline_s) {
+      deadline_ = true;
+      return false;
+    }
     return !stalled(iter, obj, inf_pr);
   }
   // Feasible, and no relative decrease of stall_decrease since the last one that was.
@@ -190,6 +193,7 @@ class Adapter final : public Ipopt::TNLP {
 
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
   bool stalled_ = false;           // the round was ended by stalled()
+  bool deadline_ = false;          // the round was ended by the deadline
   double last_violation_ = 1e300;  // IPOPT's primal infeasibility at the last iteration
   double cost_ = 0.0;
   int iterations_ = 0;
@@ -310,16 +314,35 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
   // Margins at the starting point, capped: measured where the contacts may not hold yet, they
   // could otherwise exceed the limits' ranges.
   const Eigen::VectorXd& first = warm && warm->valid() ? warm->z : z0;
-  if (taylor) problem.update_margins(first.data(), true);
+  // update_margins throws where the contact distribution is singular: a failed solve, not an
+  // exception out of solve() (its promise).
+  const auto margins = [&](const Eigen::VectorXd& z, bool cap, double& moved) {
+    try {
+      moved = problem.update_margins(z.data(), cap);
+      return true;
+    } catch (const std::exception& e) {
+      result.success = false;
+      result.status = std::string("Margins_Not_Evaluable: ") + e.what();
+      return false;
+    }
+  };
+  double ignored = 0.0;
+  if (taylor && settings.measure_start_margins && !margins(first, true, ignored)) {
+    result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    return result;
+  }
   WarmStart current;
   if (warm && warm->valid()) current = *warm;
+  // One application for every round: its options are read again by each OptimizeTNLP.
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
+  set_options(*app, settings, current.valid());
+  if (app->Initialize() != Ipopt::Solve_Succeeded) {
+    result.status = "Invalid_Option";
+    result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    return result;
+  }
   for (int round = 0; round < std::max(1, settings.max_margin_rounds); ++round) {
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    set_options(*app, settings, current.valid());
-    if (app->Initialize() != Ipopt::Solve_Succeeded) {
-      result.status = "Invalid_Option";
-      break;
-    }
+    if (round > 0) set_options(*app, settings, current.valid());
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
     {
@@ -336,8 +359,12 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
                         adapter->status_ == Ipopt::STOP_AT_TINY_STEP) &&
                        adapter->last_violation_ <= settings.acceptable_violation;
     // IPOPT's infeasibility is in its own row scaling: a stalled point must meet ours as well.
-    const bool kept = (stalled || stuck) && worst_rows(problem, adapter->solution_.z).empty();
-    result.status = stalled         ? "Feasible_Cost_Stalled"
+    const bool deadline = adapter->deadline_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
+    const bool kept = (stalled || stuck || deadline) && adapter->solution_.valid() &&
+                      worst_rows(problem, adapter->solution_.z).empty();
+    result.deadline = deadline;
+    result.status = deadline        ? (kept ? "Deadline_Feasible" : "Deadline_Infeasible")
+                    : stalled       ? "Feasible_Cost_Stalled"
                     : stuck && kept ? "Feasible_No_Progress"
                                     : status_name(adapter->status_);
     result.cost = adapter->cost_;
@@ -347,9 +374,10 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
       current = adapter->solution_;
       result.solution = current;
     }
-    if (!result.success || !taylor) break;
+    if (!result.success || !taylor || deadline) break;
     // Margins at the solution: settled when the solution satisfies the bounds they give.
-    const double moved = problem.update_margins(current.z.data(), false);
+    double moved = 0.0;
+    if (!margins(current.z, false, moved)) break;
     if (settings.margin_round)
       settings.margin_round(round, moved, moved <= settings.margin_settle,
                             problem.margin_shortfalls(5));

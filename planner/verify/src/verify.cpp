@@ -15,6 +15,7 @@ namespace mcpc::planner {
 namespace {
 
 constexpr double kRelativeTolerance = 1e-9;
+constexpr double kStartTolerance = 1e-6;  // start_state (verify.hpp)
 
 void consider(FamilyReport& report, double margin, double bound, const MarginLocation& where) {
   ++report.checks;
@@ -58,6 +59,8 @@ const char* family_name(ConstraintFamily family) {
       return "swing_clearance";
     case ConstraintFamily::placement_target:
       return "placement_target";
+    case ConstraintFamily::start_state:
+      return "start_state";
   }
   return "?";
 }
@@ -80,6 +83,8 @@ const char* family_unit(ConstraintFamily family) {
       return "rad";
     case ConstraintFamily::placement_target:
       return "m or rad";
+    case ConstraintFamily::start_state:
+      return "m, rad /s^d";
   }
   return "?";
 }
@@ -118,19 +123,35 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
       consider(target, 0.0 - std::abs(plan.placements[p](c) - wanted), wanted,
                where);  // +0, not −0
     }
+  // The start: a window's own state, a whole plan's rest.
+  {
+    auto& start = report.families[static_cast<std::size_t>(ConstraintFamily::start_state)];
+    const PlanSample& s0 = sampler.sample(0.0);
+    const PlanWindow& w = plan.window;
+    for (int d = 0; d < 3; ++d) {
+      if (d == 0 && !w.active) continue;
+      const Eigen::VectorXd& value = d == 0 ? s0.x : d == 1 ? s0.dx : s0.ddx;
+      for (Eigen::Index c = 0; c < value.size(); ++c) {
+        const double wanted = !w.active ? 0.0 : d == 0 ? w.x(c) : d == 1 ? w.dx(c) : w.ddx(c);
+        MarginLocation where;
+        where.t_s = 0.0;
+        where.phase = 0;
+        where.component = d;
+        where.coordinate = static_cast<int>(c);
+        const double tolerance = kStartTolerance * std::max(1.0, std::abs(wanted));
+        consider(start, tolerance - std::abs(value(c) - wanted), 1.0, where);
+      }
+    }
+  }
   // Per phase and contact body: in contact in the phase before (it lifts off at this phase's
   // start) and in the phase after (it lands at its end), which relaxes the clearance there.
-  const auto body_active = [&](int phase, int body) {
-    if (phase < 0 || phase >= static_cast<int>(scenario.phases.size())) return false;
-    for (const int p : scenario.phases[static_cast<std::size_t>(phase)].placements)
-      if (scenario.placements[static_cast<std::size_t>(p)].body == body) return true;
-    return false;
-  };
   std::vector<std::vector<std::array<bool, 2>>> lifts_lands(scenario.phases.size());
   for (std::size_t k = 0; k < scenario.phases.size(); ++k)
-    for (std::size_t c = 0; c < scenario.contacts.size(); ++c)
-      lifts_lands[k].push_back({body_active(static_cast<int>(k) - 1, static_cast<int>(c)),
-                                body_active(static_cast<int>(k) + 1, static_cast<int>(c))});
+    for (std::size_t c = 0; c < scenario.contacts.size(); ++c) {
+      const int phase = static_cast<int>(k), body = static_cast<int>(c);
+      lifts_lands[k].push_back({scenario.placement_before(body, phase) >= 0,
+                                scenario.placement_after(body, phase) >= 0});
+    }
   // Target frames of the placements (solved poses).
   std::vector<Eigen::Matrix3d> target_R;
   for (const auto& pose : plan.placements)
@@ -236,6 +257,12 @@ std::string describe(const MarginLocation& where, ConstraintFamily family,
     add("joint " + scenario.robot.model.joint_names()[static_cast<std::size_t>(where.joint)]);
     if (family == ConstraintFamily::joint_position && where.component >= 0)
       add(where.component == 0 ? "lower limit" : "upper limit");
+  }
+  if (family == ConstraintFamily::start_state && where.coordinate >= 0) {
+    add(coordinate_names(scenario.robot.model)[static_cast<std::size_t>(where.coordinate)]);
+    const char* const orders[] = {"position", "velocity", "acceleration"};
+    if (where.component >= 0 && where.component < 3) add(orders[where.component]);
+    return text;
   }
   if (family == ConstraintFamily::placement_target && where.placement >= 0) {
     const Placement& placement = scenario.placements[static_cast<std::size_t>(where.placement)];

@@ -62,6 +62,18 @@ struct VerificationSummary {
   std::vector<Family> families;
 };
 
+// A window's place in its scenario (plan.json's `window`, docs/windows.md): the scenario phases it
+// covers, the scenario time it starts at, the time already spent in its first phase, and its
+// starting state (coordinates, their first and second derivatives). Inactive for a whole plan.
+struct PlanWindow {
+  bool active = false;
+  int first_phase = 0;
+  int phase_count = 0;
+  double start_time_s = 0.0;
+  double elapsed_s = 0.0;
+  Eigen::VectorXd x, dx, ddx;
+};
+
 struct Plan {
   std::string scenario_name;
   std::string scenario_file;  // as given when planning (informative)
@@ -77,6 +89,7 @@ struct Plan {
   std::string robot;       // the robot model's name (Scenario::robot.model.name)
   std::string robot_file;  // its YAML as the scenario named it (informative)
   VerificationSummary verification;
+  PlanWindow window;  // set for a window of the preview controller; its phases are a cut
 
   // The phases as a SplineTrajectory: durations, phase 0's 9 control points and the 6 free ones
   // of every later phase (the shared ones follow from continuity, as the planner computes them).
@@ -99,9 +112,13 @@ void check_plan(const Plan& plan, const Scenario& scenario, const std::string& w
 void write_plan(const Plan& plan, const std::string& path);
 // Reads plan.json; every error names the file and the field. The embedded scenario is parsed
 // again (load_scenario_text, anchored at scenario_file), so `scenario` is filled as well, and the
-// plan is checked against it (check_plan).
+// plan is checked against it (check_plan). A window's plan gets its cut of the scenario
+// (window_scenario), the placements made before it at the plan's poses.
 Plan read_plan(const std::string& path, Scenario& scenario);
 // The same without the scenario: the file's own structure only (sizes within the plan).
 Plan read_plan(const std::string& path);
+// The cut of `full` a window's plan covers (cut_scenario with the plan's window and its poses of
+// the placements made before the window). Throws std::runtime_error starting with `where`.
+Scenario window_scenario(const Scenario& full, const Plan& plan, const std::string& where);
 
 }  // namespace mcpc::planner

@@ -84,6 +84,29 @@ struct CostWeights {
 
 using SolverOption = std::variant<std::string, int, double>;
 
+// Where a scenario was cut out of a longer one: a window of the preview controller
+// (docs/windows.md, planner/scenario/window_cut.hpp). Unset (`active` false) for a scenario read
+// from a file.
+struct ScenarioCut {
+  bool active = false;
+  int first_phase = 0;  // the full scenario's index of phase 0
+  int phase_count = 0;  // phases kept
+  double start_time_s =
+      0.0;  // the full scenario's time at phase 0's start (executing plan's clock)
+  // Time already spent in the full scenario's phase `first_phase` when phase 0 starts (0: the cut
+  // is at that phase's boundary). > 0: the contacts of phase 0 are made already, their force
+  // shares at its start free.
+  double elapsed_s = 0.0;
+  // This scenario's placements → the full scenario's (placement indices).
+  std::vector<int> source_placements;
+  // Placements (this scenario's indices) active just before phase 0: the full scenario's phase
+  // before the cut; those of them active in no phase here are kept for the swing rows' ground.
+  std::vector<int> before;
+  // The state at phase 0's start: every coordinate (6 base, joints), its first and second time
+  // derivatives. Phase 0's first three control points follow from it (window_start_map).
+  Eigen::VectorXd x, dx, ddx;
+};
+
 struct Scenario {
   std::string name;
   std::string file;    // the YAML it was read from
@@ -105,11 +128,25 @@ struct Scenario {
   int taylor_order = 5;  // one of planner::kTaylorOrders
   Hessian hessian = Hessian::limited_memory;
   std::vector<std::pair<std::string, SolverOption>> solver_options;  // passed to IPOPT as given
+  ScenarioCut cut;  // set for a window cut out of a longer scenario (window_cut.hpp)
 
   int joint_count() const { return robot.model.joint_count(); }
   int coordinate_count() const { return 6 + joint_count(); }
   // Whether placement p is active in phase k.
   bool active(int placement, int phase) const;
+  // The contact rule at phase boundaries, the one place it is written (the layout, the problem's
+  // bounds, the swing rows and the verifier use it): placement p active in phase k is *made* at
+  // k's start when it was not active in the phase before (phase 0 of a file's scenario starts
+  // standing, nothing made; a window cut at a boundary knows the phase before it, one cut inside
+  // a phase has its contacts made already), and *broken* at k's end when it is not active in the
+  // phase after (the last phase ends at rest: nothing broken). Its force share is 0 there.
+  bool made_at_start(int placement, int phase) const;
+  bool broken_at_end(int placement, int phase) const;
+  // The placement contact body `body` stays on in the phase before phase k (the one it left),
+  // and in the phase after it (the one it lands on); −1 when it is in the air there or there is
+  // no such phase (a window's phase 0 knows the phase before it through cut.before).
+  int placement_before(int body, int phase) const;
+  int placement_after(int body, int phase) const;
   // Height of the ground under a point: the highest horizontal plane (z = 0 without any) and the
   // tops of the boxes whose footprint holds (x, y) and whose bottom is below the point (a platform
   // under a foot, a table under a hand — not a table over the point).

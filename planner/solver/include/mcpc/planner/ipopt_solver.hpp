@@ -56,7 +56,16 @@ struct SolveSettings {
   // 0 iterations: never.
   int stall_iterations = 100;
   double stall_decrease = 0.01;
-  int max_margin_rounds = 4;    // solves until the margins settle, at most
+  int max_margin_rounds = 4;  // solves until the margins settle, at most
+  // Wall time (s, from solve()'s start) after which IPOPT is stopped at its current iterate: the
+  // result says "Deadline_Feasible" (success: every row holds there, optimality not certified)
+  // or "Deadline_Infeasible", and `deadline` is set. 0: none. IPOPT 3.11 hands back the iterate
+  // it stopped at, not the best one seen (docs/windows.md).
+  double deadline_s = 0.0;
+  // Measure the margins at the starting point before the first round (capped). false keeps the
+  // problem's current margins: a problem of the same shape solved again (a new state, a shift)
+  // carries over the margins of its last solve.
+  bool measure_start_margins = true;
   double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
   // The Hessian IPOPT works with; unset: the scenario's in plan_scenario, L-BFGS in solve().
   std::optional<Hessian> hessian;
@@ -77,9 +86,10 @@ struct Violation {
 };
 
 struct SolveResult {
-  bool success = false;  // every constraint met (optimal, acceptable, or feasible and stalled)
-  std::string status;    // IPOPT's, e.g. "Solve_Succeeded", or "Feasible_Cost_Stalled"
-  int iterations = 0;    // all rounds
+  bool success = false;   // every constraint met (optimal, acceptable, or feasible and stalled)
+  bool deadline = false;  // stopped by SolveSettings::deadline_s
+  std::string status;     // IPOPT's, e.g. "Solve_Succeeded", or "Feasible_Cost_Stalled"
+  int iterations = 0;     // all rounds
   int rounds = 0;
   double seconds = 0.0;
   double solver_seconds = 0.0;  // inside IPOPT (its linear algebra, line search, L-BFGS)

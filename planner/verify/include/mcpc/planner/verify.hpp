@@ -20,6 +20,10 @@
 //                        (it lands), as the NLP relaxes them, m
 //   placement_target     −|pose_k − target_k|                    per imposed (κ = 1) component of
 //                        every placement: the plan's pose must be the scenario's target, m or rad
+//   start_state          δ − |x⁽ᵈ⁾(0) − wanted|                  per coordinate and derivative d:
+//                        a window's plan (Plan::window) starts at its own state (positions,
+//                        velocities, accelerations), a whole plan at rest (d = 1, 2: zero);
+//                        δ = 1e-6 · max(1, |wanted|), units of the coordinate per s^d
 // The frame is the contact body's (ContactBody::frame), the target the plan's solved pose of the
 // placement (Plan::placements). ground(x, y) is the highest of the horizontal planes (the floor; z
 // = 0 when the scenario has none) and of the tops of the boxes whose footprint holds (x, y) and
@@ -49,8 +53,9 @@ enum class ConstraintFamily {
   contact_orientation,
   swing_clearance,
   placement_target,
+  start_state,
 };
-inline constexpr int kConstraintFamilies = 9;
+inline constexpr int kConstraintFamilies = 10;
 
 const char* family_name(ConstraintFamily family);
 const char* family_unit(ConstraintFamily family);
@@ -59,11 +64,12 @@ const char* family_unit(ConstraintFamily family);
 struct MarginLocation {
   double t_s = 0.0;
   int phase = -1;
-  int joint = -1;      // model joint index
-  int contact = -1;    // Scenario::contacts index
-  int point = -1;      // index in that contact's points
-  int placement = -1;  // Scenario::placements index
-  int component = -1;  // family-specific: x, y, z (0..2), min/max (0, 1), pose component (0..5)
+  int joint = -1;       // model joint index
+  int contact = -1;     // Scenario::contacts index
+  int point = -1;       // index in that contact's points
+  int placement = -1;   // Scenario::placements index
+  int component = -1;   // family-specific: x, y, z (0..2), min/max (0, 1), pose component (0..5)
+  int coordinate = -1;  // start_state: the trajectory coordinate (6 base, then the joints)
 };
 
 struct FamilyReport {

@@ -1,0 +1,467 @@
+// Windows of the preview controller (window.hpp, window_cut.hpp, state.hpp; docs/windows.md):
+// the derivatives of a window's NLP (a non-rest start, a shortened first phase) and of a scenario
+// with free placement components against finite differences; the weight shift's windows planned
+// and verified from the plan's own state and from a perturbed one; warm re-solves.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <Eigen/Geometry>
+
+#include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/sampler.hpp"
+#include "mcpc/planner/shift.hpp"
+#include "mcpc/planner/state.hpp"
+#include "mcpc/planner/verify.hpp"
+#include "mcpc/planner/window.hpp"
+#include "mcpc/planner/window_cut.hpp"
+#include "nlp_test_support.hpp"
+#include "solve_test_support.hpp"
+
+namespace mcpc::planner {
+namespace {
+
+using test::legs_scenario;
+using test::shipped_scenario;
+
+// A point inside the bounds near z (1 % of each bounded range, at most 0.01).
+Eigen::VectorXd perturbed(const MotionProblem& problem, Eigen::VectorXd z, unsigned seed) {
+  Eigen::VectorXd lower(z.size()), upper(z.size()), gl(problem.constraint_count()),
+      gu(problem.constraint_count());
+  problem.bounds(lower.data(), upper.data(), gl.data(), gu.data());
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < z.size(); ++i) {
+    if (lower(i) == upper(i)) continue;
+    const double range = std::min(upper(i) - lower(i), 1.0);
+    z(i) = std::clamp(z(i) + 0.01 * range * u(rng), lower(i), upper(i));
+  }
+  return z;
+}
+
+// The Jacobian's columns `columns` (all when empty) and the gradient against central differences.
+// h ≈ ε^(1/3) balances truncation O(h²) and rounding O(ε/h); the error is then ~ε^(2/3) ≈ 4e-11
+// of the second derivatives' scale, so 1e-5 of a row's largest entry (rows are scaled to O(1))
+// catches a wrong entry with a wide berth. An entry outside the structure fails as well.
+void expect_derivatives_match_differences(MotionProblem& problem, const Eigen::VectorXd& z,
+                                          std::vector<int> columns = {}) {
+  const int n = problem.variable_count(), m = problem.constraint_count();
+  if (columns.empty())
+    for (int j = 0; j < n; ++j) columns.push_back(j);
+  std::vector<int> rows(static_cast<std::size_t>(problem.jacobian_nonzeros())), cols(rows.size());
+  problem.jacobian_structure(rows.data(), cols.data());
+  Eigen::VectorXd values(static_cast<Eigen::Index>(rows.size()));
+  ASSERT_TRUE(problem.jacobian(z.data(), values.data()));
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
+      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false);
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    J(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
+    structural(rows[e], cols[e]) = true;
+  }
+  Eigen::VectorXd grad(n);
+  ASSERT_TRUE(problem.gradient(z.data(), grad.data()));
+  const Eigen::VectorXd row_scale = J.cwiseAbs().rowwise().maxCoeff().cwiseMax(1.0);
+  const double h = 6e-6;
+  Eigen::VectorXd gp(m), gm(m), zp = z, zm = z;
+  double worst = 0.0, worst_gradient = 0.0;
+  int wrong = 0, wrong_structure = 0;
+  for (const int j : columns) {
+    zp(j) = z(j) + h;
+    zm(j) = z(j) - h;
+    double fp = 0.0, fm = 0.0;
+    // Values and cost at the same point in a row: the problem evaluates the intervals once.
+    ASSERT_TRUE(problem.constraints(zp.data(), gp.data()));
+    ASSERT_TRUE(problem.objective(zp.data(), fp));
+    ASSERT_TRUE(problem.constraints(zm.data(), gm.data()));
+    ASSERT_TRUE(problem.objective(zm.data(), fm));
+    zp(j) = zm(j) = z(j);
+    const Eigen::VectorXd fd = (gp - gm) / (2 * h);
+    for (int r = 0; r < m; ++r) {
+      const double error = std::abs(fd(r) - J(r, j)) / row_scale(r);
+      worst = std::max(worst, error);
+      if (!structural(r, j) && std::abs(fd(r)) > 1e-6 * row_scale(r)) ++wrong_structure;
+      if (error > 1e-5 && wrong++ < 5)
+        ADD_FAILURE() << "row " << r << " (" << problem.describe(r).family << ", "
+                      << problem.describe(r).what << ", phase " << problem.describe(r).phase
+                      << ") column " << j << ": analytic " << J(r, j) << ", differences " << fd(r);
+    }
+    const double fd_gradient = (fp - fm) / (2 * h);
+    const double gradient_error =
+        std::abs(fd_gradient - grad(j)) / std::max(1.0, std::abs(grad(j)));
+    worst_gradient = std::max(worst_gradient, gradient_error);
+    EXPECT_LT(gradient_error, 1e-5)
+        << "gradient column " << j << ": analytic " << grad(j) << ", differences " << fd_gradient;
+  }
+  std::printf(
+      "%d variables, %d rows, %zu columns checked; worst relative errors: Jacobian %.2e, "
+      "gradient %.2e\n",
+      n, m, columns.size(), worst, worst_gradient);
+  EXPECT_EQ(wrong_structure, 0) << "non-zeros outside the structure";
+}
+
+// A window of a three-phase legs scenario (the right foot lifts at the end of the second), cut
+// 0.3 s into its first phase, from a moving state.
+Scenario moving_window() {
+  const Scenario full = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {0, 1}, {1}});
+  CutRequest request;
+  request.first_phase = 0;
+  request.phase_count = 3;
+  request.elapsed_s = 0.3;
+  request.start_time_s = 0.3;
+  request.x = test::half_sitting_coordinates(full.robot);
+  const int n = full.coordinate_count();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  request.dx = Eigen::VectorXd::Zero(n);
+  request.ddx = Eigen::VectorXd::Zero(n);
+  for (int c = 0; c < n; ++c) {
+    if (c >= 6 && full.locked[static_cast<std::size_t>(c - 6)]) continue;
+    request.dx(c) = 0.05 * u(rng);
+    request.ddx(c) = 0.2 * u(rng);
+  }
+  std::vector<Eigen::Matrix<double, 6, 1>> poses;
+  for (const Placement& p : full.placements) poses.push_back(p.target);
+  return cut_scenario(full, request, poses);
+}
+
+TEST(Window, TheCutKeepsItsPhasesBoundaryContextAndStart) {
+  // Both feet, then the left one only: rf0 (placement 0) is left at the boundary.
+  const Scenario full = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  CutRequest request;
+  request.first_phase = 1;
+  request.phase_count = 1;
+  request.x = test::half_sitting_coordinates(full.robot);
+  request.dx = request.ddx = Eigen::VectorXd::Zero(full.coordinate_count());
+  std::vector<Eigen::Matrix<double, 6, 1>> poses;
+  for (const Placement& p : full.placements) poses.push_back(p.target);
+  poses[1](0) += 0.01;  // the executing plan's pose of lf0
+  const Scenario cut = cut_scenario(full, request, poses);
+  ASSERT_EQ(cut.phases.size(), 1u);
+  ASSERT_EQ(cut.placements.size(), 2u);  // rf0 kept for the ground it was left on
+  EXPECT_TRUE(cut.cut.active);
+  EXPECT_EQ(cut.cut.before.size(), 2u);
+  EXPECT_FALSE(cut.active(0, 0));
+  EXPECT_EQ(cut.placement_before(0, 0), 0);  // the right foot left rf0
+  EXPECT_EQ(cut.placement_after(0, 0), -1);  // and stays in the air to the end
+  EXPECT_FALSE(cut.made_at_start(1, 0));     // lf0 is carried over: not made at the cut
+  EXPECT_FALSE(cut.broken_at_end(1, 0));     // the last phase ends at rest
+  EXPECT_DOUBLE_EQ(cut.placements[1].target(0), poses[1](0));  // already made: where it is
+  // A cut at a boundary where a contact is made knows it is made there (its share 0).
+  const Scenario landing_full = legs_scenario(MCPC_CONFIG_DIR, {{1}, {0, 1}});
+  const Scenario landing = cut_scenario(landing_full, request, poses);
+  EXPECT_TRUE(landing.made_at_start(0, 0));
+  EXPECT_FALSE(landing.made_at_start(1, 0));
+  EXPECT_DOUBLE_EQ(landing.placements[0].target(0), landing_full.placements[0].target(0));
+  // Inside a phase: every contact is made already, its share free.
+  request.elapsed_s = 0.2;
+  const Scenario inside = cut_scenario(landing_full, request, poses);
+  EXPECT_FALSE(inside.made_at_start(0, 0));
+  EXPECT_DOUBLE_EQ(inside.placements[0].target(0), poses[0](0));
+  EXPECT_NEAR(inside.phases[0].duration_min_s, 0.3, 1e-12);  // 0.5 − 0.2
+  EXPECT_NEAR(inside.phases[0].duration_max_s, 2.8, 1e-12);
+  request.phase_count = 2;
+  EXPECT_THROW(cut_scenario(full, request, poses), std::invalid_argument);
+}
+
+TEST(Window, DerivativesFromAMovingStartMatchFiniteDifferences) {
+  const Scenario s = moving_window();
+  ProblemOptions options;
+  options.threads = 2;
+  auto problem = MotionProblem::create(s, options);
+  TrajectoryGuess guess = test::standing_guess(s, s.cut.x);
+  guess.durations_s[0] = 0.7;
+  const Eigen::VectorXd z = perturbed(*problem, problem->variables(guess), 11);
+  expect_derivatives_match_differences(*problem, z);
+  // Phase 0 starts at the state, whatever its duration.
+  const Plan plan = problem->plan(z.data());
+  const SplineTrajectory trajectory = plan.trajectory();
+  Eigen::VectorXd x, dx, ddx;
+  trajectory.evaluate(0.0, x, dx, ddx);
+  EXPECT_LT((x - s.cut.x).norm(), 1e-12);
+  EXPECT_LT((dx - s.cut.dx).norm(), 1e-12);
+  EXPECT_LT((ddx - s.cut.ddx).norm(), 1e-10);
+}
+
+TEST(Window, GridDerivativesFromAMovingStartMatchFiniteDifferences) {
+  const Scenario s = moving_window();
+  ProblemOptions options;
+  options.discretisation = Discretisation::grid;
+  options.threads = 2;
+  auto problem = MotionProblem::create(s, options);
+  const Eigen::VectorXd z =
+      perturbed(*problem, problem->variables(test::standing_guess(s, s.cut.x)), 5);
+  expect_derivatives_match_differences(*problem, z);
+}
+
+// The kick's hand placement has free components (κ = 0 for x, y, yaw): their columns.
+TEST(Window, FreePlacementComponentDerivativesMatchFiniteDifferences) {
+  const Scenario s = shipped_scenario("kick_hand_on_table");
+  ProblemOptions options;
+  options.threads = 2;
+  auto problem = MotionProblem::create(s, options);
+  TrajectoryGuess guess = test::standing_guess(s, test::half_sitting_coordinates(s.robot));
+  const Eigen::VectorXd z0 = problem->variables(guess);
+  for (auto& pose : guess.placements) pose += Eigen::Matrix<double, 6, 1>::Constant(0.01);
+  const Eigen::VectorXd z1 = problem->variables(guess);
+  std::vector<int> columns;
+  for (int j = 0; j < z0.size(); ++j)
+    if (z0(j) != z1(j)) columns.push_back(j);
+  ASSERT_EQ(columns.size(), 3u);  // x, y, yaw of right_hand_on_table
+  // A posture with the hand near the table (its rows are far from constant there) would need a
+  // plan; the standing posture perturbed gives non-zero derivatives of the contact rows all the
+  // same, as the hand's error depends on its placement's free components.
+  const Eigen::VectorXd z = perturbed(*problem, z0, 17);
+  expect_derivatives_match_differences(*problem, z, columns);
+}
+
+// The weight shift planned once for the solve tests below.
+class WeightShiftWindows : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    full_ = new Scenario(shipped_scenario("weight_shift"));
+    SolveSettings settings;
+    offline_ = new PlanningOutcome(plan_scenario(*full_, ProblemOptions{}, settings));
+    ASSERT_TRUE(offline_->result.success) << offline_->result.status;
+  }
+  static void TearDownTestSuite() {
+    delete offline_;
+    delete full_;
+  }
+  static SolveSettings settings() {
+    SolveSettings s;
+    s.max_iterations = 1000;
+    return s;
+  }
+  // Plans and verifies the window; checks that its plan starts at its state.
+  static PlanningOutcome plan_and_verify(const Window& window, const WarmStart* warm = nullptr) {
+    PlanningOutcome outcome = plan_window(window, ProblemOptions{}, settings(), warm);
+    const SolveResult& r = outcome.result;
+    std::printf(
+        "window at %.3f s (phases %d..%d): %s, %d iterations, %.2f s; %d variables, %d "
+        "rows\n",
+        window.start_time_s, window.first_phase, window.first_phase + window.phase_count - 1,
+        r.status.c_str(), r.iterations, r.seconds, outcome.variables, outcome.constraints);
+    EXPECT_TRUE(r.success) << r.status;
+    const VerificationReport report = verify_plan(outcome.plan, window.scenario, 1000.0);
+    EXPECT_TRUE(report.passed) << format_report(report, window.scenario);
+    EXPECT_FALSE(report.family(ConstraintFamily::start_state).violated());
+    EXPECT_GT(report.family(ConstraintFamily::start_state).checks, 0);
+    return outcome;
+  }
+  static double boundary() { return offline_->plan.phases[0].duration_s; }
+
+  static Scenario* full_;
+  static PlanningOutcome* offline_;
+};
+Scenario* WeightShiftWindows::full_ = nullptr;
+PlanningOutcome* WeightShiftWindows::offline_ = nullptr;
+
+TEST_F(WeightShiftWindows, PlanAndVerifyFromThePlansOwnState) {
+  const Plan& plan = offline_->plan;
+  // Inside the double support (the window reaches the scenario's end), inside the single support.
+  for (const double t : {0.5 * boundary(), boundary() + 0.4}) {
+    const Window window = make_window(*full_, plan, *full_, t, nullptr);
+    EXPECT_DOUBLE_EQ(window.start_time_s, t);
+    EXPECT_EQ(window.first_phase, t < boundary() ? 0 : 1);
+    EXPECT_EQ(window.phase_count, t < boundary() ? 2 : 1);
+    const PlanningOutcome outcome = plan_and_verify(window);
+    EXPECT_TRUE(outcome.plan.window.active);
+    EXPECT_EQ(outcome.plan.window.first_phase, window.first_phase);
+    EXPECT_DOUBLE_EQ(outcome.plan.window.start_time_s, t);
+  }
+}
+
+TEST_F(WeightShiftWindows, LessThanSixtyMillisecondsLeftStartsAtTheNextBoundary) {
+  const Window window = make_window(*full_, offline_->plan, *full_, boundary() - 0.03, nullptr);
+  EXPECT_TRUE(window.at_boundary);
+  EXPECT_EQ(window.first_phase, 1);
+  EXPECT_NEAR(window.start_time_s, boundary(), 1e-12);
+  // The right foot leaves at that boundary: it is the ground its swing rows start from.
+  EXPECT_EQ(window.scenario.placement_before(0, 0), 0);
+  const double end = offline_->plan.duration();
+  EXPECT_THROW(make_window(*full_, offline_->plan, *full_, end - 0.01, nullptr),
+               std::invalid_argument);
+  EXPECT_THROW(make_window(*full_, offline_->plan, *full_, end + 0.5, nullptr),
+               std::invalid_argument);
+}
+
+// A measured state: the swing leg faster than planned (consistent with the stance foot), written
+// and read back as a CSV row of `mcpc sample`; the window's plan.json read back gives its cut, and
+// its samples start at that state.
+TEST_F(WeightShiftWindows, PlanAndVerifyFromAPerturbedStateThroughTheFiles) {
+  const Plan& plan = offline_->plan;
+  const double t = boundary() + 0.3;
+  PlanSampler sampler(plan, *full_);
+  State state = state_from_sample(sampler.sample(t));
+  state.t_s = t;
+  const std::vector<std::string> joints = full_->robot.model.joint_names();
+  // 0.2 rad/s more on every joint of the swing leg, each away from its nearer position limit
+  // (towards it, the hip's roll, near its limit in this support, could not stop in time).
+  const model::Model& model = full_->robot.model;
+  for (std::size_t j = 0; j < joints.size(); ++j)
+    if (joints[j].rfind("RLEG", 0) == 0) {
+      const auto e = static_cast<Eigen::Index>(j);
+      const model::JointLimits& lim = model.limits[j];
+      state.v(e) += state.q(e) - lim.position_min < lim.position_max - state.q(e) ? 0.2 : -0.2;
+    }
+  // The state as one row of the sample CSV (the columns a user gives).
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("mcpc_windows_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream out(dir / "state.csv");
+    out << "t_s,base_x,base_y,base_z,base_qw,base_qx,base_qy,base_qz,base_vx,base_vy,base_vz,"
+           "base_wx,base_wy,base_wz";
+    for (const std::string& joint : joints) out << ",q_" << joint << ",v_" << joint;
+    out << "\n";
+    out.precision(17);
+    const Eigen::Quaterniond q(state.base.R);
+    out << state.t_s << ',' << state.base.p(0) << ',' << state.base.p(1) << ',' << state.base.p(2)
+        << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z();
+    for (int i = 0; i < 3; ++i) out << ',' << state.base.v(i);
+    for (int i = 0; i < 3; ++i) out << ',' << state.base.w(i);
+    for (std::size_t j = 0; j < joints.size(); ++j)
+      out << ',' << state.q(static_cast<Eigen::Index>(j)) << ','
+          << state.v(static_cast<Eigen::Index>(j));
+    out << "\n";
+  }
+  const State given = read_state_csv((dir / "state.csv").string(), *full_);
+  EXPECT_FALSE(given.has_accelerations);
+  EXPECT_LT((given.v - state.v).norm(), 1e-12);
+  const Window window = make_window(*full_, plan, *full_, t, &given);
+  ASSERT_EQ(window.corrections.size(), 1u);
+  EXPECT_EQ(window.corrections[0].contact, "left_foot");
+  // The swing leg does not move the stance foot: the plan's own small slide is kept.
+  EXPECT_LT(window.corrections[0].slide_mps, 5e-3);
+  EXPECT_FALSE(window.corrections[0].projected);
+  EXPECT_EQ(window.velocity_correction, 0.0);
+  const PlanningOutcome outcome = plan_and_verify(window);
+  write_plan(outcome.plan, (dir / "plan.json").string());
+  Scenario reread;
+  const Plan window_plan = read_plan((dir / "plan.json").string(), reread);
+  ASSERT_TRUE(reread.cut.active);
+  EXPECT_EQ(reread.phases.size(), 1u);
+  EXPECT_TRUE(verify_plan(window_plan, reread, 1000.0).passed);
+  std::ostringstream csv;
+  write_samples_csv(csv, window_plan, reread, 200.0);
+  std::istringstream lines(csv.str());
+  std::string header, first;
+  std::getline(lines, header);
+  std::getline(lines, first);
+  {
+    std::ofstream out(dir / "first.csv");
+    out << header << "\n" << first << "\n";
+  }
+  const State sampled = read_state_csv((dir / "first.csv").string(), *full_);
+  EXPECT_LT((sampled.q - given.q).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((sampled.v - given.v).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((sampled.base.p - given.base.p).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((sampled.base.v - given.base.v).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((sampled.base.w - given.base.w).cwiseAbs().maxCoeff(), 1e-6);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_F(WeightShiftWindows, AStateThatSlidesAStanceSoleIsRefusedNamingIt) {
+  PlanSampler sampler(offline_->plan, *full_);
+  State state = state_from_sample(sampler.sample(boundary() + 0.3));
+  state.base.v.x() += 0.5;  // the whole robot sliding on its stance foot
+  try {
+    (void)make_window(*full_, offline_->plan, *full_, boundary() + 0.3, &state);
+    FAIL() << "a sliding state was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("left_foot"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("slides"), std::string::npos) << e.what();
+  }
+  // A small slide is projected away and reported.
+  state.base.v.x() -= 0.49;
+  const Window window = make_window(*full_, offline_->plan, *full_, boundary() + 0.3, &state);
+  ASSERT_EQ(window.corrections.size(), 1u);
+  EXPECT_NEAR(window.corrections[0].slide_mps, 0.01, 3e-3);
+  EXPECT_TRUE(window.corrections[0].projected);
+  EXPECT_GT(window.velocity_correction, 1e-3);
+  // After the projection the stance sole does not slide: the window plans and verifies.
+  plan_and_verify(window);
+}
+
+// The same problem (its margins kept), warm from its solution: IPOPT stops at once. A warm
+// window accepts its first acceptable iterate (acceptable_iterations = 1): the cold solve may
+// have ended stalled, feasible but short of IPOPT's tolerance, where ten acceptable iterations in
+// a row would be asked for otherwise.
+TEST_F(WeightShiftWindows, AWindowReSolvedWarmFromItsOwnSolutionStopsWithinThreeIterations) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  const auto problem = MotionProblem::create(window.scenario, ProblemOptions{});
+  const PlanningOutcome cold = plan_window(window, *problem, settings());
+  ASSERT_TRUE(cold.result.success) << cold.result.status;
+  ASSERT_TRUE(cold.result.solution.valid());
+  SolveSettings warm_settings = settings();
+  warm_settings.measure_start_margins = false;
+  warm_settings.acceptable_iterations = 1;
+  warm_settings.progress = [](const SolveProgress& p) {
+    std::printf("  warm iteration %d: cost %.6g, violation %.3g\n", p.iteration, p.cost,
+                p.violation);
+  };
+  const PlanningOutcome warm = plan_window(window, *problem, warm_settings, &cold.result.solution);
+  std::printf("cold %d iterations (%s), warm %d (%s)\n", cold.result.iterations,
+              cold.result.status.c_str(), warm.result.iterations, warm.result.status.c_str());
+  EXPECT_TRUE(warm.result.success) << warm.result.status;
+  EXPECT_LE(warm.result.iterations, 3);
+  EXPECT_TRUE(verify_plan(warm.plan, window.scenario, 1000.0).passed);
+}
+
+// The receding horizon's step: the next window, 0.1 s later, from the executing window's plan;
+// its solution shifted onto it by the keys (shift.hpp) starts IPOPT closer than the plan alone.
+TEST_F(WeightShiftWindows, AWindowShiftedByATenthOfASecondWarmStartsInFewerIterationsThanCold) {
+  const double t = 0.4 * boundary();
+  const Window first = make_window(*full_, offline_->plan, *full_, t, nullptr);
+  const PlanningOutcome executing = plan_and_verify(first);
+  ASSERT_TRUE(executing.result.solution.valid());
+  const Window next = make_window(*full_, executing.plan, first.scenario, t + 0.1, nullptr);
+  EXPECT_EQ(next.first_phase, 0);
+  EXPECT_NEAR(next.start_time_s, t + 0.1, 1e-12);
+  const auto from = MotionProblem::create(first.scenario, ProblemOptions{});
+  const auto to = MotionProblem::create(next.scenario, ProblemOptions{});
+  ASSERT_EQ(from->variable_count(), to->variable_count());
+  ShiftReport report;
+  const WarmStart warm =
+      shift(executing.result.solution, *from, *to, to->variables(next.guess), &report);
+  std::printf("shift: %d of %d variables and %d of %d rows mapped\n", report.variables_mapped,
+              report.variables, report.rows_mapped, report.rows);
+  // Everything but the first phase's control points, duration and start shares (they describe a
+  // remainder that starts 0.1 s later) maps: 6 points per free coordinate, 1 duration, 2 shares.
+  const int coordinates = full_->coordinate_count();
+  int free_coordinates = 0;
+  for (int c = 0; c < coordinates; ++c)
+    free_coordinates += c < 6 || !full_->locked[static_cast<std::size_t>(c - 6)];
+  EXPECT_EQ(report.variables - report.variables_mapped, 6 * free_coordinates + 1 + 2);
+  EXPECT_EQ(report.rows_mapped, report.rows);
+  const PlanningOutcome cold = plan_and_verify(next);
+  const PlanningOutcome warmed = plan_and_verify(next, &warm);
+  std::printf("shifted window: cold %d iterations (%.2f s), warm %d iterations (%.2f s)\n",
+              cold.result.iterations, cold.result.seconds, warmed.result.iterations,
+              warmed.result.seconds);
+  EXPECT_LT(warmed.result.iterations, cold.result.iterations);
+}
+
+// solve()'s deadline: IPOPT stopped at its iterate, the result saying so (never an exception).
+TEST_F(WeightShiftWindows, ADeadlineStopsTheSolveAndSaysSo) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  SolveSettings s = settings();
+  s.deadline_s = 1e-3;
+  const PlanningOutcome outcome = plan_window(window, ProblemOptions{}, s);
+  EXPECT_TRUE(outcome.result.deadline);
+  EXPECT_TRUE(outcome.result.status == "Deadline_Feasible" ||
+              outcome.result.status == "Deadline_Infeasible")
+      << outcome.result.status;
+  EXPECT_EQ(outcome.result.success, outcome.result.status == "Deadline_Feasible");
+  EXPECT_LE(outcome.result.iterations, 2);
+}
+
+}  // namespace
+}  // namespace mcpc::planner
