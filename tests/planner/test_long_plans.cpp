@@ -74,20 +74,8 @@ TEST(PlanScenarioLong, WalkWindowsPlanAndVerifyColdAndShiftedWarm) {
   for (const double t : {t_single, t_touchdown, t_double}) {
     const Window window = make_window(full, offline.plan, full, t, nullptr);
     const PlanningOutcome cold = solve_and_verify(window, nullptr, "cold");
-    if (t == t_touchdown) EXPECT_TRUE(window.at_boundary);
-    if (t == t_single) {
-      State state = state_from_sample(sampler.sample(t));
-      // Each joint of the swing leg 0.2 rad/s faster, away from its nearer position limit.
-      const model::Model& model = full.robot.model;
-      for (std::size_t j = 0; j < joints.size(); ++j)
-        if (joints[j].rfind("RLEG", 0) == 0) {
-          const auto e = static_cast<Eigen::Index>(j);
-          const model::JointLimits& lim = model.limits[j];
-          state.v(e) += state.q(e) - lim.position_min < lim.position_max - state.q(e) ? 0.2 : -0.2;
-        }
-      const Window perturbed = make_window(full, offline.plan, full, t, &state);
-      EXPECT_TRUE(perturbed.state_given);
-      solve_and_verify(perturbed, nullptr, "cold, swing leg +0.2 rad/s");
+    if (t == t_touchdown) {
+      EXPECT_TRUE(window.at_boundary);
     }
     if (!cold.result.success) continue;
     const Window next =
@@ -101,6 +89,33 @@ TEST(PlanScenarioLong, WalkWindowsPlanAndVerifyColdAndShiftedWarm) {
                 report.variables, report.rows_mapped, report.rows);
     solve_and_verify(next, &warm, "shifted 0.1 s, warm");
   }
+  // The swing leg (of the contact body in the air in phase 3) 0.2 rad/s faster at t_single, each
+  // joint away from its nearer position limit: consistent with the stance foot.
+  const Phase& support = full.phases[3];
+  std::string swing_prefix;
+  for (const ContactBody& body : full.contacts) {
+    bool stance = false;
+    for (const int p : support.placements)
+      stance =
+          stance ||
+          full.contacts[static_cast<std::size_t>(full.placements[static_cast<std::size_t>(p)].body)]
+                  .name == body.name;
+    if (!stance && body.name.find("foot") != std::string::npos)
+      swing_prefix = body.name.rfind("right", 0) == 0 ? "RLEG" : "LLEG";
+  }
+  ASSERT_FALSE(swing_prefix.empty());
+  State state = state_from_sample(sampler.sample(t_single));
+  const model::Model& model = full.robot.model;
+  for (std::size_t j = 0; j < joints.size(); ++j)
+    if (joints[j].rfind(swing_prefix, 0) == 0) {
+      const auto e = static_cast<Eigen::Index>(j);
+      const model::JointLimits& lim = model.limits[j];
+      state.v(e) += state.q(e) - lim.position_min < lim.position_max - state.q(e) ? 0.2 : -0.2;
+    }
+  const Window perturbed = make_window(full, offline.plan, full, t_single, &state);
+  EXPECT_TRUE(perturbed.state_given);
+  solve_and_verify(perturbed, nullptr,
+                   (std::string("cold, ") + swing_prefix + " +0.2 rad/s").c_str());
 }
 
 }  // namespace

@@ -390,28 +390,44 @@ TEST_F(WeightShiftWindows, AStateThatSlidesAStanceSoleIsRefusedNamingIt) {
   plan_and_verify(window);
 }
 
-// The same problem (its margins kept), warm from its solution: IPOPT stops at once. A warm
-// window accepts its first acceptable iterate (acceptable_iterations = 1): the cold solve may
-// have ended stalled, feasible but short of IPOPT's tolerance, where ten acceptable iterations in
-// a row would be asked for otherwise.
-TEST_F(WeightShiftWindows, AWindowReSolvedWarmFromItsOwnSolutionStopsWithinThreeIterations) {
-  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
-  const auto problem = MotionProblem::create(window.scenario, ProblemOptions{});
-  const PlanningOutcome cold = plan_window(window, *problem, settings());
-  ASSERT_TRUE(cold.result.success) << cold.result.status;
-  ASSERT_TRUE(cold.result.solution.valid());
-  SolveSettings warm_settings = settings();
-  warm_settings.measure_start_margins = false;
-  warm_settings.acceptable_iterations = 1;
-  warm_settings.progress = [](const SolveProgress& p) {
-    std::printf("  warm iteration %d: cost %.6g, violation %.3g\n", p.iteration, p.cost,
-                p.violation);
-  };
-  const PlanningOutcome warm = plan_window(window, *problem, warm_settings, &cold.result.solution);
-  std::printf("cold %d iterations (%s), warm %d (%s)\n", cold.result.iterations,
+// The same problem, warm from its own solution: IPOPT stops at once. A warm window accepts its
+// first acceptable iterate (acceptable_iterations = 1): a cold solve may end feasible but short
+// of IPOPT's tolerance, where ten acceptable iterations in a row would be asked for otherwise.
+// On the grid discretisation, whose bounds have no truncation margins, the solution meets the
+// bounds it is re-solved with; with taylor, the margins re-measured at the solution of the last
+// round may be broken by up to 2/3 of themselves (the settle rule, docs/planner.md), so the warm
+// re-solve first restores feasibility (docs/windows.md: keeping a round's margins is not done).
+PlanningOutcome solve_window_twice(const Window& window, Discretisation discretisation,
+                                   SolveSettings settings, PlanningOutcome& cold) {
+  ProblemOptions options;
+  options.discretisation = discretisation;
+  const auto problem = MotionProblem::create(window.scenario, options);
+  cold = plan_window(window, *problem, settings);
+  EXPECT_TRUE(cold.result.success) << cold.result.status;
+  settings.measure_start_margins = false;
+  settings.acceptable_iterations = 1;
+  PlanningOutcome warm = plan_window(window, *problem, settings, &cold.result.solution);
+  std::printf("%s: cold %d iterations (%s), warm from its solution %d (%s)\n",
+              discretisation == Discretisation::grid ? "grid" : "taylor", cold.result.iterations,
               cold.result.status.c_str(), warm.result.iterations, warm.result.status.c_str());
   EXPECT_TRUE(warm.result.success) << warm.result.status;
+  return warm;
+}
+
+TEST_F(WeightShiftWindows, AWindowReSolvedWarmFromItsOwnSolutionStopsWithinThreeIterations) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  PlanningOutcome cold;
+  const PlanningOutcome warm = solve_window_twice(window, Discretisation::grid, settings(), cold);
   EXPECT_LE(warm.result.iterations, 3);
+  EXPECT_LT((warm.result.solution.z - cold.result.solution.z).norm(),
+            1e-3 * cold.result.solution.z.norm());
+}
+
+TEST_F(WeightShiftWindows, ATaylorWindowReSolvedWarmFromItsOwnSolutionTakesFewerIterations) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  PlanningOutcome cold;
+  const PlanningOutcome warm = solve_window_twice(window, Discretisation::taylor, settings(), cold);
+  EXPECT_LT(warm.result.iterations, cold.result.iterations);
   EXPECT_TRUE(verify_plan(warm.plan, window.scenario, 1000.0).passed);
 }
 
