@@ -184,7 +184,7 @@ int plan(const PlanArguments& a) {
     } catch (const std::exception& e) {
       // A bad window (a time outside the plan, a sliding state, a bad state file): like a bad
       // option.
-      std::fprintf(stderr, "mcpc plan: window: %s\n", e.what());
+      std::fprintf(stderr, "mcpc plan: %s\n", e.what());
       return 2;
     }
   const planner::Scenario& planned = windowed ? window.scenario : scenario;
