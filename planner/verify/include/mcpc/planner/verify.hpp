@@ -26,6 +26,10 @@
 //                        their members, negative when they overlap), d_safe the pair's safety
 //                        distance, 0 in the last interval before a phase where a robot–environment
 //                        pair touches and in the first one after; not checked while it touches, m
+//   start_state          δ − |x⁽ᵈ⁾(0) − wanted|                  per coordinate and derivative d:
+//                        a window's plan (Plan::window) starts at its own state (positions,
+//                        velocities, accelerations), a whole plan at rest (d = 1, 2: zero);
+//                        δ = 1e-6 · max(1, |wanted|), units of the coordinate per s^d
 // The frame is the contact body's (ContactBody::frame), the target the plan's solved pose of the
 // placement (Plan::placements). ground(x, y) is the highest of the horizontal planes (the floor; z
 // = 0 when the scenario has none) and of the tops of the boxes whose footprint holds (x, y) and
@@ -59,8 +63,9 @@ enum class ConstraintFamily {
   placement_target,
   self_collision,
   environment_collision,
+  start_state,
 };
-inline constexpr int kConstraintFamilies = 11;
+inline constexpr int kConstraintFamilies = 12;
 
 const char* family_name(ConstraintFamily family);
 const char* family_unit(ConstraintFamily family);
@@ -69,12 +74,13 @@ const char* family_unit(ConstraintFamily family);
 struct MarginLocation {
   double t_s = 0.0;
   int phase = -1;
-  int joint = -1;      // model joint index
-  int contact = -1;    // Scenario::contacts index
-  int point = -1;      // index in that contact's points
-  int placement = -1;  // Scenario::placements index
-  int component = -1;  // family-specific: x, y, z (0..2), min/max (0, 1), pose component (0..5)
-  int pair = -1;       // Scenario::collision_pairs index
+  int joint = -1;       // model joint index
+  int contact = -1;     // Scenario::contacts index
+  int point = -1;       // index in that contact's points
+  int placement = -1;   // Scenario::placements index
+  int component = -1;   // family-specific: x, y, z (0..2), min/max (0, 1), pose component (0..5)
+  int coordinate = -1;  // start_state: the trajectory coordinate (6 base, then the joints)
+  int pair = -1;        // Scenario::collision_pairs index
 };
 
 struct FamilyReport {
