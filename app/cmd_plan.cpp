@@ -71,9 +71,10 @@ void define_options(CLI::App& app, PlanArguments& a) {
       ->check(mcpc::cli::non_negative)
       ->capture_default_str();
   app.add_option("--hessian", a.hessian,
-                 "limited-memory (L-BFGS, the paper's) or gauss-newton (the cost's, without the "
-                 "constraints' curvature); overrides the scenario's")
-      ->check(CLI::IsMember({"limited-memory", "gauss-newton"}));
+                 "limited-memory (L-BFGS, the paper's), gauss-newton (the cost's, without the "
+                 "constraints' curvature) or partitioned-quasi-newton (gauss-newton plus an SR1 "
+                 "block per interval for the constraints' curvature); overrides the scenario's")
+      ->check(CLI::IsMember({"limited-memory", "gauss-newton", "partitioned-quasi-newton"}));
   app.add_option("--linear-solver", a.linear_solver,
                  "condensed (mcpc's: the rows' slacks eliminated, the variables' Schur "
                  "complement dense; the default) or mumps (IPOPT's sparse solver)")
@@ -97,6 +98,8 @@ int plan(const PlanArguments& a) {
   settings.stall_iterations = a.stall_iterations;
   if (a.hessian == "gauss-newton") settings.hessian = planner::Hessian::gauss_newton;
   if (a.hessian == "limited-memory") settings.hessian = planner::Hessian::limited_memory;
+  if (a.hessian == "partitioned-quasi-newton")
+    settings.hessian = planner::Hessian::partitioned_quasi_newton;
   settings.linear_solver =
       a.linear_solver == "mumps" ? planner::LinearSolver::mumps : planner::LinearSolver::condensed;
   for (const std::string& option : a.ipopt) settings.options.push_back(solver_option(option));
@@ -137,6 +140,12 @@ int plan(const PlanArguments& a) {
       "%.6g\n",
       r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.times.rest,
       r.solver_seconds, outcome.variables, outcome.constraints, outcome.nonzeros, r.cost);
+  const planner::CostBreakdown& c = outcome.cost;
+  std::printf(
+      "cost (6.1) %.6g (torque %.6g, jerk %.6g, time %.6g); regularisation %.6g (contact %.3g, "
+      "posture %.3g, final posture %.3g)\n",
+      c.paper(), c.torque, c.jerk, c.time, c.regularisation(), c.contact, c.posture,
+      c.final_posture);
   if (!r.success) {
     std::fprintf(stderr, "mcpc plan: the solve failed (%s); constraints not met:\n",
                  r.status.c_str());

@@ -58,5 +58,11 @@ phases:
   - placements: [right_foot_1, left_foot_0]
     duration: {min: 0.5, max: 2.0, initial: 1.0}
 swing_clearance: 0.05
+# What a person would accept (docs/scenarios.md): the kicking foot at most 0.1 m above the floor
+# (0.61 m without a ceiling), the hand at most 0.1 m above the table top or its start, and the
+# motion pulled back to the initial posture at its end (the cost (6.1) alone ended with the arm
+# raised overhead, palm at 1.71 m: an arm pointing up needs no shoulder torque).
+max_swing_height: 0.1
+cost: {torque: 1.0e-2, jerk: 1.0e-5, time: 4, posture: 1.0e-3, final_posture: 1.0}
 discretisation: taylor
 taylor_order: 5

@@ -46,5 +46,10 @@ phases:
   - placements: [right_foot_2, left_foot_2]  # DS: to rest on both feet
     duration: {min: 0.3, max: 2.0, initial: 0.8}
 swing_clearance: 0.03
+# What a person would accept (docs/scenarios.md): the swinging foot at most 0.1 m above the floor
+# (it rose to 0.92 m without a ceiling), the joints kept near half-sitting over the motion and
+# pulled back to it at the end.
+max_swing_height: 0.1
+cost: {torque: 1.0e-2, jerk: 1.0e-5, time: 4, posture: 1.0e-3, final_posture: 1.0}
 discretisation: taylor
 taylor_order: 5

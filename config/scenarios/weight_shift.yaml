@@ -25,6 +25,10 @@ phases:
   - placements: [left_foot_0]                # the right foot lifts
     duration: {min: 0.8, max: 2.0, initial: 1.2}
 swing_clearance: 0.02
+# What a person would accept (docs/scenarios.md): the lifted foot at most 0.1 m up, the joints
+# near half-sitting over the motion and pulled back toward it at the end.
+max_swing_height: 0.1
+cost: {torque: 1.0e-2, jerk: 1.0e-5, time: 4, posture: 1.0e-3, final_posture: 1.0}
 discretisation: taylor
 taylor_order: 5
 # The cost's Gauss–Newton Hessian: 373 iterations and 17 s against 695 and 57 s with L-BFGS

@@ -3,11 +3,15 @@
 // all; and the first 30 IPOPT iterations of the walk with each KKT solver (mcpc's condensed one
 // and MUMPS). `mcpc bench plan [--json] [--scenarios a,b] [--no-solves] [--max-iterations N]`.
 //
-// JSON: {"scenarios": [{"scenario", "discretisation", "seconds", "iterations", "variables",
-// "constraints", "status", "eval_fraction"}, …], "parallel": {"threads", "one_thread_ms",
+// JSON: {"scenarios": [{"scenario", "discretisation", "hessian", "seconds", "iterations",
+// "variables", "constraints", "status", "cost", "regularisation", "eval_fraction"}, …] (each
+// scenario with its own Hessian), "hessian_comparison": [the same fields, taylor, for every other
+// Hessian of --hessians], "parallel": {"threads", "one_thread_ms",
 // "all_threads_ms"}, "linear_solvers": {"iterations", "repetitions", "condensed_s", "mumps_s",
 // "condensed_ipopt_s", "mumps_ipopt_s", …_max}}; eval_fraction is the share of the solve spent
-// in the NLP's evaluation, *_ipopt_s the time inside IPOPT (its linear algebra above all).
+// in the NLP's evaluation, *_ipopt_s the time inside IPOPT (its linear algebra above all); `cost`
+// is eq. (6.1) alone (the paper's), `regularisation` the other terms (contact, posture, final
+// posture: docs/scenarios.md).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -107,6 +111,38 @@ nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
           {"mumps_ipopt_s_max", worst(ipopt[m])}};
 }
 
+nlohmann::json solve_row(const std::string& name, const Scenario& scenario, Discretisation d,
+                         Hessian hessian, int max_iterations, bool quiet) {
+  ProblemOptions options;
+  options.discretisation = d;
+  options.taylor_order = scenario.taylor_order;
+  SolveSettings settings;
+  settings.max_iterations = max_iterations;
+  settings.hessian = hessian;
+  const PlanningOutcome o = plan_scenario(scenario, options, settings);
+  const double eval = o.result.times.intervals + o.result.times.rest;
+  nlohmann::json row = {{"scenario", name},
+                        {"discretisation", d == Discretisation::taylor ? "taylor" : "grid"},
+                        {"hessian", hessian_name(hessian)},
+                        {"seconds", o.result.seconds},
+                        {"iterations", o.result.iterations},
+                        {"variables", o.variables},
+                        {"constraints", o.constraints},
+                        {"status", o.result.status},
+                        {"cost", o.cost.paper()},
+                        {"regularisation", o.cost.regularisation()},
+                        {"eval_fraction", o.result.seconds > 0 ? eval / o.result.seconds : 0.0}};
+  if (!quiet)
+    std::fprintf(stderr,
+                 "%-20s %-6s %-24s %-30s %5d iterations %8.1f s cost %.4g + %.3g (evaluation "
+                 "%.0f %%)\n",
+                 name.c_str(), row["discretisation"].get<std::string>().c_str(),
+                 hessian_name(hessian), o.result.status.c_str(), o.result.iterations,
+                 o.result.seconds, o.cost.paper(), o.cost.regularisation(),
+                 100.0 * row["eval_fraction"].get<double>());
+  return row;
+}
+
 std::vector<std::string> split(const std::string& list) {
   std::vector<std::string> out;
   std::stringstream in(list);
@@ -125,13 +161,16 @@ int main(int argc, char** argv) {
         "mcpc bench plan");
     bool json = false, no_solves = false;
     int max_iterations = 3000, repetitions = 9;
-    std::string scenarios;
+    std::string scenarios, hessians = "limited-memory,gauss-newton,partitioned-quasi-newton";
     mcpc::bench::add_summary_options(cli, json, repetitions);
     cli.add_flag("--no-solves", no_solves, "skip the cold solves");
     cli.add_option("--max-iterations", max_iterations, "IPOPT iterations per solve")
         ->check(mcpc::cli::positive)
         ->capture_default_str();
     cli.add_option("--scenarios", scenarios, "a,b: these scenarios (default: every shipped one)");
+    cli.add_option("--hessians", hessians,
+                   "a,b: the Hessians compared (taylor) beside each scenario's own; empty: none")
+        ->capture_default_str();
     if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, true)) return *done;
     std::vector<std::string> names = split(scenarios);
     if (names.empty())
@@ -140,33 +179,29 @@ int main(int argc, char** argv) {
     std::sort(names.begin(), names.end());
     nlohmann::json out;
     out["scenarios"] = nlohmann::json::array();
-    if (!no_solves)
-      for (const std::string& name : names)
-        for (const Discretisation d : {Discretisation::taylor, Discretisation::grid}) {
-          const Scenario scenario = load_scenario(kScenarioDir + "/" + name + ".yaml");
-          ProblemOptions options;
-          options.discretisation = d;
-          options.taylor_order = scenario.taylor_order;
-          SolveSettings settings;
-          settings.max_iterations = max_iterations;
-          const PlanningOutcome o = plan_scenario(scenario, options, settings);
-          const double eval = o.result.times.intervals + o.result.times.rest;
-          nlohmann::json row = {
-              {"scenario", name},
-              {"discretisation", d == Discretisation::taylor ? "taylor" : "grid"},
-              {"seconds", o.result.seconds},
-              {"iterations", o.result.iterations},
-              {"variables", o.variables},
-              {"constraints", o.constraints},
-              {"status", o.result.status},
-              {"eval_fraction", o.result.seconds > 0 ? eval / o.result.seconds : 0.0}};
-          if (!json)
-            std::fprintf(stderr, "%-20s %-6s %-30s %5d iterations %8.1f s (evaluation %.0f %%)\n",
-                         name.c_str(), row["discretisation"].get<std::string>().c_str(),
-                         o.result.status.c_str(), o.result.iterations, o.result.seconds,
-                         100.0 * row["eval_fraction"].get<double>());
-          out["scenarios"].push_back(row);
+    std::vector<Hessian> compared;
+    for (const std::string& h : split(hessians)) {
+      bool known = false;
+      for (const Hessian c :
+           {Hessian::limited_memory, Hessian::gauss_newton, Hessian::partitioned_quasi_newton})
+        if (h == hessian_name(c)) {
+          compared.push_back(c);
+          known = true;
         }
+      if (!known) throw std::invalid_argument("--hessians: unknown Hessian '" + h + "'");
+    }
+    out["hessian_comparison"] = nlohmann::json::array();
+    if (!no_solves)
+      for (const std::string& name : names) {
+        const Scenario scenario = load_scenario(kScenarioDir + "/" + name + ".yaml");
+        for (const Discretisation d : {Discretisation::taylor, Discretisation::grid})
+          out["scenarios"].push_back(
+              solve_row(name, scenario, d, scenario.hessian, max_iterations, json));
+        for (const Hessian h : compared)
+          if (h != scenario.hessian)
+            out["hessian_comparison"].push_back(
+                solve_row(name, scenario, Discretisation::taylor, h, max_iterations, json));
+      }
     if (!no_solves && std::find(names.begin(), names.end(), "walk_4_steps") != names.end())
       out["linear_solvers"] = linear_solvers(30, 3, json);
     // The 1- and 2-thread repetitions interleaved: on a shared machine whose speed drifts over

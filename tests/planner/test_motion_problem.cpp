@@ -292,6 +292,95 @@ TEST(MotionProblem, SwingRowsOfABodyFromOrIntoTheAirKeepClearanceAboveItsSurface
   }
 }
 
+// The swing rows' ceiling: max_swing_height above the higher of the surfaces a body leaves and
+// lands on (in phase 0 also of its start height). The kick's right foot kicks over the floor in
+// phase 2; the hand comes from the air (palm raised over the table, 0.775 m) onto the top (0.70 m)
+// in phase 0 and leaves it for the air in phase 4. Before any margin, every interval.
+TEST(MotionProblem, SwingRowsHaveACeilingAboveTheHigherSurface) {
+  const Scenario s = shipped_scenario("kick_hand_on_table");
+  const double c = s.swing_clearance_m, scale = 1.0 / c, top = 0.70, h = s.max_swing_height_m;
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  std::map<std::pair<std::string, int>, std::set<double>> upper;  // (body, phase)
+  for (int r = 0; r < m; ++r) {
+    const ConstraintInfo info = problem->describe(r);
+    if (info.family != "swing clearance") continue;
+    upper[{info.what.substr(0, info.what.find(' ')), info.phase}].insert(gu(r) / scale);
+  }
+  auto expect = [&](const std::string& body, int phase, double lo, double hi) {
+    SCOPED_TRACE(body + ", phase " + std::to_string(phase));
+    const std::set<double>& values = upper[{body, phase}];
+    ASSERT_FALSE(values.empty());
+    EXPECT_GE(*values.begin(), lo - 1e-12);
+    EXPECT_LE(*values.rbegin(), hi + 1e-12);
+  };
+  expect("right_foot", 2, h, h);
+  expect("right_hand", 4, top + h, top + h);
+  // Phase 0: above the palm's start (its four points within a few cm of it).
+  expect("right_hand", 0, top + h + 0.02, top + h + 0.12);
+  // The shipped swing ceiling is below the bar (0.2 m above the floor) for the feet.
+  EXPECT_LT(h, 0.2);
+}
+
+// A hard final posture bounds the last phase's last control point of each joint it names.
+TEST(MotionProblem, AHardFinalPostureBoundsTheLastControlPoints) {
+  Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  const int j = s.robot.model.joint_index("RLEG_JOINT3");
+  s.final_joints = s.initial_joints;
+  s.final_joints(j) = 0.5;
+  s.final_imposed.assign(static_cast<std::size_t>(s.joint_count()), false);
+  s.final_imposed[static_cast<std::size_t>(j)] = true;
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  int narrow = 0;
+  for (int i = 0; i < n; ++i)
+    if (zu(i) - zl(i) < 1.0) {  // not a duration, a share or a wide joint range
+      if (std::abs(0.5 * (zl(i) + zu(i)) - 0.5) < 1e-12 &&
+          std::abs(zu(i) - zl(i) - 2.0 * kFinalPostureTolerance_rad) < 1e-12)
+        ++narrow;
+    }
+  EXPECT_EQ(narrow, 1);
+  // And the final-posture cost pulls toward it: at the standing start, the cost exceeds the one
+  // with the initial posture as the target by final_posture · (0.5 − q0)².
+  Scenario t = s;
+  t.final_imposed.assign(t.final_imposed.size(), false);
+  Scenario u = t;
+  u.final_joints = u.initial_joints;
+  auto pulled = MotionProblem::create(t, {}), plain = MotionProblem::create(u, {});
+  const Eigen::VectorXd z =
+      plain->variables(test::standing_guess(u, test::half_sitting_coordinates(u.robot)));
+  double f_pulled = 0.0, f_plain = 0.0;
+  ASSERT_TRUE(pulled->objective(z.data(), f_pulled));
+  ASSERT_TRUE(plain->objective(z.data(), f_plain));
+  const double d = 0.5 - s.initial_joints(j);
+  EXPECT_NEAR(f_pulled - f_plain, s.cost.final_posture * d * d, 1e-9 * (1.0 + f_plain));
+}
+
+// The cost's parts sum to the objective; the posture terms vanish at the initial posture and grow
+// as the joints leave it.
+TEST(MotionProblem, TheCostBreakdownSumsToTheObjective) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  auto problem = MotionProblem::create(s, {});
+  const Eigen::VectorXd z0 =
+      problem->variables(test::standing_guess(s, test::half_sitting_coordinates(s.robot)));
+  const CostBreakdown at_start = problem->cost_breakdown(z0.data());
+  EXPECT_EQ(at_start.posture, 0.0);
+  EXPECT_EQ(at_start.final_posture, 0.0);
+  const Eigen::VectorXd z = perturbed_start(*problem, s, 7);
+  double f = 0.0;
+  ASSERT_TRUE(problem->objective(z.data(), f));
+  const CostBreakdown parts = problem->cost_breakdown(z.data());
+  EXPECT_NEAR(parts.paper() + parts.regularisation(), f, 1e-12 * std::abs(f));
+  EXPECT_GT(parts.torque, 0.0);
+  EXPECT_GT(parts.time, 0.0);
+  EXPECT_GT(parts.posture, 0.0);
+  EXPECT_GT(parts.final_posture, 0.0);
+}
+
 // After the first measurement at a solution, the margins only grow.
 TEST(MotionProblem, MarginsMeasuredAtSolutionsOnlyGrow) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});

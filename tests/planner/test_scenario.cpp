@@ -77,6 +77,11 @@ TEST(Scenario, BaseReadsWithDefaults) {
   EXPECT_DOUBLE_EQ(s.cost.torque, 1e-2);
   EXPECT_DOUBLE_EQ(s.cost.jerk, 1e-5);
   EXPECT_DOUBLE_EQ(s.cost.time, 4.0);
+  EXPECT_DOUBLE_EQ(s.cost.posture, 1e-3);
+  EXPECT_DOUBLE_EQ(s.cost.final_posture, 1.0);
+  EXPECT_DOUBLE_EQ(s.max_swing_height_m, 0.1);
+  EXPECT_EQ(s.final_joints, s.initial_joints);  // the final-posture cost's target
+  EXPECT_EQ(std::count(s.final_imposed.begin(), s.final_imposed.end(), true), 0);
   EXPECT_DOUBLE_EQ(s.position_tolerance_m, 1e-3);
   EXPECT_DOUBLE_EQ(s.orientation_tolerance_rad, 1e-2);
   EXPECT_EQ(s.discretisation, Discretisation::taylor);
@@ -336,6 +341,50 @@ TEST(Scenario, DocumentationExampleLoads) {
   EXPECT_DOUBLE_EQ(s.contacts[1].max_normal_force_N, 60.0);
 }
 
+TEST(Scenario, RegularisationSwingHeightAndFinalPosture) {
+  const Scenario s =
+      load_scenario_text(kBase +
+                             "cost: {posture: 0.5, final_posture: 2}\nmax_swing_height: 0.15\n"
+                             "initial_posture: {RARM_JOINT3: -1.0}\n"
+                             "final_posture: {RLEG_JOINT3: 0.6, RARM_JOINT0: 0.1}\n",
+                         kFile);
+  EXPECT_DOUBLE_EQ(s.cost.posture, 0.5);
+  EXPECT_DOUBLE_EQ(s.cost.final_posture, 2.0);
+  EXPECT_DOUBLE_EQ(s.max_swing_height_m, 0.15);
+  const auto& m = s.robot.model;
+  for (int j = 0; j < s.joint_count(); ++j) {
+    const std::string& name = m.bodies[static_cast<std::size_t>(j + 1)].joint_name;
+    const bool named = name == "RLEG_JOINT3" || name == "RARM_JOINT0";
+    EXPECT_EQ(s.final_imposed[static_cast<std::size_t>(j)], named) << name;
+    // Not named: the cost pulls toward the initial posture (RARM_JOINT3 at -1 included).
+    const double expected = name == "RLEG_JOINT3"   ? 0.6
+                            : name == "RARM_JOINT0" ? 0.1
+                                                    : s.initial_joints(j);
+    EXPECT_DOUBLE_EQ(s.final_joints(j), expected) << name;
+  }
+  // half_sitting imposes every free joint at half-sitting; locked joints keep their value.
+  const Scenario h =
+      load_scenario_text(kBase +
+                             "initial_posture: {RARM_JOINT3: -1.0}\nlocked_joints: [RARM_JOINT3]\n"
+                             "final_posture: half_sitting\n",
+                         kFile);
+  for (int j = 0; j < h.joint_count(); ++j) {
+    EXPECT_EQ(h.final_imposed[static_cast<std::size_t>(j)], !h.locked[static_cast<std::size_t>(j)]);
+    EXPECT_DOUBLE_EQ(h.final_joints(j), h.locked[static_cast<std::size_t>(j)]
+                                            ? h.initial_joints(j)
+                                            : h.robot.half_sitting(j));
+  }
+}
+
+TEST(Scenario, ShippedScenariosBoundTheSwingAndEndNearTheStart) {
+  for (const char* name : {"walk_4_steps", "kick_hand_on_table", "weight_shift"}) {
+    const Scenario s = load_scenario(kScenarios + "/" + name + ".yaml");
+    EXPECT_LE(s.max_swing_height_m, 0.12) << name;
+    EXPECT_GT(s.cost.final_posture, 0.0) << name;
+    EXPECT_GT(s.cost.posture, 0.0) << name;
+  }
+}
+
 TEST(ScenarioErrors, MissingFile) {
   try {
     load_scenario(kScenarios + "/no_such_scenario.yaml");
@@ -355,14 +404,15 @@ TEST(ScenarioErrors, UnknownKeysAnywhere) {
             kFile +
                 ":10: unknown key 'swing_clearence' (expected one of: name, description, "
                 "robot, initial_posture, locked_joints, limits, contacts, environment, "
-                "placements, phases, cost, tolerances, swing_clearance, discretisation, "
-                "taylor_order, hessian, ipopt)");
+                "placements, phases, cost, tolerances, swing_clearance, max_swing_height, "
+                "final_posture, discretisation, taylor_order, hessian, ipopt)");
   EXPECT_THAT(error_of(edited("  - placements: [lf]", "  - placements: [lf]\n    duraton: 1")),
               HasSubstr(kFile + ":10: phases[1]: unknown key 'duraton'"));
   EXPECT_THAT(error_of(edited("body: right_foot,", "bdy: right_foot,")),
               HasSubstr(kFile + ":5: placements[0]: unknown key 'bdy'"));
   EXPECT_THAT(error_of(kBase + "cost: {torque: 1, jerc: 2}\n"),
-              HasSubstr(":10: cost: unknown key 'jerc' (expected one of: torque, jerk, time)"));
+              HasSubstr(":10: cost: unknown key 'jerc' (expected one of: torque, jerk, time, "
+                        "posture, final_posture)"));
 }
 
 TEST(ScenarioErrors, WrongTypes) {
@@ -477,14 +527,30 @@ TEST(ScenarioErrors, SettingsOutOfRange) {
   EXPECT_THAT(error_of(kBase + "discretisation: collocation\n"),
               HasSubstr(":10: discretisation: unknown discretisation 'collocation'"));
   EXPECT_THAT(error_of(kBase + "hessian: exact\n"),
-              HasSubstr(":10: hessian: unknown hessian 'exact', expected limited-memory or "
-                        "gauss-newton"));
+              HasSubstr(":10: hessian: unknown hessian 'exact', expected limited-memory, "
+                        "gauss-newton or partitioned-quasi-newton"));
   EXPECT_THAT(error_of(kBase + "ipopt:\n  hessian_approximation: exact\n"),
               HasSubstr(":11: ipopt.hessian_approximation: set the Hessian with the scenario's "
                         "`hessian`"));
   EXPECT_THAT(error_of(kBase + "ipopt:\n  linear_solver: ma57\n"),
               HasSubstr(":11: ipopt.linear_solver: the KKT systems' solver is chosen with `mcpc "
                         "plan --linear-solver`"));
+  EXPECT_THAT(error_of(kBase + "max_swing_height: 0\n"),
+              HasSubstr(":10: max_swing_height: max_swing_height must be > 0"));
+  EXPECT_THAT(error_of(kBase + "swing_clearance: 0.05\nmax_swing_height: 0.04\n"),
+              HasSubstr(":11: max_swing_height: max_swing_height 0.04 m is below swing_clearance "
+                        "0.05 m"));
+  EXPECT_THAT(error_of(kBase + "cost: {posture: -1}\n"),
+              HasSubstr("cost.posture: posture must be >= 0"));
+  EXPECT_THAT(error_of(kBase + "final_posture: standing\n"),
+              HasSubstr(":10: final_posture: unknown final posture 'standing', expected "
+                        "half_sitting, initial or a map"));
+  EXPECT_THAT(error_of(kBase + "final_posture: {RLEG_JOINT3: -1}\n"),
+              HasSubstr("final_posture.RLEG_JOINT3: final_posture puts RLEG_JOINT3 at -1 rad, "
+                        "outside its limits"));
+  EXPECT_THAT(error_of(kBase + "locked_joints: [RARM_JOINT0]\nfinal_posture: {RARM_JOINT0: 0.5}\n"),
+              HasSubstr("final_posture puts the locked joint RARM_JOINT0 at 0.5 rad"));
+  EXPECT_THAT(error_of(kBase + "final_posture: {NO_JOINT: 0}\n"), HasSubstr("NO_JOINT"));
   EXPECT_THAT(error_of(kBase + "tolerances: {position: -1}\n"),
               HasSubstr("tolerances.position: position must be > 0"));
   EXPECT_THAT(error_of(kBase + "limits:\n  RLEG_JOINT0: {lower: 1, upper: 0}\n"),

@@ -31,6 +31,8 @@
 #include "mcpc/planner/motion_problem.hpp"
 #include "mcpc/planner/thread_pool.hpp"
 #include "mcpc/taylor/bernstein.hpp"
+#include "partitioned_quasi_newton.hpp"
+#include "posture_cost.hpp"
 #include "problem_layout.hpp"
 
 namespace mcpc::planner::detail {
@@ -103,6 +105,12 @@ class MotionProblemImpl final : public MotionProblem {
   int hessian_nonzeros() const override { return static_cast<int>(hess_rows_.size()); }
   void hessian_structure(int* rows, int* columns) const override;
   bool hessian(const double* z, double* values) override;
+  bool lagrangian_hessian(const double* z, double obj_factor, const double* lambda,
+                          double* values) override;
+  void reset_hessian_memory() override { quasi_newton_.reset(); }
+  std::pair<long, long> hessian_updates() const override {
+    return {quasi_newton_.statistics().updates, quasi_newton_.statistics().skipped};
+  }
   double update_margins(const double* z, bool cap) override;
   std::vector<MarginShortfall> margin_shortfalls(int count) const override;
   ConstraintInfo describe(int row) const override;
@@ -110,6 +118,7 @@ class MotionProblemImpl final : public MotionProblem {
     layout_.load(z);
     return layout_.plan(z);
   }
+  CostBreakdown cost_breakdown(const double* z) override;
   EvaluationTimes times() const override { return times_; }
   void reset_times() override { times_ = {}; }
 
@@ -196,6 +205,11 @@ class MotionProblemImpl final : public MotionProblem {
   const Scenario& scenario_;
   ProblemOptions options_;
   mutable ProblemLayout layout_;
+  // The posture and final-posture terms: their residuals follow the intervals', their Hessian
+  // entries are the diagonal ones of their variables (posture_hessian_index_, per term).
+  PostureCost posture_;
+  int posture_residual_begin_ = 0;
+  std::vector<int> posture_hessian_index_;
   std::vector<PhaseSetup> phases_;
   std::vector<IntervalSetup> intervals_;
   std::vector<int> schedule_;  // the intervals in the order the pool takes them
@@ -232,10 +246,13 @@ class MotionProblemImpl final : public MotionProblem {
   // Per interval: its cost, its cost gradient over its locals and the duration's part.
   struct IntervalCost {
     double cost = 0.0, duration = 0.0;
+    double contact = 0.0;  // the contact regularisation's part of cost
     Eigen::VectorXd gradient;
   };
   std::vector<IntervalCost> interval_costs_;
   bool hessian_mode_ = false, hessian_valid_ = false;
+  // The constraints' curvature, one element per interval (lagrangian_hessian).
+  PartitionedQuasiNewton quasi_newton_;
   EvaluationTimes times_;
 };
 
@@ -247,6 +264,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     : scenario_(scenario),
       options_(options),
       layout_(scenario, options),
+      posture_(scenario, layout_),
       gram_(bernstein_gram<N>()),
       pool_(options.threads > 0
                 ? options.threads
@@ -288,6 +306,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       rows_ += static_cast<int>(phases_[static_cast<std::size_t>(k)].rows.size());
       for (const auto& r : iv.row_locals) nonzeros += static_cast<long>(r.size());
     }
+  posture_residual_begin_ = residuals_;
+  residuals_ += posture_.residual_count();
   if (nonzeros > 2'000'000'000L) throw std::invalid_argument("problem too large");
   nonzeros_ = static_cast<int>(nonzeros);
   // The pool takes the intervals with the most Jacobian entries (the double supports) first, so
@@ -329,6 +349,19 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   gram_root_ = gram_.llt().matrixL().transpose();
   residual_.setZero(residuals_);
   setup_hessian();
+  for (const PostureCost::Term& t : posture_.terms()) {
+    int e = -1;  // the diagonal entry (t.var, t.var): in the structure, sorted by row
+    const auto row = std::equal_range(hess_rows_.begin(), hess_rows_.end(), t.var);
+    for (auto it = row.first; it != row.second; ++it)
+      if (hess_cols_[static_cast<std::size_t>(it - hess_rows_.begin())] == t.var)
+        e = static_cast<int>(it - hess_rows_.begin());
+    if (e < 0) throw std::logic_error("a posture term's variable has no Hessian diagonal entry");
+    posture_hessian_index_.push_back(e);
+  }
+  std::vector<PartitionedQuasiNewton::Element> elements;
+  for (const IntervalSetup& iv : intervals_)
+    elements.push_back({&iv.locals, iv.row_begin, &iv.row_locals, iv.jac_begin, &iv.hessian_index});
+  quasi_newton_ = PartitionedQuasiNewton(std::move(elements), layout_.variable_count(), nonzeros_);
   interval_costs_.resize(intervals_.size());
   for (std::size_t v = 0; v < intervals_.size(); ++v)
     interval_costs_[v].gradient.setZero(static_cast<long>(intervals_[v].locals.size()));
@@ -540,7 +573,12 @@ void MotionProblemImpl<N, Grid>::setup_phase(int k) {
       spec.family = Family::swing;
       spec.lower = ground_before + s.swing_clearance_m;
       spec.ground_after = ground_after;
-      spec.upper = 2e19;
+      // At most max_swing_height above the higher of the surfaces it leaves and lands on and, in
+      // phase 0, of its start height; a body that neither leaves nor lands on a surface around a
+      // later phase (a hand that stays in the air) has no ceiling.
+      double ceiling = std::max(before ? ground_before : -1e9, after ? ground_after : -1e9);
+      if (k == 0) ceiling = std::max(ceiling, start_height[q]);
+      spec.upper = ceiling > -1e8 ? ceiling + s.max_swing_height_m : 2e19;
       spec.scale = 1.0 / std::max(s.swing_clearance_m, s.position_tolerance_m);
       spec.range = std::max(s.swing_clearance_m, s.position_tolerance_m);
       spec.relax_first = before;
@@ -720,6 +758,7 @@ template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double* g_lower,
                                         double* g_upper) const {
   layout_.variable_bounds(z_lower, z_upper);
+  posture_.narrow_bounds(z_lower, z_upper);
   const auto& small = layout_.small_rows();
   for (int r = 0; r < small_rows_; ++r) {
     const SmallRow& row = small[static_cast<std::size_t>(r)];
@@ -858,6 +897,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       for (int m = 0; m < 4; ++m) sum += pts(c, iv.index + m) * d3(m, 0);
       *residual++ = jerk_scale * sum;
     }
+    share.contact = h * w.contact_sq;
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
     const int nl = static_cast<int>(iv.locals.size());
@@ -993,6 +1033,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     grad_(layout_.duration_var(intervals_[v].phase)) += share.duration;
   }
   cost_ += layout_.jerk_and_time_cost(grad_.data());
+  cost_ += posture_.evaluate(z, grad_.data(), residual_.data() + posture_residual_begin_);
   layout_.small_row_values(z, g_.data());
   if (with_jacobian) layout_.small_row_jacobian(z, jac_.data());
   values_valid_ = true;
@@ -1012,6 +1053,25 @@ bool MotionProblemImpl<N, Grid>::objective(const double* z, double& f) {
   if (!evaluate(z, false)) return false;
   f = cost_;
   return true;
+}
+
+template <int N, bool Grid>
+CostBreakdown MotionProblemImpl<N, Grid>::cost_breakdown(const double* z) {
+  if (!evaluate(z, false))
+    throw std::runtime_error("the contact-force distribution is singular at this point");
+  layout_.load(z);  // the cached evaluation may be older than the layout's last load
+  CostBreakdown parts;
+  for (const IntervalCost& share : interval_costs_) {
+    parts.torque += share.cost - share.contact;
+    parts.contact += share.contact;
+  }
+  for (int k = 0; k < layout_.phases(); ++k)
+    parts.time += scenario_.cost.time * layout_.duration(k);
+  std::vector<double> scratch(static_cast<std::size_t>(layout_.variable_count()), 0.0);
+  parts.jerk = layout_.jerk_and_time_cost(scratch.data()) - parts.time;
+  parts.posture = posture_.posture_cost(z);
+  parts.final_posture = posture_.final_posture_cost(z);
+  return parts;
 }
 
 template <int N, bool Grid>
@@ -1041,6 +1101,19 @@ bool MotionProblemImpl<N, Grid>::hessian(const double* z, double* values) {
     for (Eigen::Index a = 0; a < H.rows(); ++a)
       for (Eigen::Index b = 0; b <= a; ++b) values[index[p++]] += H(a, b);
   }
+  const std::vector<PostureCost::Term>& terms = posture_.terms();
+  for (std::size_t t = 0; t < terms.size(); ++t)
+    values[posture_hessian_index_[t]] += 2.0 * terms[t].weight;
+  return true;
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::lagrangian_hessian(const double* z, double obj_factor,
+                                                    const double* lambda, double* values) {
+  if (!hessian(z, values)) return false;
+  for (std::size_t k = 0; k < hess_rows_.size(); ++k) values[k] *= obj_factor;
+  quasi_newton_.update(z, jac_.data(), lambda);
+  quasi_newton_.add(values);
   return true;
 }
 

@@ -287,10 +287,49 @@ std::vector<Eigen::Vector3d> world_points(const Scenario& scenario, const Placem
   return points;
 }
 
+// `final_posture`: half_sitting, initial, or a map of joint values (rad) imposed at the end; the
+// joints it does not name keep only the final-posture cost toward the initial posture.
+void read_final_posture(const Node& root, Scenario& scenario) {
+  const model::Robot& robot = scenario.robot;
+  const int n = robot.model.joint_count();
+  scenario.final_joints = scenario.initial_joints;
+  scenario.final_imposed.assign(static_cast<std::size_t>(n), false);
+  const auto posture = root.optional("final_posture");
+  if (!posture) return;
+  auto impose = [&](int j, double q, const Node& where) {
+    const model::JointLimits& limit = robot.model.limits[static_cast<std::size_t>(j)];
+    const std::string& joint = robot.model.bodies[static_cast<std::size_t>(j + 1)].joint_name;
+    if (scenario.locked[static_cast<std::size_t>(j)]) {
+      if (std::abs(q - scenario.initial_joints(j)) > kFinalPostureTolerance_rad)
+        where.fail("final_posture puts the locked joint " + joint + " at " + number(q) +
+                   " rad, but it is held at " + number(scenario.initial_joints(j)));
+      return;
+    }
+    if (q < limit.position_min || q > limit.position_max)
+      where.fail("final_posture puts " + joint + " at " + number(q) + " rad, outside its limits [" +
+                 number(limit.position_min) + ", " + number(limit.position_max) + "]");
+    scenario.final_joints(j) = q;
+    scenario.final_imposed[static_cast<std::size_t>(j)] = true;
+  };
+  if (posture->is_scalar()) {
+    const std::string name = posture->as<std::string>();
+    if (name != "half_sitting" && name != "initial")
+      posture->fail("unknown final posture '" + name +
+                    "', expected half_sitting, initial or a map of joint values (rad)");
+    for (int j = 0; j < n; ++j)
+      if (!scenario.locked[static_cast<std::size_t>(j)])
+        impose(j, name == "initial" ? scenario.initial_joints(j) : robot.half_sitting(j), *posture);
+    return;
+  }
+  for (const auto& [joint, value] : posture->entries())
+    impose(joint_of(robot, value, joint), value.as<double>(), value);
+}
+
 Scenario read(const Node& root, const std::string& text, const std::string& file) {
   root.expect_keys({"name", "description", "robot", "initial_posture", "locked_joints", "limits",
                     "contacts", "environment", "placements", "phases", "cost", "tolerances",
-                    "swing_clearance", "discretisation", "taylor_order", "hessian", "ipopt"});
+                    "swing_clearance", "max_swing_height", "final_posture", "discretisation",
+                    "taylor_order", "hessian", "ipopt"});
   Scenario scenario;
   scenario.file = file;
   scenario.text = text;
@@ -523,11 +562,16 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
   }
 
   if (const auto cost = root.optional("cost")) {
-    cost->expect_keys({"torque", "jerk", "time"});
+    cost->expect_keys({"torque", "jerk", "time", "posture", "final_posture"});
     if (const auto a = cost->optional("torque")) scenario.cost.torque = non_negative(*a, "torque");
     if (const auto b = cost->optional("jerk")) scenario.cost.jerk = non_negative(*b, "jerk");
     if (const auto c = cost->optional("time")) scenario.cost.time = non_negative(*c, "time");
+    if (const auto p = cost->optional("posture"))
+      scenario.cost.posture = non_negative(*p, "posture");
+    if (const auto f = cost->optional("final_posture"))
+      scenario.cost.final_posture = non_negative(*f, "final_posture");
   }
+  read_final_posture(root, scenario);
   if (const auto tolerances = root.optional("tolerances")) {
     tolerances->expect_keys({"position", "orientation"});
     if (const auto p = tolerances->optional("position")) {
@@ -539,6 +583,15 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
   }
   if (const auto clearance = root.optional("swing_clearance")) {
     scenario.swing_clearance_m = non_negative(*clearance, "swing_clearance");
+  }
+  if (const auto height = root.optional("max_swing_height")) {
+    scenario.max_swing_height_m = positive(*height, "max_swing_height");
+  }
+  if (scenario.max_swing_height_m < scenario.swing_clearance_m) {
+    (root.optional("max_swing_height") ? *root.optional("max_swing_height") : root)
+        .fail("max_swing_height " + number(scenario.max_swing_height_m) +
+              " m is below swing_clearance " + number(scenario.swing_clearance_m) +
+              " m, expected max_swing_height >= swing_clearance");
   }
   if (const auto discretisation = root.optional("discretisation")) {
     const std::string value = discretisation->as<std::string>();
@@ -556,8 +609,11 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       scenario.hessian = Hessian::limited_memory;
     } else if (value == "gauss-newton") {
       scenario.hessian = Hessian::gauss_newton;
+    } else if (value == "partitioned-quasi-newton") {
+      scenario.hessian = Hessian::partitioned_quasi_newton;
     } else {
-      hessian->fail("unknown hessian '" + value + "', expected limited-memory or gauss-newton");
+      hessian->fail("unknown hessian '" + value +
+                    "', expected limited-memory, gauss-newton or partitioned-quasi-newton");
     }
   }
   if (const auto order = root.optional("taylor_order")) {
@@ -590,6 +646,18 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
 }
 
 }  // namespace
+
+const char* hessian_name(Hessian hessian) {
+  switch (hessian) {
+    case Hessian::limited_memory:
+      return "limited-memory";
+    case Hessian::gauss_newton:
+      return "gauss-newton";
+    case Hessian::partitioned_quasi_newton:
+      return "partitioned-quasi-newton";
+  }
+  return "?";
+}
 
 bool Scenario::active(int placement, int phase) const {
   const Placement& p = placements[placement];

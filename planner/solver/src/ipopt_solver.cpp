@@ -95,7 +95,7 @@ class Adapter final : public Ipopt::TNLP {
     n = problem_.variable_count();
     m = problem_.constraint_count();
     nnz_jac_g = problem_.jacobian_nonzeros();
-    nnz_h_lag = gauss_newton() ? problem_.hessian_nonzeros() : 0;
+    nnz_h_lag = exact_interface() ? problem_.hessian_nonzeros() : 0;
     index_style = C_STYLE;
     return true;
   }
@@ -140,15 +140,18 @@ class Adapter final : public Ipopt::TNLP {
     }
     return problem_.jacobian(x, values);
   }
-  // The cost's Gauss–Newton Hessian times obj_factor; the multipliers' part is left out.
+  // Gauss–Newton: the cost's Hessian times obj_factor, the multipliers' part left out.
+  // Partitioned quasi-Newton: that plus the intervals' SR1 blocks for the multipliers' part.
   bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
-              const Ipopt::Number*, bool, Ipopt::Index nele_hess, Ipopt::Index* rows,
+              const Ipopt::Number* lambda, bool, Ipopt::Index nele_hess, Ipopt::Index* rows,
               Ipopt::Index* cols, Ipopt::Number* values) override {
-    if (!gauss_newton()) return false;
+    if (!exact_interface()) return false;
     if (!values) {
       problem_.hessian_structure(rows, cols);
       return true;
     }
+    if (settings_.hessian == Hessian::partitioned_quasi_newton)
+      return problem_.lagrangian_hessian(x, obj_factor, lambda, values);
     if (!problem_.hessian(x, values)) return false;
     for (Ipopt::Index k = 0; k < nele_hess; ++k) values[k] *= obj_factor;
     return true;
@@ -196,7 +199,11 @@ class Adapter final : public Ipopt::TNLP {
   WarmStart solution_;
 
  private:
-  bool gauss_newton() const { return settings_.hessian == Hessian::gauss_newton; }
+  // IPOPT's hessian_approximation=exact with the problem's Hessian (not L-BFGS).
+  bool exact_interface() const {
+    return settings_.hessian == Hessian::gauss_newton ||
+           settings_.hessian == Hessian::partitioned_quasi_newton;
+  }
 
   MotionProblem& problem_;
   const Eigen::VectorXd& z0_;
@@ -219,7 +226,7 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetNumericValue("acceptable_constr_viol_tol", settings.acceptable_violation);
   o.SetNumericValue("constr_viol_tol", settings.acceptable_violation);
   o.SetStringValue("hessian_approximation",
-                   settings.hessian == Hessian::gauss_newton ? "exact" : "limited-memory");
+                   settings.hessian == Hessian::limited_memory ? "limited-memory" : "exact");
   if (settings.linear_solver == LinearSolver::condensed) {
     // mcpc's solver, handed to IPOPT as its MA57 (condensed_kkt.hpp), whose interface passes a
     // multi-solve's right sides in one call; IPOPT's default scaling would be HSL's MC19.
@@ -391,6 +398,11 @@ PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& op
   outcome.result = solve(*problem, z0, settings);
   const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
   outcome.plan = problem->plan(z.data());
+  try {
+    outcome.cost = problem->cost_breakdown(z.data());
+  } catch (const std::runtime_error&) {
+    // A failed solve may stop where the dynamics are singular: no breakdown, zeros.
+  }
   SolverReport& report = outcome.plan.solver;
   report.status = outcome.result.status;
   report.success = outcome.result.success;

@@ -28,6 +28,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -88,6 +89,15 @@ struct TrajectoryGuess {
   std::vector<Eigen::Matrix<double, 6, 1>> placements;  // per placement (free components used)
 };
 
+// The cost's parts at a point: eq. (6.1)'s terms, and the regularisation terms outside the paper
+// (the contact regularisation, the posture and final-posture terms of docs/scenarios.md).
+struct CostBreakdown {
+  double torque = 0.0, jerk = 0.0, time = 0.0;
+  double contact = 0.0, posture = 0.0, final_posture = 0.0;
+  double paper() const { return torque + jerk + time; }
+  double regularisation() const { return contact + posture + final_posture; }
+};
+
 class MotionProblem {
  public:
   virtual ~MotionProblem() = default;
@@ -128,6 +138,18 @@ class MotionProblem {
   virtual void hessian_structure(int* rows, int* columns) const = 0;
   virtual bool hessian(const double* z, double* values) = 0;
 
+  // The Lagrangian's Hessian approximation σ H_GN + Σ_v B_v in the structure above: the cost's
+  // Gauss–Newton Hessian times obj_factor σ, plus per interval a partitioned quasi-Newton (SR1)
+  // block for the curvature of its rows, Σ_{i ∈ v} λ_i ∇²g_i, updated from the last point this
+  // was called at (docs/convergence.md). lambda: IPOPT's constraint multipliers (scaled rows).
+  // The blocks persist across solves of this problem (a warm start keeps them) until
+  // reset_hessian_memory().
+  virtual bool lagrangian_hessian(const double* z, double obj_factor, const double* lambda,
+                                  double* values) = 0;
+  virtual void reset_hessian_memory() = 0;
+  // Element updates applied and skipped since the last reset.
+  virtual std::pair<long, long> hessian_updates() const = 0;
+
   // Recomputes the truncation margins at z (taylor only). With `cap`, each margin is limited to
   // options().margin_cap of its limit's range (a margin measured at an infeasible start could
   // otherwise make the problem infeasible). Returns, in scaled row units, the largest amount by
@@ -140,6 +162,10 @@ class MotionProblem {
 
   virtual ConstraintInfo describe(int row) const = 0;
   virtual Plan plan(const double* z) const = 0;
+
+  // The cost at z split into its parts (their sum is objective(z)). Throws std::runtime_error
+  // where the dynamics cannot be evaluated. Not for real-time paths (it allocates).
+  virtual CostBreakdown cost_breakdown(const double* z) = 0;
 
   virtual EvaluationTimes times() const = 0;
   virtual void reset_times() = 0;

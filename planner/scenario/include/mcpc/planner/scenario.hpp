@@ -26,9 +26,14 @@ namespace mcpc::planner {
 
 enum class Discretisation { taylor, grid };
 
-// The Hessian IPOPT works with: L-BFGS (the paper's), or the Gauss–Newton Hessian of the cost
-// (MotionProblem::hessian; the constraints' curvature left out).
-enum class Hessian { limited_memory, gauss_newton };
+// The Hessian IPOPT works with: L-BFGS (the paper's), the Gauss–Newton Hessian of the cost
+// (MotionProblem::hessian; the constraints' curvature left out), or that plus a partitioned
+// quasi-Newton (SR1) block per interval for the constraints' curvature
+// (MotionProblem::lagrangian_hessian, docs/convergence.md).
+enum class Hessian { limited_memory, gauss_newton, partitioned_quasi_newton };
+
+// The scenario's and `mcpc plan --hessian`'s spelling of each.
+const char* hessian_name(Hessian hessian);
 
 enum class ObstacleType { box, cylinder, plane };
 
@@ -75,11 +80,16 @@ struct Phase {
   double duration_initial_s = 1.0;  // initial guess, within [min, max]
 };
 
-// Cost of eq. (6.1): torque ∫ΣΓ² + jerk ∫Σ(d³q/dt³)² + time · T (docs/scenarios.md says why jerk).
+// Cost of eq. (6.1): torque ∫ΣΓ² + jerk ∫Σ(d³q/dt³)² + time · T (docs/scenarios.md says why jerk),
+// and two regularisation terms outside the paper's cost (docs/scenarios.md): `posture`, per free
+// joint control point of the motion, (p − q_initial)² (rad²); `final_posture`, per free joint,
+// (q(T) − q_final)² with q_final the scenario's final posture (the initial one by default).
 struct CostWeights {
   double torque = 1e-2;
   double jerk = 1e-5;
   double time = 4.0;
+  double posture = 1e-3;
+  double final_posture = 1.0;
 };
 
 using SolverOption = std::variant<std::string, int, double>;
@@ -101,6 +111,14 @@ struct Scenario {
   // Swing contact bodies (not active in a phase) keep their points this high above the floor and
   // any platform under them.
   double swing_clearance_m = 0.02;
+  // And at most this high above the higher of the surface they leave and the one they land on
+  // (a body that starts in the air: above its start height when that is higher), m.
+  double max_swing_height_m = 0.1;
+  // The posture the final-posture cost pulls toward (joint positions in model order; the initial
+  // posture unless `final_posture` is given), and per joint whether `final_posture` imposes it
+  // (within kFinalPostureTolerance_rad) at the motion's end.
+  Eigen::VectorXd final_joints;
+  std::vector<bool> final_imposed;
   Discretisation discretisation = Discretisation::taylor;
   int taylor_order = 5;  // one of planner::kTaylorOrders
   Hessian hessian = Hessian::limited_memory;
@@ -115,6 +133,9 @@ struct Scenario {
   // under a foot, a table under a hand — not a table over the point).
   double ground_height(const Eigen::Vector3d& p_world) const;
 };
+
+// How far an imposed final joint position may be from its `final_posture` value, rad.
+inline constexpr double kFinalPostureTolerance_rad = 1e-3;
 
 // Taylor orders the build compiles (the scenario's taylor_order must be one of them).
 inline constexpr std::array<int, 3> kTaylorOrders = {4, 5, 6};

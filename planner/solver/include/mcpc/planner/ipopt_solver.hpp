@@ -108,6 +108,7 @@ struct PlanningOutcome {
   Plan plan;
   SolveResult result;
   int variables = 0, constraints = 0, nonzeros = 0;
+  CostBreakdown cost;  // at the plan's point: eq. (6.1) and the regularisation terms
 };
 PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& options,
                               SolveSettings settings);
