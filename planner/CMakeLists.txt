@@ -40,5 +40,43 @@ mcpc_planner_part(mcpc_planner FOLDERS interval nlp
                   LIBS mcpc_plan mcpc_trajectory mcpc_scenario mcpc_taylor Threads::Threads)
 
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-mcpc_planner_part(mcpc_ipopt FOLDERS solver LIBS mcpc_planner PkgConfig::IPOPT)
+pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
+if(NOT IPOPT_FOUND)
+  message(FATAL_ERROR "mcpc: IPOPT not found through pkg-config (ipopt.pc): install coinor-libipopt-dev "
+                      "(scripts/setup-deps) or set PKG_CONFIG_PATH to the directory of ipopt.pc")
+endif()
+# The oldest IPOPT mcpc has been built and tested with (Debian 12's coinor-libipopt-dev).
+set(MCPC_IPOPT_MINIMUM 3.11.9)
+if(IPOPT_VERSION VERSION_LESS MCPC_IPOPT_MINIMUM)
+  message(FATAL_ERROR "mcpc: IPOPT ${IPOPT_VERSION} found (${IPOPT_PREFIX}), ${MCPC_IPOPT_MINIMUM} or "
+                      "newer needed")
+endif()
+# mcpc's condensed KKT solver stands in for HSL's MA57 through IPOPT's HSL loader
+# (condensed_kkt.cpp: LSL_setMA57); an IPOPT built without the loader cannot take it.
+include(CheckCXXSourceCompiles)
+set(CMAKE_REQUIRED_INCLUDES ${IPOPT_INCLUDE_DIRS})
+set(CMAKE_REQUIRED_DEFINITIONS ${IPOPT_CFLAGS_OTHER})
+set(CMAKE_REQUIRED_LIBRARIES ${IPOPT_LINK_LIBRARIES})
+check_cxx_source_compiles([=[
+#include <coin/HSLLoader.h>
+int main() { LSL_setMA57(nullptr, nullptr, nullptr, nullptr, nullptr); return 0; }
+]=] MCPC_IPOPT_HAS_LSL_SETMA57)
+unset(CMAKE_REQUIRED_INCLUDES)
+unset(CMAKE_REQUIRED_DEFINITIONS)
+unset(CMAKE_REQUIRED_LIBRARIES)
+if(NOT MCPC_IPOPT_HAS_LSL_SETMA57)
+  message(FATAL_ERROR "mcpc: IPOPT ${IPOPT_VERSION} (${IPOPT_PREFIX}) does not link LSL_setMA57 from "
+                      "<coin/HSLLoader.h>: mcpc's condensed KKT solver needs IPOPT's HSL loader "
+                      "(IPOPT configured with --enable-linear-solver-loader, Debian's default)")
+endif()
+# The condensed solver calls LAPACK itself (dpotrf, dsytrf, dsytrs), not only through IPOPT: the
+# reference interface (-llapack, as IPOPT's ipopt.pc links it) unless BLA_VENDOR says otherwise.
+if(NOT DEFINED BLA_VENDOR)
+  set(BLA_VENDOR Generic)
+endif()
+find_package(LAPACK)
+if(NOT LAPACK_FOUND)
+  message(FATAL_ERROR "mcpc: LAPACK not found (the condensed KKT solver calls dpotrf and dsytrf): "
+                      "install liblapack-dev")
+endif()
+mcpc_planner_part(mcpc_ipopt FOLDERS solver LIBS mcpc_planner PkgConfig::IPOPT LAPACK::LAPACK)

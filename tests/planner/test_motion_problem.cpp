@@ -2,6 +2,7 @@
 // every non-zero), and small problems that IPOPT solves.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -381,6 +382,47 @@ TEST(MotionProblem, TheCostBreakdownSumsToTheObjective) {
   EXPECT_GT(parts.final_posture, 0.0);
 }
 
+// The partitioned quasi-Newton Hessian (damped BFGS per interval): nothing before a step; after a
+// step s from z0 to z1 with multipliers λ on the interval rows, every element has been updated
+// and the assembled W (obj_factor 0: no Gauss–Newton part) is symmetric positive semidefinite
+// with curvature along the step; obj_factor σ adds σ H_GN; its memory persists until
+// reset_hessian_memory(). Without damping, sᵀWs = Σ_v s_vᵀ y_v = sᵀ(J(z1) − J(z0))ᵀλ; with it,
+// sᵀWs ≥ 0.2 Σ_v s_vᵀ B0_v s_v > 0.
+TEST(MotionProblem, PartitionedQuasiNewtonBlocksArePositiveAlongTheStep) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  const int nh = problem->hessian_nonzeros();
+  const Eigen::VectorXd z0 = perturbed_start(*problem, s, 21),
+                        z1 = perturbed_start(*problem, s, 22);
+  std::vector<int> hr(static_cast<std::size_t>(nh)), hc(static_cast<std::size_t>(nh));
+  problem->hessian_structure(hr.data(), hc.data());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd lambda(m);
+  for (int r = 0; r < m; ++r) lambda(r) = problem->describe(r).interval >= 0 ? u(rng) : 0.0;
+  Eigen::VectorXd values(nh);
+  ASSERT_TRUE(problem->lagrangian_hessian(z0.data(), 0.0, lambda.data(), values.data()));
+  EXPECT_EQ(values.cwiseAbs().maxCoeff(), 0.0);  // no memory yet
+  ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.0, lambda.data(), values.data()));
+  const auto [updates, skipped] = problem->hessian_updates();
+  EXPECT_GT(updates, 0);
+  const Eigen::MatrixXd W = dense(hr, hc, values, n, n).values.selfadjointView<Eigen::Lower>();
+  const Eigen::VectorXd step = z1 - z0;
+  EXPECT_GT(step.dot(W * step), 0.0);
+  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W).eigenvalues()(0);
+  EXPECT_GE(smallest, -1e-10 * std::max(1.0, W.norm()))
+      << smallest << "; " << skipped << " skipped";
+  // With the Gauss–Newton part: σ H_GN added.
+  Eigen::VectorXd gn(nh), with(nh);
+  ASSERT_TRUE(problem->hessian(z1.data(), gn.data()));
+  ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.5, lambda.data(), with.data()));
+  EXPECT_LT((with - 0.5 * gn - values).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + values.norm()));
+  problem->reset_hessian_memory();
+  ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.0, lambda.data(), values.data()));
+  EXPECT_EQ(values.cwiseAbs().maxCoeff(), 0.0);
+}
+
 // After the first measurement at a solution, the margins only grow.
 TEST(MotionProblem, MarginsMeasuredAtSolutionsOnlyGrow) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
@@ -477,6 +519,26 @@ TEST(PlanScenario, ARestorationFailureAtAFeasiblePointKeepsThatPoint) {
   EXPECT_TRUE(o.result.success);
   EXPECT_TRUE(o.result.worst.empty());
   EXPECT_TRUE(verify_plan(o.plan, s, 1000.0).passed);
+}
+
+// A KKT structure the condensed solver cannot split: with fixed_variable_treatment
+// make_constraint, IPOPT keeps the weight shift's fixed share (held at zero) among its variables,
+// beyond the free variables the primal block holds, and couples it to its rows. The solve says so
+// and falls back to MUMPS instead of failing.
+TEST(PlanScenario, AStructureTheCondensedSolverCannotSplitFallsBackToMumps) {
+  const Scenario s = shipped_scenario("weight_shift");
+  SolveSettings settings;
+  settings.max_iterations = 5;
+  settings.max_margin_rounds = 1;
+  settings.linear_solver = LinearSolver::condensed;
+  settings.options.emplace_back("fixed_variable_treatment", std::string("make_constraint"));
+  const PlanningOutcome o = plan_scenario(s, ProblemOptions{}, settings);
+  EXPECT_TRUE(o.result.fell_back_to_mumps);
+  EXPECT_EQ(o.result.status, "Maximum_Iterations_Exceeded");  // it iterated, with MUMPS
+  EXPECT_GE(o.result.iterations, 5);
+  settings.options.clear();
+  const PlanningOutcome plain = plan_scenario(s, ProblemOptions{}, settings);
+  EXPECT_FALSE(plain.result.fell_back_to_mumps);
 }
 
 TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {

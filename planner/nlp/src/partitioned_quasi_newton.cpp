@@ -6,9 +6,17 @@
 namespace mcpc::planner::detail {
 
 namespace {
+// The update rule. SR1 (from B = 0) models indefinite curvature, but on the weight shift its blocks
+// were so indefinite that IPOPT's inertia correction added δ ≈ 1e4 on most iterations (703
+// iterations against Gauss–Newton's 385, docs/convergence.md); Powell's damped BFGS keeps every
+// block positive definite (Nocedal and Wright, procedure 18.2), so Gauss–Newton + blocks is too.
+constexpr bool kDampedBfgs = true;
 // SR1 skips an update whose denominator |rᵀs| is below this fraction of ‖r‖‖s‖ (Nocedal and
 // Wright, eq. 6.26): the update would be unbounded.
 constexpr double kSr1Skip = 1e-8;
+// Damped BFGS: the first update of a block starts from B = (‖y‖/‖s‖) I, and skips a step whose
+// y vanishes (no curvature seen yet).
+constexpr double kDamping = 0.2;
 }  // namespace
 
 PartitionedQuasiNewton::PartitionedQuasiNewton(std::vector<Element> elements, int variables,
@@ -65,6 +73,30 @@ void PartitionedQuasiNewton::update(const double* z, const double* jacobian, con
         }
       }
       Eigen::MatrixXd& B = blocks_[v];
+      if (kDampedBfgs) {
+        if (B.isZero(0.0)) {
+          const double scale = y.norm() / s_norm;
+          if (!(scale > 0.0)) {
+            ++statistics_.skipped;
+            continue;
+          }
+          B.diagonal().setConstant(scale);
+        }
+        r.noalias() = B * s;  // Bs
+        const double sBs = s.dot(r), sy = s.dot(y);
+        if (!(sBs > 0.0)) {
+          ++statistics_.skipped;
+          continue;
+        }
+        const double theta = sy >= kDamping * sBs ? 1.0 : (1.0 - kDamping) * sBs / (sBs - sy);
+        // y ← θ y + (1 − θ) B s, then B ← B − Bs sᵀB / sᵀBs + y yᵀ / sᵀy (sᵀy ≥ 0.2 sᵀBs > 0).
+        y = theta * y + (1.0 - theta) * r;
+        const double sy_damped = s.dot(y);
+        B.noalias() -= (r / sBs) * r.transpose();
+        B.noalias() += (y / sy_damped) * y.transpose();
+        ++statistics_.updates;
+        continue;
+      }
       r.noalias() = y - B * s;
       const double denominator = r.dot(s);
       if (!(std::abs(denominator) > kSr1Skip * s_norm * r.norm())) {

@@ -1,13 +1,14 @@
 // Partitioned quasi-Newton (Griewank and Toint) for the constraints' curvature: the Lagrangian's
 // constraint part Σ_i λ_i g_i(z) is a sum of element functions, one per interval, each depending
 // on the interval's few local variables only. Each element keeps a small dense symmetric matrix
-// B_v ≈ ∇²(Σ_{i ∈ v} λ_i g_i) over its locals, updated by SR1 from the step s_v (its locals' part
-// of z_{k+1} − z_k) and the change of its gradient at the new multipliers,
+// B_v ≈ ∇²(Σ_{i ∈ v} λ_i g_i) over its locals, updated from the step s_v (its locals' part of
+// z_{k+1} − z_k) and the change of its gradient at the new multipliers,
 //     y_v = (J_v(z_{k+1}) − J_v(z_k))ᵀ λ_{k+1},
 // and the blocks are summed into the Hessian structure the problem already has (every pair of
-// variables sharing an interval). SR1, not BFGS: the constraints' curvature is indefinite, and
-// IPOPT's inertia correction handles an indefinite W. The memory lives as long as this object
-// (a warm-started solve of the same problem keeps it). Private to planner/nlp; docs/convergence.md.
+// variables sharing an interval). The update is Powell's damped BFGS (positive definite blocks;
+// SR1, which models indefinite curvature, sent IPOPT into inertia corrections of δ ≈ 1e4 on most
+// iterations: partitioned_quasi_newton.cpp). The memory lives as long as this object (a
+// warm-started solve of the same problem keeps it). Private to planner/nlp; docs/convergence.md.
 #pragma once
 
 #include <vector>
@@ -31,7 +32,7 @@ class PartitionedQuasiNewton {
   };
   struct Statistics {
     long updates = 0;  // element updates applied
-    long skipped = 0;  // element updates skipped (|rᵀs| too small, or no step)
+    long skipped = 0;  // element updates skipped (no step, no curvature, |rᵀs| too small)
   };
 
   PartitionedQuasiNewton() = default;

@@ -925,6 +925,7 @@ struct Registry {
   int primal = 0, threads = 1;
   unsigned generation = 0;
   std::vector<std::unique_ptr<CondensedSystem>> systems;
+  bool unsupported = false;  // an analysis found a structure that does not split
 };
 thread_local Registry* current = nullptr;
 unsigned generations = 0;
@@ -972,6 +973,7 @@ extern "C" void condensed_ma57ad(int* n, int* ne, const int* irn, const int* jcn
   if (system->analyse(*n, std::min(current->primal, *n), rows, cols) !=
       CondensedSystem::Status::ok) {
     report("the KKT matrix does not split into the primal block and small components");
+    current->unsupported = true;
     info[0] = -1;
     return;
   }
@@ -1038,6 +1040,10 @@ PrimalBlock::PrimalBlock(int primal, int threads) {
   current->threads = std::max(1, threads);
   std::lock_guard<std::mutex> lock(generation_mutex);
   current->generation = ++generations;
+}
+
+bool PrimalBlock::unsupported_structure() const {
+  return current && current->unsupported;
 }
 
 PrimalBlock::~PrimalBlock() {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -320,18 +321,33 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
   if (taylor) problem.update_margins(first.data(), true);
   WarmStart current;
   if (warm && warm->valid()) current = *warm;
+  SolveSettings effective = settings;  // its linear solver becomes MUMPS after a fallback
   for (int round = 0; round < std::max(1, settings.max_margin_rounds); ++round) {
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-    set_options(*app, settings, current.valid());
+    set_options(*app, effective, current.valid());
     if (app->Initialize() != Ipopt::Solve_Succeeded) {
       result.status = "Invalid_Option";
       break;
     }
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
+    bool unsupported = false;
     {
       const kkt::PrimalBlock primal(free_variables(problem), problem.threads());
       app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
+      unsupported = primal.unsupported_structure();
+    }
+    if (unsupported && effective.linear_solver == LinearSolver::condensed) {
+      // The structure does not split as the condensed solver needs (its analysis refused it
+      // before any step): the same round again with MUMPS, and the rest of the solve with it.
+      std::fprintf(stderr,
+                   "mcpc: the KKT structure does not split as the condensed solver needs; "
+                   "solving with MUMPS instead\n");
+      effective.linear_solver = LinearSolver::mumps;
+      result.fell_back_to_mumps = true;
+      result.iterations += adapter->iterations_;
+      --round;
+      continue;
     }
     result.iterations += adapter->iterations_;
     result.rounds = round + 1;

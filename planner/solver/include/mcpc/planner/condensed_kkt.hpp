@@ -55,6 +55,9 @@ class PrimalBlock {
   ~PrimalBlock();
   PrimalBlock(const PrimalBlock&) = delete;
   PrimalBlock& operator=(const PrimalBlock&) = delete;
+  // Whether an analysis under it found a KKT structure that does not split into the primal block
+  // and small components (the solve then failed; solve() repeats the round with MUMPS).
+  bool unsupported_structure() const;
 };
 
 // The solver itself, also usable directly (tests): a symmetric matrix in triplets (0-based, each

@@ -88,6 +88,9 @@ struct SolveResult {
   double violation = 0.0;        // largest bound violation at the solution, scaled units
   WarmStart solution;            // primal and dual: a warm start for the next solve
   std::vector<Violation> worst;  // the worst violated rows, one per family and phase
+  // The condensed KKT solver was asked for but the structure did not split as it needs: the
+  // rounds from the first such one on were solved with MUMPS (and a message said so on stderr).
+  bool fell_back_to_mumps = false;
 };
 
 // Solves from z0 (or from `warm`, when valid: primal and dual, with IPOPT's warm-start options and
