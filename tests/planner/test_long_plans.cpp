@@ -34,9 +34,10 @@ void expect_a_motion_a_person_accepts(const PlanningOutcome& o, const Scenario& 
   }
   EXPECT_LT(highest_foot, 0.2);
   const PlanSample& end = sampler.sample(sampler.duration());
-  for (std::size_t c = 0; c < s.contacts.size(); ++c)
-    if (s.contacts[c].name == "right_hand")
-      for (const Eigen::Vector3d& p : end.contacts[c].p_world) EXPECT_LT(p.z(), 1.0);
+  for (std::size_t c = 0; c < s.contacts.size(); ++c) {
+    if (s.contacts[c].name != "right_hand") continue;
+    for (const Eigen::Vector3d& p : end.contacts[c].p_world) EXPECT_LT(p.z(), 1.0);
+  }
   std::printf("highest foot point %.3f m\n", highest_foot);
 }
 

@@ -14,8 +14,9 @@ constexpr bool kDampedBfgs = true;
 // SR1 skips an update whose denominator |rᵀs| is below this fraction of ‖r‖‖s‖ (Nocedal and
 // Wright, eq. 6.26): the update would be unbounded.
 constexpr double kSr1Skip = 1e-8;
-// Damped BFGS: the first update of a block starts from B = (‖y‖/‖s‖) I, and skips a step whose
-// y vanishes (no curvature seen yet).
+// Damped BFGS: the first update of a block starts from B = (sᵀy / sᵀs) I, and skips a step
+// without positive curvature. (‖y‖/‖s‖, the largest curvature, made the weight shift's steps
+// tiny: 260 iterations at μ = 0.1 with the dual infeasibility stuck near 60.)
 constexpr double kDamping = 0.2;
 }  // namespace
 
@@ -75,7 +76,9 @@ void PartitionedQuasiNewton::update(const double* z, const double* jacobian, con
       Eigen::MatrixXd& B = blocks_[v];
       if (kDampedBfgs) {
         if (B.isZero(0.0)) {
-          const double scale = y.norm() / s_norm;
+          // The mean curvature along the first step, sᵀy / sᵀs (none seen: wait for a step
+          // with positive curvature).
+          const double scale = s.dot(y) / (s_norm * s_norm);
           if (!(scale > 0.0)) {
             ++statistics_.skipped;
             continue;
