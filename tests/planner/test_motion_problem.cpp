@@ -541,6 +541,36 @@ TEST(PlanScenario, AStructureTheCondensedSolverCannotSplitFallsBackToMumps) {
   EXPECT_FALSE(plain.result.fell_back_to_mumps);
 }
 
+// The plan must not hang on rounding: with the summation order of the cost and of the rows'
+// terms reversed (a test hook, ProblemOptions::reverse_summation), the weight shift ends within
+// 1 % of the same cost (eq. 6.1 and the regularisation together).
+TEST(PlanScenario, TheWeightShiftDoesNotHangOnTheSummationOrder) {
+  const Scenario s = shipped_scenario("weight_shift");
+  SolveSettings settings;
+  ProblemOptions forward, reversed;
+  reversed.reverse_summation = true;
+  {  // the hook changes the sums' rounding only: the same values up to a few ulps
+    auto pf = MotionProblem::create(s, forward), pr = MotionProblem::create(s, reversed);
+    const Eigen::VectorXd z = perturbed_start(*pf, s, 9);
+    double ff = 0.0, fr = 0.0;
+    Eigen::VectorXd gf(pf->constraint_count()), gr(pr->constraint_count());
+    ASSERT_TRUE(pf->objective(z.data(), ff) && pr->objective(z.data(), fr));
+    ASSERT_TRUE(pf->constraints(z.data(), gf.data()) && pr->constraints(z.data(), gr.data()));
+    std::printf("reversed summation at a start: cost differs by %.3g, rows by up to %.3g\n",
+                fr - ff, (gr - gf).cwiseAbs().maxCoeff());
+    EXPECT_NEAR(fr, ff, 1e-12 * std::abs(ff));
+    EXPECT_LT((gr - gf).cwiseAbs().maxCoeff(), 1e-10);
+  }
+  const PlanningOutcome a = plan_scenario(s, forward, settings);
+  const PlanningOutcome b = plan_scenario(s, reversed, settings);
+  std::printf("weight shift: %s %d iterations cost %.5f; reversed: %s %d iterations cost %.5f\n",
+              a.result.status.c_str(), a.result.iterations, a.result.cost, b.result.status.c_str(),
+              b.result.iterations, b.result.cost);
+  ASSERT_TRUE(a.result.success) << a.result.status;
+  ASSERT_TRUE(b.result.success) << b.result.status;
+  EXPECT_NEAR(b.result.cost, a.result.cost, 0.01 * a.result.cost);
+}
+
 TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {
   const Scenario s = shipped_scenario("stand_both_feet");
   std::unique_ptr<MotionProblem> problem = MotionProblem::create(s, ProblemOptions{});

@@ -870,7 +870,9 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double value = 0.0;
-      for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+      for (int q = 0; q < spec.term_count; ++q) {
+        const int t = spec.term_begin +
+                      (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
         const Eigen::MatrixXd& rho = term.source == 0 ? w.rho_dyn : w.rho_kin;
         value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m + at);
@@ -944,7 +946,9 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       const std::vector<int>& locals = iv.row_locals[r];
       const std::size_t count = locals.size();
       std::fill(sums, sums + count, 0.0);
-      for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
+      for (int q = 0; q < spec.term_count; ++q) {
+        const int t = spec.term_begin +
+                      (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
         const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
         const double c = coef[static_cast<std::size_t>(t)];
@@ -1024,7 +1028,8 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   for (const Workspace& w : workspaces_) eval_ok_ = eval_ok_ && w.ok;
   cost_ = 0.0;
   grad_.setZero();
-  for (std::size_t v = 0; v < intervals_.size(); ++v) {
+  for (std::size_t u = 0; u < intervals_.size(); ++u) {
+    const std::size_t v = options_.reverse_summation ? intervals_.size() - 1 - u : u;
     const IntervalCost& share = interval_costs_[v];
     cost_ += share.cost;
     if (!with_jacobian) continue;

@@ -55,6 +55,10 @@ struct ProblemOptions {
   // foot whose share also vanishes), the distribution has a pole just past the end: the Taylor
   // polynomials diverge there and the truncation margins explode (docs/planner.md).
   double minimum_share = 0.05;
+  // A test hook: the intervals' cost shares and gradients are summed last interval first, and
+  // each per-interval row's terms (value and Jacobian entries) last term first. The same problem
+  // up to rounding: a plan must not depend on it (docs/convergence.md).
+  bool reverse_summation = false;
 };
 
 // What a constraint row is, for messages: family ("torque", "friction", "contact position", …),
