@@ -2,6 +2,7 @@
 // every non-zero), and small problems that IPOPT solves.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -292,6 +293,136 @@ TEST(MotionProblem, SwingRowsOfABodyFromOrIntoTheAirKeepClearanceAboveItsSurface
   }
 }
 
+// The swing rows' ceiling: max_swing_height above the higher of the surfaces a body leaves and
+// lands on (in phase 0 also of its start height). The kick's right foot kicks over the floor in
+// phase 2; the hand comes from the air (palm raised over the table, 0.775 m) onto the top (0.70 m)
+// in phase 0 and leaves it for the air in phase 4. Before any margin, every interval.
+TEST(MotionProblem, SwingRowsHaveACeilingAboveTheHigherSurface) {
+  const Scenario s = shipped_scenario("kick_hand_on_table");
+  const double c = s.swing_clearance_m, scale = 1.0 / c, top = 0.70, h = s.max_swing_height_m;
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  std::map<std::pair<std::string, int>, std::set<double>> upper;  // (body, phase)
+  for (int r = 0; r < m; ++r) {
+    const ConstraintInfo info = problem->describe(r);
+    if (info.family != "swing clearance") continue;
+    upper[{info.what.substr(0, info.what.find(' ')), info.phase}].insert(gu(r) / scale);
+  }
+  auto expect = [&](const std::string& body, int phase, double lo, double hi) {
+    SCOPED_TRACE(body + ", phase " + std::to_string(phase));
+    const std::set<double>& values = upper[{body, phase}];
+    ASSERT_FALSE(values.empty());
+    EXPECT_GE(*values.begin(), lo - 1e-12);
+    EXPECT_LE(*values.rbegin(), hi + 1e-12);
+  };
+  expect("right_foot", 2, h, h);
+  expect("right_hand", 4, top + h, top + h);
+  // Phase 0: above the palm's start (its four points within a few cm of it).
+  expect("right_hand", 0, top + h + 0.02, top + h + 0.12);
+  // The shipped swing ceiling is below the bar (0.2 m above the floor) for the feet.
+  EXPECT_LT(h, 0.2);
+}
+
+// A hard final posture bounds the last phase's last control point of each joint it names.
+TEST(MotionProblem, AHardFinalPostureBoundsTheLastControlPoints) {
+  Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  const int j = s.robot.model.joint_index("RLEG_JOINT3");
+  s.final_joints = s.initial_joints;
+  s.final_joints(j) = 0.5;
+  s.final_imposed.assign(static_cast<std::size_t>(s.joint_count()), false);
+  s.final_imposed[static_cast<std::size_t>(j)] = true;
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  int narrow = 0;
+  for (int i = 0; i < n; ++i)
+    if (zu(i) - zl(i) < 1.0) {  // not a duration, a share or a wide joint range
+      if (std::abs(0.5 * (zl(i) + zu(i)) - 0.5) < 1e-12 &&
+          std::abs(zu(i) - zl(i) - 2.0 * kFinalPostureTolerance_rad) < 1e-12)
+        ++narrow;
+    }
+  EXPECT_EQ(narrow, 1);
+  // And the final-posture cost pulls toward it: at the standing start, the cost exceeds the one
+  // with the initial posture as the target by final_posture · (0.5 − q0)².
+  Scenario t = s;
+  t.final_imposed.assign(t.final_imposed.size(), false);
+  Scenario u = t;
+  u.final_joints = u.initial_joints;
+  auto pulled = MotionProblem::create(t, {}), plain = MotionProblem::create(u, {});
+  const Eigen::VectorXd z =
+      plain->variables(test::standing_guess(u, test::half_sitting_coordinates(u.robot)));
+  double f_pulled = 0.0, f_plain = 0.0;
+  ASSERT_TRUE(pulled->objective(z.data(), f_pulled));
+  ASSERT_TRUE(plain->objective(z.data(), f_plain));
+  const double d = 0.5 - s.initial_joints(j);
+  EXPECT_NEAR(f_pulled - f_plain, s.cost.final_posture * d * d, 1e-9 * (1.0 + f_plain));
+}
+
+// The cost's parts sum to the objective; the posture terms vanish at the initial posture and grow
+// as the joints leave it.
+TEST(MotionProblem, TheCostBreakdownSumsToTheObjective) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  auto problem = MotionProblem::create(s, {});
+  const Eigen::VectorXd z0 =
+      problem->variables(test::standing_guess(s, test::half_sitting_coordinates(s.robot)));
+  const CostBreakdown at_start = problem->cost_breakdown(z0.data());
+  EXPECT_EQ(at_start.posture, 0.0);
+  EXPECT_EQ(at_start.final_posture, 0.0);
+  const Eigen::VectorXd z = perturbed_start(*problem, s, 7);
+  double f = 0.0;
+  ASSERT_TRUE(problem->objective(z.data(), f));
+  const CostBreakdown parts = problem->cost_breakdown(z.data());
+  EXPECT_NEAR(parts.paper() + parts.regularisation(), f, 1e-12 * std::abs(f));
+  EXPECT_GT(parts.torque, 0.0);
+  EXPECT_GT(parts.time, 0.0);
+  EXPECT_GT(parts.posture, 0.0);
+  EXPECT_GT(parts.final_posture, 0.0);
+}
+
+// The partitioned quasi-Newton Hessian (damped BFGS per interval): nothing before a step; after a
+// step s from z0 to z1 with multipliers λ on the interval rows, every element has been updated
+// and the assembled W (obj_factor 0: no Gauss–Newton part) is symmetric positive semidefinite
+// with curvature along the step; obj_factor σ adds σ H_GN; its memory persists until
+// reset_hessian_memory(). Without damping, sᵀWs = Σ_v s_vᵀ y_v = sᵀ(J(z1) − J(z0))ᵀλ; with it,
+// sᵀWs ≥ 0.2 Σ_v s_vᵀ B0_v s_v > 0.
+TEST(MotionProblem, PartitionedQuasiNewtonBlocksArePositiveAlongTheStep) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  auto problem = MotionProblem::create(s, {});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  const int nh = problem->hessian_nonzeros();
+  const Eigen::VectorXd z0 = perturbed_start(*problem, s, 21),
+                        z1 = perturbed_start(*problem, s, 22);
+  std::vector<int> hr(static_cast<std::size_t>(nh)), hc(static_cast<std::size_t>(nh));
+  problem->hessian_structure(hr.data(), hc.data());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd lambda(m);
+  for (int r = 0; r < m; ++r) lambda(r) = problem->describe(r).interval >= 0 ? u(rng) : 0.0;
+  Eigen::VectorXd values(nh);
+  ASSERT_TRUE(problem->lagrangian_hessian(z0.data(), 0.0, lambda.data(), values.data()));
+  EXPECT_EQ(values.cwiseAbs().maxCoeff(), 0.0);  // no memory yet
+  ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.0, lambda.data(), values.data()));
+  const auto [updates, skipped] = problem->hessian_updates();
+  EXPECT_GT(updates, 0);
+  const Eigen::MatrixXd W = dense(hr, hc, values, n, n).values.selfadjointView<Eigen::Lower>();
+  const Eigen::VectorXd step = z1 - z0;
+  EXPECT_GT(step.dot(W * step), 0.0);
+  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W).eigenvalues()(0);
+  EXPECT_GE(smallest, -1e-10 * std::max(1.0, W.norm()))
+      << smallest << "; " << skipped << " skipped";
+  // With the Gauss–Newton part: σ H_GN added.
+  Eigen::VectorXd gn(nh), with(nh);
+  ASSERT_TRUE(problem->hessian(z1.data(), gn.data()));
+  ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.5, lambda.data(), with.data()));
+  EXPECT_LT((with - 0.5 * gn - values).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + values.norm()));
+  problem->reset_hessian_memory();
+  ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.0, lambda.data(), values.data()));
+  EXPECT_EQ(values.cwiseAbs().maxCoeff(), 0.0);
+}
+
 // After the first measurement at a solution, the margins only grow.
 TEST(MotionProblem, MarginsMeasuredAtSolutionsOnlyGrow) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
@@ -388,6 +519,56 @@ TEST(PlanScenario, ARestorationFailureAtAFeasiblePointKeepsThatPoint) {
   EXPECT_TRUE(o.result.success);
   EXPECT_TRUE(o.result.worst.empty());
   EXPECT_TRUE(verify_plan(o.plan, s, 1000.0).passed);
+}
+
+// A KKT structure the condensed solver cannot split: with fixed_variable_treatment
+// make_constraint, IPOPT keeps the weight shift's fixed share (held at zero) among its variables,
+// beyond the free variables the primal block holds, and couples it to its rows. The solve says so
+// and falls back to MUMPS instead of failing.
+TEST(PlanScenario, AStructureTheCondensedSolverCannotSplitFallsBackToMumps) {
+  const Scenario s = shipped_scenario("weight_shift");
+  SolveSettings settings;
+  settings.max_iterations = 5;
+  settings.max_margin_rounds = 1;
+  settings.linear_solver = LinearSolver::condensed;
+  settings.options.emplace_back("fixed_variable_treatment", std::string("make_constraint"));
+  const PlanningOutcome o = plan_scenario(s, ProblemOptions{}, settings);
+  EXPECT_TRUE(o.result.fell_back_to_mumps);
+  EXPECT_EQ(o.result.status, "Maximum_Iterations_Exceeded");  // it iterated, with MUMPS
+  EXPECT_GE(o.result.iterations, 5);
+  settings.options.clear();
+  const PlanningOutcome plain = plan_scenario(s, ProblemOptions{}, settings);
+  EXPECT_FALSE(plain.result.fell_back_to_mumps);
+}
+
+// The plan must not hang on rounding: with the summation order of the cost and of the rows'
+// terms reversed (a test hook, ProblemOptions::reverse_summation), the weight shift ends within
+// 1 % of the same cost (eq. 6.1 and the regularisation together).
+TEST(PlanScenario, TheWeightShiftDoesNotHangOnTheSummationOrder) {
+  const Scenario s = shipped_scenario("weight_shift");
+  SolveSettings settings;
+  ProblemOptions forward, reversed;
+  reversed.reverse_summation = true;
+  {  // the hook changes the sums' rounding only: the same values up to a few ulps
+    auto pf = MotionProblem::create(s, forward), pr = MotionProblem::create(s, reversed);
+    const Eigen::VectorXd z = perturbed_start(*pf, s, 9);
+    double ff = 0.0, fr = 0.0;
+    Eigen::VectorXd gf(pf->constraint_count()), gr(pr->constraint_count());
+    ASSERT_TRUE(pf->objective(z.data(), ff) && pr->objective(z.data(), fr));
+    ASSERT_TRUE(pf->constraints(z.data(), gf.data()) && pr->constraints(z.data(), gr.data()));
+    std::printf("reversed summation at a start: cost differs by %.3g, rows by up to %.3g\n",
+                fr - ff, (gr - gf).cwiseAbs().maxCoeff());
+    EXPECT_NEAR(fr, ff, 1e-12 * std::abs(ff));
+    EXPECT_LT((gr - gf).cwiseAbs().maxCoeff(), 1e-10);
+  }
+  const PlanningOutcome a = plan_scenario(s, forward, settings);
+  const PlanningOutcome b = plan_scenario(s, reversed, settings);
+  std::printf("weight shift: %s %d iterations cost %.5f; reversed: %s %d iterations cost %.5f\n",
+              a.result.status.c_str(), a.result.iterations, a.result.cost, b.result.status.c_str(),
+              b.result.iterations, b.result.cost);
+  ASSERT_TRUE(a.result.success) << a.result.status;
+  ASSERT_TRUE(b.result.success) << b.result.status;
+  EXPECT_NEAR(b.result.cost, a.result.cost, 0.01 * a.result.cost);
 }
 
 TEST(PlanScenario, TheLinearSolverIsNotAnIpoptOption) {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -95,7 +96,7 @@ class Adapter final : public Ipopt::TNLP {
     n = problem_.variable_count();
     m = problem_.constraint_count();
     nnz_jac_g = problem_.jacobian_nonzeros();
-    nnz_h_lag = gauss_newton() ? problem_.hessian_nonzeros() : 0;
+    nnz_h_lag = exact_interface() ? problem_.hessian_nonzeros() : 0;
     index_style = C_STYLE;
     return true;
   }
@@ -140,15 +141,18 @@ class Adapter final : public Ipopt::TNLP {
     }
     return problem_.jacobian(x, values);
   }
-  // The cost's Gauss–Newton Hessian times obj_factor; the multipliers' part is left out.
+  // Gauss–Newton: the cost's Hessian times obj_factor, the multipliers' part left out.
+  // Partitioned quasi-Newton: that plus the intervals' SR1 blocks for the multipliers' part.
   bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
-              const Ipopt::Number*, bool, Ipopt::Index nele_hess, Ipopt::Index* rows,
+              const Ipopt::Number* lambda, bool, Ipopt::Index nele_hess, Ipopt::Index* rows,
               Ipopt::Index* cols, Ipopt::Number* values) override {
-    if (!gauss_newton()) return false;
+    if (!exact_interface()) return false;
     if (!values) {
       problem_.hessian_structure(rows, cols);
       return true;
     }
+    if (settings_.hessian == Hessian::partitioned_quasi_newton)
+      return problem_.lagrangian_hessian(x, obj_factor, lambda, values);
     if (!problem_.hessian(x, values)) return false;
     for (Ipopt::Index k = 0; k < nele_hess; ++k) values[k] *= obj_factor;
     return true;
@@ -200,7 +204,11 @@ class Adapter final : public Ipopt::TNLP {
   WarmStart solution_;
 
  private:
-  bool gauss_newton() const { return settings_.hessian == Hessian::gauss_newton; }
+  // IPOPT's hessian_approximation=exact with the problem's Hessian (not L-BFGS).
+  bool exact_interface() const {
+    return settings_.hessian == Hessian::gauss_newton ||
+           settings_.hessian == Hessian::partitioned_quasi_newton;
+  }
 
   MotionProblem& problem_;
   const Eigen::VectorXd& z0_;
@@ -223,7 +231,7 @@ void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bo
   o.SetNumericValue("acceptable_constr_viol_tol", settings.acceptable_violation);
   o.SetNumericValue("constr_viol_tol", settings.acceptable_violation);
   o.SetStringValue("hessian_approximation",
-                   settings.hessian == Hessian::gauss_newton ? "exact" : "limited-memory");
+                   settings.hessian == Hessian::limited_memory ? "limited-memory" : "exact");
   if (settings.linear_solver == LinearSolver::condensed) {
     // mcpc's solver, handed to IPOPT as its MA57 (condensed_kkt.hpp), whose interface passes a
     // multi-solve's right sides in one call; IPOPT's default scaling would be HSL's MC19.
@@ -333,21 +341,36 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
   }
   WarmStart current;
   if (warm && warm->valid()) current = *warm;
+  SolveSettings effective = settings;  // its linear solver becomes MUMPS after a fallback
   // One application for every round: its options are read again by each OptimizeTNLP.
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  set_options(*app, settings, current.valid());
+  set_options(*app, effective, current.valid());
   if (app->Initialize() != Ipopt::Solve_Succeeded) {
     result.status = "Invalid_Option";
     result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
     return result;
   }
   for (int round = 0; round < std::max(1, settings.max_margin_rounds); ++round) {
-    if (round > 0) set_options(*app, settings, current.valid());
+    set_options(*app, effective, current.valid());
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
+    bool unsupported = false;
     {
       const kkt::PrimalBlock primal(free_variables(problem), problem.threads());
       app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
+      unsupported = primal.unsupported_structure();
+    }
+    if (unsupported && effective.linear_solver == LinearSolver::condensed) {
+      // The structure does not split as the condensed solver needs (its analysis refused it
+      // before any step): the same round again with MUMPS, and the rest of the solve with it.
+      std::fprintf(stderr,
+                   "mcpc: the KKT structure does not split as the condensed solver needs; "
+                   "solving with MUMPS instead\n");
+      effective.linear_solver = LinearSolver::mumps;
+      result.fell_back_to_mumps = true;
+      result.iterations += adapter->iterations_;
+      --round;
+      continue;
     }
     result.iterations += adapter->iterations_;
     result.rounds = round + 1;
@@ -419,6 +442,11 @@ PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& op
   outcome.result = solve(*problem, z0, settings);
   const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
   outcome.plan = problem->plan(z.data());
+  try {
+    outcome.cost = problem->cost_breakdown(z.data());
+  } catch (const std::runtime_error&) {
+    // A failed solve may stop where the dynamics are singular: no breakdown, zeros.
+  }
   SolverReport& report = outcome.plan.solver;
   report.status = outcome.result.status;
   report.success = outcome.result.success;

@@ -98,6 +98,9 @@ struct SolveResult {
   double violation = 0.0;        // largest bound violation at the solution, scaled units
   WarmStart solution;            // primal and dual: a warm start for the next solve
   std::vector<Violation> worst;  // the worst violated rows, one per family and phase
+  // The condensed KKT solver was asked for but the structure did not split as it needs: the
+  // rounds from the first such one on were solved with MUMPS (and a message said so on stderr).
+  bool fell_back_to_mumps = false;
 };
 
 // Solves from z0 (or from `warm`, when valid: primal and dual, with IPOPT's warm-start options and
@@ -118,6 +121,7 @@ struct PlanningOutcome {
   Plan plan;
   SolveResult result;
   int variables = 0, constraints = 0, nonzeros = 0;
+  CostBreakdown cost;  // at the plan's point: eq. (6.1) and the regularisation terms
 };
 PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& options,
                               SolveSettings settings);
