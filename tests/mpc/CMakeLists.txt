@@ -16,8 +16,9 @@ if(TARGET mcpc AND TARGET mcpc_hardware)
   foreach(mode weight-shift-inproc weight-shift-hrp2sim refusals walk-dds kick)
     add_test(NAME RunCommand.${mode}
              COMMAND ${run_script} ${mode} $<TARGET_FILE:mcpc> ${MCPC_CONFIG_DIR} ${run_work})
+    # RUN_SERIAL: a run streams in real time; nothing else of the suite runs beside it.
     set_tests_properties(RunCommand.${mode} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
-                                                       LABELS mpc)
+                                                       LABELS mpc RUN_SERIAL TRUE)
   endforeach()
   set_tests_properties(RunCommand.weight-shift-inproc PROPERTIES FIXTURES_SETUP run_weight_shift)
   set_tests_properties(RunCommand.weight-shift-hrp2sim PROPERTIES FIXTURES_REQUIRED run_weight_shift)

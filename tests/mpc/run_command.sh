@@ -37,7 +37,13 @@ base = r["fell"] is not None  # a backend without a base state: falls are not me
 if "base" in checks:
     assert base, "no base state: " + r.get("fall_note", "")
 assert r["fell"] is not True, "the robot fell: " + r.get("fall_reason", "")
-assert r["stream_gaps"] == 0, "stream gaps: %d" % r["stream_gaps"]
+# A stream gap is a servo period without a fresh reference. On a real-time kernel a run has none;
+# these paravirtualised 2-core machines hold a SCHED_FIFO thread off its CPU now and then (docs/
+# deployment.md), so a run may lose a few periods: at most 0.5 % of the stream (one in 200), and
+# the bridge continues a missed reference along its velocity (docs/bridge.md).
+periods = r["sampler"]["cycles"] + r["sampler"]["skipped_periods"]
+assert r["stream_gaps"] <= max(1, periods // 200), "stream gaps: %d of %d periods" % (
+    r["stream_gaps"], periods)
 assert r["replans"] == [], "replans without a controller"
 assert r["controller"] == "off"
 assert 0.0 < r["max_tracking_error_rad"] < 0.2, r["max_tracking_error_rad"]

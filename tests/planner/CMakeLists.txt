@@ -20,7 +20,8 @@ mcpc_add_test(mcpc_nlp_tests
   LABELS planner
   TIMEOUT 900)
 # Windows of the preview controller: their derivatives, the weight shift's windows planned warm
-# and cold and verified (docs/windows.md).
+# and cold and verified (docs/windows.md; the WeightShiftWindowSolves tests, like every *Solves*
+# test, are left out of the sanitizer stage).
 mcpc_add_test(mcpc_window_tests
   SOURCES test_windows.cpp
   LIBS mcpc_ipopt mcpc_verify

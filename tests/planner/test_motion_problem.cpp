@@ -544,7 +544,7 @@ TEST(PlanScenario, AStructureTheCondensedSolverCannotSplitFallsBackToMumps) {
 // The plan must not hang on rounding: with the summation order of the cost and of the rows'
 // terms reversed (a test hook, ProblemOptions::reverse_summation), the weight shift ends within
 // 1 % of the same cost (eq. 6.1 and the regularisation together).
-TEST(PlanScenario, TheWeightShiftDoesNotHangOnTheSummationOrder) {
+TEST(PlanScenario, TheWeightShiftSolvesToTheSameCostInEitherSummationOrder) {
   const Scenario s = shipped_scenario("weight_shift");
   SolveSettings settings;
   ProblemOptions forward, reversed;

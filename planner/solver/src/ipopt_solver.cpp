@@ -16,6 +16,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <tuple>
+#include <utility>
 #include <variant>
 
 namespace mcpc::planner {
@@ -431,19 +432,24 @@ PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& op
   const InitialGuess guess = quasi_static_guess(scenario);
   std::unique_ptr<MotionProblem> problem = MotionProblem::create(scenario, options);
   TrajectoryGuess start{guess.durations_s, guess.control_points, guess.placements};
-  const Eigen::VectorXd z0 = problem->variables(start);
+  return solve_to_plan(*problem, scenario, problem->variables(start), std::move(settings));
+}
+
+PlanningOutcome solve_to_plan(MotionProblem& problem, const Scenario& scenario,
+                              const Eigen::VectorXd& z0, SolveSettings settings,
+                              const WarmStart* warm) {
   settings.options.insert(settings.options.begin(), scenario.solver_options.begin(),
                           scenario.solver_options.end());
   if (!settings.hessian) settings.hessian = scenario.hessian;
   PlanningOutcome outcome;
-  outcome.variables = problem->variable_count();
-  outcome.constraints = problem->constraint_count();
-  outcome.nonzeros = problem->jacobian_nonzeros();
-  outcome.result = solve(*problem, z0, settings);
+  outcome.variables = problem.variable_count();
+  outcome.constraints = problem.constraint_count();
+  outcome.nonzeros = problem.jacobian_nonzeros();
+  outcome.result = solve(problem, z0, settings, warm);
   const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
-  outcome.plan = problem->plan(z.data());
+  outcome.plan = problem.plan(z.data());
   try {
-    outcome.cost = problem->cost_breakdown(z.data());
+    outcome.cost = problem.cost_breakdown(z.data());
   } catch (const std::runtime_error&) {
     // A failed solve may stop where the dynamics are singular: no breakdown, zeros.
   }

@@ -126,4 +126,11 @@ struct PlanningOutcome {
 PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& options,
                               SolveSettings settings);
 
+// The part of plan_scenario and plan_window after the start: the scenario's IPOPT options ahead of
+// the settings' own, its Hessian unless the settings choose one, the solve from z0 (or `warm`),
+// and the plan at its solution (z0 when there is none) with its solver report and cost breakdown.
+PlanningOutcome solve_to_plan(MotionProblem& problem, const Scenario& scenario,
+                              const Eigen::VectorXd& z0, SolveSettings settings,
+                              const WarmStart* warm = nullptr);
+
 }  // namespace mcpc::planner
