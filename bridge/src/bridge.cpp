@@ -88,7 +88,7 @@ std::string describe(const ServoEvent& event) {
       }
       break;
     case ServoEvent::Kind::fell:
-      text << "the robot fell at motion time " << event.value << " s";
+      text << "the robot fell at motion time " << event.value << " s: " << event.call;
       break;
     case ServoEvent::Kind::finished:
       text << "servo loop finished, controlled stop";
@@ -521,7 +521,7 @@ struct Bridge::Impl {
     if (!fallen_reported && hardware.backend().fallen()) {
       fallen_reported = true;
       fallen.store(true, std::memory_order_relaxed);
-      event(ServoEvent::Kind::fell, 0, t);
+      event(ServoEvent::Kind::fell, 0, t, Result::ok, hardware.backend().fall_reason());
     }
   }
 

@@ -15,10 +15,13 @@ crane_lower_s: 1.0
 # than fall_tilt_rad, or a link that is no contact body (the scenario's contacts, `mcpc bridge
 # --scenario`; else the feet) touching the floor or an obstacle, or a contact body not active in
 # the current phase (JointReference.active_contacts) pressing on the world with more than
-# unplanned_contact_force_n.
+# unplanned_contact_force_n for longer than unplanned_contact_grace_s (a foot landing a few periods
+# early is not a fall). A contact body is its link and the links below it that are no contact body
+# of their own (a hand's gripper), as the force sensor at its wrist or ankle sees them.
 fall_height_m: 0.35
 fall_tilt_rad: 0.6
 unplanned_contact_force_n: 100.0
+unplanned_contact_grace_s: 0.1
 obstacles_mjcf: ""                # extra <worldbody> MJCF (a scenario's obstacles come by --scenario)
 # The sensors HRP-2 has: the chest IMU (gyro, accelerometer) on imu_link, a 6-axis force sensor in
 # every ankle and wrist (measured in the contact frame). MuJoCo's values plus white Gaussian noise

@@ -68,7 +68,7 @@ MockOptions load_mock_options(const std::string& path) {
   root.expect_keys({"robot", "servo_map", "rate_hz", "physics_rate_hz", "realtime",
                     "floor_friction", "obstacles_mjcf", "crane", "crane_release_after_s",
                     "crane_lower_s", "fall_height_m", "fall_tilt_rad", "unplanned_contact_force_n",
-                    "imu_link", "sensor_noise"});
+                    "unplanned_contact_grace_s", "imu_link", "sensor_noise"});
   const fs::path dir = fs::path(path).parent_path();
   MockOptions o;
   o.source = path;
@@ -85,6 +85,7 @@ MockOptions load_mock_options(const std::string& path) {
   o.fall_height_m = root.get("fall_height_m", o.fall_height_m);
   o.fall_tilt_rad = root.get("fall_tilt_rad", o.fall_tilt_rad);
   o.unplanned_contact_force_n = root.get("unplanned_contact_force_n", o.unplanned_contact_force_n);
+  o.unplanned_contact_grace_s = root.get("unplanned_contact_grace_s", o.unplanned_contact_grace_s);
   o.imu_link = root.get("imu_link", o.imu_link);
   if (const auto noise = root.optional("sensor_noise")) {
     noise->expect_keys({"enabled", "seed", "gyro_rad_s", "gyro_bias_rad_s", "accel_m_s2", "force_n",
@@ -207,6 +208,7 @@ MujocoRobot::MujocoRobot(const MockOptions& options, const model::Robot& robot)
     foot.name = name;
     foot.body = body;
     truth_.feet.push_back(foot);
+    unplanned_since_s_.push_back(-1.0);
     int site = -1;
     for (const auto& surface : robot.contacts) {
       if (surface.name == name && surface.frame >= 0) {
@@ -223,6 +225,16 @@ MujocoRobot::MujocoRobot(const MockOptions& options, const model::Robot& robot)
       const model::ContactSurface& surface = robot.contacts[static_cast<std::size_t>(c)];
       add_contact_body(surface.name, surface.link);
     }
+  }
+  // A contact body is its link and the links below it that are no contact body of their own (a
+  // hand's gripper): what a force sensor at its wrist or ankle measures. Not below the base (a
+  // seat on the waist is not the whole robot). MuJoCo orders bodies parents first, so one pass
+  // hands each child its parent's contact body.
+  for (int body = 1; body < model_->nbody; ++body) {
+    const auto b = static_cast<std::size_t>(body);
+    const int parent = model_->body_parentid[body];
+    if (foot_of_body_[b] < 0 && parent > 0 && model_->body_parentid[parent] != 0)
+      foot_of_body_[b] = foot_of_body_[static_cast<std::size_t>(parent)];
   }
 
   // Sensors: the IMU on imu_link; a 6-axis force sensor in every contact surface of the robot
@@ -270,6 +282,7 @@ void MujocoRobot::reset() {
   push_steps_left_ = 0;
   push_force_ = {0, 0, 0};
   active_contacts_ = 0;
+  std::fill(unplanned_since_s_.begin(), unplanned_since_s_.end(), -1.0);
   truth_.fallen = false;
   truth_.fall_reason.clear();
   imu_time_prev_ = -1.0;
@@ -447,10 +460,15 @@ void MujocoRobot::update_truth() {
       link = other_link;
     } else if (active_contacts_ != 0) {
       for (std::size_t i = 0; i < t.feet.size() && i < 32; ++i) {
-        if ((active_contacts_ >> i) & 1u) continue;
+        double& since = unplanned_since_s_[i];
         const auto& f = t.feet[i].force_world;
         const double n = std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
-        if (n > options_.unplanned_contact_force_n) {
+        if (((active_contacts_ >> i) & 1u) != 0 || n <= options_.unplanned_contact_force_n) {
+          since = -1.0;
+          continue;
+        }
+        if (since < 0.0) since = t.time_s;
+        if (t.time_s - since > options_.unplanned_contact_grace_s) {
           reason = "a contact body not active in this phase presses on the world: ";
           link = t.feet[i].name.c_str();
           break;

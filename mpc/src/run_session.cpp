@@ -419,6 +419,19 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
         << (port.have_truth() ? "true" : "estimated") << " base)";
     result.fall_reason = why.str();
   }
+  // The robot side's own fall rule (the mock's: a link other than the phase's active contact bodies
+  // touching the world, a contact body pressing where its phase has none; docs/bridge.md) counts
+  // too: the base may stay up while a knee or a forearm rests on the world.
+  if (result.bridge_status_seen && result.bridge_status.fallen) {
+    if (!result.fell) {
+      result.fall_reason =
+          "the robot side's fall rule (mcpc bridge: a link other than the phase's active contact "
+          "bodies touched the world, or a contact body pressed where its phase has none; its log "
+          "says when)";
+    }
+    result.fell = true;
+    result.base_state_seen = true;
+  }
   return result;
 }
 

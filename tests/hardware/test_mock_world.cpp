@@ -68,7 +68,8 @@ struct Rig {
 // Half-sitting: the right palm hangs at about (0.03, -0.32, 0.61). A box 3 cm under it, beside
 // the right foot; the robot squats (slow_squat.csv) until the hand presses on it with 60 N, then
 // holds. Returns the rig after 1 s of holding.
-std::unique_ptr<Rig> hand_on_box(std::uint32_t active, double unplanned_force_n) {
+std::unique_ptr<Rig> hand_on_box(std::uint32_t active, double unplanned_force_n,
+                                 double grace_s = 0.1) {
   World world = feet_and_right_hand();
   MockOptions probe = options(world);
   const MujocoRobot robot(probe);
@@ -80,6 +81,7 @@ std::unique_ptr<Rig> hand_on_box(std::uint32_t active, double unplanned_force_n)
   world.obstacles.push_back(box);
   MockOptions o = options(world);
   o.unplanned_contact_force_n = unplanned_force_n;
+  o.unplanned_contact_grace_s = grace_s;
   auto rig = std::make_unique<Rig>(o);
   rig->backend->set_active_contacts(active);
   EXPECT_EQ(rig->run(3.0), Result::ok);  // ramp, crane, rest
@@ -116,6 +118,15 @@ TEST(MockWorld, AHandPressingWhereItsPhaseHasNoneIsAFall) {
   EXPECT_TRUE(truth.fallen);
   EXPECT_NE(truth.fall_reason.find("right_hand"), std::string::npos) << truth.fall_reason;
   EXPECT_TRUE(rig->backend->fallen());
+}
+
+// The same press (about 1 s) within a longer grace: a contact body that touches down a little
+// before its phase (a foot landing early) is not a fall.
+TEST(MockWorld, AnUnplannedPressShorterThanTheGraceIsNoFall) {
+  const auto rig = hand_on_box(0b011u, 20.0, 5.0);
+  const GroundTruth& truth = rig->backend->ground_truth();
+  EXPECT_GT(truth.feet[2].force_world[2], 20.0);
+  EXPECT_FALSE(truth.fallen) << truth.fall_reason;
 }
 
 TEST(MockWorld, AShinOnAnObstacleIsAFall) {

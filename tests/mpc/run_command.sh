@@ -67,6 +67,17 @@ if base:
     planned = sum(float(last[n]) for n in names if n.startswith("fplan_"))
     assert abs(measured - planned) < 0.1 * planned, "normal forces at the end: measured %.1f N, " \
         "planned %.1f N" % (measured, planned)
+# The kick's hand carries force on its table while its plan says it should: where the plan gives it
+# at least 50 N, the measured normal force is at least half the planned one in most periods.
+if "hand" in checks:
+    pressing = [x for x in inside if float(x["fplan_right_hand_z"]) >= 50.0]
+    assert len(pressing) > 50, "the plan never presses the hand"
+    held = [x for x in pressing
+            if float(x["fmeas_right_hand_z"]) >= 0.5 * float(x["fplan_right_hand_z"])]
+    assert len(held) >= 0.8 * len(pressing), "the hand carried its force in %d of %d periods" % (
+        len(held), len(pressing))
+    print("hand on the table: %d of %d pressing periods carry half the planned force or more" % (
+        len(held), len(pressing)))
 if "dds" in checks:
     assert r["mode"] == "dds", r["mode"]
     assert r.get("bridge_final_status") is not None, "no final status from `mcpc bridge`"
@@ -123,7 +134,7 @@ case "$mode" in
     rm -rf "$work/kick"
     "$mcpc" run "$config_dir/scenarios/kick_hand_on_table.yaml" --backend mock --inproc \
       --controller off --no-plots -o "$work/kick"
-    check "$work/kick" base
+    check "$work/kick" base hand
     ;;
   *)
     echo "unknown mode $mode" >&2

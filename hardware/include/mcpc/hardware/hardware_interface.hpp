@@ -207,6 +207,8 @@ class HardwareBackend {
   // True once the simulated robot has fallen (fall rule of the mock, mujoco_robot.hpp). Latched
   // until the backend is configured again; always false for a real robot.
   virtual bool fallen() const { return false; }
+  // Why it fell, once fallen() (the rule and the link; stable from then on); "" otherwise.
+  virtual const char* fall_reason() const { return ""; }
   // The contact bodies active now (bit i: the world's contact body i, see mock::World), for the
   // fall rule; 0: not known. Real-time safe.
   virtual void set_active_contacts(std::uint32_t mask) { static_cast<void>(mask); }

@@ -64,8 +64,10 @@ struct MockOptions {
   double fall_height_m = 0.35;         // base below this: fallen
   double fall_tilt_rad = 0.6;          // base tilted beyond this: fallen
   // A contact body of the world not active in the current phase pressing with more than this on
-  // the world: fallen (a hand still touching its table while it lifts is not).
+  // the world for longer than unplanned_contact_grace_s: fallen (a hand still touching its table
+  // while it lifts is not; nor a foot landing a few periods before its phase begins).
   double unplanned_contact_force_n = 100.0;
+  double unplanned_contact_grace_s = 0.1;
   std::string imu_link = "CHEST_LINK1";  // where the IMU sits (its link frame)
   SensorNoise noise;
 };
@@ -178,6 +180,9 @@ class MujocoRobot {
   std::array<double, 3> push_force_{};
   long push_steps_left_ = 0;
   std::uint32_t active_contacts_ = 0;
+  // Per contact body (truth_.feet): since when it presses where its phase has none (−1: it does
+  // not).
+  std::vector<double> unplanned_since_s_;
   GroundTruth truth_;
   // Sensors.
   SensorLayout layout_;
@@ -221,6 +226,7 @@ class MockBackend final : public HardwareBackend {
   bool ready_for_motion() const override { return robot_->crane_gone(); }
   Result push_base(const std::array<double, 3>& force_world_n, double duration_s) override;
   bool fallen() const override { return robot_->ground_truth().fallen; }
+  const char* fall_reason() const override { return robot_->ground_truth().fall_reason.c_str(); }
   void set_active_contacts(std::uint32_t mask) override { robot_->set_active_contacts(mask); }
 
   MujocoRobot& robot() { return *robot_; }
