@@ -65,6 +65,10 @@ if(TARGET mcpc)
     LABELS planner
     TIMEOUT 120)
   add_dependencies(mcpc_plan_command_tests mcpc)
+  # `mcpc report` exists where the viewer is built (not in the sanitizer stage's MCPC_ONLY).
+  if(TARGET mcpc_viewer)
+    target_compile_definitions(mcpc_plan_command_tests PRIVATE MCPC_TEST_HAVE_REPORT=1)
+  endif()
 endif()
 
 # A separate program: it counts allocations (tests/support/alloc_counter.hpp).

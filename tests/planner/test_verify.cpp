@@ -230,6 +230,24 @@ TEST(Verify, SwingFootOnTheFloorIsCaughtBetweenLiftOffAndLanding) {
   EXPECT_GT(f.where.t_s, 1.0 + 1.0 / 6.0);
 }
 
+// The ceiling of a swing (max_swing_height above the surface it leaves): the right foot stays on
+// the floor in phase 1, 0.1 m under its ceiling; with a ceiling 5 mm under the floor (a test value
+// only) every sample of phase 1 breaks it by 5 mm.
+TEST(Verify, SwingFootAboveItsCeilingIsCaught) {
+  Scenario s = test::standing_scenario(true);
+  const Plan plan = test::static_plan(s);
+  const VerificationReport held = verify_plan(plan, s);
+  EXPECT_FALSE(held.family(F::swing_height).violated());
+  EXPECT_NEAR(held.family(F::swing_height).worst_margin, s.max_swing_height_m, 1e-6);
+  s.max_swing_height_m = -0.005;
+  const VerificationReport report = verify_plan(plan, s);
+  const FamilyReport f = expect_violated(report, s, F::swing_height, {F::joint_position});
+  EXPECT_EQ(f.where.contact, 0);
+  EXPECT_EQ(f.where.phase, 1);
+  EXPECT_NEAR(f.worst_margin, -0.005, 1e-6);
+  EXPECT_NEAR(static_cast<double>(f.violations) / 4.0, 1000.0, 2.0);  // all of phase 1, 4 points
+}
+
 TEST(Verify, SwingFootThatLandsIsRelaxedInTheLastIntervalToo) {
   // Both feet, the left foot alone, both feet again (the right foot lands on a new placement at
   // the same pose): the right foot stays on the floor throughout.

@@ -156,9 +156,11 @@ TEST(PlanCommand, APlanFromARelativePathVerifiesSamplesAndReportsFromAnotherDire
   EXPECT_NE(out.find("PASS"), std::string::npos) << out;
   ASSERT_EQ(mcpc_in("/", "sample " + plan + " --rate 50", out, err), 0) << err;
   EXPECT_EQ(out.rfind("t_s,phase,base_x", 0), 0u) << out.substr(0, 200);
+#if defined(MCPC_TEST_HAVE_REPORT)
   const std::string report = dir + "/report_from_root.html";
   EXPECT_EQ(mcpc_in("/", "report " + dir + " -o " + report, out, err), 0) << out << err;
   EXPECT_NE(read_text(report).find("\"kind\":\"plan\""), std::string::npos);
+#endif
 
   // A robot whose files changed since the plan (here: the digest the plan recorded) is refused.
   nlohmann::json changed = written;

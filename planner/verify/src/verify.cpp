@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -75,6 +76,8 @@ const char* family_name(ConstraintFamily family) {
       return "environment_collision";
     case ConstraintFamily::start_state:
       return "start_state";
+    case ConstraintFamily::swing_height:
+      return "swing_height";
   }
   return "?";
 }
@@ -94,6 +97,7 @@ const char* family_unit(ConstraintFamily family) {
     case ConstraintFamily::swing_clearance:
     case ConstraintFamily::self_collision:
     case ConstraintFamily::environment_collision:
+    case ConstraintFamily::swing_height:
       return "m";
     case ConstraintFamily::contact_orientation:
       return "rad";
@@ -125,6 +129,7 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
   auto& contact_r =
       report.families[static_cast<std::size_t>(ConstraintFamily::contact_orientation)];
   auto& swing = report.families[static_cast<std::size_t>(ConstraintFamily::swing_clearance)];
+  auto& swing_top = report.families[static_cast<std::size_t>(ConstraintFamily::swing_height)];
   auto& target = report.families[static_cast<std::size_t>(ConstraintFamily::placement_target)];
 
   // Imposed placement components: once, not per sample.
@@ -168,6 +173,27 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
       lifts_lands[k].push_back({scenario.placement_before(body, phase) >= 0,
                                 scenario.placement_after(body, phase) >= 0});
     }
+  // Per phase and contact body: the top of the surfaces it leaves and lands on, at the plan's
+  // poses of those placements (−∞: neither; no ceiling), and per point its height at t = 0.
+  const auto surface_under = [&](int placement) {
+    const auto& pose = plan.placements[static_cast<std::size_t>(placement)];
+    return scenario.ground_height(Eigen::Vector3d(pose(0), pose(1), pose(2) + 1e-3));
+  };
+  constexpr double kNoSurface = -std::numeric_limits<double>::infinity();
+  std::vector<std::vector<double>> swing_top_of(scenario.phases.size());
+  for (std::size_t k = 0; k < scenario.phases.size(); ++k)
+    for (std::size_t c = 0; c < scenario.contacts.size(); ++c) {
+      const int left = scenario.placement_before(static_cast<int>(c), static_cast<int>(k));
+      const int lands = scenario.placement_after(static_cast<int>(c), static_cast<int>(k));
+      swing_top_of[k].push_back(std::max(left >= 0 ? surface_under(left) : kNoSurface,
+                                         lands >= 0 ? surface_under(lands) : kNoSurface));
+    }
+  std::vector<std::vector<double>> start_height(scenario.contacts.size());
+  {
+    const PlanSample& s0 = sampler.sample(0.0);
+    for (std::size_t c = 0; c < scenario.contacts.size(); ++c)
+      for (const Eigen::Vector3d& p : s0.contacts[c].p_world) start_height[c].push_back(p.z());
+  }
   auto& self_collision =
       report.families[static_cast<std::size_t>(ConstraintFamily::self_collision)];
   auto& environment_collision =
@@ -230,6 +256,11 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
           const Eigen::Vector3d& p = contact.p_world[k];
           const double ground = scenario.ground_height(p);
           consider(swing, p.z() - ground - clearance, ground + clearance, where);
+          double top = swing_top_of[static_cast<std::size_t>(s.phase)][c];
+          if (s.phase == 0) top = std::max(top, start_height[c][k]);  // as the NLP's ceiling
+          if (top > kNoSurface)
+            consider(swing_top, top + scenario.max_swing_height_m - p.z(),
+                     top + scenario.max_swing_height_m, where);
         }
         where.point = -1;
         continue;

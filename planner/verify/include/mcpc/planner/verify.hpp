@@ -30,6 +30,12 @@
 //                        a window's plan (Plan::window) starts at its own state (positions,
 //                        velocities, accelerations), a whole plan at rest (d = 1, 2: zero);
 //                        δ = 1e-6 · max(1, |wanted|), units of the coordinate per s^d
+//   swing_height         top + h − z                             per point of a contact body not
+//                        active in the phase: top the higher of ground(surface left) and
+//                        ground(surface landed on), at the plan's poses of those placements (in
+//                        phase 0 also the point's height at t = 0), h the scenario's
+//                        max_swing_height; after phase 0, not checked where the body neither
+//                        leaves nor lands on a surface around the phase, m
 // The frame is the contact body's (ContactBody::frame), the target the plan's solved pose of the
 // placement (Plan::placements). ground(x, y) is the highest of the horizontal planes (the floor; z
 // = 0 when the scenario has none) and of the tops of the boxes whose footprint holds (x, y) and
@@ -64,8 +70,9 @@ enum class ConstraintFamily {
   self_collision,
   environment_collision,
   start_state,
+  swing_height,
 };
-inline constexpr int kConstraintFamilies = 12;
+inline constexpr int kConstraintFamilies = 13;
 
 const char* family_name(ConstraintFamily family);
 const char* family_unit(ConstraintFamily family);
