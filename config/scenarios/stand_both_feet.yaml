@@ -20,5 +20,5 @@ placements:
 phases:
   - placements: [right_foot_0, left_foot_0]
     duration: {min: 0.5, max: 1.5, initial: 1.0}
-# The cost's Gauss–Newton Hessian: 30 iterations against about 240 with L-BFGS (docs/planner.md).
+# The cost's Gauss–Newton Hessian: far fewer iterations than L-BFGS on a stance (docs/planner.md).
 hessian: gauss-newton

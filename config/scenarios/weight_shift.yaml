@@ -31,6 +31,6 @@ max_swing_height: 0.1
 cost: {torque: 1.0e-2, jerk: 1.0e-5, time: 4, posture: 1.0e-3, final_posture: 1.0}
 discretisation: taylor
 taylor_order: 5
-# The cost's Gauss–Newton Hessian: 373 iterations and 17 s against 695 and 57 s with L-BFGS
-# (docs/planner.md).
+# The cost's Gauss–Newton Hessian: it needs fewer iterations than L-BFGS on this motion, and with
+# the posture terms it also plans the force-capped variant (docs/planner.md, docs/convergence.md).
 hessian: gauss-newton
