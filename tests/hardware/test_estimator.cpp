@@ -12,6 +12,7 @@
 #include "mcpc/hardware/mock/mujoco_robot.hpp"
 #include "mcpc/hardware/motion.hpp"
 #include "mcpc/model/robot.hpp"
+#include "mock_rig.hpp"
 
 namespace mcpc::hardware::mock {
 namespace {
@@ -23,35 +24,9 @@ MockOptions options(bool noise) {
   return o;
 }
 
-struct Rig {
-  explicit Rig(const MockOptions& o) {
-    auto b = std::make_unique<MockBackend>(o);
-    backend = b.get();
-    SafetyConfig safety = b->robot().servo_map().safety;
-    safety.servo_on_ramp_s = 1.0;
-    iface = std::make_unique<HardwareInterface>(std::move(b), safety);
-    iface->set_gains(backend->robot().gains());
-    iface->configure();
-    state = iface->make_state();
-    sensors = iface->make_sensor_state();
-    command = iface->make_command();
-    (void)iface->wait_for_period();
-    EXPECT_EQ(iface->read(state), Result::ok);
-    EXPECT_EQ(iface->activate(), Result::ok);
-    command.position_rad = state.position_rad;
-  }
-  Result cycle() {
-    (void)iface->wait_for_period();
-    Result r = iface->read(state);
-    if (r == Result::ok) r = iface->read_sensors(sensors);
-    if (r != Result::ok) return r;
-    return iface->write(command);
-  }
-  MockBackend* backend = nullptr;
-  std::unique_ptr<HardwareInterface> iface;
-  JointState state;
-  SensorState sensors;
-  JointCommand command;
+// The mock with its sensors read every cycle.
+struct Rig : test::MockRig {
+  explicit Rig(const MockOptions& o) : MockRig(o, true) {}
 };
 
 // One servo period of a recorded run: what the robot measured and what MuJoCo knew.

@@ -9,6 +9,7 @@
 #include "mcpc/hardware/motion.hpp"
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/model/robot.hpp"
+#include "mock_rig.hpp"
 
 namespace mcpc::hardware::mock {
 namespace {
@@ -31,39 +32,7 @@ World feet_and_right_hand() {
   return w;
 }
 
-struct Rig {
-  explicit Rig(const MockOptions& o) {
-    auto b = std::make_unique<MockBackend>(o);
-    backend = b.get();
-    SafetyConfig safety = b->robot().servo_map().safety;
-    safety.servo_on_ramp_s = 1.0;
-    iface = std::make_unique<HardwareInterface>(std::move(b), safety);
-    iface->set_gains(backend->robot().gains());
-    iface->configure();
-    state = iface->make_state();
-    command = iface->make_command();
-    (void)iface->wait_for_period();
-    EXPECT_EQ(iface->read(state), Result::ok);
-    EXPECT_EQ(iface->activate(), Result::ok);
-    command.position_rad = state.position_rad;
-  }
-  Result cycle() {
-    (void)iface->wait_for_period();
-    const Result r = iface->read(state);
-    if (r != Result::ok) return r;
-    return iface->write(command);
-  }
-  Result run(double seconds) {
-    for (int k = 0; k < static_cast<int>(seconds / iface->period_s()); ++k) {
-      if (const Result r = cycle(); r != Result::ok) return r;
-    }
-    return Result::ok;
-  }
-  MockBackend* backend = nullptr;
-  std::unique_ptr<HardwareInterface> iface;
-  JointState state;
-  JointCommand command;
-};
+using Rig = test::MockRig;
 
 // Half-sitting: the right palm hangs at about (0.03, -0.32, 0.61). A box 3 cm under it, beside
 // the right foot; the robot squats (slow_squat.csv) until the hand presses on it with 60 N, then

@@ -2,6 +2,8 @@
 // them, a reduced joint set (legs only) so that problems solve in seconds.
 #pragma once
 
+#include <algorithm>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -63,6 +65,23 @@ inline TrajectoryGuess standing_guess(const Scenario& s, const Eigen::VectorXd& 
   }
   for (const Placement& p : s.placements) guess.placements.push_back(p.target);
   return guess;
+}
+
+// A point inside the problem's variable bounds near z: each bounded variable moved by up to 1 % of
+// its range (at most 0.01), seeded.
+inline Eigen::VectorXd perturbed_within_bounds(const MotionProblem& problem, Eigen::VectorXd z,
+                                               unsigned seed) {
+  Eigen::VectorXd lower(z.size()), upper(z.size()), gl(problem.constraint_count()),
+      gu(problem.constraint_count());
+  problem.bounds(lower.data(), upper.data(), gl.data(), gu.data());
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < z.size(); ++i) {
+    if (lower(i) == upper(i)) continue;
+    const double range = std::min(upper(i) - lower(i), 1.0);
+    z(i) = std::clamp(z(i) + 0.01 * range * u(rng), lower(i), upper(i));
+  }
+  return z;
 }
 
 }  // namespace mcpc::planner::test

@@ -23,19 +23,9 @@ using test::plan_and_verify;
 using test::shipped_scenario;
 
 Eigen::VectorXd perturbed_start(const MotionProblem& problem, const Scenario& s, unsigned seed) {
-  Eigen::VectorXd z =
-      problem.variables(test::standing_guess(s, test::half_sitting_coordinates(s.robot)));
-  Eigen::VectorXd lower(z.size()), upper(z.size()), gl(problem.constraint_count()),
-      gu(problem.constraint_count());
-  problem.bounds(lower.data(), upper.data(), gl.data(), gu.data());
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int i = 0; i < z.size(); ++i) {
-    if (lower(i) == upper(i)) continue;
-    const double range = std::min(upper(i) - lower(i), 1.0);
-    z(i) = std::clamp(z(i) + 0.01 * range * u(rng), lower(i), upper(i));
-  }
-  return z;
+  return test::perturbed_within_bounds(
+      problem, problem.variables(test::standing_guess(s, test::half_sitting_coordinates(s.robot))),
+      seed);
 }
 
 // A matrix given as triplets, dense (repeated entries summed, as IPOPT sums them), and where its

@@ -31,18 +31,8 @@ using test::legs_scenario;
 using test::shipped_scenario;
 
 // A point inside the bounds near z (1 % of each bounded range, at most 0.01).
-Eigen::VectorXd perturbed(const MotionProblem& problem, Eigen::VectorXd z, unsigned seed) {
-  Eigen::VectorXd lower(z.size()), upper(z.size()), gl(problem.constraint_count()),
-      gu(problem.constraint_count());
-  problem.bounds(lower.data(), upper.data(), gl.data(), gu.data());
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int i = 0; i < z.size(); ++i) {
-    if (lower(i) == upper(i)) continue;
-    const double range = std::min(upper(i) - lower(i), 1.0);
-    z(i) = std::clamp(z(i) + 0.01 * range * u(rng), lower(i), upper(i));
-  }
-  return z;
+Eigen::VectorXd perturbed(const MotionProblem& problem, const Eigen::VectorXd& z, unsigned seed) {
+  return test::perturbed_within_bounds(problem, z, seed);
 }
 
 // The Jacobian's columns `columns` (all when empty) and the gradient against central differences.
