@@ -380,13 +380,33 @@ TEST_F(WeightShiftWindowSolves, AStateThatSlidesAStanceSoleIsRefusedNamingIt) {
   plan_and_verify(window);
 }
 
-// The same problem, warm from its own solution: IPOPT stops at once. A warm window accepts its
-// first acceptable iterate (acceptable_iterations = 1): a cold solve may end feasible but short
-// of IPOPT's tolerance, where ten acceptable iterations in a row would be asked for otherwise.
-// On the grid discretisation, whose bounds have no truncation margins, the solution meets the
-// bounds it is re-solved with; with taylor, the margins re-measured at the solution of the last
-// round may be broken by up to 2/3 of themselves (the settle rule, docs/planner.md), so the warm
-// re-solve first restores feasibility (docs/windows.md: keeping a round's margins is not done).
+// The window's guess follows the executing plan: its first phase starts at the plan's state at t
+// and ends at the plan's position, velocity and acceleration at that phase's end, so the next
+// phase (its shared control points computed from that end) is the executing plan's own.
+TEST_F(WeightShiftWindowSolves, TheGuessEndsItsFirstPhaseWhereTheExecutingPlanDoes) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.4 * boundary(), nullptr);
+  const auto problem = MotionProblem::create(window.scenario, ProblemOptions{});
+  const Plan guess = problem->plan(problem->variables(window.guess).data());
+  PlanSampler from_guess(guess, window.scenario), from_plan(offline_->plan, *full_);
+  const double T0 = guess.phases[0].duration_s;
+  EXPECT_NEAR(T0, 0.6 * boundary(), 1e-9);
+  for (const double tau : {T0 - 1e-9, T0 + 0.3 * guess.phases[1].duration_s}) {
+    const PlanSample a = from_guess.sample(tau);
+    const PlanSample b = from_plan.sample(0.4 * boundary() + tau);
+    EXPECT_LT((a.x - b.x).cwiseAbs().maxCoeff(), 1e-7) << "at " << tau;
+    EXPECT_LT((a.dx - b.dx).cwiseAbs().maxCoeff(), 1e-6) << "at " << tau;
+    EXPECT_LT((a.ddx - b.ddx).cwiseAbs().maxCoeff(), 1e-5) << "at " << tau;
+  }
+}
+
+// The same problem, warm from its own solution (a certified one: a stalled cold solve is first
+// continued warm): the solve stops at once. The warm start is an
+// acceptable point by IPOPT's own test, which IPOPT makes only after a first step (and a step from
+// a solution is not small where the Gauss–Newton Hessian is nearly flat: it took 4 iterations on
+// the grid and 10 with taylor to come back); SolveSettings::accept_warm_start makes that test at
+// the warm start itself. On the grid discretisation the bounds have no truncation margins; with
+// taylor the problem keeps the margins re-measured at the last round's solution, which that
+// solution meets within the acceptable violation when they have settled.
 PlanningOutcome solve_window_twice(const Window& window, Discretisation discretisation,
                                    SolveSettings settings, PlanningOutcome& cold) {
   ProblemOptions options;
@@ -395,46 +415,64 @@ PlanningOutcome solve_window_twice(const Window& window, Discretisation discreti
   cold = plan_window(window, *problem, settings);
   EXPECT_TRUE(cold.result.success) << cold.result.status;
   settings.measure_start_margins = false;
-  settings.acceptable_iterations = 1;
+  if (cold.result.status == "Feasible_Cost_Stalled") {
+    // Not a solution (optimality not certified): the warm re-solve goes on from there. Once.
+    cold = plan_window(window, *problem, settings, &cold.result.solution);
+    std::printf("stalled cold solve continued warm: %d iterations (%s)\n", cold.result.iterations,
+                cold.result.status.c_str());
+    EXPECT_TRUE(cold.result.success) << cold.result.status;
+  }
   PlanningOutcome warm = plan_window(window, *problem, settings, &cold.result.solution);
   std::printf("%s: cold %d iterations (%s), warm from its solution %d (%s)\n",
               discretisation == Discretisation::grid ? "grid" : "taylor", cold.result.iterations,
               cold.result.status.c_str(), warm.result.iterations, warm.result.status.c_str());
   EXPECT_TRUE(warm.result.success) << warm.result.status;
+  EXPECT_LE(warm.result.iterations, 3);
+  EXPECT_NEAR(warm.result.cost, cold.result.cost, 1e-3 * std::abs(cold.result.cost));
   return warm;
 }
 
-// The issue asks for 3 iterations; IPOPT takes more (4 before the posture terms, 8 with them: its
-// first acceptable test is at iteration 1, and the warm start's pushes of slacks and multipliers
-// move it off the optimum a little; docs/windows.md). What holds: at most a fifth of the cold
-// solve's iterations, the bar of the controller's warm starts. The point it stops at may differ
-// from the cold one along the rows' flat directions (the same cost).
 TEST_F(WeightShiftWindowSolves,
-       AGridWindowReSolvedWarmFromItsOwnSolutionTakesAFifthOfTheColdIterations) {
+       AGridWindowReSolvedWarmFromItsOwnSolutionStopsWithinThreeIterations) {
   const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
   PlanningOutcome cold;
-  const PlanningOutcome warm = solve_window_twice(window, Discretisation::grid, settings(), cold);
-  EXPECT_LE(5 * warm.result.iterations, cold.result.iterations);
-  EXPECT_NEAR(warm.result.cost, cold.result.cost, 1e-3 * std::abs(cold.result.cost));
+  solve_window_twice(window, Discretisation::grid, settings(), cold);
 }
 
-TEST_F(WeightShiftWindowSolves, ATaylorWindowReSolvedWarmFromItsOwnSolutionTakesFewerIterations) {
+TEST_F(WeightShiftWindowSolves,
+       ATaylorWindowReSolvedWarmFromItsOwnSolutionStopsWithinThreeIterations) {
   const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
   PlanningOutcome cold;
   const PlanningOutcome warm = solve_window_twice(window, Discretisation::taylor, settings(), cold);
-  EXPECT_LT(warm.result.iterations, cold.result.iterations);
   EXPECT_TRUE(verify_plan(warm.plan, window.scenario, 1000.0).passed);
+}
+
+// The same warm start, not accepted at the start: IPOPT steps off the solution first (the
+// behaviour accept_warm_start exists for), and still stops acceptable, at the same cost.
+TEST_F(WeightShiftWindowSolves, AWarmStartNotAcceptedAtTheStartStepsOffAndComesBack) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  ProblemOptions options;
+  options.discretisation = Discretisation::grid;
+  const auto problem = MotionProblem::create(window.scenario, options);
+  const PlanningOutcome cold = plan_window(window, *problem, settings());
+  ASSERT_TRUE(cold.result.success) << cold.result.status;
+  SolveSettings s = settings();
+  s.accept_warm_start = false;
+  s.acceptable_iterations = 1;
+  const PlanningOutcome warm = plan_window(window, *problem, s, &cold.result.solution);
+  EXPECT_TRUE(warm.result.success) << warm.result.status;
+  EXPECT_GE(warm.result.iterations, 1);
+  EXPECT_NE(warm.result.status, "Warm_Start_Acceptable");
 }
 
 // The receding horizon's step: the next window, 0.1 s later, from the executing window's plan;
 // its solution shifted onto it by the keys (shift.hpp). Every row and every variable but the first
-// phase's map, and the shifted point is a feasible start that IPOPT keeps feasible. It does not
-// converge faster than cold here (docs/windows.md: with the posture terms IPOPT's monotone
-// barrier stays at the warm start's μ = 1e-6 and the solve runs to its iteration limit, where
-// without them it took 26–65 iterations against 587–818): the online solver of the preview
-// controller must do better than IPOPT's warm start, and this test prints both counts.
+// phase's map; the first phase's control points come from the executing plan, its end matched
+// exactly (window.cpp: the next phase's start stays where the solution has it). Warm, the window
+// takes fewer iterations than cold (the counts are printed; docs/windows.md has them) and its plan
+// verifies.
 TEST_F(WeightShiftWindowSolves,
-       AWindowShiftedByATenthOfASecondMapsOntoTheNextAndStaysFeasibleWarm) {
+       AWindowShiftedByATenthOfASecondSolvesWarmInFewerIterationsThanCold) {
   const double t = 0.4 * boundary();
   const Window first = make_window(*full_, offline_->plan, *full_, t, nullptr);
   const PlanningOutcome executing = plan_and_verify(first);
@@ -458,15 +496,14 @@ TEST_F(WeightShiftWindowSolves,
     free_coordinates += c < 6 || !full_->locked[static_cast<std::size_t>(c - 6)];
   EXPECT_EQ(report.variables - report.variables_mapped, 6 * free_coordinates + 1 + 2);
   EXPECT_EQ(report.rows_mapped, report.rows);
+  // The two start shares are the previous solution's, interpolated along their phase.
+  EXPECT_EQ(report.shares_interpolated, 2);
   const PlanningOutcome cold = plan_and_verify(next);
-  SolveSettings capped = settings();
-  capped.max_iterations = cold.result.iterations;
-  const PlanningOutcome warmed = plan_window(next, ProblemOptions{}, capped, &warm);
+  const PlanningOutcome warmed = plan_and_verify(next, &warm);
   std::printf("shifted window: cold %d iterations (%.2f s, %s), warm %d iterations (%.2f s, %s)\n",
               cold.result.iterations, cold.result.seconds, cold.result.status.c_str(),
               warmed.result.iterations, warmed.result.seconds, warmed.result.status.c_str());
-  ASSERT_TRUE(warmed.result.solution.valid());
-  EXPECT_LE(warmed.result.violation, 1e-6) << warmed.result.status;
+  EXPECT_LT(warmed.result.iterations, cold.result.iterations);
 }
 
 // solve()'s deadline: IPOPT stopped at its iterate, the result saying so (never an exception).

@@ -93,12 +93,28 @@ void project_velocities(const Scenario& s, const std::vector<int>& placements, S
   state.v = u.tail(nv - 6);
 }
 
-// Least-squares fit of phase 0's free control points p_3..p_8 to the executing plan over the
-// window's first phase, p_0..p_2 given (the start map at T).
+// Phase 0's control points over the window's first phase [t0_local, t0_local + T] of the executing
+// plan: p_0..p_2 given (the start map at T), p_6..p_8 from the executing plan's position, velocity
+// and acceleration at the phase's end (the end map at T), and p_3..p_5 a least-squares fit to its
+// positions in between. Matching the end exactly keeps the next phase's shared control points
+// (computed from phase 0's end by the continuity maps) where the executing plan has them: a plain
+// fit of p_3..p_8 moves that end a little, which moved the next phase's start and slid the stance
+// foot of the weight shift's single support by centimetres (a warm start 0.09 infeasible, its
+// contact cost 60 against 0.3).
 Eigen::MatrixXd fit_first_phase(PlanSampler& sampler, double t0_local, double T,
                                 const Eigen::MatrixXd& first_three, int coordinates) {
   const SplineTrajectory basis(9, std::vector<double>{T},
                                std::vector<Eigen::MatrixXd>{Eigen::MatrixXd::Identity(9, 9)});
+  const double h = T / kIntervalsPerPhase;
+  const Eigen::Matrix3d F_inv = phase_end_matrix().inverse();
+  Eigen::MatrixXd points(coordinates, 9);
+  points.leftCols<3>() = first_three;
+  {
+    const PlanSample& end = sampler.sample(t0_local + T);
+    for (int c = 0; c < coordinates; ++c)
+      points.row(c).tail<3>() =
+          (F_inv * Eigen::Vector3d(end.x(c), h * end.dx(c), h * h * end.ddx(c))).transpose();
+  }
   constexpr int kSamples = 37;
   Eigen::MatrixXd B(kSamples, 9), Y(kSamples, coordinates);
   Eigen::VectorXd b(9), db(9), ddb(9);
@@ -108,10 +124,9 @@ Eigen::MatrixXd fit_first_phase(PlanSampler& sampler, double t0_local, double T,
     B.row(i) = b.transpose();
     Y.row(i) = sampler.sample(t0_local + tau).x.transpose();
   }
-  Eigen::MatrixXd points(coordinates, 9);
-  points.leftCols<3>() = first_three;
-  const Eigen::MatrixXd rhs = Y - B.leftCols<3>() * first_three.transpose();
-  points.rightCols<6>() = B.rightCols<6>().colPivHouseholderQr().solve(rhs).transpose();
+  const Eigen::MatrixXd rhs = Y - B.leftCols<3>() * first_three.transpose() -
+                              B.rightCols<3>() * points.rightCols<3>().transpose();
+  points.middleCols<3>(3) = B.middleCols<3>(3).colPivHouseholderQr().solve(rhs).transpose();
   return points;
 }
 

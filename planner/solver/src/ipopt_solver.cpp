@@ -3,6 +3,7 @@
 #include "mcpc/planner/condensed_kkt.hpp"
 
 #include <coin/IpIpoptApplication.hpp>
+#include <coin/IpIpoptCalculatedQuantities.hpp>
 #include <coin/IpTNLP.hpp>
 
 #include <dlfcn.h>
@@ -158,19 +159,36 @@ class Adapter final : public Ipopt::TNLP {
     for (Ipopt::Index k = 0; k < nele_hess; ++k) values[k] *= obj_factor;
     return true;
   }
-  bool intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index iter, Ipopt::Number obj,
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj,
                              Ipopt::Number inf_pr, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                              Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Index,
-                             const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
+                             const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities* cq) override {
     iterations_ = iter;
     last_violation_ = inf_pr;
     const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
     if (settings_.progress) settings_.progress({round_, iter, obj, inf_pr, elapsed});
+    if (iter == 0 && warm_ && warm_->valid() && settings_.accept_warm_start &&
+        mode == Ipopt::RegularMode && cq && acceptable(*cq)) {
+      warm_accepted_ = true;
+      return false;
+    }
     if (settings_.deadline_s > 0.0 && elapsed >= settings_.deadline_s) {
       deadline_ = true;
       return false;
     }
     return !stalled(iter, obj, inf_pr);
+  }
+  // IPOPT's acceptable point at the warm start: its optimality error (scaled dual infeasibility,
+  // constraint violation and complementarity, the measure its tolerances apply to) within
+  // acceptable_tolerance and the rows within acceptable_violation: IPOPT makes its first
+  // acceptable test only after a step, and a step from a solution is not small along the
+  // directions the Gauss–Newton Hessian leaves nearly flat (it moved the weight shift's window
+  // by 0.27 and 2.8e-2 off its rows, and took 4 iterations back).
+  bool acceptable(Ipopt::IpoptCalculatedQuantities& cq) const {
+    return cq.curr_nlp_error() <= settings_.acceptable_tolerance &&
+           cq.unscaled_curr_nlp_constraint_violation(Ipopt::NORM_MAX) <=
+               settings_.acceptable_violation;
   }
   // Feasible, and no relative decrease of stall_decrease since the last one that was.
   bool stalled(int iter, double obj, double inf_pr) {
@@ -199,6 +217,7 @@ class Adapter final : public Ipopt::TNLP {
   Ipopt::SolverReturn status_ = Ipopt::INTERNAL_ERROR;
   bool stalled_ = false;           // the round was ended by stalled()
   bool deadline_ = false;          // the round was ended by the deadline
+  bool warm_accepted_ = false;     // the warm start was acceptable: the round ended at iteration 0
   double last_violation_ = 1e300;  // IPOPT's primal infeasibility at the last iteration
   double cost_ = 0.0;
   int iterations_ = 0;
@@ -384,10 +403,12 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
                        adapter->last_violation_ <= settings.acceptable_violation;
     // IPOPT's infeasibility is in its own row scaling: a stalled point must meet ours as well.
     const bool deadline = adapter->deadline_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
-    const bool kept = (stalled || stuck || deadline) && adapter->solution_.valid() &&
+    const bool accepted = adapter->warm_accepted_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
+    const bool kept = (stalled || stuck || deadline || accepted) && adapter->solution_.valid() &&
                       worst_rows(problem, adapter->solution_.z).empty();
     result.deadline = deadline;
     result.status = deadline        ? (kept ? "Deadline_Feasible" : "Deadline_Infeasible")
+                    : accepted      ? (kept ? "Warm_Start_Acceptable" : "Warm_Start_Infeasible")
                     : stalled       ? "Feasible_Cost_Stalled"
                     : stuck && kept ? "Feasible_No_Progress"
                                     : status_name(adapter->status_);

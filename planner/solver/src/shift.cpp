@@ -1,6 +1,8 @@
 #include "mcpc/planner/shift.hpp"
 
+#include <algorithm>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 namespace mcpc::planner {
@@ -11,6 +13,37 @@ std::string describe(const VariableKey& key) {
                                "placement component"};
   return std::string(kinds[key.kind]) + " (phase " + std::to_string(key.phase) + ", item " +
          std::to_string(key.item) + ", index " + std::to_string(key.index) + ")";
+}
+
+// A force share evolves linearly over its phase (docs/planner.md), so the share at the start of
+// a window that starts later in the same phase is the previous solution's start and end shares
+// interpolated at its start time. Empty when `key` is not such a share, or `from` does not start
+// inside the same phase earlier.
+std::optional<double> interpolated_share(const VariableKey& key, const WarmStart& previous,
+                                         const std::vector<VariableKey>& from_vars,
+                                         const std::map<VariableKey, int>& from_var) {
+  if (key.kind != VariableKey::share_start) return std::nullopt;
+  for (std::size_t j = 0; j < from_vars.size(); ++j) {
+    const VariableKey& start = from_vars[j];
+    if (start.kind != VariableKey::share_start || start.phase != key.phase ||
+        start.item != key.item || !(start.start_time_s > 0.0) ||
+        start.start_time_s >= key.start_time_s)
+      continue;  // (a key's start time is 0 for a phase that starts at its beginning)
+    VariableKey end = start, duration;
+    end.kind = VariableKey::share_end;
+    end.start_time_s = 0.0;
+    duration.kind = VariableKey::duration;
+    duration.phase = key.phase;
+    duration.start_time_s = start.start_time_s;
+    const auto e = from_var.find(end), d = from_var.find(duration);
+    if (e == from_var.end() || d == from_var.end()) return std::nullopt;
+    const double T = previous.z(d->second);
+    if (!(T > 0.0)) return std::nullopt;
+    const double s = std::clamp((key.start_time_s - start.start_time_s) / T, 0.0, 1.0);
+    const double a = previous.z(static_cast<Eigen::Index>(j)), b = previous.z(e->second);
+    return a + s * (b - a);
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -39,6 +72,10 @@ WarmStart shift(const WarmStart& previous, const MotionProblem& from, const Moti
   for (std::size_t i = 0; i < to_vars.size(); ++i) {
     const auto it = from_var.find(to_vars[i]);
     if (it == from_var.end()) {
+      if (const auto share = interpolated_share(to_vars[i], previous, from_vars, from_var)) {
+        warm.z(static_cast<Eigen::Index>(i)) = *share;
+        ++out.shares_interpolated;
+      }
       if (out.unmapped.size() < 8) out.unmapped.push_back("variable " + describe(to_vars[i]));
       continue;
     }

@@ -66,6 +66,11 @@ struct SolveSettings {
   // problem's current margins: a problem of the same shape solved again (a new state, a shift)
   // carries over the margins of its last solve.
   bool measure_start_margins = true;
+  // A warm start that is already an acceptable point by IPOPT's own test (optimality error and
+  // complementarity within acceptable_tolerance, the rows within acceptable_violation) ends the
+  // round at iteration 0 with the status "Warm_Start_Acceptable" (success when every row holds
+  // there), instead of the step IPOPT takes before its first acceptable test.
+  bool accept_warm_start = true;
   double margin_settle = 1e-6;  // scaled row units: a bound that moves less counts as settled
   // The Hessian IPOPT works with; unset: the scenario's in plan_scenario, L-BFGS in solve().
   std::optional<Hessian> hessian;

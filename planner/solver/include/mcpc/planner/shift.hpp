@@ -16,7 +16,11 @@ namespace mcpc::planner {
 struct ShiftReport {
   int variables = 0, variables_mapped = 0;  // the others come from the tail
   int rows = 0, rows_mapped = 0;            // the others' multipliers start at 0
-  std::vector<std::string> unmapped;        // the first few unmapped variables and rows, readable
+  // Of the unmapped variables: the first phase's start shares of a window that starts later in
+  // the same scenario phase, interpolated from the previous solution's start and end shares
+  // (they evolve linearly over a phase) instead of taken from the tail.
+  int shares_interpolated = 0;
+  std::vector<std::string> unmapped;  // the first few unmapped variables and rows, readable
 };
 
 // A warm start for `to` from `previous` (a solution of `from`): every variable and multiplier
