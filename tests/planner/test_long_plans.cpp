@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <optional>
 #include <string>
 
 #include <cstdio>
@@ -114,9 +115,11 @@ TEST(PlanScenarioLong, WalkWindowsPlanAndVerifyColdAndShiftedWarm) {
   };
   PlanSampler sampler(offline.plan, full);
   const std::vector<std::string> joints = full.robot.model.joint_names();
+  std::optional<PlanningOutcome> single_cold;
   for (const double t : {t_single, t_touchdown, t_double}) {
     const Window window = make_window(full, offline.plan, full, t, nullptr);
     const PlanningOutcome cold = solve_and_verify(window, nullptr, "cold");
+    if (t == t_single) single_cold = cold;
     if (t == t_touchdown) {
       EXPECT_TRUE(window.at_boundary);
     }
@@ -155,6 +158,23 @@ TEST(PlanScenarioLong, WalkWindowsPlanAndVerifyColdAndShiftedWarm) {
       const model::JointLimits& lim = model.limits[j];
       state.v(e) += state.q(e) - lim.position_min < lim.position_max - state.q(e) ? 0.2 : -0.2;
     }
+  // Room to step (the controller's push recovery): the same window with the footsteps it makes
+  // free within ±0.1 m in x and y, warm from the window's solution without the region.
+  if (single_cold && single_cold->result.success) {
+    WindowOptions options;
+    options.footstep_region_m = 0.1;
+    const Window free_steps = make_window(full, offline.plan, full, t_single, nullptr, options);
+    const Window fixed_steps = make_window(full, offline.plan, full, t_single, nullptr);
+    const auto from = MotionProblem::create(fixed_steps.scenario, ProblemOptions{});
+    const auto to = MotionProblem::create(free_steps.scenario, ProblemOptions{});
+    ShiftReport report;
+    const WarmStart warm =
+        shift(single_cold->result.solution, *from, *to, to->variables(free_steps.guess), &report);
+    EXPECT_GT(to->variable_count(), from->variable_count());
+    EXPECT_EQ(report.variables - report.variables_mapped,
+              to->variable_count() - from->variable_count());
+    solve_and_verify(free_steps, &warm, "footsteps free within 0.1 m, warm");
+  }
   const Window perturbed = make_window(full, offline.plan, full, t_single, &state);
   EXPECT_TRUE(perturbed.state_given);
   solve_and_verify(perturbed, nullptr,

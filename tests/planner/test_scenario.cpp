@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <filesystem>
@@ -522,6 +524,44 @@ TEST(ScenarioErrors, KappaMask) {
   EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
                               "position: [0.00949, 0.095, 0], kappa: [1, 1, 2, 1, 1, 1]}")),
               HasSubstr(":6: placements[1].kappa[2]: a κ entry is 0 (free) or 1 (imposed)"));
+}
+
+// Ranges of free placement components (`bounds:`), read and refused where they make no sense.
+TEST(Scenario, FreeComponentsTakeTheirBounds) {
+  const Scenario s =
+      load_scenario_text(edited("position: [0.00949, 0.095, 0]}",
+                                "position: [0.00949, 0.095, 0], kappa: [0, 0, 1, 1, 1, 1], "
+                                "bounds: {x: [-0.05, 0.1], y: [0.05, 0.2]}}"),
+                         kFile);
+  const Placement& lf = s.placements[1];
+  EXPECT_DOUBLE_EQ(lf.free_lower(px), -0.05);
+  EXPECT_DOUBLE_EQ(lf.free_upper(px), 0.1);
+  EXPECT_DOUBLE_EQ(lf.free_lower(py), 0.05);
+  EXPECT_DOUBLE_EQ(lf.free_upper(py), 0.2);
+  EXPECT_TRUE(std::isinf(lf.free_lower(pz)));
+  EXPECT_TRUE(std::isinf(s.placements[0].free_upper(px)));
+}
+
+TEST(ScenarioErrors, FreeComponentBounds) {
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], bounds: {x: [-0.1, 0.1]}}")),
+              HasSubstr(":6: placements[1].bounds.x: bounds on x, an imposed component (κ = 1)"));
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
+                              "bounds: {x: [0.1, -0.1]}}")),
+              HasSubstr("placements[1].bounds.x: an empty range: min 0.1 is above max -0.1"));
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
+                              "bounds: {x: [0.1, 0.2]}}")),
+              HasSubstr("placements[1].bounds.x: the placement's initial x 0.00949 lies outside"));
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
+                              "bounds: {x: 0.1}}")),
+              HasSubstr("placements[1].bounds.x: expected a range [min, max]"));
+  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
+                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
+                              "bounds: {width: [0, 1]}}")),
+              HasSubstr("width"));
 }
 
 TEST(ScenarioErrors, DurationRanges) {

@@ -121,6 +121,20 @@ TEST(Verify, ImposedComponentOffTheScenarioTargetIsCaught) {
   EXPECT_FALSE(verify_plan(plan, s).family(F::placement_target).violated());
 }
 
+TEST(Verify, FreeComponentOutsideItsBoundsIsCaught) {
+  Scenario s = test::standing_scenario();
+  Plan plan = test::static_plan(s);
+  s.placements[1].kappa[5] = false;  // yaw free within ±0.01 rad of its target
+  s.placements[1].free_lower(5) = s.placements[1].target(5) - 0.01;
+  s.placements[1].free_upper(5) = s.placements[1].target(5) + 0.01;
+  EXPECT_FALSE(verify_plan(plan, s).family(F::placement_target).violated());
+  plan.placements[1](5) += 0.02;
+  const FamilyReport f = expect_violated(verify_plan(plan, s), s, F::placement_target);
+  EXPECT_EQ(f.where.placement, 1);
+  EXPECT_EQ(f.where.component, 5);
+  EXPECT_NEAR(f.worst_margin, -0.01, 1e-12);
+}
+
 TEST(Verify, NormalForceAboveTheSoreFootsMaximumIsCaught) {
   Scenario s = test::standing_scenario();
   const Plan plan = test::static_plan(s);

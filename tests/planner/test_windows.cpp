@@ -160,6 +160,74 @@ TEST(Window, TheCutKeepsItsPhasesBoundaryContextAndStart) {
   EXPECT_THROW(cut_scenario(full, request, poses), std::invalid_argument);
 }
 
+// The controller's room to step: a walk window cut inside its fourth phase with a footstep region
+// frees x and y of the footsteps it makes, within ± the region of their targets, and keeps the
+// placements already made where they are; the problem bounds those variables, and a plan of the
+// window carries the region through plan.json so that its reader rebuilds the same cut.
+TEST(Window, AFootstepRegionFreesTheStepsNotYetMadeWithinItsBounds) {
+  const Scenario full = test::shipped_scenario("walk_4_steps");
+  CutRequest request;
+  request.first_phase = 3;
+  request.phase_count = 4;
+  request.elapsed_s = 0.2;
+  request.start_time_s = 2.0;
+  request.x = test::half_sitting_coordinates(full.robot);
+  request.dx = request.ddx = Eigen::VectorXd::Zero(full.coordinate_count());
+  request.footstep_region_m = 0.1;
+  std::vector<Eigen::Matrix<double, 6, 1>> poses;
+  for (const Placement& p : full.placements) poses.push_back(p.target);
+  const Scenario cut = cut_scenario(full, request, poses);
+  int freed = 0, kept = 0;
+  for (std::size_t i = 0; i < cut.placements.size(); ++i) {
+    const Placement& p = cut.placements[i];
+    const Placement& source =
+        full.placements[static_cast<std::size_t>(cut.cut.source_placements[i])];
+    if (made_before_window(full, request, cut.cut.source_placements[i])) {
+      EXPECT_TRUE(std::all_of(p.kappa.begin(), p.kappa.end(), [](bool k) { return k; })) << p.name;
+      ++kept;
+      continue;
+    }
+    EXPECT_FALSE(p.kappa[px]) << p.name;
+    EXPECT_FALSE(p.kappa[py]) << p.name;
+    EXPECT_TRUE(p.kappa[pz] && p.kappa[roll] && p.kappa[pitch] && p.kappa[yaw]) << p.name;
+    EXPECT_DOUBLE_EQ(p.free_lower(px), source.target(px) - 0.1);
+    EXPECT_DOUBLE_EQ(p.free_upper(py), source.target(py) + 0.1);
+    ++freed;
+  }
+  EXPECT_GE(freed, 1);
+  EXPECT_GE(kept, 1);
+  const auto problem = MotionProblem::create(cut, ProblemOptions{});
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  int bounded = 0;
+  const std::vector<VariableKey> keys = variable_keys(*problem);
+  for (int j = 0; j < n; ++j) {
+    const VariableKey& key = keys[static_cast<std::size_t>(j)];
+    if (key.kind != VariableKey::placement) continue;
+    const double target = full.placements[static_cast<std::size_t>(key.item)].target(key.index);
+    EXPECT_NEAR(zl(j), target - 0.1, 1e-12);
+    EXPECT_NEAR(zu(j), target + 0.1, 1e-12);
+    ++bounded;
+  }
+  EXPECT_EQ(bounded, 2 * freed);
+  // Through plan.json: the region is written and the reader's cut frees the same components.
+  Plan plan = problem->plan(problem->variables(test::standing_guess(cut, cut.cut.x)).data());
+  EXPECT_DOUBLE_EQ(plan.window.footstep_region_m, 0.1);
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("mcpc_footsteps_" + std::to_string(::getpid()) + ".json");
+  write_plan(plan, path.string());
+  Scenario read_back;
+  const Plan reread = read_plan(path.string(), read_back);
+  std::filesystem::remove(path);
+  EXPECT_DOUBLE_EQ(reread.window.footstep_region_m, 0.1);
+  ASSERT_EQ(read_back.placements.size(), cut.placements.size());
+  for (std::size_t i = 0; i < cut.placements.size(); ++i) {
+    EXPECT_EQ(read_back.placements[i].kappa, cut.placements[i].kappa) << cut.placements[i].name;
+    EXPECT_EQ(read_back.placements[i].free_lower, cut.placements[i].free_lower);
+  }
+}
+
 TEST(Window, DerivativesFromAMovingStartMatchFiniteDifferences) {
   const Scenario s = moving_window();
   ProblemOptions options;

@@ -367,6 +367,13 @@ void ProblemLayout::variable_bounds(double* lower, double* upper) const {
       upper[end] = broken ? 0.0 : 1.0;
     }
   }
+  for (std::size_t p = 0; p < s.placements.size(); ++p)
+    for (int e = 0; e < 6; ++e) {
+      const int var = free_var(static_cast<int>(p), e);
+      if (var < 0) continue;
+      lower[var] = std::max(lower[var], s.placements[p].free_lower(e));
+      upper[var] = std::min(upper[var], s.placements[p].free_upper(e));
+    }
 }
 
 Eigen::VectorXd ProblemLayout::variables(const TrajectoryGuess& guess) const {
@@ -451,6 +458,7 @@ Plan ProblemLayout::plan(const double* z) const {
     plan.window.x = s.cut.x;
     plan.window.dx = s.cut.dx;
     plan.window.ddx = s.cut.ddx;
+    plan.window.footstep_region_m = s.cut.footstep_region_m;
   }
   for (int k = 0; k < phases(); ++k) {
     PlanPhase phase;

@@ -251,6 +251,10 @@ Window make_window(const Scenario& full, const Plan& executing, const Scenario& 
   request.x = x;
   request.dx = dx;
   request.ddx = ddx;
+  request.footstep_region_m = options.footstep_region_m;
+  if (!(options.footstep_region_m >= 0.0))
+    throw std::invalid_argument("window: the footstep region must be ≥ 0 m, got " +
+                                std::to_string(options.footstep_region_m));
   window.scenario = cut_scenario(full, request, poses);
   window.start_time_s = request.start_time_s;
   window.first_phase = k;

@@ -247,6 +247,7 @@ void write_plan(const Plan& plan, const std::string& path) {
                    {"start_time_s", w.start_time_s},
                    {"elapsed_s", w.elapsed_s},
                    {"start", {{"x", vector(w.x)}, {"dx", vector(w.dx)}, {"ddx", vector(w.ddx)}}}};
+    if (w.footstep_region_m > 0.0) j["window"]["footstep_region_m"] = w.footstep_region_m;
   }
 
   std::ofstream out(path);
@@ -354,6 +355,8 @@ Plan read_plan(const std::string& path) {
     window.phase_count = static_cast<int>(r.integer_at(w, "window", "phase_count"));
     window.start_time_s = r.number_at(w, "window", "start_time_s");
     window.elapsed_s = r.number_at(w, "window", "elapsed_s");
+    if (w.contains("footstep_region_m"))
+      window.footstep_region_m = r.number_at(w, "window", "footstep_region_m");
     if (window.phase_count != static_cast<int>(plan.phases.size()))
       r.fail("window.phase_count",
              "expected the plan's " + std::to_string(plan.phases.size()) + " phases");

@@ -68,6 +68,7 @@ Scenario window_scenario(const Scenario& full, const Plan& plan, const std::stri
   request.x = w.x;
   request.dx = w.dx;
   request.ddx = w.ddx;
+  request.footstep_region_m = w.footstep_region_m;
   std::vector<Eigen::Matrix<double, 6, 1>> poses;
   for (const Placement& p : full.placements) poses.push_back(p.target);
   Scenario cut;

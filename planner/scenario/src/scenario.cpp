@@ -362,10 +362,26 @@ void read_final_posture(const Node& root, Scenario& scenario) {
 }
 
 Scenario read(const Node& root, const std::string& text, const std::string& file) {
-  root.expect_keys({"name", "description", "robot", "initial_posture", "locked_joints", "limits",
-                    "contacts", "environment", "placements", "phases", "cost", "tolerances",
-                    "swing_clearance", "max_swing_height", "final_posture", "discretisation",
-                    "taylor_order", "hessian", "ipopt", "collisions"});
+  root.expect_keys({"name",
+                    "description",
+                    "robot",
+                    "initial_posture",
+                    "locked_joints",
+                    "limits",
+                    "contacts",
+                    "environment",
+                    "placements",
+                    "phases",
+                    "cost",
+                    "tolerances",
+                    "swing_clearance",
+                    "max_swing_height",
+                    "final_posture",
+                    "discretisation",
+                    "taylor_order",
+                    "hessian",
+                    "ipopt",
+                    "collisions"});
   Scenario scenario;
   scenario.file = file;
   scenario.text = text;
@@ -475,7 +491,7 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
   // Placements.
   std::vector<Node> placement_nodes;
   for (const Node& item : root.require("placements").items()) {
-    item.expect_keys({"name", "body", "position", "rpy", "kappa", "friction"});
+    item.expect_keys({"name", "body", "position", "rpy", "kappa", "bounds", "friction"});
     Placement placement;
     placement.name = item.require("name").as<std::string>();
     for (const auto& other : scenario.placements) {
@@ -508,6 +524,28 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
         const int value = entry.as<int>();
         if (value != 0 && value != 1) entry.fail("a κ entry is 0 (free) or 1 (imposed)");
         placement.kappa[i] = value == 1;
+      }
+    }
+    if (const auto bounds = item.optional("bounds")) {
+      // Ranges of free components: {x: [min, max], …}, absolute (world frame, as the target).
+      static const char* const kComponents[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+      bounds->expect_keys({"x", "y", "z", "roll", "pitch", "yaw"});
+      for (int c = 0; c < 6; ++c) {
+        const auto range = bounds->optional(kComponents[c]);
+        if (!range) continue;
+        if (placement.kappa[static_cast<std::size_t>(c)])
+          range->fail(std::string("bounds on ") + kComponents[c] +
+                      ", an imposed component (κ = 1): only free components have a range");
+        if (!range->is_sequence() || range->size() != 2) range->fail("expected a range [min, max]");
+        const double lo = (*range)[0].as<double>(), hi = (*range)[1].as<double>();
+        if (!(lo <= hi))
+          range->fail("an empty range: min " + number(lo) + " is above max " + number(hi));
+        const double initial = placement.target(c);
+        if (initial < lo || initial > hi)
+          range->fail("the placement's initial " + std::string(kComponents[c]) + " " +
+                      number(initial) + " lies outside its range");
+        placement.free_lower(c) = lo;
+        placement.free_upper(c) = hi;
       }
     }
     placement.friction = scenario.contacts[placement.body].friction;

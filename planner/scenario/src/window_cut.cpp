@@ -5,6 +5,17 @@
 #include <string>
 
 namespace mcpc::planner {
+namespace {
+
+// A footstep: a sole (planar contact body) whose name says it is a foot, placed with every
+// component imposed (a scenario that frees some of its components chose them itself).
+bool is_footstep(const Scenario& full, const Placement& placement) {
+  const ContactBody& body = full.contacts[static_cast<std::size_t>(placement.body)];
+  return body.planar && body.name.find("foot") != std::string::npos &&
+         std::all_of(placement.kappa.begin(), placement.kappa.end(), [](bool k) { return k; });
+}
+
+}  // namespace
 
 bool made_before_window(const Scenario& full, const CutRequest& request, int placement) {
   const Placement& p = full.placements[static_cast<std::size_t>(placement)];
@@ -53,6 +64,12 @@ Scenario cut_scenario(const Scenario& full, const CutRequest& request,
     if (made_before_window(full, request, static_cast<int>(p))) {
       placement.target = made_poses[p];
       placement.kappa.fill(true);
+    } else if (kept && request.footstep_region_m > 0.0 && is_footstep(full, source)) {
+      for (const int c : {PlacementComponent::px, PlacementComponent::py}) {
+        placement.kappa[static_cast<std::size_t>(c)] = false;
+        placement.free_lower(c) = source.target(c) - request.footstep_region_m;
+        placement.free_upper(c) = source.target(c) + request.footstep_region_m;
+      }
     }
     index[p] = static_cast<int>(cut.placements.size());
     cut.cut.source_placements.push_back(static_cast<int>(p));
@@ -76,6 +93,7 @@ Scenario cut_scenario(const Scenario& full, const CutRequest& request,
   cut.cut.x = request.x;
   cut.cut.dx = request.dx;
   cut.cut.ddx = request.ddx;
+  cut.cut.footstep_region_m = request.footstep_region_m;
   return cut;
 }
 

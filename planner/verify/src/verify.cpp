@@ -133,6 +133,22 @@ VerificationReport verify_plan(const Plan& plan, const Scenario& scenario, doubl
   auto& target = report.families[static_cast<std::size_t>(ConstraintFamily::placement_target)];
 
   // Imposed placement components: once, not per sample.
+  // Free components within their bounds (Placement::free_lower, free_upper), where bounded.
+  for (std::size_t p = 0; p < scenario.placements.size(); ++p)
+    for (int c = 0; c < 6; ++c) {
+      const Placement& placement = scenario.placements[p];
+      if (placement.kappa[static_cast<std::size_t>(c)]) continue;
+      const double lo = placement.free_lower(c), hi = placement.free_upper(c);
+      if (!std::isfinite(lo) && !std::isfinite(hi)) continue;
+      MarginLocation where;
+      where.placement = static_cast<int>(p);
+      where.component = c;
+      where.t_s = std::numeric_limits<double>::quiet_NaN();
+      const double value = plan.placements[p](c);
+      const double margin = std::min(std::isfinite(lo) ? value - lo : HUGE_VAL,
+                                     std::isfinite(hi) ? hi - value : HUGE_VAL);
+      consider(target, margin, std::isfinite(hi) && hi - value <= value - lo ? hi : lo, where);
+    }
   for (std::size_t p = 0; p < scenario.placements.size(); ++p)
     for (int c = 0; c < 6; ++c) {
       if (!scenario.placements[p].kappa[static_cast<std::size_t>(c)]) continue;

@@ -21,6 +21,10 @@ inline constexpr double kWindowMinimumRemainder = 0.06;
 
 struct WindowOptions {
   int transitions = 3;  // phase boundaries after the current phase (≥ 1)
+  // > 0: the footsteps the window makes (not yet made at its start) have x and y free within
+  // ± this (m) of the scenario's targets (CutRequest::footstep_region_m); 0: as the scenario has
+  // them.
+  double footstep_region_m = 0.0;
   // A given state's stance contacts must not slide: their velocities are projected onto the
   // active contacts' constraints (the least change of (v, ω, q̇)) when the slide before it is at
   // most this (m/s for the contact frame's origin, rad/s for its rotation), refused beyond.

@@ -72,6 +72,7 @@ struct PlanWindow {
   double start_time_s = 0.0;
   double elapsed_s = 0.0;
   Eigen::VectorXd x, dx, ddx;
+  double footstep_region_m = 0.0;  // ScenarioCut::footstep_region_m
 };
 
 struct Plan {

@@ -90,8 +90,15 @@ struct Placement {
   // R = Rz(yaw) Ry(pitch) Rx(roll). Free components (κ = 0) hold the initial guess.
   Eigen::Matrix<double, 6, 1> target = Eigen::Matrix<double, 6, 1>::Zero();
   std::array<bool, 6> kappa{true, true, true, true, true, true};  // true: imposed (κ = 1)
-  double friction = 0.5;                                          // μ
-  int first_phase = 0;  // the contiguous run of phases it is active in (derived by the reader)
+  // Bounds of the free components (κ = 0; the imposed ones ignore them): the scenario's
+  // `bounds:` (x, y, z in m, roll, pitch, yaw in rad), or a window's footstep region around the
+  // target (WindowOptions::footstep_region_m). Unbounded by default.
+  Eigen::Matrix<double, 6, 1> free_lower =
+      Eigen::Matrix<double, 6, 1>::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Matrix<double, 6, 1> free_upper =
+      Eigen::Matrix<double, 6, 1>::Constant(std::numeric_limits<double>::infinity());
+  double friction = 0.5;  // μ
+  int first_phase = 0;    // the contiguous run of phases it is active in (derived by the reader)
   int last_phase = 0;
 };
 
@@ -137,6 +144,7 @@ struct ScenarioCut {
   // The state at phase 0's start: every coordinate (6 base, joints), its first and second time
   // derivatives. Phase 0's first three control points follow from it (window_start_map).
   Eigen::VectorXd x, dx, ddx;
+  double footstep_region_m = 0.0;  // CutRequest::footstep_region_m (0: footsteps as given)
 };
 
 struct Scenario {

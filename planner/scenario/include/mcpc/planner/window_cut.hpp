@@ -22,6 +22,11 @@ struct CutRequest {
   double elapsed_s = 0.0;      // time already spent in first_phase (0: at its start)
   double start_time_s = 0.0;   // scenario time at the window's start
   Eigen::VectorXd x, dx, ddx;  // state at the window's start, coordinates (6 base, joints)
+  // > 0: the footsteps not yet made (sole placements made after the window's start) get their x
+  // and y free within ± this (m) of the scenario's target, their height and orientation kept —
+  // the preview controller's room to step where a push moves the capture point
+  // (docs/windows.md). A placement free in the scenario keeps its own components and bounds.
+  double footstep_region_m = 0.0;
 };
 
 // Cuts `full` (a scenario read from its file, not a cut itself): phases first_phase ..
