@@ -7,6 +7,15 @@ mcpc_add_test(mcpc_mpc_tests
   TIMEOUT 120)
 target_include_directories(mcpc_mpc_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
 
+# The preview controller along the weight shift (windows accepted and verified, warm against cold,
+# an unsolvable window dropped and recovered from) and the offline tail of a walk window.
+mcpc_add_test(mcpc_controller_tests
+  SOURCES test_preview_controller.cpp
+  LIBS mcpc_mpc
+  LABELS mpc
+  TIMEOUT 300)
+target_include_directories(mcpc_controller_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
+
 # `mcpc run --controller off` as a program (tests/mpc/run_command.sh): the weight shift planned
 # and streamed with the bridge in the process (CI), the same plan through the CAN layer
 # (hrp2-sim), the refusals; the walk over DDS and the kick with MCPC_LONG_TESTS=1.

@@ -1,0 +1,206 @@
+// The preview controller (issue 24, docs/controller.md): every cycle, from the latest measured
+// state, it predicts the state at t + δ (δ the expected solve time), builds the window of the next
+// transitions there (planner::make_window), warm-starts it from the previous window's primal-dual
+// solution shifted by the keys (planner::shift), solves it under a deadline (planner::plan_window),
+// checks it (the truncation margins re-measured at the solution: every row must hold with its new
+// margin; optionally the dense verifier as well) and hands the accepted window to the reference
+// sampler as an ExecutablePlan whose motion time starts at the window's start.
+//
+// Motion time is scenario time: the offline plan starts at 0, a window plan at its
+// start_time_s. Failure never interrupts the stream: a window that cannot be built, fails,
+// misses its deadline or is refused by the check is dropped and counted; the executing plan goes
+// on (each window ends at rest, so it can always be played to its end).
+//
+// Threads. cycle() runs on one non-real-time thread (it allocates, builds problems, solves);
+// status() may be read from any thread. The ExecutablePlans handed to the sampler are owned here
+// and kept until the sampler has moved past them (ReferenceSampler::Counters::executing_plan_id).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "mcpc/mpc/reference_sampler.hpp"
+#include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/plan.hpp"
+#include "mcpc/planner/scenario.hpp"
+#include "mcpc/planner/shift.hpp"
+#include "mcpc/planner/state.hpp"
+#include "mcpc/planner/window.hpp"
+
+namespace mcpc::mpc {
+
+struct ControllerConfig {
+  double cycle_s = 0.1;      // the replanning period (10 Hz); informative for the caller's loop
+  double lookahead_s = 0.1;  // δ: the new plan takes over at t + δ (the expected solve time)
+  // Wall time per solve (planner::SolveSettings::deadline_s); the window is dropped when it runs
+  // out with no feasible iterate. ≤ 0: none.
+  double deadline_s = 0.25;
+  // The windows' options. The slide limit is raised from make_window's 0.05: a state predicted
+  // along a plan inherits the plan's own contact motion within ε (on the weight shift's plan up to
+  // 0.03 m/s and 0.09 rad/s of a stance sole), which the window's projection removes.
+  planner::WindowOptions window = [] {
+    planner::WindowOptions w;
+    w.slide_limit = 0.2;
+    return w;
+  }();
+  planner::ProblemOptions problem;
+  // The solver's settings for every window (its deadline is deadline_s above). A warm solve takes
+  // its first acceptable iterate (warm_acceptable_iterations): the window is checked after.
+  planner::SolveSettings solve;
+  int warm_acceptable_iterations = 1;
+  // false: every window from the executing plan's values with IPOPT's default initialisation and
+  // no multipliers (the bench's cold arm).
+  bool warm = true;
+  // The check: a row may break its bound, re-measured at the solution, by at most this (scaled
+  // row units, as SolveSettings::acceptable_violation).
+  double check_tolerance = 1e-6;
+  // Debug: the dense verifier (planner::verify_plan, 1 kHz) on every window the check accepted;
+  // a failing window is refused.
+  bool verify = false;
+  // The robot's joints in the sampler's order (ExecutablePlan); empty: the model's joint order.
+  std::vector<std::string> robot_joints;
+  // A test hook: called with every window after it is built, before its problem (may change it,
+  // e.g. move a placement out of reach).
+  std::function<void(planner::Window&)> window_hook;
+  // The motion time now (a run's clock), when set: a window whose start has passed by the time it
+  // is checked is dropped as a deadline miss instead of handed over late.
+  std::function<double()> motion_clock;
+};
+
+enum class CycleOutcome : std::uint8_t {
+  accepted,   // solved, checked, handed over
+  failed,     // the solver ended without a feasible point (or the window could not be built)
+  deadline,   // the deadline stopped the solver at an infeasible iterate
+  refused,    // solved (its word), but the check refused it
+  no_window,  // nothing left to plan: t + δ is within the executing plan's last 60 ms
+};
+const char* to_string(CycleOutcome outcome);
+
+enum class ControllerMode : std::uint8_t {
+  idle = 0,        // no cycle yet: the offline plan executes
+  replanning = 1,  // the last cycle's window was accepted
+  degraded = 2,    // the last cycle's window was dropped: the executing plan goes on
+  finished = 3,    // the executing plan is in its end: no window is left to plan
+};
+const char* to_string(ControllerMode mode);
+
+// Where one cycle's time went (milliseconds, wall clock).
+struct CycleTimes {
+  double build_ms = 0.0;      // prediction, window, problem (and its Jacobian structure), shift
+  double solve_ms = 0.0;      // plan_window: IPOPT and the NLP's evaluation
+  double intervals_ms = 0.0;  // of the solve: the interval evaluations
+  double ipopt_ms = 0.0;      // of the solve: inside IPOPT (KKT factorisations, line search)
+  double check_ms = 0.0;      // margins re-measured, rows compared
+  double verify_ms = 0.0;     // the dense verifier (config.verify)
+  double total_ms = 0.0;      // the whole cycle
+};
+
+struct CycleReport {
+  CycleOutcome outcome = CycleOutcome::no_window;
+  double t_s = 0.0;             // the measured state's time
+  double window_start_s = 0.0;  // where the window starts (t + δ, or the next phase boundary)
+  int first_phase = -1, phase_count = 0;
+  bool at_boundary = false;
+  bool shape_changed = false;  // first phase, at-boundary or phase count differ from the last
+  bool warm_started = false;   // a previous solution was shifted onto it
+  planner::ShiftReport shift;
+  int iterations = 0;
+  std::string status;         // the solver's, or the reason the window was dropped
+  double worst_margin = 0.0;  // check: min over rows of the distance to the re-measured bounds
+  bool verified = false;      // config.verify ran and passed
+  std::uint64_t plan_id = 0;  // the executing plan's id after the cycle
+  CycleTimes times;
+};
+
+struct ControllerStatus {
+  ControllerMode mode = ControllerMode::idle;
+  std::uint64_t plan_id = 0;     // the plan the controller last handed over (1: the offline)
+  double last_replan_t_s = 0.0;  // the last cycle's measured time
+  int last_iterations = 0;
+  double last_duration_ms = 0.0;
+  double last_worst_margin = 0.0;
+  // Per outcome (disjoint): accepted, failed, refused by the check, dropped at the deadline (no
+  // feasible iterate, or ready after its start: deadline_misses); and the solves the deadline
+  // stopped at all (accepted ones included).
+  std::uint64_t cycles = 0, accepted = 0, failed = 0, refused = 0, deadline_misses = 0;
+  std::uint64_t deadline_stops = 0;
+  std::string last_fault;  // the last dropped window's reason
+};
+
+class PreviewController {
+ public:
+  // `full`: the scenario (not a cut) and `offline` its plan, the first executing plan (id 1,
+  // motion time 0). `offline_solution` (optional): its primal-dual solution, which the first
+  // window is warm-started from (shifted by the keys onto it, as every later window from the one
+  // before). `sampler` (optional) receives every accepted window; the offline plan is handed to
+  // it by the caller (offline_executable()). Throws std::invalid_argument for a cut scenario or a
+  // plan that does not fit it.
+  PreviewController(const planner::Scenario& full, planner::Plan offline, ControllerConfig config,
+                    const planner::WarmStart* offline_solution = nullptr,
+                    ReferenceSampler* sampler = nullptr);
+  ~PreviewController();
+  PreviewController(const PreviewController&) = delete;
+  PreviewController& operator=(const PreviewController&) = delete;
+
+  // One replanning cycle from the state measured at motion (scenario) time t_s. Never throws for
+  // a window it cannot solve; the report says what happened (valid until the next cycle).
+  const CycleReport& cycle(const planner::State& measured, double t_s);
+
+  ControllerStatus status() const;
+  const ControllerConfig& config() const { return config_; }
+  ControllerConfig& config() { return config_; }
+
+  // The offline plan as the sampler takes it (id 1, start 0).
+  ExecutablePlan& offline_executable();
+  // The executing plan as the controller knows it: the last accepted (the offline one before).
+  const planner::Plan& executing_plan() const;
+  const planner::Scenario& executing_scenario() const;
+  // The last window built (valid after a cycle that built one) and the problem it was solved on.
+  const planner::Window* last_window() const;
+
+  // The state the controller predicts at t + δ from the state measured at t (the prediction of
+  // cycle(); docs/controller.md).
+  planner::State predict(const planner::State& measured, double t_s, double lookahead_s);
+
+ private:
+  struct Execution;
+  Execution& executing();
+  const Execution& executing() const;
+  void drop(CycleOutcome outcome, std::string reason);
+  void retire_old_executions();
+  void publish_status();
+
+  const planner::Scenario& full_;
+  planner::Plan offline_;
+  ControllerConfig config_;
+  ReferenceSampler* sampler_;
+  std::vector<std::string> robot_joints_;
+  std::unique_ptr<Execution> offline_exec_;
+  std::deque<std::unique_ptr<Execution>> executions_;  // accepted windows; back: executing
+  std::unique_ptr<Execution> last_attempt_;            // the last cycle's window when dropped
+  std::uint64_t next_id_ = 2;
+  int last_shape_first_ = -1, last_shape_count_ = -1;
+  bool last_shape_boundary_ = false;
+  CycleReport report_;
+  mutable std::mutex status_mutex_;
+  ControllerStatus status_;
+};
+
+// The executing window plan `plan` (of the cut `scenario`) with the offline plan's phases after
+// its last appended, as one window plan of the cut up to the scenario's end: what make_window
+// needs when the window of a later phase reaches beyond the executing window (the shifted tail
+// comes from the offline plan). A whole plan, or a window reaching the end, is returned as it is.
+struct ExtendedPlan {
+  planner::Plan plan;
+  planner::Scenario scenario;
+};
+ExtendedPlan extend_with_offline(const planner::Plan& plan, const planner::Scenario& scenario,
+                                 const planner::Plan& offline, const planner::Scenario& full);
+
+}  // namespace mcpc::mpc

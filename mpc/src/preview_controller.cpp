@@ -1,0 +1,423 @@
+#include "mcpc/mpc/preview_controller.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/sampler.hpp"
+#include "mcpc/planner/verify.hpp"
+#include "mcpc/planner/window_cut.hpp"
+
+namespace mcpc::mpc {
+
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+const char* to_string(CycleOutcome outcome) {
+  switch (outcome) {
+    case CycleOutcome::accepted:
+      return "accepted";
+    case CycleOutcome::failed:
+      return "failed";
+    case CycleOutcome::deadline:
+      return "deadline";
+    case CycleOutcome::refused:
+      return "refused";
+    case CycleOutcome::no_window:
+      return "no_window";
+  }
+  return "unknown";
+}
+
+const char* to_string(ControllerMode mode) {
+  switch (mode) {
+    case ControllerMode::idle:
+      return "idle";
+    case ControllerMode::replanning:
+      return "replanning";
+    case ControllerMode::degraded:
+      return "degraded";
+    case ControllerMode::finished:
+      return "finished";
+  }
+  return "unknown";
+}
+
+// A plan the controller executes or tried to: the window (owning the cut scenario the problem,
+// the plan and the samplers refer to; none for the offline plan), its problem and primal-dual
+// solution (what the next window is shifted from), the plan, a sampler for the predictions, and
+// the ExecutablePlan handed to the reference sampler.
+struct PreviewController::Execution {
+  std::unique_ptr<planner::Window> window;
+  const planner::Scenario* scenario = nullptr;
+  std::unique_ptr<planner::MotionProblem> problem;
+  planner::WarmStart solution;
+  planner::Plan plan;
+  double start_s = 0.0;
+  std::uint64_t id = 0;
+  std::unique_ptr<planner::PlanSampler> sampler;
+  std::unique_ptr<ExecutablePlan> executable;
+};
+
+ExtendedPlan extend_with_offline(const planner::Plan& plan, const planner::Scenario& scenario,
+                                 const planner::Plan& offline, const planner::Scenario& full) {
+  const int P = static_cast<int>(full.phases.size());
+  if (!plan.window.active || plan.window.first_phase + static_cast<int>(plan.phases.size()) >= P)
+    return ExtendedPlan{plan, scenario};
+  if (offline.phases.size() != full.phases.size())
+    throw std::invalid_argument("extend_with_offline: the offline plan has " +
+                                std::to_string(offline.phases.size()) + " phases, the scenario " +
+                                std::to_string(P));
+  // Placement poses (the full scenario's indices): the offline plan's, the window's where it has
+  // them (its made placements are where it put them).
+  std::vector<Eigen::Matrix<double, 6, 1>> poses = offline.placements;
+  for (std::size_t i = 0; i < plan.placements.size(); ++i)
+    poses[static_cast<std::size_t>(scenario.cut.source_placements[i])] = plan.placements[i];
+  planner::CutRequest request;
+  request.first_phase = plan.window.first_phase;
+  request.phase_count = P - plan.window.first_phase;
+  request.elapsed_s = plan.window.elapsed_s;
+  request.start_time_s = plan.window.start_time_s;
+  request.x = plan.window.x;
+  request.dx = plan.window.dx;
+  request.ddx = plan.window.ddx;
+  ExtendedPlan out{plan, planner::cut_scenario(full, request, poses)};
+  for (int k = plan.window.first_phase + static_cast<int>(plan.phases.size()); k < P; ++k)
+    out.plan.phases.push_back(offline.phases[static_cast<std::size_t>(k)]);
+  out.plan.window.phase_count = request.phase_count;
+  out.plan.placements.clear();
+  for (const int source : out.scenario.cut.source_placements)
+    out.plan.placements.push_back(poses[static_cast<std::size_t>(source)]);
+  planner::check_plan(out.plan, out.scenario, "extend_with_offline");
+  return out;
+}
+
+PreviewController::PreviewController(const planner::Scenario& full, planner::Plan offline,
+                                     ControllerConfig config,
+                                     const planner::WarmStart* offline_solution,
+                                     ReferenceSampler* sampler)
+    : full_(full), offline_(std::move(offline)), config_(std::move(config)), sampler_(sampler) {
+  if (full_.cut.active)
+    throw std::invalid_argument("preview controller: the scenario must be a whole one, not a cut");
+  if (offline_.window.active)
+    throw std::invalid_argument("preview controller: the offline plan is a window's plan");
+  robot_joints_ =
+      config_.robot_joints.empty() ? full_.robot.model.joint_names() : config_.robot_joints;
+  offline_exec_ = std::make_unique<Execution>();
+  offline_exec_->scenario = &full_;
+  offline_exec_->plan = offline_;
+  offline_exec_->id = 1;
+  try {
+    offline_exec_->sampler = std::make_unique<planner::PlanSampler>(offline_exec_->plan, full_);
+    offline_exec_->executable =
+        std::make_unique<ExecutablePlan>(offline_, full_, 1, 0.0, robot_joints_);
+  } catch (const std::runtime_error& e) {
+    throw std::invalid_argument(std::string("preview controller: the offline plan: ") + e.what());
+  }
+  if (offline_solution && offline_solution->valid()) {
+    offline_exec_->problem = planner::MotionProblem::create(full_, config_.problem);
+    if (offline_solution->z.size() != offline_exec_->problem->variable_count())
+      throw std::invalid_argument("preview controller: the offline solution has " +
+                                  std::to_string(offline_solution->z.size()) +
+                                  " variables, the scenario's problem " +
+                                  std::to_string(offline_exec_->problem->variable_count()));
+    offline_exec_->solution = *offline_solution;
+  }
+  status_.plan_id = 1;
+}
+
+PreviewController::~PreviewController() = default;
+
+ExecutablePlan& PreviewController::offline_executable() {
+  return *offline_exec_->executable;
+}
+
+PreviewController::Execution& PreviewController::executing() {
+  return executions_.empty() ? *offline_exec_ : *executions_.back();
+}
+const PreviewController::Execution& PreviewController::executing() const {
+  return executions_.empty() ? *offline_exec_ : *executions_.back();
+}
+const planner::Plan& PreviewController::executing_plan() const {
+  return executing().plan;
+}
+const planner::Scenario& PreviewController::executing_scenario() const {
+  return *executing().scenario;
+}
+
+const planner::Window* PreviewController::last_window() const {
+  if (last_attempt_) return last_attempt_->window.get();
+  if (!executions_.empty()) return executions_.back()->window.get();
+  return nullptr;
+}
+
+ControllerStatus PreviewController::status() const {
+  const std::lock_guard<std::mutex> lock(status_mutex_);
+  return status_;
+}
+
+// Joints: the executing plan at t + δ plus the joint error measured at t (positions and
+// velocities). Base: the executing plan's at t + δ plus the measured base error at t, the
+// position and velocity errors added, the orientation error (world frame) composed, the twist
+// error held. The window then puts the stance contacts where this state's kinematics has them
+// and projects away a small slide (docs/windows.md). Joints are kept inside their limits.
+planner::State PreviewController::predict(const planner::State& measured, double t_s,
+                                          double lookahead_s) {
+  Execution& ex = executing();
+  planner::PlanSampler& sampler = *ex.sampler;
+  const planner::PlanSample& now = sampler.sample(t_s - ex.start_s);
+  const Eigen::VectorXd q_now = now.q(), v_now = now.v();
+  const model::BaseState base_now = now.base;
+  const planner::PlanSample& ahead = sampler.sample(t_s + lookahead_s - ex.start_s);
+  planner::State p = planner::state_from_sample(ahead);
+  p.t_s = t_s + lookahead_s;
+  p.has_accelerations = false;
+  p.q += measured.q - q_now;
+  p.v += measured.v - v_now;
+  p.base.p += measured.base.p - base_now.p;
+  p.base.R = measured.base.R * base_now.R.transpose() * p.base.R;
+  p.base.v += measured.base.v - base_now.v;
+  p.base.w += measured.base.w - base_now.w;
+  const model::Model& model = full_.robot.model;
+  for (int j = 0; j < full_.joint_count(); ++j) {
+    const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
+    const double inside = 1e-6;
+    p.q(j) = std::clamp(p.q(j), lim.position_min + inside, lim.position_max - inside);
+    p.v(j) = std::clamp(p.v(j), -lim.velocity_max, lim.velocity_max);
+  }
+  return p;
+}
+
+void PreviewController::drop(CycleOutcome outcome, std::string reason) {
+  report_.outcome = outcome;
+  if (report_.status.empty() || outcome == CycleOutcome::refused ||
+      outcome == CycleOutcome::no_window)
+    report_.status = reason;
+  const std::lock_guard<std::mutex> lock(status_mutex_);
+  status_.last_fault = std::move(reason);
+  switch (outcome) {
+    case CycleOutcome::failed:
+      ++status_.failed;
+      break;
+    case CycleOutcome::refused:
+      ++status_.refused;
+      break;
+    case CycleOutcome::deadline:
+      ++status_.deadline_misses;
+      break;
+    default:
+      break;
+  }
+  status_.mode =
+      outcome == CycleOutcome::no_window ? ControllerMode::finished : ControllerMode::degraded;
+}
+
+void PreviewController::retire_old_executions() {
+  // Only the executing window's problem and solution are needed (the next shift starts there).
+  for (std::size_t i = 0; i + 1 < executions_.size(); ++i) {
+    executions_[i]->problem.reset();
+    executions_[i]->solution = planner::WarmStart{};
+  }
+  // The sampler may still hold a plan handed over before the one it executes now: a plan is
+  // released once the sampler executes a later one (ids increase).
+  const std::uint64_t executing_id =
+      sampler_ ? sampler_->counters().executing_plan_id : std::numeric_limits<std::uint64_t>::max();
+  while (executions_.size() > 1 && executions_.front()->id < executing_id) executions_.pop_front();
+}
+
+void PreviewController::publish_status() {
+  const std::lock_guard<std::mutex> lock(status_mutex_);
+  ++status_.cycles;
+  status_.last_replan_t_s = report_.t_s;
+  status_.last_iterations = report_.iterations;
+  status_.last_duration_ms = report_.times.total_ms;
+  status_.last_worst_margin = report_.worst_margin;
+  status_.plan_id = report_.plan_id;
+}
+
+const CycleReport& PreviewController::cycle(const planner::State& measured, double t_s) {
+  const Clock::time_point start = Clock::now();
+  report_ = CycleReport{};
+  report_.t_s = t_s;
+  last_attempt_.reset();
+  const auto finish = [&]() -> const CycleReport& {
+    report_.plan_id = executing().id;
+    report_.times.total_ms = ms_since(start);
+    publish_status();
+    return report_;
+  };
+  Execution& ex = executing();
+  const double t_start = t_s + config_.lookahead_s;
+  if (t_start > ex.start_s + ex.plan.duration() - planner::kWindowMinimumRemainder) {
+    drop(CycleOutcome::no_window, "the executing plan ends within " +
+                                      std::to_string(planner::kWindowMinimumRemainder) +
+                                      " s of t + lookahead: nothing left to plan");
+    return finish();
+  }
+
+  auto candidate = std::make_unique<Execution>();
+  planner::WarmStart warm;
+  try {
+    const planner::State predicted = predict(measured, t_s, config_.lookahead_s);
+    const ExtendedPlan extended = extend_with_offline(ex.plan, *ex.scenario, offline_, full_);
+    candidate->window = std::make_unique<planner::Window>(planner::make_window(
+        full_, extended.plan, extended.scenario, t_start, &predicted, config_.window));
+    if (config_.window_hook) config_.window_hook(*candidate->window);
+    planner::Window& window = *candidate->window;
+    candidate->scenario = &window.scenario;
+    report_.window_start_s = window.start_time_s;
+    report_.first_phase = window.first_phase;
+    report_.phase_count = window.phase_count;
+    report_.at_boundary = window.at_boundary;
+    report_.shape_changed = window.first_phase != last_shape_first_ ||
+                            window.phase_count != last_shape_count_ ||
+                            window.at_boundary != last_shape_boundary_;
+    last_shape_first_ = window.first_phase;
+    last_shape_count_ = window.phase_count;
+    last_shape_boundary_ = window.at_boundary;
+    candidate->problem = planner::MotionProblem::create(window.scenario, config_.problem);
+    if (config_.warm && ex.problem && ex.solution.valid()) {
+      warm = planner::shift(ex.solution, *ex.problem, *candidate->problem,
+                            candidate->problem->variables(window.guess), &report_.shift);
+      report_.warm_started = true;
+    }
+  } catch (const std::exception& e) {
+    report_.times.build_ms = ms_since(start);
+    drop(CycleOutcome::failed, std::string("window not built: ") + e.what());
+    last_attempt_ = std::move(candidate);
+    return finish();
+  }
+  report_.times.build_ms = ms_since(start);
+
+  planner::SolveSettings settings = config_.solve;
+  settings.deadline_s = std::max(0.0, config_.deadline_s);
+  if (report_.warm_started) settings.acceptable_iterations = config_.warm_acceptable_iterations;
+  planner::Window& window = *candidate->window;
+  planner::PlanningOutcome outcome;
+  const Clock::time_point solve_start = Clock::now();
+  try {
+    outcome = planner::plan_window(window, *candidate->problem, settings,
+                                   report_.warm_started ? &warm : nullptr);
+  } catch (const std::exception& e) {
+    report_.times.solve_ms = ms_since(solve_start);
+    drop(CycleOutcome::failed, std::string("solve: ") + e.what());
+    last_attempt_ = std::move(candidate);
+    return finish();
+  }
+  const planner::SolveResult& result = outcome.result;
+  report_.times.solve_ms = ms_since(solve_start);
+  report_.times.intervals_ms = 1e3 * result.times.intervals;
+  report_.times.ipopt_ms = 1e3 * result.solver_seconds;
+  report_.iterations = result.iterations;
+  report_.status = result.status;
+  if (result.deadline) {
+    const std::lock_guard<std::mutex> lock(status_mutex_);
+    ++status_.deadline_stops;
+  }
+  if (!result.success || !result.solution.valid()) {
+    drop(result.deadline ? CycleOutcome::deadline : CycleOutcome::failed,
+         "solver: " + result.status);
+    last_attempt_ = std::move(candidate);
+    return finish();
+  }
+
+  // The check: the truncation margins re-measured at the solution, every row within its new
+  // bounds (the solver's word is not enough: its rows held the margins of the solve's start).
+  const Clock::time_point check_start = Clock::now();
+  {
+    planner::MotionProblem& problem = *candidate->problem;
+    const Eigen::VectorXd& z = result.solution.z;
+    const int n = problem.variable_count(), m = problem.constraint_count();
+    Eigen::VectorXd zl(n), zu(n), gl(m), gu(m), g(m);
+    static_cast<void>(problem.update_margins(z.data(), false));
+    problem.bounds(zl.data(), zu.data(), gl.data(), gu.data());
+    if (!problem.constraints(z.data(), g.data())) {
+      report_.times.check_ms = ms_since(check_start);
+      drop(CycleOutcome::refused, "check: the dynamics cannot be evaluated at the solution");
+      last_attempt_ = std::move(candidate);
+      return finish();
+    }
+    double worst = std::numeric_limits<double>::infinity();
+    double violation = 0.0;
+    int worst_row = -1;
+    for (int i = 0; i < m; ++i) {
+      violation = std::max({violation, gl(i) - g(i), g(i) - gu(i)});
+      if (gl(i) < gu(i)) {
+        const double margin = std::min(g(i) - gl(i), gu(i) - g(i));
+        if (margin < worst) {
+          worst = margin;
+          worst_row = i;
+        }
+      }
+    }
+    for (int i = 0; i < n; ++i) violation = std::max({violation, zl(i) - z(i), z(i) - zu(i)});
+    report_.worst_margin = worst;
+    report_.times.check_ms = ms_since(check_start);
+    if (violation > config_.check_tolerance) {
+      std::string where;
+      if (worst_row >= 0) {
+        const planner::ConstraintInfo info = problem.describe(worst_row);
+        where = " (tightest row: " + info.family + ", phase " + std::to_string(info.phase) +
+                ", interval " + std::to_string(info.interval) + ", " + info.what + ")";
+      }
+      drop(CycleOutcome::refused,
+           "check: a row breaks its re-measured bound by " + std::to_string(violation) + where);
+      last_attempt_ = std::move(candidate);
+      return finish();
+    }
+  }
+  if (config_.verify) {
+    const Clock::time_point verify_start = Clock::now();
+    const planner::VerificationReport verification =
+        planner::verify_plan(outcome.plan, window.scenario, 1000.0);
+    report_.times.verify_ms = ms_since(verify_start);
+    if (!verification.passed) {
+      drop(CycleOutcome::refused,
+           "verify: " + planner::format_report(verification, window.scenario));
+      last_attempt_ = std::move(candidate);
+      return finish();
+    }
+    report_.verified = true;
+  }
+  if (config_.motion_clock && config_.motion_clock() > window.start_time_s) {
+    drop(CycleOutcome::deadline, "late: the window's start passed before it was checked");
+    last_attempt_ = std::move(candidate);
+    return finish();
+  }
+
+  candidate->plan = std::move(outcome.plan);
+  candidate->solution = result.solution;
+  candidate->start_s = window.start_time_s;
+  candidate->id = next_id_++;
+  candidate->sampler = std::make_unique<planner::PlanSampler>(candidate->plan, window.scenario);
+  candidate->executable = std::make_unique<ExecutablePlan>(
+      candidate->plan, window.scenario, candidate->id, candidate->start_s, robot_joints_);
+  if (sampler_ && !sampler_->hand_over(*candidate->executable)) {
+    drop(CycleOutcome::refused, "hand-over: the sampler refused the plan (its joints)");
+    last_attempt_ = std::move(candidate);
+    return finish();
+  }
+  executions_.push_back(std::move(candidate));
+  retire_old_executions();
+  report_.outcome = CycleOutcome::accepted;
+  {
+    const std::lock_guard<std::mutex> lock(status_mutex_);
+    ++status_.accepted;
+    status_.mode = ControllerMode::replanning;
+  }
+  return finish();
+}
+
+}  // namespace mcpc::mpc

@@ -1,0 +1,130 @@
+#include "mcpc/mpc/tracking_error.hpp"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <algorithm>
+#include <stdexcept>
+#include <vector>
+
+#include "mcpc/model/algorithms.hpp"
+
+namespace mcpc::mpc {
+namespace {
+
+double truncated_normal(std::mt19937_64& rng, double sigma, double max) {
+  if (sigma <= 0.0 || max <= 0.0) return 0.0;
+  std::normal_distribution<double> normal(0.0, sigma);
+  for (;;) {
+    const double x = normal(rng);
+    if (std::abs(x) <= max) return x;
+  }
+}
+
+// The contacts' constraint on a tangent perturbation (δb, δq) of the base (6) and the joints:
+// δb = −B⁻¹ Q δq from the anchor sole, C δq = 0 for the other contacts.
+struct ContactMap {
+  Eigen::MatrixXd base_of_joints;  // −B⁻¹ Q, 6 × joints
+  Eigen::MatrixXd null_projector;  // I − Cᵀ (C Cᵀ)⁺ C on the free joints (locked columns zero)
+};
+
+ContactMap contact_map(const planner::Scenario& s, int phase, const model::BaseState& base,
+                       const Eigen::VectorXd& q) {
+  const model::Model& model = s.robot.model;
+  model::Data data(model);
+  model::forward_kinematics<double>(model, data, base, q);
+  const int nv = model.velocity_dimension();
+  const int n = nv - 6;
+  const auto& placements = s.phases[static_cast<std::size_t>(phase)].placements;
+  int anchor = -1;
+  for (const int p : placements)
+    if (s.contacts[static_cast<std::size_t>(s.placements[static_cast<std::size_t>(p)].body)]
+            .planar) {
+      anchor = p;
+      break;
+    }
+  if (anchor < 0)
+    throw std::invalid_argument("tracking error model: the active contacts of phase " +
+                                std::to_string(phase) + " have no sole to derive the base from");
+  Eigen::MatrixXd J(6, nv);
+  const auto jacobian = [&](int placement) {
+    const planner::ContactBody& body = s.contacts[static_cast<std::size_t>(
+        s.placements[static_cast<std::size_t>(placement)].body)];
+    J.setZero();
+    model::frame_jacobian<double>(model, data, body.frame, J);
+    for (int j = 0; j < n; ++j)
+      if (s.locked[static_cast<std::size_t>(j)]) J.col(6 + j).setZero();
+    return body.planar ? Eigen::MatrixXd(J) : Eigen::MatrixXd(J.topRows<3>());
+  };
+  const Eigen::MatrixXd Ja = jacobian(anchor);
+  const Eigen::FullPivLU<Eigen::MatrixXd> B(Ja.leftCols<6>());
+  if (!B.isInvertible())
+    throw std::invalid_argument("tracking error model: the anchor sole's base block is singular");
+  ContactMap map;
+  map.base_of_joints = -B.solve(Ja.rightCols(n));
+  std::vector<Eigen::MatrixXd> rows;
+  Eigen::Index count = 0;
+  for (const int p : placements) {
+    if (p == anchor) continue;
+    const Eigen::MatrixXd Ji = jacobian(p);
+    rows.push_back(Ji.rightCols(n) + Ji.leftCols<6>() * map.base_of_joints);
+    count += rows.back().rows();
+  }
+  map.null_projector = Eigen::MatrixXd::Identity(n, n);
+  if (count > 0) {
+    Eigen::MatrixXd C(count, n);
+    count = 0;
+    for (const auto& r : rows) {
+      C.middleRows(count, r.rows()) = r;
+      count += r.rows();
+    }
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(C.transpose());
+    const Eigen::MatrixXd Qb = qr.householderQ() * Eigen::MatrixXd::Identity(n, qr.rank());
+    map.null_projector -= Qb * Qb.transpose();
+  }
+  return map;
+}
+
+}  // namespace
+
+planner::State perturbed_state(const planner::Scenario& s, const planner::PlanSample& sample,
+                               const TrackingErrorModel& error, std::mt19937_64& rng) {
+  planner::State state = planner::state_from_sample(sample);
+  const int n = s.joint_count();
+  Eigen::VectorXd dq = Eigen::VectorXd::Zero(n), dv = Eigen::VectorXd::Zero(n);
+  for (int j = 0; j < n; ++j) {
+    if (s.locked[static_cast<std::size_t>(j)]) continue;
+    dq(j) = truncated_normal(rng, error.joint_sigma_rad, error.joint_max_rad);
+    dv(j) = truncated_normal(rng, error.velocity_sigma_rad_s, error.velocity_max_rad_s);
+  }
+  // Positions: linearised at the plan's configuration.
+  const ContactMap map = contact_map(s, sample.phase, sample.base, sample.q());
+  dq = map.null_projector * dq;
+  const Eigen::Matrix<double, 6, 1> db = map.base_of_joints * dq;
+  state.base.p += db.head<3>();
+  const Eigen::Vector3d dtheta = db.tail<3>();
+  if (dtheta.norm() > 0.0)
+    state.base.R =
+        Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized()).toRotationMatrix() * state.base.R;
+  const model::Model& model = s.robot.model;
+  for (int j = 0; j < n; ++j) {
+    const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
+    state.q(j) = std::clamp(state.q(j) + dq(j), lim.position_min + 1e-6, lim.position_max - 1e-6);
+  }
+  // Velocities: at the perturbed configuration, so the soles do not slide at all: the joints'
+  // velocities projected onto the other contacts' constraint, the base's from the anchor.
+  const ContactMap at = contact_map(s, sample.phase, state.base, state.q);
+  const Eigen::VectorXd joint_v = at.null_projector * (state.v + dv);
+  const Eigen::Matrix<double, 6, 1> base_v = at.base_of_joints * joint_v;
+  state.base.v = base_v.head<3>();
+  state.base.w = base_v.tail<3>();
+  for (int j = 0; j < n; ++j) {
+    const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
+    state.v(j) = std::clamp(joint_v(j), -lim.velocity_max, lim.velocity_max);
+  }
+  // Measured accelerations are noisy and a window takes the executing plan's: none given.
+  state.has_accelerations = false;
+  return state;
+}
+
+}  // namespace mcpc::mpc

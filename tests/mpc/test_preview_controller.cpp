@@ -1,0 +1,265 @@
+// The preview controller (mpc/preview_controller.hpp, docs/controller.md) along the weight shift:
+// cycles from the executing plan's own states and from perturbed ones (the tracking-error model of
+// tracking_error.hpp), every accepted window checked again with the dense verifier, warm against
+// cold on the same windows, a window made unsolvable mid-run (a placement out of reach) dropped
+// and counted while the executing plan stays in force, and the recovery after it. The tail of a
+// window from the offline plan (extend_with_offline) on the walk's quasi-static guess.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cstdio>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mcpc/model/algorithms.hpp"
+#include "mcpc/mpc/preview_controller.hpp"
+#include "mcpc/mpc/tracking_error.hpp"
+#include "mcpc/planner/initial_guess.hpp"
+#include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/sampler.hpp"
+#include "mcpc/planner/verify.hpp"
+#include "solve_test_support.hpp"
+
+namespace mcpc::mpc {
+namespace {
+
+using namespace mcpc::planner;
+
+class WeightShiftController : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    full_ = new Scenario(planner::test::shipped_scenario("weight_shift"));
+    offline_ = new PlanningOutcome(plan_scenario(*full_, ProblemOptions{}, SolveSettings{}));
+    ASSERT_TRUE(offline_->result.success) << offline_->result.status;
+    std::printf("offline plan: %s, %d iterations, %.2f s, phases %.3f s and %.3f s\n",
+                offline_->result.status.c_str(), offline_->result.iterations,
+                offline_->result.seconds, offline_->plan.phases[0].duration_s,
+                offline_->plan.phases[1].duration_s);
+  }
+  static void TearDownTestSuite() {
+    delete offline_;
+    delete full_;
+  }
+  // The controller's settings for these tests: a deadline a loaded 2-core machine meets (the
+  // bench measures what the windows really take), the verifier on every accepted window.
+  static ControllerConfig config() {
+    ControllerConfig c;
+    c.deadline_s = 4.0;
+    c.verify = true;
+    c.solve.max_iterations = 300;
+    return c;
+  }
+  // The state the robot measures at t: the executing plan's, perturbed when `rng` is given.
+  static State measured(const PreviewController& controller, double t, std::mt19937_64* rng) {
+    const Plan& plan = controller.executing_plan();
+    const double start = plan.window.active ? plan.window.start_time_s : 0.0;
+    PlanSampler sampler(plan, controller.executing_scenario());
+    const PlanSample& sample = sampler.sample(t - start);
+    State state =
+        rng ? perturbed_state(controller.executing_scenario(), sample, TrackingErrorModel{}, *rng)
+            : state_from_sample(sample);
+    state.t_s = t;
+    return state;
+  }
+  static void print(const CycleReport& r) {
+    std::printf(
+        "t=%.2f: %s (%s), window %.3f s phases %d+%d%s%s, %d iterations, build %.0f ms, solve "
+        "%.0f ms (intervals %.0f, ipopt %.0f), check %.0f ms, verify %.0f ms, worst margin %.3g\n",
+        r.t_s, to_string(r.outcome), r.status.c_str(), r.window_start_s, r.first_phase,
+        r.phase_count, r.at_boundary ? " at boundary" : "", r.warm_started ? " warm" : " cold",
+        r.iterations, r.times.build_ms, r.times.solve_ms, r.times.intervals_ms, r.times.ipopt_ms,
+        r.times.check_ms, r.times.verify_ms, r.worst_margin);
+  }
+
+  static Scenario* full_;
+  static PlanningOutcome* offline_;
+};
+Scenario* WeightShiftController::full_ = nullptr;
+PlanningOutcome* WeightShiftController::offline_ = nullptr;
+
+// The tracking-error model keeps the stance soles where they are and still, to first order:
+// what is left is second order in the joint errors (0.013 rad at most over a 0.7 m leg).
+TEST_F(WeightShiftController, TheTrackingErrorModelKeepsTheStanceSolesStill) {
+  PlanSampler sampler(offline_->plan, *full_);
+  std::mt19937_64 rng(7);
+  const model::Model& model = full_->robot.model;
+  for (const double t : {0.3, 1.0, 1.6}) {
+    const PlanSample& sample = sampler.sample(t);
+    const PlanSample planned = sample;
+    const State state = perturbed_state(*full_, planned, TrackingErrorModel{}, rng);
+    EXPECT_GT((state.q - planned.q()).cwiseAbs().maxCoeff(), 1e-4) << "no joint error at " << t;
+    EXPECT_LE((state.q - planned.q()).cwiseAbs().maxCoeff(), 0.013 + 1e-9);
+    model::Data planned_data(model), data(model);
+    model::forward_kinematics<double>(model, planned_data, planned.base, planned.q());
+    model::forward_kinematics<double>(model, data, state.base, state.q);
+    Eigen::MatrixXd J(6, model.velocity_dimension());
+    Eigen::VectorXd u(model.velocity_dimension());
+    u << state.base.v, state.base.w, state.v;
+    for (const int p : full_->phases[static_cast<std::size_t>(planned.phase)].placements) {
+      const int frame = full_
+                            ->contacts[static_cast<std::size_t>(
+                                full_->placements[static_cast<std::size_t>(p)].body)]
+                            .frame;
+      Eigen::Matrix3d R0, R1;
+      Eigen::Vector3d p0, p1;
+      model::frame_pose(model, planned_data, frame, R0, p0);
+      model::frame_pose(model, data, frame, R1, p1);
+      EXPECT_LT((p1 - p0).norm(), 5e-4) << "placement " << p << " at t = " << t;
+      EXPECT_LT(Eigen::AngleAxisd(R1 * R0.transpose()).angle(), 2e-3);
+      J.setZero();
+      model::frame_jacobian<double>(model, data, frame, J);
+      // The velocities are solved at the perturbed configuration: the soles do not slide.
+      EXPECT_LT((J * u).norm(), 1e-9) << "placement " << p << " at t = " << t;
+    }
+  }
+  // Seeded: the same seed, the same state.
+  std::mt19937_64 a(3), b(3);
+  const PlanSample& s = sampler.sample(0.5);
+  EXPECT_EQ(perturbed_state(*full_, s, {}, a).q, perturbed_state(*full_, s, {}, b).q);
+}
+
+// Cycles at 10 Hz from the plan's own states, then from perturbed states: every accepted window
+// passes the dense verifier (the controller runs it; here it is run again on what it executes),
+// starts at t + δ, and is the controller's executing plan afterwards. Warm solves take fewer
+// iterations than cold ones on the same windows (printed).
+TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterationsThanCold) {
+  PreviewController controller(*full_, offline_->plan, config(), &offline_->result.solution);
+  std::mt19937_64 rng(11);
+  int accepted = 0, accepted_perturbed = 0, warm_iterations = 0, cold_iterations = 0;
+  int compared = 0;
+  const std::vector<double> times = {0.2, 0.3, 0.4, 0.5, 0.6};
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const double t = times[i];
+    const State state = measured(controller, t, i < 2 ? nullptr : &rng);
+    const CycleReport& r = controller.cycle(state, t);
+    print(r);
+    // The windows from the plan's own states are accepted; a perturbed one may be dropped (the
+    // deadline, the check), which is what the controller is for.
+    if (i < 2) {
+      EXPECT_EQ(r.outcome, CycleOutcome::accepted) << r.status;
+    }
+    if (r.outcome != CycleOutcome::accepted) continue;
+    ++accepted;
+    accepted_perturbed += i >= 2;
+    EXPECT_NEAR(r.window_start_s, t + controller.config().lookahead_s, 1e-12);
+    EXPECT_EQ(r.plan_id, controller.status().plan_id);
+    const Plan& plan = controller.executing_plan();
+    ASSERT_TRUE(plan.window.active);
+    EXPECT_NEAR(plan.window.start_time_s, r.window_start_s, 1e-12);
+    const VerificationReport report = verify_plan(plan, controller.executing_scenario(), 1000.0);
+    EXPECT_TRUE(report.passed) << format_report(report, controller.executing_scenario());
+    if (r.warm_started && compared < 2) {
+      // The same window cold: the executing plan's values, IPOPT's default initialisation (on
+      // the first two only: a cold window takes 5-40 s).
+      SolveSettings cold_settings = config().solve;
+      cold_settings.max_iterations = 1000;
+      const PlanningOutcome cold =
+          plan_window(*controller.last_window(), ProblemOptions{}, cold_settings);
+      std::printf("  same window cold: %s, %d iterations, %.2f s\n", cold.result.status.c_str(),
+                  cold.result.iterations, cold.result.seconds);
+      warm_iterations += r.iterations;
+      cold_iterations += cold.result.iterations;
+      ++compared;
+    }
+  }
+  EXPECT_GE(accepted_perturbed, 1);
+  ASSERT_GE(compared, 1);
+  std::printf("warm %d iterations against cold %d over %d windows\n", warm_iterations,
+              cold_iterations, compared);
+  EXPECT_LT(warm_iterations, cold_iterations);
+  const ControllerStatus status = controller.status();
+  EXPECT_EQ(status.cycles, times.size());
+  EXPECT_EQ(status.accepted, static_cast<std::uint64_t>(accepted));
+}
+
+// A window made unsolvable mid-run (the stance foot's placement 0.4 m away from where the foot
+// is): dropped, counted and reported; the executing plan stays in force; the next cycle, solvable
+// again, is accepted.
+TEST_F(WeightShiftController, AnUnsolvableWindowLeavesTheExecutingPlanAndTheNextOneRecovers) {
+  ControllerConfig c = config();
+  c.deadline_s = 2.0;
+  PreviewController controller(*full_, offline_->plan, c, &offline_->result.solution);
+  const CycleReport& first = controller.cycle(measured(controller, 0.3, nullptr), 0.3);
+  print(first);
+  ASSERT_EQ(first.outcome, CycleOutcome::accepted) << first.status;
+  const std::uint64_t executing_id = controller.status().plan_id;
+  const double executing_start = controller.executing_plan().window.start_time_s;
+
+  bool injected = false;
+  controller.config().window_hook = [&](Window& window) {
+    for (Placement& p : window.scenario.placements) p.target(0) += 0.4;
+    injected = true;
+  };
+  const CycleReport& bad = controller.cycle(measured(controller, 0.4, nullptr), 0.4);
+  print(bad);
+  EXPECT_TRUE(injected);
+  EXPECT_NE(bad.outcome, CycleOutcome::accepted);
+  EXPECT_EQ(bad.plan_id, executing_id);
+  ControllerStatus status = controller.status();
+  EXPECT_EQ(status.mode, ControllerMode::degraded);
+  EXPECT_EQ(status.plan_id, executing_id);
+  EXPECT_EQ(status.failed + status.refused + status.deadline_misses, 1u);
+  EXPECT_FALSE(status.last_fault.empty());
+  EXPECT_DOUBLE_EQ(controller.executing_plan().window.start_time_s, executing_start);
+
+  controller.config().window_hook = nullptr;
+  const CycleReport& next = controller.cycle(measured(controller, 0.5, nullptr), 0.5);
+  print(next);
+  EXPECT_EQ(next.outcome, CycleOutcome::accepted) << next.status;
+  status = controller.status();
+  EXPECT_EQ(status.mode, ControllerMode::replanning);
+  EXPECT_GT(status.plan_id, executing_id);
+  EXPECT_EQ(status.accepted, 2u);
+  EXPECT_EQ(status.cycles, 3u);
+}
+
+// Near the end nothing is left to plan: the cycle says so and the executing plan runs out at rest.
+TEST_F(WeightShiftController, NothingIsPlannedInTheExecutingPlansLastSixtyMilliseconds) {
+  PreviewController controller(*full_, offline_->plan, config(), &offline_->result.solution);
+  const double t = offline_->plan.duration() - 0.1;
+  const CycleReport& r = controller.cycle(measured(controller, t, nullptr), t);
+  EXPECT_EQ(r.outcome, CycleOutcome::no_window);
+  EXPECT_EQ(controller.status().mode, ControllerMode::finished);
+  EXPECT_EQ(r.plan_id, 1u);
+}
+
+// The walk's window in phase 0 covers phases 0..4 (3 transitions, then to the next double
+// support); a window in phase 2 needs phases 5 and 6: the offline plan's. The
+// window's plan (here the window's own guess, unsolved) extended with them samples exactly as
+// before within its phases, fits its cut, and gives the next window.
+TEST(ExtendWithOffline, AWindowPlanGetsTheOfflinePhasesAfterItsLast) {
+  const Scenario full = planner::test::shipped_scenario("walk_4_steps");
+  const InitialGuess guess = quasi_static_guess(full);
+  const auto problem = MotionProblem::create(full, ProblemOptions{});
+  const Plan offline = problem->plan(
+      problem->variables(TrajectoryGuess{guess.durations_s, guess.control_points, guess.placements})
+          .data());
+  const double t = 0.5 * offline.phases[0].duration_s;
+  const Window window = make_window(full, offline, full, t, nullptr);
+  ASSERT_LT(window.first_phase + window.phase_count, static_cast<int>(full.phases.size()));
+  const auto window_problem = MotionProblem::create(window.scenario, ProblemOptions{});
+  const Plan window_plan = window_problem->plan(window_problem->variables(window.guess).data());
+  const ExtendedPlan extended = extend_with_offline(window_plan, window.scenario, offline, full);
+  EXPECT_EQ(extended.plan.phases.size(), full.phases.size());
+  EXPECT_EQ(extended.scenario.phases.size(), full.phases.size());
+  PlanSampler a(window_plan, window.scenario), b(extended.plan, extended.scenario);
+  for (double s = 0.0; s <= window_plan.duration(); s += 0.05) {
+    const Eigen::VectorXd xa = a.sample(s).x;
+    EXPECT_EQ(xa, b.sample(s).x) << "at " << s;
+  }
+  // The next window from the window plan, in phase 2 (phases 2..6): beyond the window's phases
+  // without the tail.
+  const double t_next =
+      t + window_plan.phases[0].duration_s + window_plan.phases[1].duration_s + 0.1;
+  EXPECT_THROW(make_window(full, window_plan, window.scenario, t_next, nullptr),
+               std::invalid_argument);
+  const Window next = make_window(full, extended.plan, extended.scenario, t_next, nullptr);
+  EXPECT_EQ(next.first_phase, 2);
+  EXPECT_GT(next.first_phase + next.phase_count, window.first_phase + window.phase_count);
+}
+
+}  // namespace
+}  // namespace mcpc::mpc
