@@ -69,8 +69,12 @@ Action setup_bench(CLI::App& cli) {
       "           message types and two bare thread hand-offs (--seconds N, --rounds N,\n"
       "           --rates 200,1000, --series LIST, --cpu LIST: pin all processes, --far-cpu\n"
       "           LIST: the far ends, --bridge-priority N, --send direct|decoupled)\n"
-      "  bridge   bridge servo-loop jitter over the CAN layer");
-  cli.add_option("NAME", options->name, "the benchmark: model, taylor, plan, dds, bridge")
+      "  bridge   bridge servo-loop jitter over the CAN layer\n"
+      "  warmstart the preview controller's window replans, warm against cold on the same\n"
+      "           windows, from seeded perturbed states (--scenario a,b, --cycles N, --seed S,\n"
+      "           --deadline S, --no-cold)");
+  cli.add_option("NAME", options->name,
+                 "the benchmark: model, taylor, plan, dds, bridge, warmstart")
       ->required();
   // What follows NAME (--json, the benchmark's options) belongs to the benchmark program.
   cli.prefix_command();
@@ -87,7 +91,8 @@ Action setup_bench(CLI::App& cli) {
 }  // namespace
 
 MCPC_REGISTER_CLI_COMMAND(
-    bench, "bench", "run a benchmark (model, taylor, plan, dds, bridge) and print its figures",
+    bench, "bench",
+    "run a benchmark (model, taylor, plan, dds, bridge, warmstart) and print its figures",
     setup_bench);
 
 }  // namespace mcpc::app

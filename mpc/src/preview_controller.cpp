@@ -104,6 +104,34 @@ ExtendedPlan extend_with_offline(const planner::Plan& plan, const planner::Scena
   return out;
 }
 
+SolutionCheck check_solution(planner::MotionProblem& problem, const Eigen::VectorXd& z,
+                             double tolerance) {
+  const int n = problem.variable_count(), m = problem.constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m), g(m);
+  static_cast<void>(problem.update_margins(z.data(), false));
+  problem.bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  SolutionCheck check;
+  if (!problem.constraints(z.data(), g.data())) {
+    check.evaluable = false;
+    return check;
+  }
+  check.worst_margin = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < m; ++i) {
+    check.violation = std::max({check.violation, gl(i) - g(i), g(i) - gu(i)});
+    if (gl(i) < gu(i)) {
+      const double margin = std::min(g(i) - gl(i), gu(i) - g(i));
+      if (margin < check.worst_margin) {
+        check.worst_margin = margin;
+        check.tightest = i;
+      }
+    }
+  }
+  for (int i = 0; i < n; ++i)
+    check.violation = std::max({check.violation, zl(i) - z(i), z(i) - zu(i)});
+  check.passed = check.violation <= tolerance;
+  return check;
+}
+
 PreviewController::PreviewController(const planner::Scenario& full, planner::Plan offline,
                                      ControllerConfig config,
                                      const planner::WarmStart* offline_solution,
@@ -338,42 +366,23 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
   const Clock::time_point check_start = Clock::now();
   {
     planner::MotionProblem& problem = *candidate->problem;
-    const Eigen::VectorXd& z = result.solution.z;
-    const int n = problem.variable_count(), m = problem.constraint_count();
-    Eigen::VectorXd zl(n), zu(n), gl(m), gu(m), g(m);
-    static_cast<void>(problem.update_margins(z.data(), false));
-    problem.bounds(zl.data(), zu.data(), gl.data(), gu.data());
-    if (!problem.constraints(z.data(), g.data())) {
-      report_.times.check_ms = ms_since(check_start);
+    const SolutionCheck check = check_solution(problem, result.solution.z, config_.check_tolerance);
+    report_.worst_margin = check.worst_margin;
+    report_.times.check_ms = ms_since(check_start);
+    if (!check.evaluable) {
       drop(CycleOutcome::refused, "check: the dynamics cannot be evaluated at the solution");
       last_attempt_ = std::move(candidate);
       return finish();
     }
-    double worst = std::numeric_limits<double>::infinity();
-    double violation = 0.0;
-    int worst_row = -1;
-    for (int i = 0; i < m; ++i) {
-      violation = std::max({violation, gl(i) - g(i), g(i) - gu(i)});
-      if (gl(i) < gu(i)) {
-        const double margin = std::min(g(i) - gl(i), gu(i) - g(i));
-        if (margin < worst) {
-          worst = margin;
-          worst_row = i;
-        }
-      }
-    }
-    for (int i = 0; i < n; ++i) violation = std::max({violation, zl(i) - z(i), z(i) - zu(i)});
-    report_.worst_margin = worst;
-    report_.times.check_ms = ms_since(check_start);
-    if (violation > config_.check_tolerance) {
+    if (!check.passed) {
       std::string where;
-      if (worst_row >= 0) {
-        const planner::ConstraintInfo info = problem.describe(worst_row);
+      if (check.tightest >= 0) {
+        const planner::ConstraintInfo info = problem.describe(check.tightest);
         where = " (tightest row: " + info.family + ", phase " + std::to_string(info.phase) +
                 ", interval " + std::to_string(info.interval) + ", " + info.what + ")";
       }
-      drop(CycleOutcome::refused,
-           "check: a row breaks its re-measured bound by " + std::to_string(violation) + where);
+      drop(CycleOutcome::refused, "check: a row breaks its re-measured bound by " +
+                                      std::to_string(check.violation) + where);
       last_attempt_ = std::move(candidate);
       return finish();
     }

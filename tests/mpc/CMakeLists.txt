@@ -33,3 +33,17 @@ if(TARGET mcpc AND TARGET mcpc_hardware)
   set_tests_properties(RunCommand.weight-shift-hrp2sim PROPERTIES FIXTURES_REQUIRED run_weight_shift)
   set_tests_properties(RunCommand.walk-dds RunCommand.kick PROPERTIES TIMEOUT 1800)
 endif()
+
+# `mcpc bench warmstart`: the controller's replans warm against cold on the same windows
+# (tests/bench/bench_warmstart.cpp), and a test of its JSON on a tiny run.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MCPC_BENCH_IPOPT REQUIRED ipopt)
+mcpc_add_bench(warmstart SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_warmstart.cpp LIBS mcpc_mpc)
+target_compile_definitions(mcpc_bench_warmstart PRIVATE
+                           MCPC_IPOPT_VERSION="${MCPC_BENCH_IPOPT_VERSION}")
+mcpc_add_test(mcpc_bench_warmstart_tests
+  SOURCES test_bench_warmstart.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS mpc
+  TIMEOUT 300)
+add_dependencies(mcpc_bench_warmstart_tests mcpc_bench_warmstart)

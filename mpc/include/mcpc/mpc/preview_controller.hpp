@@ -192,6 +192,21 @@ class PreviewController {
   ControllerStatus status_;
 };
 
+// The controller's check of a solution z of `problem`: the truncation margins re-measured at z
+// (MotionProblem::update_margins, uncapped; the problem keeps them), then every row and variable
+// against its bounds. `violation`: the largest amount a row or variable is outside (scaled
+// units); `worst_margin`: the smallest distance of an inequality row to its bounds (negative:
+// outside); `tightest`: that row. Not evaluable (the dynamics singular at z): `evaluable` false.
+struct SolutionCheck {
+  bool evaluable = true;
+  bool passed = false;
+  double violation = 0.0;
+  double worst_margin = 0.0;
+  int tightest = -1;
+};
+SolutionCheck check_solution(planner::MotionProblem& problem, const Eigen::VectorXd& z,
+                             double tolerance);
+
 // The executing window plan `plan` (of the cut `scenario`) with the offline plan's phases after
 // its last appended, as one window plan of the cut up to the scenario's end: what make_window
 // needs when the window of a later phase reaches beyond the executing window (the shifted tail

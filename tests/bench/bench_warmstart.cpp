@@ -1,0 +1,247 @@
+// The preview controller's replans, warm against cold on the same windows (issue 24).
+// `mcpc bench warmstart [--json] [--scenario a,b] [--cycles N] [--seed S] [--deadline S] ...`.
+//
+// Per scenario: the offline plan (IPOPT from the quasi-static guess), then N cycles spread evenly
+// along it (period = the plan's duration less its last lookahead + 60 ms, over N). Each cycle the
+// robot's measured state is the controller's executing plan at t perturbed by the seeded
+// tracking-error model of mpc/tracking_error.hpp (joint errors σ 0.005 rad truncated at 0.013,
+// velocity errors σ 0.03 rad/s truncated at 0.08, the base derived from the stance soles, which
+// neither move nor slide); the controller replans from it (prediction to t + δ, the window, the
+// previous window's solution shifted, IPOPT, the check). Cold: the same window, its problem built
+// anew, from the executing plan's values with IPOPT's default initialisation and no multipliers,
+// then the same check. Milliseconds: the whole replan (window and problem built, shift, solve,
+// check); iterations: IPOPT's (one KKT factorisation of the search direction each).
+//
+// JSON (stdout, --json): {"warm": {"p50_ms", "p99_ms", "iterations_p50", "iterations_p99",
+// "failed"}, "cold": {the same}, "cycles", "check_failures", "solver"}; `failed`: replans that
+// ended without an accepted window (for cold: not solved or refused by the check);
+// `check_failures`: warm windows the solver reported solved that the check refused. The cycles
+// where the window changes shape, the time split and the machine go to stderr.
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench_support.hpp"
+#include "mcpc/mpc/preview_controller.hpp"
+#include "mcpc/mpc/tracking_error.hpp"
+#include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/sampler.hpp"
+
+namespace {
+
+using namespace mcpc;
+using namespace mcpc::planner;
+using Clock = std::chrono::steady_clock;
+
+// Replans of one arm: their times, their iterations, how many ended without an accepted window.
+struct Arm {
+  std::vector<double> ms, iterations;
+  int failed = 0;
+  void add(double replan_ms, int its, bool accepted) {
+    ms.push_back(replan_ms);
+    iterations.push_back(its);
+    failed += !accepted;
+  }
+  nlohmann::json json() {
+    auto p = [](std::vector<double> v, double f) {
+      return v.empty() ? 0.0 : mcpc::bench::percentile(v, f);
+    };
+    return {{"p50_ms", p(ms, 0.5)},
+            {"p99_ms", p(ms, 0.99)},
+            {"iterations_p50", p(iterations, 0.5)},
+            {"iterations_p99", p(iterations, 0.99)},
+            {"failed", failed}};
+  }
+  std::string text() {
+    std::ostringstream out;
+    const nlohmann::json j = json();
+    out << ms.size() << " replans: p50 " << j["p50_ms"].get<double>() << " ms, p99 "
+        << j["p99_ms"].get<double>() << " ms, iterations p50 " << j["iterations_p50"].get<double>()
+        << ", p99 " << j["iterations_p99"].get<double>() << ", failed " << failed;
+    return out.str();
+  }
+};
+
+// Sums of the warm cycles' time split (ms).
+struct Split {
+  double build = 0, intervals = 0, ipopt = 0, check = 0, total = 0, solve = 0;
+  void add(const mpc::CycleTimes& t) {
+    build += t.build_ms;
+    intervals += t.intervals_ms;
+    ipopt += t.ipopt_ms;
+    check += t.check_ms;
+    solve += t.solve_ms;
+    total += t.total_ms;
+  }
+};
+
+std::vector<std::string> split(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream in(list);
+  for (std::string item; std::getline(in, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    CLI::App cli(
+        "The preview controller's window replans along scenarios, each from a seeded perturbed "
+        "state, warm (the previous window shifted) against cold (IPOPT's default start) on the "
+        "same windows.",
+        "mcpc bench warmstart");
+    bool json = false, no_cold = false;
+    std::string scenarios = "walk_4_steps,kick_hand_on_table";
+    int cycles = 100, transitions = 3, max_iterations = 300, cold_max_iterations = 1000;
+    unsigned seed = 1;
+    double deadline_s = 0.0, lookahead_s = 0.1;
+    cli.add_flag("--json", json, "print the figures as one JSON object");
+    cli.add_option("--scenario,--scenarios", scenarios, "a,b: shipped scenarios (config/scenarios)")
+        ->capture_default_str();
+    cli.add_option("--cycles", cycles, "replans in all, split evenly over the scenarios")
+        ->check(mcpc::cli::positive)
+        ->capture_default_str();
+    cli.add_option("--seed", seed, "seed of the tracking-error model")->capture_default_str();
+    cli.add_option("--transitions", transitions, "phase boundaries per window")
+        ->check(mcpc::cli::positive)
+        ->capture_default_str();
+    cli.add_option("--lookahead", lookahead_s, "δ (s): the window starts at t + δ")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cli.add_option("--deadline", deadline_s, "wall time per warm solve (s); 0: none")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cli.add_option("--max-iterations", max_iterations, "IPOPT iterations per warm solve")
+        ->check(mcpc::cli::positive)
+        ->capture_default_str();
+    cli.add_option("--cold-max-iterations", cold_max_iterations, "IPOPT iterations per cold solve")
+        ->check(mcpc::cli::positive)
+        ->capture_default_str();
+    cli.add_flag("--no-cold", no_cold, "warm replans only (the cold figures stay empty)");
+    if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, false)) return *done;
+    const std::vector<std::string> names = split(scenarios);
+    if (names.empty()) {
+      std::cerr << "mcpc bench warmstart: --scenario names no scenario\n";
+      return 2;
+    }
+
+    Arm warm, cold, warm_shape, cold_shape;
+    Split time_split;
+    int total_cycles = 0, check_failures = 0;
+    std::string hessians;
+    std::mt19937_64 rng(seed);
+    for (std::size_t s = 0; s < names.size(); ++s) {
+      const std::string& name = names[s];
+      const Scenario full =
+          load_scenario(std::string(MCPC_CONFIG_DIR) + "/scenarios/" + name + ".yaml");
+      ProblemOptions options;
+      options.discretisation = full.discretisation;
+      options.taylor_order = full.taylor_order;
+      const PlanningOutcome offline = plan_scenario(full, options, SolveSettings{});
+      std::fprintf(stderr, "%s: offline plan %s, %d iterations, %.1f s, %.3f s long\n",
+                   name.c_str(), offline.result.status.c_str(), offline.result.iterations,
+                   offline.result.seconds, offline.plan.duration());
+      if (!offline.result.success) {
+        std::cerr << "mcpc bench warmstart: the offline plan of " << name
+                  << " failed: " << offline.result.status << "\n";
+        return 1;
+      }
+      hessians += (hessians.empty() ? "" : ", ") + name + ": " + hessian_name(full.hessian);
+      mpc::ControllerConfig config;
+      config.lookahead_s = lookahead_s;
+      config.deadline_s = deadline_s;
+      config.window.transitions = transitions;
+      config.problem = options;
+      config.solve.max_iterations = max_iterations;
+      mpc::PreviewController controller(full, offline.plan, config, &offline.result.solution);
+      const int n = cycles / static_cast<int>(names.size()) +
+                    (static_cast<int>(s) < cycles % static_cast<int>(names.size()) ? 1 : 0);
+      const double usable = offline.plan.duration() - lookahead_s - kWindowMinimumRemainder - 0.01;
+      const double period = usable / std::max(n, 1);
+      for (int i = 0; i < n; ++i) {
+        const double t = i * period;
+        const Plan& executing = controller.executing_plan();
+        const double start = executing.window.active ? executing.window.start_time_s : 0.0;
+        PlanSampler sampler(executing, controller.executing_scenario());
+        State measured = mpc::perturbed_state(controller.executing_scenario(),
+                                              sampler.sample(t - start), {}, rng);
+        measured.t_s = t;
+        const mpc::CycleReport r = controller.cycle(measured, t);
+        if (r.outcome == mpc::CycleOutcome::no_window) continue;
+        ++total_cycles;
+        const bool accepted = r.outcome == mpc::CycleOutcome::accepted;
+        warm.add(r.times.total_ms, r.iterations, accepted);
+        if (r.shape_changed) warm_shape.add(r.times.total_ms, r.iterations, accepted);
+        check_failures += r.outcome == mpc::CycleOutcome::refused;
+        time_split.add(r.times);
+        std::fprintf(stderr,
+                     "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s (%s) %d it. %.0f ms",
+                     name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
+                     r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
+                     to_string(r.outcome), r.status.c_str(), r.iterations, r.times.total_ms);
+        const Window* window = controller.last_window();
+        if (!no_cold && window != nullptr && r.first_phase >= 0) {
+          const Clock::time_point cold_start = Clock::now();
+          const auto problem = MotionProblem::create(window->scenario, options);
+          SolveSettings cold_settings;
+          cold_settings.max_iterations = cold_max_iterations;
+          const PlanningOutcome o = plan_window(*window, *problem, cold_settings);
+          bool ok = o.result.success && o.result.solution.valid();
+          if (ok)
+            ok = mpc::check_solution(*problem, o.result.solution.z, config.check_tolerance).passed;
+          const double ms = ms_since(cold_start);
+          cold.add(ms, o.result.iterations, ok);
+          if (r.shape_changed) cold_shape.add(ms, o.result.iterations, ok);
+          std::fprintf(stderr, "; cold %s (%s) %d it. %.0f ms", ok ? "accepted" : "failed",
+                       o.result.status.c_str(), o.result.iterations, ms);
+        }
+        std::fprintf(stderr, "\n");
+      }
+    }
+    const std::string solver = "IPOPT " MCPC_IPOPT_VERSION
+                               " warm-started with the shifted primal-dual solution (Hessian: " +
+                               hessians + ")";
+    std::fprintf(stderr, "warm: %s\ncold: %s\n", warm.text().c_str(), cold.text().c_str());
+    std::fprintf(stderr, "cycles where the window changed shape: warm %s; cold %s\n",
+                 warm_shape.text().c_str(), cold_shape.text().c_str());
+    if (time_split.total > 0)
+      std::fprintf(
+          stderr,
+          "warm time split: build (window, problem, shift) %.0f %%, solve %.0f %% "
+          "(intervals %.0f %%, IPOPT with the KKT solves %.0f %%), check %.0f %%\n",
+          100 * time_split.build / time_split.total, 100 * time_split.solve / time_split.total,
+          100 * time_split.intervals / time_split.total, 100 * time_split.ipopt / time_split.total,
+          100 * time_split.check / time_split.total);
+    std::fprintf(stderr, "%s\n", mcpc::bench::machine_text().c_str());
+    if (json) {
+      const nlohmann::json out = {{"warm", warm.json()},
+                                  {"cold", cold.json()},
+                                  {"cycles", total_cycles},
+                                  {"check_failures", check_failures},
+                                  {"solver", solver}};
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::cout << "warm: " << warm.text() << "\ncold: " << cold.text() << "\ncycles "
+                << total_cycles << ", check failures " << check_failures << "\nsolver: " << solver
+                << "\n";
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "mcpc bench warmstart: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,63 @@
+// `mcpc bench warmstart --json` (tests/bench/bench_warmstart.cpp) on a tiny run: two replans of
+// the weight shift, warm and cold, and the JSON issue 24 asks for.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace {
+
+std::string run(const std::string& command, int& status) {
+  std::string out;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return out;
+  std::array<char, 4096> buffer{};
+  for (std::size_t n; (n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0;)
+    out.append(buffer.data(), n);
+  status = ::pclose(pipe);
+  return out;
+}
+
+TEST(BenchWarmstart, PrintsTheJsonOfIssue24OnATinyRun) {
+  const std::string program = std::string(MCPC_BINARY_DIR) + "/bin/mcpc_bench_warmstart";
+  int status = -1;
+  const std::string out = run(program +
+                                  " --json --scenario weight_shift --cycles 2 --max-iterations 60"
+                                  " --cold-max-iterations 20 2>/dev/null",
+                              status);
+  ASSERT_EQ(status, 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  for (const char* arm : {"warm", "cold"}) {
+    ASSERT_TRUE(j.contains(arm)) << out;
+    const nlohmann::json& a = j[arm];
+    EXPECT_EQ(a.size(), 5u) << a.dump();
+    for (const char* key : {"p50_ms", "p99_ms", "iterations_p50", "iterations_p99"}) {
+      ASSERT_TRUE(a.contains(key) && a[key].is_number()) << arm << "." << key << ": " << out;
+      EXPECT_GE(a[key].get<double>(), 0.0);
+    }
+    ASSERT_TRUE(a.contains("failed") && a["failed"].is_number_integer()) << out;
+    EXPECT_LE(a["failed"].get<int>(), 2);
+    EXPECT_GT(a["p50_ms"].get<double>(), 0.0) << arm << ": a replan takes time";
+    EXPECT_LE(a["p50_ms"].get<double>(), a["p99_ms"].get<double>());
+  }
+  EXPECT_EQ(j["cycles"].get<int>(), 2);
+  EXPECT_TRUE(j["check_failures"].is_number_integer());
+  EXPECT_NE(j["solver"].get<std::string>().find("IPOPT"), std::string::npos);
+  EXPECT_EQ(j.size(), 5u) << j.dump();
+  // The cold arm capped at 20 iterations cannot solve a weight-shift window (hundreds needed):
+  // both of its replans count as failed, which the figure must show.
+  EXPECT_EQ(j["cold"]["failed"].get<int>(), 2) << j.dump();
+}
+
+TEST(BenchWarmstart, RefusesABadOption) {
+  const std::string program = std::string(MCPC_BINARY_DIR) + "/bin/mcpc_bench_warmstart";
+  int status = -1;
+  const std::string out = run(program + " --cycles 0 2>&1", status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("--cycles"), std::string::npos) << out;
+}
+
+}  // namespace
