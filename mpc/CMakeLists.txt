@@ -7,6 +7,7 @@ add_library(mcpc_mpc STATIC
   src/preview_controller.cpp
   src/reference_sampler.cpp
   src/run_session.cpp
+  src/status_publisher.cpp
   src/tracking_error.cpp)
 target_include_directories(mcpc_mpc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mcpc_mpc PUBLIC mcpc_plan mcpc_ipopt mcpc_verify mcpc_rt mcpc_dds mcpc_bridge_client

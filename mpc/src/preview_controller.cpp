@@ -12,6 +12,7 @@
 #include "mcpc/planner/sampler.hpp"
 #include "mcpc/planner/verify.hpp"
 #include "mcpc/planner/window_cut.hpp"
+#include "mcpc/rt/clock.hpp"
 
 namespace mcpc::mpc {
 
@@ -273,6 +274,8 @@ void PreviewController::publish_status() {
   status_.last_duration_ms = report_.times.total_ms;
   status_.last_worst_margin = report_.worst_margin;
   status_.plan_id = report_.plan_id;
+  status_.last_outcome = report_.outcome;
+  status_.last_replan_end_ns = rt::system_ns();
 }
 
 const CycleReport& PreviewController::cycle(const planner::State& measured, double t_s) {

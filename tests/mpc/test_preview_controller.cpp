@@ -8,14 +8,20 @@
 
 #include <Eigen/Geometry>
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/mpc/preview_controller.hpp"
+#include "mcpc/mpc/status_publisher.hpp"
 #include "mcpc/mpc/tracking_error.hpp"
 #include "mcpc/planner/initial_guess.hpp"
 #include "mcpc/planner/plan_window.hpp"
@@ -259,6 +265,61 @@ TEST(ExtendWithOffline, AWindowPlanGetsTheOfflinePhasesAfterItsLast) {
   const Window next = make_window(full, extended.plan, extended.scenario, t_next, nullptr);
   EXPECT_EQ(next.first_phase, 2);
   EXPECT_GT(next.first_phase + next.phase_count, window.first_phase + window.phase_count);
+}
+
+}  // namespace
+}  // namespace mcpc::mpc
+
+namespace mcpc::mpc {
+namespace {
+
+// The status on DDS (status_publisher.hpp): a controller's status after a cycle, received as it
+// was published over the loopback profile; the modes and fault bits of the idl.
+TEST_F(WeightShiftController, TheStatusIsPublishedOnDds) {
+  ::setenv("CYCLONEDDS_URI",
+           ("file://" + std::string(MCPC_CONFIG_DIR) + "/dds/loopback.xml").c_str(), 0);
+  PreviewController controller(*full_, offline_->plan, config());
+  const double t = offline_->plan.duration() - 0.1;
+  static_cast<void>(controller.cycle(measured(controller, t, nullptr), t));
+  const ControllerStatus status = controller.status();
+
+  dds::Participant participant(DDS_DOMAIN_DEFAULT);
+  const std::string suffix = "_controller_test" + std::to_string(::getpid());
+  StatusPublisher publisher(participant, dds::Reliability::reliable, suffix);
+  dds::Subscriber<dds::ControllerStatusMessage> subscriber(
+      participant, dds::topics::controller_status(suffix), dds::Reliability::reliable,
+      dds::ControllerStatusMessage{});
+  ASSERT_TRUE(subscriber.wait_for_matched(1, 5.0));
+  ASSERT_TRUE(publisher.publisher().wait_for_matched(1, 5.0));
+  publisher.publish(status);
+  dds::ControllerStatusMessage received;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  bool got = false;
+  while (!(got = subscriber.take_latest(received)) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(got);
+  EXPECT_EQ(received.mode, dds::ControllerMode::holding);  // finished: the plan runs out at rest
+  EXPECT_EQ(received.plan_id, 1u);
+  EXPECT_EQ(received.faults, 0u);
+  EXPECT_EQ(received.fault_text, status.last_fault);
+  EXPECT_FALSE(received.fault_text.empty());
+  EXPECT_EQ(received.last_replan_ns / 1000, status.last_replan_end_ns / 1000);
+
+  ControllerStatus refused = status;
+  refused.mode = ControllerMode::degraded;
+  refused.last_outcome = CycleOutcome::refused;
+  refused.last_iterations = 17;
+  refused.last_duration_ms = 250.0;
+  EXPECT_EQ(status_message(refused, 0).faults, kFaultRefused);
+  EXPECT_EQ(status_message(refused, 0).mode, dds::ControllerMode::holding);
+  EXPECT_EQ(status_message(refused, 0).last_replan_iterations, 17u);
+  EXPECT_DOUBLE_EQ(status_message(refused, 0).last_replan_duration_s, 0.25);
+  refused.mode = ControllerMode::replanning;
+  refused.last_outcome = CycleOutcome::accepted;
+  EXPECT_EQ(status_message(refused, 0).mode, dds::ControllerMode::streaming);
+  EXPECT_EQ(status_message(refused, 0).faults, 0u);
+  refused.last_outcome = CycleOutcome::deadline;
+  EXPECT_EQ(status_message(refused, 0).faults, kFaultDeadline);
 }
 
 }  // namespace

@@ -130,7 +130,9 @@ struct ControllerStatus {
   // stopped at all (accepted ones included).
   std::uint64_t cycles = 0, accepted = 0, failed = 0, refused = 0, deadline_misses = 0;
   std::uint64_t deadline_stops = 0;
-  std::string last_fault;  // the last dropped window's reason
+  CycleOutcome last_outcome = CycleOutcome::no_window;  // of the last cycle
+  std::int64_t last_replan_end_ns = 0;                  // system clock, when it ended
+  std::string last_fault;                               // the last dropped window's reason
 };
 
 class PreviewController {
