@@ -336,48 +336,62 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
   settings.deadline_s = std::max(0.0, config_.deadline_s);
   if (report_.warm_started) settings.acceptable_iterations = config_.warm_acceptable_iterations;
   planner::Window& window = *candidate->window;
+  planner::MotionProblem& problem = *candidate->problem;
   planner::PlanningOutcome outcome;
   const Clock::time_point solve_start = Clock::now();
-  try {
-    outcome = planner::plan_window(window, *candidate->problem, settings,
-                                   report_.warm_started ? &warm : nullptr);
-  } catch (const std::exception& e) {
-    report_.times.solve_ms = ms_since(solve_start);
-    drop(CycleOutcome::failed, std::string("solve: ") + e.what());
-    last_attempt_ = std::move(candidate);
-    return finish();
-  }
-  const planner::SolveResult& result = outcome.result;
-  report_.times.solve_ms = ms_since(solve_start);
-  report_.times.intervals_ms = 1e3 * result.times.intervals;
-  report_.times.ipopt_ms = 1e3 * result.solver_seconds;
-  report_.iterations = result.iterations;
-  report_.status = result.status;
-  if (result.deadline) {
-    const std::lock_guard<std::mutex> lock(status_mutex_);
-    ++status_.deadline_stops;
-  }
-  if (!result.success || !result.solution.valid()) {
-    drop(result.deadline ? CycleOutcome::deadline : CycleOutcome::failed,
-         "solver: " + result.status);
-    last_attempt_ = std::move(candidate);
-    return finish();
-  }
-
-  // The check: the truncation margins re-measured at the solution, every row within its new
-  // bounds (the solver's word is not enough: its rows held the margins of the solve's start).
-  const Clock::time_point check_start = Clock::now();
-  {
-    planner::MotionProblem& problem = *candidate->problem;
-    const SolutionCheck check = check_solution(problem, result.solution.z, config_.check_tolerance);
-    report_.worst_margin = check.worst_margin;
-    report_.times.check_ms = ms_since(check_start);
-    if (!check.evaluable) {
-      drop(CycleOutcome::refused, "check: the dynamics cannot be evaluated at the solution");
+  double check_ms = 0.0;
+  // Solve, check; a refused solution is solved again from itself with the margins the check
+  // measured there (the problem keeps them), config_.check_resolves times within the deadline.
+  for (int round = 0;; ++round) {
+    const planner::WarmStart from =
+        round == 0 ? warm : outcome.result.solution;  // a copy: outcome is overwritten
+    try {
+      outcome = planner::plan_window(window, problem, settings,
+                                     round > 0 || report_.warm_started ? &from : nullptr);
+    } catch (const std::exception& e) {
+      report_.times.solve_ms = ms_since(solve_start) - check_ms;
+      drop(CycleOutcome::failed, std::string("solve: ") + e.what());
       last_attempt_ = std::move(candidate);
       return finish();
     }
-    if (!check.passed) {
+    const planner::SolveResult& result = outcome.result;
+    report_.times.intervals_ms += 1e3 * result.times.intervals;
+    report_.times.ipopt_ms += 1e3 * result.solver_seconds;
+    report_.iterations += result.iterations;
+    report_.status = result.status;
+    if (result.deadline) {
+      const std::lock_guard<std::mutex> lock(status_mutex_);
+      ++status_.deadline_stops;
+    }
+    if (!result.success || !result.solution.valid()) {
+      report_.times.solve_ms = ms_since(solve_start) - check_ms;
+      drop(result.deadline ? CycleOutcome::deadline : CycleOutcome::failed,
+           "solver: " + result.status);
+      last_attempt_ = std::move(candidate);
+      return finish();
+    }
+    // The check: the truncation margins re-measured at the solution, every row within its new
+    // bounds (the solver's word is not enough: its rows held the margins of the solve's start).
+    const Clock::time_point check_start = Clock::now();
+    const SolutionCheck check = check_solution(problem, result.solution.z, config_.check_tolerance);
+    check_ms += ms_since(check_start);
+    report_.worst_margin = check.worst_margin;
+    report_.times.check_ms = check_ms;
+    if (check.passed) break;
+    const double left_s = settings.deadline_s > 0.0
+                              ? settings.deadline_s - 1e-3 * ms_since(solve_start)
+                              : std::numeric_limits<double>::infinity();
+    if (check.evaluable && round < config_.check_resolves && left_s > 0.0) {
+      ++report_.check_resolves;
+      if (settings.deadline_s > 0.0) settings.deadline_s = left_s;
+      settings.measure_start_margins = false;
+      settings.acceptable_iterations = config_.warm_acceptable_iterations;
+      continue;
+    }
+    report_.times.solve_ms = ms_since(solve_start) - check_ms;
+    if (!check.evaluable) {
+      drop(CycleOutcome::refused, "check: the dynamics cannot be evaluated at the solution");
+    } else {
       std::string where;
       if (check.tightest >= 0) {
         const planner::ConstraintInfo info = problem.describe(check.tightest);
@@ -386,10 +400,12 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
       }
       drop(CycleOutcome::refused, "check: a row breaks its re-measured bound by " +
                                       std::to_string(check.violation) + where);
-      last_attempt_ = std::move(candidate);
-      return finish();
     }
+    last_attempt_ = std::move(candidate);
+    return finish();
   }
+  report_.times.solve_ms = ms_since(solve_start) - check_ms;
+  const planner::SolveResult& result = outcome.result;
   if (config_.verify) {
     const Clock::time_point verify_start = Clock::now();
     const planner::VerificationReport verification =

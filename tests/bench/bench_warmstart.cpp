@@ -188,11 +188,13 @@ int main(int argc, char** argv) {
         if (r.shape_changed) warm_shape.add(r.times.total_ms, r.iterations, accepted);
         check_failures += r.outcome == mpc::CycleOutcome::refused;
         time_split.add(r.times);
-        std::fprintf(stderr,
-                     "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s (%s) %d it. %.0f ms",
-                     name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
-                     r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
-                     to_string(r.outcome), r.status.c_str(), r.iterations, r.times.total_ms);
+        std::fprintf(
+            stderr,
+            "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s (%s) %d it. (%d re-solves) %.0f ms",
+            name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
+            r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
+            to_string(r.outcome), r.status.c_str(), r.iterations, r.check_resolves,
+            r.times.total_ms);
         const Window* window = controller.last_window();
         if (!no_cold && window != nullptr && r.first_phase >= 0) {
           const Clock::time_point cold_start = Clock::now();

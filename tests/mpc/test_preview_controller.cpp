@@ -72,12 +72,13 @@ class WeightShiftController : public ::testing::Test {
   }
   static void print(const CycleReport& r) {
     std::printf(
-        "t=%.2f: %s (%s), window %.3f s phases %d+%d%s%s, %d iterations, build %.0f ms, solve "
+        "t=%.2f: %s (%s), window %.3f s phases %d+%d%s%s, %d iterations (%d re-solves after the "
+        "check), build %.0f ms, solve "
         "%.0f ms (intervals %.0f, ipopt %.0f), check %.0f ms, verify %.0f ms, worst margin %.3g\n",
         r.t_s, to_string(r.outcome), r.status.c_str(), r.window_start_s, r.first_phase,
         r.phase_count, r.at_boundary ? " at boundary" : "", r.warm_started ? " warm" : " cold",
-        r.iterations, r.times.build_ms, r.times.solve_ms, r.times.intervals_ms, r.times.ipopt_ms,
-        r.times.check_ms, r.times.verify_ms, r.worst_margin);
+        r.iterations, r.check_resolves, r.times.build_ms, r.times.solve_ms, r.times.intervals_ms,
+        r.times.ipopt_ms, r.times.check_ms, r.times.verify_ms, r.worst_margin);
   }
 
   static Scenario* full_;
@@ -220,6 +221,25 @@ TEST_F(WeightShiftController, AnUnsolvableWindowLeavesTheExecutingPlanAndTheNext
   EXPECT_GT(status.plan_id, executing_id);
   EXPECT_EQ(status.accepted, 2u);
   EXPECT_EQ(status.cycles, 3u);
+}
+
+// A solution the check refuses is solved once more from itself with the margins measured at it;
+// refused again (here a tolerance no solution meets), the window is dropped and counted as refused.
+TEST_F(WeightShiftController, ARefusedSolutionIsSolvedAgainOnceThenDropped) {
+  ControllerConfig c = config();
+  c.check_tolerance = -1.0;
+  c.verify = false;
+  PreviewController controller(*full_, offline_->plan, c, &offline_->result.solution);
+  const CycleReport& r = controller.cycle(measured(controller, 0.3, nullptr), 0.3);
+  print(r);
+  EXPECT_EQ(r.outcome, CycleOutcome::refused);
+  EXPECT_EQ(r.check_resolves, 1);
+  EXPECT_NE(r.status.find("check"), std::string::npos) << r.status;
+  const ControllerStatus status = controller.status();
+  EXPECT_EQ(status.refused, 1u);
+  EXPECT_EQ(status.accepted, 0u);
+  EXPECT_EQ(status.plan_id, 1u);
+  EXPECT_EQ(status.mode, ControllerMode::degraded);
 }
 
 // Near the end nothing is left to plan: the cycle says so and the executing plan runs out at rest.

@@ -60,6 +60,9 @@ struct ControllerConfig {
   // The check: a row may break its bound, re-measured at the solution, by at most this (scaled
   // row units, as SolveSettings::acceptable_violation).
   double check_tolerance = 1e-6;
+  // A solution the check refuses is solved again (warm from itself, with the margins the check
+  // measured at it: one more margin round) up to this many times, within the deadline.
+  int check_resolves = 1;
   // Debug: the dense verifier (planner::verify_plan, 1 kHz) on every window the check accepted;
   // a failing window is refused.
   bool verify = false;
@@ -110,7 +113,8 @@ struct CycleReport {
   bool shape_changed = false;  // first phase, at-boundary or phase count differ from the last
   bool warm_started = false;   // a previous solution was shifted onto it
   planner::ShiftReport shift;
-  int iterations = 0;
+  int iterations = 0;         // every solve of the cycle
+  int check_resolves = 0;     // solves again after a refused check
   std::string status;         // the solver's, or the reason the window was dropped
   double worst_margin = 0.0;  // check: min over rows of the distance to the re-measured bounds
   bool verified = false;      // config.verify ran and passed
