@@ -23,6 +23,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <string>
@@ -132,6 +133,11 @@ int main(int argc, char** argv) {
         ->check(mcpc::cli::positive)
         ->capture_default_str();
     cli.add_flag("--no-cold", no_cold, "warm replans only (the cold figures stay empty)");
+    std::string hessian_option;
+    cli.add_option("--hessian", hessian_option,
+                   "the windows' Hessian, warm and cold: limited-memory, gauss-newton, "
+                   "partitioned-quasi-newton (default: each scenario's)")
+        ->check(CLI::IsMember({"limited-memory", "gauss-newton", "partitioned-quasi-newton"}));
     if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, false)) return *done;
     const std::vector<std::string> names = split(scenarios);
     if (names.empty()) {
@@ -160,13 +166,19 @@ int main(int argc, char** argv) {
                   << " failed: " << offline.result.status << "\n";
         return 1;
       }
-      hessians += (hessians.empty() ? "" : ", ") + name + ": " + hessian_name(full.hessian);
+      std::optional<Hessian> window_hessian;
+      for (const Hessian h :
+           {Hessian::limited_memory, Hessian::gauss_newton, Hessian::partitioned_quasi_newton})
+        if (hessian_option == hessian_name(h)) window_hessian = h;
+      hessians += (hessians.empty() ? "" : ", ") + name + ": " +
+                  hessian_name(window_hessian.value_or(full.hessian));
       mpc::ControllerConfig config;
       config.lookahead_s = lookahead_s;
       config.deadline_s = deadline_s;
       config.window.transitions = transitions;
       config.problem = options;
       config.solve.max_iterations = max_iterations;
+      config.solve.hessian = window_hessian;
       mpc::PreviewController controller(full, offline.plan, config, &offline.result.solution);
       const int n = cycles / static_cast<int>(names.size()) +
                     (static_cast<int>(s) < cycles % static_cast<int>(names.size()) ? 1 : 0);
@@ -201,6 +213,7 @@ int main(int argc, char** argv) {
           const auto problem = MotionProblem::create(window->scenario, options);
           SolveSettings cold_settings;
           cold_settings.max_iterations = cold_max_iterations;
+          cold_settings.hessian = window_hessian;
           const PlanningOutcome o = plan_window(*window, *problem, cold_settings);
           bool ok = o.result.success && o.result.solution.valid();
           if (ok)
