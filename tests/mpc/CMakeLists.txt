@@ -47,3 +47,11 @@ mcpc_add_test(mcpc_bench_warmstart_tests
   LABELS mpc
   TIMEOUT 300)
 add_dependencies(mcpc_bench_warmstart_tests mcpc_bench_warmstart)
+
+# The controller along the walk, with MCPC_LONG_TESTS=1 (skipped otherwise; tens of minutes).
+mcpc_add_test(mcpc_controller_long_tests
+  SOURCES test_preview_controller_long.cpp
+  LIBS mcpc_mpc
+  LABELS mpc
+  TIMEOUT 7200)
+target_include_directories(mcpc_controller_long_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
