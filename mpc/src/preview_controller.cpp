@@ -408,12 +408,18 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
   const planner::SolveResult& result = outcome.result;
   if (config_.verify) {
     const Clock::time_point verify_start = Clock::now();
-    const planner::VerificationReport verification =
-        planner::verify_plan(outcome.plan, window.scenario, 1000.0);
+    std::string refusal;
+    try {
+      const planner::VerificationReport verification =
+          planner::verify_plan(outcome.plan, window.scenario, 1000.0);
+      if (!verification.passed)
+        refusal = "verify: " + planner::format_report(verification, window.scenario);
+    } catch (const std::exception& e) {
+      refusal = std::string("verify: ") + e.what();
+    }
     report_.times.verify_ms = ms_since(verify_start);
-    if (!verification.passed) {
-      drop(CycleOutcome::refused,
-           "verify: " + planner::format_report(verification, window.scenario));
+    if (!refusal.empty()) {
+      drop(CycleOutcome::refused, std::move(refusal));
       last_attempt_ = std::move(candidate);
       return finish();
     }
@@ -429,9 +435,15 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
   candidate->solution = result.solution;
   candidate->start_s = window.start_time_s;
   candidate->id = next_id_++;
-  candidate->sampler = std::make_unique<planner::PlanSampler>(candidate->plan, window.scenario);
-  candidate->executable = std::make_unique<ExecutablePlan>(
-      candidate->plan, window.scenario, candidate->id, candidate->start_s, robot_joints_);
+  try {
+    candidate->sampler = std::make_unique<planner::PlanSampler>(candidate->plan, window.scenario);
+    candidate->executable = std::make_unique<ExecutablePlan>(
+        candidate->plan, window.scenario, candidate->id, candidate->start_s, robot_joints_);
+  } catch (const std::exception& e) {
+    drop(CycleOutcome::refused, std::string("hand-over: ") + e.what());
+    last_attempt_ = std::move(candidate);
+    return finish();
+  }
   if (sampler_ && !sampler_->hand_over(*candidate->executable)) {
     drop(CycleOutcome::refused, "hand-over: the sampler refused the plan (its joints)");
     last_attempt_ = std::move(candidate);
