@@ -48,6 +48,8 @@ class WeightShiftController : public ::testing::Test {
   static void TearDownTestSuite() {
     delete offline_;
     delete full_;
+    offline_ = nullptr;
+    full_ = nullptr;
   }
   // The controller's settings for these tests: a deadline a loaded 2-core machine meets (the
   // bench measures what the windows really take), the verifier on every accepted window.
@@ -87,9 +89,25 @@ class WeightShiftController : public ::testing::Test {
 Scenario* WeightShiftController::full_ = nullptr;
 PlanningOutcome* WeightShiftController::offline_ = nullptr;
 
+// The tests that solve no window: the weight shift's quasi-static guess as the offline plan (an
+// unsolved plan of the scenario is a plan all the same), so that they need no offline solve.
+class WeightShiftGuess : public WeightShiftController {
+ protected:
+  static void SetUpTestSuite() {
+    full_ = new Scenario(planner::test::shipped_scenario("weight_shift"));
+    const InitialGuess guess = quasi_static_guess(*full_);
+    const auto problem = MotionProblem::create(*full_, ProblemOptions{});
+    offline_ = new PlanningOutcome;
+    offline_->plan = problem->plan(
+        problem
+            ->variables(TrajectoryGuess{guess.durations_s, guess.control_points, guess.placements})
+            .data());
+  }
+};
+
 // The tracking-error model keeps the stance soles where they are and still, to first order:
 // what is left is second order in the joint errors (0.013 rad at most over a 0.7 m leg).
-TEST_F(WeightShiftController, TheTrackingErrorModelKeepsTheStanceSolesStill) {
+TEST_F(WeightShiftGuess, TheTrackingErrorModelKeepsTheStanceSolesStill) {
   PlanSampler sampler(offline_->plan, *full_);
   std::mt19937_64 rng(7);
   const model::Model& model = full_->robot.model;
@@ -243,7 +261,7 @@ TEST_F(WeightShiftController, ARefusedSolutionIsSolvedAgainOnceThenDropped) {
 }
 
 // Near the end nothing is left to plan: the cycle says so and the executing plan runs out at rest.
-TEST_F(WeightShiftController, NothingIsPlannedInTheExecutingPlansLastSixtyMilliseconds) {
+TEST_F(WeightShiftGuess, NothingIsPlannedInTheExecutingPlansLastSixtyMilliseconds) {
   PreviewController controller(*full_, offline_->plan, config(), &offline_->result.solution);
   const double t = offline_->plan.duration() - 0.1;
   const CycleReport& r = controller.cycle(measured(controller, t, nullptr), t);
@@ -295,7 +313,7 @@ namespace {
 
 // The status on DDS (status_publisher.hpp): a controller's status after a cycle, received as it
 // was published over the loopback profile; the modes and fault bits of the idl.
-TEST_F(WeightShiftController, TheStatusIsPublishedOnDds) {
+TEST_F(WeightShiftGuess, TheStatusIsPublishedOnDds) {
   ::setenv("CYCLONEDDS_URI",
            ("file://" + std::string(MCPC_CONFIG_DIR) + "/dds/loopback.xml").c_str(), 0);
   PreviewController controller(*full_, offline_->plan, config());
