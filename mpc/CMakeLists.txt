@@ -1,7 +1,8 @@
 # mcpc_mpc: the controller side of a run. The preview controller (windows replanned warm under a
-# deadline, checked, handed to the sampler) uses the solver (mcpc_ipopt) and the verifier. The reference sampler (the executing plan evaluated
-# exactly at the servo period on its own thread, plans handed over through a lock-free slot) uses
-# the plan layer and rt only; the run session streams it to a bridge over DDS through the
+# deadline, checked, handed to the sampler) uses the solver (mcpc_ipopt) and the verifier; its
+# status goes out on DDS. The reference sampler (the executing plan evaluated exactly at the servo
+# period on its own thread, plans handed over through a lock-free slot) uses the plan layer and rt
+# only; the run session streams it to a bridge over DDS through the
 # controller's end of the bridge (mcpc_bridge_client), never the bridge's loop.
 add_library(mcpc_mpc STATIC
   src/preview_controller.cpp
