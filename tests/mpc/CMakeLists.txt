@@ -7,6 +7,15 @@ mcpc_add_test(mcpc_mpc_tests
   TIMEOUT 120)
 target_include_directories(mcpc_mpc_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
 
+# The preview controller along the weight shift (windows accepted and verified, warm against cold,
+# an unsolvable window dropped and recovered from) and the offline tail of a walk window.
+mcpc_add_test(mcpc_controller_tests
+  SOURCES test_preview_controller.cpp
+  LIBS mcpc_mpc
+  LABELS mpc
+  TIMEOUT 300)
+target_include_directories(mcpc_controller_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
+
 # `mcpc run --controller off` as a program (tests/mpc/run_command.sh): the weight shift planned
 # and streamed with the bridge in the process (CI), the same plan through the CAN layer
 # (hrp2-sim), the refusals; the walk over DDS and the kick with MCPC_LONG_TESTS=1.
@@ -24,3 +33,25 @@ if(TARGET mcpc AND TARGET mcpc_hardware)
   set_tests_properties(RunCommand.weight-shift-hrp2sim PROPERTIES FIXTURES_REQUIRED run_weight_shift)
   set_tests_properties(RunCommand.walk-dds RunCommand.kick PROPERTIES TIMEOUT 1800)
 endif()
+
+# `mcpc bench warmstart`: the controller's replans warm against cold on the same windows
+# (tests/bench/bench_warmstart.cpp), and a test of its JSON on a tiny run.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MCPC_BENCH_IPOPT REQUIRED ipopt)
+mcpc_add_bench(warmstart SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_warmstart.cpp LIBS mcpc_mpc)
+target_compile_definitions(mcpc_bench_warmstart PRIVATE
+                           MCPC_IPOPT_VERSION="${MCPC_BENCH_IPOPT_VERSION}")
+mcpc_add_test(mcpc_bench_warmstart_tests
+  SOURCES test_bench_warmstart.cpp
+  LIBS nlohmann_json::nlohmann_json
+  LABELS mpc
+  TIMEOUT 300)
+add_dependencies(mcpc_bench_warmstart_tests mcpc_bench_warmstart)
+
+# The controller along the walk, with MCPC_LONG_TESTS=1 (skipped otherwise; tens of minutes).
+mcpc_add_test(mcpc_controller_long_tests
+  SOURCES test_preview_controller_long.cpp
+  LIBS mcpc_mpc
+  LABELS mpc
+  TIMEOUT 7200)
+target_include_directories(mcpc_controller_long_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
