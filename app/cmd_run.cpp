@@ -36,11 +36,13 @@
 #include "mcpc/bridge/bridge.hpp"
 #include "mcpc/bridge/bridge_client.hpp"
 #include "mcpc/hardware/backends.hpp"
+#include "mcpc/mpc/preview_controller.hpp"
 #include "mcpc/mpc/run_session.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/plan.hpp"
 #include "mcpc/planner/plan_outputs.hpp"
 #include "mcpc/planner/scenario.hpp"
+#include "mcpc/planner/verify.hpp"
 #include "mcpc/rt/thread.hpp"
 #include "scenario_world.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
@@ -76,6 +78,12 @@ struct RunArguments {
   double hold_s = 1.0;
   int realtime_priority = 80;
   int threads = 0;
+  // The closed loop (--controller preview): docs/controller.md.
+  double replan_period_s = 0.1;
+  double lookahead_s = 0.5;
+  double replan_deadline_s = 0.4;
+  double footstep_region_m = 0.0;
+  std::string windows_dir;  // debug: every accepted window's plan.json, verified
 };
 
 // N@T[:+x|-x|+y|-y]: N newtons for 0.1 s at motion time T, +x (forward) by default.
@@ -240,7 +248,10 @@ class InProcessBridge {
   std::thread thread_;
 };
 
-planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, const fs::path& out) {
+// The offline plan, read or planned; `solution` gets the planned one's primal-dual solution (the
+// controller's first warm start), left empty for a plan read from its file.
+planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, const fs::path& out,
+                        planner::WarmStart& solution) {
   if (!a.plan.empty()) {
     planner::Plan plan = planner::read_plan(a.plan, scenario);
     if (!a.scenario.empty() && fs::path(a.scenario).stem() != fs::path(plan.scenario_file).stem())
@@ -282,6 +293,7 @@ planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, cons
   if (!written.verified)
     throw std::runtime_error("the verifier rejected the plan (" + (out / "plan.json").string() +
                              "); nothing was streamed");
+  solution = outcome.result.solution;
   return outcome.plan;
 }
 
@@ -306,11 +318,6 @@ int run(const RunArguments& a) {
   std::cerr << "mcpc run: this build has no mock robot (needs libmujoco)\n";
   return 1;
 #else
-  if (a.controller == "preview") {
-    std::cerr << "mcpc run: --controller preview does not exist yet (the preview controller, "
-                 "issue 24); --controller off streams the offline plan\n";
-    return 2;
-  }
   if (a.scenario.empty() && a.plan.empty()) {
     std::cerr << "mcpc run: give a SCENARIO.yaml to plan, or --plan PLAN.json\n";
     return 2;
@@ -328,7 +335,8 @@ int run(const RunArguments& a) {
   const hardware::mock::MockOptions mock = hardware::mock::load_mock_options(a.mock_config);
 
   planner::Scenario scenario;
-  const planner::Plan plan = make_plan(a, scenario, out);
+  planner::WarmStart offline_solution;
+  const planner::Plan plan = make_plan(a, scenario, out, offline_solution);
 
   // Topics of this run only: other runs and tests may share the machine and the domain.
   const std::string suffix =
@@ -396,6 +404,61 @@ int run(const RunArguments& a) {
       std::fflush(stdout);
     };
   }
+  // The closed loop: the preview controller replans every cycle from the measured state, on the
+  // session's thread; the sampler switches to every window it accepts.
+  std::unique_ptr<mpc::PreviewController> controller;
+  nlohmann::json replans = nlohmann::json::array();
+  std::uint64_t windows_verified = 0, windows_failing = 0;
+  if (a.controller == "preview") {
+    mpc::ControllerConfig cc;
+    cc.cycle_s = a.replan_period_s;
+    cc.lookahead_s = a.lookahead_s;
+    cc.deadline_s = a.replan_deadline_s;
+    cc.robot_joints = client.joint_names();
+    cc.window.footstep_region_m = a.footstep_region_m;
+    // One evaluation thread unless --threads says otherwise: the other core stays with the
+    // sampler, the bridge and DDS (two solver threads on two cores made the sampler miss periods).
+    cc.problem.threads = a.threads > 0 ? a.threads : 1;
+    // Windows re-solve warm: the Gauss–Newton Hessian needs no memory, which IPOPT's L-BFGS
+    // restarts empty at every solve (docs/controller.md).
+    cc.solve.hessian = planner::Hessian::gauss_newton;
+    controller = std::make_unique<mpc::PreviewController>(
+        scenario, plan, cc, offline_solution.valid() ? &offline_solution : nullptr);
+    if (!a.windows_dir.empty()) fs::create_directories(a.windows_dir);
+    options.replan_period_s = a.replan_period_s;
+    options.replan = [&](const planner::State& measured, mpc::ReferenceSampler& sampler) {
+      controller->attach(&sampler);
+      if (!controller->config().motion_clock)
+        controller->config().motion_clock = [&sampler] { return sampler.counters().motion_time_s; };
+      const mpc::CycleReport& r = controller->cycle(measured, measured.t_s);
+      const bool accepted = r.outcome == mpc::CycleOutcome::accepted;
+      replans.push_back({{"t_s", r.t_s},
+                         {"window_start_s", r.window_start_s},
+                         {"solve_ms", r.times.solve_ms},
+                         {"cycle_ms", r.times.total_ms},
+                         {"iterations", r.iterations},
+                         {"status", r.status},
+                         {"outcome", mpc::to_string(r.outcome)},
+                         {"worst_margin", r.worst_margin},
+                         {"accepted", accepted},
+                         {"first_phase", r.first_phase},
+                         {"plan_id", r.plan_id}});
+      if (accepted && !a.windows_dir.empty()) {
+        // Debug: the window as `mcpc verify` reads it, verified here at 1 kHz.
+        const planner::Plan& window = controller->executing_plan();
+        const std::string path =
+            (fs::path(a.windows_dir) / ("window_" + std::to_string(r.plan_id) + ".json")).string();
+        planner::write_plan(window, path);
+        const bool passed =
+            planner::verify_plan(window, controller->executing_scenario(), 1000.0).passed;
+        ++(passed ? windows_verified : windows_failing);
+        replans.back()["verified"] = passed;
+      }
+      const planner::Plan& executing = controller->executing_plan();
+      const double start = executing.window.active ? executing.window.start_time_s : 0.0;
+      return start + executing.duration();
+    };
+  }
   const mpc::RunResult result = mpc::run_plan(client, plan, scenario, options);
 
   nlohmann::json bridge_final = nullptr;
@@ -413,6 +476,24 @@ int run(const RunArguments& a) {
   report["backend"] = a.backend;
   report["mode"] = a.inproc ? "inproc" : "dds";
   report["controller"] = a.controller;
+  if (controller) {
+    const mpc::ControllerStatus st = controller->status();
+    report["replans"] = replans;
+    report["controller_status"] = {{"cycles", st.cycles},
+                                   {"accepted", st.accepted},
+                                   {"failed", st.failed},
+                                   {"refused", st.refused},
+                                   {"deadline_misses", st.deadline_misses},
+                                   {"deadline_stops", st.deadline_stops},
+                                   {"last_fault", st.last_fault},
+                                   {"lookahead_s", a.lookahead_s},
+                                   {"deadline_s", a.replan_deadline_s},
+                                   {"period_s", a.replan_period_s}};
+    report["replan_deadline_misses"] = st.deadline_misses;
+    if (!a.windows_dir.empty())
+      report["windows"] = {
+          {"dir", a.windows_dir}, {"verified", windows_verified}, {"failing", windows_failing}};
+  }
   report["reliability"] = dds::to_string(config.reliability);
   report["push"] = a.push.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.push);
   report["servo_rate_hz"] = options.servo_rate_hz;
@@ -430,6 +511,15 @@ int run(const RunArguments& a) {
       result.max_tracking_joint.c_str(),
       static_cast<unsigned long long>(result.contact_mismatches));
   if (result.fell) std::printf("mcpc run: fell: %s\n", result.fall_reason.c_str());
+  if (controller) {
+    const mpc::ControllerStatus st = controller->status();
+    std::printf(
+        "mcpc run: preview controller: %llu cycles, %llu accepted, %llu failed, %llu refused by "
+        "the check, %llu deadline misses\n",
+        static_cast<unsigned long long>(st.cycles), static_cast<unsigned long long>(st.accepted),
+        static_cast<unsigned long long>(st.failed), static_cast<unsigned long long>(st.refused),
+        static_cast<unsigned long long>(st.deadline_misses));
+  }
   std::printf("mcpc run: wrote %s, %s\n", (out / "run.json").c_str(), (out / "run.csv").c_str());
   if (!a.no_plots) plot(out);
 #if defined(MCPC_HAVE_VIEWER)
@@ -453,7 +543,9 @@ Action setup_run(CLI::App& cli) {
       "  run.csv    planned (q_), commanded (cmd_) and measured (q_measured_) joints, base\n"
       "             estimated (base_) and true (base_true_), planned and measured contact forces\n"
       "  run.png    plots (scripts/plot_run.py), report.html (the viewer), plan.json beside them\n"
-      "--controller preview (replanning, issue 24) does not exist yet and is refused.\n"
+      "--controller preview replans every --replan-period from the measured state (the\n"
+      "preview controller, docs/controller.md): each accepted window takes over at its start;\n"
+      "run.json lists every replan (replans) and the controller's counts.\n"
       "Exit status 0 when the run completed and the robot did not fall. docs/run.md.");
   cli.add_option("SCENARIO", o->scenario, "scenario YAML to plan (not needed with --plan)");
   cli.add_option("--plan", o->plan, "stream this plan.json instead of planning");
@@ -465,7 +557,8 @@ Action setup_run(CLI::App& cli) {
   cli.add_option("-o,--output", o->out, "output directory")->capture_default_str();
   cli.add_flag("--inproc", o->inproc, "run the bridge and its robot in this process");
   cli.add_option("--controller", o->controller,
-                 "off: stream the offline plan; preview: not available yet (issue 24)")
+                 "off: stream the offline plan; preview: replan every cycle from the measured "
+                 "state (the preview controller)")
       ->check(CLI::IsMember({"off", "preview"}))
       ->capture_default_str();
   cli.add_option("--push", o->push,
@@ -493,6 +586,24 @@ Action setup_run(CLI::App& cli) {
       ->check(CLI::Range(0, 99))
       ->capture_default_str();
   cli.add_option("--threads", o->threads, "planner threads (0: all cores)");
+  cli.add_option("--replan-period", o->replan_period_s, "preview: seconds between replans")
+      ->check(CLI::Range(0.01, 10.0))
+      ->capture_default_str();
+  cli.add_option("--lookahead", o->lookahead_s,
+                 "preview: δ, a window starts this far ahead of its measured state (the "
+                 "expected solve time)")
+      ->check(CLI::Range(0.0, 5.0))
+      ->capture_default_str();
+  cli.add_option("--replan-deadline", o->replan_deadline_s,
+                 "preview: wall-time limit of a window's solve (s)")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
+  cli.add_option("--footstep-region", o->footstep_region_m,
+                 "preview: the footsteps a window makes are free within ± this (m) in x and y")
+      ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
+  cli.add_option("--windows", o->windows_dir,
+                 "preview (debug): write every accepted window's plan.json here and verify it");
   cli.add_flag("--no-plots", o->no_plots, "skip the plots");
   cli.add_flag("--quiet", o->quiet, "no progress lines");
   return [o] { return run(*o); };

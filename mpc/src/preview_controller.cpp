@@ -204,11 +204,20 @@ ControllerStatus PreviewController::status() const {
 // and projects away a small slide (docs/windows.md). Joints are kept inside their limits.
 planner::State PreviewController::predict(const planner::State& measured, double t_s,
                                           double lookahead_s) {
-  Execution& ex = executing();
-  planner::PlanSampler& sampler = *ex.sampler;
-  const planner::PlanSample& now = sampler.sample(t_s - ex.start_s);
+  // The error is measured against the plan the robot executes at t: the last accepted window may
+  // start later (at the t + δ of the cycle that planned it) and the sampler runs the one before
+  // until then. The prediction follows the last accepted one, which executes at t + δ.
+  Execution* then = offline_exec_.get();
+  for (auto it = executions_.rbegin(); it != executions_.rend(); ++it)
+    if ((*it)->start_s <= t_s + 1e-9) {
+      then = it->get();
+      break;
+    }
+  const planner::PlanSample& now = then->sampler->sample(t_s - then->start_s);
   const Eigen::VectorXd q_now = now.q(), v_now = now.v();
   const model::BaseState base_now = now.base;
+  Execution& ex = executing();
+  planner::PlanSampler& sampler = *ex.sampler;
   const planner::PlanSample& ahead = sampler.sample(t_s + lookahead_s - ex.start_s);
   planner::State p = planner::state_from_sample(ahead);
   p.t_s = t_s + lookahead_s;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 #include "mcpc/rt/clock.hpp"
@@ -58,9 +59,7 @@ ReferenceSampler::~ReferenceSampler() {
 
 bool ReferenceSampler::hand_over(ExecutablePlan& plan) noexcept {
   if (plan.coordinate_of_joint().size() != q_.size()) return false;
-  slot_.back() = &plan;
-  static_cast<void>(slot_.publish());
-  return true;
+  return incoming_.push(&plan);
 }
 
 void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
@@ -71,15 +70,35 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
   last_cycle_ = period_index;
   const double dt_s = static_cast<double>(config_.period_ns) * 1e-9;
 
-  // The sample boundary: the only place where the executing plan changes.
-  if (slot_.take() && slot_.front() != nullptr) {
+  // The sample boundary: the only place where the executing plan changes. A plan handed over
+  // before its start (a window that starts ahead of the state it was planned from) waits until
+  // motion time reaches its start; the executing plan goes on until then. A plan supersedes the
+  // waiting ones that start at or after its own start (planned later, it covers their time); the
+  // earlier ones still take over in turn (it was planned along them).
+  while (const std::optional<ExecutablePlan*> arrived = incoming_.pop()) {
+    ExecutablePlan* plan = *arrived;
+    if (plan == nullptr) continue;
+    while (pending_count_ > 0 && pending_[pending_count_ - 1]->start_s() >= plan->start_s())
+      --pending_count_;
+    if (pending_count_ < pending_.size()) pending_[pending_count_++] = plan;
+  }
+  if (pending_count_ > 0) {
+    std::size_t taken = 0;
     if (executing_ == nullptr) {
       first_cycle_ = period_index;
-      origin_s_ = slot_.front()->start_s() - config_.blend_s;
+      origin_s_ = pending_[0]->start_s() - config_.blend_s;
+      taken = 1;
     }
-    executing_ = slot_.front();
-    switches_.fetch_add(1, std::memory_order_relaxed);
-    plan_id_.store(executing_->id(), std::memory_order_relaxed);
+    const double t_now = origin_s_ + static_cast<double>(period_index - first_cycle_) * dt_s;
+    while (taken < pending_count_ && t_now >= pending_[taken]->start_s() - 1e-9) ++taken;
+    if (taken > 0) {
+      executing_ = pending_[taken - 1];
+      std::copy(pending_.begin() + static_cast<std::ptrdiff_t>(taken),
+                pending_.begin() + static_cast<std::ptrdiff_t>(pending_count_), pending_.begin());
+      pending_count_ -= taken;
+      switches_.fetch_add(1, std::memory_order_relaxed);
+      plan_id_.store(executing_->id(), std::memory_order_relaxed);
+    }
   }
 
   SamplerOutput out;

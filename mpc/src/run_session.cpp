@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <Eigen/Geometry>
+
 #include "mcpc/dds/endpoint.hpp"
 #include "mcpc/rt/clock.hpp"
 #include "mcpc/rt/periodic_timer.hpp"
@@ -56,6 +58,16 @@ std::int64_t tick_phase_ns(const std::vector<std::int64_t>& stamps_system_ns,
                                    static_cast<double>(period_ns));
 }
 
+// What the sampler's thread measured last, for the closed loop's thread (a latest-value slot:
+// neither waits). The vectors keep their size: copies allocate nothing.
+struct MeasuredSnapshot {
+  double t_s = 0.0;  // motion time of the cycle that took it
+  bool valid = false;
+  std::vector<double> q, v;  // the bridge's joint order
+  std::array<double, 3> p{}, v_base{}, w_base{};
+  std::array<double, 4> xyzw{0.0, 0.0, 0.0, 1.0};
+};
+
 // The sampler's port in a run: publishes each reference to the bridge, takes the newest states
 // and records one row and the running measurements. Runs on the sampler's thread; everything it
 // touches is sized in the constructor.
@@ -73,7 +85,13 @@ class RunPort final : public ReferencePort {
         plan_(plan),
         options_(options),
         result_(result),
-        previous_command_(client.state().position_rad) {
+        previous_command_(client.state().position_rad),
+        snapshot_([&] {
+          MeasuredSnapshot prototype;
+          prototype.q.assign(joints.size(), 0.0);
+          prototype.v.assign(joints.size(), 0.0);
+          return prototype;
+        }()) {
     const std::size_t n = joints.size();
     auto& c = result_.columns;
     c = {"t_s", "stage", "plan_id", "phase", "tracking_rad", "tracking_joint"};
@@ -120,6 +138,21 @@ class RunPort final : public ReferencePort {
     const bool measuring = out.stage == Stage::plan || out.stage == Stage::holding;
     const dds::BaseStateMessage& base = client_.base();
     const std::vector<double>& measured = client_.state().position_rad;
+    if (out.stage == Stage::plan || out.stage == Stage::holding) {
+      MeasuredSnapshot& snap = snapshot_.back();
+      const std::vector<double>& velocity = client_.state().velocity_rad_s;
+      snap.t_s = out.t_s;
+      snap.valid = measured.size() == snap.q.size() && velocity.size() == snap.v.size();
+      if (snap.valid) {
+        std::copy(measured.begin(), measured.end(), snap.q.begin());
+        std::copy(velocity.begin(), velocity.end(), snap.v.begin());
+      }
+      snap.p = base.position_m;
+      snap.xyzw = base.orientation_xyzw;
+      snap.v_base = base.linear_velocity_m_s;
+      snap.w_base = base.angular_velocity_rad_s;
+      snapshot_.publish();
+    }
 
     double tracking = 0.0;
     int worst = -1;
@@ -245,6 +278,9 @@ class RunPort final : public ReferencePort {
   }
 
   std::size_t rows() const { return rows_.load(std::memory_order_acquire); }
+  // The closed loop's side of the snapshot slot (one consumer thread).
+  bool take_snapshot() { return snapshot_.take(); }
+  const MeasuredSnapshot& snapshot() const { return snapshot_.front(); }
   std::size_t width() const { return width_; }
   bool have_truth() const { return have_truth_.load(std::memory_order_relaxed); }
   double max_estimate_error() const { return max_estimate_error_; }
@@ -279,7 +315,31 @@ class RunPort final : public ReferencePort {
   int worst_joint_ = -1;
   int fall_kind_ = 0;
   double fall_time_s_ = 0.0;
+  rt::LatestSlot<MeasuredSnapshot> snapshot_;
 };
+
+// The planner's state of a snapshot: joints from the bridge's order into the model's (joints the
+// bridge does not drive stay at the plan's posture `fallback`), the base from the base state.
+planner::State state_of(const MeasuredSnapshot& snap, const std::vector<int>& model_of_bridge,
+                        const Eigen::VectorXd& fallback) {
+  planner::State state;
+  state.t_s = snap.t_s;
+  state.q = fallback;
+  state.v = Eigen::VectorXd::Zero(fallback.size());
+  for (std::size_t j = 0; j < model_of_bridge.size(); ++j) {
+    const int m = model_of_bridge[j];
+    if (m < 0) continue;
+    state.q(m) = snap.q[j];
+    state.v(m) = snap.v[j];
+  }
+  state.base.p = Eigen::Vector3d(snap.p[0], snap.p[1], snap.p[2]);
+  state.base.R = Eigen::Quaterniond(snap.xyzw[3], snap.xyzw[0], snap.xyzw[1], snap.xyzw[2])
+                     .normalized()
+                     .toRotationMatrix();
+  state.base.v = Eigen::Vector3d(snap.v_base[0], snap.v_base[1], snap.v_base[2]);
+  state.base.w = Eigen::Vector3d(snap.w_base[0], snap.w_base[1], snap.w_base[2]);
+  return state;
+}
 
 std::string format_number(double v) {
   if (std::isnan(v)) return "nan";
@@ -325,7 +385,10 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
       client.options().reliability, status_prototype);
 
   const double total_s = options.blend_s + executable.end_s() + options.hold_s;
-  const std::size_t max_rows = static_cast<std::size_t>(total_s / dt_s * 1.05) + 400;
+  // A closed loop's windows may end later than the offline plan (their durations are variables
+  // within the scenario's bounds): room for twice the motion.
+  const double rows_s = options.replan ? total_s + executable.end_s() : total_s;
+  const std::size_t max_rows = static_cast<std::size_t>(rows_s / dt_s * 1.05) + 400;
   result.base_state_seen = have_base;
   RunPort port(client, truth, scenario, executable, result.joint_names, options, max_rows,
                have_base, result);
@@ -343,13 +406,17 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
   const auto take_status = [&] {
     if (status.take_latest(result.bridge_status)) result.bridge_status_seen = true;
   };
+  // The closed loop's map from the bridge's joints to the model's.
+  std::vector<int> model_of_bridge;
+  for (const std::string& name : result.joint_names)
+    model_of_bridge.push_back(scenario.robot.model.joint_index(name));
+  const Eigen::VectorXd posture = scenario.initial_joints;
   sampler.start();
-  const double end_s = executable.end_s() + options.hold_s;
+  double end_s = executable.end_s() + options.hold_s;
   const auto started = std::chrono::steady_clock::now();
-  const double give_up_s = total_s + 10.0;
-  double next_progress_s = 0.0;
+  double next_progress_s = 0.0, next_replan_s = 0.0;
   while (true) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(options.replan ? 2 : 20));
     take_status();
     const ReferenceSampler::Counters c = sampler.counters();
     const double elapsed_s =
@@ -358,7 +425,14 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
       result.completed = true;
       break;
     }
-    if (elapsed_s > give_up_s) break;
+    if (elapsed_s > options.blend_s + end_s + 10.0) break;
+    if (options.replan && (c.stage == Stage::plan || c.stage == Stage::holding) &&
+        c.motion_time_s >= next_replan_s && port.take_snapshot() && port.snapshot().valid) {
+      const MeasuredSnapshot& snap = port.snapshot();
+      next_replan_s = snap.t_s + options.replan_period_s;
+      const double handed_end = options.replan(state_of(snap, model_of_bridge, posture), sampler);
+      if (handed_end > 0.0) end_s = handed_end + options.hold_s;
+    }
     if (options.progress && elapsed_s >= next_progress_s) {
       next_progress_s = elapsed_s + options.progress_period_s;
       const std::size_t rows = port.rows();
@@ -376,6 +450,7 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
     }
   }
   sampler.stop();
+  result.motion_duration_s = end_s - options.hold_s;  // a closed loop's windows may end elsewhere
   const ReferenceSampler::Counters c = sampler.counters();
   // The bridge's count of applied references, once it has seen the last one sent.
   for (int i = 0; i < 100; ++i) {

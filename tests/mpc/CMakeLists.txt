@@ -16,13 +16,14 @@ mcpc_add_test(mcpc_controller_tests
   TIMEOUT 300)
 target_include_directories(mcpc_controller_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
 
-# `mcpc run --controller off` as a program (tests/mpc/run_command.sh): the weight shift planned
-# and streamed with the bridge in the process (CI), the same plan through the CAN layer
-# (hrp2-sim), the refusals; the walk over DDS and the kick with MCPC_LONG_TESTS=1.
+# `mcpc run` as a program (tests/mpc/run_command.sh): the weight shift planned and streamed with
+# the bridge in the process (CI), the same plan through the CAN layer (hrp2-sim), the weight shift
+# in closed loop with the preview controller (CI), the refusals; the walk over DDS and the kick
+# with MCPC_LONG_TESTS=1.
 if(TARGET mcpc AND TARGET mcpc_hardware)
   set(run_work ${CMAKE_CURRENT_BINARY_DIR}/run_command)
   set(run_script ${CMAKE_CURRENT_SOURCE_DIR}/run_command.sh)
-  foreach(mode weight-shift-inproc weight-shift-hrp2sim refusals walk-dds kick)
+  foreach(mode weight-shift-inproc weight-shift-hrp2sim weight-shift-preview refusals walk-dds kick)
     add_test(NAME RunCommand.${mode}
              COMMAND ${run_script} ${mode} $<TARGET_FILE:mcpc> ${MCPC_CONFIG_DIR} ${run_work})
     # RUN_SERIAL: a run streams in real time; nothing else of the suite runs beside it.

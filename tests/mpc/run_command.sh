@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
-# `mcpc run --controller off` as a program: the plan streamed through the reference sampler to the
-# mock robot, judged from the run.json and run.csv it writes.
+# `mcpc run` as a program: the plan streamed through the reference sampler to the mock robot, open
+# loop (--controller off) or replanned by the preview controller (--controller preview), judged
+# from the run.json and run.csv it writes.
 #   run_command.sh MODE MCPC CONFIG_DIR WORK_DIR
 #   weight-shift-inproc  plans the weight shift and runs it with the bridge in the process (CI)
 #   weight-shift-hrp2sim the same plan (from weight-shift-inproc) through the CAN layer and its
 #                        simulated drives
-#   refusals             --controller preview, a bad --push, neither scenario nor plan
+#   weight-shift-preview the weight shift in closed loop (CI): the preview controller replans from
+#                        the measured state; every accepted window written out and verified
+#   refusals             an unknown --controller, a bad --push, neither scenario nor plan
 #   walk-dds, kick       long (MCPC_LONG_TESTS=1): the walk over DDS to `mcpc bridge`, the kick
 set -euo pipefail
 mode="$1"
@@ -44,8 +47,25 @@ assert r["fell"] is not True, "the robot fell: " + r.get("fall_reason", "")
 periods = r["sampler"]["cycles"] + r["sampler"]["skipped_periods"]
 assert r["stream_gaps"] <= max(1, periods // 200), "stream gaps: %d of %d periods" % (
     r["stream_gaps"], periods)
-assert r["replans"] == [], "replans without a controller"
-assert r["controller"] == "off"
+if "preview" in checks:
+    assert r["controller"] == "preview"
+    replans = r["replans"]
+    accepted = [x for x in replans if x["accepted"]]
+    for x in replans:
+        for key in ("t_s", "solve_ms", "iterations", "status", "worst_margin", "accepted"):
+            assert key in x, "a replan without " + key
+    assert accepted, "no replan accepted: " + json.dumps(replans[:5])
+    assert all(x.get("verified") is True for x in accepted), "an accepted window failed verify"
+    assert r["windows"]["failing"] == 0 and r["windows"]["verified"] == len(accepted)
+    status = r["controller_status"]
+    assert status["accepted"] == len(accepted)
+    assert status["cycles"] == len(replans)
+    print("preview: %d replans, %d accepted, %d failed, %d refused, %d deadline misses" % (
+        len(replans), len(accepted), status["failed"], status["refused"],
+        status["deadline_misses"]))
+else:
+    assert r["replans"] == [], "replans without a controller"
+    assert r["controller"] == "off"
 assert 0.0 < r["max_tracking_error_rad"] < 0.2, r["max_tracking_error_rad"]
 rows = list(csv.DictReader(open(directory + "/run.csv")))
 names = rows[0].keys()
@@ -101,13 +121,24 @@ case "$mode" in
       --controller off --no-plots -o "$work/weight_shift_hrp2sim"
     check "$work/weight_shift_hrp2sim"
     ;;
+  weight-shift-preview)
+    rm -rf "$work/weight_shift_preview"
+    "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
+      --controller preview --windows "$work/weight_shift_preview/windows" --no-plots \
+      -o "$work/weight_shift_preview"
+    check "$work/weight_shift_preview" base preview
+    # Every accepted window, as written, passes `mcpc verify` on its own.
+    for window in "$work/weight_shift_preview/windows"/*.json; do
+      "$mcpc" verify "$window" >/dev/null
+    done
+    ;;
   refusals)
     set +e
-    out=$("$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --controller preview -o "$work/x" 2>&1)
+    out=$("$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --controller mpc -o "$work/x" 2>&1)
     status=$?
     set -e
     echo "$out"
-    [ "$status" -eq 2 ] && grep -q "does not exist yet" <<<"$out"
+    [ "$status" -ne 0 ] && grep -q "controller" <<<"$out"
     set +e
     out=$("$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --push 150@x -o "$work/x" 2>&1)
     status=$?

@@ -219,6 +219,61 @@ TEST_F(ReferenceSamplerTest, SwitchesPlansOnlyAtASampleBoundary) {
   EXPECT_EQ(sampler.counters().plan_switches, 2u);
 }
 
+// A window that starts ahead of the state it was planned from (the preview controller's t + δ)
+// is handed over early: it waits, the executing plan going on, until motion time reaches its
+// start, and takes over at that sample boundary.
+TEST_F(ReferenceSamplerTest, APlanHandedOverBeforeItsStartWaitsForIt) {
+  ExecutablePlan a(plan_a, scenario, 1, 0.0, joints);
+  ExecutablePlan b(plan_b, scenario, 2, 0.05, joints);  // starts at the 10th period (5 ms)
+  RecordingPort port(joints.size(), 64);
+  ReferenceSampler sampler(config(0.0), port);
+  ASSERT_TRUE(sampler.hand_over(a));
+  for (std::int64_t k = 0; k < 3; ++k) sampler.cycle(k);
+  ASSERT_TRUE(sampler.hand_over(b));
+  for (std::int64_t k = 3; k < 20; ++k) {
+    sampler.cycle(k);
+    EXPECT_EQ(sampler.counters().executing_plan_id, k < 10 ? 1u : 2u) << "cycle " << k;
+  }
+  for (std::size_t r = 0; r < 20; ++r) {
+    ASSERT_EQ(port.id(r), r < 10 ? 1u : 2u) << "row " << r;
+    if (r < 10) {
+      expect_exact(port, r, reference_a, a);
+    } else {
+      expect_exact(port, r, reference_b, b);
+    }
+  }
+  EXPECT_EQ(sampler.counters().plan_switches, 2u);
+}
+
+// The preview controller hands windows over ahead of their starts, each planned along the one
+// before: every one takes over at its own start, in turn; a later plan that starts earlier than a
+// waiting one supersedes it.
+TEST_F(ReferenceSamplerTest, WaitingPlansTakeOverInTurnAndALaterOneSupersedesThoseAfterIt) {
+  ExecutablePlan a(plan_a, scenario, 1, 0.0, joints);
+  ExecutablePlan b(plan_b, scenario, 2, 0.05, joints);   // period 10
+  ExecutablePlan c(plan_a, scenario, 3, 0.075, joints);  // period 15
+  ExecutablePlan d(plan_b, scenario, 4, 0.1, joints);    // period 20, superseded by e
+  ExecutablePlan e(plan_a, scenario, 5, 0.09, joints);   // period 18
+  RecordingPort port(joints.size(), 64);
+  ReferenceSampler sampler(config(0.0), port);
+  ASSERT_TRUE(sampler.hand_over(a));
+  sampler.cycle(0);
+  ASSERT_TRUE(sampler.hand_over(b));
+  ASSERT_TRUE(sampler.hand_over(c));
+  ASSERT_TRUE(sampler.hand_over(d));
+  for (std::int64_t k = 1; k < 5; ++k) sampler.cycle(k);
+  ASSERT_TRUE(sampler.hand_over(e));
+  for (std::int64_t k = 5; k < 25; ++k) sampler.cycle(k);
+  for (std::size_t r = 0; r < 25; ++r) {
+    const std::uint64_t expected = r < 10 ? 1u : r < 15 ? 2u : r < 18 ? 3u : 5u;
+    ASSERT_EQ(port.id(r), expected) << "row " << r;
+  }
+  expect_exact(port, 12, reference_b, b);
+  expect_exact(port, 16, reference_a, c);
+  expect_exact(port, 20, reference_a, e);
+  EXPECT_EQ(sampler.counters().plan_switches, 4u);
+}
+
 TEST_F(ReferenceSamplerTest, EveryReferenceComesFromOnePlanWhilePlansArriveConcurrently) {
   ExecutablePlan a(plan_a, scenario, 1, 0.0, joints);
   ExecutablePlan b(plan_b, scenario, 2, 0.0, joints);

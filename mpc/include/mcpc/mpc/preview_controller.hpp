@@ -159,6 +159,9 @@ class PreviewController {
   const CycleReport& cycle(const planner::State& measured, double t_s);
 
   ControllerStatus status() const;
+  // The sampler that receives the accepted windows, when it exists only after construction (a
+  // run session creates it); between cycles only.
+  void attach(ReferenceSampler* sampler) { sampler_ = sampler; }
   const ControllerConfig& config() const { return config_; }
   ControllerConfig& config() { return config_; }
 

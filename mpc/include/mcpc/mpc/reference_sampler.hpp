@@ -9,11 +9,15 @@
 // first plan's first sample: a cosine blend of `blend_s` seconds, torques scaled by the same
 // factor. After the executing plan's end it holds that plan's last sample (a plan ends at rest).
 //
-// Plan hand-over. Another thread (the preview controller of issue 24; here the run session) hands
-// a plan over through a lock-free latest-value slot (rt::LatestSlot of a pointer). The sampler
-// looks at the slot only at the start of a cycle, before it evaluates anything, so every published
-// reference comes entirely from one plan: a plan switches at a sample boundary and nowhere else.
-// A plan handed over while a previous one still waits in the slot supersedes it.
+// Plan hand-over. Another thread (the preview controller, mpc::PreviewController) hands a plan
+// over through a lock-free single-producer ring of pointers (rt::SpscRing). The sampler looks at
+// it only at the start of a cycle, before it evaluates anything, so every published reference
+// comes entirely from one plan: a plan switches at a sample boundary and nowhere else. A plan
+// whose start (ExecutablePlan::start_s) lies ahead of the motion time waits, the executing plan
+// going on, until the first sample boundary at or after its start — a window of the preview
+// controller starts at the t + δ it was planned for, and the next window is planned along it.
+// A plan supersedes the waiting plans that start at or after its own start; when several waiting
+// plans have started by a boundary, the last of them takes over.
 //
 // Stream gaps. The sampler's cycle k belongs to servo period k of its own schedule (deadlines
 // start + k * period). A cycle that wakes up after the following deadline skips the periods in
@@ -22,6 +26,7 @@
 // periods in which a reference was published but the bridge applied no fresh one (run_session.hpp).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -120,7 +125,7 @@ class ReferenceSampler {
     std::uint64_t cycles = 0;            // cycles run (one reference published each)
     std::uint64_t skipped_periods = 0;   // periods without a cycle: the sampler's stream gaps
     std::uint64_t missed_deadlines = 0;  // wake-ups after the following deadline
-    std::uint64_t plan_switches = 0;     // plans taken from the slot
+    std::uint64_t plan_switches = 0;     // switches to a plan handed over
     std::uint64_t executing_plan_id = 0;
     double motion_time_s = 0.0;  // of the last cycle
     Stage stage = Stage::waiting;
@@ -134,8 +139,9 @@ class ReferenceSampler {
   ReferenceSampler(const ReferenceSampler&) = delete;
   ReferenceSampler& operator=(const ReferenceSampler&) = delete;
 
-  // Producer side (any one thread): the plan takes over at the next sample boundary. Its robot
-  // joints must be the sampler's (hold_rad's size; checked here, false when not). True when handed.
+  // Producer side (any one thread): the plan takes over at the first sample boundary at or after
+  // its start. Its robot joints must be the sampler's (hold_rad's size; checked here, false when
+  // not); false as well when 16 plans wait to be taken from the ring. True when handed.
   [[nodiscard]] bool hand_over(ExecutablePlan& plan) noexcept;
 
   // Starts the thread (set-up: may throw std::system_error). The cycles then run until stop().
@@ -158,8 +164,11 @@ class ReferenceSampler {
 
   SamplerConfig config_;
   ReferencePort& port_;
-  rt::LatestSlot<ExecutablePlan*> slot_{nullptr};
+  rt::SpscRing<ExecutablePlan*, 16> incoming_;
   ExecutablePlan* executing_ = nullptr;
+  // Handed over, waiting for motion time to reach their starts (in the order they arrived).
+  std::array<ExecutablePlan*, 16> pending_{};
+  std::size_t pending_count_ = 0;
   std::int64_t first_cycle_ = 0;  // cycle in which the first plan was taken
   double origin_s_ = 0.0;         // motion time of first_cycle_
   std::int64_t last_cycle_ = -1;

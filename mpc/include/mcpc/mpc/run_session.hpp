@@ -42,6 +42,7 @@
 #include "mcpc/mpc/reference_sampler.hpp"
 #include "mcpc/planner/plan.hpp"
 #include "mcpc/planner/scenario.hpp"
+#include "mcpc/planner/state.hpp"
 
 namespace mcpc::mpc {
 
@@ -59,6 +60,14 @@ struct RunOptions {
   // Called about every progress_period_s from the calling thread while the plan streams.
   double progress_period_s = 0.5;
   std::function<void(const std::string& line)> progress;
+  // Closed loop (`mcpc run --controller preview`): called on the session's thread about every
+  // replan_period_s while the plan streams (from motion time 0), with the newest measured state
+  // (motion time = scenario time; joints in the model's order from the bridge's joint states,
+  // the base from its base state) and the sampler, to which it hands the plans it accepts. It
+  // returns the motion time at which the newest plan it handed over ends (≤ 0: none yet): the
+  // session then streams until that end and the hold. Empty: open loop (the plan as given).
+  std::function<double(const planner::State& measured, ReferenceSampler& sampler)> replan;
+  double replan_period_s = 0.1;
 };
 
 struct RunResult {
