@@ -29,6 +29,11 @@ mcpc_add_test(mcpc_window_tests
   TIMEOUT 900)
 # mcpc's KKT solver (planner/solver) against dense references.
 mcpc_add_test(mcpc_kkt_tests SOURCES test_condensed_kkt.cpp LIBS mcpc_ipopt LABELS planner)
+# Its MA57 entry points called as IPOPT calls them, through IPOPT's loader (ma57_entry_points.hpp).
+mcpc_add_test(mcpc_ma57_entry_point_tests
+  SOURCES test_ma57_entry_points.cpp
+  LIBS mcpc_ipopt
+  LABELS planner)
 # The walk and the kick planned and verified: only with MCPC_LONG_TESTS=1 (minutes each).
 mcpc_add_test(mcpc_long_plan_tests
   SOURCES test_long_plans.cpp

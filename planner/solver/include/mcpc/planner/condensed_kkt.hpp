@@ -24,41 +24,20 @@
 // by Sylvester's law.
 //
 // IPOPT 3.11 takes an external solver only through its HSL loader, so the solver is handed to
-// IPOPT as the MA57 entry points (LSL_setMA57) and selected with `linear_solver ma57`: IPOPT's
-// MA57 interface passes all right sides of a multi-solve (its limited-memory Hessian's columns,
-// up to 2 × limited_memory_max_history of them at every iteration) in one call, its MA27
-// interface one by one. It is not HSL's MA57 and shares no code with it: only MA57's calling
-// convention (arrays, INFO fields) is followed, as IPOPT's Ma57TSolverInterface uses it. The
-// entry points have no handle argument: each analysis stores its solver's index in KEEP and
-// IFACT, and the solvers live in a registry of the calling thread, kept while a PrimalBlock is
-// alive (one per IPOPT solve).
+// IPOPT as HSL's MA57 entry points: ma57_entry_points.hpp.
 #pragma once
 
 #include <memory>
 #include <utility>
 #include <vector>
 
+#include "mcpc/planner/ma57_entry_points.hpp"
+
 namespace mcpc::planner::detail {
 class ThreadPool;
 }
 
 namespace mcpc::planner::kkt {
-
-// Makes the condensed solver IPOPT's `ma57` (once per process).
-void register_with_ipopt();
-
-// While alive, IPOPT's KKT systems factorised on this thread keep their first `primal` indices
-// (the free variables) and are solved on `threads` threads. Ends the solvers created under it.
-class PrimalBlock {
- public:
-  explicit PrimalBlock(int primal, int threads = 1);
-  ~PrimalBlock();
-  PrimalBlock(const PrimalBlock&) = delete;
-  PrimalBlock& operator=(const PrimalBlock&) = delete;
-  // Whether an analysis under it found a KKT structure that does not split into the primal block
-  // and small components (the solve then failed; solve() repeats the round with MUMPS).
-  bool unsupported_structure() const;
-};
 
 // The solver itself, also usable directly (tests): a symmetric matrix in triplets (0-based, each
 // off-diagonal entry once, in either triangle; duplicates are summed).

@@ -1,0 +1,52 @@
+// The condensed KKT solver (condensed_kkt.hpp) as IPOPT's `ma57`.
+//
+// IPOPT 3.11 takes an external solver only through its HSL loader, so the solver is handed to
+// IPOPT as HSL's MA57 entry points (LSL_setMA57) and selected with `linear_solver ma57`: IPOPT's
+// MA57 interface passes all right sides of a multi-solve (its limited-memory Hessian's columns,
+// up to 2 × limited_memory_max_history of them at every iteration) in one call, its MA27
+// interface one by one. It is not HSL's MA57 and shares no code with it: only MA57's calling
+// convention (arrays, ICNTL, CNTL, INFO fields) is followed, as IPOPT's Ma57TSolverInterface
+// uses it:
+//
+//   MA57ID(CNTL, ICNTL)             the controls' defaults;
+//   MA57AD(N, NE, IRN, JCN, LKEEP, KEEP, IWORK, ICNTL, INFO, RINFO)
+//                                   the analysis of the structure (1-based triplets, one triangle);
+//                                   INFO(1) 0, or −1 for a structure that does not split into the
+//                                   primal block and small components (or no PrimalBlock alive);
+//                                   INFO(9), INFO(10) the factor space IPOPT is to allocate;
+//   MA57BD(N, NE, A, FACT, LFACT, IFACT, LIFACT, LKEEP, KEEP, IWORK, ICNTL, CNTL, INFO, RINFO)
+//                                   the factorisation of the values A; INFO(1) 0, or 4 for a
+//                                   singular matrix (INFO(25) its rank is then not claimed: 0);
+//                                   INFO(24) the number of negative eigenvalues (IPOPT compares it
+//                                   with the number of rows: a wrong inertia is its call);
+//   MA57CD(JOB, N, FACT, LFACT, IFACT, LIFACT, NRHS, RHS, LRHS, WORK, LWORK, IWORK, ICNTL, INFO)
+//                                   NRHS right sides at RHS (leading dimension LRHS) solved in
+//                                   place; only JOB 1 (A x = b), the one IPOPT asks for;
+//   MA57ED                          (moving the factors to larger arrays) never needed: INFO(1) −1.
+//
+// The entry points have no handle argument: each analysis stores its solver's index and a
+// generation in KEEP and IFACT, and the solvers live in a registry of the calling thread, kept
+// while a PrimalBlock is alive (one per IPOPT solve), so concurrent solves on different threads
+// share nothing.
+#pragma once
+
+namespace mcpc::planner::kkt {
+
+// Makes the condensed solver IPOPT's `ma57` (once per process): IPOPT's loader functions
+// ma57ad_ … ma57id_ (libipopt) call the entry points of ma57_entry_points.cpp from then on.
+void register_with_ipopt();
+
+// While alive, IPOPT's KKT systems factorised on this thread keep their first `primal` indices
+// (the free variables) and are solved on `threads` threads. Ends the solvers created under it.
+class PrimalBlock {
+ public:
+  explicit PrimalBlock(int primal, int threads = 1);
+  ~PrimalBlock();
+  PrimalBlock(const PrimalBlock&) = delete;
+  PrimalBlock& operator=(const PrimalBlock&) = delete;
+  // Whether an analysis under it found a KKT structure that does not split into the primal block
+  // and small components (the solve then failed; solve() repeats the round with MUMPS).
+  bool unsupported_structure() const;
+};
+
+}  // namespace mcpc::planner::kkt
