@@ -117,7 +117,7 @@ Eigen::MatrixXd two_variables_one_row(double w0, double w1) {
 
 // A larger one: `primal` variables, rows over neighbouring variables with slack pairs whose
 // barrier terms spread over orders of magnitude, and two equality rows with lone multipliers.
-Eigen::MatrixXd ipopt_shaped(int primal, int rows, unsigned seed) {
+Eigen::MatrixXd ipopt_shaped(int primal, int rows, unsigned seed, int decades = 5) {
   std::mt19937 random(seed);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0), positive(0.5, 2.0);
   const int n = primal + 2 * rows + 2;
@@ -125,7 +125,7 @@ Eigen::MatrixXd ipopt_shaped(int primal, int rows, unsigned seed) {
   for (int i = 0; i < primal; ++i) m(i, i) = positive(random) + 1.0;
   for (int r = 0; r < rows; ++r) {
     const int s = primal + 2 * r, y = s + 1;
-    m(s, s) = positive(random) * std::pow(10.0, r % 5 - 2);
+    m(s, s) = positive(random) * std::pow(10.0, r % decades - decades / 2);
     m(s, y) = m(y, s) = -1.0;
     for (int c = r % (primal - 2); c < r % (primal - 2) + 3; ++c)
       m(y, c) = m(c, y) = uniform(random);
@@ -288,6 +288,80 @@ TEST_F(Ma57EntryPoints, AStructureThatDoesNotSplitIsRefusedAndReported) {
   ipopt.analyse(Kkt(m));
   EXPECT_EQ(ipopt.info[0], -1);
   EXPECT_TRUE(block.unsupported_structure());
+}
+
+// IPOPT's residual ratio of x as a solution of m x = b, computed densely.
+double residual_ratio(const Eigen::MatrixXd& m, const Eigen::VectorXd& x,
+                      const Eigen::VectorXd& b) {
+  const double b_max = b.lpNorm<Eigen::Infinity>();
+  return (b - m * x).lpNorm<Eigen::Infinity>() /
+         (std::min(x.lpNorm<Eigen::Infinity>(), 1e6 * b_max) + b_max);
+}
+
+// IPOPT's request for a more accurate factorisation (ma57_entry_points.hpp): after a
+// factorisation at ma57_pivtol (1e-8), IPOPT factorises the same matrix again at 1e-6 and solves
+// again. From then on the solves are refined: on a system whose slacks' barrier terms span 18
+// decades, the refined solution's backward error is at rounding level and no larger than the
+// unrefined one's. A new solver (IPOPT's restoration phase has its own) starts unrefined.
+TEST_F(Ma57EntryPoints, ARaisedPivotToleranceIsAnsweredByRefinedSolves) {
+  const int primal = 10;
+  const Eigen::MatrixXd m = ipopt_shaped(primal, 40, 11, 19);
+  const int n = static_cast<int>(m.rows());
+  const Kkt k(m);
+  const PrimalBlock block(primal);
+  Ma57Caller ipopt;
+  ipopt.analyse(k);
+  ASSERT_EQ(ipopt.info[0], 0);
+  const Eigen::VectorXd b = Eigen::VectorXd::Random(n);
+  auto solve = [&] {
+    std::vector<double> rhs(b.data(), b.data() + n);
+    EXPECT_EQ(ipopt.solve(rhs, 1, n), 0);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(rhs.data(), n));
+  };
+  ipopt.factorise(k, 1e-8);
+  ASSERT_EQ(ipopt.info[0], 0);
+  const double plain = residual_ratio(m, solve(), b);
+  EXPECT_EQ(block.quality_requests().requests, 0);
+  EXPECT_EQ(block.quality_requests().refined_solves, 0);
+
+  ipopt.factorise(k, 1e-6);  // IncreaseQuality: 1e-8^0.75
+  ASSERT_EQ(ipopt.info[0], 0);
+  const double refined = residual_ratio(m, solve(), b);
+  const QualityRequests quality = block.quality_requests();
+  EXPECT_EQ(quality.requests, 1);
+  EXPECT_EQ(quality.pivot_tolerance, 1e-6);
+  EXPECT_EQ(quality.refined_solves, 1);
+  std::printf("residual ratio: unrefined %.3g, refined %.3g in %d steps\n", plain, refined,
+              quality.refinement_steps);
+  EXPECT_GT(plain, 1e-14);  // the system is hard enough for refinement to matter
+  EXPECT_GE(quality.refinement_steps, 1);
+  EXPECT_LE(refined, plain);
+  EXPECT_LE(refined, 1e-15);
+  EXPECT_NEAR(quality.worst_residual_ratio, refined, 0.5 * refined + 1e-17);
+
+  // The next iteration's factorisation at the raised tolerance: no new request, still refined,
+  // here for several right sides at once, each refined on its own.
+  ipopt.factorise(k, 1e-6);
+  const int nrhs = 3;
+  const Eigen::MatrixXd bs = Eigen::MatrixXd::Random(n, nrhs);
+  std::vector<double> rhs(bs.data(), bs.data() + n * nrhs);
+  ASSERT_EQ(ipopt.solve(rhs, nrhs, n), 0);
+  EXPECT_EQ(block.quality_requests().requests, 1);
+  EXPECT_EQ(block.quality_requests().refined_solves, 2);
+  for (int r = 0; r < nrhs; ++r)
+    EXPECT_LE(
+        residual_ratio(m, Eigen::Map<const Eigen::VectorXd>(rhs.data() + r * n, n), bs.col(r)),
+        1e-15)
+        << r;
+
+  // A new linear solver (a new analysis) starts at ma57_pivtol again, unrefined.
+  Ma57Caller restoration;
+  restoration.analyse(k);
+  restoration.factorise(k, 1e-8);
+  std::vector<double> again(b.data(), b.data() + n);
+  ASSERT_EQ(restoration.solve(again, 1, n), 0);
+  EXPECT_EQ(block.quality_requests().refined_solves, 2);
+  EXPECT_EQ(residual_ratio(m, Eigen::Map<const Eigen::VectorXd>(again.data(), n), b), plain);
 }
 
 }  // namespace

@@ -24,6 +24,19 @@
 //                                   place; only JOB 1 (A x = b), the one IPOPT asks for;
 //   MA57ED                          (moving the factors to larger arrays) never needed: INFO(1) −1.
 //
+// IPOPT's requests for a more accurate factorisation. When IPOPT's iterative refinement of a
+// step fails, it asks its linear solver to improve (Ma57TSolverInterface::IncreaseQuality): the
+// pivot tolerance ma57_pivtol (1e-8) is raised to min(ma57_pivtolmax, tol^0.75) (1e-6, 3.2e-5,
+// then ma57_pivtolmax 1e-4: at most three times per linear solver) and the same matrix is
+// factorised again with CNTL(1) at the new tolerance; once the tolerance is at its maximum the
+// request is declined and IPOPT treats the system as singular (it perturbs it). The condensed
+// solver has no threshold pivoting for CNTL(1) to tune, so a CNTL(1) above that of a solver's
+// first factorisation is answered otherwise: from that factorisation on, each of its MA57CD
+// solves is refined against the matrix (x += A⁻¹ (b − A x) with the same factors, a right side's
+// correction kept only where its residual ratio ‖b − A x‖∞ / (min(‖x‖∞, 1e6 ‖b‖∞) + ‖b‖∞), the
+// measure of IPOPT's own refinement, fell; until that is at rounding level (4 ε), a step no
+// longer halves it, or after 5 steps).
+//
 // The entry points have no handle argument: each analysis stores its solver's index and a
 // generation in KEEP and IFACT, and the solvers live in a registry of the calling thread, kept
 // while a PrimalBlock is alive (one per IPOPT solve), so concurrent solves on different threads
@@ -31,6 +44,18 @@
 #pragma once
 
 namespace mcpc::planner::kkt {
+
+// CNTL(1) as MA57ID sets it: IPOPT's ma57_pivtol default.
+constexpr double kDefaultPivotTolerance = 1e-8;
+
+// IPOPT's requests for a more accurate factorisation under one PrimalBlock, and their answer.
+struct QualityRequests {
+  int requests = 0;                   // factorisations with CNTL(1) above the solver's previous one
+  double pivot_tolerance = 0.0;       // the largest CNTL(1) requested
+  int refined_solves = 0;             // MA57CD calls refined since
+  int refinement_steps = 0;           // their refinement steps, all right sides together
+  double worst_residual_ratio = 0.0;  // the largest residual ratio they ended with
+};
 
 // Makes the condensed solver IPOPT's `ma57` (once per process): IPOPT's loader functions
 // ma57ad_ … ma57id_ (libipopt) call the entry points of ma57_entry_points.cpp from then on.
@@ -47,6 +72,8 @@ class PrimalBlock {
   // Whether an analysis under it found a KKT structure that does not split into the primal block
   // and small components (the solve then failed; solve() repeats the round with MUMPS).
   bool unsupported_structure() const;
+  // IPOPT's requests for a more accurate factorisation so far (zeros when there were none).
+  QualityRequests quality_requests() const;
 };
 
 }  // namespace mcpc::planner::kkt
