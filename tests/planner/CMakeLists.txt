@@ -15,7 +15,7 @@ mcpc_add_test(mcpc_planner_allocation_tests
 # The NLP: derivatives against finite differences, and the small shipped scenarios planned cold
 # and verified (the tests named *Solves* are left out of the sanitizer stage: minutes at -O1).
 mcpc_add_test(mcpc_nlp_tests
-  SOURCES test_motion_problem.cpp
+  SOURCES test_motion_problem.cpp test_kkt_late_iterations.cpp
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)

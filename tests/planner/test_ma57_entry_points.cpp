@@ -303,7 +303,7 @@ double residual_ratio(const Eigen::MatrixXd& m, const Eigen::VectorXd& x,
 // again. From then on the solves are refined: on a system whose slacks' barrier terms span 18
 // decades, the refined solution's backward error is at rounding level and no larger than the
 // unrefined one's. A new solver (IPOPT's restoration phase has its own) starts unrefined.
-TEST_F(Ma57EntryPoints, ARaisedPivotToleranceIsAnsweredByRefinedSolves) {
+TEST_F(Ma57EntryPoints, ARaisedPivotToleranceIsAnsweredByIterativeRefinement) {
   const int primal = 10;
   const Eigen::MatrixXd m = ipopt_shaped(primal, 40, 11, 19);
   const int n = static_cast<int>(m.rows());
