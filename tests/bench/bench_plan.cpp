@@ -1,7 +1,8 @@
 // The planner's speed: the cold solve of every shipped scenario with both discretisations, and one
 // NLP evaluation (all constraints and the Jacobian) of the four-step walk on one thread and on
 // all; and the first 30 IPOPT iterations of the walk with each KKT solver (mcpc's condensed one
-// and MUMPS). `mcpc bench plan [--json] [--scenarios a,b] [--no-solves] [--max-iterations N]`.
+// and MUMPS). `mcpc bench plan [--json] [--scenarios a,b] [--hessians a,b] [--no-solves]
+// [--max-iterations N]`; tests/planner/test_bench_plan_command.cpp checks the JSON's shape.
 //
 // JSON: {"scenarios": [{"scenario", "discretisation", "hessian", "seconds", "iterations",
 // "variables", "constraints", "status", "cost", "regularisation", "eval_fraction"}, …] (each

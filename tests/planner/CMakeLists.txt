@@ -86,6 +86,16 @@ mcpc_add_test(mcpc_plan_allocation_tests
 # `mcpc bench plan`: cold solves of the shipped scenarios and the walk's evaluation on 1 and all
 # threads (tests/bench/bench_plan.cpp).
 mcpc_add_bench(plan SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_plan.cpp LIBS mcpc_ipopt)
+# `mcpc bench plan --json` as a program: its JSON's shape on the stand, each row's figures
+# against the same plan made in the test.
+if(TARGET mcpc)
+  mcpc_add_test(mcpc_bench_plan_command_tests
+    SOURCES test_bench_plan_command.cpp
+    LIBS mcpc_ipopt nlohmann_json::nlohmann_json
+    LABELS planner
+    TIMEOUT 300)
+  add_dependencies(mcpc_bench_plan_command_tests mcpc mcpc_bench_plan)
+endif()
 
 # Closed-form primitive distances (planner/collision) against FCL, their gradients against finite
 # differences, on double, dual and Taylor scalars; the HRP-2 collision geometry; the minimum
