@@ -1,12 +1,14 @@
-// mcpc's KKT solver (condensed_kkt.hpp) against MUMPS late in a solve, where IPOPT's barrier
-// parameter is small and its KKT systems are at their worst conditioned: the slacks of the active
-// rows near zero, their barrier terms Σs = λ/s near 1/μ. (The first iterations of a cold solve
-// are compared in test_motion_problem.cpp.)
+// mcpc's KKT solver (condensed_kkt.hpp) in IPOPT where its systems are hardest: against MUMPS
+// late in a solve, where IPOPT's barrier parameter is small and its KKT systems are at their
+// worst conditioned (the slacks of the active rows near zero, their barrier terms Σs = λ/s near
+// 1/μ; the first iterations of a cold solve are compared in test_motion_problem.cpp), and when
+// IPOPT asks it for a more accurate factorisation (ma57_entry_points.hpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "mcpc/planner/ipopt_solver.hpp"
@@ -87,6 +89,26 @@ TEST(PlanScenario, AfterTheWeightShiftSolvesItsLateIterationsTakeTheStepsOfMumps
       "condensed vs MUMPS: worst cost %.2g, point %.2g (relative)\n",
       iterations, start.result.iterations, mumps.costs.front(), mumps.costs.back(), worst,
       (a - b).norm() / b.norm());
+}
+
+// IPOPT's request for a more accurate factorisation reaches the entry points as a raised CNTL(1):
+// with residual_ratio_max at 1e-20, IPOPT's refinement of every step falls short and it asks at
+// once. The solver says it refines from then on, and the stand is planned as without the
+// request (its solves were accurate already; refining them changes the cost by rounding only).
+TEST(PlanScenario, IpoptsRequestForAMoreAccurateFactorisationReachesTheCondensedSolver) {
+  const Scenario s = shipped_scenario("stand_both_feet");
+  SolveSettings settings;
+  const PlanningOutcome plain = plan_scenario(s, ProblemOptions{}, settings);
+  settings.options.emplace_back("residual_ratio_max", 1e-20);
+  ::testing::internal::CaptureStderr();
+  const PlanningOutcome asked = plan_scenario(s, ProblemOptions{}, settings);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("IPOPT asked for a more accurate factorisation (pivot tolerance 1e-06)"),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(plain.result.status, "Solve_Succeeded");
+  EXPECT_EQ(asked.result.status, plain.result.status);
+  EXPECT_NEAR(asked.result.cost, plain.result.cost, 1e-6 * std::abs(plain.result.cost));
 }
 
 }  // namespace
