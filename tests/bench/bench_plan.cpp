@@ -78,7 +78,8 @@ BENCHMARK(BM_WalkEvaluation)
     ->MinTime(0.2)
     ->Unit(benchmark::kMillisecond);
 
-// The walk's first `iterations` IPOPT iterations, cold, with each KKT solver, the two alternating.
+// The walk's first `iterations` IPOPT iterations, cold, with each KKT solver, the two alternating
+// (with L-BFGS).
 nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
   const Scenario scenario = load_scenario(kScenarioDir + "/walk_4_steps.yaml");
   std::map<LinearSolver, std::vector<double>> wall, ipopt;
@@ -88,6 +89,10 @@ nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
       settings.max_iterations = iterations;
       settings.max_margin_rounds = 1;
       settings.linear_solver = solver;
+      // L-BFGS whatever the walk ships: its multi-solves (a system per column of the low-rank
+      // update) are what the MA57 interface was chosen for, and the figures stay comparable
+      // with those of docs/planner.md.
+      settings.hessian = Hessian::limited_memory;
       const PlanningOutcome o = plan_scenario(scenario, ProblemOptions{}, settings);
       wall[solver].push_back(o.result.seconds);
       ipopt[solver].push_back(o.result.solver_seconds);
