@@ -53,7 +53,3 @@ max_swing_height: 0.1
 cost: {torque: 1.0e-2, jerk: 1.0e-5, time: 4, posture: 1.0e-3, final_posture: 1.0}
 discretisation: taylor
 taylor_order: 5
-# The cost's Gauss–Newton Hessian: with the posture terms it reaches IPOPT's acceptable point on
-# this walk, at a lower cost (6.1) than L-BFGS, whose curvature memory stalls on a plateau
-# (docs/convergence.md).
-hessian: gauss-newton

@@ -89,7 +89,7 @@ nlohmann::json linear_solvers(int iterations, int repetitions, bool quiet) {
       settings.max_iterations = iterations;
       settings.max_margin_rounds = 1;
       settings.linear_solver = solver;
-      // L-BFGS whatever the walk ships: its multi-solves (a system per column of the low-rank
+      // L-BFGS, whatever the walk ships: its multi-solves (a system per column of the low-rank
       // update) are what the MA57 interface was chosen for, and the figures stay comparable
       // with those of docs/planner.md.
       settings.hessian = Hessian::limited_memory;
