@@ -15,7 +15,7 @@ mcpc_add_test(mcpc_planner_allocation_tests
 # The NLP: derivatives against finite differences, and the small shipped scenarios planned cold
 # and verified (the tests named *Solves* are left out of the sanitizer stage: minutes at -O1).
 mcpc_add_test(mcpc_nlp_tests
-  SOURCES test_motion_problem.cpp
+  SOURCES test_motion_problem.cpp test_kkt_late_iterations.cpp
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)
@@ -29,6 +29,11 @@ mcpc_add_test(mcpc_window_tests
   TIMEOUT 900)
 # mcpc's KKT solver (planner/solver) against dense references.
 mcpc_add_test(mcpc_kkt_tests SOURCES test_condensed_kkt.cpp LIBS mcpc_ipopt LABELS planner)
+# Its MA57 entry points called as IPOPT calls them, through IPOPT's loader (ma57_entry_points.hpp).
+mcpc_add_test(mcpc_ma57_entry_point_tests
+  SOURCES test_ma57_entry_points.cpp
+  LIBS mcpc_ipopt
+  LABELS planner)
 # The walk and the kick planned and verified: only with MCPC_LONG_TESTS=1 (minutes each).
 mcpc_add_test(mcpc_long_plan_tests
   SOURCES test_long_plans.cpp
@@ -81,6 +86,16 @@ mcpc_add_test(mcpc_plan_allocation_tests
 # `mcpc bench plan`: cold solves of the shipped scenarios and the walk's evaluation on 1 and all
 # threads (tests/bench/bench_plan.cpp).
 mcpc_add_bench(plan SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_plan.cpp LIBS mcpc_ipopt)
+# `mcpc bench plan --json` as a program: its JSON's shape on the stand, each row's figures
+# against the same plan made in the test.
+if(TARGET mcpc)
+  mcpc_add_test(mcpc_bench_plan_command_tests
+    SOURCES test_bench_plan_command.cpp
+    LIBS mcpc_ipopt nlohmann_json::nlohmann_json
+    LABELS planner
+    TIMEOUT 300)
+  add_dependencies(mcpc_bench_plan_command_tests mcpc mcpc_bench_plan)
+endif()
 
 # Closed-form primitive distances (planner/collision) against FCL, their gradients against finite
 # differences, on double, dual and Taylor scalars; the HRP-2 collision geometry; the minimum
