@@ -15,13 +15,13 @@
 #   mcpc_planner     interval/, nlp/         all of the above and mcpc_taylor: the NLP
 #   mcpc_ipopt       solver/                 mcpc_planner and IPOPT: the TNLP adapter, the margin
 #                                            rounds and the condensed KKT solver (LAPACK)
-# Each part's sources are the .cpp files of its src/ folder.
+# Each part's sources are the .cpp files of its src/ folder and its subfolders.
 function(mcpc_planner_part target)
   cmake_parse_arguments(ARG "" "" "FOLDERS;LIBS" ${ARGN})
   set(sources "")
   set(includes "")
   foreach(folder ${ARG_FOLDERS})
-    file(GLOB part_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/src/*.cpp)
+    file(GLOB_RECURSE part_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/src/*.cpp)
     list(APPEND sources ${part_sources})
     list(APPEND includes ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/include)
   endforeach()

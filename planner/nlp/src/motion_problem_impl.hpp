@@ -1,6 +1,7 @@
-// MotionProblem for one Taylor order N and expansion point: the per-interval constraint rows and
-// the torque cost on top of ProblemLayout. Instantiated in motion_problem_orders.cpp. Private to
-// planner/nlp.
+// MotionProblem for one Taylor order N and expansion point: the interval evaluation that puts
+// the constraint families' rows (constraints/, one file per family) and the torque cost on top of
+// ProblemLayout. Instantiated in motion_problem_taylor{4,5,6}.cpp and motion_problem_grid.cpp.
+// Private to planner/nlp.
 //
 // Per interval, its parameters (4 local control points per coordinate, the duration, the shares
 // at the phase ends) map to a short list L of NLP variables (the free control points, and for a
@@ -25,6 +26,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "constraints/constraint_family.hpp"
 #include "mcpc/model/robot.hpp"
 #include "mcpc/planner/interval_jacobian.hpp"
 #include "mcpc/planner/interval_kinematics.hpp"
@@ -36,32 +38,6 @@
 #include "problem_layout.hpp"
 
 namespace mcpc::planner::detail {
-
-const char* component_name(int e);
-
-enum class Family { torque, normal_force, friction, contact_position, contact_orientation, swing };
-
-inline const char* family_name(Family f) {
-  switch (f) {
-    case Family::torque:
-      return "torque";
-    case Family::normal_force:
-      return "normal force";
-    case Family::friction:
-      return "friction";
-    case Family::contact_position:
-      return "contact position";
-    case Family::contact_orientation:
-      return "contact orientation";
-    case Family::swing:
-      return "swing clearance";
-  }
-  return "?";
-}
-
-// A body that starts in the air this far above its clearance over the surface it lands on keeps
-// that clearance from phase 0's first interval (its swing rows; setup_phase), m.
-inline constexpr double kStartAllowance = 0.005;
 
 // ∫₀¹ b_i b_j ds for the order-N Bernstein basis: C(N,i) C(N,j) / ((2N+1) C(2N, i+j)).
 template <int N>
@@ -123,39 +99,6 @@ class MotionProblemImpl final : public MotionProblem {
   void reset_times() override { times_ = {}; }
 
  private:
-  struct Term {
-    int source = 0;  // 0: dynamics, 1: kinematics
-    int output = 0;
-    double coefficient = 1.0;
-  };
-  struct RowSpec {
-    Family family = Family::torque;
-    int m = 0;  // control point (taylor) or 0 (grid: the value at the interval's start)
-    int term_begin = 0, term_count = 0;
-    double lower = 0.0, upper = 0.0;  // without margins
-    double scale = 1.0;
-    double range = 1.0;    // natural range, for the margin cap (unscaled)
-    bool relaxed = false;  // at a vanishing-force end: the margin widens instead of tightening
-    int placement = -1;    // contact rows: the placement; position rows: its component
-    int component = -1;
-    // Swing rows: intervals before first_after keep the clearance above the surface left
-    // (ground_before), the others above the one landed on (ground_after); the first (last)
-    // interval only keeps the points above that surface when the body leaves (lands) there.
-    bool relax_first = false, relax_last = false;
-    double ground_before = 0.0, ground_after = 0.0;
-    int first_after = 0;
-    std::string what;
-  };
-  struct PhaseSetup {
-    std::vector<ContactSurfacePoints> surfaces;
-    std::vector<KinematicFrame> frames;
-    std::vector<int> frame_of_active;  // kinematic frame of each active placement
-    std::vector<RowSpec> rows;
-    std::vector<Term> terms;
-    std::vector<int> orientation_rows;  // indices in rows
-    int torque_outputs = 0;
-    int residuals = 0;  // cost residuals per interval (residuals_of)
-  };
   struct IntervalSetup {
     int phase = 0, index = 0;
     bool end_knot = false;  // grid: the rows of the phase's final knot, on its last interval
@@ -174,7 +117,9 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<std::unique_ptr<Dynamics>> dynamics_end;
     std::vector<std::unique_ptr<Kinematics>> kinematics_end;
     IntervalParameters in;
-    Eigen::MatrixXd coefficients, rho_dyn, jac_dyn, rho_kin, jac_kin, jl_dyn, jl_kin;
+    Eigen::MatrixXd coefficients;
+    // Per interval source: ρ (outputs × points), ∂ρ/∂(parameters) and ∂ρ/∂(locals).
+    std::array<Eigen::MatrixXd, kIntervalSources> rho, jac, jl;
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
     Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
@@ -195,9 +140,24 @@ class MotionProblemImpl final : public MotionProblem {
     const auto it = std::lower_bound(iv.locals.begin(), iv.locals.end(), var);
     return it != iv.locals.end() && *it == var ? static_cast<int>(it - iv.locals.begin()) : -1;
   }
-  static bool is_contact_row(const RowSpec& spec) {
-    return spec.family == Family::contact_position || spec.family == Family::contact_orientation;
+  const RowFamily& family_of(const RowSpec& spec) const {
+    return *families_[static_cast<std::size_t>(spec.family)];
   }
+  bool regularised(const RowSpec& spec) const {
+    return regularised_[static_cast<std::size_t>(spec.family)];
+  }
+  // Where a row of an interval is evaluated, for its family's hooks.
+  RowSite row_site(const IntervalSetup& iv, const RowSpec& spec) const {
+    RowSite site;
+    site.phase = iv.phase;
+    site.interval = iv.index;
+    site.end_knot = iv.end_knot;
+    site.phase_start = iv.index == 0 && spec.m == 0 && !iv.end_knot;
+    site.phase_end = Grid ? iv.end_knot : iv.index == kIntervalsPerPhase - 1 && spec.m == N;
+    return site;
+  }
+  static constexpr int kDyn = source_index(IntervalSource::dynamics);
+  static constexpr int kKin = source_index(IntervalSource::kinematics);
   TaylorExpansion expansion() const {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
   }
@@ -210,6 +170,10 @@ class MotionProblemImpl final : public MotionProblem {
   PostureCost posture_;
   int posture_residual_begin_ = 0;
   std::vector<int> posture_hessian_index_;
+  // The constraint families (constraints/families.cpp) and, per family, whether the contact
+  // regularisation penalises its rows.
+  std::vector<std::unique_ptr<RowFamily>> families_;
+  std::vector<bool> regularised_;
   std::vector<PhaseSetup> phases_;
   std::vector<IntervalSetup> intervals_;
   std::vector<int> schedule_;  // the intervals in the order the pool takes them
@@ -217,7 +181,6 @@ class MotionProblemImpl final : public MotionProblem {
   long small_nonzeros_ = 0;
   int rows_ = 0;
   int nonzeros_ = 0;
-  double weight_N_ = 1.0;  // m·g
   Eigen::Matrix<double, M, M> gram_;
   Eigen::Matrix<double, M, M> gram_root_;  // Lᵀ with gram_ = L Lᵀ: ρᵀGρ = |Lᵀρ|²
   ThreadPool pool_;
@@ -227,7 +190,7 @@ class MotionProblemImpl final : public MotionProblem {
   std::vector<std::vector<double>> coefficients_;
   std::vector<std::vector<std::array<double, 3>>> coefficient_derivatives_;
   // Per interval: the margins of its dynamics and kinematics outputs.
-  std::vector<Eigen::VectorXd> margin_dyn_, margin_kin_;
+  std::vector<std::array<Eigen::VectorXd, kIntervalSources>> margins_;  // [interval][source]
   bool margins_capped_ = false;
   bool measured_at_solution_ = false;  // the margins were last measured uncapped (at a solution)
   // Per row, at the last update_margins: (shortfall, margin before, margin after), scaled.
@@ -269,7 +232,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       pool_(options.threads > 0
                 ? options.threads
                 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
-  weight_N_ = scenario.robot.model.total_mass() * 9.81;
+  families_ = make_row_families();
+  for (const auto& family : families_) regularised_.push_back(family->regularised());
   for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
   workspaces_.resize(static_cast<std::size_t>(pool_.size()));
   for (Workspace& w : workspaces_) {
@@ -322,18 +286,15 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   };
   std::stable_sort(schedule_.begin(), schedule_.end(),
                    [&](int a, int b) { return entries(a) > entries(b); });
-  margin_dyn_.resize(intervals_.size());
-  margin_kin_.resize(intervals_.size());
+  margins_.resize(intervals_.size());
   for (std::size_t v = 0; v < intervals_.size(); ++v) {
     const PhaseSetup& ph = phases_[static_cast<std::size_t>(intervals_[v].phase)];
-    margin_dyn_[v].setZero(ph.torque_outputs + 3 * [&] {
+    margins_[v][kDyn].setZero(ph.torque_outputs + 3 * [&] {
       int points = 0;
       for (const auto& s : ph.surfaces) points += static_cast<int>(s.frames.size());
       return points;
     }());
-    int kin = 0;
-    for (const auto& f : ph.frames) kin += f.orientation ? 12 : 3;
-    margin_kin_[v].setZero(kin);
+    margins_[v][kKin].setZero(ph.kinematic_outputs);
   }
   coefficients_.resize(phases_.size());
   coefficient_derivatives_.resize(phases_.size());
@@ -383,7 +344,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
 template <int N, bool Grid>
 int MotionProblemImpl<N, Grid>::residuals_of(const PhaseSetup& ph) const {
   int count = ph.torque_outputs * (Grid ? 1 : M);
-  for (const RowSpec& spec : ph.rows) count += is_contact_row(spec);
+  for (const RowSpec& spec : ph.rows) count += regularised(spec);
   for (int c = 6; c < layout_.coordinates(); ++c) count += !layout_.locked(c);
   return count;
 }
@@ -416,187 +377,7 @@ void MotionProblemImpl<N, Grid>::setup_hessian() {
 
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::setup_phase(int k) {
-  const Scenario& s = scenario_;
-  const model::Model& model = s.robot.model;
-  const Phase& phase = s.phases[static_cast<std::size_t>(k)];
-  PhaseSetup ph;
-  const int n = model.joint_count();
-  ph.torque_outputs = n;
-  const int rows_per_output = Grid ? 1 : M;
-  auto add_row = [&](RowSpec spec, std::initializer_list<Term> terms) {
-    for (int m = 0; m < rows_per_output; ++m) {
-      RowSpec r = spec;
-      r.m = m;
-      r.term_begin = static_cast<int>(ph.terms.size());
-      r.term_count = static_cast<int>(terms.size());
-      for (const Term& t : terms) ph.terms.push_back(t);
-      ph.rows.push_back(r);
-    }
-  };
-  // Torques.
-  for (int j = 0; j < n; ++j) {
-    const double limit = model.limits[static_cast<std::size_t>(j)].effort_max;
-    if (!std::isfinite(limit)) continue;
-    RowSpec spec;
-    spec.family = Family::torque;
-    spec.lower = -limit;
-    spec.upper = limit;
-    spec.scale = 1.0 / limit;
-    spec.range = 2.0 * limit;
-    spec.what = model.bodies[static_cast<std::size_t>(j + 1)].joint_name;
-    add_row(spec, {{0, j, 1.0}});
-  }
-  // Contact points of the active placements: normal force bounds and the inscribed pyramid.
-  int point = 0;
-  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const int p = phase.placements[a];
-    const Placement& placement = s.placements[static_cast<std::size_t>(p)];
-    const ContactBody& body = s.contacts[static_cast<std::size_t>(placement.body)];
-    ph.surfaces.push_back({body.points, 1000.0});
-    const double mu = placement.friction / std::sqrt(2.0);
-    for (std::size_t q = 0; q < body.points.size(); ++q, ++point) {
-      const int fx = n + 3 * point, fy = fx + 1, fz = fx + 2;
-      const std::string what = body.name + " point " + std::to_string(q);
-      RowSpec normal;
-      normal.family = Family::normal_force;
-      normal.lower = body.min_normal_force_N;
-      normal.upper = std::isfinite(body.max_normal_force_N) ? body.max_normal_force_N : 2e19;
-      normal.scale = 1.0 / weight_N_;
-      normal.range = weight_N_;
-      normal.placement = p;
-      normal.what = what;
-      RowSpec friction = normal;
-      friction.family = Family::friction;
-      friction.lower = 0.0;
-      friction.upper = 2e19;
-      add_row(normal, {{0, fz, 1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fx, -1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fx, 1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fy, -1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fy, 1.0}});
-    }
-  }
-  // Kinematic frames: the contact frame of every active placement, then the points of every
-  // contact body not active in this phase.
-  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const Placement& placement = s.placements[static_cast<std::size_t>(phase.placements[a])];
-    ph.frame_of_active.push_back(static_cast<int>(ph.frames.size()));
-    ph.frames.push_back({s.contacts[static_cast<std::size_t>(placement.body)].frame, true});
-  }
-  int kin_output = 0;
-  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const int p = phase.placements[a];
-    const Placement& placement = s.placements[static_cast<std::size_t>(p)];
-    const std::string& body = s.contacts[static_cast<std::size_t>(placement.body)].name;
-    // |error component| ≤ ε, scaled by ε.
-    auto contact_row = [&](Family family, double tolerance, int component) {
-      RowSpec spec;
-      spec.family = family;
-      spec.lower = -tolerance;
-      spec.upper = tolerance;
-      spec.scale = 1.0 / tolerance;
-      spec.range = 2.0 * tolerance;
-      spec.placement = p;
-      spec.component = component;
-      spec.what = placement.name + " (" + body + ") " + component_name(component);
-      return spec;
-    };
-    for (int e = 0; e < 3; ++e)
-      add_row(contact_row(Family::contact_position, s.position_tolerance_m, e),
-              {{1, kin_output + e, 1.0}});
-    // Orientation error e = ½ vee(E − Eᵀ), E = R_targetᵀ R: component x uses R(c,1), R(c,2) etc.
-    // The coefficients depend on the target angles and are set per evaluation
-    // (phase_coefficients).
-    for (int e = 0; e < 3; ++e) {
-      const RowSpec spec =
-          contact_row(Family::contact_orientation, s.orientation_tolerance_rad, 3 + e);
-      const int R0 = kin_output + 3;
-      std::vector<Term> terms;
-      for (int c = 0; c < 3; ++c)
-        for (int col = 0; col < 3; ++col) terms.push_back({1, R0 + 3 * c + col, 0.0});
-      for (int m = 0; m < rows_per_output; ++m) {
-        RowSpec r = spec;
-        r.m = m;
-        r.term_begin = static_cast<int>(ph.terms.size());
-        r.term_count = 9;
-        ph.terms.insert(ph.terms.end(), terms.begin(), terms.end());
-        ph.orientation_rows.push_back(static_cast<int>(ph.rows.size()));
-        ph.rows.push_back(r);
-      }
-    }
-    kin_output += 12;
-  }
-  for (std::size_t b = 0; b < s.contacts.size(); ++b) {
-    bool active = false;
-    for (int p : phase.placements)
-      active = active || s.placements[static_cast<std::size_t>(p)].body == static_cast<int>(b);
-    if (active) continue;
-    const ContactBody& body = s.contacts[b];
-    // The surfaces it leaves and lands on: the ground under the placements of the phases before
-    // and after (the floor, a platform, a table top), the floor when it has none there.
-    double ground_before = s.ground_height(Eigen::Vector3d(0.0, 0.0, -1e9));
-    double ground_after = ground_before;
-    const int left = s.placement_before(static_cast<int>(b), k);
-    const int lands = s.placement_after(static_cast<int>(b), k);
-    const bool before = left >= 0, after = lands >= 0;
-    const auto ground_under = [&](int p) {
-      return s.ground_height(s.placements[static_cast<std::size_t>(p)].target.head<3>() +
-                             Eigen::Vector3d(0, 0, 1e-3));
-    };
-    if (before) ground_before = ground_under(left);
-    if (after) ground_after = ground_under(lands);
-    // Phase 0 starts from the initial posture at rest: the height of each point there.
-    std::vector<double> start_height(body.points.size(), -1e9);
-    if (k == 0) {
-      model::Data data(model);
-      const Eigen::VectorXd& x0 = layout_.initial_coordinates();
-      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(kBaseCoordinates);
-      model::forward_kinematics<double>(
-          model, data,
-          base_state_from_coordinates<double>(Eigen::VectorXd(x0.head<kBaseCoordinates>()), zero,
-                                              zero),
-          x0.tail(n));
-      for (std::size_t q = 0; q < body.points.size(); ++q) {
-        Eigen::Matrix3d R;
-        Eigen::Vector3d p;
-        model::frame_pose(model, data, body.points[q], R, p);
-        start_height[q] = p.z();
-      }
-    }
-    for (std::size_t q = 0; q < body.points.size(); ++q) {
-      ph.frames.push_back({body.points[q], false});
-      RowSpec spec;
-      spec.family = Family::swing;
-      spec.lower = ground_before + s.swing_clearance_m;
-      spec.ground_after = ground_after;
-      // At most max_swing_height above the higher of the surfaces it leaves and lands on and, in
-      // phase 0, of its start height; a body that neither leaves nor lands on a surface around a
-      // later phase (a hand that stays in the air) has no ceiling.
-      double ceiling = std::max(before ? ground_before : -1e9, after ? ground_after : -1e9);
-      if (k == 0) ceiling = std::max(ceiling, start_height[q]);
-      spec.upper = ceiling > -1e8 ? ceiling + s.max_swing_height_m : 2e19;
-      spec.scale = 1.0 / std::max(s.swing_clearance_m, s.position_tolerance_m);
-      spec.range = std::max(s.swing_clearance_m, s.position_tolerance_m);
-      spec.relax_first = before;
-      spec.relax_last = after;
-      spec.ground_before = ground_before;
-      // Between two surfaces, half the phase above each. A body that comes from the air (the
-      // initial posture) onto a surface keeps its clearance above that surface from the second
-      // interval on, or from the first when it starts that high (with kStartAllowance to spare
-      // for the truncation margin); one that leaves a surface for the air (the final rest) keeps
-      // it above the surface left all phase. The surface it passes over on the way is the other
-      // one (a hand rising onto a table beside it went through the table's side when the first
-      // half counted the floor; docs/planner.md).
-      const bool starts_clear =
-          start_height[q] >= ground_after + s.swing_clearance_m + kStartAllowance;
-      spec.first_after = before == after ? (kIntervalsPerPhase + 1) / 2
-                         : after         ? (starts_clear ? 0 : 1)
-                                         : kIntervalsPerPhase;
-      spec.what = body.name + " point " + std::to_string(q);
-      add_row(spec, {{1, kin_output + 2, 1.0}});
-      kin_output += 3;
-    }
-  }
+  PhaseSetup ph = build_phase(scenario_, layout_, families_, k, Grid ? 1 : M);
   ph.residuals = residuals_of(ph);
   phases_.push_back(std::move(ph));
 }
@@ -628,10 +409,14 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
   }
   std::vector<int> locals;
   for (const auto& v : param_vars) locals.insert(locals.end(), v.begin(), v.end());
-  std::vector<int> free_vars;
-  for (int p : phase.placements)
-    for (int e = 0; e < 6; ++e)
-      if (layout_.free_var(p, e) >= 0) locals.push_back(layout_.free_var(p, e));
+  // The variables the rows' families add (a placement's free components).
+  std::vector<std::vector<int>> extra(ph.rows.size());
+  for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+    const RowSpec& spec = ph.rows[r];
+    if (!family_of(spec).has_extra_variables()) continue;
+    family_of(spec).extra_variables(spec, layout_, extra[r]);
+    locals.insert(locals.end(), extra[r].begin(), extra[r].end());
+  }
   std::sort(locals.begin(), locals.end());
   locals.erase(std::unique(locals.begin(), locals.end()), locals.end());
   iv.locals = locals;
@@ -649,21 +434,18 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
   std::vector<std::vector<int>> kin_locals(static_cast<std::size_t>(probe_kin.output_count()));
   for (int o = 0; o < probe_kin.output_count(); ++o)
     kin_locals[static_cast<std::size_t>(o)] = output_locals(probe_kin.dependence(), o);
-  for (const RowSpec& spec : ph.rows) {
+  const std::array<const std::vector<std::vector<int>>*, kIntervalSources> source_locals = {
+      &dyn_locals, &kin_locals};
+  for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+    const RowSpec& spec = ph.rows[r];
     std::vector<int> row;
     for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
       const Term& term = ph.terms[static_cast<std::size_t>(t)];
-      const auto& from = term.source == 0 ? dyn_locals[static_cast<std::size_t>(term.output)]
-                                          : kin_locals[static_cast<std::size_t>(term.output)];
+      const auto& from = (*source_locals[static_cast<std::size_t>(
+          source_index(term.source))])[static_cast<std::size_t>(term.output)];
       row.insert(row.end(), from.begin(), from.end());
     }
-    if (spec.family == Family::contact_position &&
-        layout_.free_var(spec.placement, spec.component) >= 0)
-      row.push_back(local_of(iv, layout_.free_var(spec.placement, spec.component)));
-    if (spec.family == Family::contact_orientation)
-      for (int e = 3; e < 6; ++e)
-        if (layout_.free_var(spec.placement, e) >= 0)
-          row.push_back(local_of(iv, layout_.free_var(spec.placement, e)));
+    for (const int var : extra[r]) row.push_back(local_of(iv, var));
     std::sort(row.begin(), row.end());
     row.erase(std::unique(row.begin(), row.end()), row.end());
     iv.row_locals.push_back(std::move(row));
@@ -686,47 +468,16 @@ void MotionProblemImpl<N, Grid>::fill_parameters(const IntervalSetup& iv, Worksp
   }
 }
 
-// Orientation rows: e = ½ vee(R_tᵀ R − Rᵀ R_t) with R_t = Rz(ψ) Ry(θ) Rx(φ) of the placement:
-//   e_x = ½ Σ_c (R_t(c,2) R(c,1) − R_t(c,1) R(c,2)),  e_y = ½ Σ_c (R_t(c,0) R(c,2) − R_t(c,2)
-//   R(c,0)), e_z = ½ Σ_c (R_t(c,1) R(c,0) − R_t(c,0) R(c,1)).
+// The coefficients of the rows whose families make them depend on z (contact orientation).
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::phase_coefficients(const double* z) {
   for (std::size_t k = 0; k < phases_.size(); ++k) {
     const PhaseSetup& ph = phases_[k];
-    for (const int r : ph.orientation_rows) {
+    for (const int r : ph.varying_rows) {
       const RowSpec& spec = ph.rows[static_cast<std::size_t>(r)];
-      const Eigen::Matrix<double, 6, 1> pose = layout_.placement_pose(spec.placement, z);
-      const double cr = std::cos(pose(3)), sr = std::sin(pose(3));
-      const double cp = std::cos(pose(4)), sp = std::sin(pose(4));
-      const double cy = std::cos(pose(5)), sy = std::sin(pose(5));
-      Eigen::Matrix3d Rx, Ry, Rz, dRx, dRy, dRz;
-      Rx << 1, 0, 0, 0, cr, -sr, 0, sr, cr;
-      Ry << cp, 0, sp, 0, 1, 0, -sp, 0, cp;
-      Rz << cy, -sy, 0, sy, cy, 0, 0, 0, 1;
-      dRx << 0, 0, 0, 0, -sr, -cr, 0, cr, -sr;
-      dRy << -sp, 0, cp, 0, 0, 0, -cp, 0, -sp;
-      dRz << -sy, -cy, 0, cy, -sy, 0, 0, 0, 0;
-      const std::array<Eigen::Matrix3d, 4> Rt = {Rz * Ry * Rx, Rz * Ry * dRx, Rz * dRy * Rx,
-                                                 dRz * Ry * Rx};
-      const int e = spec.component - 3;
-      // (column of R used with +, column of R_t with it), (column with −, its R_t column).
-      static const int plus_col[3] = {1, 2, 0}, plus_t[3] = {2, 0, 1};
-      static const int minus_col[3] = {2, 0, 1}, minus_t[3] = {1, 2, 0};
-      std::vector<double>& coef = coefficients_[k];
-      auto& dcoef = coefficient_derivatives_[k];
-      for (int c = 0; c < 3; ++c)
-        for (int col = 0; col < 3; ++col) {
-          const std::size_t t = static_cast<std::size_t>(spec.term_begin + 3 * c + col);
-          for (int d = 0; d < 4; ++d) {
-            double value = 0.0;
-            if (col == plus_col[e]) value += 0.5 * Rt[static_cast<std::size_t>(d)](c, plus_t[e]);
-            if (col == minus_col[e]) value -= 0.5 * Rt[static_cast<std::size_t>(d)](c, minus_t[e]);
-            if (d == 0)
-              coef[t] = value;
-            else
-              dcoef[t][static_cast<std::size_t>(d - 1)] = value;
-          }
-        }
+      const std::size_t t = static_cast<std::size_t>(spec.term_begin);
+      family_of(spec).coefficients(spec, layout_, z, coefficients_[k].data() + t,
+                                   coefficient_derivatives_[k].data() + t);
     }
   }
 }
@@ -739,11 +490,10 @@ double MotionProblemImpl<N, Grid>::row_margin(const IntervalSetup& iv, const Row
   double margin = 0.0;
   for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
     const Term& term = ph.terms[static_cast<std::size_t>(t)];
+    // The term's coefficient at the last phase_coefficients (constant ones never change).
     const double coef =
-        spec.family == Family::contact_orientation
-            ? coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)]
-            : term.coefficient;
-    const Eigen::VectorXd& m = term.source == 0 ? margin_dyn_[v] : margin_kin_[v];
+        coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)];
+    const Eigen::VectorXd& m = margins_[v][static_cast<std::size_t>(source_index(term.source))];
     margin += std::abs(coef) * m(term.output);
   }
   if (margins_capped_) margin = std::min(margin, options_.margin_cap * spec.range);
@@ -766,24 +516,11 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double lower = spec.lower, upper = spec.upper;
-      if (spec.family == Family::swing) {
-        const double ground = iv.index >= spec.first_after ? spec.ground_after : spec.ground_before;
-        lower = ground + scenario_.swing_clearance_m;
-        if ((spec.relax_first && iv.index == 0) ||
-            (spec.relax_last && iv.index == kIntervalsPerPhase - 1))
-          lower = ground;
-      }
+      const RowFamily& family = family_of(spec);
+      const RowSite site = row_site(iv, spec);
+      family.interval_bounds(spec, site, lower, upper);
       double margin = row_margin(iv, spec);
-      // Friction and normal-force rows at an end where the contact's share is fixed at zero: the
-      // force is zero there on the true model, so its control point carries only the truncation
-      // error; the margin widens the row instead of tightening it (docs/planner.md).
-      if (spec.family == Family::friction || spec.family == Family::normal_force) {
-        const bool made = scenario_.made_at_start(spec.placement, iv.phase);
-        const bool broken = scenario_.broken_at_end(spec.placement, iv.phase);
-        const bool at_start = iv.index == 0 && spec.m == 0 && !iv.end_knot;
-        const bool at_end = Grid ? iv.end_knot : iv.index == kIntervalsPerPhase - 1 && spec.m == N;
-        if ((made && at_start) || (broken && at_end)) margin = -margin;
-      }
+      if (family.margin_widens(spec, site)) margin = -margin;
       if (lower > -1e19) lower += margin;
       if (upper < 1e19) upper -= margin;
       if (lower > upper) lower = upper = 0.5 * (lower + upper);
@@ -824,13 +561,13 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         *(iv.end_knot ? w.kinematics_end : w.kinematics)[static_cast<std::size_t>(iv.phase)];
     fill_parameters(iv, w, z);
     const bool ok = with_jacobian
-                        ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho_dyn, w.jac_dyn)
-                        : dyn.evaluate(w.in, w.coefficients, w.rho_dyn);
+                        ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho[kDyn], w.jac[kDyn])
+                        : dyn.evaluate(w.in, w.coefficients, w.rho[kDyn]);
     if (!ok) {
       w.ok = false;
       return;
     }
-    kin.evaluate(w.in, w.rho_kin, with_jacobian ? &w.jac_kin : nullptr);
+    kin.evaluate(w.in, w.rho[kKin], with_jacobian ? &w.jac[kKin] : nullptr);
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
     const double h = w.in.phase_s / kIntervalsPerPhase;
     // The contact regularisation: weight · h · (error / ε)² per contact row (docs/planner.md).
@@ -844,9 +581,9 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     double torque_sq = 0.0;
     for (int j = 0; j < ph.torque_outputs; ++j) {
       if (Grid) {
-        torque_sq += w.rho_dyn(j, 0) * w.rho_dyn(j, 0);
+        torque_sq += w.rho[kDyn](j, 0) * w.rho[kDyn](j, 0);
       } else {
-        const Eigen::Matrix<double, M, 1> r = w.rho_dyn.row(j).transpose();
+        const Eigen::Matrix<double, M, 1> r = w.rho[kDyn].row(j).transpose();
         torque_sq += r.dot(gram_ * r);
       }
     }
@@ -856,9 +593,9 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     const double root_a = std::sqrt(a_iv * h), root_c = std::sqrt(contact_weight * h);
     for (int j = 0; j < ph.torque_outputs; ++j) {
       if (Grid) {
-        *residual++ = root_a * w.rho_dyn(j, 0);
+        *residual++ = root_a * w.rho[kDyn](j, 0);
       } else {
-        const Eigen::Matrix<double, M, 1> r = gram_root_ * w.rho_dyn.row(j).transpose();
+        const Eigen::Matrix<double, M, 1> r = gram_root_ * w.rho[kDyn].row(j).transpose();
         for (int m = 0; m < M; ++m) *residual++ = root_a * r(m);
       }
     }
@@ -869,13 +606,13 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const int t = spec.term_begin +
                       (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
-        const Eigen::MatrixXd& rho = term.source == 0 ? w.rho_dyn : w.rho_kin;
+        const Eigen::MatrixXd& rho = w.rho[static_cast<std::size_t>(source_index(term.source))];
         value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m + at);
       }
-      if (spec.family == Family::contact_position)
-        value -= layout_.placement_pose(spec.placement, z)(spec.component);
+      const RowFamily& family = family_of(spec);
+      if (family.has_target()) value -= family.target(spec, layout_, z);
       g[static_cast<std::size_t>(iv.row_begin) + r] = value * spec.scale;
-      if (is_contact_row(spec)) {
+      if (regularised(spec)) {
         const double e = value * spec.scale;
         share.cost += contact_weight * h * e * e;
         w.contact_sq += contact_weight * e * e;
@@ -898,11 +635,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
     const int nl = static_cast<int>(iv.locals.size());
-    w.jl_dyn.setZero(w.jac_dyn.rows(), nl);
-    w.jl_kin.setZero(w.jac_kin.rows(), nl);
+    w.jl[kDyn].setZero(w.jac[kDyn].rows(), nl);
+    w.jl[kKin].setZero(w.jac[kKin].rows(), nl);
     auto chain = [&](int column, int local, double d) {
-      w.jl_dyn.col(local).noalias() += d * w.jac_dyn.col(column);
-      if (column < 4 * nc) w.jl_kin.col(local).noalias() += d * w.jac_kin.col(column);
+      w.jl[kDyn].col(local).noalias() += d * w.jac[kDyn].col(column);
+      if (column < 4 * nc) w.jl[kKin].col(local).noalias() += d * w.jac[kKin].col(column);
     };
     for (int c = 0; c < nc; ++c)
       for (int kk = 0; kk < 4; ++kk) {
@@ -924,11 +661,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     for (int j = 0; j < ph.torque_outputs; ++j) {
       if (Grid) {
         for (int l = 0; l < nl; ++l)
-          grad(l) += 2.0 * a_iv * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
+          grad(l) += 2.0 * a_iv * h * w.rho[kDyn](j, 0) * w.jl[kDyn](j * M, l);
       } else {
         const Eigen::Matrix<double, M, 1> gr =
-            2.0 * a_iv * h * (gram_ * w.rho_dyn.row(j).transpose());
-        for (int l = 0; l < nl; ++l) grad(l) += gr.dot(w.jl_dyn.template block<M, 1>(j * M, l));
+            2.0 * a_iv * h * (gram_ * w.rho[kDyn].row(j).transpose());
+        for (int l = 0; l < nl; ++l) grad(l) += gr.dot(w.jl[kDyn].template block<M, 1>(j * M, l));
       }
     }
     share.duration += a_iv / kIntervalsPerPhase * torque_sq;
@@ -945,30 +682,33 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const int t = spec.term_begin +
                       (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
-        const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
+        const Eigen::MatrixXd& jl = w.jl[static_cast<std::size_t>(source_index(term.source))];
         const double c = coef[static_cast<std::size_t>(t)];
         const double* row = jl.data() + (term.output * M + spec.m + at);
         const long stride = jl.outerStride();
         for (std::size_t i = 0; i < count; ++i) sums[i] += c * row[locals[i] * stride];
       }
+      const RowFamily& family = family_of(spec);
+      const bool extra = family.has_extra_variables();
+      const bool penalised = regularised(spec);
+      RowEvaluation evaluation;
+      if (extra) {
+        evaluation.layout = &layout_;
+        for (int source = 0; source < kIntervalSources; ++source)
+          evaluation.rho[static_cast<std::size_t>(source)] =
+              &w.rho[static_cast<std::size_t>(source)];
+        evaluation.column = spec.m + at;
+        evaluation.terms = ph.terms.data();
+        evaluation.coefficient_derivatives =
+            coefficient_derivatives_[static_cast<std::size_t>(iv.phase)].data();
+      }
       for (std::size_t i = 0; i < count; ++i) {
         const int l = locals[i];
         double d = sums[i];
-        const int var = iv.locals[static_cast<std::size_t>(l)];
-        if (spec.family == Family::contact_position &&
-            var == layout_.free_var(spec.placement, spec.component))
-          d -= 1.0;
-        if (spec.family == Family::contact_orientation)
-          for (int e = 0; e < 3; ++e)
-            if (var == layout_.free_var(spec.placement, 3 + e))
-              for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
-                const Term& term = ph.terms[static_cast<std::size_t>(t)];
-                d += coefficient_derivatives_[static_cast<std::size_t>(
-                         iv.phase)][static_cast<std::size_t>(t)][static_cast<std::size_t>(e)] *
-                     w.rho_kin(term.output, spec.m + at);
-              }
+        if (extra)
+          family.add_extra_derivative(spec, iv.locals[static_cast<std::size_t>(l)], evaluation, d);
         *out++ = d * spec.scale;
-        if (is_contact_row(spec))
+        if (penalised)
           grad(l) += 2.0 * contact_weight * h * g[static_cast<std::size_t>(iv.row_begin) + r] * d *
                      spec.scale;
       }
@@ -985,16 +725,16 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     int row = 0;
     for (int j = 0; j < ph.torque_outputs; ++j) {
       if (Grid) {
-        J.row(row++) = root_a * w.jl_dyn.row(j * M);
+        J.row(row++) = root_a * w.jl[kDyn].row(j * M);
       } else {
-        J.middleRows(row, M).noalias() = root_a * gram_root_ * w.jl_dyn.middleRows(j * M, M);
+        J.middleRows(row, M).noalias() = root_a * gram_root_ * w.jl[kDyn].middleRows(j * M, M);
         row += M;
       }
     }
     const double* values = jac + iv.jac_begin;
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const std::vector<int>& locals = iv.row_locals[r];
-      if (is_contact_row(ph.rows[r])) {
+      if (regularised(ph.rows[r])) {
         for (std::size_t t = 0; t < locals.size(); ++t) J(row, locals[t]) += root_c * values[t];
         ++row;
       }
@@ -1171,10 +911,7 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
   // where a margin shrank could otherwise spend that slack and raise the margin again, and the
   // rounds oscillated on the kick (docs/planner.md).
   const bool monotone = !cap && measured_at_solution_;
-  const std::vector<Eigen::VectorXd> previous_dyn =
-      monotone ? margin_dyn_ : std::vector<Eigen::VectorXd>{};
-  const std::vector<Eigen::VectorXd> previous_kin =
-      monotone ? margin_kin_ : std::vector<Eigen::VectorXd>{};
+  const auto previous = monotone ? margins_ : decltype(margins_){};
   std::atomic<bool> ok{true};
   pool_.run(static_cast<int>(intervals_.size()), [&](int k, int worker) {
     const int v = schedule_[static_cast<std::size_t>(k)];
@@ -1183,21 +920,23 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
     Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
     Kinematics& kin = *w.kinematics[static_cast<std::size_t>(iv.phase)];
     fill_parameters(iv, w, z);
-    if (!dyn.evaluate(w.in, w.coefficients, w.rho_dyn) ||
-        !dyn.truncation_margin(w.in, w.coefficients, margin_dyn_[static_cast<std::size_t>(v)],
+    if (!dyn.evaluate(w.in, w.coefficients, w.rho[kDyn]) ||
+        !dyn.truncation_margin(w.in, w.coefficients, margins_[static_cast<std::size_t>(v)][kDyn],
                                options_.margin_safety)) {
       ok = false;
       return;
     }
-    kin.evaluate(w.in, w.rho_kin, nullptr);
-    kin.truncation_margin(w.in, w.rho_kin, margin_kin_[static_cast<std::size_t>(v)],
+    kin.evaluate(w.in, w.rho[kKin], nullptr);
+    kin.truncation_margin(w.in, w.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
                           options_.margin_safety);
   });
   if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");
   if (monotone)
     for (std::size_t v = 0; v < intervals_.size(); ++v) {
-      margin_dyn_[v] = margin_dyn_[v].cwiseMax(previous_dyn[v]);
-      margin_kin_[v] = margin_kin_[v].cwiseMax(previous_kin[v]);
+      for (int source = 0; source < kIntervalSources; ++source)
+        margins_[v][static_cast<std::size_t>(source)] =
+            margins_[v][static_cast<std::size_t>(source)].cwiseMax(
+                previous[v][static_cast<std::size_t>(source)]);
     }
   measured_at_solution_ = !cap;
   margins_capped_ = cap;
@@ -1254,7 +993,7 @@ ConstraintInfo MotionProblemImpl<N, Grid>::describe(int row) const {
   const IntervalSetup& iv = *(it - 1);
   const RowSpec& spec = phases_[static_cast<std::size_t>(iv.phase)]
                             .rows[static_cast<std::size_t>(row - iv.row_begin)];
-  return {family_name(spec.family), iv.phase, iv.index,
+  return {family_of(spec).name(), iv.phase, iv.index,
           iv.end_knot ? spec.what + " at the phase end" : spec.what};
 }
 
