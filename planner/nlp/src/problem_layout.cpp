@@ -66,7 +66,7 @@ ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& opt
   }
   continuity_.resize(static_cast<std::size_t>(P));
   points_.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
-  add_small_rows();
+  for (const LayoutRowFamily* family : layout_row_families()) family->add_rows(*this, rows_);
 }
 
 void ProblemLayout::load(const double* z) {
@@ -153,148 +153,18 @@ std::vector<int> ProblemLayout::point_structure(int phase, int coordinate, int i
           point_var(phase - 1, coordinate, 8), duration_var(phase - 1), duration_var(phase)};
 }
 
-void ProblemLayout::add_small_rows() {
-  const Scenario& s = *scenario_;
-  const model::Model& model = s.robot.model;
-  const std::vector<std::string> names = coordinate_names(s.robot.model);
-  auto unique = [](std::vector<int> v) {
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-    return v;
-  };
-  const int P = phases();
-  // Position limits of the points continuity computes, and of a window's p_1, p_2 in phase 0
-  // (the start map; p_0 is the state, which make_window checks).
-  for (int k = start_.active ? 0 : 1; k < P; ++k)
-    for (int c = 6; c < coordinates_; ++c) {
-      if (locked(c)) continue;
-      const model::JointLimits& lim = model.limits[static_cast<std::size_t>(c - 6)];
-      if (!std::isfinite(lim.position_min) && !std::isfinite(lim.position_max)) continue;
-      for (int j = k == 0 ? 1 : 0; j < kSharedControlPoints; ++j) {
-        SmallRow row;
-        row.vars = unique(point_structure(k, c, j));
-        row.lower = std::isfinite(lim.position_min) ? lim.position_min : -kInfinity;
-        row.upper = std::isfinite(lim.position_max) ? lim.position_max : kInfinity;
-        row.info = {"joint position", k, -1, names[static_cast<std::size_t>(c)]};
-        rows_.push_back(row);
-        kinds_.push_back({RowKind::position, k, c, j, false});
-      }
-    }
-  // Velocity limits: r_j = (w_j / h)(p_{j+1} − p_j), h = T/6.
-  for (int k = 0; k < P; ++k)
-    for (int c = 6; c < coordinates_; ++c) {
-      if (locked(c)) continue;
-      const double v = model.limits[static_cast<std::size_t>(c - 6)].velocity_max;
-      if (!std::isfinite(v)) continue;
-      for (int j = 0; j < kControlPointsPerPhase - 1; ++j) {
-        std::vector<int> vars = point_structure(k, c, j);
-        const std::vector<int> next = point_structure(k, c, j + 1);
-        vars.insert(vars.end(), next.begin(), next.end());
-        vars.push_back(duration_var(k));
-        SmallRow row;
-        row.vars = unique(vars);
-        row.lower = -v;
-        row.upper = v;
-        row.scale = 1.0 / v;
-        row.info = {"joint velocity", k, -1, names[static_cast<std::size_t>(c)]};
-        rows_.push_back(row);
-        kinds_.push_back({RowKind::velocity, k, c, j, false});
-      }
-    }
-  // The final state at rest: p_7 = p_6 and p_8 = p_6 in the last phase.
-  for (int c = 0; c < coordinates_; ++c) {
-    if (locked(c)) continue;
-    for (int j = 7; j <= 8; ++j) {
-      SmallRow row;
-      row.vars = unique({point_var(P - 1, c, 6), point_var(P - 1, c, j)});
-      row.info = {"final rest", P - 1, -1, names[static_cast<std::size_t>(c)]};
-      rows_.push_back(row);
-      kinds_.push_back({RowKind::rest, P - 1, c, j, false});
-    }
-  }
-  // Shares of each phase end sum to 1.
-  for (int k = 0; k < P; ++k)
-    for (int end = 0; end < 2; ++end) {
-      SmallRow row;
-      const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
-      for (std::size_t a = 0; a < count; ++a)
-        row.vars.push_back(share_var(k, static_cast<int>(a), end != 0));
-      row.vars = unique(row.vars);
-      row.lower = row.upper = 1.0;
-      row.info = {"force shares", k, -1, end ? "phase end" : "phase start"};
-      rows_.push_back(row);
-      kinds_.push_back({RowKind::share_sum, k, 0, 0, end != 0});
-    }
-}
-
 void ProblemLayout::small_row_values(const double* z, double* g) const {
   for (std::size_t r = 0; r < rows_.size(); ++r) {
-    const RowKind& kind = kinds_[r];
-    double value = 0.0;
-    switch (kind.type) {
-      case RowKind::position:
-        value = points_[static_cast<std::size_t>(kind.phase)](kind.coordinate, kind.index);
-        break;
-      case RowKind::velocity: {
-        const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(kind.phase)];
-        const double h = duration(kind.phase) / kIntervalsPerPhase;
-        value = velocity_weights()[static_cast<std::size_t>(kind.index)] / h *
-                (pts(kind.coordinate, kind.index + 1) - pts(kind.coordinate, kind.index));
-        break;
-      }
-      case RowKind::rest: {
-        const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(kind.phase)];
-        value = pts(kind.coordinate, kind.index) - pts(kind.coordinate, 6);
-        break;
-      }
-      case RowKind::share_sum: {
-        const std::size_t count =
-            scenario_->phases[static_cast<std::size_t>(kind.phase)].placements.size();
-        for (std::size_t a = 0; a < count; ++a)
-          value += share(kind.phase, static_cast<int>(a), kind.end, z);
-        break;
-      }
-    }
-    g[r] = value * rows_[r].scale;
+    const SmallRow& row = rows_[r];
+    g[r] = row.family->value(row, *this, z) * row.scale;
   }
 }
 
 void ProblemLayout::small_row_jacobian(const double*, double* values) const {
   double* out = values;
-  auto add = [](const SmallRow& row, double* base, int var, double d) {
-    const auto it = std::lower_bound(row.vars.begin(), row.vars.end(), var);
-    base[it - row.vars.begin()] += d * row.scale;
-  };
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    const SmallRow& row = rows_[r];
-    const RowKind& kind = kinds_[r];
+  for (const SmallRow& row : rows_) {
     std::fill(out, out + row.vars.size(), 0.0);
-    switch (kind.type) {
-      case RowKind::position: {
-        const PointExpression e = point(kind.phase, kind.coordinate, kind.index);
-        for (int t = 0; t < e.count; ++t) add(row, out, e.vars[t], e.grads[t]);
-        break;
-      }
-      case RowKind::velocity: {
-        const double h = duration(kind.phase) / kIntervalsPerPhase;
-        const double w = velocity_weights()[static_cast<std::size_t>(kind.index)];
-        const PointExpression a = point(kind.phase, kind.coordinate, kind.index);
-        const PointExpression b = point(kind.phase, kind.coordinate, kind.index + 1);
-        for (int t = 0; t < a.count; ++t) add(row, out, a.vars[t], -w / h * a.grads[t]);
-        for (int t = 0; t < b.count; ++t) add(row, out, b.vars[t], w / h * b.grads[t]);
-        // ∂/∂T of (w/h)(b − a) with h = T/6: −(w/h)(b − a)/T.
-        add(row, out, duration_var(kind.phase),
-            -w / h * (b.value - a.value) / duration(kind.phase));
-        break;
-      }
-      case RowKind::rest:
-        add(row, out, point_var(kind.phase, kind.coordinate, kind.index), 1.0);
-        add(row, out, point_var(kind.phase, kind.coordinate, 6), -1.0);
-        break;
-      case RowKind::share_sum:
-        for (int v : row.vars) add(row, out, v, 1.0);
-        break;
-    }
+    row.family->jacobian(row, *this, out);
     out += row.vars.size();
   }
 }

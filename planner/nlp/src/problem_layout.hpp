@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "constraints/layout_row_family.hpp"
 #include "mcpc/planner/bspline.hpp"
 #include "mcpc/planner/motion_problem.hpp"
 
@@ -23,12 +24,21 @@ struct PointExpression {
   std::array<double, 5> grads{};
 };
 
-// A row that is not per interval: its variables (unique, sorted) and bounds.
+// A row that is not per interval: its variables (unique, sorted), bounds, and what its family
+// (constraints/layout_row_family.hpp) needs to compute it.
 struct SmallRow {
   std::vector<int> vars;
   double lower = 0.0, upper = 0.0;
   double scale = 1.0;
   ConstraintInfo info;
+  const LayoutRowFamily* family = nullptr;
+  int phase = 0, coordinate = 0, index = 0;  // the control point it concerns
+  bool end = false;                          // share sums: the phase's end (else its start)
+  // Adds d (unscaled) to the entry of variable var, one of vars, in out (vars order).
+  void add_entry(double* out, int var, double d) const {
+    const auto it = std::lower_bound(vars.begin(), vars.end(), var);
+    out[it - vars.begin()] += d * scale;
+  }
 };
 
 // Phase 0's first three control points of a window (Scenario::cut): from the state at its start,
@@ -65,6 +75,8 @@ class ProblemLayout {
     return coordinate >= 6 && scenario_->locked[static_cast<std::size_t>(coordinate - 6)];
   }
   const Eigen::VectorXd& initial_coordinates() const { return initial_; }
+  // A window: phase 0's first control points follow from its start state (StartMap).
+  bool has_start_map() const { return start_.active; }
 
   // Loads z: durations, continuity maps and all 9 control points of every phase.
   void load(const double* z);
@@ -80,7 +92,8 @@ class ProblemLayout {
   // The variables a point can depend on (structure only).
   std::vector<int> point_structure(int phase, int coordinate, int index) const;
 
-  // Rows that are not per interval, and their values and Jacobian entries (in `vars` order).
+  // Rows that are not per interval (the layout row families'), and their values and Jacobian
+  // entries (in `vars` order).
   const std::vector<SmallRow>& small_rows() const { return rows_; }
   void small_row_values(const double* z, double* g) const;
   void small_row_jacobian(const double* z, double* values) const;
@@ -94,8 +107,6 @@ class ProblemLayout {
   Plan plan(const double* z) const;
 
  private:
-  void add_small_rows();
-
   const Scenario* scenario_;
   ProblemOptions options_;
   int coordinates_;
@@ -111,13 +122,6 @@ class ProblemLayout {
   std::vector<ContinuityMap> continuity_;  // continuity_[k]: from phase k−1 into phase k (k ≥ 1)
   std::vector<Eigen::MatrixXd> points_;
   std::vector<SmallRow> rows_;
-  // Row kinds of rows_ (parallel array): how to compute each.
-  struct RowKind {
-    enum Type { position, velocity, rest, share_sum } type = position;
-    int phase = 0, coordinate = 0, index = 0;
-    bool end = false;
-  };
-  std::vector<RowKind> kinds_;
 };
 
 }  // namespace mcpc::planner::detail

@@ -1,4 +1,5 @@
-// The registration of the per-interval constraint families, and the walk that builds a phase's
+// The registration of the constraint families (the layout's rows, then the per-interval ones), and
+// the walk that builds a phase's
 // rows with them (the rows of one entity together, in the order of RowScope, then of this list
 // within a scope). A new family: its file in this folder, its factory in families.hpp, one line
 // here (docs/planner.md, "How to add a family").
@@ -7,6 +8,12 @@
 #include <stdexcept>
 
 namespace mcpc::planner::detail {
+
+const std::vector<const LayoutRowFamily*>& layout_row_families() {
+  static const std::vector<const LayoutRowFamily*> families = {
+      &joint_position_rows(), &joint_velocity_rows(), &final_rest_rows(), &share_sum_rows()};
+  return families;
+}
 
 std::vector<std::unique_ptr<RowFamily>> make_row_families() {
   std::vector<std::unique_ptr<RowFamily>> families;
