@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <random>
 #include <set>
+#include <thread>
 
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/motion_problem.hpp"
@@ -154,6 +156,75 @@ TEST(MotionProblem, TheEvaluationIsTheSameOnAnyNumberOfThreads) {
     EXPECT_TRUE(ca == cb);
     EXPECT_TRUE(ja == jb);
   }
+}
+
+// The problem keeps its own copy of the scenario: built from one that is then destroyed (and its
+// memory reused by another), it evaluates and plans bit for bit as a problem whose scenario lives.
+TEST(MotionProblem, TheProblemOwnsItsScenario) {
+  ProblemOptions options;
+  options.threads = 2;
+  const Scenario kept = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  auto reference = MotionProblem::create(kept, options);
+  std::unique_ptr<MotionProblem> problem;
+  {
+    const Scenario gone = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+    problem = MotionProblem::create(gone, options);
+  }
+  const Scenario other = legs_scenario(MCPC_CONFIG_DIR, {{1}, {0, 1}, {0}}, 0.9);
+  ASSERT_EQ(problem->scenario().phases.size(), 2u);
+  const Eigen::VectorXd z = perturbed_start(*reference, kept, 31);
+  double f = 0.0, f_ref = 0.0;
+  Eigen::VectorXd g(problem->constraint_count()), g_ref(g.size()),
+      jac(problem->jacobian_nonzeros()), jac_ref(jac.size());
+  ASSERT_TRUE(problem->objective(z.data(), f) && reference->objective(z.data(), f_ref));
+  ASSERT_TRUE(problem->constraints(z.data(), g.data()) &&
+              reference->constraints(z.data(), g_ref.data()));
+  ASSERT_TRUE(problem->jacobian(z.data(), jac.data()) &&
+              reference->jacobian(z.data(), jac_ref.data()));
+  EXPECT_EQ(f, f_ref);
+  EXPECT_TRUE(g == g_ref);
+  EXPECT_TRUE(jac == jac_ref);
+  const Plan plan = problem->plan(z.data()), plan_ref = reference->plan(z.data());
+  ASSERT_EQ(plan.phases.size(), plan_ref.phases.size());
+  for (std::size_t k = 0; k < plan.phases.size(); ++k)
+    EXPECT_TRUE(plan.phases[k].control_points == plan_ref.phases[k].control_points);
+  EXPECT_EQ(problem->describe(problem->constraint_count() - 1).what,
+            reference->describe(reference->constraint_count() - 1).what);
+}
+
+// plan() is a const read: called while another thread evaluates the problem at other points, it
+// returns the plan at its own z every time (the evaluation's loaded control points are not its).
+TEST(MotionProblem, PlanIsAConstReadWhileAnotherThreadEvaluates) {
+  const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
+  ProblemOptions options;
+  options.threads = 1;
+  auto problem = MotionProblem::create(s, options);
+  const Eigen::VectorXd z = perturbed_start(*problem, s, 41);
+  const Plan expected = problem->plan(z.data());
+  std::vector<Eigen::VectorXd> others;
+  for (unsigned seed = 42; seed < 46; ++seed) others.push_back(perturbed_start(*problem, s, seed));
+  std::atomic<bool> stop{false};
+  std::atomic<int> evaluations{0};
+  std::thread solver([&] {
+    Eigen::VectorXd g(problem->constraint_count());
+    for (std::size_t i = 0; !stop; ++i) {
+      if (!problem->constraints(others[i % others.size()].data(), g.data())) break;
+      ++evaluations;
+    }
+  });
+  int mismatches = 0, plans = 0;
+  while (evaluations < 40 && plans < 100000) {
+    const Plan plan = problem->plan(z.data());
+    ++plans;
+    for (std::size_t k = 0; k < plan.phases.size(); ++k)
+      mismatches += plan.phases[k].control_points != expected.phases[k].control_points ||
+                    plan.phases[k].duration_s != expected.phases[k].duration_s;
+  }
+  stop = true;
+  solver.join();
+  std::printf("%d plans during %d evaluations at other points\n", plans, evaluations.load());
+  EXPECT_GE(evaluations.load(), 40);
+  EXPECT_EQ(mismatches, 0);
 }
 
 // The cost is its residuals squared plus the time term, and its Gauss–Newton Hessian is 2 JᵀJ with

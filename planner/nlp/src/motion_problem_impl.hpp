@@ -90,10 +90,7 @@ class MotionProblemImpl final : public MotionProblem {
   double update_margins(const double* z, bool cap) override;
   std::vector<MarginShortfall> margin_shortfalls(int count) const override;
   ConstraintInfo describe(int row) const override;
-  Plan plan(const double* z) const override {
-    layout_.load(z);
-    return layout_.plan(z);
-  }
+  Plan plan(const double* z) const override { return layout_.plan(z); }
   CostBreakdown cost_breakdown(const double* z) override;
   EvaluationTimes times() const override { return times_; }
   void reset_times() override { times_ = {}; }
@@ -162,9 +159,9 @@ class MotionProblemImpl final : public MotionProblem {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
   }
 
-  const Scenario& scenario_;
-  ProblemOptions options_;
-  mutable ProblemLayout layout_;
+  const Scenario scenario_;  // the problem's own copy: the layout and the families refer to it
+  const ProblemOptions options_;
+  ProblemLayout layout_;
   // The posture and final-posture terms: their residuals follow the intervals', their Hessian
   // entries are the diagonal ones of their variables (posture_hessian_index_, per term).
   PostureCost posture_;
@@ -226,8 +223,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
                                               const ProblemOptions& options)
     : scenario_(scenario),
       options_(options),
-      layout_(scenario, options),
-      posture_(scenario, layout_),
+      layout_(scenario_, options_),
+      posture_(scenario_, layout_),
       gram_(bernstein_gram<N>()),
       pool_(options.threads > 0
                 ? options.threads
@@ -240,13 +237,13 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     for (int k = 0; k < layout_.phases(); ++k) {
       const PhaseSetup& ph = phases_[static_cast<std::size_t>(k)];
       w.dynamics.push_back(
-          std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces, expansion()));
+          std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces, expansion()));
       w.kinematics.push_back(std::make_unique<Kinematics>(
-          scenario.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
+          scenario_.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
       if (!Grid) continue;
-      w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces,
+      w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces,
                                                           TaylorExpansion::interval_end));
-      w.kinematics_end.push_back(std::make_unique<Kinematics>(scenario.robot.model, ph.frames,
+      w.kinematics_end.push_back(std::make_unique<Kinematics>(scenario_.robot.model, ph.frames,
                                                               static_cast<int>(ph.surfaces.size()),
                                                               TaylorExpansion::interval_end));
     }

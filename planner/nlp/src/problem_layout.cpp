@@ -53,31 +53,34 @@ ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& opt
     for (int e = 0; e < 6; ++e)
       if (!scenario.placements[p].kappa[static_cast<std::size_t>(e)])
         free_vars_[6 * p + static_cast<std::size_t>(e)] = variables_++;
-  durations_.assign(static_cast<std::size_t>(P), 1.0);
-  start_.active = scenario.cut.active;
-  if (start_.active) {
+  fresh_.durations.assign(static_cast<std::size_t>(P), 1.0);
+  start_active_ = scenario.cut.active;
+  fresh_.start.active = start_active_;
+  if (start_active_) {
     if (scenario.cut.x.size() != coordinates_ || scenario.cut.dx.size() != coordinates_ ||
         scenario.cut.ddx.size() != coordinates_)
       throw std::invalid_argument("window of scenario '" + scenario.name +
                                   "': the start state needs " + std::to_string(coordinates_) +
                                   " coordinates and derivatives");
-    start_.value = Eigen::MatrixXd::Zero(coordinates_, 3);
-    start_.derivative = Eigen::MatrixXd::Zero(coordinates_, 3);
+    fresh_.start.value = Eigen::MatrixXd::Zero(coordinates_, 3);
+    fresh_.start.derivative = Eigen::MatrixXd::Zero(coordinates_, 3);
   }
-  continuity_.resize(static_cast<std::size_t>(P));
-  points_.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
+  fresh_.continuity.resize(static_cast<std::size_t>(P));
+  fresh_.points.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
+  loaded_ = fresh_;
   for (const LayoutRowFamily* family : layout_row_families()) family->add_rows(*this, rows_);
 }
 
-void ProblemLayout::load(const double* z) {
+void ProblemLayout::load(const double* z, Loaded& into) const {
   const int P = phases();
-  for (int k = 0; k < P; ++k) durations_[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
-  if (start_.active) start_.load(scenario_->cut, durations_.front());
+  for (int k = 0; k < P; ++k) into.durations[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
+  if (start_active_) into.start.load(scenario_->cut, into.durations.front());
   for (int k = 1; k < P; ++k)
-    continuity_[static_cast<std::size_t>(k)] = continuity_map(
-        durations_[static_cast<std::size_t>(k - 1)], durations_[static_cast<std::size_t>(k)]);
+    into.continuity[static_cast<std::size_t>(k)] =
+        continuity_map(into.durations[static_cast<std::size_t>(k - 1)],
+                       into.durations[static_cast<std::size_t>(k)]);
   for (int k = 0; k < P; ++k) {
-    Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
+    Eigen::MatrixXd& pts = into.points[static_cast<std::size_t>(k)];
     for (int c = 0; c < coordinates_; ++c)
       for (int j = 0; j < 9; ++j) {
         const int var = point_var(k, c, j);
@@ -86,10 +89,10 @@ void ProblemLayout::load(const double* z) {
         } else if (locked(c)) {
           pts(c, j) = initial_(c);
         } else if (k == 0) {
-          pts(c, j) = start_.active ? start_.value(c, j) : initial_(c);
+          pts(c, j) = start_active_ ? into.start.value(c, j) : initial_(c);
         } else {
-          const Eigen::Matrix3d& C = continuity_[static_cast<std::size_t>(k)].C;
-          const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(k - 1)];
+          const Eigen::Matrix3d& C = into.continuity[static_cast<std::size_t>(k)].C;
+          const Eigen::MatrixXd& prev = into.points[static_cast<std::size_t>(k - 1)];
           pts(c, j) = C(j, 0) * prev(c, 6) + C(j, 1) * prev(c, 7) + C(j, 2) * prev(c, 8);
         }
       }
@@ -110,7 +113,7 @@ Eigen::Matrix<double, 6, 1> ProblemLayout::placement_pose(int placement, const d
 
 PointExpression ProblemLayout::point(int phase, int coordinate, int index) const {
   PointExpression e;
-  e.value = points_[static_cast<std::size_t>(phase)](coordinate, index);
+  e.value = loaded_.points[static_cast<std::size_t>(phase)](coordinate, index);
   const int var = point_var(phase, coordinate, index);
   if (var >= 0) {
     e.count = 1;
@@ -120,15 +123,15 @@ PointExpression ProblemLayout::point(int phase, int coordinate, int index) const
   }
   if (locked(coordinate)) return e;
   if (phase == 0) {
-    if (start_.active) {
+    if (start_active_) {
       e.count = 1;
       e.vars[0] = duration_var(0);
-      e.grads[0] = start_.d_dT(coordinate, index);
+      e.grads[0] = loaded_.start.d_dT(coordinate, index);
     }
     return e;
   }
-  const ContinuityMap& map = continuity_[static_cast<std::size_t>(phase)];
-  const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(phase - 1)];
+  const ContinuityMap& map = loaded_.continuity[static_cast<std::size_t>(phase)];
+  const Eigen::MatrixXd& prev = loaded_.points[static_cast<std::size_t>(phase - 1)];
   double d_prev = 0.0, d_next = 0.0;
   for (int m = 0; m < 3; ++m) {
     e.vars[static_cast<std::size_t>(m)] = point_var(phase - 1, coordinate, 6 + m);
@@ -148,7 +151,7 @@ std::vector<int> ProblemLayout::point_structure(int phase, int coordinate, int i
   const int var = point_var(phase, coordinate, index);
   if (var >= 0) return {var};
   if (locked(coordinate)) return {};
-  if (phase == 0) return start_.active ? std::vector<int>{duration_var(0)} : std::vector<int>{};
+  if (phase == 0) return start_active_ ? std::vector<int>{duration_var(0)} : std::vector<int>{};
   return {point_var(phase - 1, coordinate, 6), point_var(phase - 1, coordinate, 7),
           point_var(phase - 1, coordinate, 8), duration_var(phase - 1), duration_var(phase)};
 }
@@ -178,7 +181,7 @@ double ProblemLayout::jerk_and_time_cost(double* grad) const {
     cost += w.time * T;
     grad[duration_var(k)] += w.time;
     if (w.jerk == 0.0) continue;
-    const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
+    const Eigen::MatrixXd& pts = loaded_.points[static_cast<std::size_t>(k)];
     for (int i = 0; i < kIntervalsPerPhase; ++i) {
       // d³q/ds³ is constant on a cubic segment: Σ_k p_{i+k} d_k; jerk = that / h³, and
       // ∫ jerk² dt over the interval = h · jerk² = (Σ p d)² / h⁵.
@@ -301,6 +304,8 @@ Eigen::VectorXd ProblemLayout::variables(const Plan& plan) const {
 
 Plan ProblemLayout::plan(const double* z) const {
   const Scenario& s = *scenario_;
+  Loaded at = fresh_;
+  load(z, at);
   Plan plan;
   plan.scenario_name = s.name;
   // Absolute paths: the embedded scenario's relative robot path resolves from any directory.
@@ -324,8 +329,8 @@ Plan ProblemLayout::plan(const double* z) const {
   }
   for (int k = 0; k < phases(); ++k) {
     PlanPhase phase;
-    phase.duration_s = duration(k);
-    phase.control_points = points(k);
+    phase.duration_s = at.durations[static_cast<std::size_t>(k)];
+    phase.control_points = at.points[static_cast<std::size_t>(k)];
     const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
     for (std::size_t a = 0; a < count; ++a) {
       phase.share_start.push_back(share(k, static_cast<int>(a), false, z));

@@ -76,14 +76,24 @@ class ProblemLayout {
   }
   const Eigen::VectorXd& initial_coordinates() const { return initial_; }
   // A window: phase 0's first control points follow from its start state (StartMap).
-  bool has_start_map() const { return start_.active; }
+  bool has_start_map() const { return start_active_; }
 
-  // Loads z: durations, continuity maps and all 9 control points of every phase.
-  void load(const double* z);
+  // What load computes from z: durations, continuity maps, the start map and all 9 control
+  // points of every phase.
+  struct Loaded {
+    std::vector<double> durations;
+    std::vector<ContinuityMap> continuity;  // continuity[k]: from phase k−1 into phase k (k ≥ 1)
+    std::vector<Eigen::MatrixXd> points;
+    StartMap start;
+  };
+  // Loads z into the layout's own state, which the accessors below read (the evaluation's), or
+  // into `into` (a const read: plan()).
+  void load(const double* z) { load(z, loaded_); }
+  void load(const double* z, Loaded& into) const;
   const Eigen::MatrixXd& points(int phase) const {
-    return points_[static_cast<std::size_t>(phase)];
+    return loaded_.points[static_cast<std::size_t>(phase)];
   }
-  double duration(int phase) const { return durations_[static_cast<std::size_t>(phase)]; }
+  double duration(int phase) const { return loaded_.durations[static_cast<std::size_t>(phase)]; }
   double share(int phase, int active, bool end, const double* z) const;
   // Pose of a placement at z (imposed components from the scenario, free ones from z).
   Eigen::Matrix<double, 6, 1> placement_pose(int placement, const double* z) const;
@@ -104,6 +114,8 @@ class ProblemLayout {
   void variable_bounds(double* lower, double* upper) const;
   Eigen::VectorXd variables(const TrajectoryGuess& guess) const;
   Eigen::VectorXd variables(const Plan& plan) const;
+  // The plan at z: a const read of z and the structure (the layout's own state is not used, so
+  // another thread may evaluate meanwhile).
   Plan plan(const double* z) const;
 
  private:
@@ -116,12 +128,10 @@ class ProblemLayout {
   std::vector<std::vector<int>> share_vars_;
   std::vector<int> free_vars_;
   Eigen::VectorXd initial_;
-  StartMap start_;
-  // Loaded state.
-  std::vector<double> durations_;
-  std::vector<ContinuityMap> continuity_;  // continuity_[k]: from phase k−1 into phase k (k ≥ 1)
-  std::vector<Eigen::MatrixXd> points_;
+  bool start_active_ = false;
   std::vector<SmallRow> rows_;
+  Loaded fresh_;   // sized, for a load into a new state
+  Loaded loaded_;  // the evaluation's state
 };
 
 }  // namespace mcpc::planner::detail

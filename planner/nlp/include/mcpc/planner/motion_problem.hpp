@@ -107,7 +107,8 @@ class MotionProblem {
   virtual ~MotionProblem() = default;
 
   // Builds the problem and its Jacobian structure (from the model and the contact sequence only).
-  // Throws std::invalid_argument naming what is wrong (an unsupported Taylor order, …).
+  // The problem keeps its own copy of the scenario (scenario() returns it): the argument need not
+  // outlive it. Throws std::invalid_argument naming what is wrong (an unsupported Taylor order, …).
   static std::unique_ptr<MotionProblem> create(const Scenario& scenario,
                                                const ProblemOptions& options);
 
@@ -165,6 +166,8 @@ class MotionProblem {
   virtual std::vector<MarginShortfall> margin_shortfalls(int count) const = 0;
 
   virtual ConstraintInfo describe(int row) const = 0;
+  // The plan at z: a const read (it uses no evaluation state), safe to call from another thread
+  // while a solve evaluates the problem.
   virtual Plan plan(const double* z) const = 0;
 
   // The cost at z split into its parts (their sum is objective(z)). Throws std::runtime_error
