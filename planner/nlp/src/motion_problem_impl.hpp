@@ -1,7 +1,7 @@
 // MotionProblem for one Taylor order N and expansion point: the interval evaluation that puts
-// the constraint families' rows (constraints/, one file per family) and the torque cost on top of
-// ProblemLayout. Instantiated in motion_problem_taylor{4,5,6}.cpp and motion_problem_grid.cpp.
-// Private to planner/nlp.
+// the constraint families' rows (constraints/, one file per family) and the cost terms (costs/)
+// on top of ProblemLayout. Instantiated in motion_problem_taylor{4,5,6}.cpp and
+// motion_problem_grid.cpp. Private to planner/nlp.
 //
 // Per interval, its parameters (4 local control points per coordinate, the duration, the shares
 // at the phase ends) map to a short list L of NLP variables (the free control points, and for a
@@ -27,6 +27,8 @@
 #include <Eigen/Core>
 
 #include "constraints/constraint_family.hpp"
+#include "costs/cost_term.hpp"
+#include "costs/torque_cost.hpp"
 #include "mcpc/model/robot.hpp"
 #include "mcpc/planner/interval_jacobian.hpp"
 #include "mcpc/planner/interval_kinematics.hpp"
@@ -38,17 +40,6 @@
 #include "problem_layout.hpp"
 
 namespace mcpc::planner::detail {
-
-// ∫₀¹ b_i b_j ds for the order-N Bernstein basis: C(N,i) C(N,j) / ((2N+1) C(2N, i+j)).
-template <int N>
-Eigen::Matrix<double, N + 1, N + 1> bernstein_gram() {
-  Eigen::Matrix<double, N + 1, N + 1> G;
-  for (int i = 0; i <= N; ++i)
-    for (int j = 0; j <= N; ++j)
-      G(i, j) = taylor::detail::binomial(N, i) * taylor::detail::binomial(N, j) /
-                ((2 * N + 1) * taylor::detail::binomial(2 * N, i + j));
-  return G;
-}
 
 template <int N, bool Grid>
 class MotionProblemImpl final : public MotionProblem {
@@ -121,7 +112,6 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<int> entry_begin;
     Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
     std::vector<double> row_entries;    // one row's Jacobian entries, while they are summed
-    double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
   };
 
@@ -130,7 +120,6 @@ class MotionProblemImpl final : public MotionProblem {
   void fill_parameters(const IntervalSetup& iv, Workspace& w, const double* z) const;
   void phase_coefficients(const double* z);
   bool evaluate(const double* z, bool with_jacobian);
-  int residuals_of(const PhaseSetup& ph) const;
   void setup_hessian();
   double row_margin(const IntervalSetup& iv, const RowSpec& spec) const;
   int local_of(const IntervalSetup& iv, int var) const {
@@ -171,6 +160,8 @@ class MotionProblemImpl final : public MotionProblem {
   // regularisation penalises its rows.
   std::vector<std::unique_ptr<RowFamily>> families_;
   std::vector<bool> regularised_;
+  std::vector<std::unique_ptr<CostTerm>> costs_;
+  std::vector<const CostTerm*> row_costs_;  // the terms that take a part of the rows' entries
   std::vector<PhaseSetup> phases_;
   std::vector<IntervalSetup> intervals_;
   std::vector<int> schedule_;  // the intervals in the order the pool takes them
@@ -178,8 +169,6 @@ class MotionProblemImpl final : public MotionProblem {
   long small_nonzeros_ = 0;
   int rows_ = 0;
   int nonzeros_ = 0;
-  Eigen::Matrix<double, M, M> gram_;
-  Eigen::Matrix<double, M, M> gram_root_;  // Lᵀ with gram_ = L Lᵀ: ρᵀGρ = |Lᵀρ|²
   ThreadPool pool_;
   std::vector<Workspace> workspaces_;
   // Current coefficients of the orientation rows (per phase, parallel to terms) and their
@@ -203,12 +192,7 @@ class MotionProblemImpl final : public MotionProblem {
   Eigen::VectorXd residual_;
   std::vector<int> hess_rows_, hess_cols_;
   std::vector<Eigen::MatrixXd> hess_blocks_;
-  // Per interval: its cost, its cost gradient over its locals and the duration's part.
-  struct IntervalCost {
-    double cost = 0.0, duration = 0.0;
-    double contact = 0.0;  // the contact regularisation's part of cost
-    Eigen::VectorXd gradient;
-  };
+  // Per interval: its share of the cost and of the gradient (costs/cost_term.hpp).
   std::vector<IntervalCost> interval_costs_;
   bool hessian_mode_ = false, hessian_valid_ = false;
   // The constraints' curvature, one element per interval (lagrangian_hessian).
@@ -225,12 +209,19 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       options_(options),
       layout_(scenario_, options_),
       posture_(scenario_, layout_),
-      gram_(bernstein_gram<N>()),
       pool_(options.threads > 0
                 ? options.threads
                 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
   families_ = make_row_families();
   for (const auto& family : families_) regularised_.push_back(family->regularised());
+  // The cost terms, in the order of their sums: per interval torque, contact, jerk; per phase
+  // time, jerk (eq. 6.1 and the contact regularisation; posture_ adds the posture terms).
+  costs_.push_back(std::make_unique<TorqueCost<N, Grid>>(scenario_.cost.torque));
+  costs_.push_back(make_contact_regularisation(options_.contact_regularisation, Grid, M));
+  costs_.push_back(make_time_cost(scenario_.cost.time));
+  costs_.push_back(make_jerk_cost(scenario_.cost.jerk));
+  for (const auto& cost : costs_)
+    if (cost->has_row_gradient()) row_costs_.push_back(cost.get());
   for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
   workspaces_.resize(static_cast<std::size_t>(pool_.size()));
   for (Workspace& w : workspaces_) {
@@ -304,7 +295,6 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   g_.setZero(rows_);
   grad_.setZero(layout_.variable_count());
   jac_.setZero(nonzeros_);
-  gram_root_ = gram_.llt().matrixL().transpose();
   residual_.setZero(residuals_);
   setup_hessian();
   for (const PostureCost::Term& t : posture_.terms()) {
@@ -336,16 +326,6 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   }
 }
 
-// Per interval: one torque residual per joint and control point (grid: per joint), one per
-// contact row, one jerk residual per free joint.
-template <int N, bool Grid>
-int MotionProblemImpl<N, Grid>::residuals_of(const PhaseSetup& ph) const {
-  int count = ph.torque_outputs * (Grid ? 1 : M);
-  for (const RowSpec& spec : ph.rows) count += regularised(spec);
-  for (int c = 6; c < layout_.coordinates(); ++c) count += !layout_.locked(c);
-  return count;
-}
-
 // The Hessian's entries: every pair of variables that share an interval (the lower triangle).
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::setup_hessian() {
@@ -375,7 +355,11 @@ void MotionProblemImpl<N, Grid>::setup_hessian() {
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::setup_phase(int k) {
   PhaseSetup ph = build_phase(scenario_, layout_, families_, k, Grid ? 1 : M);
-  ph.residuals = residuals_of(ph);
+  ph.residuals = 0;
+  for (const auto& cost : costs_) {
+    ph.cost_residuals.push_back(cost->interval_residuals(ph, layout_));
+    ph.residuals += ph.cost_residuals.back();
+  }
   phases_.push_back(std::move(ph));
 }
 
@@ -538,7 +522,6 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   z_cached_ = Eigen::Map<const Eigen::VectorXd>(z, nz);
   layout_.load(z);
   phase_coefficients(z);
-  const double a = scenario_.cost.torque;
   for (Workspace& w : workspaces_) w.ok = true;
   double* jac = jac_.data();
   double* g = g_.data();
@@ -566,36 +549,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     }
     kin.evaluate(w.in, w.rho[kKin], with_jacobian ? &w.jac[kKin] : nullptr);
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
-    const double h = w.in.phase_s / kIntervalsPerPhase;
-    // The contact regularisation: weight · h · (error / ε)² per contact row (docs/planner.md).
-    // The final knot of a grid phase only carries constraints: the cost sums over interval starts.
-    const double contact_weight =
-        iv.end_knot ? 0.0 : options_.contact_regularisation / (Grid ? 1 : M);
-    const double a_iv = iv.end_knot ? 0.0 : a;
     const int at = iv.end_knot ? N : 0;  // grid: the column of ρ at the knot
-    w.contact_sq = 0.0;
-    // Torque cost: a h ∫₀¹ Σ_j P_j(s)² ds = a h Σ_j ρ_jᵀ G ρ_j (taylor); a h Σ_j τ_j(0)² (grid).
-    double torque_sq = 0.0;
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        torque_sq += w.rho[kDyn](j, 0) * w.rho[kDyn](j, 0);
-      } else {
-        const Eigen::Matrix<double, M, 1> r = w.rho[kDyn].row(j).transpose();
-        torque_sq += r.dot(gram_ * r);
-      }
-    }
-    share.cost += a_iv * h * torque_sq;
-    // The cost's residuals: torque (√(a h) Lᵀρ_j), contact rows (in the loop below), jerk.
-    double* residual = residual_.data() + iv.residual_begin;
-    const double root_a = std::sqrt(a_iv * h), root_c = std::sqrt(contact_weight * h);
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        *residual++ = root_a * w.rho[kDyn](j, 0);
-      } else {
-        const Eigen::Matrix<double, M, 1> r = gram_root_ * w.rho[kDyn].row(j).transpose();
-        for (int m = 0; m < M; ++m) *residual++ = root_a * r(m);
-      }
-    }
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double value = 0.0;
@@ -609,28 +563,35 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       const RowFamily& family = family_of(spec);
       if (family.has_target()) value -= family.target(spec, layout_, z);
       g[static_cast<std::size_t>(iv.row_begin) + r] = value * spec.scale;
-      if (regularised(spec)) {
-        const double e = value * spec.scale;
-        share.cost += contact_weight * h * e * e;
-        w.contact_sq += contact_weight * e * e;
-        *residual++ = root_c * e;
-      }
     }
-    // Jerk (the cost itself is ProblemLayout::jerk_and_time_cost's): √b (Σ_m p_{i+m} d_m) h^(−5/2).
-    const int nc = layout_.coordinates();
-    const Eigen::Matrix4d d3 = segment_basis(iv.index, 3, 1.0);
-    const Eigen::MatrixXd& pts = layout_.points(iv.phase);
-    const double jerk_scale =
-        iv.end_knot ? 0.0 : std::sqrt(scenario_.cost.jerk) * std::pow(h, -2.5);
-    for (int c = 6; c < nc; ++c) {
-      if (layout_.locked(c)) continue;
-      double sum = 0.0;
-      for (int m = 0; m < 4; ++m) sum += pts(c, iv.index + m) * d3(m, 0);
-      *residual++ = jerk_scale * sum;
+    // The cost terms' parts of this interval: values and residuals (torque, contact, jerk).
+    IntervalCostContext context;
+    context.layout = &layout_;
+    context.phase = &ph;
+    context.locals = &iv.locals;
+    context.row_locals = &iv.row_locals;
+    context.regularised = &regularised_;
+    context.phase_index = iv.phase;
+    context.interval = iv.index;
+    context.end_knot = iv.end_knot;
+    context.T = w.in.phase_s;
+    context.h = w.in.phase_s / kIntervalsPerPhase;
+    context.duration_local = local_of(iv, layout_.duration_var(iv.phase));
+    for (int source = 0; source < kIntervalSources; ++source) {
+      context.rho[static_cast<std::size_t>(source)] = &w.rho[static_cast<std::size_t>(source)];
+      context.jl[static_cast<std::size_t>(source)] = &w.jl[static_cast<std::size_t>(source)];
     }
-    share.contact = h * w.contact_sq;
+    context.g = g + iv.row_begin;
+    context.entries = jac + iv.jac_begin;
+    context.share = &share;
+    double* residual = residual_.data() + iv.residual_begin;
+    for (std::size_t c = 0; c < costs_.size(); ++c) {
+      costs_[c]->interval_value(context, residual);
+      residual += ph.cost_residuals[c];
+    }
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
+    const int nc = layout_.coordinates();
     const int nl = static_cast<int>(iv.locals.size());
     w.jl[kDyn].setZero(w.jac[kDyn].rows(), nl);
     w.jl[kKin].setZero(w.jac[kKin].rows(), nl);
@@ -652,22 +613,12 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       chain(dyn.beta_end_column(static_cast<int>(s)),
             local_of(iv, layout_.share_var(iv.phase, static_cast<int>(s), true)), 1.0);
     }
-    // Torque cost gradient.
-    Eigen::VectorXd& grad = share.gradient;  // over the locals
-    grad.setZero(nl);
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        for (int l = 0; l < nl; ++l)
-          grad(l) += 2.0 * a_iv * h * w.rho[kDyn](j, 0) * w.jl[kDyn](j * M, l);
-      } else {
-        const Eigen::Matrix<double, M, 1> gr =
-            2.0 * a_iv * h * (gram_ * w.rho[kDyn].row(j).transpose());
-        for (int l = 0; l < nl; ++l) grad(l) += gr.dot(w.jl[kDyn].template block<M, 1>(j * M, l));
-      }
-    }
-    share.duration += a_iv / kIntervalsPerPhase * torque_sq;
+    // The cost terms' gradients over the locals (and the duration's part).
+    share.gradient.setZero(nl);
+    for (const auto& cost : costs_) cost->interval_gradient(context);
     // Row entries: each row's terms summed over all its locals, term by term (per entry the same
-    // additions in the same order as entry by entry), then what the placements add.
+    // additions in the same order as entry by entry), then what the family adds (a placement's
+    // free components), then what a cost term takes from the row (the contact regularisation).
     double* out = jac + iv.jac_begin;
     double* sums = w.row_entries.data();
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
@@ -686,10 +637,8 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         for (std::size_t i = 0; i < count; ++i) sums[i] += c * row[locals[i] * stride];
       }
       const RowFamily& family = family_of(spec);
-      const bool extra = family.has_extra_variables();
-      const bool penalised = regularised(spec);
-      RowEvaluation evaluation;
-      if (extra) {
+      if (family.has_extra_variables()) {
+        RowEvaluation evaluation;
         evaluation.layout = &layout_;
         for (int source = 0; source < kIntervalSources; ++source)
           evaluation.rho[static_cast<std::size_t>(source)] =
@@ -698,58 +647,23 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         evaluation.terms = ph.terms.data();
         evaluation.coefficient_derivatives =
             coefficient_derivatives_[static_cast<std::size_t>(iv.phase)].data();
+        for (std::size_t i = 0; i < count; ++i)
+          family.add_extra_derivative(spec, iv.locals[static_cast<std::size_t>(locals[i])],
+                                      evaluation, sums[i]);
       }
-      for (std::size_t i = 0; i < count; ++i) {
-        const int l = locals[i];
-        double d = sums[i];
-        if (extra)
-          family.add_extra_derivative(spec, iv.locals[static_cast<std::size_t>(l)], evaluation, d);
-        *out++ = d * spec.scale;
-        if (penalised)
-          grad(l) += 2.0 * contact_weight * h * g[static_cast<std::size_t>(iv.row_begin) + r] * d *
-                     spec.scale;
-      }
+      for (std::size_t i = 0; i < count; ++i) *out++ = sums[i] * spec.scale;
+      for (const CostTerm* cost : row_costs_) cost->row_gradient(context, r, sums);
     }
-    share.duration += w.contact_sq / kIntervalsPerPhase;
     if (!hessian_mode_) return;
-    // Gauss–Newton: the residuals' Jacobian J over the locals, then 2 JᵀJ. A residual √(w h)·x
-    // also depends on T through √h: r / (2T); a jerk residual through h^(−5/2): −5r / (2T).
+    // Gauss–Newton: the residuals' Jacobian J over the locals, each term's rows, then 2 JᵀJ.
     auto J = w.residual_jacobian.topLeftCorner(ph.residuals, nl);
     J.setZero();
     const double* res = residual_.data() + iv.residual_begin;
-    const int duration_local = local_of(iv, layout_.duration_var(iv.phase));
-    const double T = w.in.phase_s;
     int row = 0;
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        J.row(row++) = root_a * w.jl[kDyn].row(j * M);
-      } else {
-        J.middleRows(row, M).noalias() = root_a * gram_root_ * w.jl[kDyn].middleRows(j * M, M);
-        row += M;
-      }
-    }
-    const double* values = jac + iv.jac_begin;
-    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
-      const std::vector<int>& locals = iv.row_locals[r];
-      if (regularised(ph.rows[r])) {
-        for (std::size_t t = 0; t < locals.size(); ++t) J(row, locals[t]) += root_c * values[t];
-        ++row;
-      }
-      values += locals.size();
-    }
-    const int torque_and_contact = row;
-    for (int c = 6; c < nc; ++c) {
-      if (layout_.locked(c)) continue;
-      for (int m = 0; m < 4; ++m) {
-        const PointExpression e = layout_.point(iv.phase, c, iv.index + m);
-        for (int t = 0; t < e.count; ++t)
-          J(row, local_of(iv, e.vars[t])) += jerk_scale * d3(m, 0) * e.grads[t];
-      }
-      ++row;
-    }
-    if (duration_local >= 0) {
-      for (int r = 0; r < torque_and_contact; ++r) J(r, duration_local) += res[r] / (2.0 * T);
-      for (int r = torque_and_contact; r < row; ++r) J(r, duration_local) += -2.5 * res[r] / T;
+    for (std::size_t c = 0; c < costs_.size(); ++c) {
+      const int count = ph.cost_residuals[c];
+      costs_[c]->interval_residual_jacobian(context, res + row, J.middleRows(row, count));
+      row += count;
     }
     Eigen::MatrixXd& H = hess_blocks_[static_cast<std::size_t>(v)];
     H.setZero(nl, nl);
@@ -769,7 +683,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     for (std::size_t l = 0; l < locals.size(); ++l) grad_(locals[l]) += share.gradient(l);
     grad_(layout_.duration_var(intervals_[v].phase)) += share.duration;
   }
-  cost_ += layout_.jerk_and_time_cost(grad_.data());
+  // The cost terms' parts per phase (time, jerk), in one sum as eq. (6.1) orders them.
+  double phase_costs = 0.0;
+  for (int k = 0; k < layout_.phases(); ++k)
+    for (const auto& cost : costs_) cost->phase_value(layout_, k, phase_costs, grad_.data());
+  cost_ += phase_costs;
   cost_ += posture_.evaluate(z, grad_.data(), residual_.data() + posture_residual_begin_);
   layout_.small_row_values(z, g_.data());
   if (with_jacobian) layout_.small_row_jacobian(z, jac_.data());
@@ -802,10 +720,13 @@ CostBreakdown MotionProblemImpl<N, Grid>::cost_breakdown(const double* z) {
     parts.torque += share.cost - share.contact;
     parts.contact += share.contact;
   }
-  for (int k = 0; k < layout_.phases(); ++k)
-    parts.time += scenario_.cost.time * layout_.duration(k);
   std::vector<double> scratch(static_cast<std::size_t>(layout_.variable_count()), 0.0);
-  parts.jerk = layout_.jerk_and_time_cost(scratch.data()) - parts.time;
+  for (const auto& cost : costs_) {
+    double value = 0.0;
+    for (int k = 0; k < layout_.phases(); ++k) cost->phase_value(layout_, k, value, scratch.data());
+    if (std::string(cost->name()) == "time") parts.time = value;
+    if (std::string(cost->name()) == "jerk") parts.jerk = value;
+  }
   parts.posture = posture_.posture_cost(z);
   parts.final_posture = posture_.final_posture_cost(z);
   return parts;

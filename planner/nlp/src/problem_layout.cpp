@@ -172,39 +172,6 @@ void ProblemLayout::small_row_jacobian(const double*, double* values) const {
   }
 }
 
-double ProblemLayout::jerk_and_time_cost(double* grad) const {
-  const CostWeights& w = scenario_->cost;
-  double cost = 0.0;
-  for (int k = 0; k < phases(); ++k) {
-    const double T = duration(k);
-    const double h = T / kIntervalsPerPhase;
-    cost += w.time * T;
-    grad[duration_var(k)] += w.time;
-    if (w.jerk == 0.0) continue;
-    const Eigen::MatrixXd& pts = loaded_.points[static_cast<std::size_t>(k)];
-    for (int i = 0; i < kIntervalsPerPhase; ++i) {
-      // d³q/ds³ is constant on a cubic segment: Σ_k p_{i+k} d_k; jerk = that / h³, and
-      // ∫ jerk² dt over the interval = h · jerk² = (Σ p d)² / h⁵.
-      const Eigen::Matrix4d d3 = segment_basis(i, 3, 1.0);
-      const double h5 = std::pow(h, 5);
-      for (int c = 6; c < coordinates_; ++c) {
-        if (locked(c)) continue;
-        double sum = 0.0;
-        for (int m = 0; m < 4; ++m) sum += pts(c, i + m) * d3(m, 0);
-        cost += w.jerk * sum * sum / h5;
-        const double d_sum = 2.0 * w.jerk * sum / h5;
-        for (int m = 0; m < 4; ++m) {
-          const PointExpression e = point(k, c, i + m);
-          for (int t = 0; t < e.count; ++t) grad[e.vars[t]] += d_sum * d3(m, 0) * e.grads[t];
-        }
-        // ∂/∂T of (Σ p d)² h⁻⁵ at fixed points: −5 (Σ p d)² h⁻⁶ / 6.
-        grad[duration_var(k)] += -5.0 * w.jerk * sum * sum / (h5 * h) / kIntervalsPerPhase;
-      }
-    }
-  }
-  return cost;
-}
-
 void ProblemLayout::variable_bounds(double* lower, double* upper) const {
   const Scenario& s = *scenario_;
   const model::Model& model = s.robot.model;

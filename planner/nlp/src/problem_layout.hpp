@@ -1,6 +1,7 @@
 // The part of MotionProblem that does not depend on the Taylor order: the variable layout, the
-// control points as functions of the variables, the rows that are not per interval, the jerk and
-// time costs, and the conversion to and from plans. Private to planner/nlp.
+// control points as functions of the variables, the rows that are not per interval (their
+// families: constraints/layout_row_family.hpp), and the conversion to and from plans. Private to
+// planner/nlp.
 #pragma once
 
 #include <array>
@@ -107,9 +108,6 @@ class ProblemLayout {
   const std::vector<SmallRow>& small_rows() const { return rows_; }
   void small_row_values(const double* z, double* g) const;
   void small_row_jacobian(const double* z, double* values) const;
-
-  // Jerk and time cost (eq. 6.1 without the torque term) and its gradient (added into grad).
-  double jerk_and_time_cost(double* grad) const;
 
   void variable_bounds(double* lower, double* upper) const;
   Eigen::VectorXd variables(const TrajectoryGuess& guess) const;

@@ -163,7 +163,9 @@ struct PhaseSetup {
   std::vector<int> varying_rows;  // rows whose family has varying coefficients
   int torque_outputs = 0;
   int kinematic_outputs = 0;
-  int residuals = 0;  // cost residuals per interval
+  int regularised_rows = 0;         // rows whose family is regularised()
+  std::vector<int> cost_residuals;  // per cost term: its residuals per interval
+  int residuals = 0;                // their sum
 };
 
 // What a family sees while it adds a phase's rows: the scenario, the layout, the interval

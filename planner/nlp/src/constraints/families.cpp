@@ -108,6 +108,8 @@ PhaseSetup build_phase(const Scenario& s, const ProblemLayout& layout,
     walk(RowScope::free_body, site);
   }
   walk(RowScope::phase, RowScopeSite{});
+  for (const RowSpec& spec : ph.rows)
+    ph.regularised_rows += families[static_cast<std::size_t>(spec.family)]->regularised();
   return ph;
 }
 
