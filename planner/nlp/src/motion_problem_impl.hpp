@@ -38,6 +38,7 @@
 #include "partitioned_quasi_newton.hpp"
 #include "posture_cost.hpp"
 #include "problem_layout.hpp"
+#include "problem_structure.hpp"
 
 namespace mcpc::planner::detail {
 
@@ -87,17 +88,6 @@ class MotionProblemImpl final : public MotionProblem {
   void reset_times() override { times_ = {}; }
 
  private:
-  struct IntervalSetup {
-    int phase = 0, index = 0;
-    bool end_knot = false;  // grid: the rows of the phase's final knot, on its last interval
-    int row_begin = 0;
-    long jac_begin = 0;
-    std::vector<int> locals;                   // L: sorted global variables
-    std::vector<std::vector<int>> row_locals;  // per row: indices into locals
-    std::vector<int> placement_free_local;     // per (active a, component e): local or −1
-    int residual_begin = 0;                    // its cost residuals (torque, contact, jerk)
-    std::vector<int> hessian_index;  // per local pair l ≥ l' (packed l(l+1)/2 + l'): entry
-  };
   struct Workspace {
     std::vector<std::unique_ptr<Dynamics>> dynamics;  // per phase
     std::vector<std::unique_ptr<Kinematics>> kinematics;
@@ -120,7 +110,6 @@ class MotionProblemImpl final : public MotionProblem {
   void fill_parameters(const IntervalSetup& iv, Workspace& w, const double* z) const;
   void phase_coefficients(const double* z);
   bool evaluate(const double* z, bool with_jacobian);
-  void setup_hessian();
   double row_margin(const IntervalSetup& iv, const RowSpec& spec) const;
   int local_of(const IntervalSetup& iv, int var) const {
     const auto it = std::lower_bound(iv.locals.begin(), iv.locals.end(), var);
@@ -296,7 +285,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   grad_.setZero(layout_.variable_count());
   jac_.setZero(nonzeros_);
   residual_.setZero(residuals_);
-  setup_hessian();
+  build_hessian_structure(intervals_, layout_.variable_count(), hess_rows_, hess_cols_);
+  hess_blocks_.resize(intervals_.size());
   for (const PostureCost::Term& t : posture_.terms()) {
     int e = -1;  // the diagonal entry (t.var, t.var): in the structure, sorted by row
     const auto row = std::equal_range(hess_rows_.begin(), hess_rows_.end(), t.var);
@@ -324,32 +314,6 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     w.residual_jacobian.setZero(most_residuals, most_locals);
     w.row_entries.assign(static_cast<std::size_t>(most_locals), 0.0);
   }
-}
-
-// The Hessian's entries: every pair of variables that share an interval (the lower triangle).
-template <int N, bool Grid>
-void MotionProblemImpl<N, Grid>::setup_hessian() {
-  const long n = layout_.variable_count();
-  std::vector<long> keys;
-  for (const IntervalSetup& iv : intervals_)
-    for (std::size_t a = 0; a < iv.locals.size(); ++a)
-      for (std::size_t b = 0; b <= a; ++b) keys.push_back(iv.locals[a] * n + iv.locals[b]);
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  if (keys.size() > 2'000'000'000UL) throw std::invalid_argument("problem too large");
-  for (const long key : keys) {
-    hess_rows_.push_back(static_cast<int>(key / n));
-    hess_cols_.push_back(static_cast<int>(key % n));
-  }
-  for (IntervalSetup& iv : intervals_) {
-    iv.hessian_index.clear();
-    for (std::size_t a = 0; a < iv.locals.size(); ++a)
-      for (std::size_t b = 0; b <= a; ++b)
-        iv.hessian_index.push_back(static_cast<int>(
-            std::lower_bound(keys.begin(), keys.end(), iv.locals[a] * n + iv.locals[b]) -
-            keys.begin()));
-  }
-  hess_blocks_.resize(intervals_.size());
 }
 
 template <int N, bool Grid>
@@ -905,14 +869,7 @@ std::vector<MarginShortfall> MotionProblemImpl<N, Grid>::margin_shortfalls(int c
 
 template <int N, bool Grid>
 ConstraintInfo MotionProblemImpl<N, Grid>::describe(int row) const {
-  if (row < small_rows_) return layout_.small_rows()[static_cast<std::size_t>(row)].info;
-  const auto it = std::upper_bound(intervals_.begin(), intervals_.end(), row,
-                                   [](int r, const IntervalSetup& iv) { return r < iv.row_begin; });
-  const IntervalSetup& iv = *(it - 1);
-  const RowSpec& spec = phases_[static_cast<std::size_t>(iv.phase)]
-                            .rows[static_cast<std::size_t>(row - iv.row_begin)];
-  return {family_of(spec).name(), iv.phase, iv.index,
-          iv.end_knot ? spec.what + " at the phase end" : spec.what};
+  return describe_row(row, layout_.small_rows(), intervals_, phases_, families_);
 }
 
 }  // namespace mcpc::planner::detail
