@@ -194,7 +194,7 @@ class PhaseRows {
   int add_point_frame(int frame);
 
   // Adds the row once per control point of an interval (taylor: 0..N; grid: once), with its
-  // terms; `family` set by the caller's index. Returns the index of the first row added.
+  // terms; spec.family is set to the family adding it. Returns the index of the first row added.
   int add(RowSpec spec, const std::vector<Term>& terms);
 
   // Set by the problem while a family adds rows.
