@@ -1,6 +1,7 @@
-// MotionProblem for one Taylor order N and expansion point: the per-interval constraint rows and
-// the torque cost on top of ProblemLayout. Instantiated in motion_problem_orders.cpp. Private to
-// planner/nlp.
+// MotionProblem for one Taylor order N and expansion point: the interval evaluation that puts
+// the constraint families' rows (constraints/, one file per family) and the cost terms (costs/)
+// on top of ProblemLayout. Instantiated in motion_problem_taylor{4,5,6}.cpp and
+// motion_problem_grid.cpp. Private to planner/nlp.
 //
 // Per interval, its parameters (4 local control points per coordinate, the duration, the shares
 // at the phase ends) map to a short list L of NLP variables (the free control points, and for a
@@ -25,6 +26,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "constraints/constraint_family.hpp"
+#include "costs/cost_term.hpp"
+#include "costs/torque_cost.hpp"
 #include "mcpc/model/robot.hpp"
 #include "mcpc/planner/interval_jacobian.hpp"
 #include "mcpc/planner/interval_kinematics.hpp"
@@ -34,45 +38,9 @@
 #include "partitioned_quasi_newton.hpp"
 #include "posture_cost.hpp"
 #include "problem_layout.hpp"
+#include "problem_structure.hpp"
 
 namespace mcpc::planner::detail {
-
-const char* component_name(int e);
-
-enum class Family { torque, normal_force, friction, contact_position, contact_orientation, swing };
-
-inline const char* family_name(Family f) {
-  switch (f) {
-    case Family::torque:
-      return "torque";
-    case Family::normal_force:
-      return "normal force";
-    case Family::friction:
-      return "friction";
-    case Family::contact_position:
-      return "contact position";
-    case Family::contact_orientation:
-      return "contact orientation";
-    case Family::swing:
-      return "swing clearance";
-  }
-  return "?";
-}
-
-// A body that starts in the air this far above its clearance over the surface it lands on keeps
-// that clearance from phase 0's first interval (its swing rows; setup_phase), m.
-inline constexpr double kStartAllowance = 0.005;
-
-// ∫₀¹ b_i b_j ds for the order-N Bernstein basis: C(N,i) C(N,j) / ((2N+1) C(2N, i+j)).
-template <int N>
-Eigen::Matrix<double, N + 1, N + 1> bernstein_gram() {
-  Eigen::Matrix<double, N + 1, N + 1> G;
-  for (int i = 0; i <= N; ++i)
-    for (int j = 0; j <= N; ++j)
-      G(i, j) = taylor::detail::binomial(N, i) * taylor::detail::binomial(N, j) /
-                ((2 * N + 1) * taylor::detail::binomial(2 * N, i + j));
-  return G;
-}
 
 template <int N, bool Grid>
 class MotionProblemImpl final : public MotionProblem {
@@ -114,59 +82,12 @@ class MotionProblemImpl final : public MotionProblem {
   double update_margins(const double* z, bool cap) override;
   std::vector<MarginShortfall> margin_shortfalls(int count) const override;
   ConstraintInfo describe(int row) const override;
-  Plan plan(const double* z) const override {
-    layout_.load(z);
-    return layout_.plan(z);
-  }
+  Plan plan(const double* z) const override { return layout_.plan(z); }
   CostBreakdown cost_breakdown(const double* z) override;
   EvaluationTimes times() const override { return times_; }
   void reset_times() override { times_ = {}; }
 
  private:
-  struct Term {
-    int source = 0;  // 0: dynamics, 1: kinematics
-    int output = 0;
-    double coefficient = 1.0;
-  };
-  struct RowSpec {
-    Family family = Family::torque;
-    int m = 0;  // control point (taylor) or 0 (grid: the value at the interval's start)
-    int term_begin = 0, term_count = 0;
-    double lower = 0.0, upper = 0.0;  // without margins
-    double scale = 1.0;
-    double range = 1.0;    // natural range, for the margin cap (unscaled)
-    bool relaxed = false;  // at a vanishing-force end: the margin widens instead of tightening
-    int placement = -1;    // contact rows: the placement; position rows: its component
-    int component = -1;
-    // Swing rows: intervals before first_after keep the clearance above the surface left
-    // (ground_before), the others above the one landed on (ground_after); the first (last)
-    // interval only keeps the points above that surface when the body leaves (lands) there.
-    bool relax_first = false, relax_last = false;
-    double ground_before = 0.0, ground_after = 0.0;
-    int first_after = 0;
-    std::string what;
-  };
-  struct PhaseSetup {
-    std::vector<ContactSurfacePoints> surfaces;
-    std::vector<KinematicFrame> frames;
-    std::vector<int> frame_of_active;  // kinematic frame of each active placement
-    std::vector<RowSpec> rows;
-    std::vector<Term> terms;
-    std::vector<int> orientation_rows;  // indices in rows
-    int torque_outputs = 0;
-    int residuals = 0;  // cost residuals per interval (residuals_of)
-  };
-  struct IntervalSetup {
-    int phase = 0, index = 0;
-    bool end_knot = false;  // grid: the rows of the phase's final knot, on its last interval
-    int row_begin = 0;
-    long jac_begin = 0;
-    std::vector<int> locals;                   // L: sorted global variables
-    std::vector<std::vector<int>> row_locals;  // per row: indices into locals
-    std::vector<int> placement_free_local;     // per (active a, component e): local or −1
-    int residual_begin = 0;                    // its cost residuals (torque, contact, jerk)
-    std::vector<int> hessian_index;  // per local pair l ≥ l' (packed l(l+1)/2 + l'): entry
-  };
   struct Workspace {
     std::vector<std::unique_ptr<Dynamics>> dynamics;  // per phase
     std::vector<std::unique_ptr<Kinematics>> kinematics;
@@ -174,12 +95,13 @@ class MotionProblemImpl final : public MotionProblem {
     std::vector<std::unique_ptr<Dynamics>> dynamics_end;
     std::vector<std::unique_ptr<Kinematics>> kinematics_end;
     IntervalParameters in;
-    Eigen::MatrixXd coefficients, rho_dyn, jac_dyn, rho_kin, jac_kin, jl_dyn, jl_kin;
+    Eigen::MatrixXd coefficients;
+    // Per interval source: ρ (outputs × points), ∂ρ/∂(parameters) and ∂ρ/∂(locals).
+    std::array<Eigen::MatrixXd, kIntervalSources> rho, jac, jl;
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
     Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
     std::vector<double> row_entries;    // one row's Jacobian entries, while they are summed
-    double contact_sq = 0.0;  // Σ weight · (error / ε)² of the interval's contact rows
     bool ok = true;
   };
 
@@ -188,28 +110,47 @@ class MotionProblemImpl final : public MotionProblem {
   void fill_parameters(const IntervalSetup& iv, Workspace& w, const double* z) const;
   void phase_coefficients(const double* z);
   bool evaluate(const double* z, bool with_jacobian);
-  int residuals_of(const PhaseSetup& ph) const;
-  void setup_hessian();
   double row_margin(const IntervalSetup& iv, const RowSpec& spec) const;
   int local_of(const IntervalSetup& iv, int var) const {
     const auto it = std::lower_bound(iv.locals.begin(), iv.locals.end(), var);
     return it != iv.locals.end() && *it == var ? static_cast<int>(it - iv.locals.begin()) : -1;
   }
-  static bool is_contact_row(const RowSpec& spec) {
-    return spec.family == Family::contact_position || spec.family == Family::contact_orientation;
+  const RowFamily& family_of(const RowSpec& spec) const {
+    return *families_[static_cast<std::size_t>(spec.family)];
   }
+  bool regularised(const RowSpec& spec) const {
+    return regularised_[static_cast<std::size_t>(spec.family)];
+  }
+  // Where a row of an interval is evaluated, for its family's hooks.
+  RowSite row_site(const IntervalSetup& iv, const RowSpec& spec) const {
+    RowSite site;
+    site.phase = iv.phase;
+    site.interval = iv.index;
+    site.end_knot = iv.end_knot;
+    site.phase_start = iv.index == 0 && spec.m == 0 && !iv.end_knot;
+    site.phase_end = Grid ? iv.end_knot : iv.index == kIntervalsPerPhase - 1 && spec.m == N;
+    return site;
+  }
+  static constexpr int kDyn = source_index(IntervalSource::dynamics);
+  static constexpr int kKin = source_index(IntervalSource::kinematics);
   TaylorExpansion expansion() const {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
   }
 
-  const Scenario& scenario_;
-  ProblemOptions options_;
-  mutable ProblemLayout layout_;
+  const Scenario scenario_;  // the problem's own copy: the layout and the families refer to it
+  const ProblemOptions options_;
+  ProblemLayout layout_;
   // The posture and final-posture terms: their residuals follow the intervals', their Hessian
   // entries are the diagonal ones of their variables (posture_hessian_index_, per term).
   PostureCost posture_;
   int posture_residual_begin_ = 0;
   std::vector<int> posture_hessian_index_;
+  // The constraint families (constraints/families.cpp) and, per family, whether the contact
+  // regularisation penalises its rows.
+  std::vector<std::unique_ptr<RowFamily>> families_;
+  std::vector<bool> regularised_;
+  std::vector<std::unique_ptr<CostTerm>> costs_;
+  std::vector<const CostTerm*> row_costs_;  // the terms that take a part of the rows' entries
   std::vector<PhaseSetup> phases_;
   std::vector<IntervalSetup> intervals_;
   std::vector<int> schedule_;  // the intervals in the order the pool takes them
@@ -217,9 +158,6 @@ class MotionProblemImpl final : public MotionProblem {
   long small_nonzeros_ = 0;
   int rows_ = 0;
   int nonzeros_ = 0;
-  double weight_N_ = 1.0;  // m·g
-  Eigen::Matrix<double, M, M> gram_;
-  Eigen::Matrix<double, M, M> gram_root_;  // Lᵀ with gram_ = L Lᵀ: ρᵀGρ = |Lᵀρ|²
   ThreadPool pool_;
   std::vector<Workspace> workspaces_;
   // Current coefficients of the orientation rows (per phase, parallel to terms) and their
@@ -227,7 +165,7 @@ class MotionProblemImpl final : public MotionProblem {
   std::vector<std::vector<double>> coefficients_;
   std::vector<std::vector<std::array<double, 3>>> coefficient_derivatives_;
   // Per interval: the margins of its dynamics and kinematics outputs.
-  std::vector<Eigen::VectorXd> margin_dyn_, margin_kin_;
+  std::vector<std::array<Eigen::VectorXd, kIntervalSources>> margins_;  // [interval][source]
   bool margins_capped_ = false;
   bool measured_at_solution_ = false;  // the margins were last measured uncapped (at a solution)
   // Per row, at the last update_margins: (shortfall, margin before, margin after), scaled.
@@ -243,12 +181,7 @@ class MotionProblemImpl final : public MotionProblem {
   Eigen::VectorXd residual_;
   std::vector<int> hess_rows_, hess_cols_;
   std::vector<Eigen::MatrixXd> hess_blocks_;
-  // Per interval: its cost, its cost gradient over its locals and the duration's part.
-  struct IntervalCost {
-    double cost = 0.0, duration = 0.0;
-    double contact = 0.0;  // the contact regularisation's part of cost
-    Eigen::VectorXd gradient;
-  };
+  // Per interval: its share of the cost and of the gradient (costs/cost_term.hpp).
   std::vector<IntervalCost> interval_costs_;
   bool hessian_mode_ = false, hessian_valid_ = false;
   // The constraints' curvature, one element per interval (lagrangian_hessian).
@@ -263,26 +196,34 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
                                               const ProblemOptions& options)
     : scenario_(scenario),
       options_(options),
-      layout_(scenario, options),
-      posture_(scenario, layout_),
-      gram_(bernstein_gram<N>()),
+      layout_(scenario_, options_),
+      posture_(scenario_, layout_),
       pool_(options.threads > 0
                 ? options.threads
                 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
-  weight_N_ = scenario.robot.model.total_mass() * 9.81;
+  families_ = make_row_families();
+  for (const auto& family : families_) regularised_.push_back(family->regularised());
+  // The cost terms, in the order of their sums: per interval torque, contact, jerk; per phase
+  // time, jerk (eq. 6.1 and the contact regularisation; posture_ adds the posture terms).
+  costs_.push_back(std::make_unique<TorqueCost<N, Grid>>(scenario_.cost.torque));
+  costs_.push_back(make_contact_regularisation(options_.contact_regularisation, Grid, M));
+  costs_.push_back(make_time_cost(scenario_.cost.time));
+  costs_.push_back(make_jerk_cost(scenario_.cost.jerk));
+  for (const auto& cost : costs_)
+    if (cost->has_row_gradient()) row_costs_.push_back(cost.get());
   for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
   workspaces_.resize(static_cast<std::size_t>(pool_.size()));
   for (Workspace& w : workspaces_) {
     for (int k = 0; k < layout_.phases(); ++k) {
       const PhaseSetup& ph = phases_[static_cast<std::size_t>(k)];
       w.dynamics.push_back(
-          std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces, expansion()));
+          std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces, expansion()));
       w.kinematics.push_back(std::make_unique<Kinematics>(
-          scenario.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
+          scenario_.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
       if (!Grid) continue;
-      w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario.robot.model, ph.surfaces,
+      w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces,
                                                           TaylorExpansion::interval_end));
-      w.kinematics_end.push_back(std::make_unique<Kinematics>(scenario.robot.model, ph.frames,
+      w.kinematics_end.push_back(std::make_unique<Kinematics>(scenario_.robot.model, ph.frames,
                                                               static_cast<int>(ph.surfaces.size()),
                                                               TaylorExpansion::interval_end));
     }
@@ -322,18 +263,15 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   };
   std::stable_sort(schedule_.begin(), schedule_.end(),
                    [&](int a, int b) { return entries(a) > entries(b); });
-  margin_dyn_.resize(intervals_.size());
-  margin_kin_.resize(intervals_.size());
+  margins_.resize(intervals_.size());
   for (std::size_t v = 0; v < intervals_.size(); ++v) {
     const PhaseSetup& ph = phases_[static_cast<std::size_t>(intervals_[v].phase)];
-    margin_dyn_[v].setZero(ph.torque_outputs + 3 * [&] {
+    margins_[v][kDyn].setZero(ph.torque_outputs + 3 * [&] {
       int points = 0;
       for (const auto& s : ph.surfaces) points += static_cast<int>(s.frames.size());
       return points;
     }());
-    int kin = 0;
-    for (const auto& f : ph.frames) kin += f.orientation ? 12 : 3;
-    margin_kin_[v].setZero(kin);
+    margins_[v][kKin].setZero(ph.kinematic_outputs);
   }
   coefficients_.resize(phases_.size());
   coefficient_derivatives_.resize(phases_.size());
@@ -346,9 +284,9 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   g_.setZero(rows_);
   grad_.setZero(layout_.variable_count());
   jac_.setZero(nonzeros_);
-  gram_root_ = gram_.llt().matrixL().transpose();
   residual_.setZero(residuals_);
-  setup_hessian();
+  build_hessian_structure(intervals_, layout_.variable_count(), hess_rows_, hess_cols_);
+  hess_blocks_.resize(intervals_.size());
   for (const PostureCost::Term& t : posture_.terms()) {
     int e = -1;  // the diagonal entry (t.var, t.var): in the structure, sorted by row
     const auto row = std::equal_range(hess_rows_.begin(), hess_rows_.end(), t.var);
@@ -378,226 +316,14 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   }
 }
 
-// Per interval: one torque residual per joint and control point (grid: per joint), one per
-// contact row, one jerk residual per free joint.
-template <int N, bool Grid>
-int MotionProblemImpl<N, Grid>::residuals_of(const PhaseSetup& ph) const {
-  int count = ph.torque_outputs * (Grid ? 1 : M);
-  for (const RowSpec& spec : ph.rows) count += is_contact_row(spec);
-  for (int c = 6; c < layout_.coordinates(); ++c) count += !layout_.locked(c);
-  return count;
-}
-
-// The Hessian's entries: every pair of variables that share an interval (the lower triangle).
-template <int N, bool Grid>
-void MotionProblemImpl<N, Grid>::setup_hessian() {
-  const long n = layout_.variable_count();
-  std::vector<long> keys;
-  for (const IntervalSetup& iv : intervals_)
-    for (std::size_t a = 0; a < iv.locals.size(); ++a)
-      for (std::size_t b = 0; b <= a; ++b) keys.push_back(iv.locals[a] * n + iv.locals[b]);
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
-  if (keys.size() > 2'000'000'000UL) throw std::invalid_argument("problem too large");
-  for (const long key : keys) {
-    hess_rows_.push_back(static_cast<int>(key / n));
-    hess_cols_.push_back(static_cast<int>(key % n));
-  }
-  for (IntervalSetup& iv : intervals_) {
-    iv.hessian_index.clear();
-    for (std::size_t a = 0; a < iv.locals.size(); ++a)
-      for (std::size_t b = 0; b <= a; ++b)
-        iv.hessian_index.push_back(static_cast<int>(
-            std::lower_bound(keys.begin(), keys.end(), iv.locals[a] * n + iv.locals[b]) -
-            keys.begin()));
-  }
-  hess_blocks_.resize(intervals_.size());
-}
-
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::setup_phase(int k) {
-  const Scenario& s = scenario_;
-  const model::Model& model = s.robot.model;
-  const Phase& phase = s.phases[static_cast<std::size_t>(k)];
-  PhaseSetup ph;
-  const int n = model.joint_count();
-  ph.torque_outputs = n;
-  const int rows_per_output = Grid ? 1 : M;
-  auto add_row = [&](RowSpec spec, std::initializer_list<Term> terms) {
-    for (int m = 0; m < rows_per_output; ++m) {
-      RowSpec r = spec;
-      r.m = m;
-      r.term_begin = static_cast<int>(ph.terms.size());
-      r.term_count = static_cast<int>(terms.size());
-      for (const Term& t : terms) ph.terms.push_back(t);
-      ph.rows.push_back(r);
-    }
-  };
-  // Torques.
-  for (int j = 0; j < n; ++j) {
-    const double limit = model.limits[static_cast<std::size_t>(j)].effort_max;
-    if (!std::isfinite(limit)) continue;
-    RowSpec spec;
-    spec.family = Family::torque;
-    spec.lower = -limit;
-    spec.upper = limit;
-    spec.scale = 1.0 / limit;
-    spec.range = 2.0 * limit;
-    spec.what = model.bodies[static_cast<std::size_t>(j + 1)].joint_name;
-    add_row(spec, {{0, j, 1.0}});
+  PhaseSetup ph = build_phase(scenario_, layout_, families_, k, Grid ? 1 : M);
+  ph.residuals = 0;
+  for (const auto& cost : costs_) {
+    ph.cost_residuals.push_back(cost->interval_residuals(ph, layout_));
+    ph.residuals += ph.cost_residuals.back();
   }
-  // Contact points of the active placements: normal force bounds and the inscribed pyramid.
-  int point = 0;
-  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const int p = phase.placements[a];
-    const Placement& placement = s.placements[static_cast<std::size_t>(p)];
-    const ContactBody& body = s.contacts[static_cast<std::size_t>(placement.body)];
-    ph.surfaces.push_back({body.points, 1000.0});
-    const double mu = placement.friction / std::sqrt(2.0);
-    for (std::size_t q = 0; q < body.points.size(); ++q, ++point) {
-      const int fx = n + 3 * point, fy = fx + 1, fz = fx + 2;
-      const std::string what = body.name + " point " + std::to_string(q);
-      RowSpec normal;
-      normal.family = Family::normal_force;
-      normal.lower = body.min_normal_force_N;
-      normal.upper = std::isfinite(body.max_normal_force_N) ? body.max_normal_force_N : 2e19;
-      normal.scale = 1.0 / weight_N_;
-      normal.range = weight_N_;
-      normal.placement = p;
-      normal.what = what;
-      RowSpec friction = normal;
-      friction.family = Family::friction;
-      friction.lower = 0.0;
-      friction.upper = 2e19;
-      add_row(normal, {{0, fz, 1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fx, -1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fx, 1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fy, -1.0}});
-      add_row(friction, {{0, fz, mu}, {0, fy, 1.0}});
-    }
-  }
-  // Kinematic frames: the contact frame of every active placement, then the points of every
-  // contact body not active in this phase.
-  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const Placement& placement = s.placements[static_cast<std::size_t>(phase.placements[a])];
-    ph.frame_of_active.push_back(static_cast<int>(ph.frames.size()));
-    ph.frames.push_back({s.contacts[static_cast<std::size_t>(placement.body)].frame, true});
-  }
-  int kin_output = 0;
-  for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    const int p = phase.placements[a];
-    const Placement& placement = s.placements[static_cast<std::size_t>(p)];
-    const std::string& body = s.contacts[static_cast<std::size_t>(placement.body)].name;
-    // |error component| ≤ ε, scaled by ε.
-    auto contact_row = [&](Family family, double tolerance, int component) {
-      RowSpec spec;
-      spec.family = family;
-      spec.lower = -tolerance;
-      spec.upper = tolerance;
-      spec.scale = 1.0 / tolerance;
-      spec.range = 2.0 * tolerance;
-      spec.placement = p;
-      spec.component = component;
-      spec.what = placement.name + " (" + body + ") " + component_name(component);
-      return spec;
-    };
-    for (int e = 0; e < 3; ++e)
-      add_row(contact_row(Family::contact_position, s.position_tolerance_m, e),
-              {{1, kin_output + e, 1.0}});
-    // Orientation error e = ½ vee(E − Eᵀ), E = R_targetᵀ R: component x uses R(c,1), R(c,2) etc.
-    // The coefficients depend on the target angles and are set per evaluation
-    // (phase_coefficients).
-    for (int e = 0; e < 3; ++e) {
-      const RowSpec spec =
-          contact_row(Family::contact_orientation, s.orientation_tolerance_rad, 3 + e);
-      const int R0 = kin_output + 3;
-      std::vector<Term> terms;
-      for (int c = 0; c < 3; ++c)
-        for (int col = 0; col < 3; ++col) terms.push_back({1, R0 + 3 * c + col, 0.0});
-      for (int m = 0; m < rows_per_output; ++m) {
-        RowSpec r = spec;
-        r.m = m;
-        r.term_begin = static_cast<int>(ph.terms.size());
-        r.term_count = 9;
-        ph.terms.insert(ph.terms.end(), terms.begin(), terms.end());
-        ph.orientation_rows.push_back(static_cast<int>(ph.rows.size()));
-        ph.rows.push_back(r);
-      }
-    }
-    kin_output += 12;
-  }
-  for (std::size_t b = 0; b < s.contacts.size(); ++b) {
-    bool active = false;
-    for (int p : phase.placements)
-      active = active || s.placements[static_cast<std::size_t>(p)].body == static_cast<int>(b);
-    if (active) continue;
-    const ContactBody& body = s.contacts[b];
-    // The surfaces it leaves and lands on: the ground under the placements of the phases before
-    // and after (the floor, a platform, a table top), the floor when it has none there.
-    double ground_before = s.ground_height(Eigen::Vector3d(0.0, 0.0, -1e9));
-    double ground_after = ground_before;
-    const int left = s.placement_before(static_cast<int>(b), k);
-    const int lands = s.placement_after(static_cast<int>(b), k);
-    const bool before = left >= 0, after = lands >= 0;
-    const auto ground_under = [&](int p) {
-      return s.ground_height(s.placements[static_cast<std::size_t>(p)].target.head<3>() +
-                             Eigen::Vector3d(0, 0, 1e-3));
-    };
-    if (before) ground_before = ground_under(left);
-    if (after) ground_after = ground_under(lands);
-    // Phase 0 starts from the initial posture at rest: the height of each point there.
-    std::vector<double> start_height(body.points.size(), -1e9);
-    if (k == 0) {
-      model::Data data(model);
-      const Eigen::VectorXd& x0 = layout_.initial_coordinates();
-      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(kBaseCoordinates);
-      model::forward_kinematics<double>(
-          model, data,
-          base_state_from_coordinates<double>(Eigen::VectorXd(x0.head<kBaseCoordinates>()), zero,
-                                              zero),
-          x0.tail(n));
-      for (std::size_t q = 0; q < body.points.size(); ++q) {
-        Eigen::Matrix3d R;
-        Eigen::Vector3d p;
-        model::frame_pose(model, data, body.points[q], R, p);
-        start_height[q] = p.z();
-      }
-    }
-    for (std::size_t q = 0; q < body.points.size(); ++q) {
-      ph.frames.push_back({body.points[q], false});
-      RowSpec spec;
-      spec.family = Family::swing;
-      spec.lower = ground_before + s.swing_clearance_m;
-      spec.ground_after = ground_after;
-      // At most max_swing_height above the higher of the surfaces it leaves and lands on and, in
-      // phase 0, of its start height; a body that neither leaves nor lands on a surface around a
-      // later phase (a hand that stays in the air) has no ceiling.
-      double ceiling = std::max(before ? ground_before : -1e9, after ? ground_after : -1e9);
-      if (k == 0) ceiling = std::max(ceiling, start_height[q]);
-      spec.upper = ceiling > -1e8 ? ceiling + s.max_swing_height_m : 2e19;
-      spec.scale = 1.0 / std::max(s.swing_clearance_m, s.position_tolerance_m);
-      spec.range = std::max(s.swing_clearance_m, s.position_tolerance_m);
-      spec.relax_first = before;
-      spec.relax_last = after;
-      spec.ground_before = ground_before;
-      // Between two surfaces, half the phase above each. A body that comes from the air (the
-      // initial posture) onto a surface keeps its clearance above that surface from the second
-      // interval on, or from the first when it starts that high (with kStartAllowance to spare
-      // for the truncation margin); one that leaves a surface for the air (the final rest) keeps
-      // it above the surface left all phase. The surface it passes over on the way is the other
-      // one (a hand rising onto a table beside it went through the table's side when the first
-      // half counted the floor; docs/planner.md).
-      const bool starts_clear =
-          start_height[q] >= ground_after + s.swing_clearance_m + kStartAllowance;
-      spec.first_after = before == after ? (kIntervalsPerPhase + 1) / 2
-                         : after         ? (starts_clear ? 0 : 1)
-                                         : kIntervalsPerPhase;
-      spec.what = body.name + " point " + std::to_string(q);
-      add_row(spec, {{1, kin_output + 2, 1.0}});
-      kin_output += 3;
-    }
-  }
-  ph.residuals = residuals_of(ph);
   phases_.push_back(std::move(ph));
 }
 
@@ -628,10 +354,14 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
   }
   std::vector<int> locals;
   for (const auto& v : param_vars) locals.insert(locals.end(), v.begin(), v.end());
-  std::vector<int> free_vars;
-  for (int p : phase.placements)
-    for (int e = 0; e < 6; ++e)
-      if (layout_.free_var(p, e) >= 0) locals.push_back(layout_.free_var(p, e));
+  // The variables the rows' families add (a placement's free components).
+  std::vector<std::vector<int>> extra(ph.rows.size());
+  for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+    const RowSpec& spec = ph.rows[r];
+    if (!family_of(spec).has_extra_variables()) continue;
+    family_of(spec).extra_variables(spec, layout_, extra[r]);
+    locals.insert(locals.end(), extra[r].begin(), extra[r].end());
+  }
   std::sort(locals.begin(), locals.end());
   locals.erase(std::unique(locals.begin(), locals.end()), locals.end());
   iv.locals = locals;
@@ -649,21 +379,18 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
   std::vector<std::vector<int>> kin_locals(static_cast<std::size_t>(probe_kin.output_count()));
   for (int o = 0; o < probe_kin.output_count(); ++o)
     kin_locals[static_cast<std::size_t>(o)] = output_locals(probe_kin.dependence(), o);
-  for (const RowSpec& spec : ph.rows) {
+  const std::array<const std::vector<std::vector<int>>*, kIntervalSources> source_locals = {
+      &dyn_locals, &kin_locals};
+  for (std::size_t r = 0; r < ph.rows.size(); ++r) {
+    const RowSpec& spec = ph.rows[r];
     std::vector<int> row;
     for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
       const Term& term = ph.terms[static_cast<std::size_t>(t)];
-      const auto& from = term.source == 0 ? dyn_locals[static_cast<std::size_t>(term.output)]
-                                          : kin_locals[static_cast<std::size_t>(term.output)];
+      const auto& from = (*source_locals[static_cast<std::size_t>(
+          source_index(term.source))])[static_cast<std::size_t>(term.output)];
       row.insert(row.end(), from.begin(), from.end());
     }
-    if (spec.family == Family::contact_position &&
-        layout_.free_var(spec.placement, spec.component) >= 0)
-      row.push_back(local_of(iv, layout_.free_var(spec.placement, spec.component)));
-    if (spec.family == Family::contact_orientation)
-      for (int e = 3; e < 6; ++e)
-        if (layout_.free_var(spec.placement, e) >= 0)
-          row.push_back(local_of(iv, layout_.free_var(spec.placement, e)));
+    for (const int var : extra[r]) row.push_back(local_of(iv, var));
     std::sort(row.begin(), row.end());
     row.erase(std::unique(row.begin(), row.end()), row.end());
     iv.row_locals.push_back(std::move(row));
@@ -686,47 +413,16 @@ void MotionProblemImpl<N, Grid>::fill_parameters(const IntervalSetup& iv, Worksp
   }
 }
 
-// Orientation rows: e = ½ vee(R_tᵀ R − Rᵀ R_t) with R_t = Rz(ψ) Ry(θ) Rx(φ) of the placement:
-//   e_x = ½ Σ_c (R_t(c,2) R(c,1) − R_t(c,1) R(c,2)),  e_y = ½ Σ_c (R_t(c,0) R(c,2) − R_t(c,2)
-//   R(c,0)), e_z = ½ Σ_c (R_t(c,1) R(c,0) − R_t(c,0) R(c,1)).
+// The coefficients of the rows whose families make them depend on z (contact orientation).
 template <int N, bool Grid>
 void MotionProblemImpl<N, Grid>::phase_coefficients(const double* z) {
   for (std::size_t k = 0; k < phases_.size(); ++k) {
     const PhaseSetup& ph = phases_[k];
-    for (const int r : ph.orientation_rows) {
+    for (const int r : ph.varying_rows) {
       const RowSpec& spec = ph.rows[static_cast<std::size_t>(r)];
-      const Eigen::Matrix<double, 6, 1> pose = layout_.placement_pose(spec.placement, z);
-      const double cr = std::cos(pose(3)), sr = std::sin(pose(3));
-      const double cp = std::cos(pose(4)), sp = std::sin(pose(4));
-      const double cy = std::cos(pose(5)), sy = std::sin(pose(5));
-      Eigen::Matrix3d Rx, Ry, Rz, dRx, dRy, dRz;
-      Rx << 1, 0, 0, 0, cr, -sr, 0, sr, cr;
-      Ry << cp, 0, sp, 0, 1, 0, -sp, 0, cp;
-      Rz << cy, -sy, 0, sy, cy, 0, 0, 0, 1;
-      dRx << 0, 0, 0, 0, -sr, -cr, 0, cr, -sr;
-      dRy << -sp, 0, cp, 0, 0, 0, -cp, 0, -sp;
-      dRz << -sy, -cy, 0, cy, -sy, 0, 0, 0, 0;
-      const std::array<Eigen::Matrix3d, 4> Rt = {Rz * Ry * Rx, Rz * Ry * dRx, Rz * dRy * Rx,
-                                                 dRz * Ry * Rx};
-      const int e = spec.component - 3;
-      // (column of R used with +, column of R_t with it), (column with −, its R_t column).
-      static const int plus_col[3] = {1, 2, 0}, plus_t[3] = {2, 0, 1};
-      static const int minus_col[3] = {2, 0, 1}, minus_t[3] = {1, 2, 0};
-      std::vector<double>& coef = coefficients_[k];
-      auto& dcoef = coefficient_derivatives_[k];
-      for (int c = 0; c < 3; ++c)
-        for (int col = 0; col < 3; ++col) {
-          const std::size_t t = static_cast<std::size_t>(spec.term_begin + 3 * c + col);
-          for (int d = 0; d < 4; ++d) {
-            double value = 0.0;
-            if (col == plus_col[e]) value += 0.5 * Rt[static_cast<std::size_t>(d)](c, plus_t[e]);
-            if (col == minus_col[e]) value -= 0.5 * Rt[static_cast<std::size_t>(d)](c, minus_t[e]);
-            if (d == 0)
-              coef[t] = value;
-            else
-              dcoef[t][static_cast<std::size_t>(d - 1)] = value;
-          }
-        }
+      const std::size_t t = static_cast<std::size_t>(spec.term_begin);
+      family_of(spec).coefficients(spec, layout_, z, coefficients_[k].data() + t,
+                                   coefficient_derivatives_[k].data() + t);
     }
   }
 }
@@ -739,11 +435,10 @@ double MotionProblemImpl<N, Grid>::row_margin(const IntervalSetup& iv, const Row
   double margin = 0.0;
   for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
     const Term& term = ph.terms[static_cast<std::size_t>(t)];
+    // The term's coefficient at the last phase_coefficients (constant ones never change).
     const double coef =
-        spec.family == Family::contact_orientation
-            ? coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)]
-            : term.coefficient;
-    const Eigen::VectorXd& m = term.source == 0 ? margin_dyn_[v] : margin_kin_[v];
+        coefficients_[static_cast<std::size_t>(iv.phase)][static_cast<std::size_t>(t)];
+    const Eigen::VectorXd& m = margins_[v][static_cast<std::size_t>(source_index(term.source))];
     margin += std::abs(coef) * m(term.output);
   }
   if (margins_capped_) margin = std::min(margin, options_.margin_cap * spec.range);
@@ -766,24 +461,11 @@ void MotionProblemImpl<N, Grid>::bounds(double* z_lower, double* z_upper, double
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double lower = spec.lower, upper = spec.upper;
-      if (spec.family == Family::swing) {
-        const double ground = iv.index >= spec.first_after ? spec.ground_after : spec.ground_before;
-        lower = ground + scenario_.swing_clearance_m;
-        if ((spec.relax_first && iv.index == 0) ||
-            (spec.relax_last && iv.index == kIntervalsPerPhase - 1))
-          lower = ground;
-      }
+      const RowFamily& family = family_of(spec);
+      const RowSite site = row_site(iv, spec);
+      family.interval_bounds(spec, site, lower, upper);
       double margin = row_margin(iv, spec);
-      // Friction and normal-force rows at an end where the contact's share is fixed at zero: the
-      // force is zero there on the true model, so its control point carries only the truncation
-      // error; the margin widens the row instead of tightening it (docs/planner.md).
-      if (spec.family == Family::friction || spec.family == Family::normal_force) {
-        const bool made = scenario_.made_at_start(spec.placement, iv.phase);
-        const bool broken = scenario_.broken_at_end(spec.placement, iv.phase);
-        const bool at_start = iv.index == 0 && spec.m == 0 && !iv.end_knot;
-        const bool at_end = Grid ? iv.end_knot : iv.index == kIntervalsPerPhase - 1 && spec.m == N;
-        if ((made && at_start) || (broken && at_end)) margin = -margin;
-      }
+      if (family.margin_widens(spec, site)) margin = -margin;
       if (lower > -1e19) lower += margin;
       if (upper < 1e19) upper -= margin;
       if (lower > upper) lower = upper = 0.5 * (lower + upper);
@@ -804,7 +486,6 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   z_cached_ = Eigen::Map<const Eigen::VectorXd>(z, nz);
   layout_.load(z);
   phase_coefficients(z);
-  const double a = scenario_.cost.torque;
   for (Workspace& w : workspaces_) w.ok = true;
   double* jac = jac_.data();
   double* g = g_.data();
@@ -824,44 +505,15 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         *(iv.end_knot ? w.kinematics_end : w.kinematics)[static_cast<std::size_t>(iv.phase)];
     fill_parameters(iv, w, z);
     const bool ok = with_jacobian
-                        ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho_dyn, w.jac_dyn)
-                        : dyn.evaluate(w.in, w.coefficients, w.rho_dyn);
+                        ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho[kDyn], w.jac[kDyn])
+                        : dyn.evaluate(w.in, w.coefficients, w.rho[kDyn]);
     if (!ok) {
       w.ok = false;
       return;
     }
-    kin.evaluate(w.in, w.rho_kin, with_jacobian ? &w.jac_kin : nullptr);
+    kin.evaluate(w.in, w.rho[kKin], with_jacobian ? &w.jac[kKin] : nullptr);
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
-    const double h = w.in.phase_s / kIntervalsPerPhase;
-    // The contact regularisation: weight · h · (error / ε)² per contact row (docs/planner.md).
-    // The final knot of a grid phase only carries constraints: the cost sums over interval starts.
-    const double contact_weight =
-        iv.end_knot ? 0.0 : options_.contact_regularisation / (Grid ? 1 : M);
-    const double a_iv = iv.end_knot ? 0.0 : a;
     const int at = iv.end_knot ? N : 0;  // grid: the column of ρ at the knot
-    w.contact_sq = 0.0;
-    // Torque cost: a h ∫₀¹ Σ_j P_j(s)² ds = a h Σ_j ρ_jᵀ G ρ_j (taylor); a h Σ_j τ_j(0)² (grid).
-    double torque_sq = 0.0;
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        torque_sq += w.rho_dyn(j, 0) * w.rho_dyn(j, 0);
-      } else {
-        const Eigen::Matrix<double, M, 1> r = w.rho_dyn.row(j).transpose();
-        torque_sq += r.dot(gram_ * r);
-      }
-    }
-    share.cost += a_iv * h * torque_sq;
-    // The cost's residuals: torque (√(a h) Lᵀρ_j), contact rows (in the loop below), jerk.
-    double* residual = residual_.data() + iv.residual_begin;
-    const double root_a = std::sqrt(a_iv * h), root_c = std::sqrt(contact_weight * h);
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        *residual++ = root_a * w.rho_dyn(j, 0);
-      } else {
-        const Eigen::Matrix<double, M, 1> r = gram_root_ * w.rho_dyn.row(j).transpose();
-        for (int m = 0; m < M; ++m) *residual++ = root_a * r(m);
-      }
-    }
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
       const RowSpec& spec = ph.rows[r];
       double value = 0.0;
@@ -869,40 +521,47 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const int t = spec.term_begin +
                       (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
-        const Eigen::MatrixXd& rho = term.source == 0 ? w.rho_dyn : w.rho_kin;
+        const Eigen::MatrixXd& rho = w.rho[static_cast<std::size_t>(source_index(term.source))];
         value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m + at);
       }
-      if (spec.family == Family::contact_position)
-        value -= layout_.placement_pose(spec.placement, z)(spec.component);
+      const RowFamily& family = family_of(spec);
+      if (family.has_target()) value -= family.target(spec, layout_, z);
       g[static_cast<std::size_t>(iv.row_begin) + r] = value * spec.scale;
-      if (is_contact_row(spec)) {
-        const double e = value * spec.scale;
-        share.cost += contact_weight * h * e * e;
-        w.contact_sq += contact_weight * e * e;
-        *residual++ = root_c * e;
-      }
     }
-    // Jerk (the cost itself is ProblemLayout::jerk_and_time_cost's): √b (Σ_m p_{i+m} d_m) h^(−5/2).
-    const int nc = layout_.coordinates();
-    const Eigen::Matrix4d d3 = segment_basis(iv.index, 3, 1.0);
-    const Eigen::MatrixXd& pts = layout_.points(iv.phase);
-    const double jerk_scale =
-        iv.end_knot ? 0.0 : std::sqrt(scenario_.cost.jerk) * std::pow(h, -2.5);
-    for (int c = 6; c < nc; ++c) {
-      if (layout_.locked(c)) continue;
-      double sum = 0.0;
-      for (int m = 0; m < 4; ++m) sum += pts(c, iv.index + m) * d3(m, 0);
-      *residual++ = jerk_scale * sum;
+    // The cost terms' parts of this interval: values and residuals (torque, contact, jerk).
+    IntervalCostContext context;
+    context.layout = &layout_;
+    context.phase = &ph;
+    context.locals = &iv.locals;
+    context.row_locals = &iv.row_locals;
+    context.regularised = &regularised_;
+    context.phase_index = iv.phase;
+    context.interval = iv.index;
+    context.end_knot = iv.end_knot;
+    context.T = w.in.phase_s;
+    context.h = w.in.phase_s / kIntervalsPerPhase;
+    context.duration_local = local_of(iv, layout_.duration_var(iv.phase));
+    for (int source = 0; source < kIntervalSources; ++source) {
+      context.rho[static_cast<std::size_t>(source)] = &w.rho[static_cast<std::size_t>(source)];
+      context.jl[static_cast<std::size_t>(source)] = &w.jl[static_cast<std::size_t>(source)];
     }
-    share.contact = h * w.contact_sq;
+    context.g = g + iv.row_begin;
+    context.entries = jac + iv.jac_begin;
+    context.share = &share;
+    double* residual = residual_.data() + iv.residual_begin;
+    for (std::size_t c = 0; c < costs_.size(); ++c) {
+      costs_[c]->interval_value(context, residual);
+      residual += ph.cost_residuals[c];
+    }
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
+    const int nc = layout_.coordinates();
     const int nl = static_cast<int>(iv.locals.size());
-    w.jl_dyn.setZero(w.jac_dyn.rows(), nl);
-    w.jl_kin.setZero(w.jac_kin.rows(), nl);
+    w.jl[kDyn].setZero(w.jac[kDyn].rows(), nl);
+    w.jl[kKin].setZero(w.jac[kKin].rows(), nl);
     auto chain = [&](int column, int local, double d) {
-      w.jl_dyn.col(local).noalias() += d * w.jac_dyn.col(column);
-      if (column < 4 * nc) w.jl_kin.col(local).noalias() += d * w.jac_kin.col(column);
+      w.jl[kDyn].col(local).noalias() += d * w.jac[kDyn].col(column);
+      if (column < 4 * nc) w.jl[kKin].col(local).noalias() += d * w.jac[kKin].col(column);
     };
     for (int c = 0; c < nc; ++c)
       for (int kk = 0; kk < 4; ++kk) {
@@ -918,22 +577,12 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       chain(dyn.beta_end_column(static_cast<int>(s)),
             local_of(iv, layout_.share_var(iv.phase, static_cast<int>(s), true)), 1.0);
     }
-    // Torque cost gradient.
-    Eigen::VectorXd& grad = share.gradient;  // over the locals
-    grad.setZero(nl);
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        for (int l = 0; l < nl; ++l)
-          grad(l) += 2.0 * a_iv * h * w.rho_dyn(j, 0) * w.jl_dyn(j * M, l);
-      } else {
-        const Eigen::Matrix<double, M, 1> gr =
-            2.0 * a_iv * h * (gram_ * w.rho_dyn.row(j).transpose());
-        for (int l = 0; l < nl; ++l) grad(l) += gr.dot(w.jl_dyn.template block<M, 1>(j * M, l));
-      }
-    }
-    share.duration += a_iv / kIntervalsPerPhase * torque_sq;
+    // The cost terms' gradients over the locals (and the duration's part).
+    share.gradient.setZero(nl);
+    for (const auto& cost : costs_) cost->interval_gradient(context);
     // Row entries: each row's terms summed over all its locals, term by term (per entry the same
-    // additions in the same order as entry by entry), then what the placements add.
+    // additions in the same order as entry by entry), then what the family adds (a placement's
+    // free components), then what a cost term takes from the row (the contact regularisation).
     double* out = jac + iv.jac_begin;
     double* sums = w.row_entries.data();
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
@@ -945,74 +594,40 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const int t = spec.term_begin +
                       (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
-        const Eigen::MatrixXd& jl = term.source == 0 ? w.jl_dyn : w.jl_kin;
+        const Eigen::MatrixXd& jl = w.jl[static_cast<std::size_t>(source_index(term.source))];
         const double c = coef[static_cast<std::size_t>(t)];
         const double* row = jl.data() + (term.output * M + spec.m + at);
         const long stride = jl.outerStride();
         for (std::size_t i = 0; i < count; ++i) sums[i] += c * row[locals[i] * stride];
       }
-      for (std::size_t i = 0; i < count; ++i) {
-        const int l = locals[i];
-        double d = sums[i];
-        const int var = iv.locals[static_cast<std::size_t>(l)];
-        if (spec.family == Family::contact_position &&
-            var == layout_.free_var(spec.placement, spec.component))
-          d -= 1.0;
-        if (spec.family == Family::contact_orientation)
-          for (int e = 0; e < 3; ++e)
-            if (var == layout_.free_var(spec.placement, 3 + e))
-              for (int t = spec.term_begin; t < spec.term_begin + spec.term_count; ++t) {
-                const Term& term = ph.terms[static_cast<std::size_t>(t)];
-                d += coefficient_derivatives_[static_cast<std::size_t>(
-                         iv.phase)][static_cast<std::size_t>(t)][static_cast<std::size_t>(e)] *
-                     w.rho_kin(term.output, spec.m + at);
-              }
-        *out++ = d * spec.scale;
-        if (is_contact_row(spec))
-          grad(l) += 2.0 * contact_weight * h * g[static_cast<std::size_t>(iv.row_begin) + r] * d *
-                     spec.scale;
+      const RowFamily& family = family_of(spec);
+      if (family.has_extra_variables()) {
+        RowEvaluation evaluation;
+        evaluation.layout = &layout_;
+        for (int source = 0; source < kIntervalSources; ++source)
+          evaluation.rho[static_cast<std::size_t>(source)] =
+              &w.rho[static_cast<std::size_t>(source)];
+        evaluation.column = spec.m + at;
+        evaluation.terms = ph.terms.data();
+        evaluation.coefficient_derivatives =
+            coefficient_derivatives_[static_cast<std::size_t>(iv.phase)].data();
+        for (std::size_t i = 0; i < count; ++i)
+          family.add_extra_derivative(spec, iv.locals[static_cast<std::size_t>(locals[i])],
+                                      evaluation, sums[i]);
       }
+      for (std::size_t i = 0; i < count; ++i) *out++ = sums[i] * spec.scale;
+      for (const CostTerm* cost : row_costs_) cost->row_gradient(context, r, sums);
     }
-    share.duration += w.contact_sq / kIntervalsPerPhase;
     if (!hessian_mode_) return;
-    // Gauss–Newton: the residuals' Jacobian J over the locals, then 2 JᵀJ. A residual √(w h)·x
-    // also depends on T through √h: r / (2T); a jerk residual through h^(−5/2): −5r / (2T).
+    // Gauss–Newton: the residuals' Jacobian J over the locals, each term's rows, then 2 JᵀJ.
     auto J = w.residual_jacobian.topLeftCorner(ph.residuals, nl);
     J.setZero();
     const double* res = residual_.data() + iv.residual_begin;
-    const int duration_local = local_of(iv, layout_.duration_var(iv.phase));
-    const double T = w.in.phase_s;
     int row = 0;
-    for (int j = 0; j < ph.torque_outputs; ++j) {
-      if (Grid) {
-        J.row(row++) = root_a * w.jl_dyn.row(j * M);
-      } else {
-        J.middleRows(row, M).noalias() = root_a * gram_root_ * w.jl_dyn.middleRows(j * M, M);
-        row += M;
-      }
-    }
-    const double* values = jac + iv.jac_begin;
-    for (std::size_t r = 0; r < ph.rows.size(); ++r) {
-      const std::vector<int>& locals = iv.row_locals[r];
-      if (is_contact_row(ph.rows[r])) {
-        for (std::size_t t = 0; t < locals.size(); ++t) J(row, locals[t]) += root_c * values[t];
-        ++row;
-      }
-      values += locals.size();
-    }
-    const int torque_and_contact = row;
-    for (int c = 6; c < nc; ++c) {
-      if (layout_.locked(c)) continue;
-      for (int m = 0; m < 4; ++m) {
-        const PointExpression e = layout_.point(iv.phase, c, iv.index + m);
-        for (int t = 0; t < e.count; ++t)
-          J(row, local_of(iv, e.vars[t])) += jerk_scale * d3(m, 0) * e.grads[t];
-      }
-      ++row;
-    }
-    if (duration_local >= 0) {
-      for (int r = 0; r < torque_and_contact; ++r) J(r, duration_local) += res[r] / (2.0 * T);
-      for (int r = torque_and_contact; r < row; ++r) J(r, duration_local) += -2.5 * res[r] / T;
+    for (std::size_t c = 0; c < costs_.size(); ++c) {
+      const int count = ph.cost_residuals[c];
+      costs_[c]->interval_residual_jacobian(context, res + row, J.middleRows(row, count));
+      row += count;
     }
     Eigen::MatrixXd& H = hess_blocks_[static_cast<std::size_t>(v)];
     H.setZero(nl, nl);
@@ -1032,7 +647,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     for (std::size_t l = 0; l < locals.size(); ++l) grad_(locals[l]) += share.gradient(l);
     grad_(layout_.duration_var(intervals_[v].phase)) += share.duration;
   }
-  cost_ += layout_.jerk_and_time_cost(grad_.data());
+  // The cost terms' parts per phase (time, jerk), in one sum as eq. (6.1) orders them.
+  double phase_costs = 0.0;
+  for (int k = 0; k < layout_.phases(); ++k)
+    for (const auto& cost : costs_) cost->phase_value(layout_, k, phase_costs, grad_.data());
+  cost_ += phase_costs;
   cost_ += posture_.evaluate(z, grad_.data(), residual_.data() + posture_residual_begin_);
   layout_.small_row_values(z, g_.data());
   if (with_jacobian) layout_.small_row_jacobian(z, jac_.data());
@@ -1065,10 +684,13 @@ CostBreakdown MotionProblemImpl<N, Grid>::cost_breakdown(const double* z) {
     parts.torque += share.cost - share.contact;
     parts.contact += share.contact;
   }
-  for (int k = 0; k < layout_.phases(); ++k)
-    parts.time += scenario_.cost.time * layout_.duration(k);
   std::vector<double> scratch(static_cast<std::size_t>(layout_.variable_count()), 0.0);
-  parts.jerk = layout_.jerk_and_time_cost(scratch.data()) - parts.time;
+  for (const auto& cost : costs_) {
+    double value = 0.0;
+    for (int k = 0; k < layout_.phases(); ++k) cost->phase_value(layout_, k, value, scratch.data());
+    if (std::string(cost->name()) == "time") parts.time = value;
+    if (std::string(cost->name()) == "jerk") parts.jerk = value;
+  }
   parts.posture = posture_.posture_cost(z);
   parts.final_posture = posture_.final_posture_cost(z);
   return parts;
@@ -1171,10 +793,7 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
   // where a margin shrank could otherwise spend that slack and raise the margin again, and the
   // rounds oscillated on the kick (docs/planner.md).
   const bool monotone = !cap && measured_at_solution_;
-  const std::vector<Eigen::VectorXd> previous_dyn =
-      monotone ? margin_dyn_ : std::vector<Eigen::VectorXd>{};
-  const std::vector<Eigen::VectorXd> previous_kin =
-      monotone ? margin_kin_ : std::vector<Eigen::VectorXd>{};
+  const auto previous = monotone ? margins_ : decltype(margins_){};
   std::atomic<bool> ok{true};
   pool_.run(static_cast<int>(intervals_.size()), [&](int k, int worker) {
     const int v = schedule_[static_cast<std::size_t>(k)];
@@ -1183,21 +802,23 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
     Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
     Kinematics& kin = *w.kinematics[static_cast<std::size_t>(iv.phase)];
     fill_parameters(iv, w, z);
-    if (!dyn.evaluate(w.in, w.coefficients, w.rho_dyn) ||
-        !dyn.truncation_margin(w.in, w.coefficients, margin_dyn_[static_cast<std::size_t>(v)],
+    if (!dyn.evaluate(w.in, w.coefficients, w.rho[kDyn]) ||
+        !dyn.truncation_margin(w.in, w.coefficients, margins_[static_cast<std::size_t>(v)][kDyn],
                                options_.margin_safety)) {
       ok = false;
       return;
     }
-    kin.evaluate(w.in, w.rho_kin, nullptr);
-    kin.truncation_margin(w.in, w.rho_kin, margin_kin_[static_cast<std::size_t>(v)],
+    kin.evaluate(w.in, w.rho[kKin], nullptr);
+    kin.truncation_margin(w.in, w.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
                           options_.margin_safety);
   });
   if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");
   if (monotone)
     for (std::size_t v = 0; v < intervals_.size(); ++v) {
-      margin_dyn_[v] = margin_dyn_[v].cwiseMax(previous_dyn[v]);
-      margin_kin_[v] = margin_kin_[v].cwiseMax(previous_kin[v]);
+      for (int source = 0; source < kIntervalSources; ++source)
+        margins_[v][static_cast<std::size_t>(source)] =
+            margins_[v][static_cast<std::size_t>(source)].cwiseMax(
+                previous[v][static_cast<std::size_t>(source)]);
     }
   measured_at_solution_ = !cap;
   margins_capped_ = cap;
@@ -1248,14 +869,7 @@ std::vector<MarginShortfall> MotionProblemImpl<N, Grid>::margin_shortfalls(int c
 
 template <int N, bool Grid>
 ConstraintInfo MotionProblemImpl<N, Grid>::describe(int row) const {
-  if (row < small_rows_) return layout_.small_rows()[static_cast<std::size_t>(row)].info;
-  const auto it = std::upper_bound(intervals_.begin(), intervals_.end(), row,
-                                   [](int r, const IntervalSetup& iv) { return r < iv.row_begin; });
-  const IntervalSetup& iv = *(it - 1);
-  const RowSpec& spec = phases_[static_cast<std::size_t>(iv.phase)]
-                            .rows[static_cast<std::size_t>(row - iv.row_begin)];
-  return {family_name(spec.family), iv.phase, iv.index,
-          iv.end_knot ? spec.what + " at the phase end" : spec.what};
+  return describe_row(row, layout_.small_rows(), intervals_, phases_, families_);
 }
 
 }  // namespace mcpc::planner::detail

@@ -53,31 +53,34 @@ ProblemLayout::ProblemLayout(const Scenario& scenario, const ProblemOptions& opt
     for (int e = 0; e < 6; ++e)
       if (!scenario.placements[p].kappa[static_cast<std::size_t>(e)])
         free_vars_[6 * p + static_cast<std::size_t>(e)] = variables_++;
-  durations_.assign(static_cast<std::size_t>(P), 1.0);
-  start_.active = scenario.cut.active;
-  if (start_.active) {
+  fresh_.durations.assign(static_cast<std::size_t>(P), 1.0);
+  start_active_ = scenario.cut.active;
+  fresh_.start.active = start_active_;
+  if (start_active_) {
     if (scenario.cut.x.size() != coordinates_ || scenario.cut.dx.size() != coordinates_ ||
         scenario.cut.ddx.size() != coordinates_)
       throw std::invalid_argument("window of scenario '" + scenario.name +
                                   "': the start state needs " + std::to_string(coordinates_) +
                                   " coordinates and derivatives");
-    start_.value = Eigen::MatrixXd::Zero(coordinates_, 3);
-    start_.derivative = Eigen::MatrixXd::Zero(coordinates_, 3);
+    fresh_.start.value = Eigen::MatrixXd::Zero(coordinates_, 3);
+    fresh_.start.derivative = Eigen::MatrixXd::Zero(coordinates_, 3);
   }
-  continuity_.resize(static_cast<std::size_t>(P));
-  points_.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
-  add_small_rows();
+  fresh_.continuity.resize(static_cast<std::size_t>(P));
+  fresh_.points.assign(static_cast<std::size_t>(P), Eigen::MatrixXd::Zero(coordinates_, 9));
+  loaded_ = fresh_;
+  for (const LayoutRowFamily* family : layout_row_families()) family->add_rows(*this, rows_);
 }
 
-void ProblemLayout::load(const double* z) {
+void ProblemLayout::load(const double* z, Loaded& into) const {
   const int P = phases();
-  for (int k = 0; k < P; ++k) durations_[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
-  if (start_.active) start_.load(scenario_->cut, durations_.front());
+  for (int k = 0; k < P; ++k) into.durations[static_cast<std::size_t>(k)] = z[duration_vars_[k]];
+  if (start_active_) into.start.load(scenario_->cut, into.durations.front());
   for (int k = 1; k < P; ++k)
-    continuity_[static_cast<std::size_t>(k)] = continuity_map(
-        durations_[static_cast<std::size_t>(k - 1)], durations_[static_cast<std::size_t>(k)]);
+    into.continuity[static_cast<std::size_t>(k)] =
+        continuity_map(into.durations[static_cast<std::size_t>(k - 1)],
+                       into.durations[static_cast<std::size_t>(k)]);
   for (int k = 0; k < P; ++k) {
-    Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
+    Eigen::MatrixXd& pts = into.points[static_cast<std::size_t>(k)];
     for (int c = 0; c < coordinates_; ++c)
       for (int j = 0; j < 9; ++j) {
         const int var = point_var(k, c, j);
@@ -86,10 +89,10 @@ void ProblemLayout::load(const double* z) {
         } else if (locked(c)) {
           pts(c, j) = initial_(c);
         } else if (k == 0) {
-          pts(c, j) = start_.active ? start_.value(c, j) : initial_(c);
+          pts(c, j) = start_active_ ? into.start.value(c, j) : initial_(c);
         } else {
-          const Eigen::Matrix3d& C = continuity_[static_cast<std::size_t>(k)].C;
-          const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(k - 1)];
+          const Eigen::Matrix3d& C = into.continuity[static_cast<std::size_t>(k)].C;
+          const Eigen::MatrixXd& prev = into.points[static_cast<std::size_t>(k - 1)];
           pts(c, j) = C(j, 0) * prev(c, 6) + C(j, 1) * prev(c, 7) + C(j, 2) * prev(c, 8);
         }
       }
@@ -110,7 +113,7 @@ Eigen::Matrix<double, 6, 1> ProblemLayout::placement_pose(int placement, const d
 
 PointExpression ProblemLayout::point(int phase, int coordinate, int index) const {
   PointExpression e;
-  e.value = points_[static_cast<std::size_t>(phase)](coordinate, index);
+  e.value = loaded_.points[static_cast<std::size_t>(phase)](coordinate, index);
   const int var = point_var(phase, coordinate, index);
   if (var >= 0) {
     e.count = 1;
@@ -120,15 +123,15 @@ PointExpression ProblemLayout::point(int phase, int coordinate, int index) const
   }
   if (locked(coordinate)) return e;
   if (phase == 0) {
-    if (start_.active) {
+    if (start_active_) {
       e.count = 1;
       e.vars[0] = duration_var(0);
-      e.grads[0] = start_.d_dT(coordinate, index);
+      e.grads[0] = loaded_.start.d_dT(coordinate, index);
     }
     return e;
   }
-  const ContinuityMap& map = continuity_[static_cast<std::size_t>(phase)];
-  const Eigen::MatrixXd& prev = points_[static_cast<std::size_t>(phase - 1)];
+  const ContinuityMap& map = loaded_.continuity[static_cast<std::size_t>(phase)];
+  const Eigen::MatrixXd& prev = loaded_.points[static_cast<std::size_t>(phase - 1)];
   double d_prev = 0.0, d_next = 0.0;
   for (int m = 0; m < 3; ++m) {
     e.vars[static_cast<std::size_t>(m)] = point_var(phase - 1, coordinate, 6 + m);
@@ -148,188 +151,25 @@ std::vector<int> ProblemLayout::point_structure(int phase, int coordinate, int i
   const int var = point_var(phase, coordinate, index);
   if (var >= 0) return {var};
   if (locked(coordinate)) return {};
-  if (phase == 0) return start_.active ? std::vector<int>{duration_var(0)} : std::vector<int>{};
+  if (phase == 0) return start_active_ ? std::vector<int>{duration_var(0)} : std::vector<int>{};
   return {point_var(phase - 1, coordinate, 6), point_var(phase - 1, coordinate, 7),
           point_var(phase - 1, coordinate, 8), duration_var(phase - 1), duration_var(phase)};
 }
 
-void ProblemLayout::add_small_rows() {
-  const Scenario& s = *scenario_;
-  const model::Model& model = s.robot.model;
-  const std::vector<std::string> names = coordinate_names(s.robot.model);
-  auto unique = [](std::vector<int> v) {
-    std::sort(v.begin(), v.end());
-    v.erase(std::unique(v.begin(), v.end()), v.end());
-    return v;
-  };
-  const int P = phases();
-  // Position limits of the points continuity computes, and of a window's p_1, p_2 in phase 0
-  // (the start map; p_0 is the state, which make_window checks).
-  for (int k = start_.active ? 0 : 1; k < P; ++k)
-    for (int c = 6; c < coordinates_; ++c) {
-      if (locked(c)) continue;
-      const model::JointLimits& lim = model.limits[static_cast<std::size_t>(c - 6)];
-      if (!std::isfinite(lim.position_min) && !std::isfinite(lim.position_max)) continue;
-      for (int j = k == 0 ? 1 : 0; j < kSharedControlPoints; ++j) {
-        SmallRow row;
-        row.vars = unique(point_structure(k, c, j));
-        row.lower = std::isfinite(lim.position_min) ? lim.position_min : -kInfinity;
-        row.upper = std::isfinite(lim.position_max) ? lim.position_max : kInfinity;
-        row.info = {"joint position", k, -1, names[static_cast<std::size_t>(c)]};
-        rows_.push_back(row);
-        kinds_.push_back({RowKind::position, k, c, j, false});
-      }
-    }
-  // Velocity limits: r_j = (w_j / h)(p_{j+1} − p_j), h = T/6.
-  for (int k = 0; k < P; ++k)
-    for (int c = 6; c < coordinates_; ++c) {
-      if (locked(c)) continue;
-      const double v = model.limits[static_cast<std::size_t>(c - 6)].velocity_max;
-      if (!std::isfinite(v)) continue;
-      for (int j = 0; j < kControlPointsPerPhase - 1; ++j) {
-        std::vector<int> vars = point_structure(k, c, j);
-        const std::vector<int> next = point_structure(k, c, j + 1);
-        vars.insert(vars.end(), next.begin(), next.end());
-        vars.push_back(duration_var(k));
-        SmallRow row;
-        row.vars = unique(vars);
-        row.lower = -v;
-        row.upper = v;
-        row.scale = 1.0 / v;
-        row.info = {"joint velocity", k, -1, names[static_cast<std::size_t>(c)]};
-        rows_.push_back(row);
-        kinds_.push_back({RowKind::velocity, k, c, j, false});
-      }
-    }
-  // The final state at rest: p_7 = p_6 and p_8 = p_6 in the last phase.
-  for (int c = 0; c < coordinates_; ++c) {
-    if (locked(c)) continue;
-    for (int j = 7; j <= 8; ++j) {
-      SmallRow row;
-      row.vars = unique({point_var(P - 1, c, 6), point_var(P - 1, c, j)});
-      row.info = {"final rest", P - 1, -1, names[static_cast<std::size_t>(c)]};
-      rows_.push_back(row);
-      kinds_.push_back({RowKind::rest, P - 1, c, j, false});
-    }
-  }
-  // Shares of each phase end sum to 1.
-  for (int k = 0; k < P; ++k)
-    for (int end = 0; end < 2; ++end) {
-      SmallRow row;
-      const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
-      for (std::size_t a = 0; a < count; ++a)
-        row.vars.push_back(share_var(k, static_cast<int>(a), end != 0));
-      row.vars = unique(row.vars);
-      row.lower = row.upper = 1.0;
-      row.info = {"force shares", k, -1, end ? "phase end" : "phase start"};
-      rows_.push_back(row);
-      kinds_.push_back({RowKind::share_sum, k, 0, 0, end != 0});
-    }
-}
-
 void ProblemLayout::small_row_values(const double* z, double* g) const {
   for (std::size_t r = 0; r < rows_.size(); ++r) {
-    const RowKind& kind = kinds_[r];
-    double value = 0.0;
-    switch (kind.type) {
-      case RowKind::position:
-        value = points_[static_cast<std::size_t>(kind.phase)](kind.coordinate, kind.index);
-        break;
-      case RowKind::velocity: {
-        const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(kind.phase)];
-        const double h = duration(kind.phase) / kIntervalsPerPhase;
-        value = velocity_weights()[static_cast<std::size_t>(kind.index)] / h *
-                (pts(kind.coordinate, kind.index + 1) - pts(kind.coordinate, kind.index));
-        break;
-      }
-      case RowKind::rest: {
-        const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(kind.phase)];
-        value = pts(kind.coordinate, kind.index) - pts(kind.coordinate, 6);
-        break;
-      }
-      case RowKind::share_sum: {
-        const std::size_t count =
-            scenario_->phases[static_cast<std::size_t>(kind.phase)].placements.size();
-        for (std::size_t a = 0; a < count; ++a)
-          value += share(kind.phase, static_cast<int>(a), kind.end, z);
-        break;
-      }
-    }
-    g[r] = value * rows_[r].scale;
+    const SmallRow& row = rows_[r];
+    g[r] = row.family->value(row, *this, z) * row.scale;
   }
 }
 
 void ProblemLayout::small_row_jacobian(const double*, double* values) const {
   double* out = values;
-  auto add = [](const SmallRow& row, double* base, int var, double d) {
-    const auto it = std::lower_bound(row.vars.begin(), row.vars.end(), var);
-    base[it - row.vars.begin()] += d * row.scale;
-  };
-  for (std::size_t r = 0; r < rows_.size(); ++r) {
-    const SmallRow& row = rows_[r];
-    const RowKind& kind = kinds_[r];
+  for (const SmallRow& row : rows_) {
     std::fill(out, out + row.vars.size(), 0.0);
-    switch (kind.type) {
-      case RowKind::position: {
-        const PointExpression e = point(kind.phase, kind.coordinate, kind.index);
-        for (int t = 0; t < e.count; ++t) add(row, out, e.vars[t], e.grads[t]);
-        break;
-      }
-      case RowKind::velocity: {
-        const double h = duration(kind.phase) / kIntervalsPerPhase;
-        const double w = velocity_weights()[static_cast<std::size_t>(kind.index)];
-        const PointExpression a = point(kind.phase, kind.coordinate, kind.index);
-        const PointExpression b = point(kind.phase, kind.coordinate, kind.index + 1);
-        for (int t = 0; t < a.count; ++t) add(row, out, a.vars[t], -w / h * a.grads[t]);
-        for (int t = 0; t < b.count; ++t) add(row, out, b.vars[t], w / h * b.grads[t]);
-        // ∂/∂T of (w/h)(b − a) with h = T/6: −(w/h)(b − a)/T.
-        add(row, out, duration_var(kind.phase),
-            -w / h * (b.value - a.value) / duration(kind.phase));
-        break;
-      }
-      case RowKind::rest:
-        add(row, out, point_var(kind.phase, kind.coordinate, kind.index), 1.0);
-        add(row, out, point_var(kind.phase, kind.coordinate, 6), -1.0);
-        break;
-      case RowKind::share_sum:
-        for (int v : row.vars) add(row, out, v, 1.0);
-        break;
-    }
+    row.family->jacobian(row, *this, out);
     out += row.vars.size();
   }
-}
-
-double ProblemLayout::jerk_and_time_cost(double* grad) const {
-  const CostWeights& w = scenario_->cost;
-  double cost = 0.0;
-  for (int k = 0; k < phases(); ++k) {
-    const double T = duration(k);
-    const double h = T / kIntervalsPerPhase;
-    cost += w.time * T;
-    grad[duration_var(k)] += w.time;
-    if (w.jerk == 0.0) continue;
-    const Eigen::MatrixXd& pts = points_[static_cast<std::size_t>(k)];
-    for (int i = 0; i < kIntervalsPerPhase; ++i) {
-      // d³q/ds³ is constant on a cubic segment: Σ_k p_{i+k} d_k; jerk = that / h³, and
-      // ∫ jerk² dt over the interval = h · jerk² = (Σ p d)² / h⁵.
-      const Eigen::Matrix4d d3 = segment_basis(i, 3, 1.0);
-      const double h5 = std::pow(h, 5);
-      for (int c = 6; c < coordinates_; ++c) {
-        if (locked(c)) continue;
-        double sum = 0.0;
-        for (int m = 0; m < 4; ++m) sum += pts(c, i + m) * d3(m, 0);
-        cost += w.jerk * sum * sum / h5;
-        const double d_sum = 2.0 * w.jerk * sum / h5;
-        for (int m = 0; m < 4; ++m) {
-          const PointExpression e = point(k, c, i + m);
-          for (int t = 0; t < e.count; ++t) grad[e.vars[t]] += d_sum * d3(m, 0) * e.grads[t];
-        }
-        // ∂/∂T of (Σ p d)² h⁻⁵ at fixed points: −5 (Σ p d)² h⁻⁶ / 6.
-        grad[duration_var(k)] += -5.0 * w.jerk * sum * sum / (h5 * h) / kIntervalsPerPhase;
-      }
-    }
-  }
-  return cost;
 }
 
 void ProblemLayout::variable_bounds(double* lower, double* upper) const {
@@ -438,6 +278,8 @@ Eigen::VectorXd ProblemLayout::variables(const Plan& plan) const {
 
 Plan ProblemLayout::plan(const double* z) const {
   const Scenario& s = *scenario_;
+  Loaded at = fresh_;
+  load(z, at);
   Plan plan;
   plan.scenario_name = s.name;
   // Absolute paths: the embedded scenario's relative robot path resolves from any directory.
@@ -462,8 +304,8 @@ Plan ProblemLayout::plan(const double* z) const {
   }
   for (int k = 0; k < phases(); ++k) {
     PlanPhase phase;
-    phase.duration_s = duration(k);
-    phase.control_points = points(k);
+    phase.duration_s = at.durations[static_cast<std::size_t>(k)];
+    phase.control_points = at.points[static_cast<std::size_t>(k)];
     const std::size_t count = s.phases[static_cast<std::size_t>(k)].placements.size();
     for (std::size_t a = 0; a < count; ++a) {
       phase.share_start.push_back(share(k, static_cast<int>(a), false, z));

@@ -1,6 +1,7 @@
 // The part of MotionProblem that does not depend on the Taylor order: the variable layout, the
-// control points as functions of the variables, the rows that are not per interval, the jerk and
-// time costs, and the conversion to and from plans. Private to planner/nlp.
+// control points as functions of the variables, the rows that are not per interval (their
+// families: constraints/layout_row_family.hpp), and the conversion to and from plans. Private to
+// planner/nlp.
 #pragma once
 
 #include <array>
@@ -9,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "constraints/layout_row_family.hpp"
 #include "mcpc/planner/bspline.hpp"
 #include "mcpc/planner/motion_problem.hpp"
 
@@ -23,12 +25,21 @@ struct PointExpression {
   std::array<double, 5> grads{};
 };
 
-// A row that is not per interval: its variables (unique, sorted) and bounds.
+// A row that is not per interval: its variables (unique, sorted), bounds, and what its family
+// (constraints/layout_row_family.hpp) needs to compute it.
 struct SmallRow {
   std::vector<int> vars;
   double lower = 0.0, upper = 0.0;
   double scale = 1.0;
   ConstraintInfo info;
+  const LayoutRowFamily* family = nullptr;
+  int phase = 0, coordinate = 0, index = 0;  // the control point it concerns
+  bool end = false;                          // share sums: the phase's end (else its start)
+  // Adds d (unscaled) to the entry of variable var, one of vars, in out (vars order).
+  void add_entry(double* out, int var, double d) const {
+    const auto it = std::lower_bound(vars.begin(), vars.end(), var);
+    out[it - vars.begin()] += d * scale;
+  }
 };
 
 // Phase 0's first three control points of a window (Scenario::cut): from the state at its start,
@@ -65,13 +76,25 @@ class ProblemLayout {
     return coordinate >= 6 && scenario_->locked[static_cast<std::size_t>(coordinate - 6)];
   }
   const Eigen::VectorXd& initial_coordinates() const { return initial_; }
+  // A window: phase 0's first control points follow from its start state (StartMap).
+  bool has_start_map() const { return start_active_; }
 
-  // Loads z: durations, continuity maps and all 9 control points of every phase.
-  void load(const double* z);
+  // What load computes from z: durations, continuity maps, the start map and all 9 control
+  // points of every phase.
+  struct Loaded {
+    std::vector<double> durations;
+    std::vector<ContinuityMap> continuity;  // continuity[k]: from phase k−1 into phase k (k ≥ 1)
+    std::vector<Eigen::MatrixXd> points;
+    StartMap start;
+  };
+  // Loads z into the layout's own state, which the accessors below read (the evaluation's), or
+  // into `into` (a const read: plan()).
+  void load(const double* z) { load(z, loaded_); }
+  void load(const double* z, Loaded& into) const;
   const Eigen::MatrixXd& points(int phase) const {
-    return points_[static_cast<std::size_t>(phase)];
+    return loaded_.points[static_cast<std::size_t>(phase)];
   }
-  double duration(int phase) const { return durations_[static_cast<std::size_t>(phase)]; }
+  double duration(int phase) const { return loaded_.durations[static_cast<std::size_t>(phase)]; }
   double share(int phase, int active, bool end, const double* z) const;
   // Pose of a placement at z (imposed components from the scenario, free ones from z).
   Eigen::Matrix<double, 6, 1> placement_pose(int placement, const double* z) const;
@@ -80,22 +103,20 @@ class ProblemLayout {
   // The variables a point can depend on (structure only).
   std::vector<int> point_structure(int phase, int coordinate, int index) const;
 
-  // Rows that are not per interval, and their values and Jacobian entries (in `vars` order).
+  // Rows that are not per interval (the layout row families'), and their values and Jacobian
+  // entries (in `vars` order).
   const std::vector<SmallRow>& small_rows() const { return rows_; }
   void small_row_values(const double* z, double* g) const;
   void small_row_jacobian(const double* z, double* values) const;
 
-  // Jerk and time cost (eq. 6.1 without the torque term) and its gradient (added into grad).
-  double jerk_and_time_cost(double* grad) const;
-
   void variable_bounds(double* lower, double* upper) const;
   Eigen::VectorXd variables(const TrajectoryGuess& guess) const;
   Eigen::VectorXd variables(const Plan& plan) const;
+  // The plan at z: a const read of z and the structure (the layout's own state is not used, so
+  // another thread may evaluate meanwhile).
   Plan plan(const double* z) const;
 
  private:
-  void add_small_rows();
-
   const Scenario* scenario_;
   ProblemOptions options_;
   int coordinates_;
@@ -105,19 +126,10 @@ class ProblemLayout {
   std::vector<std::vector<int>> share_vars_;
   std::vector<int> free_vars_;
   Eigen::VectorXd initial_;
-  StartMap start_;
-  // Loaded state.
-  std::vector<double> durations_;
-  std::vector<ContinuityMap> continuity_;  // continuity_[k]: from phase k−1 into phase k (k ≥ 1)
-  std::vector<Eigen::MatrixXd> points_;
+  bool start_active_ = false;
   std::vector<SmallRow> rows_;
-  // Row kinds of rows_ (parallel array): how to compute each.
-  struct RowKind {
-    enum Type { position, velocity, rest, share_sum } type = position;
-    int phase = 0, coordinate = 0, index = 0;
-    bool end = false;
-  };
-  std::vector<RowKind> kinds_;
+  Loaded fresh_;   // sized, for a load into a new state
+  Loaded loaded_;  // the evaluation's state
 };
 
 }  // namespace mcpc::planner::detail
