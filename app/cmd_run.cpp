@@ -83,6 +83,7 @@ struct RunArguments {
   double lookahead_s = 0.5;
   double replan_deadline_s = 0.4;
   double footstep_region_m = 0.0;
+  double joint_error_gain = 0.0;
   std::string windows_dir;  // debug: every accepted window's plan.json, verified
 };
 
@@ -416,6 +417,7 @@ int run(const RunArguments& a) {
     cc.deadline_s = a.replan_deadline_s;
     cc.robot_joints = client.joint_names();
     cc.window.footstep_region_m = a.footstep_region_m;
+    cc.joint_error_gain = a.joint_error_gain;
     // One evaluation thread unless --threads says otherwise: the other core stays with the
     // sampler, the bridge and DDS (two solver threads on two cores made the sampler miss periods).
     cc.problem.threads = a.threads > 0 ? a.threads : 1;
@@ -601,6 +603,11 @@ Action setup_run(CLI::App& cli) {
   cli.add_option("--footstep-region", o->footstep_region_m,
                  "preview: the footsteps a window makes are free within ± this (m) in x and y")
       ->check(CLI::Range(0.0, 0.5))
+      ->capture_default_str();
+  cli.add_option("--joint-feedback", o->joint_error_gain,
+                 "preview: share of the measured joint error a window starts from (0: from the "
+                 "reference joints and the measured base; 1: the measured joints)")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cli.add_option("--windows", o->windows_dir,
                  "preview (debug): write every accepted window's plan.json here and verify it");

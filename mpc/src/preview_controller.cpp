@@ -222,8 +222,8 @@ planner::State PreviewController::predict(const planner::State& measured, double
   planner::State p = planner::state_from_sample(ahead);
   p.t_s = t_s + lookahead_s;
   p.has_accelerations = false;
-  p.q += measured.q - q_now;
-  p.v += measured.v - v_now;
+  p.q += config_.joint_error_gain * (measured.q - q_now);
+  p.v += config_.joint_error_gain * (measured.v - v_now);
   p.base.p += measured.base.p - base_now.p;
   p.base.R = measured.base.R * base_now.R.transpose() * p.base.R;
   p.base.v += measured.base.v - base_now.v;

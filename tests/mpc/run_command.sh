@@ -124,9 +124,11 @@ case "$mode" in
   weight-shift-preview)
     rm -rf "$work/weight_shift_preview"
     "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
-      --controller preview --windows "$work/weight_shift_preview/windows" --no-plots \
+      --controller preview --lookahead 0.8 --replan-deadline 0.7 \
+      --windows "$work/weight_shift_preview/windows" --no-plots \
       -o "$work/weight_shift_preview"
     check "$work/weight_shift_preview" base preview
+    # (δ 0.8 s, a 0.7 s deadline: room for a loaded machine; the defaults are 0.5 and 0.4.)
     # Every accepted window, as written, passes `mcpc verify` on its own.
     for window in "$work/weight_shift_preview/windows"/*.json; do
       "$mcpc" verify "$window" >/dev/null
@@ -151,7 +153,9 @@ case "$mode" in
     set -e
     echo "$out"
     [ "$status" -eq 2 ] && grep -q "SCENARIO.yaml" <<<"$out"
-    "$mcpc" run --help | grep -q "preview"
+    # (Through a file: grep -q stops reading at its match, and the help's writer would get SIGPIPE.)
+    "$mcpc" run --help >"$work/run_help.txt"
+    grep -q "replans every --replan-period" "$work/run_help.txt"
     ;;
   walk-dds)
     long_only

@@ -38,6 +38,13 @@ namespace mcpc::mpc {
 struct ControllerConfig {
   double cycle_s = 0.1;      // the replanning period (10 Hz); informative for the caller's loop
   double lookahead_s = 0.1;  // δ: the new plan takes over at t + δ (the expected solve time)
+  // The share of the measured joint error (position and velocity) added to the prediction. 1: the
+  // issue's prediction. On position-servoed joints the error is mostly the PD servos' lag, and a
+  // window started from it steps the reference by it at the switch: on the mock robot, 0.02 rad
+  // in one 5 ms period on top of the motion tripped the servo layer's step-rate limit
+  // (docs/controller.md). `mcpc run` uses 0: windows start from the reference joints and the
+  // measured base.
+  double joint_error_gain = 1.0;
   // Wall time per solve (planner::SolveSettings::deadline_s); the window is dropped when it runs
   // out with no feasible iterate. ≤ 0: none.
   double deadline_s = 0.25;
