@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mcpc/model/algorithms.hpp"
+#include "mcpc/planner/window.hpp"
 
 namespace mcpc::mpc {
 namespace {
@@ -63,25 +64,13 @@ ContactMap contact_map(const planner::Scenario& s, int phase, const model::BaseS
   ContactMap map;
   map.base_of_joints = -B.solve(Ja.rightCols(n));
   std::vector<Eigen::MatrixXd> rows;
-  Eigen::Index count = 0;
   for (const int p : placements) {
     if (p == anchor) continue;
     const Eigen::MatrixXd Ji = jacobian(p);
     rows.push_back(Ji.rightCols(n) + Ji.leftCols<6>() * map.base_of_joints);
-    count += rows.back().rows();
   }
-  map.null_projector = Eigen::MatrixXd::Identity(n, n);
-  if (count > 0) {
-    Eigen::MatrixXd C(count, n);
-    count = 0;
-    for (const auto& r : rows) {
-      C.middleRows(count, r.rows()) = r;
-      count += r.rows();
-    }
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(C.transpose());
-    const Eigen::MatrixXd Qb = qr.householderQ() * Eigen::MatrixXd::Identity(n, qr.rank());
-    map.null_projector -= Qb * Qb.transpose();
-  }
+  const Eigen::MatrixXd Qb = planner::row_space_basis(rows, n);
+  map.null_projector = Eigen::MatrixXd::Identity(n, n) - Qb * Qb.transpose();
   return map;
 }
 

@@ -469,14 +469,6 @@ void ddsperf_round_trips(const std::string& ddsperf, double rate_hz, double seco
   samples.sent += received + lost;
 }
 
-// "a,b,c" -> {"a", "b", "c"}.
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  for (std::string item; std::getline(stream, item, ',');) items.push_back(item);
-  return items;
-}
-
 int run(int argc, char** argv) {
   if (argc == 5 && std::string(argv[1]) == "--echo") {
     return run_echo(static_cast<dds_domainid_t>(std::stoi(argv[2])), argv[3],

@@ -149,14 +149,6 @@ nlohmann::json solve_row(const std::string& name, const Scenario& scenario, Disc
   return row;
 }
 
-std::vector<std::string> split(const std::string& list) {
-  std::vector<std::string> out;
-  std::stringstream in(list);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -178,7 +170,7 @@ int main(int argc, char** argv) {
                    "a,b: the Hessians compared (taylor) beside each scenario's own; empty: none")
         ->capture_default_str();
     if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, true)) return *done;
-    std::vector<std::string> names = split(scenarios);
+    std::vector<std::string> names = mcpc::bench::split_list(scenarios);
     if (names.empty())
       for (const auto& entry : std::filesystem::directory_iterator(kScenarioDir))
         if (entry.path().extension() == ".yaml") names.push_back(entry.path().stem().string());
@@ -186,7 +178,7 @@ int main(int argc, char** argv) {
     nlohmann::json out;
     out["scenarios"] = nlohmann::json::array();
     std::vector<Hessian> compared;
-    for (const std::string& h : split(hessians)) {
+    for (const std::string& h : mcpc::bench::split_list(hessians)) {
       bool known = false;
       for (const Hessian c :
            {Hessian::limited_memory, Hessian::gauss_newton, Hessian::partitioned_quasi_newton})

@@ -160,6 +160,14 @@ std::string machine_json() {
       .dump();
 }
 
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  for (std::string item; std::getline(stream, item, ',');)
+    if (!item.empty()) items.push_back(item);
+  return items;
+}
+
 double percentile(std::vector<double>& samples, double fraction) {
   if (samples.empty()) return std::nan("");
   std::sort(samples.begin(), samples.end());

@@ -41,6 +41,9 @@ const Machine& machine();
 std::string machine_text();
 std::string machine_json();
 
+// "a,b,c" -> {"a", "b", "c"} (empty items dropped): the benches' list options.
+std::vector<std::string> split_list(const std::string& text);
+
 // Order statistics of raw samples (any unit); `samples` is sorted in place.
 double percentile(std::vector<double>& samples, double fraction);
 

@@ -84,14 +84,6 @@ struct Split {
   }
 };
 
-std::vector<std::string> split(const std::string& list) {
-  std::vector<std::string> out;
-  std::stringstream in(list);
-  for (std::string item; std::getline(in, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
@@ -139,7 +131,7 @@ int main(int argc, char** argv) {
                    "partitioned-quasi-newton (default: each scenario's)")
         ->check(CLI::IsMember({"limited-memory", "gauss-newton", "partitioned-quasi-newton"}));
     if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, false)) return *done;
-    const std::vector<std::string> names = split(scenarios);
+    const std::vector<std::string> names = mcpc::bench::split_list(scenarios);
     if (names.empty()) {
       std::cerr << "mcpc bench warmstart: --scenario names no scenario\n";
       return 2;

@@ -72,19 +72,9 @@ void project_velocities(const Scenario& s, const std::vector<int>& placements, S
   bool any = false;
   for (const StateCorrection& c : window.corrections) any = any || c.projected;
   if (rows.empty() || !any) return;
-  Eigen::Index count = 0;
-  for (const auto& r : rows) count += r.rows();
-  Eigen::MatrixXd A(count, nv);
-  count = 0;
-  for (const auto& r : rows) {
-    A.middleRows(count, r.rows()) = r;
-    count += r.rows();
-  }
-  // u' = u − Aᵀ (A Aᵀ)⁺ A u, through a QR of Aᵀ (rank-revealing: two soles share no rows, but a
-  // point contact inside a sole would).
-  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A.transpose());
-  const Eigen::Index rank = qr.rank();
-  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(nv, rank);
+  // u' = u − Aᵀ (A Aᵀ)⁺ A u = u − Q Qᵀ u, Q a basis of the contact rows' span (rank-revealing: two
+  // soles share no rows, but a point contact inside a sole would).
+  const Eigen::MatrixXd Q = row_space_basis(rows, nv);
   const Eigen::VectorXd delta = Q * (Q.transpose() * u);
   window.velocity_correction = delta.norm();
   u -= delta;
@@ -131,6 +121,20 @@ Eigen::MatrixXd fit_first_phase(PlanSampler& sampler, double t0_local, double T,
 }
 
 }  // namespace
+
+Eigen::MatrixXd row_space_basis(const std::vector<Eigen::MatrixXd>& blocks, Eigen::Index columns) {
+  Eigen::Index count = 0;
+  for (const auto& b : blocks) count += b.rows();
+  if (count == 0) return Eigen::MatrixXd(columns, 0);
+  Eigen::MatrixXd A(count, columns);
+  count = 0;
+  for (const auto& b : blocks) {
+    A.middleRows(count, b.rows()) = b;
+    count += b.rows();
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A.transpose());
+  return qr.householderQ() * Eigen::MatrixXd::Identity(columns, qr.rank());
+}
 
 Window make_window(const Scenario& full, const Plan& executing, const Scenario& executing_scenario,
                    double t_s, const State* state, const WindowOptions& options) {

@@ -61,6 +61,12 @@ struct Window {
 // switch). Throws std::invalid_argument naming what is wrong (t outside the plan, a joint of the
 // state beyond its position or velocity limit, a state that slides a contact beyond the limit,
 // naming the contact and the slide).
+// An orthonormal basis (its columns) of the span of the rows of `blocks` stacked, each `columns`
+// wide: the directions contact rows J u = 0 forbid (the consistency projection removes u's part
+// in it). A rank-revealing QR of the stacked rows' transpose, so that a row repeated by another
+// block counts once; no blocks, no columns.
+Eigen::MatrixXd row_space_basis(const std::vector<Eigen::MatrixXd>& blocks, Eigen::Index columns);
+
 Window make_window(const Scenario& full, const Plan& executing, const Scenario& executing_scenario,
                    double t_s, const State* state, const WindowOptions& options = {});
 
