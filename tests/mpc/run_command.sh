@@ -107,27 +107,56 @@ print("run checked:", directory)
 PY
 }
 
+# attempt DIR CHECK... -- COMMAND...: runs the command (its output also in DIR.log), then checks
+# DIR. These paravirtualised machines sometimes hold a SCHED_FIFO thread off its CPU for tens of
+# milliseconds (docs/deployment.md): when a run fails and its bridge logged such a stall (a
+# watchdog hold, a stale drive state), it runs once more and says so. A run that fails without a
+# logged stall, or fails twice, fails the test.
+attempt() {
+  local dir="$1"
+  shift
+  local checks=()
+  while [ "$1" != "--" ]; do
+    checks+=("$1")
+    shift
+  done
+  shift
+  local try status checked
+  for try in 1 2; do
+    rm -rf "$dir"
+    set +e
+    "$@" 2>&1 | tee "$dir.log"
+    status=${PIPESTATUS[0]}
+    (check "$dir" "${checks[@]}")
+    checked=$?
+    set -e
+    if [ "$status" -eq 0 ] && [ "$checked" -eq 0 ]; then return 0; fi
+    if [ "$try" -eq 1 ] && grep -qE "watchdog: no reference|returned stale_state" "$dir.log"; then
+      echo "run_command.sh: the run failed after a scheduling stall its bridge logged; once more"
+      continue
+    fi
+    return 1
+  done
+}
+
 case "$mode" in
   weight-shift-inproc)
-    rm -rf "$work/weight_shift"
-    "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
+    attempt "$work/weight_shift" base -- \
+      "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
       --controller off --no-plots -o "$work/weight_shift"
-    check "$work/weight_shift" base
     test -f "$work/weight_shift/plan.json"
     ;;
   weight-shift-hrp2sim)
-    rm -rf "$work/weight_shift_hrp2sim"
-    "$mcpc" run --plan "$work/weight_shift/plan.json" --backend hrp2-sim --inproc \
+    attempt "$work/weight_shift_hrp2sim" -- \
+      "$mcpc" run --plan "$work/weight_shift/plan.json" --backend hrp2-sim --inproc \
       --controller off --no-plots -o "$work/weight_shift_hrp2sim"
-    check "$work/weight_shift_hrp2sim"
     ;;
   weight-shift-preview)
-    rm -rf "$work/weight_shift_preview"
-    "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
+    attempt "$work/weight_shift_preview" base preview -- \
+      "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
       --controller preview --lookahead 0.8 --replan-deadline 0.7 \
       --windows "$work/weight_shift_preview/windows" --no-plots \
       -o "$work/weight_shift_preview"
-    check "$work/weight_shift_preview" base preview
     # (δ 0.8 s, a 0.7 s deadline: room for a loaded machine; the defaults are 0.5 and 0.4.)
     # Every accepted window, as written, passes `mcpc verify` on its own.
     for window in "$work/weight_shift_preview/windows"/*.json; do
