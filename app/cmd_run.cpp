@@ -619,8 +619,8 @@ Action setup_run(CLI::App& cli) {
 }  // namespace
 
 MCPC_REGISTER_CLI_COMMAND(run, "run",
-                          "plan a scenario and stream it through the reference sampler to the "
-                          "mock robot",
+                          "plan a scenario and stream it to the mock robot, open loop or "
+                          "replanned by the preview controller",
                           setup_run);
 
 }  // namespace mcpc::app
