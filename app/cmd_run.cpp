@@ -409,7 +409,6 @@ int run(const RunArguments& a) {
   // session's thread; the sampler switches to every window it accepts.
   std::unique_ptr<mpc::PreviewController> controller;
   nlohmann::json replans = nlohmann::json::array();
-  std::uint64_t windows_verified = 0, windows_failing = 0;
   if (a.controller == "preview") {
     mpc::ControllerConfig cc;
     cc.cycle_s = a.replan_period_s;
@@ -451,14 +450,11 @@ int run(const RunArguments& a) {
         const std::string path =
             (fs::path(a.windows_dir) / ("window_" + std::to_string(r.plan_id) + ".json")).string();
         planner::write_plan(window, path);
-        const bool passed =
+        replans.back()["verified"] =
             planner::verify_plan(window, controller->executing_scenario(), 1000.0).passed;
-        ++(passed ? windows_verified : windows_failing);
-        replans.back()["verified"] = passed;
       }
       const planner::Plan& executing = controller->executing_plan();
-      const double start = executing.window.active ? executing.window.start_time_s : 0.0;
-      return start + executing.duration();
+      return executing.start_time_s() + executing.duration();
     };
   }
   const mpc::RunResult result = mpc::run_plan(client, plan, scenario, options);
@@ -492,9 +488,12 @@ int run(const RunArguments& a) {
                                    {"deadline_s", a.replan_deadline_s},
                                    {"period_s", a.replan_period_s}};
     report["replan_deadline_misses"] = st.deadline_misses;
-    if (!a.windows_dir.empty())
-      report["windows"] = {
-          {"dir", a.windows_dir}, {"verified", windows_verified}, {"failing", windows_failing}};
+    if (!a.windows_dir.empty()) {
+      int verified = 0, failing = 0;
+      for (const nlohmann::json& replan : replans)
+        if (replan.contains("verified")) ++(replan["verified"].get<bool>() ? verified : failing);
+      report["windows"] = {{"dir", a.windows_dir}, {"verified", verified}, {"failing", failing}};
+    }
   }
   report["reliability"] = dds::to_string(config.reliability);
   report["push"] = a.push.empty() ? nlohmann::json(nullptr) : nlohmann::json(a.push);

@@ -410,7 +410,7 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
   std::vector<int> model_of_bridge;
   for (const std::string& name : result.joint_names)
     model_of_bridge.push_back(scenario.robot.model.joint_index(name));
-  const Eigen::VectorXd posture = scenario.initial_joints;
+  const Eigen::VectorXd& posture = scenario.initial_joints;
   sampler.start();
   double end_s = executable.end_s() + options.hold_s;
   const auto started = std::chrono::steady_clock::now();

@@ -179,10 +179,9 @@ int main(int argc, char** argv) {
       for (int i = 0; i < n; ++i) {
         const double t = i * period;
         const Plan& executing = controller.executing_plan();
-        const double start = executing.window.active ? executing.window.start_time_s : 0.0;
         PlanSampler sampler(executing, controller.executing_scenario());
-        State measured = mpc::perturbed_state(controller.executing_scenario(),
-                                              sampler.sample(t - start), {}, rng);
+        State measured = mpc::perturbed_state(
+            controller.executing_scenario(), sampler.sample(t - executing.start_time_s()), {}, rng);
         measured.t_s = t;
         const mpc::CycleReport r = controller.cycle(measured, t);
         if (r.outcome == mpc::CycleOutcome::no_window) continue;

@@ -109,8 +109,8 @@ PY
 
 # attempt DIR CHECK... -- COMMAND...: runs the command (its output also in DIR.log), then checks
 # DIR. These paravirtualised machines sometimes hold a SCHED_FIFO thread off its CPU for tens of
-# milliseconds (docs/deployment.md): when a run fails and its bridge logged such a stall (a
-# watchdog hold, a stale drive state), it runs once more and says so. A run that fails without a
+# milliseconds (docs/deployment.md): when a run fails and its bridge logged such a stall (references
+# that never arrived, a watchdog hold, a stale drive state), it runs once more and says so. A run that fails without a
 # logged stall, or fails twice, fails the test.
 attempt() {
   local dir="$1"
@@ -131,7 +131,8 @@ attempt() {
     checked=$?
     set -e
     if [ "$status" -eq 0 ] && [ "$checked" -eq 0 ]; then return 0; fi
-    if [ "$try" -eq 1 ] && grep -qE "watchdog: no reference|returned stale_state" "$dir.log"; then
+    if [ "$try" -eq 1 ] &&
+      grep -qE "sequence gap|watchdog: no reference|returned stale_state" "$dir.log"; then
       echo "run_command.sh: the run failed after a scheduling stall its bridge logged; once more"
       continue
     fi

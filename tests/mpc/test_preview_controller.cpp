@@ -63,9 +63,8 @@ class WeightShiftController : public ::testing::Test {
   // The state the robot measures at t: the executing plan's, perturbed when `rng` is given.
   static State measured(const PreviewController& controller, double t, std::mt19937_64* rng) {
     const Plan& plan = controller.executing_plan();
-    const double start = plan.window.active ? plan.window.start_time_s : 0.0;
     PlanSampler sampler(plan, controller.executing_scenario());
-    const PlanSample& sample = sampler.sample(t - start);
+    const PlanSample& sample = sampler.sample(t - plan.start_time_s());
     State state =
         rng ? perturbed_state(controller.executing_scenario(), sample, TrackingErrorModel{}, *rng)
             : state_from_sample(sample);

@@ -43,9 +43,8 @@ TEST(PreviewControllerLong, WalkWindowsAcceptedVerifyAndWarmTakesFewerIterations
   bool compared = false;
   for (const double t : {2.13, 2.56, 2.98, 3.41}) {
     const Plan& plan = controller.executing_plan();
-    const double start = plan.window.active ? plan.window.start_time_s : 0.0;
     PlanSampler sampler(plan, controller.executing_scenario());
-    State state = state_from_sample(sampler.sample(t - start));
+    State state = state_from_sample(sampler.sample(t - plan.start_time_s()));
     state.t_s = t;
     const CycleReport& r = controller.cycle(state, t);
     std::printf("t=%.2f: %s (%s), window %.3f s phases %d+%d, %d iterations, %.1f s\n", t,

@@ -543,25 +543,21 @@ TEST(Scenario, FreeComponentsTakeTheirBounds) {
 }
 
 TEST(ScenarioErrors, FreeComponentBounds) {
-  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
-                              "position: [0.00949, 0.095, 0], bounds: {x: [-0.1, 0.1]}}")),
+  // kBase with the left foot's placement given `extra` (its κ mask and bounds).
+  const auto lf_with = [](const std::string& extra) {
+    return error_of(
+        edited("position: [0.00949, 0.095, 0]}", "position: [0.00949, 0.095, 0], " + extra + "}"));
+  };
+  const std::string x_free = "kappa: [0, 1, 1, 1, 1, 1], ";
+  EXPECT_THAT(lf_with("bounds: {x: [-0.1, 0.1]}"),
               HasSubstr(":6: placements[1].bounds.x: bounds on x, an imposed component (κ = 1)"));
-  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
-                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
-                              "bounds: {x: [0.1, -0.1]}}")),
+  EXPECT_THAT(lf_with(x_free + "bounds: {x: [0.1, -0.1]}"),
               HasSubstr("placements[1].bounds.x: an empty range: min 0.1 is above max -0.1"));
-  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
-                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
-                              "bounds: {x: [0.1, 0.2]}}")),
+  EXPECT_THAT(lf_with(x_free + "bounds: {x: [0.1, 0.2]}"),
               HasSubstr("placements[1].bounds.x: the placement's initial x 0.00949 lies outside"));
-  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
-                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
-                              "bounds: {x: 0.1}}")),
+  EXPECT_THAT(lf_with(x_free + "bounds: {x: 0.1}"),
               HasSubstr("placements[1].bounds.x: expected a range [min, max]"));
-  EXPECT_THAT(error_of(edited("position: [0.00949, 0.095, 0]}",
-                              "position: [0.00949, 0.095, 0], kappa: [0, 1, 1, 1, 1, 1], "
-                              "bounds: {width: [0, 1]}}")),
-              HasSubstr("width"));
+  EXPECT_THAT(lf_with(x_free + "bounds: {width: [0, 1]}"), HasSubstr("width"));
 }
 
 TEST(ScenarioErrors, DurationRanges) {

@@ -18,17 +18,21 @@ int scenario_placement(const Scenario& s, int p) {
 
 }  // namespace
 
+double first_phase_key_time(const Scenario& scenario) {
+  return scenario.cut.active && scenario.cut.elapsed_s > 0.0 ? scenario.cut.start_time_s : 0.0;
+}
+
 std::vector<VariableKey> variable_keys(const MotionProblem& problem) {
   const Scenario& s = problem.scenario();
   const detail::ProblemLayout layout(s, problem.options());
   std::vector<VariableKey> keys(static_cast<std::size_t>(layout.variable_count()));
-  const bool partial = s.cut.active && s.cut.elapsed_s > 0.0;
+  const double first_start = first_phase_key_time(s);
   const auto set = [&](int var, VariableKey key) {
     if (var >= 0) keys[static_cast<std::size_t>(var)] = key;
   };
   for (int k = 0; k < layout.phases(); ++k) {
     const int phase = scenario_phase(s, k);
-    const double start = partial && k == 0 ? s.cut.start_time_s : 0.0;
+    const double start = k == 0 ? first_start : 0.0;
     for (int c = 0; c < layout.coordinates(); ++c)
       for (int j = 0; j < kControlPointsPerPhase; ++j)
         set(layout.point_var(k, c, j), {VariableKey::control_point, phase, c, j, start});

@@ -142,7 +142,7 @@ Window make_window(const Scenario& full, const Plan& executing, const Scenario& 
   if (options.transitions < 1)
     throw std::invalid_argument("window: transitions must be at least 1, got " +
                                 std::to_string(options.transitions));
-  const double offset = executing.window.active ? executing.window.start_time_s : 0.0;
+  const double offset = executing.start_time_s();
   const int phase_offset = executing.window.active ? executing.window.first_phase : 0;
   const double local = t_s - offset;
   if (!(local >= 0.0) || local > executing.duration())

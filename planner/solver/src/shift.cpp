@@ -17,33 +17,28 @@ std::string describe(const VariableKey& key) {
 
 // A force share evolves linearly over its phase (docs/planner.md), so the share at the start of
 // a window that starts later in the same phase is the previous solution's start and end shares
-// interpolated at its start time. Empty when `key` is not such a share, or `from` does not start
-// inside the same phase earlier.
-std::optional<double> interpolated_share(const VariableKey& key, const WarmStart& previous,
-                                         const std::vector<VariableKey>& from_vars,
+// interpolated at its start time. `from_start_s` is the time the keys of `from`'s first phase
+// carry (first_phase_key_time). Empty when `key`
+// is not such a share, or `from` does not start inside the same phase earlier.
+std::optional<double> interpolated_share(const VariableKey& key, double from_start_s,
+                                         const WarmStart& previous,
                                          const std::map<VariableKey, int>& from_var) {
-  if (key.kind != VariableKey::share_start) return std::nullopt;
-  for (std::size_t j = 0; j < from_vars.size(); ++j) {
-    const VariableKey& start = from_vars[j];
-    if (start.kind != VariableKey::share_start || start.phase != key.phase ||
-        start.item != key.item || !(start.start_time_s > 0.0) ||
-        start.start_time_s >= key.start_time_s)
-      continue;  // (a key's start time is 0 for a phase that starts at its beginning)
-    VariableKey end = start, duration;
-    end.kind = VariableKey::share_end;
-    end.start_time_s = 0.0;
-    duration.kind = VariableKey::duration;
-    duration.phase = key.phase;
-    duration.start_time_s = start.start_time_s;
-    const auto e = from_var.find(end), d = from_var.find(duration);
-    if (e == from_var.end() || d == from_var.end()) return std::nullopt;
-    const double T = previous.z(d->second);
-    if (!(T > 0.0)) return std::nullopt;
-    const double s = std::clamp((key.start_time_s - start.start_time_s) / T, 0.0, 1.0);
-    const double a = previous.z(static_cast<Eigen::Index>(j)), b = previous.z(e->second);
-    return a + s * (b - a);
-  }
-  return std::nullopt;
+  if (key.kind != VariableKey::share_start || !(from_start_s > 0.0) ||
+      from_start_s >= key.start_time_s)
+    return std::nullopt;
+  VariableKey start = key, end = key, duration;
+  start.start_time_s = from_start_s;
+  end.kind = VariableKey::share_end;
+  end.start_time_s = 0.0;
+  duration.kind = VariableKey::duration;
+  duration.phase = key.phase;
+  duration.start_time_s = from_start_s;
+  const auto a = from_var.find(start), b = from_var.find(end), d = from_var.find(duration);
+  if (a == from_var.end() || b == from_var.end() || d == from_var.end()) return std::nullopt;
+  const double T = previous.z(d->second);
+  if (!(T > 0.0)) return std::nullopt;
+  const double s = std::clamp((key.start_time_s - from_start_s) / T, 0.0, 1.0);
+  return previous.z(a->second) + s * (previous.z(b->second) - previous.z(a->second));
 }
 
 }  // namespace
@@ -62,6 +57,7 @@ WarmStart shift(const WarmStart& previous, const MotionProblem& from, const Moti
   const std::vector<VariableKey> from_vars = variable_keys(from), to_vars = variable_keys(to);
   std::map<VariableKey, int> from_var;
   for (std::size_t i = 0; i < from_vars.size(); ++i) from_var[from_vars[i]] = static_cast<int>(i);
+  const double from_start_s = first_phase_key_time(from.scenario());
   WarmStart warm;
   warm.z = tail;
   warm.z_lower = Eigen::VectorXd::Zero(tail.size());
@@ -72,7 +68,7 @@ WarmStart shift(const WarmStart& previous, const MotionProblem& from, const Moti
   for (std::size_t i = 0; i < to_vars.size(); ++i) {
     const auto it = from_var.find(to_vars[i]);
     if (it == from_var.end()) {
-      if (const auto share = interpolated_share(to_vars[i], previous, from_vars, from_var)) {
+      if (const auto share = interpolated_share(to_vars[i], from_start_s, previous, from_var)) {
         warm.z(static_cast<Eigen::Index>(i)) = *share;
         ++out.shares_interpolated;
       }

@@ -36,6 +36,10 @@ struct RowKey {
   auto operator<=>(const RowKey&) const = default;
 };
 
+// The start time the keys of a scenario's first phase carry (VariableKey::start_time_s): a
+// window's start when it is cut inside its scenario phase, 0 otherwise.
+double first_phase_key_time(const Scenario& scenario);
+
 std::vector<VariableKey> variable_keys(const MotionProblem& problem);
 std::vector<RowKey> row_keys(const MotionProblem& problem);
 

@@ -99,6 +99,8 @@ struct Plan {
   // of every later phase (the shared ones follow from continuity, as the planner computes them).
   SplineTrajectory trajectory() const;
   double duration() const;  // Σ phase durations (s)
+  // Scenario time of the plan's t = 0: a window's start (window.start_time_s), 0 for a whole plan.
+  double start_time_s() const { return window.active ? window.start_time_s : 0.0; }
 };
 
 // base_x, base_y, base_z, base_roll, base_pitch, base_yaw, then the model's joint names: the names
