@@ -425,6 +425,9 @@ int run(const RunArguments& a) {
     cc.solve.hessian = planner::Hessian::gauss_newton;
     controller = std::make_unique<mpc::PreviewController>(
         scenario, plan, cc, offline_solution.valid() ? &offline_solution : nullptr);
+    // Every window shape along the plan built before the run: cycles re-use them.
+    const int prepared = controller->prepare_windows();
+    if (!a.quiet) std::printf("mcpc run: %d window problems prepared\n", prepared);
     if (!a.windows_dir.empty()) fs::create_directories(a.windows_dir);
     options.replan_period_s = a.replan_period_s;
     options.replan = [&](const planner::State& measured, mpc::ReferenceSampler& sampler) {

@@ -63,7 +63,7 @@ const char* to_string(ControllerMode mode) {
 struct PreviewController::Execution {
   std::unique_ptr<planner::Window> window;
   const planner::Scenario* scenario = nullptr;
-  std::unique_ptr<planner::MotionProblem> problem;
+  std::shared_ptr<planner::MotionProblem> problem;  // the controller's ProblemCache's, or its own
   planner::WarmStart solution;
   planner::Plan plan;
   double start_s = 0.0;
@@ -168,6 +168,36 @@ PreviewController::PreviewController(const planner::Scenario& full, planner::Pla
 }
 
 PreviewController::~PreviewController() = default;
+
+planner::ProblemCache& PreviewController::problems() {
+  if (!problems_)
+    problems_ = std::make_unique<planner::ProblemCache>(config_.problem, config_.carry_margins);
+  return *problems_;
+}
+
+int PreviewController::prepare_windows() {
+  // Along the offline plan: a window inside every phase (its middle) and at every boundary (the
+  // phase's start); two problems of each shape, the executing window's and the candidate's.
+  const long before = problems().counts().built;
+  std::vector<double> times;
+  double t = 0.0;
+  for (const planner::PlanPhase& phase : offline_.phases) {
+    times.push_back(t + 0.5 * phase.duration_s);
+    if (t > 0.0) times.push_back(t);
+    t += phase.duration_s;
+  }
+  for (const double at : times) {
+    try {
+      const planner::Window window =
+          planner::make_window(full_, offline_, full_, at, nullptr, config_.window);
+      const std::shared_ptr<planner::MotionProblem> first = problems().acquire(window.scenario);
+      const std::shared_ptr<planner::MotionProblem> second = problems().acquire(window.scenario);
+    } catch (const std::invalid_argument&) {
+      // No window there (the plan's end): nothing to prepare.
+    }
+  }
+  return static_cast<int>(problems().counts().built - before);
+}
 
 ExecutablePlan& PreviewController::offline_executable() {
   return *offline_exec_->executable;
@@ -327,7 +357,9 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
     last_shape_first_ = window.first_phase;
     last_shape_count_ = window.phase_count;
     last_shape_boundary_ = window.at_boundary;
-    candidate->problem = planner::MotionProblem::create(window.scenario, config_.problem);
+    const long rebased = problems().counts().rebased;
+    candidate->problem = problems().acquire(window.scenario);
+    report_.problem_reused = problems().counts().rebased > rebased;
     if (config_.warm && ex.problem && ex.solution.valid()) {
       warm = planner::shift(ex.solution, *ex.problem, *candidate->problem,
                             candidate->problem->variables(window.guess), &report_.shift);
@@ -344,6 +376,8 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
   planner::SolveSettings settings = config_.solve;
   settings.deadline_s = std::max(0.0, config_.deadline_s);
   if (report_.warm_started) settings.acceptable_iterations = config_.warm_acceptable_iterations;
+  // A re-used problem's carried margins stand in for the start's measurement.
+  if (config_.carry_margins && report_.problem_reused) settings.measure_start_margins = false;
   planner::Window& window = *candidate->window;
   planner::MotionProblem& problem = *candidate->problem;
   planner::PlanningOutcome outcome;

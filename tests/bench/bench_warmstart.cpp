@@ -172,6 +172,7 @@ int main(int argc, char** argv) {
       config.solve.max_iterations = max_iterations;
       config.solve.hessian = window_hessian;
       mpc::PreviewController controller(full, offline.plan, config, &offline.result.solution);
+      static_cast<void>(controller.prepare_windows());  // the shapes built before the cycles
       const int n = cycles / static_cast<int>(names.size()) +
                     (static_cast<int>(s) < cycles % static_cast<int>(names.size()) ? 1 : 0);
       const double usable = offline.plan.duration() - lookahead_s - kWindowMinimumRemainder - 0.01;

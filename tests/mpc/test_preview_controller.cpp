@@ -151,6 +151,10 @@ TEST_F(WeightShiftGuess, TheTrackingErrorModelKeepsTheStanceSolesStill) {
 // iterations than cold ones on the same windows (printed).
 TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterationsThanCold) {
   PreviewController controller(*full_, offline_->plan, config(), &offline_->result.solution);
+  // The window shapes built before the cycles: no cycle builds a problem.
+  const int prepared = controller.prepare_windows();
+  EXPECT_GT(prepared, 0);
+  EXPECT_EQ(controller.problems().counts().built, prepared);
   std::mt19937_64 rng(11);
   int accepted = 0, accepted_perturbed = 0, warm_iterations = 0, cold_iterations = 0;
   int compared = 0;
@@ -160,6 +164,7 @@ TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterati
     const State state = measured(controller, t, i < 2 ? nullptr : &rng);
     const CycleReport& r = controller.cycle(state, t);
     print(r);
+    EXPECT_TRUE(r.problem_reused) << "t = " << t;
     // The windows from the plan's own states are accepted; a perturbed one may be dropped (the
     // deadline, the check), which is what the controller is for.
     if (i < 2) {
@@ -194,6 +199,7 @@ TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterati
   std::printf("warm %d iterations against cold %d over %d windows\n", warm_iterations,
               cold_iterations, compared);
   EXPECT_LT(warm_iterations, cold_iterations);
+  EXPECT_EQ(controller.problems().counts().built, prepared) << "a cycle built a problem";
   const ControllerStatus status = controller.status();
   EXPECT_EQ(status.cycles, times.size());
   EXPECT_EQ(status.accepted, static_cast<std::uint64_t>(accepted));

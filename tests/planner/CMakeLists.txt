@@ -111,3 +111,9 @@ mcpc_add_test(mcpc_scenario_collision_tests
   LIBS mcpc_collision
   LABELS planner collision
   TIMEOUT 120)
+# A separate program: it counts allocations (tests/support/alloc_counter.hpp).
+mcpc_add_test(mcpc_window_allocation_tests
+  SOURCES test_window_allocation.cpp
+  LIBS mcpc_ipopt mcpc_test_alloc_counter
+  LABELS planner
+  TIMEOUT 120)

@@ -97,17 +97,18 @@ void expect_derivatives_match_differences(MotionProblem& problem, const Eigen::V
 }
 
 // A window of a three-phase legs scenario (the right foot lifts at the end of the second), cut
-// 0.3 s into its first phase, from a moving state.
-Scenario moving_window() {
+// 0.3 s into its first phase (or `elapsed_s`), from a moving state (seeded), of `phase_count`
+// phases.
+Scenario moving_window(double elapsed_s = 0.3, unsigned seed = 3, int phase_count = 3) {
   const Scenario full = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {0, 1}, {1}});
   CutRequest request;
   request.first_phase = 0;
-  request.phase_count = 3;
-  request.elapsed_s = 0.3;
-  request.start_time_s = 0.3;
+  request.phase_count = phase_count;
+  request.elapsed_s = elapsed_s;
+  request.start_time_s = elapsed_s;
   request.x = test::half_sitting_coordinates(full.robot);
   const int n = full.coordinate_count();
-  std::mt19937 rng(3);
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   request.dx = Eigen::VectorXd::Zero(n);
   request.ddx = Eigen::VectorXd::Zero(n);
@@ -256,6 +257,105 @@ TEST(Window, GridDerivativesFromAMovingStartMatchFiniteDifferences) {
   const Eigen::VectorXd z =
       perturbed(*problem, problem->variables(test::standing_guess(s, s.cut.x)), 5);
   expect_derivatives_match_differences(*problem, z);
+}
+
+Eigen::VectorXd start_positions(const Plan& plan) {
+  Eigen::VectorXd x, dx, ddx;
+  plan.trajectory().evaluate(0.0, x, dx, ddx);
+  return x;
+}
+
+// Every evaluation of `a` at z equals `b`'s, to the bit: the same structure, bounds and values.
+void expect_same_problem(MotionProblem& a, MotionProblem& b, const Eigen::VectorXd& z) {
+  ASSERT_EQ(a.variable_count(), b.variable_count());
+  ASSERT_EQ(a.constraint_count(), b.constraint_count());
+  ASSERT_EQ(a.jacobian_nonzeros(), b.jacobian_nonzeros());
+  ASSERT_EQ(a.hessian_nonzeros(), b.hessian_nonzeros());
+  const int n = a.variable_count(), m = a.constraint_count();
+  Eigen::VectorXd al(n), au(n), agl(m), agu(m), bl(n), bu(n), bgl(m), bgu(m);
+  a.bounds(al.data(), au.data(), agl.data(), agu.data());
+  b.bounds(bl.data(), bu.data(), bgl.data(), bgu.data());
+  EXPECT_EQ(al, bl);
+  EXPECT_EQ(au, bu);
+  EXPECT_EQ(agl, bgl);
+  EXPECT_EQ(agu, bgu);
+  double fa = 0.0, fb = 0.0;
+  ASSERT_TRUE(a.objective(z.data(), fa));
+  ASSERT_TRUE(b.objective(z.data(), fb));
+  EXPECT_EQ(fa, fb);
+  const auto same = [&](int size, auto evaluate, const char* what) {
+    Eigen::VectorXd va(size), vb(size);
+    ASSERT_TRUE(evaluate(a, va.data()));
+    ASSERT_TRUE(evaluate(b, vb.data()));
+    EXPECT_EQ(va, vb) << what;
+  };
+  same(
+      n, [&](MotionProblem& p, double* out) { return p.gradient(z.data(), out); }, "gradient");
+  same(
+      m, [&](MotionProblem& p, double* out) { return p.constraints(z.data(), out); }, "rows");
+  same(
+      a.jacobian_nonzeros(),
+      [&](MotionProblem& p, double* out) { return p.jacobian(z.data(), out); }, "Jacobian");
+  same(
+      a.cost_residual_count(),
+      [&](MotionProblem& p, double* out) { return p.cost_residuals(z.data(), out); }, "residuals");
+  same(
+      a.hessian_nonzeros(), [&](MotionProblem& p, double* out) { return p.hessian(z.data(), out); },
+      "Hessian");
+  EXPECT_EQ(start_positions(a.plan(z.data())), start_positions(b.plan(z.data())));
+}
+
+TEST(Window, ARebasedProblemEvaluatesLikeOneBuiltForItsWindow) {
+  const Scenario first = moving_window(0.3, 3), next = moving_window(0.45, 7);
+  ProblemOptions options;
+  options.threads = 2;
+  auto rebased = MotionProblem::create(first, options);
+  auto fresh = MotionProblem::create(next, options);
+  const Eigen::VectorXd z_first =
+      perturbed(*rebased, rebased->variables(test::standing_guess(first, first.cut.x)), 4);
+  // Margins measured on the first window, then forgotten: like a new problem's.
+  rebased->update_margins(z_first.data(), true);
+  ASSERT_TRUE(rebased->rebase(next, false));
+  EXPECT_EQ(rebased->scenario().cut.elapsed_s, next.cut.elapsed_s);
+  const Eigen::VectorXd z =
+      perturbed(*fresh, fresh->variables(test::standing_guess(next, next.cut.x)), 9);
+  expect_same_problem(*rebased, *fresh, z);
+  // The plan starts at the new window's state.
+  EXPECT_LT((start_positions(rebased->plan(z.data())) - next.cut.x).norm(), 1e-12);
+
+  // Another shape (two phases instead of three): refused, the problem left as it was.
+  EXPECT_FALSE(rebased->rebase(moving_window(0.45, 7, 2)));
+  expect_same_problem(*rebased, *fresh, z);
+
+  // Margins kept: the same rows' margins as measured on the first window, interval by interval.
+  auto kept = MotionProblem::create(first, options);
+  const int m = kept->constraint_count(), n = kept->variable_count();
+  Eigen::VectorXd zl(n), zu(n), first_lower(m), first_upper(m), bare_lower(m), bare_upper(m);
+  kept->bounds(zl.data(), zu.data(), bare_lower.data(), bare_upper.data());
+  kept->update_margins(z_first.data(), true);
+  kept->bounds(zl.data(), zu.data(), first_lower.data(), first_upper.data());
+  ASSERT_TRUE(kept->rebase(next, true));
+  // (The orientation rows' margins follow their coefficients, which follow the point: evaluated
+  // at the first window's point, they are those of the first window's measurement.)
+  Eigen::VectorXd g(m);
+  ASSERT_TRUE(kept->constraints(z_first.data(), g.data()));
+  Eigen::VectorXd kept_lower(m), kept_upper(m), fresh_lower(m), fresh_upper(m);
+  kept->bounds(zl.data(), zu.data(), kept_lower.data(), kept_upper.data());
+  fresh->bounds(zl.data(), zu.data(), fresh_lower.data(), fresh_upper.data());
+  // Each row's bounds move in by the margin it had on the first window.
+  int tightened = 0;
+  for (int r = 0; r < m; ++r) {
+    if (std::abs(fresh_upper(r)) < 1e18) {
+      EXPECT_NEAR(fresh_upper(r) - kept_upper(r), bare_upper(r) - first_upper(r), 1e-12)
+          << kept->describe(r).family << " " << kept->describe(r).what;
+    }
+    if (std::abs(fresh_lower(r)) < 1e18) {
+      EXPECT_NEAR(kept_lower(r) - fresh_lower(r), first_lower(r) - bare_lower(r), 1e-12)
+          << kept->describe(r).family << " " << kept->describe(r).what;
+    }
+    if (kept_upper(r) < fresh_upper(r) - 1e-12) ++tightened;
+  }
+  EXPECT_GT(tightened, 0) << "the first window's margins are kept";
 }
 
 // The kick's hand placement has free components (κ = 0 for x, y, yaw): their columns.

@@ -16,11 +16,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -86,6 +88,7 @@ class MotionProblemImpl final : public MotionProblem {
   CostBreakdown cost_breakdown(const double* z) override;
   EvaluationTimes times() const override { return times_; }
   void reset_times() override { times_ = {}; }
+  bool rebase(const Scenario& scenario, bool keep_margins) override;
 
  private:
   struct Workspace {
@@ -94,10 +97,17 @@ class MotionProblemImpl final : public MotionProblem {
     // Grid: per phase, the same expanded at the end of the last interval (the final knot).
     std::vector<std::unique_ptr<Dynamics>> dynamics_end;
     std::vector<std::unique_ptr<Kinematics>> kinematics_end;
-    IntervalParameters in;
-    Eigen::MatrixXd coefficients;
-    // Per interval source: ρ (outputs × points), ∂ρ/∂(parameters) and ∂ρ/∂(locals).
-    std::array<Eigen::MatrixXd, kIntervalSources> rho, jac, jl;
+    // Per phase (their sizes differ from phase to phase, so that consecutive intervals of
+    // different phases never resize a buffer): the interval's parameters, its Taylor
+    // coefficients and, per interval source, ρ (outputs × points), ∂ρ/∂(parameters) and the
+    // storage of ∂ρ/∂(locals) (a LocalJacobian view of its first columns).
+    struct PhaseBuffers {
+      IntervalParameters in;
+      Eigen::MatrixXd coefficients;
+      std::array<Eigen::MatrixXd, kIntervalSources> rho, jac;
+      std::array<std::vector<double>, kIntervalSources> jl;
+    };
+    std::vector<PhaseBuffers> buffers;  // per phase
     std::vector<std::pair<int, double>> entries;
     std::vector<int> entry_begin;
     Eigen::MatrixXd residual_jacobian;  // the interval's cost residuals × its locals (top left)
@@ -106,8 +116,29 @@ class MotionProblemImpl final : public MotionProblem {
   };
 
   void setup_phase(int k);
+  // What follows from the scenario's data, not its shape (the constructor's and rebase()'s).
+  void make_families_and_costs();
+  void reset_coefficients();
+  void index_posture_hessian();
+  // The structure a phase's rows give the problem: equal for two windows of the same shape.
+  static bool same_structure(const PhaseSetup& a, const PhaseSetup& b);
   void setup_interval(int k, int i);
-  void fill_parameters(const IntervalSetup& iv, Workspace& w, const double* z) const;
+  void fill_parameters(const IntervalSetup& iv, IntervalParameters& in, const double* z) const;
+  // The view of ∂ρ/∂(locals) of a source with `locals` columns (0: an empty view), its storage
+  // grown on first use to the largest interval's locals (then never again).
+  LocalJacobian local_jacobian(typename Workspace::PhaseBuffers& b, int source, int locals) const {
+    const Eigen::Index rows = b.jac[static_cast<std::size_t>(source)].rows();
+    std::vector<double>& storage = b.jl[static_cast<std::size_t>(source)];
+    const std::size_t need =
+        static_cast<std::size_t>(rows) * static_cast<std::size_t>(most_locals_);
+    if (locals > 0 && storage.size() < need) storage.resize(need);
+    return LocalJacobian(locals > 0 ? storage.data() : nullptr, locals > 0 ? rows : 0, locals);
+  }
+  template <std::size_t... Source>
+  std::array<LocalJacobian, sizeof...(Source)> local_jacobians(
+      typename Workspace::PhaseBuffers& b, int locals, std::index_sequence<Source...>) const {
+    return {local_jacobian(b, static_cast<int>(Source), locals)...};
+  }
   void phase_coefficients(const double* z);
   bool evaluate(const double* z, bool with_jacobian);
   double row_margin(const IntervalSetup& iv, const RowSpec& spec) const;
@@ -137,7 +168,9 @@ class MotionProblemImpl final : public MotionProblem {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
   }
 
-  const Scenario scenario_;  // the problem's own copy: the layout and the families refer to it
+  // The problem's own copy: the layout and the families refer to it; rebase() replaces its
+  // contents (never the object).
+  Scenario scenario_;
   const ProblemOptions options_;
   ProblemLayout layout_;
   // The posture and final-posture terms: their residuals follow the intervals', their Hessian
@@ -160,6 +193,7 @@ class MotionProblemImpl final : public MotionProblem {
   int nonzeros_ = 0;
   ThreadPool pool_;
   std::vector<Workspace> workspaces_;
+  int most_locals_ = 0;  // the largest interval's local variables
   // Current coefficients of the orientation rows (per phase, parallel to terms) and their
   // derivatives with respect to the placement's roll, pitch, yaw.
   std::vector<std::vector<double>> coefficients_;
@@ -201,16 +235,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       pool_(options.threads > 0
                 ? options.threads
                 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {
-  families_ = make_row_families();
-  for (const auto& family : families_) regularised_.push_back(family->regularised());
-  // The cost terms, in the order of their sums: per interval torque, contact, jerk; per phase
-  // time, jerk (eq. 6.1 and the contact regularisation; posture_ adds the posture terms).
-  costs_.push_back(std::make_unique<TorqueCost<N, Grid>>(scenario_.cost.torque));
-  costs_.push_back(make_contact_regularisation(options_.contact_regularisation, Grid, M));
-  costs_.push_back(make_time_cost(scenario_.cost.time));
-  costs_.push_back(make_jerk_cost(scenario_.cost.jerk));
-  for (const auto& cost : costs_)
-    if (cost->has_row_gradient()) row_costs_.push_back(cost.get());
+  make_families_and_costs();
   for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
   workspaces_.resize(static_cast<std::size_t>(pool_.size()));
   for (Workspace& w : workspaces_) {
@@ -227,7 +252,14 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
                                                               static_cast<int>(ph.surfaces.size()),
                                                               TaylorExpansion::interval_end));
     }
-    w.in.local.resize(layout_.coordinates(), 4);
+    w.buffers.resize(static_cast<std::size_t>(layout_.phases()));
+    for (int k = 0; k < layout_.phases(); ++k) {
+      IntervalParameters& in = w.buffers[static_cast<std::size_t>(k)].in;
+      const std::size_t shares = scenario_.phases[static_cast<std::size_t>(k)].placements.size();
+      in.local.resize(layout_.coordinates(), 4);
+      in.beta_start.resize(shares);
+      in.beta_end.resize(shares);
+    }
   }
   small_rows_ = static_cast<int>(layout_.small_rows().size());
   for (const SmallRow& row : layout_.small_rows())
@@ -273,29 +305,18 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     }());
     margins_[v][kKin].setZero(ph.kinematic_outputs);
   }
-  coefficients_.resize(phases_.size());
-  coefficient_derivatives_.resize(phases_.size());
-  for (std::size_t k = 0; k < phases_.size(); ++k) {
-    coefficients_[k].resize(phases_[k].terms.size());
-    for (std::size_t t = 0; t < phases_[k].terms.size(); ++t)
-      coefficients_[k][t] = phases_[k].terms[t].coefficient;
-    coefficient_derivatives_[k].assign(phases_[k].terms.size(), {0.0, 0.0, 0.0});
-  }
+  reset_coefficients();
   g_.setZero(rows_);
   grad_.setZero(layout_.variable_count());
   jac_.setZero(nonzeros_);
   residual_.setZero(residuals_);
   build_hessian_structure(intervals_, layout_.variable_count(), hess_rows_, hess_cols_);
   hess_blocks_.resize(intervals_.size());
-  for (const PostureCost::Term& t : posture_.terms()) {
-    int e = -1;  // the diagonal entry (t.var, t.var): in the structure, sorted by row
-    const auto row = std::equal_range(hess_rows_.begin(), hess_rows_.end(), t.var);
-    for (auto it = row.first; it != row.second; ++it)
-      if (hess_cols_[static_cast<std::size_t>(it - hess_rows_.begin())] == t.var)
-        e = static_cast<int>(it - hess_rows_.begin());
-    if (e < 0) throw std::logic_error("a posture term's variable has no Hessian diagonal entry");
-    posture_hessian_index_.push_back(e);
+  for (std::size_t v = 0; v < intervals_.size(); ++v) {
+    const auto nl = static_cast<Eigen::Index>(intervals_[v].locals.size());
+    hess_blocks_[v].setZero(nl, nl);
   }
+  index_posture_hessian();
   std::vector<PartitionedQuasiNewton::Element> elements;
   for (const IntervalSetup& iv : intervals_)
     elements.push_back({&iv.locals, iv.row_begin, &iv.row_locals, iv.jac_begin, &iv.hessian_index});
@@ -305,6 +326,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     interval_costs_[v].gradient.setZero(static_cast<long>(intervals_[v].locals.size()));
   // The residuals' Jacobian of the largest interval, so that no evaluation allocates.
   int most_residuals = 0, most_locals = 0;
+  for (const IntervalSetup& iv : intervals_)
+    most_locals_ = std::max(most_locals_, static_cast<int>(iv.locals.size()));
   for (const IntervalSetup& iv : intervals_) {
     most_residuals =
         std::max(most_residuals, phases_[static_cast<std::size_t>(iv.phase)].residuals);
@@ -314,6 +337,132 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
     w.residual_jacobian.setZero(most_residuals, most_locals);
     w.row_entries.assign(static_cast<std::size_t>(most_locals), 0.0);
   }
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::make_families_and_costs() {
+  families_ = make_row_families();
+  regularised_.clear();
+  for (const auto& family : families_) regularised_.push_back(family->regularised());
+  // The cost terms, in the order of their sums: per interval torque, contact, jerk; per phase
+  // time, jerk (eq. 6.1 and the contact regularisation; posture_ adds the posture terms).
+  costs_.clear();
+  row_costs_.clear();
+  costs_.push_back(std::make_unique<TorqueCost<N, Grid>>(scenario_.cost.torque));
+  costs_.push_back(make_contact_regularisation(options_.contact_regularisation, Grid, M));
+  costs_.push_back(make_time_cost(scenario_.cost.time));
+  costs_.push_back(make_jerk_cost(scenario_.cost.jerk));
+  for (const auto& cost : costs_)
+    if (cost->has_row_gradient()) row_costs_.push_back(cost.get());
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::reset_coefficients() {
+  coefficients_.resize(phases_.size());
+  coefficient_derivatives_.resize(phases_.size());
+  for (std::size_t k = 0; k < phases_.size(); ++k) {
+    coefficients_[k].resize(phases_[k].terms.size());
+    for (std::size_t t = 0; t < phases_[k].terms.size(); ++t)
+      coefficients_[k][t] = phases_[k].terms[t].coefficient;
+    coefficient_derivatives_[k].assign(phases_[k].terms.size(), {0.0, 0.0, 0.0});
+  }
+}
+
+template <int N, bool Grid>
+void MotionProblemImpl<N, Grid>::index_posture_hessian() {
+  posture_hessian_index_.clear();
+  for (const PostureCost::Term& t : posture_.terms()) {
+    int e = -1;  // the diagonal entry (t.var, t.var): in the structure, sorted by row
+    const auto row = std::equal_range(hess_rows_.begin(), hess_rows_.end(), t.var);
+    for (auto it = row.first; it != row.second; ++it)
+      if (hess_cols_[static_cast<std::size_t>(it - hess_rows_.begin())] == t.var)
+        e = static_cast<int>(it - hess_rows_.begin());
+    if (e < 0) throw std::logic_error("a posture term's variable has no Hessian diagonal entry");
+    posture_hessian_index_.push_back(e);
+  }
+}
+
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::same_structure(const PhaseSetup& a, const PhaseSetup& b) {
+  if (a.rows.size() != b.rows.size() || a.terms.size() != b.terms.size() ||
+      a.surfaces.size() != b.surfaces.size() || a.frames.size() != b.frames.size() ||
+      a.residuals != b.residuals || a.cost_residuals != b.cost_residuals ||
+      a.varying_rows != b.varying_rows)
+    return false;
+  for (std::size_t r = 0; r < a.rows.size(); ++r) {
+    const RowSpec &x = a.rows[r], &y = b.rows[r];
+    if (x.family != y.family || x.record != y.record || x.m != y.m ||
+        x.term_begin != y.term_begin || x.term_count != y.term_count ||
+        x.placement != y.placement || x.component != y.component)
+      return false;
+  }
+  for (std::size_t t = 0; t < a.terms.size(); ++t)
+    if (a.terms[t].source != b.terms[t].source || a.terms[t].output != b.terms[t].output)
+      return false;
+  for (std::size_t c = 0; c < a.surfaces.size(); ++c)
+    if (a.surfaces[c].frames != b.surfaces[c].frames || a.surfaces[c].alpha != b.surfaces[c].alpha)
+      return false;
+  for (std::size_t f = 0; f < a.frames.size(); ++f)
+    if (a.frames[f].frame != b.frames[f].frame ||
+        a.frames[f].orientation != b.frames[f].orientation)
+      return false;
+  return true;
+}
+
+// The new scenario's layout, families, costs and rows; the structure they give is compared with
+// the problem's, and a scenario of another shape is undone (rebuilt from the previous one).
+template <int N, bool Grid>
+bool MotionProblemImpl<N, Grid>::rebase(const Scenario& next, bool keep_margins) {
+  if (next.phases.size() != scenario_.phases.size() ||
+      next.coordinate_count() != scenario_.coordinate_count() ||
+      next.robot.model.joint_count() != scenario_.robot.model.joint_count())
+    return false;
+  const int variables = layout_.variable_count();
+  const std::vector<SmallRow> small_rows = layout_.small_rows();
+  const int posture_residuals = posture_.residual_count();
+  const std::vector<int> posture_vars = [&] {
+    std::vector<int> vars;
+    for (const PostureCost::Term& t : posture_.terms()) vars.push_back(t.var);
+    return vars;
+  }();
+  std::vector<PhaseSetup> previous_phases = std::move(phases_);
+  Scenario previous = std::move(scenario_);
+  const auto take = [&](Scenario&& scenario) {
+    scenario_ = std::move(scenario);
+    layout_ = ProblemLayout(scenario_, options_);
+    posture_ = PostureCost(scenario_, layout_);
+    make_families_and_costs();
+    phases_.clear();
+    for (int k = 0; k < layout_.phases(); ++k) setup_phase(k);
+  };
+  take(Scenario(next));
+  bool same =
+      layout_.variable_count() == variables && layout_.small_rows().size() == small_rows.size() &&
+      posture_.residual_count() == posture_residuals &&
+      posture_.terms().size() == posture_vars.size() && phases_.size() == previous_phases.size();
+  for (std::size_t r = 0; same && r < small_rows.size(); ++r)
+    same = layout_.small_rows()[r].vars == small_rows[r].vars;
+  for (std::size_t t = 0; same && t < posture_vars.size(); ++t)
+    same = posture_.terms()[t].var == posture_vars[t];
+  for (std::size_t k = 0; same && k < phases_.size(); ++k)
+    same = same_structure(phases_[k], previous_phases[k]);
+  if (!same) {
+    take(std::move(previous));
+    reset_coefficients();
+    return false;
+  }
+  reset_coefficients();
+  index_posture_hessian();
+  values_valid_ = jacobian_valid_ = hessian_valid_ = false;
+  if (!keep_margins) {
+    for (auto& interval : margins_)
+      for (Eigen::VectorXd& margin : interval) margin.setZero();
+    margins_capped_ = false;
+  }
+  // Kept margins are a start: the next measurement (at this window's solution) replaces them
+  // instead of only growing them, as the rounds of one window's solve do.
+  measured_at_solution_ = false;
+  return true;
 }
 
 template <int N, bool Grid>
@@ -399,17 +548,17 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
 }
 
 template <int N, bool Grid>
-void MotionProblemImpl<N, Grid>::fill_parameters(const IntervalSetup& iv, Workspace& w,
+void MotionProblemImpl<N, Grid>::fill_parameters(const IntervalSetup& iv, IntervalParameters& in,
                                                  const double* z) const {
   const Phase& phase = scenario_.phases[static_cast<std::size_t>(iv.phase)];
-  w.in.interval = iv.index;
-  w.in.phase_s = layout_.duration(iv.phase);
-  w.in.local = layout_.points(iv.phase).middleCols(iv.index, 4);
-  w.in.beta_start.resize(phase.placements.size());
-  w.in.beta_end.resize(phase.placements.size());
+  in.interval = iv.index;
+  in.phase_s = layout_.duration(iv.phase);
+  in.local = layout_.points(iv.phase).middleCols(iv.index, 4);
+  in.beta_start.resize(phase.placements.size());  // sized per phase at set-up: no allocation
+  in.beta_end.resize(phase.placements.size());
   for (std::size_t a = 0; a < phase.placements.size(); ++a) {
-    w.in.beta_start[a] = layout_.share(iv.phase, static_cast<int>(a), false, z);
-    w.in.beta_end[a] = layout_.share(iv.phase, static_cast<int>(a), true, z);
+    in.beta_start[a] = layout_.share(iv.phase, static_cast<int>(a), false, z);
+    in.beta_end[a] = layout_.share(iv.phase, static_cast<int>(a), true, z);
   }
 }
 
@@ -503,15 +652,20 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         *(iv.end_knot ? w.dynamics_end : w.dynamics)[static_cast<std::size_t>(iv.phase)];
     Kinematics& kin =
         *(iv.end_knot ? w.kinematics_end : w.kinematics)[static_cast<std::size_t>(iv.phase)];
-    fill_parameters(iv, w, z);
+    typename Workspace::PhaseBuffers& b = w.buffers[static_cast<std::size_t>(iv.phase)];
+    fill_parameters(iv, b.in, z);
     const bool ok = with_jacobian
-                        ? dyn.evaluate_with_jacobian(w.in, w.coefficients, w.rho[kDyn], w.jac[kDyn])
-                        : dyn.evaluate(w.in, w.coefficients, w.rho[kDyn]);
+                        ? dyn.evaluate_with_jacobian(b.in, b.coefficients, b.rho[kDyn], b.jac[kDyn])
+                        : dyn.evaluate(b.in, b.coefficients, b.rho[kDyn]);
     if (!ok) {
       w.ok = false;
       return;
     }
-    kin.evaluate(w.in, w.rho[kKin], with_jacobian ? &w.jac[kKin] : nullptr);
+    kin.evaluate(b.in, b.rho[kKin], with_jacobian ? &b.jac[kKin] : nullptr);
+    // ∂ρ/∂(locals): views of the phase's buffers, as many columns as this interval has locals.
+    const int nl = static_cast<int>(iv.locals.size());
+    std::array<LocalJacobian, kIntervalSources> jls =
+        local_jacobians(b, with_jacobian ? nl : 0, std::make_index_sequence<kIntervalSources>{});
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
     const int at = iv.end_knot ? N : 0;  // grid: the column of ρ at the knot
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
@@ -521,7 +675,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const int t = spec.term_begin +
                       (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
-        const Eigen::MatrixXd& rho = w.rho[static_cast<std::size_t>(source_index(term.source))];
+        const Eigen::MatrixXd& rho = b.rho[static_cast<std::size_t>(source_index(term.source))];
         value += coef[static_cast<std::size_t>(t)] * rho(term.output, spec.m + at);
       }
       const RowFamily& family = family_of(spec);
@@ -538,12 +692,12 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     context.phase_index = iv.phase;
     context.interval = iv.index;
     context.end_knot = iv.end_knot;
-    context.T = w.in.phase_s;
-    context.h = w.in.phase_s / kIntervalsPerPhase;
+    context.T = b.in.phase_s;
+    context.h = b.in.phase_s / kIntervalsPerPhase;
     context.duration_local = local_of(iv, layout_.duration_var(iv.phase));
     for (int source = 0; source < kIntervalSources; ++source) {
-      context.rho[static_cast<std::size_t>(source)] = &w.rho[static_cast<std::size_t>(source)];
-      context.jl[static_cast<std::size_t>(source)] = &w.jl[static_cast<std::size_t>(source)];
+      context.rho[static_cast<std::size_t>(source)] = &b.rho[static_cast<std::size_t>(source)];
+      context.jl[static_cast<std::size_t>(source)] = &jls[static_cast<std::size_t>(source)];
     }
     context.g = g + iv.row_begin;
     context.entries = jac + iv.jac_begin;
@@ -556,12 +710,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     if (!with_jacobian) return;
     // ∂ρ/∂L = ∂ρ/∂P · ∂P/∂L, column by column over the parameters' sources.
     const int nc = layout_.coordinates();
-    const int nl = static_cast<int>(iv.locals.size());
-    w.jl[kDyn].setZero(w.jac[kDyn].rows(), nl);
-    w.jl[kKin].setZero(w.jac[kKin].rows(), nl);
+    jls[kDyn].setZero();
+    jls[kKin].setZero();
     auto chain = [&](int column, int local, double d) {
-      w.jl[kDyn].col(local).noalias() += d * w.jac[kDyn].col(column);
-      if (column < 4 * nc) w.jl[kKin].col(local).noalias() += d * w.jac[kKin].col(column);
+      jls[kDyn].col(local).noalias() += d * b.jac[kDyn].col(column);
+      if (column < 4 * nc) jls[kKin].col(local).noalias() += d * b.jac[kKin].col(column);
     };
     for (int c = 0; c < nc; ++c)
       for (int kk = 0; kk < 4; ++kk) {
@@ -594,7 +747,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         const int t = spec.term_begin +
                       (options_.reverse_summation ? spec.term_count - 1 - q : q);  // a test hook
         const Term& term = ph.terms[static_cast<std::size_t>(t)];
-        const Eigen::MatrixXd& jl = w.jl[static_cast<std::size_t>(source_index(term.source))];
+        const LocalJacobian& jl = jls[static_cast<std::size_t>(source_index(term.source))];
         const double c = coef[static_cast<std::size_t>(t)];
         const double* row = jl.data() + (term.output * M + spec.m + at);
         const long stride = jl.outerStride();
@@ -606,7 +759,7 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
         evaluation.layout = &layout_;
         for (int source = 0; source < kIntervalSources; ++source)
           evaluation.rho[static_cast<std::size_t>(source)] =
-              &w.rho[static_cast<std::size_t>(source)];
+              &b.rho[static_cast<std::size_t>(source)];
         evaluation.column = spec.m + at;
         evaluation.terms = ph.terms.data();
         evaluation.coefficient_derivatives =
@@ -629,9 +782,11 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       costs_[c]->interval_residual_jacobian(context, res + row, J.middleRows(row, count));
       row += count;
     }
+    // H = 2 JᵀJ, lower triangle, column by column (Eigen's blocked rank update would take its
+    // blocking buffers from the heap for the larger intervals).
     Eigen::MatrixXd& H = hess_blocks_[static_cast<std::size_t>(v)];
-    H.setZero(nl, nl);
-    H.template selfadjointView<Eigen::Lower>().rankUpdate(J.transpose(), 2.0);
+    for (int c = 0; c < nl; ++c)
+      for (int r = c; r < nl; ++r) H(r, c) = 2.0 * J.col(r).dot(J.col(c));
   });
   const auto intervals_end = std::chrono::steady_clock::now();
   eval_ok_ = true;
@@ -801,15 +956,16 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
     const IntervalSetup& iv = intervals_[static_cast<std::size_t>(v)];
     Dynamics& dyn = *w.dynamics[static_cast<std::size_t>(iv.phase)];
     Kinematics& kin = *w.kinematics[static_cast<std::size_t>(iv.phase)];
-    fill_parameters(iv, w, z);
-    if (!dyn.evaluate(w.in, w.coefficients, w.rho[kDyn]) ||
-        !dyn.truncation_margin(w.in, w.coefficients, margins_[static_cast<std::size_t>(v)][kDyn],
+    typename Workspace::PhaseBuffers& b = w.buffers[static_cast<std::size_t>(iv.phase)];
+    fill_parameters(iv, b.in, z);
+    if (!dyn.evaluate(b.in, b.coefficients, b.rho[kDyn]) ||
+        !dyn.truncation_margin(b.in, b.coefficients, margins_[static_cast<std::size_t>(v)][kDyn],
                                options_.margin_safety)) {
       ok = false;
       return;
     }
-    kin.evaluate(w.in, w.rho[kKin], nullptr);
-    kin.truncation_margin(w.in, w.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
+    kin.evaluate(b.in, b.rho[kKin], nullptr);
+    kin.truncation_margin(b.in, b.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
                           options_.margin_safety);
   });
   if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");

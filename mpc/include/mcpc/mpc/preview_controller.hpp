@@ -28,6 +28,7 @@
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/motion_problem.hpp"
 #include "mcpc/planner/plan.hpp"
+#include "mcpc/planner/problem_cache.hpp"
 #include "mcpc/planner/scenario.hpp"
 #include "mcpc/planner/shift.hpp"
 #include "mcpc/planner/state.hpp"
@@ -57,6 +58,11 @@ struct ControllerConfig {
     return w;
   }();
   planner::ProblemOptions problem;
+  // The window problems are kept by shape and re-used (planner::ProblemCache). With
+  // carry_margins, a re-used problem keeps the truncation margins of its last window, interval by
+  // interval, and the solve starts from them instead of measuring them at its start (the check
+  // still re-measures them at the solution); without, every window measures its own at its start.
+  bool carry_margins = false;
   // The solver's settings for every window (its deadline is deadline_s above). A warm solve takes
   // its first acceptable iterate (warm_acceptable_iterations): the window is checked after.
   planner::SolveSettings solve;
@@ -117,8 +123,9 @@ struct CycleReport {
   double window_start_s = 0.0;  // where the window starts (t + δ, or the next phase boundary)
   int first_phase = -1, phase_count = 0;
   bool at_boundary = false;
-  bool shape_changed = false;  // first phase, at-boundary or phase count differ from the last
-  bool warm_started = false;   // a previous solution was shifted onto it
+  bool shape_changed = false;   // first phase, at-boundary or phase count differ from the last
+  bool problem_reused = false;  // the window's problem was a kept one of its shape, rebased
+  bool warm_started = false;    // a previous solution was shifted onto it
   planner::ShiftReport shift;
   int iterations = 0;         // every solve of the cycle
   int check_resolves = 0;     // solves again after a refused check
@@ -180,6 +187,14 @@ class PreviewController {
   // The last window built (valid after a cycle that built one) and the problem it was solved on.
   const planner::Window* last_window() const;
 
+  // Builds the problems of the window shapes along the offline plan before a run (a window inside
+  // every phase and at every boundary, two of each shape): cycles then re-use them
+  // (planner::ProblemCache) instead of building. Returns the problems built. Optional: a shape
+  // met first in a cycle is built there.
+  int prepare_windows();
+  // The window problems kept by shape (built on first use with config().problem).
+  planner::ProblemCache& problems();
+
   // The state the controller predicts at t + δ from the state measured at t (the prediction of
   // cycle(); docs/controller.md).
   planner::State predict(const planner::State& measured, double t_s, double lookahead_s);
@@ -197,6 +212,7 @@ class PreviewController {
   ControllerConfig config_;
   ReferenceSampler* sampler_;
   std::vector<std::string> robot_joints_;
+  std::unique_ptr<planner::ProblemCache> problems_;
   std::unique_ptr<Execution> offline_exec_;
   std::deque<std::unique_ptr<Execution>> executions_;  // accepted windows; back: executing
   std::unique_ptr<Execution> last_attempt_;            // the last cycle's window when dropped

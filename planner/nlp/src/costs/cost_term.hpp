@@ -29,6 +29,10 @@ struct IntervalCost {
   Eigen::VectorXd gradient;  // over the interval's locals
 };
 
+// ∂ρ/∂(locals) of one interval source: a view of the first locals' columns of a buffer sized
+// once for the phase's largest interval (column-major, so the view is contiguous).
+using LocalJacobian = Eigen::Map<Eigen::MatrixXd>;
+
 // What an interval gives its cost terms.
 struct IntervalCostContext {
   const ProblemLayout* layout = nullptr;
@@ -41,7 +45,8 @@ struct IntervalCostContext {
   double h = 0.0;           // the interval's duration T / 6
   double T = 0.0;           // the phase's duration
   int duration_local = -1;  // the phase duration's index in locals (−1: none)
-  std::array<const Eigen::MatrixXd*, kIntervalSources> rho{}, jl{};
+  std::array<const Eigen::MatrixXd*, kIntervalSources> rho{};
+  std::array<const LocalJacobian*, kIntervalSources> jl{};
   const double* g = nullptr;        // the interval's rows' scaled values
   const double* entries = nullptr;  // the interval's rows' scaled Jacobian entries, row by row
   IntervalCost* share = nullptr;

@@ -68,7 +68,7 @@ class TorqueCost final : public CostTerm {
   void interval_gradient(const IntervalCostContext& at) const override {
     const PhaseSetup& ph = *at.phase;
     const Eigen::MatrixXd& rho = *at.rho[source_index(IntervalSource::dynamics)];
-    const Eigen::MatrixXd& jl = *at.jl[source_index(IntervalSource::dynamics)];
+    const LocalJacobian& jl = *at.jl[source_index(IntervalSource::dynamics)];
     const double a = weight_of(at);
     Eigen::VectorXd& grad = at.share->gradient;
     const int nl = static_cast<int>(at.locals->size());
@@ -85,7 +85,7 @@ class TorqueCost final : public CostTerm {
   void interval_residual_jacobian(const IntervalCostContext& at, const double* residuals,
                                   Eigen::Ref<Eigen::MatrixXd> J) const override {
     const PhaseSetup& ph = *at.phase;
-    const Eigen::MatrixXd& jl = *at.jl[source_index(IntervalSource::dynamics)];
+    const LocalJacobian& jl = *at.jl[source_index(IntervalSource::dynamics)];
     const double root_a = std::sqrt(weight_of(at) * at.h);
     int row = 0;
     for (int j = 0; j < ph.torque_outputs; ++j) {

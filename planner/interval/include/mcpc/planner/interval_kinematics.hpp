@@ -81,7 +81,8 @@ class IntervalKinematics {
   model::DataTpl<P> data_;
   model::DataTpl<double> reference_;
   model::VectorX<P> x_;
-  std::vector<P> out_;                       // output polynomials (σ = s − c)
+  model::VectorX<P> zero_;  // the base's rates in the pose-only kinematics: zeros, sized once
+  std::vector<P> out_;      // output polynomials (σ = s − c)
   std::vector<std::vector<int>> ancestors_;  // per frame: coordinates it depends on
   DependenceMatrix dependence_;
 };
@@ -100,7 +101,8 @@ IntervalKinematics<N>::IntervalKinematics(const model::Model& model,
       to_rho_(taylor::monomial_to_bernstein<N>().transpose() * taylor::shift_matrix<N>(-centre_)),
       data_(model),
       reference_(model),
-      x_(coordinates_) {
+      x_(coordinates_),
+      zero_(model::VectorX<P>::Constant(coordinates_, P(0.0))) {
   from_rho_ = taylor::bernstein_basis_matrix<N>().transpose();
   for (const KinematicFrame& f : frames_) {
     first_.push_back(outputs_);
@@ -139,8 +141,7 @@ void IntervalKinematics<N>::evaluate(const IntervalParameters& in, Eigen::Matrix
   using V3 = model::Vector3<P>;
   using M3 = model::Matrix3<P>;
   load(in);
-  const model::VectorX<P> zero = model::VectorX<P>::Constant(coordinates_, P(0.0));
-  const model::BaseStateTpl<P> base = base_state_from_coordinates<P>(x_, zero, zero);
+  const model::BaseStateTpl<P> base = base_state_from_coordinates<P>(x_, zero_, zero_);
   const int n = model_->joint_count();
   model::forward_kinematics<P>(*model_, data_, base, x_.tail(n));
   rho.resize(outputs_, M);

@@ -176,6 +176,15 @@ class MotionProblem {
 
   virtual EvaluationTimes times() const = 0;
   virtual void reset_times() = 0;
+
+  // Takes `scenario` as this problem's data when it has the problem's shape: a window of the same
+  // scenario phases, placements, free components and rows, with another start state, remainder
+  // or measured placements (the preview controller's next cycle). The structure, the evaluators
+  // and their workspaces, the threads and the Hessian memory are kept; so are the truncation
+  // margins, interval by interval (the same scenario phase and interval), with keep_margins,
+  // else they restart at zero as in a new problem. Returns false, the problem unchanged, for a
+  // scenario of another shape (build a new problem for it). Not during a solve of this problem.
+  virtual bool rebase(const Scenario& scenario, bool keep_margins = true) = 0;
 };
 
 }  // namespace mcpc::planner

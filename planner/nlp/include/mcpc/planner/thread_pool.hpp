@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
-#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -33,8 +32,10 @@ class ThreadPool {
 
   int size() const { return size_; }
 
-  // Calls job(index, worker) for every index in [0, count), worker in [0, size()).
-  void run(int count, const std::function<void(int, int)>& job) {
+  // Calls job(index, worker) for every index in [0, count), worker in [0, size()). The job is
+  // called through a pointer to it and a plain function, never copied: run() allocates nothing.
+  template <typename Job>
+  void run(int count, const Job& job) {
     if (size_ == 1 || count <= 1) {
       for (int i = 0; i < count; ++i) job(i, 0);
       return;
@@ -42,6 +43,9 @@ class ThreadPool {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       job_ = &job;
+      call_ = [](const void* f, int index, int worker) {
+        (*static_cast<const Job*>(f))(index, worker);
+      };
       count_ = count;
       next_.store(0);
       busy_ = size_ - 1;
@@ -52,11 +56,12 @@ class ThreadPool {
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [this] { return busy_ == 0; });
     job_ = nullptr;
+    call_ = nullptr;
   }
 
  private:
   void work(int worker) {
-    for (int i = next_.fetch_add(1); i < count_; i = next_.fetch_add(1)) (*job_)(i, worker);
+    for (int i = next_.fetch_add(1); i < count_; i = next_.fetch_add(1)) call_(job_, i, worker);
   }
   void loop(int worker) {
     long seen = 0;
@@ -80,7 +85,8 @@ class ThreadPool {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;
-  const std::function<void(int, int)>* job_ = nullptr;
+  const void* job_ = nullptr;
+  void (*call_)(const void*, int, int) = nullptr;
   int count_ = 0;
   std::atomic<int> next_{0};
   int busy_ = 0;
