@@ -594,6 +594,12 @@ PlanningOutcome solve_window_twice(const Window& window, Discretisation discreti
   std::printf("%s: cold %d iterations (%s), warm from its solution %d (%s)\n",
               discretisation == Discretisation::grid ? "grid" : "taylor", cold.result.iterations,
               cold.result.status.c_str(), warm.result.iterations, warm.result.status.c_str());
+  // What a solve costs beyond its iterations (IPOPT's application, the KKT solver's analysis,
+  // iteration 0): the warm solve's time outside the NLP's evaluations.
+  const SolveResult& w = warm.result;
+  std::printf(
+      "  warm solve %.1f ms: NLP evaluations %.1f ms, the rest (IPOPT and its set-up) %.1f ms\n",
+      1e3 * w.seconds, 1e3 * (w.times.intervals + w.times.rest), 1e3 * w.solver_seconds);
   EXPECT_TRUE(warm.result.success) << warm.result.status;
   EXPECT_LE(warm.result.iterations, 3);
   EXPECT_NEAR(warm.result.cost, cold.result.cost, 1e-3 * std::abs(cold.result.cost));
