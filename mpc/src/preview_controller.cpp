@@ -169,6 +169,12 @@ PreviewController::PreviewController(const planner::Scenario& full, planner::Pla
 
 PreviewController::~PreviewController() = default;
 
+planner::SolverSession& PreviewController::session_of(const planner::MotionProblem& problem) {
+  std::unique_ptr<planner::SolverSession>& session = sessions_[&problem];
+  if (!session) session = std::make_unique<planner::SolverSession>();
+  return *session;
+}
+
 planner::ProblemCache& PreviewController::problems() {
   if (!problems_)
     problems_ = std::make_unique<planner::ProblemCache>(config_.problem, config_.carry_margins);
@@ -390,7 +396,8 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
         round == 0 ? warm : outcome.result.solution;  // a copy: outcome is overwritten
     try {
       outcome = planner::plan_window(window, problem, settings,
-                                     round > 0 || report_.warm_started ? &from : nullptr);
+                                     round > 0 || report_.warm_started ? &from : nullptr,
+                                     &session_of(problem));
     } catch (const std::exception& e) {
       report_.times.solve_ms = ms_since(solve_start) - check_ms;
       drop(CycleOutcome::failed, std::string("solve: ") + e.what());

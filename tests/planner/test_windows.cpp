@@ -621,6 +621,45 @@ TEST_F(WeightShiftWindowSolves,
   EXPECT_TRUE(verify_plan(warm.plan, window.scenario, 1000.0).passed);
 }
 
+// A solver session (IPOPT's application and the KKT analyses kept between solves of a problem)
+// changes no result: a window solved cold, then warm from a slightly shifted solution, takes the
+// same iterations to the same point with a session as without; with it, the second solve's KKT
+// structure is answered by the kept analysis.
+TEST_F(WeightShiftWindowSolves, ASolverSessionKeepsTheKktAnalysisAndChangesNoResult) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  ProblemOptions options;
+  options.discretisation = Discretisation::grid;
+  SolveSettings s = settings();
+  s.hessian = Hessian::gauss_newton;
+  s.accept_warm_start = false;  // the warm solve takes steps
+  const auto run = [&](SolverSession* session) {
+    const auto problem = MotionProblem::create(window.scenario, options);
+    const PlanningOutcome cold = plan_window(window, *problem, s, nullptr, session);
+    EXPECT_TRUE(cold.result.success) << cold.result.status;
+    WarmStart from = cold.result.solution;
+    for (Eigen::Index j = 0; j < from.z.size(); j += 7) from.z(j) += 1e-4;
+    const PlanningOutcome warm = plan_window(window, *problem, s, &from, session);
+    EXPECT_TRUE(warm.result.success) << warm.result.status;
+    return std::make_pair(cold.result, warm.result);
+  };
+  SolverSession session;
+  const auto [cold_kept, warm_kept] = run(&session);
+  const auto [cold_fresh, warm_fresh] = run(nullptr);
+  std::printf(
+      "cold %d iterations (%d without the session), warm %d (%d); KKT analyses %d, %d "
+      "answered by a kept one; warm %.1f ms (%.1f ms)\n",
+      cold_kept.iterations, cold_fresh.iterations, warm_kept.iterations, warm_fresh.iterations,
+      session.kkt_analyses(), session.kkt_reused(), 1e3 * warm_kept.seconds,
+      1e3 * warm_fresh.seconds);
+  EXPECT_EQ(session.solves(), 2);
+  EXPECT_GE(session.kkt_reused(), 1);
+  EXPECT_EQ(cold_kept.iterations, cold_fresh.iterations);
+  EXPECT_EQ(warm_kept.iterations, warm_fresh.iterations);
+  EXPECT_EQ(warm_kept.status, warm_fresh.status);
+  EXPECT_NEAR(warm_kept.cost, warm_fresh.cost, 1e-9 * std::abs(warm_fresh.cost));
+  EXPECT_LT((warm_kept.solution.z - warm_fresh.solution.z).lpNorm<Eigen::Infinity>(), 1e-9);
+}
+
 // The same warm start, not accepted at the start: IPOPT steps off the solution first (the
 // behaviour accept_warm_start exists for), and still stops acceptable, at the same cost.
 TEST_F(WeightShiftWindowSolves, AWarmStartNotAcceptedAtTheStartStepsOffAndComesBack) {

@@ -322,8 +322,26 @@ std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd&
 
 }  // namespace
 
+struct SolverSession::Impl {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;  // initialised
+  kkt::AnalysisCache kkt;
+  int solves = 0;
+};
+
+SolverSession::SolverSession() : impl_(std::make_unique<Impl>()) {}
+SolverSession::~SolverSession() = default;
+int SolverSession::solves() const {
+  return impl_->solves;
+}
+int SolverSession::kkt_analyses() const {
+  return impl_->kkt.analyses();
+}
+int SolverSession::kkt_reused() const {
+  return impl_->kkt.reused();
+}
+
 SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const SolveSettings& settings,
-                  const WarmStart* warm) {
+                  const WarmStart* warm, SolverSession* session) {
   for (const auto& option : settings.options)
     if (option.first == "hessian_approximation")
       throw std::invalid_argument(
@@ -362,21 +380,34 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
   WarmStart current;
   if (warm && warm->valid()) current = *warm;
   SolveSettings effective = settings;  // its linear solver becomes MUMPS after a fallback
-  // One application for every round: its options are read again by each OptimizeTNLP.
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  set_options(*app, effective, current.valid());
-  if (app->Initialize() != Ipopt::Solve_Succeeded) {
-    result.status = "Invalid_Option";
-    result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    return result;
+  // One application for every round (and, with a session, for every solve): its options are
+  // read again by each OptimizeTNLP.
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  if (session) {
+    ++session->impl_->solves;
+    app = session->impl_->app;
   }
+  if (IsNull(app)) {
+    app = IpoptApplicationFactory();
+    set_options(*app, effective, current.valid());
+    if (app->Initialize() != Ipopt::Solve_Succeeded) {
+      result.status = "Invalid_Option";
+      result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      return result;
+    }
+    if (session) session->impl_->app = app;
+  }
+  kkt::AnalysisCache* analyses = session ? &session->impl_->kkt : nullptr;
   for (int round = 0; round < std::max(1, settings.max_margin_rounds); ++round) {
+    // A kept application's options set afresh: it must not carry a warm start's options into a
+    // cold solve.
+    if (session) app->Options()->clear();
     set_options(*app, effective, current.valid());
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
     bool unsupported = false;
     {
-      const kkt::PrimalBlock primal(free_variables(problem), problem.threads());
+      const kkt::PrimalBlock primal(free_variables(problem), problem.threads(), analyses);
       app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(adapter)));
       unsupported = primal.unsupported_structure();
     }
@@ -458,7 +489,7 @@ PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& op
 
 PlanningOutcome solve_to_plan(MotionProblem& problem, const Scenario& scenario,
                               const Eigen::VectorXd& z0, SolveSettings settings,
-                              const WarmStart* warm) {
+                              const WarmStart* warm, SolverSession* session) {
   settings.options.insert(settings.options.begin(), scenario.solver_options.begin(),
                           scenario.solver_options.end());
   if (!settings.hessian) settings.hessian = scenario.hessian;
@@ -466,7 +497,7 @@ PlanningOutcome solve_to_plan(MotionProblem& problem, const Scenario& scenario,
   outcome.variables = problem.variable_count();
   outcome.constraints = problem.constraint_count();
   outcome.nonzeros = problem.jacobian_nonzeros();
-  outcome.result = solve(problem, z0, settings, warm);
+  outcome.result = solve(problem, z0, settings, warm, session);
   const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
   outcome.plan = problem.plan(z.data());
   try {

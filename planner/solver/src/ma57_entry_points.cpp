@@ -45,7 +45,53 @@ struct Registry {
   std::vector<Solver> solvers;
   bool unsupported = false;  // an analysis found a structure that does not split
   QualityRequests quality;
+  AnalysisCache::Impl* cache = nullptr;  // where the analysed systems go at the end, if anywhere
 };
+
+}  // namespace
+
+// A kept system and the structure it analysed.
+struct AnalysisCache::Impl {
+  struct Entry {
+    int dimension = 0, primal = 0, threads = 1;
+    std::vector<int> rows, cols;  // 0-based triplets
+    std::unique_ptr<CondensedSystem> system;
+  };
+  int capacity = 4;
+  std::vector<Entry> entries;  // oldest first
+  int analyses = 0, reused = 0;
+
+  std::unique_ptr<CondensedSystem> take(int dimension, int primal, int threads,
+                                        const std::vector<int>& rows,
+                                        const std::vector<int>& cols) {
+    for (auto it = entries.begin(); it != entries.end(); ++it)
+      if (it->dimension == dimension && it->primal == primal && it->threads == threads &&
+          it->rows == rows && it->cols == cols) {
+        std::unique_ptr<CondensedSystem> system = std::move(it->system);
+        entries.erase(it);
+        return system;
+      }
+    return nullptr;
+  }
+  void keep(Entry entry) {
+    if (capacity <= 0) return;
+    if (static_cast<int>(entries.size()) >= capacity) entries.erase(entries.begin());
+    entries.push_back(std::move(entry));
+  }
+};
+
+AnalysisCache::AnalysisCache(int capacity) : impl_(std::make_unique<Impl>()) {
+  impl_->capacity = capacity;
+}
+AnalysisCache::~AnalysisCache() = default;
+int AnalysisCache::analyses() const {
+  return impl_->analyses;
+}
+int AnalysisCache::reused() const {
+  return impl_->reused;
+}
+
+namespace {
 thread_local Registry* current = nullptr;
 unsigned generations = 0;
 std::mutex generation_mutex;
@@ -154,9 +200,18 @@ extern "C" void condensed_ma57ad(int* n, int* ne, const int* irn, const int* jcn
     --solver.rows[static_cast<std::size_t>(k)];
     --solver.cols[static_cast<std::size_t>(k)];
   }
-  solver.system = std::make_unique<CondensedSystem>(current->threads);
-  if (solver.system->analyse(*n, std::min(current->primal, *n), solver.rows, solver.cols) !=
-      CondensedSystem::Status::ok) {
+  const int primal = std::min(current->primal, *n);
+  if (current->cache) {
+    ++current->cache->analyses;
+    solver.system = current->cache->take(*n, primal, current->threads, solver.rows, solver.cols);
+    if (solver.system) ++current->cache->reused;
+  }
+  if (!solver.system) {
+    solver.system = std::make_unique<CondensedSystem>(current->threads);
+    if (solver.system->analyse(*n, primal, solver.rows, solver.cols) != CondensedSystem::Status::ok)
+      solver.system.reset();
+  }
+  if (!solver.system) {
     report("the KKT matrix does not split into the primal block and small components");
     current->unsupported = true;
     info[0] = -1;
@@ -257,11 +312,12 @@ void register_with_ipopt() {
   });
 }
 
-PrimalBlock::PrimalBlock(int primal, int threads) {
+PrimalBlock::PrimalBlock(int primal, int threads, AnalysisCache* cache) {
   if (current) throw std::logic_error("kkt::PrimalBlock: one per thread at a time");
   current = new Registry;
   current->primal = primal;
   current->threads = std::max(1, threads);
+  current->cache = cache ? cache->impl_.get() : nullptr;
   std::lock_guard<std::mutex> lock(generation_mutex);
   current->generation = ++generations;
 }
@@ -275,6 +331,18 @@ QualityRequests PrimalBlock::quality_requests() const {
 }
 
 PrimalBlock::~PrimalBlock() {
+  if (current && current->cache)
+    for (Solver& solver : current->solvers) {
+      if (!solver.system) continue;
+      AnalysisCache::Impl::Entry entry;
+      entry.dimension = solver.dimension;
+      entry.primal = std::min(current->primal, solver.dimension);
+      entry.threads = current->threads;
+      entry.rows = std::move(solver.rows);
+      entry.cols = std::move(solver.cols);
+      entry.system = std::move(solver.system);
+      current->cache->keep(std::move(entry));
+    }
   delete current;
   current = nullptr;
 }

@@ -12,9 +12,9 @@ PlanningOutcome plan_window(const Window& window, const ProblemOptions& options,
 }
 
 PlanningOutcome plan_window(const Window& window, MotionProblem& problem, SolveSettings settings,
-                            const WarmStart* warm) {
+                            const WarmStart* warm, SolverSession* session) {
   return solve_to_plan(problem, window.scenario, problem.variables(window.guess),
-                       std::move(settings), warm);
+                       std::move(settings), warm, session);
 }
 
 }  // namespace mcpc::planner

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -194,6 +195,9 @@ class PreviewController {
   int prepare_windows();
   // The window problems kept by shape (built on first use with config().problem).
   planner::ProblemCache& problems();
+  // The solver session of a kept problem (IPOPT's application and the KKT analyses kept between
+  // its solves), created on first use.
+  planner::SolverSession& session_of(const planner::MotionProblem& problem);
 
   // The state the controller predicts at t + δ from the state measured at t (the prediction of
   // cycle(); docs/controller.md).
@@ -213,6 +217,7 @@ class PreviewController {
   ReferenceSampler* sampler_;
   std::vector<std::string> robot_joints_;
   std::unique_ptr<planner::ProblemCache> problems_;
+  std::map<const planner::MotionProblem*, std::unique_ptr<planner::SolverSession>> sessions_;
   std::unique_ptr<Execution> offline_exec_;
   std::deque<std::unique_ptr<Execution>> executions_;  // accepted windows; back: executing
   std::unique_ptr<Execution> last_attempt_;            // the last cycle's window when dropped

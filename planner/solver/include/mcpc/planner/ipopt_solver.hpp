@@ -6,6 +6,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -108,10 +109,33 @@ struct SolveResult {
   bool fell_back_to_mumps = false;
 };
 
+// What solves of one problem share when it is solved again and again (the preview controller's
+// window of a shape, every cycle): IPOPT's application, created and initialised once (its
+// options are set afresh for every solve), and the condensed KKT solver's analyses of the
+// problem's KKT structure with their threads (kkt::AnalysisCache), so that a solve of the same
+// structure only factorises. Use one session with one problem only, from one thread at a time.
+class SolverSession {
+ public:
+  SolverSession();
+  ~SolverSession();
+  SolverSession(const SolverSession&) = delete;
+  SolverSession& operator=(const SolverSession&) = delete;
+  int solves() const;        // solve() calls with this session
+  int kkt_analyses() const;  // KKT structures IPOPT had analysed
+  int kkt_reused() const;    // of which a kept analysis answered
+  struct Impl;
+
+ private:
+  friend SolveResult solve(MotionProblem&, const Eigen::VectorXd&, const SolveSettings&,
+                           const WarmStart*, SolverSession*);
+  std::unique_ptr<Impl> impl_;
+};
+
 // Solves from z0 (or from `warm`, when valid: primal and dual, with IPOPT's warm-start options and
-// small bound pushes). Never throws for an infeasible or failed solve: `success` says.
+// small bound pushes). Never throws for an infeasible or failed solve: `success` says. `session`
+// (optional): IPOPT's application and the KKT analyses kept from the last solve of this problem.
 SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const SolveSettings& settings,
-                  const WarmStart* warm = nullptr);
+                  const WarmStart* warm = nullptr, SolverSession* session = nullptr);
 
 }  // namespace mcpc::planner
 
@@ -136,6 +160,6 @@ PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& op
 // and the plan at its solution (z0 when there is none) with its solver report and cost breakdown.
 PlanningOutcome solve_to_plan(MotionProblem& problem, const Scenario& scenario,
                               const Eigen::VectorXd& z0, SolveSettings settings,
-                              const WarmStart* warm = nullptr);
+                              const WarmStart* warm = nullptr, SolverSession* session = nullptr);
 
 }  // namespace mcpc::planner

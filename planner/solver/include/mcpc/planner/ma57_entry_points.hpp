@@ -43,6 +43,8 @@
 // share nothing.
 #pragma once
 
+#include <memory>
+
 namespace mcpc::planner::kkt {
 
 // CNTL(1) as MA57ID sets it: IPOPT's ma57_pivtol default.
@@ -61,11 +63,31 @@ struct QualityRequests {
 // ma57ad_ … ma57id_ (libipopt) call the entry points of ma57_entry_points.cpp from then on.
 void register_with_ipopt();
 
+// Analysed condensed systems kept between IPOPT solves of one problem (a SolverSession's, in
+// ipopt_solver.hpp): an analysis of a structure met before — the same dimension, primal block,
+// triplets and threads — takes the kept system (its analysis, its threads, its workspaces) and
+// only factorises anew. At most `capacity` systems are kept, the oldest given up first.
+class AnalysisCache {
+ public:
+  explicit AnalysisCache(int capacity = 4);
+  ~AnalysisCache();
+  AnalysisCache(const AnalysisCache&) = delete;
+  AnalysisCache& operator=(const AnalysisCache&) = delete;
+  int analyses() const;  // structures analysed under a PrimalBlock using this cache
+  int reused() const;    // analyses answered by a kept system
+  struct Impl;
+
+ private:
+  friend class PrimalBlock;
+  std::unique_ptr<Impl> impl_;
+};
+
 // While alive, IPOPT's KKT systems factorised on this thread keep their first `primal` indices
-// (the free variables) and are solved on `threads` threads. Ends the solvers created under it.
+// (the free variables) and are solved on `threads` threads. Ends the solvers created under it,
+// or, with a cache, leaves their systems to it for the next solve of the same structure.
 class PrimalBlock {
  public:
-  explicit PrimalBlock(int primal, int threads = 1);
+  explicit PrimalBlock(int primal, int threads = 1, AnalysisCache* cache = nullptr);
   ~PrimalBlock();
   PrimalBlock(const PrimalBlock&) = delete;
   PrimalBlock& operator=(const PrimalBlock&) = delete;

@@ -13,8 +13,9 @@ namespace mcpc::planner {
 PlanningOutcome plan_window(const Window& window, const ProblemOptions& options,
                             SolveSettings settings, const WarmStart* warm = nullptr);
 // The same with a problem built for the window's scenario (a window of the same shape solved
-// again keeps its margins with SolveSettings::measure_start_margins false).
+// again keeps its margins with SolveSettings::measure_start_margins false), and optionally the
+// problem's solver session (IPOPT's application and the KKT analyses kept between its solves).
 PlanningOutcome plan_window(const Window& window, MotionProblem& problem, SolveSettings settings,
-                            const WarmStart* warm = nullptr);
+                            const WarmStart* warm = nullptr, SolverSession* session = nullptr);
 
 }  // namespace mcpc::planner
