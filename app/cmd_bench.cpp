@@ -73,9 +73,13 @@ Action setup_bench(CLI::App& cli) {
       "  bridge   bridge servo-loop jitter over the CAN layer\n"
       "  warmstart the preview controller's window replans, warm against cold on the same\n"
       "           windows, from seeded perturbed states (--scenario a,b, --cycles N, --seed S,\n"
-      "           --deadline S, --no-cold)");
+      "           --deadline S, --no-cold)\n"
+      "  latency  the closed loop's latency: a state's arrival at the controller to the first\n"
+      "           reference of the window planned from it, over `mcpc run --controller preview`\n"
+      "           on the mock through DDS (--scenario walk_4_steps|weight_shift, --lookahead S,\n"
+      "           --replan-deadline S, --keep DIR)");
   cli.add_option("NAME", options->name,
-                 "the benchmark: model, taylor, plan, dds, bridge, warmstart")
+                 "the benchmark: model, taylor, plan, dds, bridge, warmstart, latency")
       ->required();
   // What follows NAME (--json, the benchmark's options) belongs to the benchmark program.
   cli.prefix_command();
@@ -93,7 +97,8 @@ Action setup_bench(CLI::App& cli) {
 
 MCPC_REGISTER_CLI_COMMAND(
     bench, "bench",
-    "run a benchmark (model, taylor, plan, dds, bridge, warmstart) and print its figures",
+    "run a benchmark (model, taylor, plan, dds, bridge, warmstart, latency) and print its "
+    "figures",
     setup_bench);
 
 }  // namespace mcpc::app

@@ -24,6 +24,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <regex>
@@ -38,11 +40,13 @@
 #include "mcpc/hardware/backends.hpp"
 #include "mcpc/mpc/preview_controller.hpp"
 #include "mcpc/mpc/run_session.hpp"
+#include "mcpc/mpc/status_publisher.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/plan.hpp"
 #include "mcpc/planner/plan_outputs.hpp"
 #include "mcpc/planner/scenario.hpp"
 #include "mcpc/planner/verify.hpp"
+#include "mcpc/rt/clock.hpp"
 #include "mcpc/rt/thread.hpp"
 #include "scenario_world.hpp"
 #if defined(MCPC_HARDWARE_HAS_MOCK)
@@ -84,8 +88,97 @@ struct RunArguments {
   double replan_deadline_s = 0.4;
   double footstep_region_m = 0.0;
   double joint_error_gain = 0.0;
-  std::string windows_dir;  // debug: every accepted window's plan.json, verified
+  std::string windows_dir;   // debug: every accepted window's plan.json, verified
+  std::string inject_fault;  // test hook: FaultInjection
+  std::string solution;      // with --plan: the plan's primal-dual solution (solution.json)
 };
+
+// The offline solve's primal-dual solution, which the preview controller's first window is
+// shifted from: written beside plan.json as solution.json, read back with --solution so that a
+// closed loop can run from a plan planned before (without it the first window starts cold).
+void write_solution(const planner::WarmStart& w, const fs::path& path) {
+  const auto list = [](const Eigen::VectorXd& v) {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
+  const nlohmann::json j = {{"z", list(w.z)},
+                            {"z_lower", list(w.z_lower)},
+                            {"z_upper", list(w.z_upper)},
+                            {"lambda", list(w.lambda)}};
+  std::ofstream out(path);
+  out << j.dump() << "\n";
+  if (!out) throw std::runtime_error(path.string() + ": cannot write the solution");
+}
+
+planner::WarmStart read_solution(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("--solution " + path + ": cannot read it");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  planner::WarmStart w;
+  const auto vector = [&](const char* key) {
+    if (j.is_discarded() || !j.contains(key) || !j[key].is_array())
+      throw std::runtime_error("--solution " + path + ": not a solution.json (no list '" + key +
+                               "')");
+    const std::vector<double> v = j[key].get<std::vector<double>>();
+    return Eigen::VectorXd(
+        Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  };
+  w.z = vector("z");
+  w.z_lower = vector("z_lower");
+  w.z_upper = vector("z_upper");
+  w.lambda = vector("lambda");
+  if (w.z_lower.size() != w.z.size() || w.z_upper.size() != w.z.size())
+    throw std::runtime_error("--solution " + path + ": its bound multipliers do not match its " +
+                             std::to_string(w.z.size()) + " variables");
+  return w;
+}
+
+// Test hook (--inject-fault, docs/run.md): the windows of some cycles made unsolvable. Their
+// placements (all of them, the stance ones included) are moved 0.4 m forward after the window is
+// built: the measured feet are then 0.4 m from where the window's contacts must be, and the solver
+// ends without a solution (infeasible, or stopped infeasible at its deadline). The controller
+// must drop the window, keep the executing plan and recover once the windows are solvable again.
+//   all-replans          every cycle's window
+//   unreachable@T0-T1    the cycles whose measured state's motion time t is in [T0, T1)
+//   unreachable#N0-N1    cycles N0 to N1 (1 is the run's first cycle), both included
+struct FaultInjection {
+  bool active = false;
+  bool by_cycle = false;
+  double from = 0.0, to = 0.0;  // motion time [from, to), or cycle numbers [from, to]
+
+  bool applies(double t_s, std::uint64_t cycle) const {
+    if (!active) return false;
+    if (by_cycle) return static_cast<double>(cycle) >= from && static_cast<double>(cycle) <= to;
+    return t_s >= from && t_s < to;
+  }
+  static constexpr double kShift_m = 0.4;
+};
+
+FaultInjection parse_fault(const std::string& text) {
+  FaultInjection f;
+  if (text.empty()) return f;
+  f.active = true;
+  if (text == "all-replans") {
+    f.from = -std::numeric_limits<double>::infinity();
+    f.to = std::numeric_limits<double>::infinity();
+    return f;
+  }
+  static const std::regex form(R"(^unreachable([@#])([0-9]+(\.[0-9]*)?)-([0-9]+(\.[0-9]*)?)$)");
+  std::smatch m;
+  if (!std::regex_match(text, m, form)) {
+    throw std::invalid_argument("--inject-fault " + text +
+                                ": expected all-replans, unreachable@T0-T1 (motion time, s) or "
+                                "unreachable#N0-N1 (cycle numbers, from 1)");
+  }
+  f.by_cycle = m[1] == "#";
+  f.from = std::stod(m[2]);
+  f.to = std::stod(m[4]);
+  if (f.by_cycle && (m[3].matched || m[5].matched || f.from < 1.0))
+    throw std::invalid_argument("--inject-fault " + text +
+                                ": cycle numbers are whole numbers from 1");
+  if (f.to < f.from)
+    throw std::invalid_argument("--inject-fault " + text + ": the range ends before it starts");
+  return f;
+}
 
 // N@T[:+x|-x|+y|-y]: N newtons for 0.1 s at motion time T, +x (forward) by default.
 void check_push(const std::string& push) {
@@ -145,6 +238,8 @@ class BridgeProcess {
     posix_spawn_file_actions_destroy(&files);
     if (error != 0)
       throw std::runtime_error("cannot start `mcpc bridge`: " + std::to_string(error));
+    // Its pid, for whoever must stop it when this process cannot (a test that kills this one).
+    std::ofstream(out / "bridge.pid") << pid_ << "\n";
     command_ = "mcpc bridge --backend " + a.backend + " --topic-suffix " + suffix + " --scenario " +
                scenario_file + (a.push.empty() ? "" : " --push " + a.push);
   }
@@ -262,6 +357,7 @@ planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, cons
       throw std::runtime_error(a.plan + ": the plan's solve did not succeed (" +
                                plan.solver.status + "); not streaming it");
     planner::write_plan(plan, (out / "plan.json").string());
+    if (!a.solution.empty()) solution = read_solution(a.solution);
     return plan;
   }
   scenario = planner::load_scenario(a.scenario);
@@ -295,6 +391,7 @@ planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, cons
     throw std::runtime_error("the verifier rejected the plan (" + (out / "plan.json").string() +
                              "); nothing was streamed");
   solution = outcome.result.solution;
+  if (solution.valid()) write_solution(solution, out / "solution.json");
   return outcome.plan;
 }
 
@@ -324,6 +421,16 @@ int run(const RunArguments& a) {
     return 2;
   }
   if (!a.push.empty()) check_push(a.push);
+  const FaultInjection fault = parse_fault(a.inject_fault);
+  if (fault.active && a.controller != "preview")
+    throw std::invalid_argument("--inject-fault " + a.inject_fault +
+                                " needs --controller preview (it breaks the controller's windows)");
+  if (!a.solution.empty() && a.plan.empty())
+    throw std::invalid_argument("--solution " + a.solution +
+                                " goes with --plan (a planned scenario has its own)");
+  if (!a.plan.empty() && a.solution.empty() && a.controller == "preview")
+    std::cerr << "mcpc run: note: --plan without --solution: the controller's first window "
+                 "starts cold (no solution to shift it from)\n";
   const fs::path out(a.out);
   fs::create_directories(out);
 
@@ -408,7 +515,17 @@ int run(const RunArguments& a) {
   // The closed loop: the preview controller replans every cycle from the measured state, on the
   // session's thread; the sampler switches to every window it accepts.
   std::unique_ptr<mpc::PreviewController> controller;
+  std::unique_ptr<mpc::StatusPublisher> status_out;
   nlohmann::json replans = nlohmann::json::array();
+  // The state each accepted window was planned from, by plan id (the latency of the loop).
+  struct PlannedFrom {
+    double t_s = 0.0;
+    mpc::StateTiming timing;
+    std::int64_t ready_ns = 0;  // when the cycle that accepted it ended
+  };
+  std::map<std::uint64_t, PlannedFrom> planned_from;
+  bool inject_now = false, injected = false;  // the fault applies to this cycle; it was injected
+  std::uint64_t cycle_number = 0;
   if (a.controller == "preview") {
     mpc::ControllerConfig cc;
     cc.cycle_s = a.replan_period_s;
@@ -423,16 +540,32 @@ int run(const RunArguments& a) {
     // Windows re-solve warm: the Gauss–Newton Hessian needs no memory, which IPOPT's L-BFGS
     // restarts empty at every solve (docs/controller.md).
     cc.solve.hessian = planner::Hessian::gauss_newton;
+    if (fault.active) {
+      cc.window_hook = [&inject_now, &injected](planner::Window& window) {
+        if (!inject_now) return;
+        injected = true;
+        for (planner::Placement& p : window.scenario.placements)
+          p.target(0) += FaultInjection::kShift_m;
+      };
+    }
     controller = std::make_unique<mpc::PreviewController>(
         scenario, plan, cc, offline_solution.valid() ? &offline_solution : nullptr);
     if (!a.windows_dir.empty()) fs::create_directories(a.windows_dir);
     options.replan_period_s = a.replan_period_s;
-    options.replan = [&](const planner::State& measured, mpc::ReferenceSampler& sampler) {
+    // The controller's status on rt/mcpc/controller_status (ControllerStatus_), after every cycle.
+    status_out =
+        std::make_unique<mpc::StatusPublisher>(client.participant(), config.reliability, suffix);
+    options.replan = [&](const planner::State& measured, mpc::ReferenceSampler& sampler,
+                         const mpc::StateTiming& timing) {
       controller->attach(&sampler);
       if (!controller->config().motion_clock)
         controller->config().motion_clock = [&sampler] { return sampler.counters().motion_time_s; };
+      inject_now = fault.applies(measured.t_s, ++cycle_number);
+      injected = false;
       const mpc::CycleReport& r = controller->cycle(measured, measured.t_s);
+      status_out->publish(controller->status());
       const bool accepted = r.outcome == mpc::CycleOutcome::accepted;
+      if (accepted) planned_from[r.plan_id] = {r.t_s, timing, rt::monotonic_ns()};
       replans.push_back({{"t_s", r.t_s},
                          {"window_start_s", r.window_start_s},
                          {"solve_ms", r.times.solve_ms},
@@ -444,6 +577,7 @@ int run(const RunArguments& a) {
                          {"accepted", accepted},
                          {"first_phase", r.first_phase},
                          {"plan_id", r.plan_id}});
+      if (fault.active) replans.back()["fault_injected"] = injected;
       if (accepted && !a.windows_dir.empty()) {
         // Debug: the window as `mcpc verify` reads it, verified here at 1 kHz.
         const planner::Plan& window = controller->executing_plan();
@@ -477,7 +611,14 @@ int run(const RunArguments& a) {
   if (controller) {
     const mpc::ControllerStatus st = controller->status();
     report["replans"] = replans;
-    report["controller_status"] = {{"cycles", st.cycles},
+    // What the stream ended on: the offline plan (id 1) when no window ever took over.
+    const bool on_offline = result.final_plan_id == 1;
+    const std::string finished_on =
+        on_offline ? "the offline plan" : "window plan " + std::to_string(result.final_plan_id);
+    report["controller_status"] = {{"mode", mpc::to_string(st.mode)},
+                                   {"finished_on", finished_on},
+                                   {"finished_on_offline_plan", on_offline},
+                                   {"cycles", st.cycles},
                                    {"accepted", st.accepted},
                                    {"failed", st.failed},
                                    {"refused", st.refused},
@@ -487,6 +628,43 @@ int run(const RunArguments& a) {
                                    {"lookahead_s", a.lookahead_s},
                                    {"deadline_s", a.replan_deadline_s},
                                    {"period_s", a.replan_period_s}};
+    if (fault.active) report["controller_status"]["inject_fault"] = a.inject_fault;
+    // The last window dropped for a fault (the controller's last_fault also names the cycles that
+    // found nothing left to plan, at the end).
+    report["controller_status"]["last_failure"] = nullptr;
+    for (const nlohmann::json& replan : replans)
+      if (!replan["accepted"].get<bool>() && replan["outcome"] != "no_window")
+        report["controller_status"]["last_failure"] = replan["status"];
+    // The loop's latency: from the arrival of the state a window was planned from to the first
+    // reference sampled from that window (both CLOCK_MONOTONIC on this machine). Windows accepted
+    // but superseded before their start were never sent.
+    nlohmann::json plans = nlohmann::json::array();
+    std::uint64_t not_sent = 0;
+    double worst_ms = 0.0;
+    for (const auto& [id, from] : planned_from) {
+      const std::int64_t sent =
+          id < result.plan_first_sent_ns.size() ? result.plan_first_sent_ns[id] : 0;
+      if (sent == 0) {
+        ++not_sent;
+        continue;
+      }
+      const double ms = 1e-6 * static_cast<double>(sent - from.timing.arrival_ns);
+      worst_ms = std::max(worst_ms, ms);
+      nlohmann::json entry = {{"plan_id", id},
+                              {"t_s", from.t_s},
+                              {"state_to_reference_ms", ms},
+                              {"state_to_ready_ms",
+                               1e-6 * static_cast<double>(from.ready_ns - from.timing.arrival_ns)}};
+      if (from.timing.measured_ns > 0)
+        entry["measurement_to_reference_ms"] =
+            1e-6 * static_cast<double>(sent - from.timing.measured_ns);
+      plans.push_back(entry);
+    }
+    report["latency"] = {
+        {"plans", plans},
+        {"cycles", plans.size()},
+        {"accepted_not_sent", not_sent},
+        {"max_ms", plans.empty() ? nlohmann::json(nullptr) : nlohmann::json(worst_ms)}};
     report["replan_deadline_misses"] = st.deadline_misses;
     if (!a.windows_dir.empty()) {
       int verified = 0, failing = 0;
@@ -520,6 +698,14 @@ int run(const RunArguments& a) {
         static_cast<unsigned long long>(st.cycles), static_cast<unsigned long long>(st.accepted),
         static_cast<unsigned long long>(st.failed), static_cast<unsigned long long>(st.refused),
         static_cast<unsigned long long>(st.deadline_misses));
+    if (result.final_plan_id == 1)
+      std::printf(
+          "mcpc run: finished on the offline plan: no window took over (controller %s, last "
+          "fault: %s)\n",
+          mpc::to_string(st.mode), st.last_fault.empty() ? "none" : st.last_fault.c_str());
+    else
+      std::printf("mcpc run: finished on window plan %llu (controller %s)\n",
+                  static_cast<unsigned long long>(result.final_plan_id), mpc::to_string(st.mode));
   }
   std::printf("mcpc run: wrote %s, %s\n", (out / "run.json").c_str(), (out / "run.csv").c_str());
   if (!a.no_plots) plot(out);
@@ -550,6 +736,9 @@ Action setup_run(CLI::App& cli) {
       "Exit status 0 when the run completed and the robot did not fall. docs/run.md.");
   cli.add_option("SCENARIO", o->scenario, "scenario YAML to plan (not needed with --plan)");
   cli.add_option("--plan", o->plan, "stream this plan.json instead of planning");
+  cli.add_option("--solution", o->solution,
+                 "with --plan: its solve's solution.json (written beside the plan by mcpc run), "
+                 "which the preview controller's first window is shifted from");
   cli.add_option("--backend", o->backend,
                  "mock: the simulated robot (MuJoCo); hrp2-sim: the HRP-2 CAN layer over socket "
                  "pairs and simulated CiA 402 drives moving the same simulated robot")
@@ -610,6 +799,10 @@ Action setup_run(CLI::App& cli) {
       ->capture_default_str();
   cli.add_option("--windows", o->windows_dir,
                  "preview (debug): write every accepted window's plan.json here and verify it");
+  cli.add_option("--inject-fault", o->inject_fault,
+                 "preview (test hook): make windows unsolvable (their placements moved 0.4 m): "
+                 "all-replans, unreachable@T0-T1 (measured motion time in [T0, T1) s) or "
+                 "unreachable#N0-N1 (cycles N0..N1, from 1)");
   cli.add_flag("--no-plots", o->no_plots, "skip the plots");
   cli.add_flag("--quiet", o->quiet, "no progress lines");
   return [o] { return run(*o); };

@@ -44,7 +44,8 @@ struct ServoEvent {
   Kind kind = Kind::started;
   std::int64_t time_ns = 0;
   std::uint64_t seq = 0;
-  double value = 0.0;  // seconds since the last reference, or the position error
+  double value = 0.0;          // seconds since the last reference, or the position error
+  std::uint64_t received = 0;  // valid references taken from DDS so far
   Result result = Result::ok;
   const char* call = "";
 };
@@ -60,10 +61,12 @@ std::string describe(const ServoEvent& event) {
       break;
     case ServoEvent::Kind::hold:
       text << "watchdog: no reference for " << event.value * 1e3
-           << " ms, holding last position (seq " << event.seq << ") with zero feed-forward";
+           << " ms, holding last position (seq " << event.seq
+           << ") with zero feed-forward; references received " << event.received;
       break;
     case ServoEvent::Kind::stop:
-      text << "watchdog: no reference for " << event.value << " s, controlled stop requested";
+      text << "watchdog: no reference for " << event.value
+           << " s, controlled stop requested; references received " << event.received;
       break;
     case ServoEvent::Kind::resume:
       text << "resumed streaming on fresh reference seq " << event.seq;
@@ -322,6 +325,7 @@ struct Bridge::Impl {
     e.value = value;
     e.result = result;
     e.call = call;
+    e.received = received.load(std::memory_order_relaxed);
     events.push(e);
     status_wake.notify();
   }

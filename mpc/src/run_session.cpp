@@ -22,6 +22,8 @@ namespace mcpc::mpc {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Plan ids whose first reference's time is recorded (RunResult::plan_first_sent_ns).
+constexpr std::size_t kRecordedPlans = 4096;
 
 // The base state's topic of the mock's ground truth (the contract with the robot side: the same
 // message as rt/mcpc/base_state, published only by the mock).
@@ -63,6 +65,7 @@ std::int64_t tick_phase_ns(const std::vector<std::int64_t>& stamps_system_ns,
 struct MeasuredSnapshot {
   double t_s = 0.0;  // motion time of the cycle that took it
   bool valid = false;
+  StateTiming timing;
   std::vector<double> q, v;  // the bridge's joint order
   std::array<double, 3> p{}, v_base{}, w_base{};
   std::array<double, 4> xyzw{0.0, 0.0, 0.0, 1.0};
@@ -129,10 +132,17 @@ class RunPort final : public ReferencePort {
   }
 
   void publish(const SamplerOutput& out) noexcept override {
+    if (out.plan_id != last_sent_plan_) {
+      // The first reference of a plan: when it goes to the client (the closed loop's latency).
+      last_sent_plan_ = out.plan_id;
+      if (out.plan_id < first_sent_ns_.size() && first_sent_ns_[out.plan_id] == 0)
+        first_sent_ns_[out.plan_id] = rt::monotonic_ns();
+    }
     client_.send(out.position_rad, out.velocity_rad_s, out.torque_ff_nm, out.plan_id,
                  out.active_contacts);
     client_.take_state();
     client_.take_base();
+    const std::int64_t taken_ns = rt::monotonic_ns();
     if (truth_sub_.take_latest(truth_)) have_truth_.store(true, std::memory_order_relaxed);
     const bool truth = have_truth_.load(std::memory_order_relaxed);
     const bool measuring = out.stage == Stage::plan || out.stage == Stage::holding;
@@ -142,6 +152,8 @@ class RunPort final : public ReferencePort {
       MeasuredSnapshot& snap = snapshot_.back();
       const std::vector<double>& velocity = client_.state().velocity_rad_s;
       snap.t_s = out.t_s;
+      snap.timing.arrival_ns = taken_ns;
+      snap.timing.measured_ns = have_base_ ? base.stamp_ns : 0;
       snap.valid = measured.size() == snap.q.size() && velocity.size() == snap.v.size();
       if (snap.valid) {
         std::copy(measured.begin(), measured.end(), snap.q.begin());
@@ -278,6 +290,8 @@ class RunPort final : public ReferencePort {
   }
 
   std::size_t rows() const { return rows_.load(std::memory_order_acquire); }
+  // After the sampler's thread has stopped.
+  const std::vector<std::int64_t>& first_sent_ns() const { return first_sent_ns_; }
   // The closed loop's side of the snapshot slot (one consumer thread).
   bool take_snapshot() { return snapshot_.take(); }
   const MeasuredSnapshot& snapshot() const { return snapshot_.front(); }
@@ -316,6 +330,8 @@ class RunPort final : public ReferencePort {
   int fall_kind_ = 0;
   double fall_time_s_ = 0.0;
   rt::LatestSlot<MeasuredSnapshot> snapshot_;
+  std::uint64_t last_sent_plan_ = 0;
+  std::vector<std::int64_t> first_sent_ns_ = std::vector<std::int64_t>(kRecordedPlans, 0);
 };
 
 // The planner's state of a snapshot: joints from the bridge's order into the model's (joints the
@@ -430,7 +446,8 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
         c.motion_time_s >= next_replan_s && port.take_snapshot() && port.snapshot().valid) {
       const MeasuredSnapshot& snap = port.snapshot();
       next_replan_s = snap.t_s + options.replan_period_s;
-      const double handed_end = options.replan(state_of(snap, model_of_bridge, posture), sampler);
+      const double handed_end =
+          options.replan(state_of(snap, model_of_bridge, posture), sampler, snap.timing);
       if (handed_end > 0.0) end_s = handed_end + options.hold_s;
     }
     if (options.progress && elapsed_s >= next_progress_s) {
@@ -465,6 +482,9 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
   result.deadline_misses = c.missed_deadlines;
   result.sampler_realtime = c.realtime;
   result.cycle_time = sampler.cycle_time();
+  result.final_plan_id = c.executing_plan_id;
+  result.plan_switches = c.plan_switches;
+  result.plan_first_sent_ns = port.first_sent_ns();
   result.references_applied = result.bridge_status.references_applied;
   const std::uint64_t periods = c.cycles + c.skipped_periods;
   result.stream_gaps = result.bridge_status_seen && periods > result.references_applied
@@ -538,6 +558,8 @@ nlohmann::json RunResult::summary() const {
   j["deadline_misses"] = deadline_misses;
   j["replans"] = nlohmann::json::array();
   j["motion_duration_s"] = motion_duration_s;
+  j["final_plan_id"] = final_plan_id;
+  j["plan_switches"] = plan_switches;
   j["sampler"] = {
       {"cycles", sampler_cycles},
       {"skipped_periods", sampler_skipped_periods},

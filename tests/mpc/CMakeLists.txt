@@ -23,7 +23,12 @@ target_include_directories(mcpc_controller_tests PRIVATE ${CMAKE_SOURCE_DIR}/tes
 if(TARGET mcpc AND TARGET mcpc_hardware)
   set(run_work ${CMAKE_CURRENT_BINARY_DIR}/run_command)
   set(run_script ${CMAKE_CURRENT_SOURCE_DIR}/run_command.sh)
-  foreach(mode weight-shift-inproc weight-shift-hrp2sim weight-shift-preview refusals walk-dds kick)
+  # The closed loop's faults (CI): the controller process killed mid-run (the bridge's watchdog),
+  # every replan failing, a solver fault injected and recovered from; `mcpc bench latency`'s JSON
+  # on the weight shift (CI); the walk (over DDS) and the kick in closed loop (long).
+  foreach(mode weight-shift-inproc weight-shift-hrp2sim weight-shift-preview refusals walk-dds kick
+               fault-killed fault-all-replans fault-recover bench-latency walk-preview-dds
+               kick-preview)
     add_test(NAME RunCommand.${mode}
              COMMAND ${run_script} ${mode} $<TARGET_FILE:mcpc> ${MCPC_CONFIG_DIR} ${run_work})
     # RUN_SERIAL: a run streams in real time; nothing else of the suite runs beside it.
@@ -32,7 +37,15 @@ if(TARGET mcpc AND TARGET mcpc_hardware)
   endforeach()
   set_tests_properties(RunCommand.weight-shift-inproc PROPERTIES FIXTURES_SETUP run_weight_shift)
   set_tests_properties(RunCommand.weight-shift-hrp2sim PROPERTIES FIXTURES_REQUIRED run_weight_shift)
-  set_tests_properties(RunCommand.walk-dds RunCommand.kick PROPERTIES TIMEOUT 1800)
+  set_tests_properties(RunCommand.walk-dds RunCommand.kick RunCommand.walk-preview-dds
+                       RunCommand.kick-preview PROPERTIES TIMEOUT 1800)
+endif()
+
+# `mcpc bench latency`: the closed loop's latency over a `mcpc run --controller preview` through
+# DDS (tests/bench/bench_latency.cpp; it runs the mcpc beside it).
+mcpc_add_bench(latency SOURCES ${CMAKE_SOURCE_DIR}/tests/bench/bench_latency.cpp)
+if(TARGET mcpc)
+  add_dependencies(mcpc_bench_latency mcpc)
 endif()
 
 # `mcpc bench warmstart`: the controller's replans warm against cold on the same windows

@@ -46,6 +46,15 @@
 
 namespace mcpc::mpc {
 
+// When the state a replan starts from was taken (CLOCK_MONOTONIC, ns): `arrival_ns` when the
+// sampler's port took it from the bridge client (its arrival at the controller, at most one
+// sampler period after DDS delivered it), `measured_ns` the robot side's stamp of the base state
+// it carries (the measurement's time; 0 without a base state).
+struct StateTiming {
+  std::int64_t arrival_ns = 0;
+  std::int64_t measured_ns = 0;
+};
+
 struct RunOptions {
   double servo_rate_hz = 200.0;
   double settle_s = 8.0;  // hold while the bridge's robot comes up
@@ -66,7 +75,9 @@ struct RunOptions {
   // the base from its base state) and the sampler, to which it hands the plans it accepts. It
   // returns the motion time at which the newest plan it handed over ends (≤ 0: none yet): the
   // session then streams until that end and the hold. Empty: open loop (the plan as given).
-  std::function<double(const planner::State& measured, ReferenceSampler& sampler)> replan;
+  std::function<double(const planner::State& measured, ReferenceSampler& sampler,
+                       const StateTiming& timing)>
+      replan;
   double replan_period_s = 0.1;
 };
 
@@ -94,6 +105,13 @@ struct RunResult {
   double motion_duration_s = 0.0;
   bool sampler_realtime = false;
   rt::LatencyHistogram::Summary cycle_time;
+  // The plan executing when the stream ended (1: the offline plan) and the sampler's switches.
+  std::uint64_t final_plan_id = 0;
+  std::uint64_t plan_switches = 0;
+  // Per plan id (index; ids ≥ its size are not recorded): when the first reference sampled from
+  // it was handed to the bridge client (CLOCK_MONOTONIC, ns; 0: never sent). The closed loop's
+  // latency is this minus its state's StateTiming.
+  std::vector<std::int64_t> plan_first_sent_ns;
   std::vector<std::string> joint_names;
   std::vector<std::string> columns;  // run.csv
   std::vector<double> rows;          // row-major, columns.size() wide
