@@ -1,7 +1,9 @@
 // The closed loop's latency (issue 26): from a state sample's arrival at the controller to the
 // first reference sent from a plan that used it, over a closed-loop run on the mock through DDS.
 // `mcpc bench latency [--json] [--scenario walk_4_steps|weight_shift|...] [--lookahead S]
-// [--replan-deadline S] [--replan-period S] [--keep DIR]`.
+// [--replan-deadline S] [--replan-period S] [--plan PLAN.json --solution SOLUTION.json]
+// [--keep DIR]` (--plan: that plan instead of planning the scenario, its first window shifted from
+// the solution mcpc run wrote beside it).
 //
 // The run is `mcpc run SCENARIO --backend mock --controller preview` (this program's directory
 // holds mcpc), the bridge in its own process (`mcpc bridge`, DDS over the loopback profile). The
@@ -78,7 +80,7 @@ int main(int argc, char** argv) {
         "on the mock through DDS (tests/bench/bench_latency.cpp).",
         "mcpc bench latency");
     bool json = false;
-    std::string scenario = "walk_4_steps", keep;
+    std::string scenario = "walk_4_steps", keep, plan, solution;
     double lookahead_s = 0.5, deadline_s = 0.4, period_s = 0.1;
     cli.add_flag("--json", json, "print the figures as one JSON object");
     cli.add_option("--scenario", scenario,
@@ -93,12 +95,22 @@ int main(int argc, char** argv) {
     cli.add_option("--replan-period", period_s, "mcpc run --replan-period (s)")
         ->check(CLI::Range(0.01, 10.0))
         ->capture_default_str();
+    cli.add_option("--plan", plan, "run this plan.json (mcpc run --plan) instead of planning");
+    cli.add_option("--solution", solution, "with --plan: its solution.json (mcpc run --solution)");
     cli.add_option("--keep", keep, "the run's directory (default: a temporary one, removed)");
     if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, false)) return *done;
 
     fs::path file = scenario;
     if (!fs::exists(file)) file = fs::path(MCPC_CONFIG_DIR) / "scenarios" / (scenario + ".yaml");
-    if (!fs::exists(file)) {
+    if (!solution.empty() && plan.empty()) {
+      std::cerr << "mcpc bench latency: --solution goes with --plan\n";
+      return 2;
+    }
+    if (!plan.empty() && !fs::exists(plan)) {
+      std::cerr << "mcpc bench latency: --plan " << plan << ": no such file\n";
+      return 2;
+    }
+    if (plan.empty() && !fs::exists(file)) {
       std::cerr << "mcpc bench latency: --scenario " << scenario << ": no such scenario ("
                 << file.string() << ")\n";
       return 2;
@@ -118,14 +130,21 @@ int main(int argc, char** argv) {
       const std::string uri = "file://" + (fs::path(MCPC_CONFIG_DIR) / "dds/loopback.xml").string();
       setenv("CYCLONEDDS_URI", uri.c_str(), 1);
     }
-    std::fprintf(stderr, "mcpc bench latency: planning and running %s in closed loop (log %s)\n",
-                 file.string().c_str(), (dir / "run.log").c_str());
-    const int status =
-        run_logged({mcpc.string(), "run", file.string(), "--backend", "mock", "--controller",
-                    "preview", "--lookahead", std::to_string(lookahead_s), "--replan-deadline",
-                    std::to_string(deadline_s), "--replan-period", std::to_string(period_s),
-                    "--no-plots", "-o", run_dir.string()},
-                   dir / "run.log");
+    std::vector<std::string> command{mcpc.string(), "run"};
+    if (plan.empty()) {
+      command.push_back(file.string());
+    } else {
+      command.insert(command.end(), {"--plan", plan});
+      if (!solution.empty()) command.insert(command.end(), {"--solution", solution});
+    }
+    command.insert(command.end(), {"--backend", "mock", "--controller", "preview", "--lookahead",
+                                   std::to_string(lookahead_s), "--replan-deadline",
+                                   std::to_string(deadline_s), "--replan-period",
+                                   std::to_string(period_s), "--no-plots", "-o", run_dir.string()});
+    std::fprintf(stderr, "mcpc bench latency: %s %s in closed loop (log %s)\n",
+                 plan.empty() ? "planning and running" : "running",
+                 plan.empty() ? file.c_str() : plan.c_str(), (dir / "run.log").c_str());
+    const int status = run_logged(command, dir / "run.log");
     std::ifstream in(run_dir / "run.json");
     if (!in) {
       std::cerr << "mcpc bench latency: the run wrote no run.json (exit status " << status
