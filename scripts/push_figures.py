@@ -3,7 +3,8 @@
 
     scripts/push_figures.py --plan DIR/plan.json [--solution DIR/solution.json]
         [--controllers off,preview] [--directions +x,+y] [--high 400] [--resolution 10]
-        [--work DIR] [--dds] [--mcpc build/bin/mcpc] [--json]
+        [--work DIR] [--dds] [--mcpc build/bin/mcpc] [--preview-args "--footstep-region 0.1"]
+        [--json]
 
 A first run streams the plan without a push (`mcpc run --plan ... --controller off`); its run.csv
 gives the second single support (the second stretch of motion time in which exactly one contact
@@ -56,6 +57,9 @@ def main():
     parser.add_argument("--dds", action="store_true", help="the bridge in its own process")
     parser.add_argument("--mcpc", default=os.path.join(os.path.dirname(__file__), "..", "build",
                                                        "bin", "mcpc"))
+    parser.add_argument("--preview-args", default="",
+                        help="more `mcpc run` options for the preview runs, e.g. "
+                             "\"--footstep-region 0.1\"")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     os.makedirs(args.work, exist_ok=True)
@@ -70,6 +74,8 @@ def main():
             command.append("--inproc")
         if controller == "preview" and args.solution:
             command += ["--solution", args.solution]
+        if controller == "preview":
+            command += args.preview_args.split()
         if push:
             command += ["--push", push]
         with open(out + ".log", "w") as log:
@@ -80,6 +86,8 @@ def main():
             return out, None, None
         return out, r["completed"], r["fell"]
 
+    if "--footstep-region" in args.preview_args and "off" in args.controllers.split(","):
+        print("note: --footstep-region frees the footsteps of the preview runs' windows only")
     reference, completed, fell = run("off", "")
     if not completed or fell:
         raise SystemExit("push_figures: the unpushed open-loop run did not complete standing (%s)"
@@ -125,7 +133,8 @@ def main():
                 "inconclusive_runs": inconclusive}
             print("%s %s: survives %.1f N, falls at %.1f N" % (controller, direction, low, high))
             sys.stdout.flush()
-    result = {"push_time_s": t_push, "duration_s": 0.1, "figures": figures, "plan": args.plan}
+    result = {"push_time_s": t_push, "duration_s": 0.1, "figures": figures, "plan": args.plan,
+              "preview_args": args.preview_args}
     if args.json:
         print(json.dumps(result))
 

@@ -162,19 +162,25 @@ if "hand" in checks:
     print("hand on the table: %d of %d pressing periods carry half the planned force or more" % (
         len(held), len(pressing)))
 if "phases" in checks:
-    # Per phase of the plan (a window's first phase): replans accepted, dropped, their solve times.
-    phases = len(json.load(open(directory + "/plan.json"))["phases"])
+    # Per phase of the offline plan: the replans made while it executed (their measured time t in
+    # it), how many were accepted, their outcomes and solve times. A phase that begins within
+    # δ + 60 ms of the motion's end has nothing left to plan (docs/controller.md) and is not judged.
+    durations = [p["duration_s"] for p in json.load(open(directory + "/plan.json"))["phases"]]
+    starts = [sum(durations[:k]) for k in range(len(durations))]
+    end = sum(durations)
+    last_plannable = end - r["controller_status"]["lookahead_s"] - 0.06
     missing = []
-    for p in range(phases):
-        mine = [x for x in r["replans"] if x["first_phase"] == p]
+    for p, begin in enumerate(starts):
+        finish = begin + durations[p]
+        mine = [x for x in r["replans"] if begin <= x["t_s"] < finish]
         ok = [x for x in mine if x["accepted"]]
-        solve = sorted(x["solve_ms"] for x in mine)
-        print("phase %d: %d replans, %d accepted, outcomes %s, solve ms median %s max %s" % (
-            p, len(mine), len(ok), sorted({x["outcome"] for x in mine}),
-            "%.0f" % solve[len(solve) // 2] if solve else "-", "%.0f" % solve[-1] if solve else "-"))
-        if not ok and p < phases - 1:
+        solve = sorted(x["solve_ms"] for x in mine if x["outcome"] != "no_window")
+        print("phase %d (%.2f-%.2f s): %d replans, %d accepted, outcomes %s, solve ms median %s "
+              "max %s" % (p, begin, finish, len(mine), len(ok), sorted({x["outcome"] for x in mine}),
+                          "%.0f" % solve[len(solve) // 2] if solve else "-",
+                          "%.0f" % solve[-1] if solve else "-"))
+        if not ok and begin < last_plannable:
             missing.append(p)
-    # The last phase (the final double support) may be too short for a window to start in it.
     assert not missing, "no replan accepted in phases %s" % missing
 if "dds" in checks:
     assert r["mode"] == "dds", r["mode"]
