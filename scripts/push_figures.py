@@ -88,7 +88,14 @@ def main():
 
     if "--footstep-region" in args.preview_args and "off" in args.controllers.split(","):
         print("note: --footstep-region frees the footsteps of the preview runs' windows only")
-    reference, completed, fell = run("off", "")
+    # The unpushed run, once more when the first one did not complete standing (a stall: the robot
+    # side's step check stops the robot after a stream gap, docs/run.md).
+    for attempt in range(2):
+        reference, completed, fell = run("off", "")
+        if completed and not fell:
+            break
+        print("the unpushed run did not complete standing (%s)%s" % (
+            reference, "; once more" if attempt == 0 else ""))
     if not completed or fell:
         raise SystemExit("push_figures: the unpushed open-loop run did not complete standing (%s)"
                          % reference)
