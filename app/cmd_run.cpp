@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "fault_injection.hpp"
 #include "mcpc/bridge/bridge.hpp"
 #include "mcpc/bridge/bridge_client.hpp"
 #include "mcpc/hardware/backends.hpp"
@@ -130,54 +131,6 @@ planner::WarmStart read_solution(const std::string& path) {
     throw std::runtime_error("--solution " + path + ": its bound multipliers do not match its " +
                              std::to_string(w.z.size()) + " variables");
   return w;
-}
-
-// Test hook (--inject-fault, docs/run.md): the windows of some cycles made unsolvable. Their
-// placements (all of them, the stance ones included) are moved 0.4 m forward after the window is
-// built: the measured feet are then 0.4 m from where the window's contacts must be, and the solver
-// ends without a solution (infeasible, or stopped infeasible at its deadline). The controller
-// must drop the window, keep the executing plan and recover once the windows are solvable again.
-//   all-replans          every cycle's window
-//   unreachable@T0-T1    the cycles whose measured state's motion time t is in [T0, T1)
-//   unreachable#N0-N1    cycles N0 to N1 (1 is the run's first cycle), both included
-struct FaultInjection {
-  bool active = false;
-  bool by_cycle = false;
-  double from = 0.0, to = 0.0;  // motion time [from, to), or cycle numbers [from, to]
-
-  bool applies(double t_s, std::uint64_t cycle) const {
-    if (!active) return false;
-    if (by_cycle) return static_cast<double>(cycle) >= from && static_cast<double>(cycle) <= to;
-    return t_s >= from && t_s < to;
-  }
-  static constexpr double kShift_m = 0.4;
-};
-
-FaultInjection parse_fault(const std::string& text) {
-  FaultInjection f;
-  if (text.empty()) return f;
-  f.active = true;
-  if (text == "all-replans") {
-    f.from = -std::numeric_limits<double>::infinity();
-    f.to = std::numeric_limits<double>::infinity();
-    return f;
-  }
-  static const std::regex form(R"(^unreachable([@#])([0-9]+(\.[0-9]*)?)-([0-9]+(\.[0-9]*)?)$)");
-  std::smatch m;
-  if (!std::regex_match(text, m, form)) {
-    throw std::invalid_argument("--inject-fault " + text +
-                                ": expected all-replans, unreachable@T0-T1 (motion time, s) or "
-                                "unreachable#N0-N1 (cycle numbers, from 1)");
-  }
-  f.by_cycle = m[1] == "#";
-  f.from = std::stod(m[2]);
-  f.to = std::stod(m[4]);
-  if (f.by_cycle && (m[3].matched || m[5].matched || f.from < 1.0))
-    throw std::invalid_argument("--inject-fault " + text +
-                                ": cycle numbers are whole numbers from 1");
-  if (f.to < f.from)
-    throw std::invalid_argument("--inject-fault " + text + ": the range ends before it starts");
-  return f;
 }
 
 // N@T[:+x|-x|+y|-y]: N newtons for 0.1 s at motion time T, +x (forward) by default.

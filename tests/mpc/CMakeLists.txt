@@ -16,6 +16,14 @@ mcpc_add_test(mcpc_controller_tests
   TIMEOUT 300)
 target_include_directories(mcpc_controller_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/planner)
 
+# `mcpc run --inject-fault`: its forms and the cycles each breaks (app/fault_injection.hpp).
+mcpc_add_test(mcpc_fault_injection_tests
+  SOURCES test_fault_injection.cpp
+  LIBS
+  LABELS mpc
+  TIMEOUT 60)
+target_include_directories(mcpc_fault_injection_tests PRIVATE ${CMAKE_SOURCE_DIR}/app)
+
 # `mcpc run` as a program (tests/mpc/run_command.sh): the weight shift planned and streamed with
 # the bridge in the process (CI), the same plan through the CAN layer (hrp2-sim), the weight shift
 # in closed loop with the preview controller (CI), the refusals; the walk over DDS and the kick
