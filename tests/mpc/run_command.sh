@@ -131,6 +131,14 @@ if "recover" in checks:
     accepted_ids = {x["plan_id"] for x in r["replans"][3:] if x["accepted"]}
     assert sent & accepted_ids, "no reference from a window accepted after the fault: %s %s" % (
         sorted(sent), sorted(accepted_ids))
+    # From the first faulted cycle to the start of the first window accepted after the fault,
+    # every reference came from a plan accepted before the fault.
+    before = r["replans"][0]["plan_id"]
+    first = next(x for x in r["replans"][3:] if x["accepted"])
+    between = [x for x in rows if r["replans"][1]["t_s"] <= float(x["t_s"]) < first["window_start_s"]]
+    assert between and all(int(float(x["plan_id"])) <= before for x in between), sorted(
+        {int(float(x["plan_id"])) for x in between})
+    print("during the fault: %d references, all from plans <= %d" % (len(between), before))
 names = rows[0].keys()
 for prefix in ("q_", "cmd_", "q_measured_", "fplan_", "fmeas_", "mismatch_") + (
         ("base_x", "base_true_x") if base else ()):
