@@ -77,7 +77,7 @@ Action setup_bench(CLI::App& cli) {
       "  latency  the closed loop's latency: a state's arrival at the controller to the first\n"
       "           reference of the window planned from it, over `mcpc run --controller preview`\n"
       "           on the mock through DDS (--scenario walk_4_steps|weight_shift, --lookahead S,\n"
-      "           --replan-deadline S, --keep DIR)");
+      "           --replan-deadline S, --plan P --solution S: a saved plan, --keep DIR)");
   cli.add_option("NAME", options->name,
                  "the benchmark: model, taylor, plan, dds, bridge, warmstart, latency")
       ->required();
