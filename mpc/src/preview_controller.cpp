@@ -175,6 +175,15 @@ planner::SolverSession& PreviewController::session_of(const planner::MotionProbl
   return *session;
 }
 
+std::pair<int, int> PreviewController::kkt_analyses() const {
+  std::pair<int, int> counts{0, 0};
+  for (const auto& [problem, session] : sessions_) {
+    counts.first += session->kkt_analyses();
+    counts.second += session->kkt_reused();
+  }
+  return counts;
+}
+
 planner::ProblemCache& PreviewController::problems() {
   if (!problems_)
     problems_ = std::make_unique<planner::ProblemCache>(config_.problem, config_.carry_margins);
@@ -183,8 +192,20 @@ planner::ProblemCache& PreviewController::problems() {
 
 int PreviewController::prepare_windows() {
   // Along the offline plan: a window inside every phase (its middle) and at every boundary (the
-  // phase's start); two problems of each shape, the executing window's and the candidate's.
+  // phase's start); two problems of each shape, the executing window's and the candidate's. Each
+  // new problem takes one IPOPT iteration from the window's guess in its session, as a cycle
+  // would solve it: IPOPT's application and the KKT solver's analysis of the problem's structure
+  // are then made before the run too.
   const long before = problems().counts().built;
+  const auto analyse = [&](planner::MotionProblem& problem, const planner::Window& window) {
+    planner::SolveSettings s = config_.solve;
+    s.max_iterations = 1;
+    s.max_margin_rounds = 1;
+    s.deadline_s = 0.0;
+    s.progress = nullptr;
+    s.margin_round = nullptr;
+    static_cast<void>(planner::plan_window(window, problem, s, nullptr, &session_of(problem)));
+  };
   std::vector<double> times;
   double t = 0.0;
   for (const planner::PlanPhase& phase : offline_.phases) {
@@ -196,8 +217,12 @@ int PreviewController::prepare_windows() {
     try {
       const planner::Window window =
           planner::make_window(full_, offline_, full_, at, nullptr, config_.window);
-      const std::shared_ptr<planner::MotionProblem> first = problems().acquire(window.scenario);
-      const std::shared_ptr<planner::MotionProblem> second = problems().acquire(window.scenario);
+      std::shared_ptr<planner::MotionProblem> held[2];
+      for (std::shared_ptr<planner::MotionProblem>& problem : held) {
+        const long built = problems().counts().built;
+        problem = problems().acquire(window.scenario);
+        if (problems().counts().built > built) analyse(*problem, window);
+      }
     } catch (const std::invalid_argument&) {
       // No window there (the plan's end): nothing to prepare.
     }

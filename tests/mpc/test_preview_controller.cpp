@@ -200,6 +200,10 @@ TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterati
               cold_iterations, compared);
   EXPECT_LT(warm_iterations, cold_iterations);
   EXPECT_EQ(controller.problems().counts().built, prepared) << "a cycle built a problem";
+  // The KKT analyses made before the run answered the cycles' IPOPT solves.
+  const auto [analyses, reused] = controller.kkt_analyses();
+  std::printf("KKT analyses %d, %d of them answered by one made before\n", analyses, reused);
+  EXPECT_GE(reused, 1);
   const ControllerStatus status = controller.status();
   EXPECT_EQ(status.cycles, times.size());
   EXPECT_EQ(status.accepted, static_cast<std::uint64_t>(accepted));

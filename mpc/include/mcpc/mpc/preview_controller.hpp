@@ -23,6 +23,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mcpc/mpc/reference_sampler.hpp"
@@ -189,15 +190,19 @@ class PreviewController {
   const planner::Window* last_window() const;
 
   // Builds the problems of the window shapes along the offline plan before a run (a window inside
-  // every phase and at every boundary, two of each shape): cycles then re-use them
-  // (planner::ProblemCache) instead of building. Returns the problems built. Optional: a shape
-  // met first in a cycle is built there.
+  // every phase and at every boundary, two of each shape), each with its solver session's IPOPT
+  // application and KKT analysis (one IPOPT iteration from the window's guess): cycles then
+  // re-use them (planner::ProblemCache) instead of building. Returns the problems built.
+  // Optional: a shape met first in a cycle is built there.
   int prepare_windows();
   // The window problems kept by shape (built on first use with config().problem).
   planner::ProblemCache& problems();
   // The solver session of a kept problem (IPOPT's application and the KKT analyses kept between
   // its solves), created on first use.
   planner::SolverSession& session_of(const planner::MotionProblem& problem);
+  // Over every session: the KKT structures IPOPT had analysed, and how many a kept analysis
+  // answered.
+  std::pair<int, int> kkt_analyses() const;
 
   // The state the controller predicts at t + δ from the state measured at t (the prediction of
   // cycle(); docs/controller.md).
