@@ -161,6 +161,43 @@ TEST_F(Ma57EntryPoints, AnalysisFactorisationAndSolveGiveTheKnownSolution) {
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(rhs[i], known[i], 1e-14) << i;
 }
 
+// A solver session's cache (AnalysisCache): the systems analysed under one PrimalBlock are kept
+// when it ends, and the next solve's analysis of the same structure takes one instead of
+// analysing; another structure (or another primal block) is analysed anew. The answers are the
+// same as a fresh solver's.
+TEST_F(Ma57EntryPoints, AnAnalysisCacheAnswersTheSameStructureInTheNextSolve) {
+  // Solves k x = k·known under a PrimalBlock of `primal` (with `kept`, if any); returns x.
+  const auto solve_once = [](const Kkt& k, int primal, AnalysisCache* kept) {
+    const Eigen::VectorXd known = Eigen::VectorXd::LinSpaced(k.n(), -1.0, 2.0);
+    const Eigen::VectorXd b = k.dense * known;
+    const PrimalBlock block(primal, 1, kept);
+    Ma57Caller ipopt;
+    ipopt.analyse(k);
+    EXPECT_EQ(ipopt.info[0], 0);
+    ipopt.factorise(k);
+    EXPECT_EQ(ipopt.info[0], 0);
+    std::vector<double> rhs(b.data(), b.data() + k.n());
+    EXPECT_EQ(ipopt.solve(rhs, 1, k.n()), 0);
+    const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(rhs.data(), k.n());
+    EXPECT_LT((x - known).lpNorm<Eigen::Infinity>(), 1e-9);
+    return x;
+  };
+  const Kkt k(ipopt_shaped(8, 12, 3)), other(ipopt_shaped(6, 9, 4));
+  AnalysisCache cache;
+  const Eigen::VectorXd fresh = solve_once(k, 8, nullptr);
+  EXPECT_EQ(solve_once(k, 8, &cache), fresh);
+  EXPECT_EQ(cache.analyses(), 1);
+  EXPECT_EQ(cache.reused(), 0);
+  EXPECT_EQ(solve_once(k, 8, &cache), fresh);  // the kept analysis: the same answer
+  EXPECT_EQ(cache.analyses(), 2);
+  EXPECT_EQ(cache.reused(), 1);
+  static_cast<void>(solve_once(other, 6, &cache));  // another structure: analysed
+  EXPECT_EQ(cache.analyses(), 3);
+  EXPECT_EQ(cache.reused(), 1);
+  EXPECT_EQ(solve_once(k, 8, &cache), fresh);  // both kept
+  EXPECT_EQ(cache.reused(), 2);
+}
+
 // IPOPT's multi-solve (its limited-memory Hessian's columns): all right sides in one call, the
 // r-th at r·LRHS; entries past N in each column are not touched. The factorisation is repeated
 // with new values under the same analysis, as at every IPOPT iteration.
