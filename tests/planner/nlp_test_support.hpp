@@ -13,6 +13,7 @@
 #include "mcpc/model/robot.hpp"
 #include "mcpc/planner/motion_problem.hpp"
 #include "mcpc/planner/scenario.hpp"
+#include "mcpc/planner/window_cut.hpp"
 #include "scenario_test_support.hpp"
 
 namespace mcpc::planner::test {
@@ -82,6 +83,33 @@ inline Eigen::VectorXd perturbed_within_bounds(const MotionProblem& problem, Eig
     z(i) = std::clamp(z(i) + 0.01 * range * u(rng), lower(i), upper(i));
   }
   return z;
+}
+
+// A window of a three-phase legs scenario (the right foot lifts at the end of the second), cut
+// 0.3 s into its first phase (or `elapsed_s`), from a moving state (seeded), of `phase_count`
+// phases.
+inline Scenario moving_window(const std::string& config_dir, double elapsed_s = 0.3,
+                              unsigned seed = 3, int phase_count = 3) {
+  const Scenario full = legs_scenario(config_dir, {{0, 1}, {0, 1}, {1}});
+  CutRequest request;
+  request.first_phase = 0;
+  request.phase_count = phase_count;
+  request.elapsed_s = elapsed_s;
+  request.start_time_s = elapsed_s;
+  request.x = half_sitting_coordinates(full.robot);
+  const int n = full.coordinate_count();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  request.dx = Eigen::VectorXd::Zero(n);
+  request.ddx = Eigen::VectorXd::Zero(n);
+  for (int c = 0; c < n; ++c) {
+    if (c >= 6 && full.locked[static_cast<std::size_t>(c - 6)]) continue;
+    request.dx(c) = 0.05 * u(rng);
+    request.ddx(c) = 0.2 * u(rng);
+  }
+  std::vector<Eigen::Matrix<double, 6, 1>> poses;
+  for (const Placement& p : full.placements) poses.push_back(p.target);
+  return cut_scenario(full, request, poses);
 }
 
 }  // namespace mcpc::planner::test

@@ -80,6 +80,32 @@ TEST(PlanScenarioLong, KickHandOnTableSolvesAndVerifies) {
   plan_long_scenario("kick_hand_on_table");
 }
 
+// The walk with the summation order of its cost and rows reversed (the test hook of
+// PlanScenario.TheWeightShiftSolvesToTheSameCostInEitherSummationOrder), each with the scenario's
+// Hessian and with Gauss–Newton: what the result owes to rounding (issue 23 asks for the figure;
+// printed, and both orders must end with a plan whose rows hold).
+TEST(PlanScenarioLong, TheWalkInEitherSummationOrder) {
+  if (!long_tests()) GTEST_SKIP() << "set MCPC_LONG_TESTS=1";
+  const Scenario s = test::shipped_scenario("walk_4_steps");
+  for (const bool gauss_newton : {false, true}) {
+    SolveSettings settings;
+    if (gauss_newton) settings.hessian = Hessian::gauss_newton;
+    ProblemOptions forward, reversed;
+    reversed.reverse_summation = true;
+    const PlanningOutcome a = plan_scenario(s, forward, settings);
+    const PlanningOutcome b = plan_scenario(s, reversed, settings);
+    std::printf(
+        "walk (%s): %s %d iterations, cost %.4f (eq. 6.1 %.4f); reversed: %s %d "
+        "iterations, cost %.4f (eq. 6.1 %.4f): %+.2f %%\n",
+        gauss_newton ? "gauss-newton" : "its own Hessian", a.result.status.c_str(),
+        a.result.iterations, a.result.cost, a.cost.paper(), b.result.status.c_str(),
+        b.result.iterations, b.result.cost, b.cost.paper(),
+        100.0 * (b.result.cost - a.result.cost) / a.result.cost);
+    EXPECT_TRUE(a.result.success) << a.result.status;
+    EXPECT_TRUE(b.result.success) << b.result.status;
+  }
+}
+
 // The walk's windows (docs/windows.md) at three instants — the middle of its second single support
 // (phase 3), 50 ms before that support's touchdown (less than 60 ms left: the window starts at the
 // boundary), the middle of the double support after it — planned cold and verified from the plan's

@@ -9,7 +9,6 @@
 
 #include "alloc_counter.hpp"
 #include "mcpc/planner/motion_problem.hpp"
-#include "mcpc/planner/window_cut.hpp"
 #include "nlp_test_support.hpp"
 
 namespace mcpc::planner {
@@ -20,26 +19,10 @@ class WindowAllocation : public ::testing::TestWithParam<Discretisation> {};
 TEST_P(WindowAllocation, AWindowsEvaluationAllocatesNothingAfterItsFirstCalls) {
   MCPC_SKIP_WITHOUT_ALLOCATION_COUNTING();
   mcpc::testing::CountAllocations counter;
-  const Scenario full = test::legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {0, 1}, {1}});
-  CutRequest request;
-  request.first_phase = 0;
-  request.phase_count = 3;
-  request.elapsed_s = 0.3;
-  request.start_time_s = 0.3;
-  request.x = test::half_sitting_coordinates(full.robot);
-  const int n = full.coordinate_count();
-  request.dx = Eigen::VectorXd::Zero(n);
-  request.ddx = Eigen::VectorXd::Zero(n);
+  // A three-phase window cut 0.3 s into its first phase, from a moving state.
+  const Scenario window = test::moving_window(MCPC_CONFIG_DIR, 0.3, 5);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int c = 6; c < n; ++c) {
-    if (full.locked[static_cast<std::size_t>(c - 6)]) continue;
-    request.dx(c) = 0.05 * u(rng);
-    request.ddx(c) = 0.2 * u(rng);
-  }
-  std::vector<Eigen::Matrix<double, 6, 1>> poses;
-  for (const Placement& p : full.placements) poses.push_back(p.target);
-  const Scenario window = cut_scenario(full, request, poses);
   ProblemOptions options;
   options.threads = 1;
   options.discretisation = GetParam();

@@ -96,32 +96,6 @@ void expect_derivatives_match_differences(MotionProblem& problem, const Eigen::V
   EXPECT_EQ(wrong_structure, 0) << "non-zeros outside the structure";
 }
 
-// A window of a three-phase legs scenario (the right foot lifts at the end of the second), cut
-// 0.3 s into its first phase (or `elapsed_s`), from a moving state (seeded), of `phase_count`
-// phases.
-Scenario moving_window(double elapsed_s = 0.3, unsigned seed = 3, int phase_count = 3) {
-  const Scenario full = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {0, 1}, {1}});
-  CutRequest request;
-  request.first_phase = 0;
-  request.phase_count = phase_count;
-  request.elapsed_s = elapsed_s;
-  request.start_time_s = elapsed_s;
-  request.x = test::half_sitting_coordinates(full.robot);
-  const int n = full.coordinate_count();
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  request.dx = Eigen::VectorXd::Zero(n);
-  request.ddx = Eigen::VectorXd::Zero(n);
-  for (int c = 0; c < n; ++c) {
-    if (c >= 6 && full.locked[static_cast<std::size_t>(c - 6)]) continue;
-    request.dx(c) = 0.05 * u(rng);
-    request.ddx(c) = 0.2 * u(rng);
-  }
-  std::vector<Eigen::Matrix<double, 6, 1>> poses;
-  for (const Placement& p : full.placements) poses.push_back(p.target);
-  return cut_scenario(full, request, poses);
-}
-
 TEST(Window, TheCutKeepsItsPhasesBoundaryContextAndStart) {
   // Both feet, then the left one only: rf0 (placement 0) is left at the boundary.
   const Scenario full = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
@@ -230,7 +204,7 @@ TEST(Window, AFootstepRegionFreesTheStepsNotYetMadeWithinItsBounds) {
 }
 
 TEST(Window, DerivativesFromAMovingStartMatchFiniteDifferences) {
-  const Scenario s = moving_window();
+  const Scenario s = test::moving_window(MCPC_CONFIG_DIR);
   ProblemOptions options;
   options.threads = 2;
   auto problem = MotionProblem::create(s, options);
@@ -249,7 +223,7 @@ TEST(Window, DerivativesFromAMovingStartMatchFiniteDifferences) {
 }
 
 TEST(Window, GridDerivativesFromAMovingStartMatchFiniteDifferences) {
-  const Scenario s = moving_window();
+  const Scenario s = test::moving_window(MCPC_CONFIG_DIR);
   ProblemOptions options;
   options.discretisation = Discretisation::grid;
   options.threads = 2;
@@ -306,7 +280,8 @@ void expect_same_problem(MotionProblem& a, MotionProblem& b, const Eigen::Vector
 }
 
 TEST(Window, ARebasedProblemEvaluatesLikeOneBuiltForItsWindow) {
-  const Scenario first = moving_window(0.3, 3), next = moving_window(0.45, 7);
+  const Scenario first = test::moving_window(MCPC_CONFIG_DIR, 0.3, 3),
+                 next = test::moving_window(MCPC_CONFIG_DIR, 0.45, 7);
   ProblemOptions options;
   options.threads = 2;
   auto rebased = MotionProblem::create(first, options);
@@ -324,7 +299,7 @@ TEST(Window, ARebasedProblemEvaluatesLikeOneBuiltForItsWindow) {
   EXPECT_LT((start_positions(rebased->plan(z.data())) - next.cut.x).norm(), 1e-12);
 
   // Another shape (two phases instead of three): refused, the problem left as it was.
-  EXPECT_FALSE(rebased->rebase(moving_window(0.45, 7, 2)));
+  EXPECT_FALSE(rebased->rebase(test::moving_window(MCPC_CONFIG_DIR, 0.45, 7, 2)));
   expect_same_problem(*rebased, *fresh, z);
 
   // Margins kept: the same rows' margins as measured on the first window, interval by interval.
