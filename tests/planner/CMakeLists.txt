@@ -27,6 +27,13 @@ mcpc_add_test(mcpc_window_tests
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)
+# The preview controller's own interior-point solver (planner/solver/online_solver.hpp): the weight
+# shift's windows cold against IPOPT, warm from a shifted solution, a deadline stop, a failure.
+mcpc_add_test(mcpc_online_solver_tests
+  SOURCES test_online_solver.cpp
+  LIBS mcpc_ipopt mcpc_verify
+  LABELS planner
+  TIMEOUT 600)
 # mcpc's KKT solver (planner/solver) against dense references.
 mcpc_add_test(mcpc_kkt_tests SOURCES test_condensed_kkt.cpp LIBS mcpc_ipopt LABELS planner)
 # Its MA57 entry points called as IPOPT calls them, through IPOPT's loader (ma57_entry_points.hpp).
