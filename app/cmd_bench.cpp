@@ -73,7 +73,7 @@ Action setup_bench(CLI::App& cli) {
       "  bridge   bridge servo-loop jitter over the CAN layer\n"
       "  warmstart the preview controller's window replans, warm against cold on the same\n"
       "           windows, from seeded perturbed states (--scenario a,b, --cycles N, --seed S,\n"
-      "           --deadline S, --no-cold)");
+      "           --deadline S, --solver ipopt|own, --no-cold)");
   cli.add_option("NAME", options->name,
                  "the benchmark: model, taylor, plan, dds, bridge, warmstart")
       ->required();

@@ -42,6 +42,10 @@ const char* to_string(CycleOutcome outcome) {
   return "unknown";
 }
 
+const char* to_string(WindowSolver solver) {
+  return solver == WindowSolver::own ? "own" : "ipopt";
+}
+
 const char* to_string(ControllerMode mode) {
   switch (mode) {
     case ControllerMode::idle:
@@ -349,14 +353,61 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
   planner::PlanningOutcome outcome;
   const Clock::time_point solve_start = Clock::now();
   double check_ms = 0.0;
+  // One solve, by the own solver or IPOPT, its figures added to the report.
+  const auto run = [&](bool own, const planner::WarmStart* start_point) {
+    if (own) {
+      planner::OnlineSettings o = config_.own;
+      o.deadline_s = settings.deadline_s;
+      o.acceptable_iterations = config_.warm_acceptable_iterations;
+      o.measure_start_margins = settings.measure_start_margins;
+      o.objective_scaling = settings.objective_scaling;
+      const planner::Hessian h = settings.hessian.value_or(window.scenario.hessian);
+      o.hessian = h == planner::Hessian::limited_memory ? planner::Hessian::gauss_newton : h;
+      planner::OnlineReport own_report;
+      outcome = planner::solve_online_to_plan(problem, problem.variables(window.guess), o,
+                                              start_point, &own_memory_, &own_report);
+      report_.own_iterations += outcome.result.iterations;
+      report_.times.own_ms += 1e3 * outcome.result.solver_seconds;
+      report_.times.kkt_ms += 1e3 * own_report.kkt_seconds;
+      report_.mu = own_memory_.mu;
+    } else {
+      outcome = planner::plan_window(window, problem, settings, start_point);
+      report_.times.ipopt_ms += 1e3 * outcome.result.solver_seconds;
+    }
+    report_.times.intervals_ms += 1e3 * outcome.result.times.intervals;
+    report_.iterations += outcome.result.iterations;
+    report_.status = outcome.result.status;
+    if (outcome.result.deadline) {
+      const std::lock_guard<std::mutex> lock(status_mutex_);
+      ++status_.deadline_stops;
+    }
+  };
+  // What is left of the cycle's deadline (each solve's deadline counts from its own start).
+  const double deadline_s = settings.deadline_s;
+  const auto time_left_s = [&] {
+    return deadline_s > 0.0 ? deadline_s - 1e-3 * ms_since(solve_start)
+                            : std::numeric_limits<double>::infinity();
+  };
+  // The own solver for the warm windows after the first (IPOPT solves the first, shifted from
+  // the offline solution, and every cold one).
+  bool use_own =
+      config_.solver == WindowSolver::own && report_.warm_started && !executions_.empty();
+  report_.solver = use_own ? "own" : "ipopt";
   // Solve, check; a refused solution is solved again from itself with the margins the check
   // measured there (the problem keeps them), config_.check_resolves times within the deadline.
   for (int round = 0;; ++round) {
     const planner::WarmStart from =
         round == 0 ? warm : outcome.result.solution;  // a copy: outcome is overwritten
+    const planner::WarmStart* start_point = round > 0 || report_.warm_started ? &from : nullptr;
     try {
-      outcome = planner::plan_window(window, problem, settings,
-                                     round > 0 || report_.warm_started ? &from : nullptr);
+      run(use_own, start_point);
+      // The own solver failed: IPOPT from the same start, within what is left of the deadline.
+      if (use_own && !outcome.result.success && time_left_s() > 0.0) {
+        if (deadline_s > 0.0) settings.deadline_s = time_left_s();
+        use_own = false;
+        report_.solver = "own, then ipopt";
+        run(false, start_point);
+      }
     } catch (const std::exception& e) {
       report_.times.solve_ms = ms_since(solve_start) - check_ms;
       drop(CycleOutcome::failed, std::string("solve: ") + e.what());
@@ -364,14 +415,6 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
       return finish();
     }
     const planner::SolveResult& result = outcome.result;
-    report_.times.intervals_ms += 1e3 * result.times.intervals;
-    report_.times.ipopt_ms += 1e3 * result.solver_seconds;
-    report_.iterations += result.iterations;
-    report_.status = result.status;
-    if (result.deadline) {
-      const std::lock_guard<std::mutex> lock(status_mutex_);
-      ++status_.deadline_stops;
-    }
     if (!result.success || !result.solution.valid()) {
       report_.times.solve_ms = ms_since(solve_start) - check_ms;
       drop(result.deadline ? CycleOutcome::deadline : CycleOutcome::failed,
@@ -387,12 +430,10 @@ const CycleReport& PreviewController::cycle(const planner::State& measured, doub
     report_.worst_margin = check.worst_margin;
     report_.times.check_ms = check_ms;
     if (check.passed) break;
-    const double left_s = settings.deadline_s > 0.0
-                              ? settings.deadline_s - 1e-3 * ms_since(solve_start)
-                              : std::numeric_limits<double>::infinity();
+    const double left_s = time_left_s();
     if (check.evaluable && round < config_.check_resolves && left_s > 0.0) {
       ++report_.check_resolves;
-      if (settings.deadline_s > 0.0) settings.deadline_s = left_s;
+      if (deadline_s > 0.0) settings.deadline_s = left_s;
       settings.measure_start_margins = false;
       settings.acceptable_iterations = config_.warm_acceptable_iterations;
       continue;

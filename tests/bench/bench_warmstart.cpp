@@ -1,5 +1,6 @@
 // The preview controller's replans, warm against cold on the same windows (issue 24).
-// `mcpc bench warmstart [--json] [--scenario a,b] [--cycles N] [--seed S] [--deadline S] ...`.
+// `mcpc bench warmstart [--json] [--scenario a,b] [--cycles N] [--seed S] [--deadline S]
+// [--solver ipopt|own] [--ipopt-option NAME=VALUE] ...`.
 //
 // Per scenario: the offline plan (IPOPT from the quasi-static guess), then N cycles spread evenly
 // along it (period = the plan's duration less its last lookahead + 60 ms, over N). Each cycle the
@@ -10,7 +11,10 @@
 // previous window's solution shifted, IPOPT, the check). Cold: the same window, its problem built
 // anew, from the executing plan's values with IPOPT's default initialisation and no multipliers,
 // then the same check. Milliseconds: the whole replan (window and problem built, shift, solve,
-// check); iterations: IPOPT's (one KKT factorisation of the search direction each).
+// check); iterations: Newton steps (one KKT factorisation of the search direction each) of either
+// solver. `--solver own`: the warm windows after the first by mcpc's own interior-point solver
+// (planner/solver/online_solver.hpp; IPOPT for the first and when it fails), the cold arm by the
+// own solver from the same cold start (its barrier from mu_cold, no multipliers).
 //
 // JSON (stdout, --json): {"warm": {"p50_ms", "p99_ms", "iterations_p50", "iterations_p99",
 // "failed"}, "cold": {the same}, "cycles", "check_failures", "solver"}; `failed`: replans that
@@ -21,6 +25,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -33,6 +38,7 @@
 #include "mcpc/mpc/preview_controller.hpp"
 #include "mcpc/mpc/tracking_error.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/online_solver.hpp"
 #include "mcpc/planner/plan_window.hpp"
 #include "mcpc/planner/sampler.hpp"
 
@@ -73,11 +79,13 @@ struct Arm {
 
 // Sums of the warm cycles' time split (ms).
 struct Split {
-  double build = 0, intervals = 0, ipopt = 0, check = 0, total = 0, solve = 0;
+  double build = 0, intervals = 0, ipopt = 0, own = 0, kkt = 0, check = 0, total = 0, solve = 0;
   void add(const mpc::CycleTimes& t) {
     build += t.build_ms;
     intervals += t.intervals_ms;
     ipopt += t.ipopt_ms;
+    own += t.own_ms;
+    kkt += t.kkt_ms;
     check += t.check_ms;
     solve += t.solve_ms;
     total += t.total_ms;
@@ -130,7 +138,45 @@ int main(int argc, char** argv) {
                    "the windows' Hessian, warm and cold: limited-memory, gauss-newton, "
                    "partitioned-quasi-newton (default: each scenario's)")
         ->check(CLI::IsMember({"limited-memory", "gauss-newton", "partitioned-quasi-newton"}));
+    std::string solver_option = "ipopt";
+    cli.add_option("--solver", solver_option,
+                   "the warm windows' solver: ipopt, or own (mcpc's interior-point loop; IPOPT "
+                   "for the first window and a failed one)")
+        ->check(CLI::IsMember({"ipopt", "own"}))
+        ->capture_default_str();
+    int own_max_iterations = planner::OnlineSettings{}.max_iterations;
+    cli.add_option("--own-max-iterations", own_max_iterations,
+                   "Newton steps per warm solve of the own solver")
+        ->check(mcpc::cli::positive)
+        ->capture_default_str();
+    bool own_trace = false;
+    cli.add_flag("--own-trace", own_trace, "the own solver: one line per Newton step on stderr");
+    std::vector<std::string> ipopt_options;
+    cli.add_option("--ipopt-option", ipopt_options,
+                   "NAME=VALUE: an IPOPT option for every warm solve (repeatable; e.g. "
+                   "mu_init=1e-8, warm_start_bound_push=1e-6)");
     if (const auto done = mcpc::bench::parse_command_line(cli, argc, argv, false)) return *done;
+    const bool own = solver_option == "own";
+    std::vector<std::pair<std::string, SolverOption>> warm_options;
+    for (const std::string& o : ipopt_options) {
+      const std::size_t eq = o.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        std::cerr << "mcpc bench warmstart: --ipopt-option " << o << ": NAME=VALUE expected\n";
+        return 2;
+      }
+      const std::string name = o.substr(0, eq), value = o.substr(eq + 1);
+      char* end = nullptr;
+      const long i = std::strtol(value.c_str(), &end, 10);
+      if (!value.empty() && *end == '\0') {
+        warm_options.emplace_back(name, static_cast<int>(i));
+        continue;
+      }
+      const double d = std::strtod(value.c_str(), &end);
+      if (!value.empty() && *end == '\0')
+        warm_options.emplace_back(name, d);
+      else
+        warm_options.emplace_back(name, value);
+    }
     const std::vector<std::string> names = mcpc::bench::split_list(scenarios);
     if (names.empty()) {
       std::cerr << "mcpc bench warmstart: --scenario names no scenario\n";
@@ -139,7 +185,7 @@ int main(int argc, char** argv) {
 
     Arm warm, cold, warm_shape, cold_shape;
     Split time_split;
-    int total_cycles = 0, check_failures = 0;
+    int total_cycles = 0, check_failures = 0, recoveries = 0, own_solves = 0;
     std::string hessians;
     std::mt19937_64 rng(seed);
     for (std::size_t s = 0; s < names.size(); ++s) {
@@ -171,6 +217,10 @@ int main(int argc, char** argv) {
       config.problem = options;
       config.solve.max_iterations = max_iterations;
       config.solve.hessian = window_hessian;
+      config.solve.options = warm_options;
+      config.solver = own ? mpc::WindowSolver::own : mpc::WindowSolver::ipopt;
+      config.own.max_iterations = own_max_iterations;
+      config.own.trace = own_trace;
       mpc::PreviewController controller(full, offline.plan, config, &offline.result.solution);
       const int n = cycles / static_cast<int>(names.size()) +
                     (static_cast<int>(s) < cycles % static_cast<int>(names.size()) ? 1 : 0);
@@ -191,21 +241,34 @@ int main(int argc, char** argv) {
         if (r.shape_changed) warm_shape.add(r.times.total_ms, r.iterations, accepted);
         check_failures += r.outcome == mpc::CycleOutcome::refused;
         time_split.add(r.times);
-        std::fprintf(
-            stderr,
-            "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s (%s) %d it. (%d re-solves) %.0f ms",
-            name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
-            r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
-            to_string(r.outcome), r.status.c_str(), r.iterations, r.check_resolves,
-            r.times.total_ms);
+        own_solves += r.solver != "ipopt";
+        recoveries += r.solver == "own, then ipopt";
+        std::fprintf(stderr,
+                     "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s by %s (%s) %d it. (own %d, "
+                     "mu %.1e; %d re-solves) %.0f ms",
+                     name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
+                     r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
+                     to_string(r.outcome), r.solver.c_str(), r.status.c_str(), r.iterations,
+                     r.own_iterations, r.mu, r.check_resolves, r.times.total_ms);
         const Window* window = controller.last_window();
         if (!no_cold && window != nullptr && r.first_phase >= 0) {
           const Clock::time_point cold_start = Clock::now();
           const auto problem = MotionProblem::create(window->scenario, options);
-          SolveSettings cold_settings;
-          cold_settings.max_iterations = cold_max_iterations;
-          cold_settings.hessian = window_hessian;
-          const PlanningOutcome o = plan_window(*window, *problem, cold_settings);
+          PlanningOutcome o;
+          if (own) {
+            planner::OnlineSettings cold_settings;
+            cold_settings.max_iterations = cold_max_iterations;
+            cold_settings.acceptable_iterations = 10;
+            const Hessian h = window_hessian.value_or(window->scenario.hessian);
+            cold_settings.hessian = h == Hessian::limited_memory ? Hessian::gauss_newton : h;
+            o = planner::solve_online_to_plan(*problem, problem->variables(window->guess),
+                                              cold_settings);
+          } else {
+            SolveSettings cold_settings;
+            cold_settings.max_iterations = cold_max_iterations;
+            cold_settings.hessian = window_hessian;
+            o = plan_window(*window, *problem, cold_settings);
+          }
           bool ok = o.result.success && o.result.solution.valid();
           if (ok)
             ok = mpc::check_solution(*problem, o.result.solution.z, config.check_tolerance).passed;
@@ -218,19 +281,31 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "\n");
       }
     }
-    const std::string solver = "IPOPT " MCPC_IPOPT_VERSION
-                               " warm-started with the shifted primal-dual solution (Hessian: " +
-                               hessians + ")";
+    std::string solver =
+        own ? "mcpc's own interior-point solver (docs/online_solver.md) warm-started with the "
+              "shifted primal-dual solution, the barrier held across cycles; "
+              "IPOPT " MCPC_IPOPT_VERSION
+              " for the first window and recovery; cold arm: the own solver (Hessian: " +
+                  hessians + ")"
+            : "IPOPT " MCPC_IPOPT_VERSION
+              " warm-started with the shifted primal-dual solution (Hessian: " +
+                  hessians + ")";
+    for (const std::string& o : ipopt_options) solver += "; IPOPT option " + o;
     std::fprintf(stderr, "warm: %s\ncold: %s\n", warm.text().c_str(), cold.text().c_str());
+    if (own)
+      std::fprintf(stderr, "own solver: %d warm windows, %d of them recovered by IPOPT\n",
+                   own_solves, recoveries);
     std::fprintf(stderr, "cycles where the window changed shape: warm %s; cold %s\n",
                  warm_shape.text().c_str(), cold_shape.text().c_str());
     if (time_split.total > 0)
       std::fprintf(
           stderr,
           "warm time split: build (window, problem, shift) %.0f %%, solve %.0f %% "
-          "(intervals %.0f %%, IPOPT with the KKT solves %.0f %%), check %.0f %%\n",
+          "(intervals %.0f %%, IPOPT with the KKT solves %.0f %%, own solver %.0f %% of which "
+          "KKT %.0f %%), check %.0f %%\n",
           100 * time_split.build / time_split.total, 100 * time_split.solve / time_split.total,
           100 * time_split.intervals / time_split.total, 100 * time_split.ipopt / time_split.total,
+          100 * time_split.own / time_split.total, 100 * time_split.kkt / time_split.total,
           100 * time_split.check / time_split.total);
     std::fprintf(stderr, "%s\n", mcpc::bench::machine_text().c_str());
     if (json) {

@@ -208,9 +208,19 @@ class Iteration {
 
   // Slacks at the rows' values, pushed inside their (possibly new) bounds; multipliers of a bound
   // that moved kept positive.
+  // A row outside its bounds (a perturbed start) gets its slack pushed by violated_push: a slack
+  // 1e-8 from its bound leaves the step no room (the fraction-to-boundary rule cut the weight
+  // shift's perturbed windows' steps to 1e-3).
   void push_slacks(double push) {
-    for (int i = 0; i < m_; ++i)
-      slacks_(i) = inequality(i) ? inside(g_(i), gl_(i), gu_(i), push) : 0.0;
+    for (int i = 0; i < m_; ++i) {
+      if (!inequality(i)) {
+        slacks_(i) = 0.0;
+        continue;
+      }
+      const bool violated = g_(i) < gl_(i) || g_(i) > gu_(i);
+      slacks_(i) =
+          inside(g_(i), gl_(i), gu_(i), violated ? std::max(push, s_.violated_push) : push);
+    }
   }
   void after_margin_round() {
     read_bounds();
@@ -899,6 +909,14 @@ SolveResult solve_online(MotionProblem& problem, const Eigen::VectorXd& z0,
       break;
     }
     if (outcome == 1) {
+      // No acceptable step: the barrier raised tenfold (the filter starts anew), at most up to
+      // mu_warm_max, before giving up.
+      if (it.mu_ < settings.mu_warm_max) {
+        it.mu_ = std::min(10.0 * it.mu_, settings.mu_warm_max);
+        ++report.mu_raises;
+        cut_short_in_row = 0;
+        continue;
+      }
       status = "Line_Search_Failed";
       break;
     }
@@ -937,6 +955,9 @@ SolveResult solve_online(MotionProblem& problem, const Eigen::VectorXd& z0,
     success = feasible;
   }
   report.returned = returned_best ? "best feasible" : "last";
+  if (settings.trace)
+    std::fprintf(stderr, "online solver: %s after %d Newton steps, mu %.1e, cost %.6g\n",
+                 status.c_str(), result.iterations, it.mu_, result.cost);
   result.status = status;
   result.success = success;
   result.worst = worst_rows(problem, result.solution.z);

@@ -27,6 +27,7 @@
 #include "mcpc/mpc/reference_sampler.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/online_solver.hpp"
 #include "mcpc/planner/plan.hpp"
 #include "mcpc/planner/scenario.hpp"
 #include "mcpc/planner/shift.hpp"
@@ -34,6 +35,13 @@
 #include "mcpc/planner/window.hpp"
 
 namespace mcpc::mpc {
+
+// The solver of the warm windows: IPOPT (planner::solve), or mcpc's own interior-point loop
+// (planner::solve_online, docs/online_solver.md). IPOPT stays the cold and recovery solver either
+// way: the first window (shifted from the offline solution), every window not warm-started, and a
+// window the own solver fails are solved by IPOPT (the last within what is left of the deadline).
+enum class WindowSolver : std::uint8_t { ipopt, own };
+const char* to_string(WindowSolver solver);
 
 struct ControllerConfig {
   double cycle_s = 0.1;      // the replanning period (10 Hz); informative for the caller's loop
@@ -61,6 +69,11 @@ struct ControllerConfig {
   // its first acceptable iterate (warm_acceptable_iterations): the window is checked after.
   planner::SolveSettings solve;
   int warm_acceptable_iterations = 1;
+  WindowSolver solver = WindowSolver::ipopt;
+  // The own solver's settings (with `solver = own`): its deadline is deadline_s, its
+  // acceptable_iterations warm_acceptable_iterations, its start margins as `solve`'s, its Hessian
+  // the one `solve` or the scenario names (Gauss–Newton where that is L-BFGS).
+  planner::OnlineSettings own;
   // false: every window from the executing plan's values with IPOPT's default initialisation and
   // no multipliers (the bench's cold arm).
   bool warm = true;
@@ -106,6 +119,8 @@ struct CycleTimes {
   double solve_ms = 0.0;      // plan_window: IPOPT and the NLP's evaluation
   double intervals_ms = 0.0;  // of the solve: the interval evaluations
   double ipopt_ms = 0.0;      // of the solve: inside IPOPT (KKT factorisations, line search)
+  double own_ms = 0.0;        // of the solve: inside the own solver (KKT, line search, the rest)
+  double kkt_ms = 0.0;        // of own_ms: its KKT assembly, factorisations and solves
   double check_ms = 0.0;      // margins re-measured, rows compared
   double verify_ms = 0.0;     // the dense verifier (config.verify)
   double total_ms = 0.0;      // the whole cycle
@@ -120,7 +135,10 @@ struct CycleReport {
   bool shape_changed = false;  // first phase, at-boundary or phase count differ from the last
   bool warm_started = false;   // a previous solution was shifted onto it
   planner::ShiftReport shift;
-  int iterations = 0;         // every solve of the cycle
+  int iterations = 0;         // every solve of the cycle (Newton steps, either solver)
+  int own_iterations = 0;     // of those, the own solver's
+  std::string solver;         // "ipopt", "own", or "own, then ipopt" (the recovery)
+  double mu = 0.0;            // the own solver's barrier parameter at the end of the cycle
   int check_resolves = 0;     // solves again after a refused check
   std::string status;         // the solver's, or the reason the window was dropped
   double worst_margin = 0.0;  // check: min over rows of the distance to the re-measured bounds
@@ -201,6 +219,7 @@ class PreviewController {
   std::deque<std::unique_ptr<Execution>> executions_;  // accepted windows; back: executing
   std::unique_ptr<Execution> last_attempt_;            // the last cycle's window when dropped
   std::uint64_t next_id_ = 2;
+  planner::OnlineMemory own_memory_;  // the own solver's μ, carried from cycle to cycle
   int last_shape_first_ = -1, last_shape_count_ = -1;
   bool last_shape_boundary_ = false;
   CycleReport report_;

@@ -58,6 +58,7 @@ struct OnlineSettings {
   // most this fraction of the range): small for a warm start, IPOPT's default for a cold one.
   double warm_push = 1e-8;
   double cold_push = 1e-2;
+  double violated_push = 1e-2;  // … for the slack of a row outside its bounds at the start
   // Hessian::gauss_newton or Hessian::partitioned_quasi_newton (limited_memory is refused).
   Hessian hessian = Hessian::gauss_newton;
   // ρ of the augmentation ρ J_Eᵀ J_E of the condensed matrix (the step is the same; M becomes
