@@ -13,8 +13,8 @@
 // then the same check. Milliseconds: the whole replan (window and problem built, shift, solve,
 // check); iterations: Newton steps (one KKT factorisation of the search direction each) of either
 // solver. `--solver own`: the warm windows after the first by mcpc's own interior-point solver
-// (planner/solver/online_solver.hpp; IPOPT for the first and when it fails), the cold arm by the
-// own solver from the same cold start (its barrier from mu_cold, no multipliers).
+// (planner/solver/online_solver.hpp; IPOPT for the first and when it fails); `--cold-solver own`:
+// the cold arm by the own solver from the same cold start (its barrier from mu_cold).
 //
 // JSON (stdout, --json): {"warm": {"p50_ms", "p99_ms", "iterations_p50", "iterations_p99",
 // "failed"}, "cold": {the same}, "cycles", "check_failures", "solver"}; `failed`: replans that
@@ -149,6 +149,16 @@ int main(int argc, char** argv) {
                    "Newton steps per warm solve of the own solver")
         ->check(mcpc::cli::positive)
         ->capture_default_str();
+    std::string cold_solver = "ipopt";
+    cli.add_option("--cold-solver", cold_solver,
+                   "the cold arm's solver: ipopt (issue 24's cold: IPOPT's default "
+                   "initialisation), or own (the own solver from the same start, mu_cold)")
+        ->check(CLI::IsMember({"ipopt", "own"}))
+        ->capture_default_str();
+    double own_mu_max = planner::OnlineSettings{}.mu_warm_max;
+    cli.add_option("--own-mu-max", own_mu_max, "the own solver's largest raised barrier")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
     bool own_trace = false;
     cli.add_flag("--own-trace", own_trace, "the own solver: one line per Newton step on stderr");
     std::vector<std::string> ipopt_options;
@@ -221,6 +231,7 @@ int main(int argc, char** argv) {
       config.solver = own ? mpc::WindowSolver::own : mpc::WindowSolver::ipopt;
       config.own.max_iterations = own_max_iterations;
       config.own.trace = own_trace;
+      config.own.mu_warm_max = own_mu_max;
       mpc::PreviewController controller(full, offline.plan, config, &offline.result.solution);
       const int n = cycles / static_cast<int>(names.size()) +
                     (static_cast<int>(s) < cycles % static_cast<int>(names.size()) ? 1 : 0);
@@ -255,7 +266,7 @@ int main(int argc, char** argv) {
           const Clock::time_point cold_start = Clock::now();
           const auto problem = MotionProblem::create(window->scenario, options);
           PlanningOutcome o;
-          if (own) {
+          if (cold_solver == "own") {
             planner::OnlineSettings cold_settings;
             cold_settings.max_iterations = cold_max_iterations;
             cold_settings.acceptable_iterations = 10;
@@ -284,13 +295,13 @@ int main(int argc, char** argv) {
     std::string solver =
         own ? "mcpc's own interior-point solver (docs/online_solver.md) warm-started with the "
               "shifted primal-dual solution, the barrier held across cycles; "
-              "IPOPT " MCPC_IPOPT_VERSION
-              " for the first window and recovery; cold arm: the own solver (Hessian: " +
+              "IPOPT " MCPC_IPOPT_VERSION " for the first window and recovery (Hessian: " +
                   hessians + ")"
             : "IPOPT " MCPC_IPOPT_VERSION
               " warm-started with the shifted primal-dual solution (Hessian: " +
                   hessians + ")";
     for (const std::string& o : ipopt_options) solver += "; IPOPT option " + o;
+    solver += cold_solver == "own" ? "; cold arm: the own solver" : "; cold arm: IPOPT";
     std::fprintf(stderr, "warm: %s\ncold: %s\n", warm.text().c_str(), cold.text().c_str());
     if (own)
       std::fprintf(stderr, "own solver: %d warm windows, %d of them recovered by IPOPT\n",

@@ -199,6 +199,52 @@ TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterati
   EXPECT_EQ(status.accepted, static_cast<std::uint64_t>(accepted));
 }
 
+// The own interior-point solver for the warm windows (ControllerConfig::solver own,
+// docs/online_solver.md): the first window is IPOPT's (shifted from the offline solution), the
+// later ones the own solver's, each accepted one checked and verified as before; the own solver's
+// barrier parameter carries over. An own solver made to fail (no iterate counts as feasible) is
+// recovered by IPOPT in the same cycle, within the deadline.
+TEST_F(WeightShiftController, WithTheOwnSolverWindowsVerifyAndAFailedOwnSolveIsRecoveredByIpopt) {
+  ControllerConfig c = config();
+  c.solver = WindowSolver::own;
+  PreviewController controller(*full_, offline_->plan, c, &offline_->result.solution);
+  std::mt19937_64 rng(5);
+  int by_own = 0;
+  const std::vector<double> times = {0.2, 0.3, 0.4, 0.5};
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    const double t = times[i];
+    const CycleReport& r = controller.cycle(measured(controller, t, i < 2 ? nullptr : &rng), t);
+    print(r);
+    std::printf("  solver %s, own Newton steps %d, mu %.1e\n", r.solver.c_str(), r.own_iterations,
+                r.mu);
+    if (i == 0) {
+      EXPECT_EQ(r.solver, "ipopt");
+      ASSERT_EQ(r.outcome, CycleOutcome::accepted) << r.status;
+      continue;
+    }
+    EXPECT_NE(r.solver, "ipopt");  // a window was accepted before: the own solver first
+    if (r.outcome != CycleOutcome::accepted) continue;
+    EXPECT_TRUE(r.verified);
+    EXPECT_TRUE(
+        verify_plan(controller.executing_plan(), controller.executing_scenario(), 1000.0).passed);
+    if (r.solver == "own") {
+      ++by_own;
+      EXPECT_EQ(r.iterations, r.own_iterations);
+      EXPECT_GT(r.mu, 0.0);
+    }
+  }
+  EXPECT_GE(by_own, 1);
+
+  controller.config().own.acceptable_violation = -1.0;  // nothing the own solver finds counts
+  controller.config().own.max_iterations = 2;
+  const CycleReport& r = controller.cycle(measured(controller, 0.6, nullptr), 0.6);
+  print(r);
+  EXPECT_EQ(r.solver, "own, then ipopt");
+  EXPECT_EQ(r.own_iterations, 2);
+  EXPECT_GT(r.iterations, r.own_iterations);
+  EXPECT_EQ(r.outcome, CycleOutcome::accepted) << r.status;
+}
+
 // A window made unsolvable mid-run (the stance foot's placement 0.4 m away from where the foot
 // is): dropped, counted and reported; the executing plan stays in force; the next cycle, solvable
 // again, is accepted.

@@ -233,10 +233,16 @@ class Iteration {
     filter_mu_ = -1.0;
   }
 
-  bool evaluate_values(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& g) {
+  // The cost and the rows at x. With `derivatives`, the Jacobian is evaluated with them (one pass
+  // over the intervals; the problem caches it, so that evaluate_derivatives at the same point,
+  // once the trial point is accepted, costs nothing more).
+  bool evaluate_values(const Eigen::VectorXd& x, double& f, Eigen::VectorXd& g,
+                       bool derivatives = false) {
     const Clock::time_point t = Clock::now();
     g.resize(m_);
-    const bool ok = p_.objective(x.data(), f) && p_.constraints(x.data(), g.data()) &&
+    jv_trial_.resize(jv_.size());
+    const bool ok = (!derivatives || p_.jacobian(x.data(), jv_trial_.data())) &&
+                    p_.objective(x.data(), f) && p_.constraints(x.data(), g.data()) &&
                     std::isfinite(f) && g.allFinite();
     report_.evaluation_seconds += seconds_since(t);
     return ok;
@@ -605,13 +611,13 @@ class Iteration {
 
   // A trial point x + α dx, s + α ds: evaluated, its θ and φ. False when not evaluable.
   bool trial(double alpha, Eigen::VectorXd& xt, Eigen::VectorXd& st, Eigen::VectorXd& gt,
-             double& ft, double& theta_t, double& phi_t) {
+             double& ft, double& theta_t, double& phi_t, bool derivatives = false) {
     xt = x_;
     for (int a = 0; a < nf_; ++a) xt(free_[static_cast<std::size_t>(a)]) += alpha * dx_(a);
     st = slacks_ + alpha * ds_;
     for (int i = 0; i < m_; ++i)
       if (!inequality(i)) st(i) = 0.0;
-    if (!evaluate_values(xt, ft, gt)) return false;
+    if (!evaluate_values(xt, ft, gt, derivatives)) return false;
     residuals(gt, st, c_trial_);
     theta_t = c_trial_.lpNorm<1>();
     phi_t = s_.objective_scaling * ft + barrier(xt, st);
@@ -648,7 +654,8 @@ class Iteration {
     double ft = 0.0, theta_t = 0.0, phi_t = 0.0;
     for (int attempt = 0; attempt <= s_.max_backtracks; ++attempt, alpha *= 0.5) {
       if (attempt > 0) ++report_.backtracks;
-      if (!trial(alpha, xt, st, gt, ft, theta_t, phi_t)) continue;
+      // The first trial point with its Jacobian: warm steps are mostly taken whole.
+      if (!trial(alpha, xt, st, gt, ft, theta_t, phi_t, attempt == 0 && warm_)) continue;
       if (acceptable_trial(theta, phi, theta_t, phi_t, alpha, slope, f_type)) {
         accepted = true;
         taken = alpha;
@@ -732,7 +739,7 @@ class Iteration {
   int n_ = 0, m_ = 0, nf_ = 0;
   Eigen::VectorXd zl_, zu_, gl_, gu_;
   std::vector<int> jr_, jc_, hr_, hc_;
-  Eigen::VectorXd jv_, hv_;
+  Eigen::VectorXd jv_, hv_, jv_trial_;
   std::vector<int> position_, free_, equality_, row_group_;
   std::vector<char> kind_;  // per row: 0 no bound, 1 equality, 2 inequality
   struct Group {
@@ -931,7 +938,12 @@ SolveResult solve_online(MotionProblem& problem, const Eigen::VectorXd& z0,
   }
   result.rounds = round + 1;
   report.mu_final = it.mu_;
-  if (memory) memory->mu = it.mu_;
+  // The next call starts where this one ended, one barrier decrease further when it succeeded
+  // (an acceptable stop comes before the decrease test would have lowered μ): a μ raised for a
+  // perturbed start comes down again over the following cycles.
+  if (memory)
+    memory->mu =
+        success ? std::max(settings.mu_min, std::min(0.2 * it.mu_, std::pow(it.mu_, 1.5))) : it.mu_;
   const bool last_feasible = it.violation(it.g_) <= settings.acceptable_violation;
   result.solution = it.point();
   result.cost = it.f_;
