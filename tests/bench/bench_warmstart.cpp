@@ -194,7 +194,7 @@ int main(int argc, char** argv) {
     }
 
     Arm warm, cold, warm_shape, cold_shape;
-    Split time_split;
+    Split time_split, own_split;  // all warm cycles; those the own solver alone solved
     int total_cycles = 0, check_failures = 0, recoveries = 0, own_solves = 0;
     std::string hessians;
     std::mt19937_64 rng(seed);
@@ -252,6 +252,7 @@ int main(int argc, char** argv) {
         if (r.shape_changed) warm_shape.add(r.times.total_ms, r.iterations, accepted);
         check_failures += r.outcome == mpc::CycleOutcome::refused;
         time_split.add(r.times);
+        if (r.solver == "own") own_split.add(r.times);
         own_solves += r.solver != "ipopt";
         recoveries += r.solver == "own, then ipopt";
         std::fprintf(stderr,
@@ -318,6 +319,16 @@ int main(int argc, char** argv) {
           100 * time_split.intervals / time_split.total, 100 * time_split.ipopt / time_split.total,
           100 * time_split.own / time_split.total, 100 * time_split.kkt / time_split.total,
           100 * time_split.check / time_split.total);
+    if (own_split.total > 0)
+      std::fprintf(stderr,
+                   "time split of the cycles the own solver alone solved: build %.0f %%, solve "
+                   "%.0f %% (intervals %.0f %%, own solver %.0f %% of which KKT %.0f %%, the "
+                   "rest of the evaluation %.0f %%), check %.0f %%\n",
+                   100 * own_split.build / own_split.total, 100 * own_split.solve / own_split.total,
+                   100 * own_split.intervals / own_split.total,
+                   100 * own_split.own / own_split.total, 100 * own_split.kkt / own_split.total,
+                   100 * (own_split.solve - own_split.intervals - own_split.own) / own_split.total,
+                   100 * own_split.check / own_split.total);
     std::fprintf(stderr, "%s\n", mcpc::bench::machine_text().c_str());
     if (json) {
       const nlohmann::json out = {{"warm", warm.json()},

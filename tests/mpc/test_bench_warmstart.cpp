@@ -52,12 +52,37 @@ TEST(BenchWarmstart, PrintsTheJsonOfIssue24OnATinyRun) {
   EXPECT_EQ(j["cold"]["failed"].get<int>(), 2) << j.dump();
 }
 
+// --solver own: the same JSON, its "solver" naming the own interior-point solver (and IPOPT, the
+// first window's and the recovery's), the cold arm still IPOPT's.
+TEST(BenchWarmstart, NamesTheOwnSolverInTheJson) {
+  const std::string program = std::string(MCPC_BINARY_DIR) + "/bin/mcpc_bench_warmstart";
+  int status = -1;
+  const std::string out = run(program +
+                                  " --json --scenario weight_shift --cycles 2 --solver own"
+                                  " --max-iterations 60 --no-cold 2>/dev/null",
+                              status);
+  ASSERT_EQ(status, 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  const std::string solver = j["solver"].get<std::string>();
+  EXPECT_NE(solver.find("own interior-point solver"), std::string::npos) << solver;
+  EXPECT_NE(solver.find("IPOPT"), std::string::npos) << solver;
+  EXPECT_EQ(j["cycles"].get<int>(), 2);
+  EXPECT_GT(j["warm"]["p50_ms"].get<double>(), 0.0);
+  EXPECT_EQ(j["cold"]["p50_ms"].get<double>(), 0.0);  // --no-cold
+}
+
 TEST(BenchWarmstart, RefusesABadOption) {
   const std::string program = std::string(MCPC_BINARY_DIR) + "/bin/mcpc_bench_warmstart";
   int status = -1;
   const std::string out = run(program + " --cycles 0 2>&1", status);
   EXPECT_NE(status, 0);
   EXPECT_NE(out.find("--cycles"), std::string::npos) << out;
+  const std::string solver = run(program + " --solver gurobi 2>&1", status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(solver.find("--solver"), std::string::npos) << solver;
+  const std::string option = run(program + " --ipopt-option mu_init 2>&1", status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(option.find("NAME=VALUE"), std::string::npos) << option;
 }
 
 }  // namespace
