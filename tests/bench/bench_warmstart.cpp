@@ -159,6 +159,10 @@ int main(int argc, char** argv) {
     cli.add_option("--own-mu-max", own_mu_max, "the own solver's largest raised barrier")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    bool verify = false;
+    cli.add_flag("--verify", verify,
+                 "the dense verifier (1 kHz) on every warm window the check accepted (a failing "
+                 "one is refused); its time (verify_ms) counts in the cycle's milliseconds");
     bool own_trace = false;
     cli.add_flag("--own-trace", own_trace, "the own solver: one line per Newton step on stderr");
     std::vector<std::string> ipopt_options;
@@ -231,6 +235,7 @@ int main(int argc, char** argv) {
       config.solver = own ? mpc::WindowSolver::own : mpc::WindowSolver::ipopt;
       config.own.max_iterations = own_max_iterations;
       config.own.trace = own_trace;
+      config.verify = verify;
       config.own.mu_warm_max = own_mu_max;
       mpc::PreviewController controller(full, offline.plan, config, &offline.result.solution);
       const int n = cycles / static_cast<int>(names.size()) +
@@ -256,12 +261,13 @@ int main(int argc, char** argv) {
         own_solves += r.solver != "ipopt";
         recoveries += r.solver == "own, then ipopt";
         std::fprintf(stderr,
-                     "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s by %s (%s) %d it. (own %d, "
-                     "mu %.1e; %d re-solves) %.0f ms",
+                     "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s%s by %s (%s) %d it. (own "
+                     "%d, mu %.1e; %d re-solves) %.0f ms",
                      name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
                      r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
-                     to_string(r.outcome), r.solver.c_str(), r.status.c_str(), r.iterations,
-                     r.own_iterations, r.mu, r.check_resolves, r.times.total_ms);
+                     to_string(r.outcome), r.verified ? " and verified" : "", r.solver.c_str(),
+                     r.status.c_str(), r.iterations, r.own_iterations, r.mu, r.check_resolves,
+                     r.times.total_ms);
         const Window* window = controller.last_window();
         if (!no_cold && window != nullptr && r.first_phase >= 0) {
           const Clock::time_point cold_start = Clock::now();

@@ -13,12 +13,15 @@
 //
 // The KKT system: the slacks, their multipliers and the bound multipliers are eliminated, which
 // leaves on the free variables the dense n×n matrix
-//     M = W + Σ_z + J_Iᵀ Σ_s J_I        (Σ: the barrier terms, multiplier / distance to bound)
-// and the equality rows by a Schur complement J_E M⁻¹ J_Eᵀ. W is the Gauss–Newton Hessian of the
-// cost (positive semi-definite, so M is positive definite) or the partitioned quasi-Newton one;
-// when the Cholesky factorisation of M fails, δ I is added (increased tenfold until it succeeds).
-// J_Iᵀ Σ_s J_I is formed by groups of rows that share their columns (an interval's rows), as
-// dense rank updates.
+//     M = W + Σ_z + J_Iᵀ Σ_s J_I + ρ J_Eᵀ J_E   (Σ: multiplier / distance to the bound)
+// and the equality rows by a Schur complement J_E M⁻¹ J_Eᵀ (ρ J_Eᵀ J_E, with its right side,
+// leaves the step unchanged and makes M positive definite off the rows' null space). A variable
+// that an equality row over it alone pins (a single support's force share) keeps no bound: the
+// pair would be degenerate. The line search is IPOPT's filter with second-order corrections. W is
+// the Gauss–Newton Hessian of the cost (positive semi-definite, so M is positive definite) or the
+// partitioned quasi-Newton one; when the Cholesky factorisation of M fails, δ I is added (increased
+// tenfold until it succeeds). J_Iᵀ Σ_s J_I is formed by groups of rows that share their columns (an
+// interval's rows), as dense rank updates.
 #pragma once
 
 #include <string>
