@@ -73,7 +73,7 @@ Action setup_bench(CLI::App& cli) {
       "  bridge   bridge servo-loop jitter over the CAN layer\n"
       "  warmstart the preview controller's window replans, warm against cold on the same\n"
       "           windows, from seeded perturbed states (--scenario a,b, --cycles N, --seed S,\n"
-      "           --deadline S, --no-cold)\n"
+      "           --deadline S, --solver ipopt|own, --no-cold)\n"
       "  latency  the closed loop's latency: a state's arrival at the controller to the first\n"
       "           reference of the window planned from it, over `mcpc run --controller preview`\n"
       "           on the mock through DDS (--scenario walk_4_steps|weight_shift, --lookahead S,\n"
