@@ -53,3 +53,7 @@ max_swing_height: 0.1
 cost: {torque: 1.0e-2, jerk: 1.0e-5, time: 4, posture: 1.0e-3, final_posture: 1.0}
 discretisation: taylor
 taylor_order: 5
+# The cost's Gauss–Newton Hessian: on this walk it stops at IPOPT's acceptable level (556
+# iterations, eq. 6.1 cost 52.9) to the same cost in either summation order, where L-BFGS stalls at
+# 79.0 and, with the sums reversed, at 108.4 (docs/convergence.md).
+hessian: gauss-newton

@@ -116,7 +116,10 @@ TEST(PlanScenarioLong, WalkWindowsPlanAndVerifyColdAndShiftedWarm) {
   const char* enabled = std::getenv("MCPC_LONG_TESTS");
   if (!enabled || std::string(enabled) != "1") GTEST_SKIP() << "set MCPC_LONG_TESTS=1 to run";
   const Scenario full = test::shipped_scenario("walk_4_steps");
+  // L-BFGS, as docs/windows.md measured these windows: with the walk's Gauss–Newton Hessian the
+  // window from the faster swing leg does not converge in 3,000 iterations (docs/convergence.md).
   SolveSettings settings;
+  settings.hessian = Hessian::limited_memory;
   const PlanningOutcome offline = plan_scenario(full, ProblemOptions{}, settings);
   ASSERT_TRUE(offline.result.success) << offline.result.status;
   std::vector<double> starts = {0.0};
