@@ -89,9 +89,10 @@ struct RunArguments {
   double replan_deadline_s = 0.4;
   double footstep_region_m = 0.0;
   double joint_error_gain = 0.0;
-  std::string windows_dir;   // debug: every accepted window's plan.json, verified
-  std::string inject_fault;  // test hook: FaultInjection
-  std::string solution;      // with --plan: the plan's primal-dual solution (solution.json)
+  std::string window_solver = "ipopt";  // preview: the warm windows' solver
+  std::string windows_dir;              // debug: every accepted window's plan.json, verified
+  std::string inject_fault;             // test hook: FaultInjection
+  std::string solution;  // with --plan: the plan's primal-dual solution (solution.json)
 };
 
 // The offline solve's primal-dual solution, which the preview controller's first window is
@@ -493,6 +494,9 @@ int run(const RunArguments& a) {
     // Windows re-solve warm: the Gauss–Newton Hessian needs no memory, which IPOPT's L-BFGS
     // restarts empty at every solve (docs/controller.md).
     cc.solve.hessian = planner::Hessian::gauss_newton;
+    // The warm windows' solver (docs/online_solver.md): IPOPT, or the own interior-point loop
+    // with IPOPT for the first window and as recovery.
+    cc.solver = a.window_solver == "own" ? mpc::WindowSolver::own : mpc::WindowSolver::ipopt;
     if (fault.active) {
       cc.window_hook = [&inject_now, &injected](planner::Window& window) {
         if (!inject_now) return;
@@ -532,7 +536,8 @@ int run(const RunArguments& a) {
                          {"worst_margin", r.worst_margin},
                          {"accepted", accepted},
                          {"first_phase", r.first_phase},
-                         {"plan_id", r.plan_id}});
+                         {"plan_id", r.plan_id},
+                         {"solver", r.solver}});
       if (fault.active) replans.back()["fault_injected"] = injected;
       if (accepted && !a.windows_dir.empty()) {
         // Debug: the window as `mcpc verify` reads it, verified here at 1 kHz.
@@ -564,6 +569,7 @@ int run(const RunArguments& a) {
   report["backend"] = a.backend;
   report["mode"] = a.inproc ? "inproc" : "dds";
   report["controller"] = a.controller;
+  if (a.controller == "preview") report["window_solver"] = a.window_solver;
   if (controller) {
     const mpc::ControllerStatus st = controller->status();
     report["replans"] = replans;
@@ -752,6 +758,11 @@ Action setup_run(CLI::App& cli) {
                  "preview: share of the measured joint error a window starts from (0: from the "
                  "reference joints and the measured base; 1: the measured joints)")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cli.add_option("--solver", o->window_solver,
+                 "preview: the warm windows' solver: ipopt, or own (mcpc's interior-point loop, "
+                 "IPOPT for the first window and when it fails; docs/online_solver.md)")
+      ->check(CLI::IsMember({"ipopt", "own"}))
       ->capture_default_str();
   cli.add_option("--windows", o->windows_dir,
                  "preview (debug): write every accepted window's plan.json here and verify it");

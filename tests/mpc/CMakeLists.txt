@@ -34,7 +34,8 @@ if(TARGET mcpc AND TARGET mcpc_hardware)
   # The closed loop's faults (CI): the controller process killed mid-run (the bridge's watchdog),
   # every replan failing, a solver fault injected and recovered from; `mcpc bench latency`'s JSON
   # on the weight shift (CI); the walk (over DDS) and the kick in closed loop (long).
-  foreach(mode weight-shift-inproc weight-shift-hrp2sim weight-shift-preview refusals walk-dds kick
+  foreach(mode weight-shift-inproc weight-shift-hrp2sim weight-shift-preview
+               weight-shift-preview-own refusals walk-dds kick
                fault-killed fault-all-replans fault-recover bench-latency walk-preview-dds
                kick-preview)
     add_test(NAME RunCommand.${mode}

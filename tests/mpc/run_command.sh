@@ -8,6 +8,8 @@
 #                        simulated drives
 #   weight-shift-preview the weight shift in closed loop (CI): the preview controller replans from
 #                        the measured state; every accepted window written out and verified
+#   weight-shift-preview-own  the same with --solver own: the warm windows by the own
+#                        interior-point loop, at least one of them accepted (CI)
 #   refusals             an unknown --controller, a bad --push, neither scenario nor plan
 #   fault-killed         (CI) the controller process (`mcpc run`, the weight shift in closed loop
 #                        over DDS) killed mid-run: its bridge holds, then stops the robot, and
@@ -88,6 +90,14 @@ if "preview" in checks:
     if "windows" in r:
         assert all(x.get("verified") is True for x in accepted), "an accepted window failed verify"
         assert r["windows"]["failing"] == 0 and r["windows"]["verified"] == len(accepted)
+    if "own" in checks:
+        # --solver own: the warm windows by the own interior-point loop (IPOPT for the first).
+        assert r["window_solver"] == "own", r.get("window_solver")
+        own = [x for x in accepted if x["solver"] == "own"]
+        assert own, "no window accepted from the own solver: " + json.dumps(accepted[:3])
+        print("own solver: %d of %d accepted windows, %s ms, %s Newton steps" %
+              (len(own), len(accepted), [round(x["solve_ms"]) for x in own],
+               [x["iterations"] for x in own]))
     if "recover" in checks:
         # --inject-fault unreachable#2-3: cycles 2 and 3 fail, the executing plan stays, and a
         # later window is accepted and streamed.
@@ -253,6 +263,16 @@ case "$mode" in
     # (δ 0.8 s, a 0.7 s deadline: room for a loaded machine; the defaults are 0.5 and 0.4.)
     # Every accepted window, as written, passes `mcpc verify` on its own.
     for window in "$work/weight_shift_preview/windows"/*.json; do
+      "$mcpc" verify "$window" >/dev/null
+    done
+    ;;
+  weight-shift-preview-own)
+    attempt "$work/weight_shift_preview_own" base preview own -- \
+      "$mcpc" run "$config_dir/scenarios/weight_shift.yaml" --backend mock --inproc \
+      --controller preview --solver own --lookahead 0.8 --replan-deadline 0.7 \
+      --windows "$work/weight_shift_preview_own/windows" --no-plots \
+      -o "$work/weight_shift_preview_own"
+    for window in "$work/weight_shift_preview_own/windows"/*.json; do
       "$mcpc" verify "$window" >/dev/null
     done
     ;;
