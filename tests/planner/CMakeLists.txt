@@ -29,6 +29,7 @@ mcpc_add_test(mcpc_window_tests
   TIMEOUT 900)
 # The preview controller's own interior-point solver (planner/solver/online_solver.hpp): the weight
 # shift's windows cold against IPOPT, warm from a shifted solution, a deadline stop, a failure.
+# (Named *Solves*: left out of the sanitizer stage, like every IPOPT solve there.)
 mcpc_add_test(mcpc_online_solver_tests
   SOURCES test_online_solver.cpp
   LIBS mcpc_ipopt mcpc_verify

@@ -54,7 +54,7 @@ double dual_residual(MotionProblem& problem, const WarmStart& w, double sigma) {
   return worst;
 }
 
-class OnlineSolver : public ::testing::Test {
+class OnlineSolverSolves : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     full_ = new Scenario(shipped_scenario("weight_shift"));
@@ -91,14 +91,14 @@ class OnlineSolver : public ::testing::Test {
   static Scenario* full_;
   static PlanningOutcome* offline_;
 };
-Scenario* OnlineSolver::full_ = nullptr;
-PlanningOutcome* OnlineSolver::offline_ = nullptr;
+Scenario* OnlineSolverSolves::full_ = nullptr;
+PlanningOutcome* OnlineSolverSolves::offline_ = nullptr;
 
 // IPOPT 3.11 hands back the multipliers of the unscaled cost f (not of σ f, σ its
 // obj_scaling_factor): the online solver converts them (and its own back), so that a warm start
 // from either solver means the same to the other. On the offline plan's solution the dual
 // residual ∇f + Jᵀλ − z_L + z_U is far smaller than σ∇f + Jᵀλ − z_L + z_U.
-TEST_F(OnlineSolver, IpoptsMultipliersAreThoseOfTheUnscaledCost) {
+TEST_F(OnlineSolverSolves, IpoptsMultipliersAreThoseOfTheUnscaledCost) {
   const auto whole = MotionProblem::create(*full_, ProblemOptions{});
   static_cast<void>(whole->update_margins(offline_->result.solution.z.data(), false));
   const double unscaled = dual_residual(*whole, offline_->result.solution, 1.0);
@@ -109,7 +109,7 @@ TEST_F(OnlineSolver, IpoptsMultipliersAreThoseOfTheUnscaledCost) {
 
 // Cold, from the window's guess (the executing plan's values, no multipliers): a solution that
 // passes the margin check and the dense verifier, at a cost within a few per cent of IPOPT's.
-TEST_F(OnlineSolver, AWindowSolvedColdPassesTheChecksAtIpoptsCost) {
+TEST_F(OnlineSolverSolves, AWindowSolvedColdPassesTheChecksAtIpoptsCost) {
   const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
   const auto problem = MotionProblem::create(window.scenario, ProblemOptions{});
   PlanningOutcome ipopt = plan_window(window, *problem, ipopt_settings());
@@ -143,7 +143,7 @@ TEST_F(OnlineSolver, AWindowSolvedColdPassesTheChecksAtIpoptsCost) {
 // The receding horizon's step: the window 0.1 s later, warm from the first one's solution shifted
 // by the keys, the barrier parameter carried over from the first solve. Far fewer Newton steps
 // than the same window cold; the result passes the checks.
-TEST_F(OnlineSolver, AShiftedWindowWarmTakesFarFewerNewtonStepsThanCold) {
+TEST_F(OnlineSolverSolves, AShiftedWindowWarmTakesFarFewerNewtonStepsThanCold) {
   const double t = 0.4 * boundary();
   const Window first = make_window(*full_, offline_->plan, *full_, t, nullptr);
   const auto from = MotionProblem::create(first.scenario, ProblemOptions{});
@@ -175,7 +175,7 @@ TEST_F(OnlineSolver, AShiftedWindowWarmTakesFarFewerNewtonStepsThanCold) {
 
 // A deadline that cannot be met: the solve stops at once, says so, and returns an iterate (the
 // best feasible one when there is one) whose feasibility the status states.
-TEST_F(OnlineSolver, ADeadlineStopReturnsAFlaggedIterate) {
+TEST_F(OnlineSolverSolves, ADeadlineStopReturnsAFlaggedIterate) {
   const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
   const auto problem = MotionProblem::create(window.scenario, ProblemOptions{});
   OnlineSettings s = cold_settings();
@@ -194,7 +194,7 @@ TEST_F(OnlineSolver, ADeadlineStopReturnsAFlaggedIterate) {
 
 // A window made unsolvable (the stance placement 0.4 m from the foot, as the controller's test
 // injects): a status, success false, no exception; and the L-BFGS Hessian is refused by name.
-TEST_F(OnlineSolver, AnUnsolvableWindowFailsWithAStatusNeverAnException) {
+TEST_F(OnlineSolverSolves, AnUnsolvableWindowFailsWithAStatusNeverAnException) {
   Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
   for (Placement& p : window.scenario.placements) p.target(0) += 0.4;
   const auto problem = MotionProblem::create(window.scenario, ProblemOptions{});
