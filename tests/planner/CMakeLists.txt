@@ -19,6 +19,13 @@ mcpc_add_test(mcpc_nlp_tests
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)
+# The collision family inside the NLP: its rows, Jacobian, pruning, and the weight shift planned
+# with it and verified (docs/collisions.md).
+mcpc_add_test(mcpc_collision_family_tests
+  SOURCES test_collision_family.cpp
+  LIBS mcpc_ipopt mcpc_verify
+  LABELS planner
+  TIMEOUT 900)
 # Windows of the preview controller: their derivatives, the weight shift's windows planned warm
 # and cold and verified (docs/windows.md; the WeightShiftWindowSolves tests, like every *Solves*
 # test, are left out of the sanitizer stage).

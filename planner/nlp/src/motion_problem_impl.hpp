@@ -26,6 +26,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "constraints/collision_source.hpp"
 #include "constraints/constraint_family.hpp"
 #include "costs/cost_term.hpp"
 #include "costs/torque_cost.hpp"
@@ -49,6 +50,7 @@ class MotionProblemImpl final : public MotionProblem {
   static constexpr int K = 36;
   using Dynamics = IntervalEvaluator<N, K>;
   using Kinematics = IntervalKinematics<N>;
+  using Collisions = IntervalCollisions<N>;
 
   MotionProblemImpl(const Scenario& scenario, const ProblemOptions& options);
 
@@ -94,6 +96,10 @@ class MotionProblemImpl final : public MotionProblem {
     // Grid: per phase, the same expanded at the end of the last interval (the final knot).
     std::vector<std::unique_ptr<Dynamics>> dynamics_end;
     std::vector<std::unique_ptr<Kinematics>> kinematics_end;
+    // Per phase: the collision source (its outputs read the kinematics' ρ; one serves the grid's
+    // final knot too) and the time this thread spent in it since the last evaluation.
+    std::vector<std::unique_ptr<Collisions>> collisions;
+    double collision_s = 0.0;
     IntervalParameters in;
     Eigen::MatrixXd coefficients;
     // Per interval source: ρ (outputs × points), ∂ρ/∂(parameters) and ∂ρ/∂(locals).
@@ -133,6 +139,7 @@ class MotionProblemImpl final : public MotionProblem {
   }
   static constexpr int kDyn = source_index(IntervalSource::dynamics);
   static constexpr int kKin = source_index(IntervalSource::kinematics);
+  static constexpr int kCol = source_index(IntervalSource::collision);
   TaylorExpansion expansion() const {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
   }
@@ -220,6 +227,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
           std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces, expansion()));
       w.kinematics.push_back(std::make_unique<Kinematics>(
           scenario_.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
+      w.collisions.push_back(std::make_unique<Collisions>(
+          ph.collisions, w.kinematics.back()->dependence(), Grid, options_.collision_pruning));
       if (!Grid) continue;
       w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces,
                                                           TaylorExpansion::interval_end));
@@ -272,6 +281,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       return points;
     }());
     margins_[v][kKin].setZero(ph.kinematic_outputs);
+    margins_[v][kCol].setZero(static_cast<Eigen::Index>(ph.collisions.size()));
   }
   coefficients_.resize(phases_.size());
   coefficient_derivatives_.resize(phases_.size());
@@ -379,8 +389,12 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
   std::vector<std::vector<int>> kin_locals(static_cast<std::size_t>(probe_kin.output_count()));
   for (int o = 0; o < probe_kin.output_count(); ++o)
     kin_locals[static_cast<std::size_t>(o)] = output_locals(probe_kin.dependence(), o);
+  const Collisions& probe_col = *workspaces_.front().collisions[static_cast<std::size_t>(k)];
+  std::vector<std::vector<int>> col_locals(static_cast<std::size_t>(probe_col.output_count()));
+  for (int o = 0; o < probe_col.output_count(); ++o)
+    col_locals[static_cast<std::size_t>(o)] = output_locals(probe_col.dependence(), o);
   const std::array<const std::vector<std::vector<int>>*, kIntervalSources> source_locals = {
-      &dyn_locals, &kin_locals};
+      &dyn_locals, &kin_locals, &col_locals};
   for (std::size_t r = 0; r < ph.rows.size(); ++r) {
     const RowSpec& spec = ph.rows[r];
     std::vector<int> row;
@@ -512,6 +526,15 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       return;
     }
     kin.evaluate(w.in, w.rho[kKin], with_jacobian ? &w.jac[kKin] : nullptr);
+    Collisions& col = *w.collisions[static_cast<std::size_t>(iv.phase)];
+    if (col.output_count() > 0) {
+      const auto collision_start = std::chrono::steady_clock::now();
+      col.evaluate(w.rho[kKin], with_jacobian ? &w.jac[kKin] : nullptr,
+                   margins_[static_cast<std::size_t>(v)][kCol], w.rho[kCol],
+                   with_jacobian ? &w.jac[kCol] : nullptr);
+      w.collision_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - collision_start).count();
+    }
     const std::vector<double>& coef = coefficients_[static_cast<std::size_t>(iv.phase)];
     const int at = iv.end_knot ? N : 0;  // grid: the column of ρ at the knot
     for (std::size_t r = 0; r < ph.rows.size(); ++r) {
@@ -559,9 +582,13 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     const int nl = static_cast<int>(iv.locals.size());
     w.jl[kDyn].setZero(w.jac[kDyn].rows(), nl);
     w.jl[kKin].setZero(w.jac[kKin].rows(), nl);
+    const bool collisions = w.collisions[static_cast<std::size_t>(iv.phase)]->output_count() > 0;
+    if (collisions) w.jl[kCol].setZero(w.jac[kCol].rows(), nl);
     auto chain = [&](int column, int local, double d) {
       w.jl[kDyn].col(local).noalias() += d * w.jac[kDyn].col(column);
       if (column < 4 * nc) w.jl[kKin].col(local).noalias() += d * w.jac[kKin].col(column);
+      if (collisions && column < 4 * nc)
+        w.jl[kCol].col(local).noalias() += d * w.jac[kCol].col(column);
     };
     for (int c = 0; c < nc; ++c)
       for (int kk = 0; kk < 4; ++kk) {
@@ -636,6 +663,16 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   const auto intervals_end = std::chrono::steady_clock::now();
   eval_ok_ = true;
   for (const Workspace& w : workspaces_) eval_ok_ = eval_ok_ && w.ok;
+  // The collision family's share: its thread time, and what its sources pruned.
+  for (Workspace& w : workspaces_) {
+    times_.collisions += w.collision_s;
+    w.collision_s = 0.0;
+    for (const auto& col : w.collisions) {
+      times_.collision_members += col->counts().members;
+      times_.collision_pruned += col->counts().pruned;
+      col->reset_counts();
+    }
+  }
   cost_ = 0.0;
   grad_.setZero();
   for (std::size_t u = 0; u < intervals_.size(); ++u) {
@@ -811,6 +848,10 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
     kin.evaluate(w.in, w.rho[kKin], nullptr);
     kin.truncation_margin(w.in, w.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
                           options_.margin_safety);
+    const Collisions& col = *w.collisions[static_cast<std::size_t>(iv.phase)];
+    if (col.output_count() > 0)
+      col.truncation_margin(w.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
+                            margins_[static_cast<std::size_t>(v)][kCol]);
   });
   if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");
   if (monotone)

@@ -22,6 +22,7 @@
 
 #include "../problem_layout.hpp"
 #include "interval_source.hpp"
+#include "mcpc/collision/distance.hpp"
 #include "mcpc/planner/interval_dynamics.hpp"
 #include "mcpc/planner/interval_kinematics.hpp"
 
@@ -154,10 +155,26 @@ class RowFamily {
   virtual bool regularised() const { return false; }
 };
 
+// One output of the collision source (collision_source.hpp): a scenario pair's distance, the least
+// over its members (pairs of primitives). A member's shape a sits on a kinematic frame evaluated
+// with its orientation (first kinematics output frame_a, the shape's pose in that frame), b on
+// another one or, when frame_b < 0, fixed in the world (an obstacle; its pose is the world's).
+struct CollisionMember {
+  collision::Shape a, b;
+  int frame_a = 0, frame_b = -1;
+  Eigen::Matrix3d R_a = Eigen::Matrix3d::Identity(), R_b = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_a = Eigen::Vector3d::Zero(), p_b = Eigen::Vector3d::Zero();
+};
+struct CollisionOutput {
+  std::vector<CollisionMember> members;
+  double safety_distance = 0.0;  // the pair's (the row's largest bound), m
+};
+
 // A phase's rows and what the interval sources compute for them.
 struct PhaseSetup {
   std::vector<ContactSurfacePoints> surfaces;  // dynamics: per active placement
   std::vector<KinematicFrame> frames;          // kinematics: the frames evaluated
+  std::vector<CollisionOutput> collisions;     // collision: its outputs
   std::vector<RowSpec> rows;
   std::vector<Term> terms;
   std::vector<int> varying_rows;  // rows whose family has varying coefficients
@@ -192,10 +209,18 @@ class PhaseRows {
   }
   // Kinematics: a point frame's position (3 outputs) evaluated from now on; returns its first.
   int add_point_frame(int frame);
+  // Kinematics: a frame's pose (position, then orientation row-major: 12 outputs), shared by the
+  // rows that ask for the same frame; returns its first output.
+  int add_pose_frame(int frame);
+  // Collision: one more output (a pair's least distance over the interval); returns its index.
+  int add_collision(CollisionOutput output);
 
   // Adds the row once per control point of an interval (taylor: 0..N; grid: once), with its
   // terms; spec.family is set to the family adding it. Returns the index of the first row added.
   int add(RowSpec spec, const std::vector<Term>& terms);
+  // Adds the row once per interval (control point 0): for a source whose outputs are one number
+  // per interval (the collision source fills every column of ρ with it).
+  int add_once(RowSpec spec, const std::vector<Term>& terms);
 
   // Set by the problem while a family adds rows.
   void set_family(int index, bool varying) {

@@ -23,6 +23,7 @@ std::vector<std::unique_ptr<RowFamily>> make_row_families() {
   families.push_back(make_contact_position_rows());
   families.push_back(make_contact_orientation_rows());
   families.push_back(make_swing_clearance_rows());
+  families.push_back(make_collision_rows());
   return families;
 }
 
@@ -30,6 +31,34 @@ int PhaseRows::add_point_frame(int frame) {
   setup_.frames.push_back({frame, false});
   const int first = setup_.kinematic_outputs;
   setup_.kinematic_outputs += 3;
+  return first;
+}
+
+int PhaseRows::add_pose_frame(int frame) {
+  int first = 0;
+  for (const KinematicFrame& f : setup_.frames) {
+    if (f.frame == frame && f.orientation) return first;
+    first += f.orientation ? 12 : 3;
+  }
+  setup_.frames.push_back({frame, true});
+  setup_.kinematic_outputs += 12;
+  return first;
+}
+
+int PhaseRows::add_collision(CollisionOutput output) {
+  setup_.collisions.push_back(std::move(output));
+  return static_cast<int>(setup_.collisions.size()) - 1;
+}
+
+int PhaseRows::add_once(RowSpec spec, const std::vector<Term>& terms) {
+  const int first = static_cast<int>(setup_.rows.size());
+  spec.family = family_;
+  spec.m = 0;
+  spec.term_begin = static_cast<int>(setup_.terms.size());
+  spec.term_count = static_cast<int>(terms.size());
+  setup_.terms.insert(setup_.terms.end(), terms.begin(), terms.end());
+  if (varying_) setup_.varying_rows.push_back(first);
+  setup_.rows.push_back(spec);
   return first;
 }
 

@@ -15,6 +15,7 @@ std::unique_ptr<RowFamily> make_friction_rows();
 std::unique_ptr<RowFamily> make_contact_position_rows();
 std::unique_ptr<RowFamily> make_contact_orientation_rows();
 std::unique_ptr<RowFamily> make_swing_clearance_rows();
+std::unique_ptr<RowFamily> make_collision_rows();
 
 const LayoutRowFamily& joint_position_rows();
 const LayoutRowFamily& joint_velocity_rows();

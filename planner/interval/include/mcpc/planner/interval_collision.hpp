@@ -98,6 +98,12 @@ struct IntervalMinimumOptions {
   int samples = 8;            // M: the grid s_i = i / M seeding the searches
   double s_tolerance = 1e-7;  // golden-section bracket length
   int max_evaluations = 100;  // per search
+  // Wells that cannot reach below this are not searched: a well seeded at sample i lies within
+  // [s_{i−1}, s_{i+1}], where the distance is at least f_i − V/M (V-Lipschitz, f_{i±1} ≥ f_i), so
+  // a well with f_i − V/M ≥ stop_above is skipped (the collision source passes the least distance
+  // it has so far: what it keeps, the least over members, is the same either way). When no well
+  // is searched, the result is the lowest sample.
+  double stop_above = std::numeric_limits<double>::infinity();
 };
 
 struct IntervalMinimum {
@@ -105,7 +111,8 @@ struct IntervalMinimum {
   double distance = 0.0;         // f(s)
   double sampled_minimum = 0.0;  // min_i f(s_i)
   double lower_bound = 0.0;      // min_i f(s_i) − V / (2M): ≤ f everywhere on [0, 1]
-  int searches = 0;              // wells seeded
+  int searches = 0;              // wells searched
+  int skipped = 0;               // wells not searched (stop_above)
   int evaluations = 0;           // calls of signed_distance
 };
 
@@ -137,11 +144,21 @@ IntervalMinimum interval_minimum(const Shape& a, const PosePolynomial<double, N>
   golden.max_evaluations = options.max_evaluations;
   golden.check_samples = 3;  // the bracket's ends and middle
   golden.max_restarts = 0;
+  const double v = speed_bound(a, A) + speed_bound(b, B);
+  out.lower_bound = out.sampled_minimum - v / (2.0 * m);
   for (int i = 0; i <= m; ++i) {
     const double fi = values[static_cast<std::size_t>(i)];
     const bool left_ok = i == 0 || fi <= values[static_cast<std::size_t>(i - 1)];
     const bool right_ok = i == m || fi <= values[static_cast<std::size_t>(i + 1)];
     if (!left_ok || !right_ok) continue;
+    if (fi - v / m >= options.stop_above) {
+      ++out.skipped;
+      if (fi < out.distance) {
+        out.distance = fi;
+        out.s = static_cast<double>(i) / m;
+      }
+      continue;
+    }
     const double lo = static_cast<double>(std::max(0, i - 1)) / m;
     const double hi = static_cast<double>(std::min(m, i + 1)) / m;
     int evaluations = 0;
@@ -157,8 +174,6 @@ IntervalMinimum interval_minimum(const Shape& a, const PosePolynomial<double, N>
       out.s = r.t;
     }
   }
-  const double v = speed_bound(a, A) + speed_bound(b, B);
-  out.lower_bound = out.sampled_minimum - v / (2.0 * m);
   return out;
 }
 

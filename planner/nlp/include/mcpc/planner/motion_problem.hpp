@@ -59,6 +59,10 @@ struct ProblemOptions {
   // each per-interval row's terms (value and Jacobian entries) last term first. The same problem
   // up to rounding: a plan must not depend on it (docs/convergence.md).
   bool reverse_summation = false;
+  // The collision family skips the primitive pairs of an interval that cannot bring a row below
+  // its ceiling (swept bounding spheres, docs/collisions.md); off: every pair searched, the same
+  // values (a test compares them).
+  bool collision_pruning = true;
 };
 
 // What a constraint row is, for messages: family ("torque", "friction", "contact position", …),
@@ -76,6 +80,12 @@ struct EvaluationTimes {
   double rest = 0.0;       // everything else of the NLP's evaluation
   int evaluations = 0;     // value evaluations
   int jacobians = 0;       // Jacobian evaluations
+  // The collision family (docs/collisions.md): its sources' time summed over the threads (part
+  // of `intervals`' wall time), and the primitive pairs asked for over the evaluations, of which
+  // the swept bounding spheres pruned (skipped without a search).
+  double collisions = 0.0;
+  long collision_members = 0;
+  long collision_pruned = 0;
 };
 
 // A row after a margin update: how far its value breaks its new bound beyond a third of its new

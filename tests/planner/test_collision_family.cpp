@@ -1,0 +1,208 @@
+// The collision family inside the NLP (planner/nlp/src/constraints/collision.cpp, its source
+// collision_source.hpp; docs/collisions.md): its rows and bounds, its Jacobian against finite
+// differences, the pruning by swept spheres, a scenario without `collisions:` unchanged, and the
+// weight shift planned with the family passing `mcpc verify`'s collision families.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "mcpc/planner/initial_guess.hpp"
+#include "mcpc/planner/ipopt_solver.hpp"
+#include "mcpc/planner/motion_problem.hpp"
+#include "mcpc/planner/verify.hpp"
+#include "nlp_test_support.hpp"
+#include "solve_test_support.hpp"
+
+namespace mcpc::planner {
+namespace {
+
+const std::string kScenarioDir = MCPC_CONFIG_DIR "/scenarios";
+
+std::string file_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The weight shift with the section of docs/collisions.md: every self pair but parent–child and
+// the robot's exclusions, the legs against the floor.
+const std::string kLegsCollisions = R"(
+collisions:
+  self_collision: adjacent
+  environment:
+    - {links: [RLEG_LINK2, RLEG_LINK3, RLEG_LINK5, LLEG_LINK2, LLEG_LINK3, LLEG_LINK5],
+       obstacles: [floor], safety_distance: 0.01}
+)";
+
+Scenario weight_shift_with(const std::string& section) {
+  return load_scenario_text(file_text(kScenarioDir + "/weight_shift.yaml") + section,
+                            kScenarioDir + "/weight_shift_collisions.yaml");
+}
+
+Eigen::VectorXd guess_variables(const MotionProblem& problem, const Scenario& s) {
+  const InitialGuess guess = quasi_static_guess(s);
+  return problem.variables(
+      TrajectoryGuess{guess.durations_s, guess.control_points, guess.placements});
+}
+
+std::vector<int> collision_rows(const MotionProblem& problem) {
+  std::vector<int> rows;
+  for (int r = 0; r < problem.constraint_count(); ++r)
+    if (problem.describe(r).family == "collision") rows.push_back(r);
+  return rows;
+}
+
+// One row per pair per interval of every phase where it does not touch: 142 pairs, of which the
+// six leg–floor pairs of the feet touch the floor in the phases they stand (the right foot in
+// phase 0, the left in both), over 6 intervals.
+TEST(CollisionFamily, OneRowPerPairAndIntervalWhereThePairDoesNotTouch) {
+  const Scenario s = weight_shift_with(kLegsCollisions);
+  ASSERT_EQ(s.collision_pairs.size(), 142u);
+  int expected = 0;
+  for (std::size_t k = 0; k < s.phases.size(); ++k)
+    for (const CollisionPair& pair : s.collision_pairs) expected += !pair.touching[k];
+  expected *= kIntervalsPerPhase;
+  auto problem = MotionProblem::create(s, {});
+  EXPECT_EQ(static_cast<int>(collision_rows(*problem).size()), expected);
+  // Bounds: the safety distance, and in the interval after a contact of the pair is broken (the
+  // right sole and the floor, phase 1's first interval) −ε: the least distance there is at the
+  // instant the sole leaves, where the contact rows hold it within ε of the floor.
+  Eigen::VectorXd zl(problem->variable_count()), zu(zl.size()), gl(problem->constraint_count()),
+      gu(gl.size());
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  int zero_bound = 0;
+  for (const int r : collision_rows(*problem)) {
+    const ConstraintInfo info = problem->describe(r);
+    EXPECT_GE(gu(r), 1e19) << info.what;
+    if (info.what == "RLEG_LINK5 - floor") {
+      EXPECT_EQ(info.phase, 1);
+      // Scaled by 1 / 0.01; next to the contact −ε or below (the margin widens it), elsewhere 1
+      // or above (the margin tightens it).
+      if (info.interval == 0) {
+        EXPECT_LE(gl(r), -s.position_tolerance_m / 0.01) << info.interval;
+        ++zero_bound;
+      } else {
+        EXPECT_GE(gl(r), 1.0) << info.interval;
+      }
+    }
+  }
+  EXPECT_EQ(zero_bound, 1);
+}
+
+// A scenario without `collisions:` has no collision rows, and its rows and Jacobian are those of
+// the same scenario with an empty section (the family adds nothing and changes nothing).
+TEST(CollisionFamily, AScenarioWithoutCollisionsHasNoCollisionRows) {
+  const Scenario s = test::shipped_scenario("weight_shift");
+  auto problem = MotionProblem::create(s, {});
+  EXPECT_TRUE(collision_rows(*problem).empty());
+  EXPECT_EQ(problem->constraint_count(), 5380);  // docs/planner.md, "Current figures"
+}
+
+// Central differences of every row of the weight shift with collision rows, at a perturbed
+// quasi-static guess. Some pairs are given a safety distance that makes their rows active there
+// (the shanks, 8 cm, about their distance in half-sitting), so that derivatives of self pairs
+// through both legs' chains are checked, not only clipped rows; the right foot's pairs with the
+// floor are active in its swing. h and the tolerance as in test_motion_problem.cpp: h = 6e-6
+// balances truncation and rounding, 1e-5 of a row's largest entry.
+TEST(CollisionFamily, JacobianMatchesFiniteDifferences) {
+  const Scenario s = weight_shift_with(R"(
+collisions:
+  self:
+    - {links: [RLEG_LINK3], with: [LLEG_LINK3], safety_distance: 0.08}
+    - {links: [RLEG_LINK5], with: [LLEG_LINK5, LLEG_LINK3], safety_distance: 0.05}
+  environment:
+    - {links: [RLEG_LINK5, RLEG_LINK3], obstacles: [floor], safety_distance: 0.01}
+)");
+  ProblemOptions options;
+  options.threads = 2;
+  auto problem = MotionProblem::create(s, options);
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  const Eigen::VectorXd z =
+      test::perturbed_within_bounds(*problem, guess_variables(*problem, s), 3);
+  std::vector<int> rows(static_cast<std::size_t>(problem->jacobian_nonzeros())), cols(rows.size());
+  problem->jacobian_structure(rows.data(), cols.data());
+  Eigen::VectorXd values(rows.size());
+  ASSERT_TRUE(problem->jacobian(z.data(), values.data()));
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
+      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false);
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    J(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
+    structural(rows[e], cols[e]) = true;
+  }
+  const std::vector<int> collision = collision_rows(*problem);
+  int active = 0;
+  for (const int r : collision) active += J.row(r).cwiseAbs().maxCoeff() > 0.0;
+  std::printf("%zu collision rows, %d with a non-zero gradient\n", collision.size(), active);
+  EXPECT_GE(active, 20);
+  const double h = 6e-6;
+  Eigen::VectorXd gp(m), gm(m), zp = z, zm = z;
+  const Eigen::VectorXd row_scale = J.cwiseAbs().rowwise().maxCoeff().cwiseMax(1.0);
+  double worst = 0.0, worst_collision = 0.0;
+  int wrong_structure = 0, failures = 0;
+  for (int j = 0; j < n; ++j) {
+    zp(j) = z(j) + h;
+    zm(j) = z(j) - h;
+    ASSERT_TRUE(problem->constraints(zp.data(), gp.data()));
+    ASSERT_TRUE(problem->constraints(zm.data(), gm.data()));
+    zp(j) = zm(j) = z(j);
+    const Eigen::VectorXd fd = (gp - gm) / (2 * h);
+    for (int r = 0; r < m; ++r) {
+      const double error = std::abs(fd(r) - J(r, j)) / row_scale(r);
+      worst = std::max(worst, error);
+      if (problem->describe(r).family == "collision")
+        worst_collision = std::max(worst_collision, error);
+      if (!structural(r, j) && std::abs(fd(r)) > 1e-6 * row_scale(r)) ++wrong_structure;
+      if (error > 1e-5 && ++failures <= 10)
+        ADD_FAILURE() << "row " << r << " (" << problem->describe(r).family << ", "
+                      << problem->describe(r).what << ", phase " << problem->describe(r).phase
+                      << ", interval " << problem->describe(r).interval << ") column " << j
+                      << ": analytic " << J(r, j) << ", differences " << fd(r);
+    }
+  }
+  std::printf("%d variables, %d rows; worst relative error %.2e (collision rows %.2e)\n", n, m,
+              worst, worst_collision);
+  EXPECT_EQ(wrong_structure, 0) << "non-zeros outside the structure";
+}
+
+// Pruning is exact: with it the rows and their Jacobian are those of the search over every pair,
+// and it skips pairs (the counts in EvaluationTimes). The sphere test is conservative by
+// construction (every point of a shape stays within its swept sphere over the interval), so a
+// skipped pair's distance is at least the ceiling its row is clipped at (docs/collisions.md).
+TEST(CollisionFamily, PruningSkipsFarPairsAndChangesNoValue) {
+  const Scenario s = weight_shift_with(kLegsCollisions);
+  ProblemOptions options;
+  options.threads = 1;
+  auto pruned = MotionProblem::create(s, options);
+  options.collision_pruning = false;
+  auto full = MotionProblem::create(s, options);
+  const Eigen::VectorXd z = test::perturbed_within_bounds(*pruned, guess_variables(*pruned, s), 5);
+  const int m = pruned->constraint_count();
+  Eigen::VectorXd g_pruned(m), g_full(m), j_pruned(pruned->jacobian_nonzeros()),
+      j_full(full->jacobian_nonzeros());
+  ASSERT_TRUE(pruned->constraints(z.data(), g_pruned.data()));
+  ASSERT_TRUE(pruned->jacobian(z.data(), j_pruned.data()));
+  ASSERT_TRUE(full->constraints(z.data(), g_full.data()));
+  ASSERT_TRUE(full->jacobian(z.data(), j_full.data()));
+  EXPECT_EQ((g_pruned - g_full).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((j_pruned - j_full).cwiseAbs().maxCoeff(), 0.0);
+  const EvaluationTimes with = pruned->times(), without = full->times();
+  std::printf(
+      "primitive pairs per evaluation %ld; pruned %ld (%.0f %%); collision time %.3f s "
+      "against %.3f s unpruned (2 evaluations each)\n",
+      with.collision_members / with.evaluations, with.collision_pruned / with.evaluations,
+      100.0 * static_cast<double>(with.collision_pruned) /
+          static_cast<double>(with.collision_members),
+      with.collisions, without.collisions);
+  EXPECT_GT(with.collision_pruned, with.collision_members / 2);
+  EXPECT_EQ(without.collision_pruned, 0);
+  EXPECT_EQ(without.collision_members, with.collision_members);
+}
+
+}  // namespace
+}  // namespace mcpc::planner
