@@ -202,6 +202,13 @@ int plan(const PlanArguments& a) {
       "%.6g\n",
       r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.times.rest,
       r.solver_seconds, outcome.variables, outcome.constraints, outcome.nonzeros, r.cost);
+  if (r.times.collision_members > 0)
+    std::printf(
+        "collision family: %.1f s of the intervals' thread time; %ld of %ld primitive pairs "
+        "pruned by swept spheres over the evaluations (%.0f %%)\n",
+        r.times.collisions, r.times.collision_pruned, r.times.collision_members,
+        100.0 * static_cast<double>(r.times.collision_pruned) /
+            static_cast<double>(r.times.collision_members));
   const planner::CostBreakdown& c = outcome.cost;
   std::printf(
       "cost (6.1) %.6g (torque %.6g, jerk %.6g, time %.6g); regularisation %.6g (contact %.3g, "

@@ -78,7 +78,7 @@ TEST(IntervalCollision, MatchesDenseMinimumAndItsBoundHolds) {
   std::mt19937_64 rng(527);
   std::uniform_real_distribution<double> u(-1.0, 1.0), size(0.03, 0.2);
   const ShapeKind kinds[] = {ShapeKind::sphere, ShapeKind::capsule, ShapeKind::box};
-  int agree = 0, total = 0;
+  int agree = 0, every_agree = 0, total = 0;
   for (int trial = 0; trial < 90; ++trial) {
     const auto make = [&](ShapeKind k) {
       if (k == ShapeKind::sphere) return Shape::sphere(size(rng));
@@ -98,14 +98,25 @@ TEST(IntervalCollision, MatchesDenseMinimumAndItsBoundHolds) {
     double at = 0.0;
     const double truth = brute_minimum(a, A, b, B, at, 20000);
     const IntervalMinimum r = interval_minimum(a, A, b, B);
+    // Every bracket searched (the collision family's mode): never above the seeded search, and
+    // a stop_above at the seeded result changes nothing below it.
+    IntervalMinimumOptions all;
+    all.every_bracket = true;
+    const IntervalMinimum e = interval_minimum(a, A, b, B, all);
+    EXPECT_LE(e.distance, r.distance + 1e-9) << trial;
+    all.stop_above = e.distance + 1e-3;
+    EXPECT_EQ(interval_minimum(a, A, b, B, all).distance, e.distance) << trial;
+    every_agree += e.distance <= truth + 1e-7;
     // The dense minimum is itself a sample, at most the true minimum's value plus its own grid
     // error: the search must reach it (or go below), and the certificate must stay below both.
     EXPECT_LE(r.lower_bound, std::min(truth, r.distance) + 1e-12) << trial;
     ++total;
     agree += r.distance <= truth + 1e-7;
   }
-  std::printf("interval minimum equal to the dense one on %d of %d motions\n", agree, total);
+  std::printf("interval minimum equal to the dense one on %d of %d motions (every bracket: %d)\n",
+              agree, total, every_agree);
   EXPECT_GE(agree, 95 * total / 100);
+  EXPECT_GE(every_agree, agree);
 }
 
 // d/dθ of the interval minimum, B's coefficients moving with θ along u_k: the pair evaluated at

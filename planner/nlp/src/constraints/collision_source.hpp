@@ -7,8 +7,10 @@
 // control points ρ, i.e. the polynomial Σ_m ρ_m b_m(s) in normalised time s ∈ [0, 1], and a shape
 // fixed to the frame at (R_f, p_f) is at R(s) = R_frame(s) R_f, p(s) = p_frame(s) + R_frame(s) p_f.
 // Each member (pair of primitives) is minimised over s by interval_minimum (samples, then a
-// golden-section search per sampled well); the output is the least over the members, clipped at
-// the output's ceiling  c = safety distance + margin + kCeilingGap:
+// golden-section search in every bracket [s_{i−1}, s_{i+1}] that could hold a lower value, so
+// that the result is the global minimum wherever each bracket holds one well); the output is the
+// least over the members, clipped at the output's ceiling  c = safety distance + margin +
+// kCeilingGap:
 //     d = min(c, min_members min_s distance).
 // The clip makes pruning exact: a member whose swept bounding spheres stay at least c apart over
 // the interval cannot bring d below c, so it is skipped (counted) and d is the same as if it had
@@ -74,6 +76,7 @@ class IntervalCollisions {
                      const DependenceMatrix& kinematics_dependence, bool grid, bool pruning)
       : outputs_(std::move(outputs)), grid_(grid), pruning_(pruning) {
     search_.s_tolerance = kSearchTolerance;
+    search_.every_bracket = true;
     const Eigen::Index params = kinematics_dependence.cols();
     dependence_ = DependenceMatrix::Constant(output_count(), params, false);
     for (int c = 0; c < output_count(); ++c)

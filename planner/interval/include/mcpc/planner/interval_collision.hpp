@@ -104,6 +104,12 @@ struct IntervalMinimumOptions {
   // it has so far: what it keeps, the least over members, is the same either way). When no well
   // is searched, the result is the lowest sample.
   double stop_above = std::numeric_limits<double>::infinity();
+  // Search every bracket [s_{i−1}, s_{i+1}] (clamped to [0, 1]), not only those around a sampled
+  // local minimum: the brackets cover [0, 1], so wherever each holds one well the global minimum is
+  // found whatever the samples, and the result is continuous in the poses (a well appearing between
+  // samples no longer makes it jump). A bracket whose lowest sample f_lo has f_lo − V/(2M) ≥ the
+  // least distance found so far (or stop_above) is skipped: nothing in it is lower.
+  bool every_bracket = false;
 };
 
 struct IntervalMinimum {
@@ -150,8 +156,18 @@ IntervalMinimum interval_minimum(const Shape& a, const PosePolynomial<double, N>
     const double fi = values[static_cast<std::size_t>(i)];
     const bool left_ok = i == 0 || fi <= values[static_cast<std::size_t>(i - 1)];
     const bool right_ok = i == m || fi <= values[static_cast<std::size_t>(i + 1)];
-    if (!left_ok || !right_ok) continue;
-    if (fi - v / m >= options.stop_above) {
+    if (options.every_bracket) {
+      // The brackets of the seeded search's (the ends' half brackets included), so that its
+      // result is never lower than this one's.
+      const double lowest = std::min({values[static_cast<std::size_t>(std::max(0, i - 1))], fi,
+                                      values[static_cast<std::size_t>(std::min(m, i + 1))]});
+      if (lowest - v / (2.0 * m) >= std::min(options.stop_above, out.distance)) {
+        ++out.skipped;
+        continue;
+      }
+    } else if (!left_ok || !right_ok) {
+      continue;
+    } else if (fi - v / m >= options.stop_above) {
       ++out.skipped;
       if (fi < out.distance) {
         out.distance = fi;
@@ -173,6 +189,13 @@ IntervalMinimum interval_minimum(const Shape& a, const PosePolynomial<double, N>
       out.distance = r.value;
       out.s = r.t;
     }
+  }
+  // Every bracket: the lowest sample when no search went lower (or none was needed).
+  if (options.every_bracket && !(out.distance <= out.sampled_minimum)) {
+    out.distance = out.sampled_minimum;
+    out.s = static_cast<double>(std::min_element(values.begin(), values.begin() + m + 1) -
+                                values.begin()) /
+            m;
   }
   return out;
 }
