@@ -28,6 +28,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "constraints/collision_source.hpp"
 #include "constraints/constraint_family.hpp"
 #include "costs/cost_term.hpp"
 #include "costs/torque_cost.hpp"
@@ -51,6 +52,7 @@ class MotionProblemImpl final : public MotionProblem {
   static constexpr int K = 36;
   using Dynamics = IntervalEvaluator<N, K>;
   using Kinematics = IntervalKinematics<N>;
+  using Collisions = IntervalCollisions<N>;
 
   MotionProblemImpl(const Scenario& scenario, const ProblemOptions& options);
 
@@ -97,6 +99,10 @@ class MotionProblemImpl final : public MotionProblem {
     // Grid: per phase, the same expanded at the end of the last interval (the final knot).
     std::vector<std::unique_ptr<Dynamics>> dynamics_end;
     std::vector<std::unique_ptr<Kinematics>> kinematics_end;
+    // Per phase: the collision source (its outputs read the kinematics' ρ; one serves the grid's
+    // final knot too) and the time this thread spent in it since the last evaluation.
+    std::vector<std::unique_ptr<Collisions>> collisions;
+    double collision_s = 0.0;
     // Per phase (their sizes differ from phase to phase, so that consecutive intervals of
     // different phases never resize a buffer): the interval's parameters, its Taylor
     // coefficients and, per interval source, ρ (outputs × points), ∂ρ/∂(parameters) and the
@@ -164,6 +170,7 @@ class MotionProblemImpl final : public MotionProblem {
   }
   static constexpr int kDyn = source_index(IntervalSource::dynamics);
   static constexpr int kKin = source_index(IntervalSource::kinematics);
+  static constexpr int kCol = source_index(IntervalSource::collision);
   TaylorExpansion expansion() const {
     return Grid ? TaylorExpansion::interval_start : TaylorExpansion::interval_midpoint;
   }
@@ -245,6 +252,8 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
           std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces, expansion()));
       w.kinematics.push_back(std::make_unique<Kinematics>(
           scenario_.robot.model, ph.frames, static_cast<int>(ph.surfaces.size()), expansion()));
+      w.collisions.push_back(std::make_unique<Collisions>(
+          ph.collisions, w.kinematics.back()->dependence(), Grid, options_.collision_pruning));
       if (!Grid) continue;
       w.dynamics_end.push_back(std::make_unique<Dynamics>(scenario_.robot.model, ph.surfaces,
                                                           TaylorExpansion::interval_end));
@@ -304,6 +313,7 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
       return points;
     }());
     margins_[v][kKin].setZero(ph.kinematic_outputs);
+    margins_[v][kCol].setZero(static_cast<Eigen::Index>(ph.collisions.size()));
   }
   reset_coefficients();
   g_.setZero(rows_);
@@ -386,8 +396,8 @@ template <int N, bool Grid>
 bool MotionProblemImpl<N, Grid>::same_structure(const PhaseSetup& a, const PhaseSetup& b) {
   if (a.rows.size() != b.rows.size() || a.terms.size() != b.terms.size() ||
       a.surfaces.size() != b.surfaces.size() || a.frames.size() != b.frames.size() ||
-      a.residuals != b.residuals || a.cost_residuals != b.cost_residuals ||
-      a.varying_rows != b.varying_rows)
+      a.collisions.size() != b.collisions.size() || a.residuals != b.residuals ||
+      a.cost_residuals != b.cost_residuals || a.varying_rows != b.varying_rows)
     return false;
   for (std::size_t r = 0; r < a.rows.size(); ++r) {
     const RowSpec &x = a.rows[r], &y = b.rows[r];
@@ -528,8 +538,12 @@ void MotionProblemImpl<N, Grid>::setup_interval(int k, int i) {
   std::vector<std::vector<int>> kin_locals(static_cast<std::size_t>(probe_kin.output_count()));
   for (int o = 0; o < probe_kin.output_count(); ++o)
     kin_locals[static_cast<std::size_t>(o)] = output_locals(probe_kin.dependence(), o);
+  const Collisions& probe_col = *workspaces_.front().collisions[static_cast<std::size_t>(k)];
+  std::vector<std::vector<int>> col_locals(static_cast<std::size_t>(probe_col.output_count()));
+  for (int o = 0; o < probe_col.output_count(); ++o)
+    col_locals[static_cast<std::size_t>(o)] = output_locals(probe_col.dependence(), o);
   const std::array<const std::vector<std::vector<int>>*, kIntervalSources> source_locals = {
-      &dyn_locals, &kin_locals};
+      &dyn_locals, &kin_locals, &col_locals};
   for (std::size_t r = 0; r < ph.rows.size(); ++r) {
     const RowSpec& spec = ph.rows[r];
     std::vector<int> row;
@@ -662,6 +676,15 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
       return;
     }
     kin.evaluate(b.in, b.rho[kKin], with_jacobian ? &b.jac[kKin] : nullptr);
+    Collisions& col = *w.collisions[static_cast<std::size_t>(iv.phase)];
+    if (col.output_count() > 0) {
+      const auto collision_start = std::chrono::steady_clock::now();
+      col.evaluate(b.rho[kKin], with_jacobian ? &b.jac[kKin] : nullptr,
+                   margins_[static_cast<std::size_t>(v)][kCol], b.rho[kCol],
+                   with_jacobian ? &b.jac[kCol] : nullptr);
+      w.collision_s +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - collision_start).count();
+    }
     // ∂ρ/∂(locals): views of the phase's buffers, as many columns as this interval has locals.
     const int nl = static_cast<int>(iv.locals.size());
     std::array<LocalJacobian, kIntervalSources> jls =
@@ -712,9 +735,13 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
     const int nc = layout_.coordinates();
     jls[kDyn].setZero();
     jls[kKin].setZero();
+    const bool collisions = w.collisions[static_cast<std::size_t>(iv.phase)]->output_count() > 0;
+    if (collisions) jls[kCol].setZero();
     auto chain = [&](int column, int local, double d) {
       jls[kDyn].col(local).noalias() += d * b.jac[kDyn].col(column);
       if (column < 4 * nc) jls[kKin].col(local).noalias() += d * b.jac[kKin].col(column);
+      if (collisions && column < 4 * nc)
+        jls[kCol].col(local).noalias() += d * b.jac[kCol].col(column);
     };
     for (int c = 0; c < nc; ++c)
       for (int kk = 0; kk < 4; ++kk) {
@@ -791,6 +818,16 @@ bool MotionProblemImpl<N, Grid>::evaluate(const double* z, bool with_jacobian) {
   const auto intervals_end = std::chrono::steady_clock::now();
   eval_ok_ = true;
   for (const Workspace& w : workspaces_) eval_ok_ = eval_ok_ && w.ok;
+  // The collision family's share: its thread time, and what its sources pruned.
+  for (Workspace& w : workspaces_) {
+    times_.collisions += w.collision_s;
+    w.collision_s = 0.0;
+    for (const auto& col : w.collisions) {
+      times_.collision_members += col->counts().members;
+      times_.collision_pruned += col->counts().pruned;
+      col->reset_counts();
+    }
+  }
   cost_ = 0.0;
   grad_.setZero();
   for (std::size_t u = 0; u < intervals_.size(); ++u) {
@@ -967,6 +1004,10 @@ double MotionProblemImpl<N, Grid>::update_margins(const double* z, bool cap) {
     kin.evaluate(b.in, b.rho[kKin], nullptr);
     kin.truncation_margin(b.in, b.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
                           options_.margin_safety);
+    const Collisions& col = *w.collisions[static_cast<std::size_t>(iv.phase)];
+    if (col.output_count() > 0)
+      col.truncation_margin(b.rho[kKin], margins_[static_cast<std::size_t>(v)][kKin],
+                            margins_[static_cast<std::size_t>(v)][kCol]);
   });
   if (!ok) throw std::runtime_error("the contact-force distribution is singular at this point");
   if (monotone)
