@@ -507,9 +507,10 @@ int run(const RunArguments& a) {
     }
     controller = std::make_unique<mpc::PreviewController>(
         scenario, plan, cc, offline_solution.valid() ? &offline_solution : nullptr);
-    // Every window shape along the plan built before the run: cycles re-use them.
-    const int prepared = controller->prepare_windows();
-    if (!a.quiet) std::printf("mcpc run: %d window problems prepared\n", prepared);
+    // The window problems are kept by shape as the cycles meet them (ProblemCache), not built
+    // before the run: on the walk in one process, preparing all 34 before it
+    // (PreviewController::prepare_windows) made the reference stream starve in the first cycle
+    // (docs/controller.md).
     if (!a.windows_dir.empty()) fs::create_directories(a.windows_dir);
     options.replan_period_s = a.replan_period_s;
     // The controller's status on rt/mcpc/controller_status (ControllerStatus_), after every cycle.
