@@ -299,7 +299,8 @@ int free_variables(MotionProblem& problem) {
   return static_cast<int>((zl.array() != zu.array()).count());
 }
 
-// The worst violated rows at z, one per (family, phase).
+}  // namespace
+
 std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd& z) {
   const int m = problem.constraint_count(), n = problem.variable_count();
   Eigen::VectorXd g(m), zl(n), zu(n), gl(m), gu(m);
@@ -319,8 +320,6 @@ std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd&
             [](const Violation& a, const Violation& b) { return a.amount > b.amount; });
   return out;
 }
-
-}  // namespace
 
 struct SolverSession::Impl {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;  // initialised
@@ -493,11 +492,16 @@ PlanningOutcome solve_to_plan(MotionProblem& problem, const Scenario& scenario,
   settings.options.insert(settings.options.begin(), scenario.solver_options.begin(),
                           scenario.solver_options.end());
   if (!settings.hessian) settings.hessian = scenario.hessian;
+  return planning_outcome(problem, z0, solve(problem, z0, settings, warm, session));
+}
+
+PlanningOutcome planning_outcome(MotionProblem& problem, const Eigen::VectorXd& z0,
+                                 SolveResult result) {
   PlanningOutcome outcome;
   outcome.variables = problem.variable_count();
   outcome.constraints = problem.constraint_count();
   outcome.nonzeros = problem.jacobian_nonzeros();
-  outcome.result = solve(problem, z0, settings, warm, session);
+  outcome.result = std::move(result);
   const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
   outcome.plan = problem.plan(z.data());
   try {

@@ -773,26 +773,6 @@ class Iteration {
   std::vector<std::pair<double, double>> filter_;  // (θ, φ) pairs
 };
 
-std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd& z) {
-  const int m = problem.constraint_count(), n = problem.variable_count();
-  Eigen::VectorXd g(m), zl(n), zu(n), gl(m), gu(m);
-  std::vector<Violation> out;
-  if (!problem.constraints(z.data(), g.data())) return out;
-  problem.bounds(zl.data(), zu.data(), gl.data(), gu.data());
-  std::map<std::pair<std::string, int>, Violation> by_family;
-  for (int r = 0; r < m; ++r) {
-    const double amount = std::max(g(r) - gu(r), gl(r) - g(r));
-    if (amount <= 1e-6) continue;
-    const ConstraintInfo info = problem.describe(r);
-    Violation& v = by_family[{info.family, info.phase}];
-    if (amount > v.amount) v = {info, amount};
-  }
-  for (const auto& entry : by_family) out.push_back(entry.second);
-  std::sort(out.begin(), out.end(),
-            [](const Violation& a, const Violation& b) { return a.amount > b.amount; });
-  return out;
-}
-
 }  // namespace
 
 SolveResult solve_online(MotionProblem& problem, const Eigen::VectorXd& z0,
@@ -984,32 +964,7 @@ SolveResult solve_online(MotionProblem& problem, const Eigen::VectorXd& z0,
 PlanningOutcome solve_online_to_plan(MotionProblem& problem, const Eigen::VectorXd& z0,
                                      const OnlineSettings& settings, const WarmStart* warm,
                                      OnlineMemory* memory, OnlineReport* report) {
-  PlanningOutcome outcome;
-  outcome.variables = problem.variable_count();
-  outcome.constraints = problem.constraint_count();
-  outcome.nonzeros = problem.jacobian_nonzeros();
-  outcome.result = solve_online(problem, z0, settings, warm, memory, report);
-  const Eigen::VectorXd& z = outcome.result.solution.valid() ? outcome.result.solution.z : z0;
-  outcome.plan = problem.plan(z.data());
-  try {
-    outcome.cost = problem.cost_breakdown(z.data());
-  } catch (const std::runtime_error&) {
-    // A failed solve may stop where the dynamics are singular: no breakdown, zeros.
-  }
-  SolverReport& r = outcome.plan.solver;
-  r.status = outcome.result.status;
-  r.success = outcome.result.success;
-  r.iterations = outcome.result.iterations;
-  r.seconds = outcome.result.seconds;
-  r.variables = outcome.variables;
-  r.constraints = outcome.constraints;
-  r.cost = outcome.result.cost;
-  r.constraint_violation = outcome.result.violation;
-  r.margin_rounds = outcome.result.rounds;
-  r.interval_seconds = outcome.result.times.intervals;
-  r.nlp_seconds = outcome.result.times.rest;
-  r.solver_seconds = outcome.result.solver_seconds;
-  return outcome;
+  return planning_outcome(problem, z0, solve_online(problem, z0, settings, warm, memory, report));
 }
 
 }  // namespace mcpc::planner

@@ -91,6 +91,10 @@ struct Violation {
   double amount = 0.0;
 };
 
+// The worst rows outside their bounds (by more than 1e-6, scaled) at z, one per (family, phase),
+// worst first; none where the rows cannot be evaluated.
+std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd& z);
+
 struct SolveResult {
   bool success = false;   // every constraint met (optimal, acceptable, or feasible and stalled)
   bool deadline = false;  // stopped by SolveSettings::deadline_s
@@ -154,6 +158,12 @@ struct PlanningOutcome {
 };
 PlanningOutcome plan_scenario(const Scenario& scenario, const ProblemOptions& options,
                               SolveSettings settings);
+
+// A solve's result as a PlanningOutcome of `problem`: the problem's sizes, the plan at the
+// solution (z0 when there is none) with its solver report, and the cost breakdown there (zeros
+// where the dynamics are singular). Shared by IPOPT's and the online solver's plans.
+PlanningOutcome planning_outcome(MotionProblem& problem, const Eigen::VectorXd& z0,
+                                 SolveResult result);
 
 // The part of plan_scenario and plan_window after the start: the scenario's IPOPT options ahead of
 // the settings' own, its Hessian unless the settings choose one, the solve from z0 (or `warm`),
