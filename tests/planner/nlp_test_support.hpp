@@ -57,6 +57,23 @@ inline Scenario legs_scenario(const std::string& config_dir,
   return s;
 }
 
+// A matrix given as triplets, dense (repeated entries summed, as IPOPT sums them), and where its
+// structure has entries.
+struct DenseMatrix {
+  Eigen::MatrixXd values;
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural;
+};
+inline DenseMatrix dense(const std::vector<int>& rows, const std::vector<int>& cols,
+                         const Eigen::VectorXd& values, int m, int n) {
+  DenseMatrix out{Eigen::MatrixXd::Zero(m, n),
+                  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false)};
+  for (std::size_t e = 0; e < rows.size(); ++e) {
+    out.values(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
+    out.structural(rows[e], cols[e]) = true;
+  }
+  return out;
+}
+
 // Every control point at the initial coordinates (the robot standing still).
 inline TrajectoryGuess standing_guess(const Scenario& s, const Eigen::VectorXd& coordinates) {
   TrajectoryGuess guess;

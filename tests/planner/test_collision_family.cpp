@@ -128,13 +128,9 @@ collisions:
   problem->jacobian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(rows.size());
   ASSERT_TRUE(problem->jacobian(z.data(), values.data()));
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
-  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
-      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false);
-  for (std::size_t e = 0; e < rows.size(); ++e) {
-    J(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
-    structural(rows[e], cols[e]) = true;
-  }
+  const test::DenseMatrix jacobian = test::dense(rows, cols, values, m, n);
+  const Eigen::MatrixXd& J = jacobian.values;
+  const auto& structural = jacobian.structural;
   const std::vector<int> collision = collision_rows(*problem);
   int active = 0;
   for (const int r : collision) active += J.row(r).cwiseAbs().maxCoeff() > 0.0;

@@ -30,23 +30,6 @@ Eigen::VectorXd perturbed_start(const MotionProblem& problem, const Scenario& s,
       seed);
 }
 
-// A matrix given as triplets, dense (repeated entries summed, as IPOPT sums them), and where its
-// structure has entries.
-struct DenseMatrix {
-  Eigen::MatrixXd values;
-  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural;
-};
-DenseMatrix dense(const std::vector<int>& rows, const std::vector<int>& cols,
-                  const Eigen::VectorXd& values, int m, int n) {
-  DenseMatrix out{Eigen::MatrixXd::Zero(m, n),
-                  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false)};
-  for (std::size_t e = 0; e < rows.size(); ++e) {
-    out.values(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
-    out.structural(rows[e], cols[e]) = true;
-  }
-  return out;
-}
-
 void expect_jacobian_matches_differences(const Discretisation discretisation, int order = 5) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
   ProblemOptions options;
@@ -60,7 +43,7 @@ void expect_jacobian_matches_differences(const Discretisation discretisation, in
   problem->jacobian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(rows.size());
   ASSERT_TRUE(problem->jacobian(z.data(), values.data()));
-  const DenseMatrix jacobian = dense(rows, cols, values, m, n);
+  const test::DenseMatrix jacobian = test::dense(rows, cols, values, m, n);
   const Eigen::MatrixXd& J = jacobian.values;
   const auto& structural = jacobian.structural;
   // Central differences: truncation O(h²) and rounding O(ε/h) balance at h ≈ ε^(1/3) ≈ 6e-6;
@@ -251,7 +234,7 @@ void expect_gauss_newton_hessian_matches_differences(Discretisation discretisati
   ASSERT_TRUE(problem->hessian(z.data(), values.data()));
   for (std::size_t e = 0; e < rows.size(); ++e)
     ASSERT_GE(rows[e], cols[e]) << "entry " << e << " above the diagonal";
-  const DenseMatrix hessian = dense(rows, cols, values, n, n);
+  const test::DenseMatrix hessian = test::dense(rows, cols, values, n, n);
   ASSERT_EQ(static_cast<std::size_t>(hessian.structural.count()), rows.size())
       << "an entry given twice";
   const Eigen::MatrixXd& H = hessian.values;
@@ -468,7 +451,8 @@ TEST(MotionProblem, PartitionedQuasiNewtonBlocksArePositiveAlongTheStep) {
   ASSERT_TRUE(problem->lagrangian_hessian(z1.data(), 0.0, lambda.data(), values.data()));
   const auto [updates, skipped] = problem->hessian_updates();
   EXPECT_GT(updates, 0);
-  const Eigen::MatrixXd W = dense(hr, hc, values, n, n).values.selfadjointView<Eigen::Lower>();
+  const Eigen::MatrixXd W =
+      test::dense(hr, hc, values, n, n).values.selfadjointView<Eigen::Lower>();
   const Eigen::VectorXd step = z1 - z0;
   EXPECT_GT(step.dot(W * step), 0.0);
   const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W).eigenvalues()(0);

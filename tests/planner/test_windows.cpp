@@ -48,13 +48,9 @@ void expect_derivatives_match_differences(MotionProblem& problem, const Eigen::V
   problem.jacobian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(static_cast<Eigen::Index>(rows.size()));
   ASSERT_TRUE(problem.jacobian(z.data(), values.data()));
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, n);
-  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural =
-      Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(m, n, false);
-  for (std::size_t e = 0; e < rows.size(); ++e) {
-    J(rows[e], cols[e]) += values(static_cast<Eigen::Index>(e));
-    structural(rows[e], cols[e]) = true;
-  }
+  const test::DenseMatrix jacobian = test::dense(rows, cols, values, m, n);
+  const Eigen::MatrixXd& J = jacobian.values;
+  const auto& structural = jacobian.structural;
   Eigen::VectorXd grad(n);
   ASSERT_TRUE(problem.gradient(z.data(), grad.data()));
   const Eigen::VectorXd row_scale = J.cwiseAbs().rowwise().maxCoeff().cwiseMax(1.0);
