@@ -335,17 +335,15 @@ MotionProblemImpl<N, Grid>::MotionProblemImpl(const Scenario& scenario,
   for (std::size_t v = 0; v < intervals_.size(); ++v)
     interval_costs_[v].gradient.setZero(static_cast<long>(intervals_[v].locals.size()));
   // The residuals' Jacobian of the largest interval, so that no evaluation allocates.
-  int most_residuals = 0, most_locals = 0;
-  for (const IntervalSetup& iv : intervals_)
-    most_locals_ = std::max(most_locals_, static_cast<int>(iv.locals.size()));
+  int most_residuals = 0;
   for (const IntervalSetup& iv : intervals_) {
     most_residuals =
         std::max(most_residuals, phases_[static_cast<std::size_t>(iv.phase)].residuals);
-    most_locals = std::max(most_locals, static_cast<int>(iv.locals.size()));
+    most_locals_ = std::max(most_locals_, static_cast<int>(iv.locals.size()));
   }
   for (Workspace& w : workspaces_) {
-    w.residual_jacobian.setZero(most_residuals, most_locals);
-    w.row_entries.assign(static_cast<std::size_t>(most_locals), 0.0);
+    w.residual_jacobian.setZero(most_residuals, most_locals_);
+    w.row_entries.assign(static_cast<std::size_t>(most_locals_), 0.0);
   }
 }
 
