@@ -89,6 +89,7 @@ struct RunArguments {
   double replan_deadline_s = 0.4;
   double footstep_region_m = 0.0;
   double joint_error_gain = 0.0;
+  double switch_blend_s = 0.1;  // preview: the sampler's fade of the offset at a window switch
   std::string window_solver = "ipopt";  // preview: the warm windows' solver
   std::string windows_dir;              // debug: every accepted window's plan.json, verified
   std::string inject_fault;             // test hook: FaultInjection
@@ -457,6 +458,7 @@ int run(const RunArguments& a) {
   options.servo_rate_hz = mock.rate_hz;
   options.settle_s = a.settle_s;
   options.hold_s = a.hold_s;
+  options.switch_blend_s = a.controller == "preview" ? a.switch_blend_s : 0.0;
   options.fall_height_m = mock.fall_height_m;
   options.fall_tilt_rad = mock.fall_tilt_rad;
   options.realtime_priority = a.realtime_priority;
@@ -641,6 +643,7 @@ int run(const RunArguments& a) {
   report["servo_rate_hz"] = options.servo_rate_hz;
   report["blend_s"] = options.blend_s;
   report["hold_s"] = options.hold_s;
+  report["switch_blend_s"] = options.switch_blend_s;
   report["settle_s"] = options.settle_s;
   if (!bridge_final.is_null()) report["bridge_final_status"] = bridge_final;
   mpc::write_run_csv((out / "run.csv").string(), result);
@@ -759,6 +762,11 @@ Action setup_run(CLI::App& cli) {
                  "preview: share of the measured joint error a window starts from (0: from the "
                  "reference joints and the measured base; 1: the measured joints)")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cli.add_option("--switch-blend", o->switch_blend_s,
+                 "preview: seconds over which the sampler fades the reference's offset at a "
+                 "window switch (bumpless transfer; 0: switch exactly)")
+      ->check(CLI::Range(0.0, 2.0))
       ->capture_default_str();
   cli.add_option("--solver", o->window_solver,
                  "preview: the warm windows' solver: ipopt, or own (mcpc's interior-point loop, "

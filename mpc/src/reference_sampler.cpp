@@ -48,9 +48,14 @@ ReferenceSampler::ReferenceSampler(SamplerConfig config, ReferencePort& port)
   if (config_.period_ns <= 0) throw std::invalid_argument("sampler: the period must be positive");
   if (config_.hold_rad.empty()) throw std::invalid_argument("sampler: no hold posture (0 joints)");
   if (!(config_.blend_s >= 0.0)) throw std::invalid_argument("sampler: blend_s must be >= 0");
+  if (!(config_.switch_blend_s >= 0.0))
+    throw std::invalid_argument("sampler: switch_blend_s must be >= 0");
   q_ = config_.hold_rad;
   v_.assign(q_.size(), 0.0);
   tau_.assign(q_.size(), 0.0);
+  for (std::vector<double>* buffer :
+       {&fade_dq_, &fade_dv_, &fade_dtau_, &old_q_, &old_v_, &old_tau_})
+    buffer->assign(q_.size(), 0.0);
 }
 
 ReferenceSampler::~ReferenceSampler() {
@@ -92,7 +97,30 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
     const double t_now = origin_s_ + static_cast<double>(period_index - first_cycle_) * dt_s;
     while (taken < pending_count_ && t_now >= pending_[taken]->start_s() - 1e-9) ++taken;
     if (taken > 0) {
+      ExecutablePlan* const previous = executing_;
       executing_ = pending_[taken - 1];
+      if (previous != nullptr && config_.switch_blend_s > 0.0 &&
+          t_now >= origin_s_ + config_.blend_s) {
+        // The offset between what the old plan (its fade included) would publish now and the
+        // new plan's sample, faded out from here on.
+        evaluate(*previous, previous->sample_at(t_now), t_now, old_q_, old_v_, old_tau_);
+        const planner::PlanSample& s = executing_->sample_at(t_now);
+        const std::vector<int>& coordinate = executing_->coordinate_of_joint();
+        double largest = 0.0;
+        for (std::size_t j = 0; j < q_.size(); ++j) {
+          fade_dq_[j] = old_q_[j] - s.x(coordinate[j]);
+          fade_dv_[j] = old_v_[j] - s.dx(coordinate[j]);
+          fade_dtau_[j] = old_tau_[j] - (s.forces_ok ? s.tau(coordinate[j] - 6) : 0.0);
+          largest = std::max(largest, std::abs(fade_dq_[j]));
+        }
+        fade_start_s_ = t_now;
+        fading_ = true;
+        faded_.fetch_add(1, std::memory_order_relaxed);
+        if (largest > largest_offset_.load(std::memory_order_relaxed))
+          largest_offset_.store(largest, std::memory_order_relaxed);
+      } else {
+        fading_ = false;
+      }
       std::copy(pending_.begin() + static_cast<std::ptrdiff_t>(taken),
                 pending_.begin() + static_cast<std::ptrdiff_t>(pending_count_), pending_.begin());
       pending_count_ -= taken;
@@ -136,11 +164,7 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
       // from the first reference of a plan) starts with the plan's own t = 0, as pushes expect.
       out.plan_id = 0;
     } else {
-      for (std::size_t j = 0; j < q_.size(); ++j) {
-        q_[j] = s.x(coordinate[j]);
-        v_[j] = s.dx(coordinate[j]);
-        tau_[j] = s.forces_ok ? s.tau(coordinate[j] - 6) : 0.0;
-      }
+      evaluate(*executing_, s, t_s, q_, v_, tau_);
       out.stage = t_s >= executing_->end_s() ? Stage::holding : Stage::plan;
     }
   }
@@ -151,6 +175,33 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
   cycles_.fetch_add(1, std::memory_order_relaxed);
   motion_time_s_.store(out.t_s, std::memory_order_relaxed);
   stage_.store(out.stage, std::memory_order_relaxed);
+}
+
+void ReferenceSampler::evaluate(const ExecutablePlan& plan, const planner::PlanSample& s,
+                                double t_s, std::vector<double>& q, std::vector<double>& v,
+                                std::vector<double>& tau) noexcept {
+  const std::vector<int>& coordinate = plan.coordinate_of_joint();
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    q[j] = s.x(coordinate[j]);
+    v[j] = s.dx(coordinate[j]);
+    tau[j] = s.forces_ok ? s.tau(coordinate[j] - 6) : 0.0;
+  }
+  if (!fading_) return;
+  const double T = config_.switch_blend_s;
+  const double u = (t_s - fade_start_s_) / T;
+  if (u >= 1.0) {
+    fading_ = false;
+    return;
+  }
+  // Cubic Hermite: h00 = 2u³ − 3u² + 1, h10 = u³ − 2u² + u, and their derivatives in u.
+  const double u2 = u * u, u3 = u2 * u;
+  const double h00 = 2.0 * u3 - 3.0 * u2 + 1.0, h10 = u3 - 2.0 * u2 + u;
+  const double dh00 = 6.0 * u2 - 6.0 * u, dh10 = 3.0 * u2 - 4.0 * u + 1.0;
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    q[j] += h00 * fade_dq_[j] + h10 * T * fade_dv_[j];
+    v[j] += dh00 * fade_dq_[j] / T + dh10 * fade_dv_[j];
+    tau[j] += h00 * fade_dtau_[j];
+  }
 }
 
 void ReferenceSampler::start() {
@@ -194,6 +245,8 @@ ReferenceSampler::Counters ReferenceSampler::counters() const {
   c.skipped_periods = skipped_.load(std::memory_order_relaxed);
   c.missed_deadlines = missed_.load(std::memory_order_relaxed);
   c.plan_switches = switches_.load(std::memory_order_relaxed);
+  c.faded_switches = faded_.load(std::memory_order_relaxed);
+  c.largest_switch_offset_rad = largest_offset_.load(std::memory_order_relaxed);
   c.executing_plan_id = plan_id_.load(std::memory_order_relaxed);
   c.motion_time_s = motion_time_s_.load(std::memory_order_relaxed);
   c.stage = stage_.load(std::memory_order_relaxed);

@@ -413,6 +413,7 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
   config.period_ns = period_ns;
   config.hold_rad = client.state().position_rad;
   config.blend_s = options.blend_s;
+  config.switch_blend_s = options.switch_blend_s;
   config.realtime_priority = options.realtime_priority;
   const std::int64_t tick = tick_phase_ns(stamps, period_ns);
   config.phase_ns = tick < 0 ? -1 : (tick + period_ns / 2) % period_ns;
@@ -484,6 +485,8 @@ RunResult run_plan(bridge::BridgeClient& client, const planner::Plan& plan,
   result.cycle_time = sampler.cycle_time();
   result.final_plan_id = c.executing_plan_id;
   result.plan_switches = c.plan_switches;
+  result.faded_switches = c.faded_switches;
+  result.largest_switch_offset_rad = c.largest_switch_offset_rad;
   result.plan_first_sent_ns = port.first_sent_ns();
   result.references_applied = result.bridge_status.references_applied;
   const std::uint64_t periods = c.cycles + c.skipped_periods;
@@ -560,6 +563,8 @@ nlohmann::json RunResult::summary() const {
   j["motion_duration_s"] = motion_duration_s;
   j["final_plan_id"] = final_plan_id;
   j["plan_switches"] = plan_switches;
+  j["faded_switches"] = faded_switches;
+  j["largest_switch_offset_rad"] = largest_switch_offset_rad;
   j["sampler"] = {
       {"cycles", sampler_cycles},
       {"skipped_periods", sampler_skipped_periods},

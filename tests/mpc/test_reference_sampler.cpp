@@ -219,6 +219,82 @@ TEST_F(ReferenceSamplerTest, SwitchesPlansOnlyAtASampleBoundary) {
   EXPECT_EQ(sampler.counters().plan_switches, 2u);
 }
 
+// With a switch blend the reference is continuous across a switch: at the switch it is the old
+// plan's, the offset to the new plan fades out along the Hermite curve, and after the blend the
+// new plan is published exactly. Without it the same switch steps the reference.
+TEST_F(ReferenceSamplerTest, ASwitchBlendFadesTheOffsetBetweenThePlans) {
+  ExecutablePlan a(plan_a, scenario, 1, 0.0, joints);
+  ExecutablePlan b(plan_b, scenario, 2, 0.0, joints);
+  RecordingPort port(joints.size(), 64);
+  SamplerConfig c = config(0.0);
+  c.switch_blend_s = 0.05;  // 10 periods
+  ReferenceSampler sampler(c, port);
+  ASSERT_TRUE(sampler.hand_over(a));
+  for (std::int64_t k = 0; k < 10; ++k) sampler.cycle(k);
+  ASSERT_TRUE(sampler.hand_over(b));
+  for (std::int64_t k = 10; k < 40; ++k) sampler.cycle(k);
+  ASSERT_EQ(port.size(), 40u);
+  EXPECT_EQ(sampler.counters().faded_switches, 1u);  // the first plan's take-over is no switch
+
+  // The offsets at the switch (t0 = 0.05 s), from independent samplers of the two plans.
+  const double t0 = port.t(10), T = c.switch_blend_s;
+  std::vector<double> dq(joints.size()), dv(joints.size());
+  double largest = 0.0, step_without = 0.0;
+  {
+    const planner::PlanSample& sa = reference_a.sample(t0);
+    std::vector<double> qa(joints.size()), va(joints.size());
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      qa[j] = sa.x(a.coordinate_of_joint()[j]);
+      va[j] = sa.dx(a.coordinate_of_joint()[j]);
+    }
+    const planner::PlanSample& sb = reference_b.sample(t0);
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      dq[j] = qa[j] - sb.x(b.coordinate_of_joint()[j]);
+      dv[j] = va[j] - sb.dx(b.coordinate_of_joint()[j]);
+      largest = std::max(largest, std::abs(dq[j]));
+      step_without =
+          std::max(step_without, std::abs(sb.x(b.coordinate_of_joint()[j]) - port.q(9, j)));
+    }
+  }
+  ASSERT_GT(largest, 0.01);  // the two seeded plans differ: a switch without the blend steps
+  EXPECT_DOUBLE_EQ(sampler.counters().largest_switch_offset_rad, largest);
+  double step_with = 0.0;
+  for (std::size_t r = 10; r < 40; ++r) {
+    const double u = (port.t(r) - t0) / T;
+    const planner::PlanSample& sb = reference_b.sample(port.t(r));
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      const int x = b.coordinate_of_joint()[j];
+      if (u >= 1.0) {  // after the blend: the new plan exactly
+        ASSERT_EQ(port.q(r, j), sb.x(x)) << "row " << r;
+        ASSERT_EQ(port.v(r, j), sb.dx(x)) << "row " << r;
+        continue;
+      }
+      const double h00 = 2 * u * u * u - 3 * u * u + 1, h10 = u * u * u - 2 * u * u + u;
+      const double dh00 = 6 * u * u - 6 * u, dh10 = 3 * u * u - 4 * u + 1;
+      EXPECT_NEAR(port.q(r, j), sb.x(x) + h00 * dq[j] + h10 * T * dv[j], 1e-12) << "row " << r;
+      EXPECT_NEAR(port.v(r, j), sb.dx(x) + dh00 * dq[j] / T + dh10 * dv[j], 1e-9) << "row " << r;
+    }
+    if (r == 10) {  // at the switch: the old plan's reference
+      const planner::PlanSample& sa = reference_a.sample(t0);
+      for (std::size_t j = 0; j < joints.size(); ++j)
+        EXPECT_NEAR(port.q(r, j), sa.x(a.coordinate_of_joint()[j]), 1e-12) << "joint " << j;
+    }
+  }
+  // Continuity: the largest change between consecutive periods stays of the order of the
+  // motion's own (velocity × period), far below the switch's step without the blend.
+  for (std::size_t r = 1; r < 40; ++r)
+    for (std::size_t j = 0; j < joints.size(); ++j)
+      step_with = std::max(step_with, std::abs(port.q(r, j) - port.q(r - 1, j)));
+  EXPECT_LT(step_with, 0.5 * step_without) << "step " << step_with << " without " << step_without;
+  EXPECT_THROW(
+      [&] {
+        SamplerConfig bad = config(0.0);
+        bad.switch_blend_s = -1.0;
+        ReferenceSampler refused(bad, port);
+      }(),
+      std::invalid_argument);
+}
+
 // A window that starts ahead of the state it was planned from (the preview controller's t + δ)
 // is handed over early: it waits, the executing plan going on, until motion time reaches its
 // start, and takes over at that sample boundary.
@@ -339,7 +415,9 @@ TEST_F(ReferenceSamplerTest, TheCycleAllocatesNothing) {
   ExecutablePlan a(plan_a, scenario, 1, 0.0, joints);
   ExecutablePlan b(plan_b, scenario, 2, 0.0, joints);
   RecordingPort port(joints.size(), 1000);
-  ReferenceSampler sampler(config(0.1), port);
+  SamplerConfig faded = config(0.1);
+  faded.switch_blend_s = 0.02;  // the switches' fade too
+  ReferenceSampler sampler(faded, port);
   ASSERT_TRUE(sampler.hand_over(a));
   sampler.cycle(0);
   std::uint64_t allocations = 0;
@@ -352,6 +430,7 @@ TEST_F(ReferenceSamplerTest, TheCycleAllocatesNothing) {
     allocations = count.allocations();
   }
   EXPECT_EQ(allocations, 0u);
+  EXPECT_GT(sampler.counters().faded_switches, 0u);
 
   // The thread's own loop (timer, cycle, histogram) between its first and its last publish.
   RecordingPort threaded(joints.size(), 1000);

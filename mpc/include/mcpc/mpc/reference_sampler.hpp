@@ -19,6 +19,19 @@
 // A plan supersedes the waiting plans that start at or after its own start; when several waiting
 // plans have started by a boundary, the last of them takes over.
 //
+// Bumpless switches (SamplerConfig::switch_blend_s > 0). A window planned from the measured state
+// starts where the robot is, not where the reference was: on position-servoed joints the two
+// differ by the servos' lag, and switching straight to the window steps the reference by it (on
+// the mock robot 0.02 rad of a knee in one 5 ms period tripped the servo layer's step-rate limit).
+// With a switch blend the sampler carries, at each switch at t0, the difference between what it
+// would have published from the old plan at t0 and the new plan's sample there (positions,
+// velocities and feed-forward torques), and fades it out over switch_blend_s: the position offset
+// follows the cubic Hermite curve h00(u) Δq + h10(u) T Δv, u = (t − t0) / T, whose value and slope
+// at u = 0 are the offsets and which ends at 0 with zero slope, so the published positions and
+// velocities are continuous across the switch; the torque offset fades with h00. Only the offset
+// fades: the new plan's own motion is published from its first sample on. A switch during a fade
+// starts a new fade from what was being published.
+//
 // Stream gaps. The sampler's cycle k belongs to servo period k of its own schedule (deadlines
 // start + k * period). A cycle that wakes up after the following deadline skips the periods in
 // between (rt::PeriodicTimer skips ahead): in those periods nothing was published, and each one
@@ -113,6 +126,7 @@ struct SamplerConfig {
   std::int64_t period_ns = 5'000'000;  // the servo period (HRP-2: 5 ms)
   std::vector<double> hold_rad;        // the posture before the first plan (robot joint order)
   double blend_s = 2.0;                // blend before motion time 0 (0: jump to the first sample)
+  double switch_blend_s = 0.0;         // fade of the offset at a plan switch (0: switch exactly)
   int realtime_priority = 0;           // SCHED_FIFO priority of the thread; 0: default scheduler
   // When ≥ 0, the cycles run at deadlines ≡ phase_ns (mod period), CLOCK_MONOTONIC: the run
   // session puts them half a period away from the bridge's servo ticks.
@@ -122,10 +136,12 @@ struct SamplerConfig {
 class ReferenceSampler {
  public:
   struct Counters {
-    std::uint64_t cycles = 0;            // cycles run (one reference published each)
-    std::uint64_t skipped_periods = 0;   // periods without a cycle: the sampler's stream gaps
-    std::uint64_t missed_deadlines = 0;  // wake-ups after the following deadline
-    std::uint64_t plan_switches = 0;     // switches to a plan handed over
+    std::uint64_t cycles = 0;                // cycles run (one reference published each)
+    std::uint64_t skipped_periods = 0;       // periods without a cycle: the sampler's stream gaps
+    std::uint64_t missed_deadlines = 0;      // wake-ups after the following deadline
+    std::uint64_t plan_switches = 0;         // switches to a plan handed over
+    std::uint64_t faded_switches = 0;        // switches whose offset was faded (switch_blend_s > 0)
+    double largest_switch_offset_rad = 0.0;  // the largest |Δq| a faded switch carried
     std::uint64_t executing_plan_id = 0;
     double motion_time_s = 0.0;  // of the last cycle
     Stage stage = Stage::waiting;
@@ -133,7 +149,7 @@ class ReferenceSampler {
   };
 
   // Throws std::invalid_argument on a non-positive period, an empty hold posture or a negative
-  // blend.
+  // blend or switch blend.
   ReferenceSampler(SamplerConfig config, ReferencePort& port);
   ~ReferenceSampler();  // stops the thread
   ReferenceSampler(const ReferenceSampler&) = delete;
@@ -161,6 +177,10 @@ class ReferenceSampler {
 
  private:
   void run() noexcept;
+  // What the executing plan publishes at motion time t, the switch fade included (not the first
+  // plan's blend): into q, v, tau.
+  void evaluate(const ExecutablePlan& plan, const planner::PlanSample& s, double t_s,
+                std::vector<double>& q, std::vector<double>& v, std::vector<double>& tau) noexcept;
 
   SamplerConfig config_;
   ReferencePort& port_;
@@ -173,10 +193,18 @@ class ReferenceSampler {
   double origin_s_ = 0.0;         // motion time of first_cycle_
   std::int64_t last_cycle_ = -1;
   std::vector<double> q_, v_, tau_;
+  // The switch fade: the offsets at its start and the motion time it started; active while
+  // t < fade_start_s_ + switch_blend_s. old_q_, old_v_, old_tau_: the old plan's output at a
+  // switch.
+  std::vector<double> fade_dq_, fade_dv_, fade_dtau_, old_q_, old_v_, old_tau_;
+  double fade_start_s_ = 0.0;
+  bool fading_ = false;
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> realtime_{false};
-  std::atomic<std::uint64_t> cycles_{0}, skipped_{0}, missed_{0}, switches_{0}, plan_id_{0};
+  std::atomic<std::uint64_t> cycles_{0}, skipped_{0}, missed_{0}, switches_{0}, faded_{0},
+      plan_id_{0};
+  std::atomic<double> largest_offset_{0.0};
   std::atomic<double> motion_time_s_{0.0};
   std::atomic<Stage> stage_{Stage::waiting};
   rt::LatencyHistogram cycle_time_;

@@ -59,6 +59,8 @@ struct RunOptions {
   double servo_rate_hz = 200.0;
   double settle_s = 8.0;  // hold while the bridge's robot comes up
   double blend_s = 2.0;
+  // The sampler's fade of the offset at a plan switch (SamplerConfig::switch_blend_s; 0: exact).
+  double switch_blend_s = 0.0;
   double hold_s = 1.0;
   int realtime_priority = 0;  // the sampler's SCHED_FIFO priority (0: default scheduler)
   double fall_height_m = 0.35;
@@ -108,6 +110,8 @@ struct RunResult {
   // The plan executing when the stream ended (1: the offline plan) and the sampler's switches.
   std::uint64_t final_plan_id = 0;
   std::uint64_t plan_switches = 0;
+  std::uint64_t faded_switches = 0;        // switches whose offset the sampler faded
+  double largest_switch_offset_rad = 0.0;  // the largest joint offset one of them carried
   // Per plan id (index; ids ≥ its size are not recorded): when the first reference sampled from
   // it was handed to the bridge client (CLOCK_MONOTONIC, ns; 0: never sent). The closed loop's
   // latency is this minus its state's StateTiming.
