@@ -8,6 +8,7 @@ add_library(mcpc_mpc STATIC
   src/preview_controller.cpp
   src/reference_sampler.cpp
   src/run_session.cpp
+  src/solution_file.cpp
   src/status_publisher.cpp
   src/tracking_error.cpp)
 target_include_directories(mcpc_mpc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -244,6 +244,17 @@ PreviewController::Execution& PreviewController::executing() {
 const PreviewController::Execution& PreviewController::executing() const {
   return executions_.empty() ? *offline_exec_ : *executions_.back();
 }
+const PreviewController::Execution& PreviewController::executing_at(double t_s) const {
+  for (auto it = executions_.rbegin(); it != executions_.rend(); ++it)
+    if ((*it)->start_s <= t_s + 1e-9) return **it;
+  return *offline_exec_;
+}
+const planner::Plan& PreviewController::executing_plan_at(double t_s) const {
+  return executing_at(t_s).plan;
+}
+const planner::Scenario& PreviewController::executing_scenario_at(double t_s) const {
+  return *executing_at(t_s).scenario;
+}
 const planner::Plan& PreviewController::executing_plan() const {
   return executing().plan;
 }
@@ -272,13 +283,8 @@ planner::State PreviewController::predict(const planner::State& measured, double
   // The error is measured against the plan the robot executes at t: the last accepted window may
   // start later (at the t + δ of the cycle that planned it) and the sampler runs the one before
   // until then. The prediction follows the last accepted one, which executes at t + δ.
-  Execution* then = offline_exec_.get();
-  for (auto it = executions_.rbegin(); it != executions_.rend(); ++it)
-    if ((*it)->start_s <= t_s + 1e-9) {
-      then = it->get();
-      break;
-    }
-  const planner::PlanSample& now = then->sampler->sample(t_s - then->start_s);
+  const Execution& then = executing_at(t_s);
+  const planner::PlanSample& now = then.sampler->sample(t_s - then.start_s);
   const Eigen::VectorXd q_now = now.q(), v_now = now.v();
   const model::BaseState base_now = now.base;
   Execution& ex = executing();
@@ -334,10 +340,17 @@ void PreviewController::retire_old_executions() {
     executions_[i]->solution = planner::WarmStart{};
   }
   // The sampler may still hold a plan handed over before the one it executes now: a plan is
-  // released once the sampler executes a later one (ids increase).
-  const std::uint64_t executing_id =
-      sampler_ ? sampler_->counters().executing_plan_id : std::numeric_limits<std::uint64_t>::max();
-  while (executions_.size() > 1 && executions_.front()->id < executing_id) executions_.pop_front();
+  // released once the sampler executes a later one (ids increase). Without a sampler, once a
+  // later plan has started by the cycle's t (the next cycle measures against the plan executing
+  // at its t, executing_at: a window accepted now starts only at t + δ).
+  if (sampler_) {
+    const std::uint64_t executing_id = sampler_->counters().executing_plan_id;
+    while (executions_.size() > 1 && executions_.front()->id < executing_id)
+      executions_.pop_front();
+  } else {
+    while (executions_.size() > 1 && executions_[1]->start_s <= report_.t_s + 1e-9)
+      executions_.pop_front();
+  }
 }
 
 void PreviewController::publish_status() {

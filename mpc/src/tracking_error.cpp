@@ -4,7 +4,9 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "mcpc/model/algorithms.hpp"
@@ -76,15 +78,37 @@ ContactMap contact_map(const planner::Scenario& s, int phase, const model::BaseS
 
 }  // namespace
 
+std::vector<JointGroupError> mock_servo_errors() {
+  // Measured on the mock robot (tests/mpc/tracking_errors.py over the open-loop runs of the weight
+  // shift, the walk and the kick, docs/controller.md): σ the largest RMS of a run, the truncation
+  // the largest error of any run. prefix, σ_q, max_q (rad), σ_v, max_v (rad/s).
+  return {{"RLEG", 0.0024, 0.0082, 0.034, 0.67},  {"LLEG", 0.0024, 0.0082, 0.034, 0.67},
+          {"CHEST", 0.0011, 0.0032, 0.023, 0.49}, {"HEAD", 0.0002, 0.0008, 0.0046, 0.030},
+          {"RARM", 0.0028, 0.0127, 0.058, 1.54},  {"LARM", 0.0028, 0.0127, 0.058, 1.54}};
+}
+
 planner::State perturbed_state(const planner::Scenario& s, const planner::PlanSample& sample,
                                const TrackingErrorModel& error, std::mt19937_64& rng) {
+  for (const JointGroupError& g : error.groups)
+    for (const double x : {g.joint_sigma_rad, g.joint_max_rad, g.velocity_sigma_rad_s,
+                           g.velocity_max_rad_s, error.scale})
+      if (!std::isfinite(x) || x < 0.0)
+        throw std::invalid_argument("tracking error model: the group '" + g.prefix +
+                                    "' has a negative or non-finite sigma, truncation or scale");
   planner::State state = planner::state_from_sample(sample);
   const int n = s.joint_count();
+  const std::vector<std::string> names = s.robot.model.joint_names();
   Eigen::VectorXd dq = Eigen::VectorXd::Zero(n), dv = Eigen::VectorXd::Zero(n);
   for (int j = 0; j < n; ++j) {
     if (s.locked[static_cast<std::size_t>(j)]) continue;
-    dq(j) = truncated_normal(rng, error.joint_sigma_rad, error.joint_max_rad);
-    dv(j) = truncated_normal(rng, error.velocity_sigma_rad_s, error.velocity_max_rad_s);
+    const std::string& name = names[static_cast<std::size_t>(j)];
+    const auto group = std::find_if(error.groups.begin(), error.groups.end(), [&](const auto& g) {
+      return name.compare(0, g.prefix.size(), g.prefix) == 0;
+    });
+    if (group == error.groups.end()) continue;
+    const double k = error.scale;
+    dq(j) = truncated_normal(rng, k * group->joint_sigma_rad, k * group->joint_max_rad);
+    dv(j) = truncated_normal(rng, k * group->velocity_sigma_rad_s, k * group->velocity_max_rad_s);
   }
   // Positions: linearised at the plan's configuration.
   const ContactMap map = contact_map(s, sample.phase, sample.base, sample.q());
@@ -96,7 +120,9 @@ planner::State perturbed_state(const planner::Scenario& s, const planner::PlanSa
     state.base.R =
         Eigen::AngleAxisd(dtheta.norm(), dtheta.normalized()).toRotationMatrix() * state.base.R;
   const model::Model& model = s.robot.model;
+  // The locked joints stay exact (they may sit on a limit, as half-sitting's arm joints do).
   for (int j = 0; j < n; ++j) {
+    if (s.locked[static_cast<std::size_t>(j)]) continue;
     const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
     state.q(j) = std::clamp(state.q(j) + dq(j), lim.position_min + 1e-6, lim.position_max - 1e-6);
   }
@@ -108,6 +134,7 @@ planner::State perturbed_state(const planner::Scenario& s, const planner::PlanSa
   state.base.v = base_v.head<3>();
   state.base.w = base_v.tail<3>();
   for (int j = 0; j < n; ++j) {
+    if (s.locked[static_cast<std::size_t>(j)]) continue;
     const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
     state.v(j) = std::clamp(joint_v(j), -lim.velocity_max, lim.velocity_max);
   }

@@ -26,6 +26,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -36,6 +37,7 @@
 
 #include "bench_support.hpp"
 #include "mcpc/mpc/preview_controller.hpp"
+#include "mcpc/mpc/solution_file.hpp"
 #include "mcpc/mpc/tracking_error.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/online_solver.hpp"
@@ -165,6 +167,17 @@ int main(int argc, char** argv) {
                  "one is refused); its time (verify_ms) counts in the cycle's milliseconds");
     bool own_trace = false;
     cli.add_flag("--own-trace", own_trace, "the own solver: one line per Newton step on stderr");
+    double error_scale = 1.0;
+    cli.add_option("--error-scale", error_scale,
+                   "the tracking-error model's sigmas and truncations scaled by it (1: the mock "
+                   "robot's measured servo errors, docs/controller.md)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    std::string plans_dir;
+    cli.add_option("--plans", plans_dir,
+                   "DIR: the offline plans kept between runs: DIR/NAME/plan.json and "
+                   "solution.json are read when both exist (as `mcpc run -o DIR/NAME` writes "
+                   "them), else planned and written there");
     std::vector<std::string> ipopt_options;
     cli.add_option("--ipopt-option", ipopt_options,
                    "NAME=VALUE: an IPOPT option for every warm solve (repeatable; e.g. "
@@ -202,6 +215,8 @@ int main(int argc, char** argv) {
     int total_cycles = 0, check_failures = 0, recoveries = 0, own_solves = 0;
     std::string hessians;
     std::mt19937_64 rng(seed);
+    mpc::TrackingErrorModel model;
+    model.scale = error_scale;
     for (std::size_t s = 0; s < names.size(); ++s) {
       const std::string& name = names[s];
       const Scenario full =
@@ -209,7 +224,29 @@ int main(int argc, char** argv) {
       ProblemOptions options;
       options.discretisation = full.discretisation;
       options.taylor_order = full.taylor_order;
-      const PlanningOutcome offline = plan_scenario(full, options, SolveSettings{});
+      PlanningOutcome offline;
+      const std::filesystem::path kept =
+          plans_dir.empty() ? std::filesystem::path() : std::filesystem::path(plans_dir) / name;
+      if (!kept.empty() && std::filesystem::exists(kept / "plan.json") &&
+          std::filesystem::exists(kept / "solution.json")) {
+        Scenario own_scenario;
+        offline.plan = read_plan((kept / "plan.json").string(), own_scenario);
+        if (own_scenario.name != full.name)
+          throw std::runtime_error((kept / "plan.json").string() + " is a plan of " +
+                                   own_scenario.name + ", not of " + full.name);
+        offline.result.solution = mpc::read_solution_file((kept / "solution.json").string());
+        offline.result.success = offline.plan.solver.success;
+        offline.result.status = offline.plan.solver.status + " (read from " + kept.string() + ")";
+        offline.result.iterations = offline.plan.solver.iterations;
+        offline.result.seconds = offline.plan.solver.seconds;
+      } else {
+        offline = plan_scenario(full, options, SolveSettings{});
+        if (!kept.empty() && offline.result.success) {
+          std::filesystem::create_directories(kept);
+          write_plan(offline.plan, (kept / "plan.json").string());
+          mpc::write_solution_file(offline.result.solution, (kept / "solution.json").string());
+        }
+      }
       std::fprintf(stderr, "%s: offline plan %s, %d iterations, %.1f s, %.3f s long\n",
                    name.c_str(), offline.result.status.c_str(), offline.result.iterations,
                    offline.result.seconds, offline.plan.duration());
@@ -245,10 +282,13 @@ int main(int argc, char** argv) {
       const double period = usable / std::max(n, 1);
       for (int i = 0; i < n; ++i) {
         const double t = i * period;
-        const Plan& executing = controller.executing_plan();
-        PlanSampler sampler(executing, controller.executing_scenario());
+        // The robot at t follows the plan executing then: the last accepted window starts at
+        // its cycle's t + δ, which may be after t.
+        const Plan& executing = controller.executing_plan_at(t);
+        const Scenario& executing_scenario = controller.executing_scenario_at(t);
+        PlanSampler sampler(executing, executing_scenario);
         State measured = mpc::perturbed_state(
-            controller.executing_scenario(), sampler.sample(t - executing.start_time_s()), {}, rng);
+            executing_scenario, sampler.sample(t - executing.start_time_s()), model, rng);
         measured.t_s = t;
         const mpc::CycleReport r = controller.cycle(measured, t);
         if (r.outcome == mpc::CycleOutcome::no_window) continue;

@@ -24,6 +24,14 @@ mcpc_add_test(mcpc_fault_injection_tests
   TIMEOUT 60)
 target_include_directories(mcpc_fault_injection_tests PRIVATE ${CMAKE_SOURCE_DIR}/app)
 
+# The measurement behind mpc::mock_servo_errors (tests/mpc/tracking_errors.py) on a synthetic run
+# with known errors and a stream gap.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME TrackingErrors.synthetic
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_tracking_errors.py
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tracking_errors.py)
+set_tests_properties(TrackingErrors.synthetic PROPERTIES LABELS mpc TIMEOUT 60)
+
 # `mcpc run` as a program (tests/mpc/run_command.sh): the weight shift planned and streamed with
 # the bridge in the process (CI), the same plan through the CAN layer (hrp2-sim), the weight shift
 # in closed loop with the preview controller (CI), the refusals; the walk over DDS and the kick
@@ -45,6 +53,12 @@ if(TARGET mcpc AND TARGET mcpc_hardware)
                                                        LABELS mpc RUN_SERIAL TRUE)
   endforeach()
   set_tests_properties(RunCommand.weight-shift-inproc PROPERTIES FIXTURES_SETUP run_weight_shift)
+  # The tracking-error measurement (tests/mpc/tracking_errors.py) on the open-loop weight shift.
+  add_test(NAME TrackingErrors.weight-shift-run
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_tracking_errors.py
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tracking_errors.py ${run_work}/weight_shift)
+  set_tests_properties(TrackingErrors.weight-shift-run PROPERTIES FIXTURES_REQUIRED run_weight_shift
+                                                                LABELS mpc TIMEOUT 60)
   set_tests_properties(RunCommand.weight-shift-hrp2sim PROPERTIES FIXTURES_REQUIRED run_weight_shift)
   set_tests_properties(RunCommand.walk-dds RunCommand.kick RunCommand.walk-preview-dds
                        RunCommand.kick-preview PROPERTIES TIMEOUT 1800)

@@ -2,8 +2,12 @@
 // the weight shift, warm and cold, and the JSON issue 24 asks for.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <array>
+
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -69,6 +73,38 @@ TEST(BenchWarmstart, NamesTheOwnSolverInTheJson) {
   EXPECT_EQ(j["cycles"].get<int>(), 2);
   EXPECT_GT(j["warm"]["p50_ms"].get<double>(), 0.0);
   EXPECT_EQ(j["cold"]["p50_ms"].get<double>(), 0.0);  // --no-cold
+}
+
+// --plans DIR: the first run plans the offline plan and keeps it (plan.json, solution.json), the
+// second reads it instead of planning; a kept plan of another scenario is refused.
+TEST(BenchWarmstart, KeepsTheOfflinePlanInThePlansDirectory) {
+  const std::string program = std::string(MCPC_BINARY_DIR) + "/bin/mcpc_bench_warmstart";
+  const std::string dir = ::testing::TempDir() + "mcpc_bench_plans_" + std::to_string(::getpid());
+  const std::string args =
+      " --json --scenario weight_shift --cycles 1 --solver own --no-cold"
+      " --max-iterations 60 --plans " +
+      dir;
+  int status = -1;
+  const std::string first = run(program + args + " 2>&1 >/dev/null", status);
+  ASSERT_EQ(status, 0) << first;
+  EXPECT_EQ(first.find("read from"), std::string::npos) << first;
+  for (const char* f : {"/weight_shift/plan.json", "/weight_shift/solution.json"})
+    EXPECT_TRUE(std::ifstream(dir + f).good()) << dir + f;
+  const std::string second = run(program + args + " 2>&1 >/dev/null", status);
+  ASSERT_EQ(status, 0) << second;
+  EXPECT_NE(second.find("read from " + dir + "/weight_shift"), std::string::npos) << second;
+  // The weight shift's plan kept under another scenario's name.
+  std::filesystem::create_directories(dir + "/walk_4_steps");
+  for (const char* f : {"plan.json", "solution.json"})
+    std::filesystem::copy_file(dir + "/weight_shift/" + f, dir + "/walk_4_steps/" + f);
+  const std::string other =
+      run(program + " --json --scenario walk_4_steps --cycles 1 --no-cold --plans " + dir +
+              " 2>&1 >/dev/null",
+          status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(other.find("is a plan of weight_shift, not of walk_4_steps"), std::string::npos)
+      << other;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(BenchWarmstart, RefusesABadOption) {

@@ -21,6 +21,7 @@
 
 #include "mcpc/model/algorithms.hpp"
 #include "mcpc/mpc/preview_controller.hpp"
+#include "mcpc/mpc/solution_file.hpp"
 #include "mcpc/mpc/status_publisher.hpp"
 #include "mcpc/mpc/tracking_error.hpp"
 #include "mcpc/planner/initial_guess.hpp"
@@ -60,14 +61,15 @@ class WeightShiftController : public ::testing::Test {
     c.solve.max_iterations = 300;
     return c;
   }
-  // The state the robot measures at t: the executing plan's, perturbed when `rng` is given.
+  // The state the robot measures at t: that of the plan executing at t, perturbed when `rng` is
+  // given.
   static State measured(const PreviewController& controller, double t, std::mt19937_64* rng) {
-    const Plan& plan = controller.executing_plan();
-    PlanSampler sampler(plan, controller.executing_scenario());
+    const Plan& plan = controller.executing_plan_at(t);
+    const Scenario& scenario = controller.executing_scenario_at(t);
+    PlanSampler sampler(plan, scenario);
     const PlanSample& sample = sampler.sample(t - plan.start_time_s());
-    State state =
-        rng ? perturbed_state(controller.executing_scenario(), sample, TrackingErrorModel{}, *rng)
-            : state_from_sample(sample);
+    State state = rng ? perturbed_state(scenario, sample, TrackingErrorModel{}, *rng)
+                      : state_from_sample(sample);
     state.t_s = t;
     return state;
   }
@@ -145,6 +147,94 @@ TEST_F(WeightShiftGuess, TheTrackingErrorModelKeepsTheStanceSolesStill) {
   EXPECT_EQ(perturbed_state(*full_, s, {}, a).q, perturbed_state(*full_, s, {}, b).q);
 }
 
+// The model's groups: a joint takes its group's errors, a joint of no group none; scale 0 leaves
+// the plan's state; a bad sigma is refused naming its group. In the single support (t = 1.6 s, the
+// left sole alone) no other contact constrains the joints, so the errors are the drawn ones.
+TEST_F(WeightShiftGuess, TheTrackingErrorModelTakesEachGroupsErrors) {
+  PlanSampler sampler(offline_->plan, *full_);
+  const PlanSample& sample = sampler.sample(1.6);
+  ASSERT_EQ(full_->phases[static_cast<std::size_t>(sample.phase)].placements.size(), 1u);
+  TrackingErrorModel right_leg;
+  right_leg.groups = {{"RLEG", 0.01, 0.02, 0.05, 0.1}};
+  std::mt19937_64 rng(5);
+  const PlanSample planned = sample;
+  const State state = perturbed_state(*full_, planned, right_leg, rng);
+  const std::vector<std::string> names = full_->robot.model.joint_names();
+  double right = 0.0, others = 0.0;
+  for (int j = 0; j < full_->joint_count(); ++j) {
+    const double dq = std::abs(state.q(j) - planned.q()(j));
+    const bool in_group = names[static_cast<std::size_t>(j)].rfind("RLEG", 0) == 0;
+    (in_group ? right : others) += dq;
+    if (in_group) {
+      EXPECT_LE(dq, 0.02 + 1e-12);
+    }
+  }
+  EXPECT_GT(right, 1e-3);
+  EXPECT_EQ(others, 0.0);
+  // The measured defaults: every group has an error, arms the largest (the kick's hand).
+  const std::vector<JointGroupError> groups = mock_servo_errors();
+  EXPECT_EQ(groups.size(), 6u);
+  for (const JointGroupError& g : groups) {
+    EXPECT_GT(g.joint_sigma_rad, 0.0) << g.prefix;
+    EXPECT_GE(g.joint_max_rad, 2.0 * g.joint_sigma_rad) << g.prefix;
+    EXPECT_GE(g.velocity_max_rad_s, 2.0 * g.velocity_sigma_rad_s) << g.prefix;
+  }
+  TrackingErrorModel none;
+  none.scale = 0.0;
+  EXPECT_EQ(perturbed_state(*full_, planned, none, rng).q, planned.q());
+  TrackingErrorModel bad;
+  bad.groups = {{"LLEG", -0.01, 0.02, 0.05, 0.1}};
+  try {
+    static_cast<void>(perturbed_state(*full_, planned, bad, rng));
+    ADD_FAILURE() << "a negative sigma was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'LLEG'"), std::string::npos) << e.what();
+  }
+}
+
+// solution.json written and read back; a file that is not one is refused naming it and why.
+TEST(SolutionFile, RoundTripsAndRefusesWhatIsNotOne) {
+  WarmStart w;
+  w.z = Eigen::VectorXd::LinSpaced(5, -1.0, 1.0);
+  w.z_lower = Eigen::VectorXd::Constant(5, 0.25);
+  w.z_upper = Eigen::VectorXd::Constant(5, 1.0 / 3.0);
+  w.lambda = Eigen::VectorXd::LinSpaced(3, 1e-9, 7e9);
+  const std::string path = ::testing::TempDir() + "mcpc_solution_" + std::to_string(::getpid());
+  write_solution_file(w, path + ".json");
+  const WarmStart r = read_solution_file(path + ".json");
+  EXPECT_EQ(r.z, w.z);
+  EXPECT_EQ(r.z_lower, w.z_lower);
+  EXPECT_EQ(r.z_upper, w.z_upper);
+  EXPECT_EQ(r.lambda, w.lambda);
+  const auto refused = [&](const std::string& text, const std::string& why) {
+    {
+      std::FILE* f = std::fopen((path + "_bad.json").c_str(), "w");
+      ASSERT_NE(f, nullptr);
+      std::fputs(text.c_str(), f);
+      std::fclose(f);
+    }
+    try {
+      static_cast<void>(read_solution_file(path + "_bad.json"));
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + "_bad.json"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  };
+  refused("not json", "not a JSON object");
+  refused(R"({"z": [1], "z_lower": [0], "z_upper": [2]})", "'lambda'");
+  refused(R"({"z": [1, 2], "z_lower": [0], "z_upper": [2, 3], "lambda": []})", "2 variables");
+  refused(R"({"z": ["a"], "z_lower": [0], "z_upper": [2], "lambda": []})", "not a list of numbers");
+  try {
+    static_cast<void>(read_solution_file(path + "_missing.json"));
+    ADD_FAILURE() << "a missing file was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot read"), std::string::npos) << e.what();
+  }
+  std::remove((path + ".json").c_str());
+  std::remove((path + "_bad.json").c_str());
+}
+
 // Cycles at 10 Hz from the plan's own states, then from perturbed states: every accepted window
 // passes the dense verifier (the controller runs it; here it is run again on what it executes),
 // starts at t + δ, and is the controller's executing plan afterwards. Warm solves take fewer
@@ -178,6 +268,10 @@ TEST_F(WeightShiftController, AcceptedWindowsVerifyAndWarmSolvesTakeFewerIterati
     const Plan& plan = controller.executing_plan();
     ASSERT_TRUE(plan.window.active);
     EXPECT_NEAR(plan.window.start_time_s, r.window_start_s, 1e-12);
+    // Until the window's start the robot follows the plan before it (the error is measured
+    // against that one); from its start, the window.
+    EXPECT_NE(&controller.executing_plan_at(t), &plan);
+    EXPECT_EQ(&controller.executing_plan_at(r.window_start_s), &plan);
     const VerificationReport report = verify_plan(plan, controller.executing_scenario(), 1000.0);
     EXPECT_TRUE(report.passed) << format_report(report, controller.executing_scenario());
     if (r.warm_started && compared < 2) {

@@ -42,8 +42,8 @@ TEST(PreviewControllerLong, WalkWindowsAcceptedVerifyAndWarmTakesFewerIterations
   int accepted = 0;
   bool compared = false;
   for (const double t : {2.13, 2.56, 2.98, 3.41}) {
-    const Plan& plan = controller.executing_plan();
-    PlanSampler sampler(plan, controller.executing_scenario());
+    const Plan& plan = controller.executing_plan_at(t);
+    PlanSampler sampler(plan, controller.executing_scenario_at(t));
     State state = state_from_sample(sampler.sample(t - plan.start_time_s()));
     state.t_s = t;
     const CycleReport& r = controller.cycle(state, t);

@@ -204,6 +204,12 @@ class PreviewController {
   // The executing plan as the controller knows it: the last accepted (the offline one before).
   const planner::Plan& executing_plan() const;
   const planner::Scenario& executing_scenario() const;
+  // The plan the robot executes at motion time t (the last accepted one whose start is at or
+  // before t; the offline plan before any): an accepted window starts at its cycle's t + δ, and
+  // until then the one before it runs. The plan a robot's state at t follows, which the
+  // controller measures the error against. Valid for t at or after the last cycle's t.
+  const planner::Plan& executing_plan_at(double t_s) const;
+  const planner::Scenario& executing_scenario_at(double t_s) const;
   // The last window built (valid after a cycle that built one) and the problem it was solved on.
   const planner::Window* last_window() const;
 
@@ -230,6 +236,7 @@ class PreviewController {
   struct Execution;
   Execution& executing();
   const Execution& executing() const;
+  const Execution& executing_at(double t_s) const;
   void drop(CycleOutcome outcome, std::string reason);
   void retire_old_executions();
   void publish_status();
