@@ -1,5 +1,7 @@
 #include "mcpc/mpc/preview_controller.hpp"
 
+#include "mcpc/mpc/tracking_error.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -293,6 +295,7 @@ planner::State PreviewController::predict(const planner::State& measured, double
   planner::State p = planner::state_from_sample(ahead);
   p.t_s = t_s + lookahead_s;
   p.has_accelerations = false;
+  if (config_.consistent_prediction) project_onto_contacts(*ex.scenario, ahead.phase, p);
   p.q += config_.joint_error_gain * (measured.q - q_now);
   p.v += config_.joint_error_gain * (measured.v - v_now);
   p.base.p += measured.base.p - base_now.p;

@@ -87,6 +87,22 @@ std::vector<JointGroupError> mock_servo_errors() {
           {"RARM", 0.0028, 0.0127, 0.058, 1.54},  {"LARM", 0.0028, 0.0127, 0.058, 1.54}};
 }
 
+void project_onto_contacts(const planner::Scenario& s, int phase, planner::State& state) {
+  // The joints' velocities projected onto the other contacts' constraint, the base's from the
+  // anchor; then clamped to the joints' velocity limits.
+  const ContactMap at = contact_map(s, phase, state.base, state.q);
+  const Eigen::VectorXd joint_v = at.null_projector * state.v;
+  const Eigen::Matrix<double, 6, 1> base_v = at.base_of_joints * joint_v;
+  state.base.v = base_v.head<3>();
+  state.base.w = base_v.tail<3>();
+  const model::Model& model = s.robot.model;
+  for (int j = 0; j < s.joint_count(); ++j) {
+    if (s.locked[static_cast<std::size_t>(j)]) continue;
+    const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
+    state.v(j) = std::clamp(joint_v(j), -lim.velocity_max, lim.velocity_max);
+  }
+}
+
 planner::State perturbed_state(const planner::Scenario& s, const planner::PlanSample& sample,
                                const TrackingErrorModel& error, std::mt19937_64& rng) {
   for (const JointGroupError& g : error.groups)
@@ -126,18 +142,9 @@ planner::State perturbed_state(const planner::Scenario& s, const planner::PlanSa
     const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
     state.q(j) = std::clamp(state.q(j) + dq(j), lim.position_min + 1e-6, lim.position_max - 1e-6);
   }
-  // Velocities: at the perturbed configuration, so the soles do not slide at all: the joints'
-  // velocities projected onto the other contacts' constraint, the base's from the anchor.
-  const ContactMap at = contact_map(s, sample.phase, state.base, state.q);
-  const Eigen::VectorXd joint_v = at.null_projector * (state.v + dv);
-  const Eigen::Matrix<double, 6, 1> base_v = at.base_of_joints * joint_v;
-  state.base.v = base_v.head<3>();
-  state.base.w = base_v.tail<3>();
-  for (int j = 0; j < n; ++j) {
-    if (s.locked[static_cast<std::size_t>(j)]) continue;
-    const model::JointLimits& lim = model.limits[static_cast<std::size_t>(j)];
-    state.v(j) = std::clamp(joint_v(j), -lim.velocity_max, lim.velocity_max);
-  }
+  // Velocities: at the perturbed configuration, so the soles do not slide at all.
+  state.v += dv;
+  project_onto_contacts(s, sample.phase, state);
   // Measured accelerations are noisy and a window takes the executing plan's: none given.
   state.has_accelerations = false;
   return state;

@@ -56,6 +56,11 @@ struct ControllerConfig {
   // (docs/controller.md). `mcpc run` uses 0: windows start from the reference joints and the
   // measured base.
   double joint_error_gain = 1.0;
+  // The executing plan's state at t + δ made consistent with its contacts before the measured
+  // error is added (project_onto_contacts): a plan's stance soles move inside their tolerance ε
+  // (on the weight shift's windows a stance sole turned at 0.23 rad/s at the lift-off), which is
+  // not the robot's slide; the window's slide limit then judges the measured error's alone.
+  bool consistent_prediction = true;
   // Wall time per solve (planner::SolveSettings::deadline_s); the window is dropped when it runs
   // out with no feasible iterate. ≤ 0: none.
   double deadline_s = 0.25;

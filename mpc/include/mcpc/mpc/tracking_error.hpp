@@ -56,4 +56,11 @@ struct TrackingErrorModel {
 planner::State perturbed_state(const planner::Scenario& scenario, const planner::PlanSample& sample,
                                const TrackingErrorModel& model, std::mt19937_64& rng);
 
+// The state's velocities made consistent with the active contacts of `phase` (of `scenario`) at
+// its configuration: the joints' projected onto the non-anchor contacts' constraint {C q̇ = 0}
+// (least change), the base's from the anchor sole, so that no stance contact moves; the joints
+// then clamped to their velocity limits (the locked ones left). Throws std::invalid_argument as
+// perturbed_state does (no sole to anchor the base, a singular anchor).
+void project_onto_contacts(const planner::Scenario& scenario, int phase, planner::State& state);
+
 }  // namespace mcpc::mpc
