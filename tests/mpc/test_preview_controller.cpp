@@ -410,6 +410,49 @@ TEST_F(WeightShiftController, ARefusedSolutionIsSolvedAgainOnceThenDropped) {
 }
 
 // Near the end nothing is left to plan: the cycle says so and the executing plan runs out at rest.
+// The prediction: the executing plan's state at t + δ made consistent with its contacts (its own
+// sole motion inside ε is not the robot's), then the measured error added. From the plan's own
+// state at t (no error) the predicted stance soles are still; without the projection they move as
+// the plan's do (the quasi-static guess's soles move a little: it is no solution).
+TEST_F(WeightShiftGuess, ThePredictionKeepsTheStanceSolesStill) {
+  const model::Model& model = full_->robot.model;
+  const auto sole_speed = [&](const State& s, int phase) {
+    model::Data data(model);
+    model::forward_kinematics<double>(model, data, s.base, s.q);
+    Eigen::MatrixXd J(6, model.velocity_dimension());
+    Eigen::VectorXd u(model.velocity_dimension());
+    u << s.base.v, s.base.w, s.v;
+    double fastest = 0.0;
+    for (const int p : full_->phases[static_cast<std::size_t>(phase)].placements) {
+      J.setZero();
+      const int body = full_->placements[static_cast<std::size_t>(p)].body;
+      model::frame_jacobian<double>(model, data,
+                                    full_->contacts[static_cast<std::size_t>(body)].frame, J);
+      fastest = std::max(fastest, (J * u).norm());
+    }
+    return fastest;
+  };
+  PlanSampler sampler(offline_->plan, *full_);
+  for (const double t : {0.3, 1.3}) {
+    const double lookahead = 0.1;
+    const int phase = sampler.sample(t + lookahead).phase;
+    State planned = state_from_sample(sampler.sample(t + lookahead));
+    ControllerConfig c = config();
+    c.consistent_prediction = false;
+    PreviewController raw(*full_, offline_->plan, c);
+    c.consistent_prediction = true;
+    PreviewController consistent(*full_, offline_->plan, c);
+    State m = state_from_sample(sampler.sample(t));
+    m.t_s = t;
+    const State a = raw.predict(m, t, lookahead), b = consistent.predict(m, t, lookahead);
+    const double plan_speed = sole_speed(planned, phase);
+    EXPECT_GT(plan_speed, 1e-6) << "the guess's soles are still at " << t;
+    EXPECT_LT(sole_speed(b, phase), 1e-10) << "at t = " << t;
+    EXPECT_NEAR(sole_speed(a, phase), plan_speed, 1e-12) << "at t = " << t;
+    EXPECT_EQ(a.q, b.q);  // positions are not touched
+  }
+}
+
 TEST_F(WeightShiftGuess, NothingIsPlannedInTheExecutingPlansLastSixtyMilliseconds) {
   PreviewController controller(*full_, offline_->plan, config(), &offline_->result.solution);
   const double t = offline_->plan.duration() - 0.1;
