@@ -286,8 +286,22 @@ planner::State PreviewController::predict(const planner::State& measured, double
   // start later (at the t + δ of the cycle that planned it) and the sampler runs the one before
   // until then. The prediction follows the last accepted one, which executes at t + δ.
   const Execution& then = executing_at(t_s);
-  const planner::PlanSample& now = then.sampler->sample(t_s - then.start_s);
-  const Eigen::VectorXd q_now = now.q(), v_now = now.v();
+  // Both plan states made consistent with their contacts (consistent_prediction): a robot whose
+  // soles are still measures the plan's velocities without the plan's own sole motion inside ε;
+  // against the plan's raw state that motion would come back, negated, in the error.
+  const planner::PlanSample& now_sample = then.sampler->sample(t_s - then.start_s);
+  planner::State now = planner::state_from_sample(now_sample);
+  // Only a slide beyond what a window keeps as it is (WindowOptions::slide_kept_*): below, the
+  // plan's own state starts the window unchanged (its first sample is the plan's).
+  const auto make_consistent = [&](const planner::Scenario& scenario, int phase,
+                                   planner::State& state) {
+    if (!config_.consistent_prediction) return;
+    const ContactSlide slide = stance_slide(scenario, phase, state);
+    if (slide.mps > config_.window.slide_kept_mps || slide.rad_s > config_.window.slide_kept_rad_s)
+      project_onto_contacts(scenario, phase, state);
+  };
+  make_consistent(*then.scenario, now_sample.phase, now);
+  const Eigen::VectorXd q_now = now.q, v_now = now.v;
   const model::BaseState base_now = now.base;
   Execution& ex = executing();
   planner::PlanSampler& sampler = *ex.sampler;
@@ -295,7 +309,7 @@ planner::State PreviewController::predict(const planner::State& measured, double
   planner::State p = planner::state_from_sample(ahead);
   p.t_s = t_s + lookahead_s;
   p.has_accelerations = false;
-  if (config_.consistent_prediction) project_onto_contacts(*ex.scenario, ahead.phase, p);
+  make_consistent(*ex.scenario, ahead.phase, p);
   p.q += config_.joint_error_gain * (measured.q - q_now);
   p.v += config_.joint_error_gain * (measured.v - v_now);
   p.base.p += measured.base.p - base_now.p;

@@ -87,6 +87,27 @@ std::vector<JointGroupError> mock_servo_errors() {
           {"RARM", 0.0028, 0.0127, 0.058, 1.54},  {"LARM", 0.0028, 0.0127, 0.058, 1.54}};
 }
 
+ContactSlide stance_slide(const planner::Scenario& s, int phase, const planner::State& state) {
+  const model::Model& model = s.robot.model;
+  model::Data data(model);
+  model::forward_kinematics<double>(model, data, state.base, state.q);
+  const int nv = model.velocity_dimension();
+  Eigen::VectorXd u(nv);
+  u << state.base.v, state.base.w, state.v;
+  Eigen::MatrixXd J(6, nv);
+  ContactSlide slide;
+  for (const int p : s.phases[static_cast<std::size_t>(phase)].placements) {
+    const planner::ContactBody& body =
+        s.contacts[static_cast<std::size_t>(s.placements[static_cast<std::size_t>(p)].body)];
+    J.setZero();
+    model::frame_jacobian<double>(model, data, body.frame, J);
+    const Eigen::Matrix<double, 6, 1> w = J * u;
+    slide.mps = std::max(slide.mps, w.head<3>().norm());
+    if (body.planar) slide.rad_s = std::max(slide.rad_s, w.tail<3>().norm());
+  }
+  return slide;
+}
+
 void project_onto_contacts(const planner::Scenario& s, int phase, planner::State& state) {
   // The joints' velocities projected onto the other contacts' constraint, the base's from the
   // anchor; then clamped to the joints' velocity limits.

@@ -3,11 +3,12 @@
 // [--solver ipopt|own] [--ipopt-option NAME=VALUE] ...`.
 //
 // Per scenario: the offline plan (IPOPT from the quasi-static guess), then N cycles spread evenly
-// along it (period = the plan's duration less its last lookahead + 60 ms, over N). Each cycle the
-// robot's measured state is the controller's executing plan at t perturbed by the seeded
-// tracking-error model of mpc/tracking_error.hpp (joint errors σ 0.005 rad truncated at 0.013,
-// velocity errors σ 0.03 rad/s truncated at 0.08, the base derived from the stance soles, which
-// neither move nor slide); the controller replans from it (prediction to t + δ, the window, the
+// along it (period = the plan's duration less its last lookahead + 60 ms, over N); with --plans
+// DIR the offline plans are kept there between runs. Each cycle the robot's measured state is that
+// of the plan executing at t (the last accepted window once it has started) perturbed by the
+// seeded tracking-error model of mpc/tracking_error.hpp (the mock robot's measured servo errors per
+// joint group, scaled by --error-scale; the base derived from the stance soles, which neither move
+// nor slide); the controller replans from it (prediction to t + δ, the window, the
 // previous window's solution shifted, IPOPT, the check). Cold: the same window, its problem built
 // anew, from the executing plan's values with IPOPT's default initialisation and no multipliers,
 // then the same check. Milliseconds: the whole replan (window and problem built, shift, solve,
@@ -26,6 +27,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -93,6 +95,13 @@ struct Split {
     total += t.total_ms;
   }
 };
+
+// The CPU time of the process (every thread), ms.
+double process_cpu_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -211,6 +220,9 @@ int main(int argc, char** argv) {
     }
 
     Arm warm, cold, warm_shape, cold_shape;
+    // The warm cycles' CPU time (the process's, all threads): on a shared machine the wall
+    // milliseconds include the time other jobs held the cores.
+    std::vector<double> warm_cpu, own_cpu;
     Split time_split, own_split;  // all warm cycles; those the own solver alone solved
     int total_cycles = 0, check_failures = 0, recoveries = 0, own_solves = 0;
     std::string hessians;
@@ -290,11 +302,15 @@ int main(int argc, char** argv) {
         State measured = mpc::perturbed_state(
             executing_scenario, sampler.sample(t - executing.start_time_s()), model, rng);
         measured.t_s = t;
+        const double cpu_start = process_cpu_ms();
         const mpc::CycleReport r = controller.cycle(measured, t);
+        const double cpu_ms = process_cpu_ms() - cpu_start;
         if (r.outcome == mpc::CycleOutcome::no_window) continue;
         ++total_cycles;
         const bool accepted = r.outcome == mpc::CycleOutcome::accepted;
         warm.add(r.times.total_ms, r.iterations, accepted);
+        warm_cpu.push_back(cpu_ms);
+        if (r.solver == "own") own_cpu.push_back(cpu_ms);
         if (r.shape_changed) warm_shape.add(r.times.total_ms, r.iterations, accepted);
         check_failures += r.outcome == mpc::CycleOutcome::refused;
         time_split.add(r.times);
@@ -303,12 +319,12 @@ int main(int argc, char** argv) {
         recoveries += r.solver == "own, then ipopt";
         std::fprintf(stderr,
                      "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s%s by %s (%s) %d it. (own "
-                     "%d, mu %.1e; %d re-solves) %.0f ms",
+                     "%d, mu %.1e; %d re-solves) %.0f ms (CPU %.0f ms)",
                      name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
                      r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
                      to_string(r.outcome), r.verified ? " and verified" : "", r.solver.c_str(),
                      r.status.c_str(), r.iterations, r.own_iterations, r.mu, r.check_resolves,
-                     r.times.total_ms);
+                     r.times.total_ms, cpu_ms);
         const Window* window = controller.last_window();
         if (!no_cold && window != nullptr && r.first_phase >= 0) {
           const Clock::time_point cold_start = Clock::now();
@@ -354,6 +370,14 @@ int main(int argc, char** argv) {
     if (own)
       std::fprintf(stderr, "own solver: %d warm windows, %d of them recovered by IPOPT\n",
                    own_solves, recoveries);
+    const auto pct = [](std::vector<double> v, double f) {
+      return v.empty() ? 0.0 : mcpc::bench::percentile(v, f);
+    };
+    std::fprintf(stderr,
+                 "warm CPU time per cycle (the process's): p50 %.0f ms, p99 %.0f ms; of the "
+                 "cycles the own solver alone solved (%zu): p50 %.0f ms, p99 %.0f ms\n",
+                 pct(warm_cpu, 0.5), pct(warm_cpu, 0.99), own_cpu.size(), pct(own_cpu, 0.5),
+                 pct(own_cpu, 0.99));
     std::fprintf(stderr, "cycles where the window changed shape: warm %s; cold %s\n",
                  warm_shape.text().c_str(), cold_shape.text().c_str());
     if (time_split.total > 0)

@@ -410,10 +410,12 @@ TEST_F(WeightShiftController, ARefusedSolutionIsSolvedAgainOnceThenDropped) {
 }
 
 // Near the end nothing is left to plan: the cycle says so and the executing plan runs out at rest.
-// The prediction: the executing plan's state at t + δ made consistent with its contacts (its own
-// sole motion inside ε is not the robot's), then the measured error added. From the plan's own
-// state at t (no error) the predicted stance soles are still; without the projection they move as
-// the plan's do (the quasi-static guess's soles move a little: it is no solution).
+// The prediction: the executing plan's states at t and t + δ made consistent with their contacts
+// when their soles move beyond what a window keeps as it is (their own motion inside ε is not the
+// robot's), then the measured error added. From a robot whose soles are still (the plan's state
+// at t made consistent) the predicted stance soles are still; without the projection they move as
+// the plan's do (the quasi-static guess's soles move a little: it is no solution; the kept slide
+// is lowered below that here). With the default kept slide the guess's state is left as it is.
 TEST_F(WeightShiftGuess, ThePredictionKeepsTheStanceSolesStill) {
   const model::Model& model = full_->robot.model;
   const auto sole_speed = [&](const State& s, int phase) {
@@ -438,17 +440,26 @@ TEST_F(WeightShiftGuess, ThePredictionKeepsTheStanceSolesStill) {
     const int phase = sampler.sample(t + lookahead).phase;
     State planned = state_from_sample(sampler.sample(t + lookahead));
     ControllerConfig c = config();
+    c.window.slide_kept_mps = c.window.slide_kept_rad_s = 1e-9;
     c.consistent_prediction = false;
     PreviewController raw(*full_, offline_->plan, c);
     c.consistent_prediction = true;
     PreviewController consistent(*full_, offline_->plan, c);
+    const int phase_now = sampler.sample(t).phase;
     State m = state_from_sample(sampler.sample(t));
+    project_onto_contacts(*full_, phase_now, m);
     m.t_s = t;
     const State a = raw.predict(m, t, lookahead), b = consistent.predict(m, t, lookahead);
     const double plan_speed = sole_speed(planned, phase);
     EXPECT_GT(plan_speed, 1e-6) << "the guess's soles are still at " << t;
     EXPECT_LT(sole_speed(b, phase), 1e-10) << "at t = " << t;
-    EXPECT_NEAR(sole_speed(a, phase), plan_speed, 1e-12) << "at t = " << t;
+    EXPECT_GT(sole_speed(a, phase), 0.5 * plan_speed) << "at t = " << t;
+    EXPECT_LT(sole_speed(m, phase_now), 1e-10);
+    ControllerConfig d = config();
+    PreviewController kept(*full_, offline_->plan, d);
+    ASSERT_LT(plan_speed, d.window.slide_kept_mps);
+    const State k = kept.predict(m, t, lookahead);
+    EXPECT_EQ(k.v, a.v) << "a slide below the kept one was projected at t = " << t;
     EXPECT_EQ(a.q, b.q);  // positions are not touched
   }
 }

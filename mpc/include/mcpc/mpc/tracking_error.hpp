@@ -56,6 +56,14 @@ struct TrackingErrorModel {
 planner::State perturbed_state(const planner::Scenario& scenario, const planner::PlanSample& sample,
                                const TrackingErrorModel& model, std::mt19937_64& rng);
 
+// The fastest stance contact of `phase` in `state`: its frame origin's speed (m/s) and, for a
+// sole, its rotation rate (rad/s), from the world-aligned frame Jacobians.
+struct ContactSlide {
+  double mps = 0.0, rad_s = 0.0;
+};
+ContactSlide stance_slide(const planner::Scenario& scenario, int phase,
+                          const planner::State& state);
+
 // The state's velocities made consistent with the active contacts of `phase` (of `scenario`) at
 // its configuration: the joints' projected onto the non-anchor contacts' constraint {C q̇ = 0}
 // (least change), the base's from the anchor sole, so that no stance contact moves; the joints
