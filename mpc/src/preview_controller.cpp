@@ -1,5 +1,7 @@
 #include "mcpc/mpc/preview_controller.hpp"
 
+#include "mcpc/mpc/tracking_error.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -244,6 +246,17 @@ PreviewController::Execution& PreviewController::executing() {
 const PreviewController::Execution& PreviewController::executing() const {
   return executions_.empty() ? *offline_exec_ : *executions_.back();
 }
+const PreviewController::Execution& PreviewController::executing_at(double t_s) const {
+  for (auto it = executions_.rbegin(); it != executions_.rend(); ++it)
+    if ((*it)->start_s <= t_s + 1e-9) return **it;
+  return *offline_exec_;
+}
+const planner::Plan& PreviewController::executing_plan_at(double t_s) const {
+  return executing_at(t_s).plan;
+}
+const planner::Scenario& PreviewController::executing_scenario_at(double t_s) const {
+  return *executing_at(t_s).scenario;
+}
 const planner::Plan& PreviewController::executing_plan() const {
   return executing().plan;
 }
@@ -272,14 +285,23 @@ planner::State PreviewController::predict(const planner::State& measured, double
   // The error is measured against the plan the robot executes at t: the last accepted window may
   // start later (at the t + δ of the cycle that planned it) and the sampler runs the one before
   // until then. The prediction follows the last accepted one, which executes at t + δ.
-  Execution* then = offline_exec_.get();
-  for (auto it = executions_.rbegin(); it != executions_.rend(); ++it)
-    if ((*it)->start_s <= t_s + 1e-9) {
-      then = it->get();
-      break;
-    }
-  const planner::PlanSample& now = then->sampler->sample(t_s - then->start_s);
-  const Eigen::VectorXd q_now = now.q(), v_now = now.v();
+  const Execution& then = executing_at(t_s);
+  // Both plan states made consistent with their contacts (consistent_prediction): a robot whose
+  // soles are still measures the plan's velocities without the plan's own sole motion inside ε;
+  // against the plan's raw state that motion would come back, negated, in the error.
+  const planner::PlanSample& now_sample = then.sampler->sample(t_s - then.start_s);
+  planner::State now = planner::state_from_sample(now_sample);
+  // Only a slide beyond what a window keeps as it is (WindowOptions::slide_kept_*): below, the
+  // plan's own state starts the window unchanged (its first sample is the plan's).
+  const auto make_consistent = [&](const planner::Scenario& scenario, int phase,
+                                   planner::State& state) {
+    if (!config_.consistent_prediction) return;
+    const ContactSlide slide = stance_slide(scenario, phase, state);
+    if (slide.mps > config_.window.slide_kept_mps || slide.rad_s > config_.window.slide_kept_rad_s)
+      project_onto_contacts(scenario, phase, state);
+  };
+  make_consistent(*then.scenario, now_sample.phase, now);
+  const Eigen::VectorXd q_now = now.q, v_now = now.v;
   const model::BaseState base_now = now.base;
   Execution& ex = executing();
   planner::PlanSampler& sampler = *ex.sampler;
@@ -287,6 +309,7 @@ planner::State PreviewController::predict(const planner::State& measured, double
   planner::State p = planner::state_from_sample(ahead);
   p.t_s = t_s + lookahead_s;
   p.has_accelerations = false;
+  make_consistent(*ex.scenario, ahead.phase, p);
   p.q += config_.joint_error_gain * (measured.q - q_now);
   p.v += config_.joint_error_gain * (measured.v - v_now);
   p.base.p += measured.base.p - base_now.p;
@@ -334,10 +357,17 @@ void PreviewController::retire_old_executions() {
     executions_[i]->solution = planner::WarmStart{};
   }
   // The sampler may still hold a plan handed over before the one it executes now: a plan is
-  // released once the sampler executes a later one (ids increase).
-  const std::uint64_t executing_id =
-      sampler_ ? sampler_->counters().executing_plan_id : std::numeric_limits<std::uint64_t>::max();
-  while (executions_.size() > 1 && executions_.front()->id < executing_id) executions_.pop_front();
+  // released once the sampler executes a later one (ids increase). Without a sampler, once a
+  // later plan has started by the cycle's t (the next cycle measures against the plan executing
+  // at its t, executing_at: a window accepted now starts only at t + δ).
+  if (sampler_) {
+    const std::uint64_t executing_id = sampler_->counters().executing_plan_id;
+    while (executions_.size() > 1 && executions_.front()->id < executing_id)
+      executions_.pop_front();
+  } else {
+    while (executions_.size() > 1 && executions_[1]->start_s <= report_.t_s + 1e-9)
+      executions_.pop_front();
+  }
 }
 
 void PreviewController::publish_status() {

@@ -3,11 +3,12 @@
 // [--solver ipopt|own] [--ipopt-option NAME=VALUE] ...`.
 //
 // Per scenario: the offline plan (IPOPT from the quasi-static guess), then N cycles spread evenly
-// along it (period = the plan's duration less its last lookahead + 60 ms, over N). Each cycle the
-// robot's measured state is the controller's executing plan at t perturbed by the seeded
-// tracking-error model of mpc/tracking_error.hpp (joint errors σ 0.005 rad truncated at 0.013,
-// velocity errors σ 0.03 rad/s truncated at 0.08, the base derived from the stance soles, which
-// neither move nor slide); the controller replans from it (prediction to t + δ, the window, the
+// along it (period = the plan's duration less its last lookahead + 60 ms, over N); with --plans
+// DIR the offline plans are kept there between runs. Each cycle the robot's measured state is that
+// of the plan executing at t (the last accepted window once it has started) perturbed by the
+// seeded tracking-error model of mpc/tracking_error.hpp (the mock robot's measured servo errors per
+// joint group, scaled by --error-scale; the base derived from the stance soles, which neither move
+// nor slide); the controller replans from it (prediction to t + δ, the window, the
 // previous window's solution shifted, IPOPT, the check). Cold: the same window, its problem built
 // anew, from the executing plan's values with IPOPT's default initialisation and no multipliers,
 // then the same check. Milliseconds: the whole replan (window and problem built, shift, solve,
@@ -26,6 +27,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -36,6 +39,7 @@
 
 #include "bench_support.hpp"
 #include "mcpc/mpc/preview_controller.hpp"
+#include "mcpc/mpc/solution_file.hpp"
 #include "mcpc/mpc/tracking_error.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/online_solver.hpp"
@@ -91,6 +95,13 @@ struct Split {
     total += t.total_ms;
   }
 };
+
+// The CPU time of the process (every thread), ms.
+double process_cpu_ms() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
 
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -165,6 +176,17 @@ int main(int argc, char** argv) {
                  "one is refused); its time (verify_ms) counts in the cycle's milliseconds");
     bool own_trace = false;
     cli.add_flag("--own-trace", own_trace, "the own solver: one line per Newton step on stderr");
+    double error_scale = 1.0;
+    cli.add_option("--error-scale", error_scale,
+                   "the tracking-error model's sigmas and truncations scaled by it (1: the mock "
+                   "robot's measured servo errors, docs/controller.md)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    std::string plans_dir;
+    cli.add_option("--plans", plans_dir,
+                   "DIR: the offline plans kept between runs: DIR/NAME/plan.json and "
+                   "solution.json are read when both exist (as `mcpc run -o DIR/NAME` writes "
+                   "them), else planned and written there");
     std::vector<std::string> ipopt_options;
     cli.add_option("--ipopt-option", ipopt_options,
                    "NAME=VALUE: an IPOPT option for every warm solve (repeatable; e.g. "
@@ -198,10 +220,15 @@ int main(int argc, char** argv) {
     }
 
     Arm warm, cold, warm_shape, cold_shape;
+    // The warm cycles' CPU time (the process's, all threads): on a shared machine the wall
+    // milliseconds include the time other jobs held the cores.
+    std::vector<double> warm_cpu, own_cpu;
     Split time_split, own_split;  // all warm cycles; those the own solver alone solved
     int total_cycles = 0, check_failures = 0, recoveries = 0, own_solves = 0;
     std::string hessians;
     std::mt19937_64 rng(seed);
+    mpc::TrackingErrorModel model;
+    model.scale = error_scale;
     for (std::size_t s = 0; s < names.size(); ++s) {
       const std::string& name = names[s];
       const Scenario full =
@@ -209,7 +236,29 @@ int main(int argc, char** argv) {
       ProblemOptions options;
       options.discretisation = full.discretisation;
       options.taylor_order = full.taylor_order;
-      const PlanningOutcome offline = plan_scenario(full, options, SolveSettings{});
+      PlanningOutcome offline;
+      const std::filesystem::path kept =
+          plans_dir.empty() ? std::filesystem::path() : std::filesystem::path(plans_dir) / name;
+      if (!kept.empty() && std::filesystem::exists(kept / "plan.json") &&
+          std::filesystem::exists(kept / "solution.json")) {
+        Scenario own_scenario;
+        offline.plan = read_plan((kept / "plan.json").string(), own_scenario);
+        if (own_scenario.name != full.name)
+          throw std::runtime_error((kept / "plan.json").string() + " is a plan of " +
+                                   own_scenario.name + ", not of " + full.name);
+        offline.result.solution = mpc::read_solution_file((kept / "solution.json").string());
+        offline.result.success = offline.plan.solver.success;
+        offline.result.status = offline.plan.solver.status + " (read from " + kept.string() + ")";
+        offline.result.iterations = offline.plan.solver.iterations;
+        offline.result.seconds = offline.plan.solver.seconds;
+      } else {
+        offline = plan_scenario(full, options, SolveSettings{});
+        if (!kept.empty() && offline.result.success) {
+          std::filesystem::create_directories(kept);
+          write_plan(offline.plan, (kept / "plan.json").string());
+          mpc::write_solution_file(offline.result.solution, (kept / "solution.json").string());
+        }
+      }
       std::fprintf(stderr, "%s: offline plan %s, %d iterations, %.1f s, %.3f s long\n",
                    name.c_str(), offline.result.status.c_str(), offline.result.iterations,
                    offline.result.seconds, offline.plan.duration());
@@ -245,16 +294,23 @@ int main(int argc, char** argv) {
       const double period = usable / std::max(n, 1);
       for (int i = 0; i < n; ++i) {
         const double t = i * period;
-        const Plan& executing = controller.executing_plan();
-        PlanSampler sampler(executing, controller.executing_scenario());
+        // The robot at t follows the plan executing then: the last accepted window starts at
+        // its cycle's t + δ, which may be after t.
+        const Plan& executing = controller.executing_plan_at(t);
+        const Scenario& executing_scenario = controller.executing_scenario_at(t);
+        PlanSampler sampler(executing, executing_scenario);
         State measured = mpc::perturbed_state(
-            controller.executing_scenario(), sampler.sample(t - executing.start_time_s()), {}, rng);
+            executing_scenario, sampler.sample(t - executing.start_time_s()), model, rng);
         measured.t_s = t;
+        const double cpu_start = process_cpu_ms();
         const mpc::CycleReport r = controller.cycle(measured, t);
+        const double cpu_ms = process_cpu_ms() - cpu_start;
         if (r.outcome == mpc::CycleOutcome::no_window) continue;
         ++total_cycles;
         const bool accepted = r.outcome == mpc::CycleOutcome::accepted;
         warm.add(r.times.total_ms, r.iterations, accepted);
+        warm_cpu.push_back(cpu_ms);
+        if (r.solver == "own") own_cpu.push_back(cpu_ms);
         if (r.shape_changed) warm_shape.add(r.times.total_ms, r.iterations, accepted);
         check_failures += r.outcome == mpc::CycleOutcome::refused;
         time_split.add(r.times);
@@ -263,12 +319,12 @@ int main(int argc, char** argv) {
         recoveries += r.solver == "own, then ipopt";
         std::fprintf(stderr,
                      "%s t=%.3f window %.3f s phases %d+%d%s%s: warm %s%s by %s (%s) %d it. (own "
-                     "%d, mu %.1e; %d re-solves) %.0f ms",
+                     "%d, mu %.1e; %d re-solves) %.0f ms (CPU %.0f ms)",
                      name.c_str(), t, r.window_start_s, r.first_phase, r.phase_count,
                      r.at_boundary ? " at boundary" : "", r.shape_changed ? " (new shape)" : "",
                      to_string(r.outcome), r.verified ? " and verified" : "", r.solver.c_str(),
                      r.status.c_str(), r.iterations, r.own_iterations, r.mu, r.check_resolves,
-                     r.times.total_ms);
+                     r.times.total_ms, cpu_ms);
         const Window* window = controller.last_window();
         if (!no_cold && window != nullptr && r.first_phase >= 0) {
           const Clock::time_point cold_start = Clock::now();
@@ -314,6 +370,14 @@ int main(int argc, char** argv) {
     if (own)
       std::fprintf(stderr, "own solver: %d warm windows, %d of them recovered by IPOPT\n",
                    own_solves, recoveries);
+    const auto pct = [](std::vector<double> v, double f) {
+      return v.empty() ? 0.0 : mcpc::bench::percentile(v, f);
+    };
+    std::fprintf(stderr,
+                 "warm CPU time per cycle (the process's): p50 %.0f ms, p99 %.0f ms; of the "
+                 "cycles the own solver alone solved (%zu): p50 %.0f ms, p99 %.0f ms\n",
+                 pct(warm_cpu, 0.5), pct(warm_cpu, 0.99), own_cpu.size(), pct(own_cpu, 0.5),
+                 pct(own_cpu, 0.99));
     std::fprintf(stderr, "cycles where the window changed shape: warm %s; cold %s\n",
                  warm_shape.text().c_str(), cold_shape.text().c_str());
     if (time_split.total > 0)
