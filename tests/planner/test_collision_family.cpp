@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "mcpc/collision/scenario_pairs.hpp"
 #include "mcpc/planner/initial_guess.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/motion_problem.hpp"
@@ -57,21 +58,21 @@ std::vector<int> collision_rows(const MotionProblem& problem) {
   return rows;
 }
 
-// One row per pair per interval of every phase where it does not touch: 142 pairs, of which the
+// One row per pair of primitives (member) of every pair, per sample instant s_m = m / N (N + 1 of
+// them) of every interval of every phase where the pair does not touch: 142 pairs, of which the
 // six leg–floor pairs of the feet touch the floor in the phases they stand (the right foot in
 // phase 0, the left in both), over 6 intervals.
-TEST(CollisionFamily, OneRowPerPairAndIntervalWhereThePairDoesNotTouch) {
+TEST(CollisionFamily, OneRowPerMemberSampleAndIntervalWhereThePairDoesNotTouch) {
   const Scenario s = weight_shift_with(kLegsCollisions);
   ASSERT_EQ(s.collision_pairs.size(), 142u);
+  const collision::ScenarioPairs pairs(s);
   int expected = 0;
   for (std::size_t k = 0; k < s.phases.size(); ++k)
-    for (const CollisionPair& pair : s.collision_pairs) expected += !pair.touching[k];
-  expected *= kIntervalsPerPhase;
+    for (std::size_t i = 0; i < s.collision_pairs.size(); ++i)
+      if (!s.collision_pairs[i].touching[k]) expected += static_cast<int>(pairs.members(i).size());
+  expected *= kIntervalsPerPhase * (s.taylor_order + 1);
   auto problem = MotionProblem::create(s, {});
   EXPECT_EQ(static_cast<int>(collision_rows(*problem).size()), expected);
-  // Bounds: the safety distance, and in the interval after a contact of the pair is broken (the
-  // right sole and the floor, phase 1's first interval) −ε: the least distance there is at the
-  // instant the sole leaves, where the contact rows hold it within ε of the floor.
   Eigen::VectorXd zl(problem->variable_count()), zu(zl.size()), gl(problem->constraint_count()),
       gu(gl.size());
   problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
@@ -91,7 +92,8 @@ TEST(CollisionFamily, OneRowPerPairAndIntervalWhereThePairDoesNotTouch) {
       }
     }
   }
-  EXPECT_EQ(zero_bound, 1);
+  // The right foot's two boxes against the floor, at the interval's N + 1 instants.
+  EXPECT_EQ(zero_bound, 2 * (s.taylor_order + 1));
 }
 
 // A scenario without `collisions:` has no collision rows, and its rows and Jacobian are those of
@@ -141,6 +143,11 @@ collisions:
   const Eigen::VectorXd row_scale = J.cwiseAbs().rowwise().maxCoeff().cwiseMax(1.0);
   double worst = 0.0, worst_collision = 0.0;
   int wrong_structure = 0, failures = 0;
+  struct Suspect {
+    int row, column;
+    double difference;
+  };
+  std::vector<Suspect> suspects;
   for (int j = 0; j < n; ++j) {
     zp(j) = z(j) + h;
     zm(j) = z(j) - h;
@@ -154,22 +161,46 @@ collisions:
       if (problem->describe(r).family == "collision")
         worst_collision = std::max(worst_collision, error);
       if (!structural(r, j) && std::abs(fd(r)) > 1e-6 * row_scale(r)) ++wrong_structure;
-      if (error > 1e-5 && ++failures <= 10)
-        ADD_FAILURE() << "row " << r << " (" << problem->describe(r).family << ", "
-                      << problem->describe(r).what << ", phase " << problem->describe(r).phase
-                      << ", interval " << problem->describe(r).interval << ") column " << j
-                      << ": analytic " << J(r, j) << ", differences " << fd(r);
+      if (error > 1e-5) suspects.push_back({r, j, fd(r)});
     }
   }
-  std::printf("%d variables, %d rows; worst relative error %.2e (collision rows %.2e)\n", n, m,
-              worst, worst_collision);
+  // A closest-feature switch (two box vertices of the standing feet, their faces parallel) within
+  // h of z makes the distance's differences at h mix both sides. The derivative at z is the limit
+  // h → 0: an entry whose differences at h/64 (rounding ≈ ε |g| / 1e-7 ≈ 4e-8 of the row, far
+  // below the tolerance) match the analytic one, where those at h did not, is such a tie.
+  int ties = 0;
+  for (const Suspect& e : suspects) {
+    const double h2 = h / 64.0;
+    zp(e.column) = z(e.column) + h2;
+    zm(e.column) = z(e.column) - h2;
+    ASSERT_TRUE(problem->constraints(zp.data(), gp.data()));
+    ASSERT_TRUE(problem->constraints(zm.data(), gm.data()));
+    zp(e.column) = zm(e.column) = z(e.column);
+    const double fd2 = (gp(e.row) - gm(e.row)) / (2 * h2);
+    const ConstraintInfo info = problem->describe(e.row);
+    if (info.family == "collision" &&
+        std::abs(fd2 - J(e.row, e.column)) / row_scale(e.row) <= 1e-5) {
+      ++ties;
+      continue;
+    }
+    if (++failures <= 10)
+      ADD_FAILURE() << "row " << e.row << " (" << info.family << ", " << info.what << ", phase "
+                    << info.phase << ", interval " << info.interval << ") column " << e.column
+                    << ": analytic " << J(e.row, e.column) << ", differences " << e.difference
+                    << " (at h/64 " << fd2 << ")";
+  }
+  std::printf(
+      "%d variables, %d rows; worst relative error %.2e (collision rows %.2e); %d entries "
+      "with a feature switch within h, exact at h/64\n",
+      n, m, worst, worst_collision, ties);
+  EXPECT_LE(ties, 10);
   EXPECT_EQ(wrong_structure, 0) << "non-zeros outside the structure";
 }
 
 // Pruning is exact: with it the rows and their Jacobian are those of the search over every pair,
 // and it skips pairs (the counts in EvaluationTimes). The sphere test is conservative by
 // construction (every point of a shape stays within its swept sphere over the interval), so a
-// skipped pair's distance is at least the ceiling its row is clipped at (docs/collisions.md).
+// skipped pair's distance is at least where its rows saturate (docs/collisions.md).
 TEST(CollisionFamily, PruningSkipsFarPairsAndChangesNoValue) {
   const Scenario s = weight_shift_with(kLegsCollisions);
   ProblemOptions options;
@@ -198,6 +229,37 @@ TEST(CollisionFamily, PruningSkipsFarPairsAndChangesNoValue) {
   EXPECT_GT(with.collision_pruned, with.collision_members / 2);
   EXPECT_EQ(without.collision_pruned, 0);
   EXPECT_EQ(without.collision_members, with.collision_members);
+}
+
+// The weight shift with the four pairs of the right foot and shank against the left ones plans
+// and passes the verifier, collision families included. With the family's first form (one row
+// per pair and interval: the golden-section minimum, clipped at a ceiling) this solve never ended
+// (docs/collisions.md, "Planning with it"). L-BFGS: with the Gauss–Newton Hessian IPOPT's μ stays
+// at 10^-3.8 and the cost oscillates by ±1 %, as on the weight shift without collisions, and its
+// stall test never fires (the infeasibility IPOPT hands the callback does not fall to 10^-6).
+TEST(CollisionFamily, FourPairWeightShiftSolvesAndPassesVerify) {
+  const Scenario s = weight_shift_with(R"(
+collisions:
+  self:
+    - {links: [RLEG_LINK5, RLEG_LINK3], with: [LLEG_LINK5, LLEG_LINK3], safety_distance: 0.01}
+)");
+  SolveSettings settings;
+  settings.hessian = Hessian::limited_memory;
+  settings.max_iterations = 1500;
+  const PlanningOutcome outcome = plan_scenario(s, ProblemOptions{}, settings);
+  const SolveResult& r = outcome.result;
+  std::printf(
+      "%s in %d iterations, %d rounds, %.1f s (intervals %.1f s, collision family %.1f s of "
+      "thread time), cost %.4f\n",
+      r.status.c_str(), r.iterations, r.rounds, r.seconds, r.times.intervals, r.times.collisions,
+      r.cost);
+  ASSERT_TRUE(r.success) << r.status;
+  const VerificationReport report = verify_plan(outcome.plan, s, 1000.0);
+  std::printf("%s", format_report(report, s).c_str());
+  EXPECT_TRUE(report.passed);
+  const FamilyReport& self = report.family(ConstraintFamily::self_collision);
+  EXPECT_GT(self.checks, 0);
+  EXPECT_GE(self.worst_margin, 0.0);
 }
 
 }  // namespace

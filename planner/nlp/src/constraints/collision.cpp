@@ -1,10 +1,11 @@
 // The collision family (issue 27, docs/collisions.md): per scenario collision pair not touching in
-// the phase, one row per interval, "the pair's least signed distance over the interval ≥ bound",
-// bound = the safety distance, or 0 in the interval before a contact of the pair is made and in
-// the one after it is broken (collision_bound). Its term is the collision source's output for the
-// pair (collision_source.hpp), which takes the pair's primitives' poses from the kinematics' frame
-// polynomials: the frame of each robot link is added to the phase's kinematic frames with its
-// orientation. Scaled by 1 / max(safety distance, 1 cm).
+// the phase and per pair of its primitives (member), one row per sample instant s_m = m / N of
+// every interval, "the member's signed distance at s_m ≥ bound" (the margin covers the distance
+// between the samples: collision_source.hpp), bound = the safety distance, or 0 in the interval
+// before a contact of the pair is made and in the one after it is broken (collision_bound). Its
+// term is the collision source's output for the member, which takes the primitives' poses from
+// the kinematics' frame polynomials: the frame of each robot link is added to the phase's
+// kinematic frames with its orientation. Scaled by 1 / max(safety distance, 1 cm).
 #include <algorithm>
 #include <memory>
 #include <stdexcept>
@@ -52,8 +53,9 @@ class CollisionRows final : public RowFamily {
       const CollisionPair& pair = s.collision_pairs[i];
       if (k < static_cast<int>(pair.touching.size()) && pair.touching[static_cast<std::size_t>(k)])
         continue;
-      CollisionOutput output;
-      output.safety_distance = pair.safety_distance_m;
+      // One output, and one row per sample instant, per member (pair of primitives): a row
+      // holding the least over the members would switch gradient where the attaining member
+      // changes (the foot's two boxes), which IPOPT's linear model does not foresee.
       for (const auto& [a, b] : pairs_->members(i)) {
         CollisionMember member;
         const collision::BodyShape& sa = pairs_->shapes()[static_cast<std::size_t>(a)];
@@ -70,19 +72,20 @@ class CollisionRows final : public RowFamily {
           member.R_b = ob.placement.R;
           member.p_b = ob.placement.p;
         }
+        CollisionOutput output;
+        output.safety_distance = pair.safety_distance_m;
         output.members.push_back(member);
+        const int out = rows.add_collision(std::move(output));
+        RowSpec spec;
+        spec.lower = pair.safety_distance_m;
+        spec.upper = 2e19;
+        spec.scale = 1.0 / std::max(pair.safety_distance_m, 0.01);
+        spec.range = kDistanceRange;
+        spec.what = pair.link + " - " + pair.other;
+        spec.record = static_cast<int>(records_.size());
+        records_.push_back({pair, s.position_tolerance_m});
+        rows.add(spec, {{IntervalSource::collision, out, 1.0}});
       }
-      if (output.members.empty()) continue;  // the reader refuses links without primitives
-      const int out = rows.add_collision(std::move(output));
-      RowSpec spec;
-      spec.lower = pair.safety_distance_m;
-      spec.upper = 2e19;
-      spec.scale = 1.0 / std::max(pair.safety_distance_m, 0.01);
-      spec.range = kDistanceRange;
-      spec.what = pair.link + " - " + pair.other;
-      spec.record = static_cast<int>(records_.size());
-      records_.push_back({pair, s.position_tolerance_m});
-      rows.add_once(spec, {{IntervalSource::collision, out, 1.0}});
     }
   }
 

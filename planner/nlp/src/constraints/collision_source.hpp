@@ -1,38 +1,49 @@
-// The collision interval source: per scenario collision pair active in a phase (PhaseSetup's
-// collisions), its least signed distance over one interval, with the derivative with respect to
-// the interval's parameters. Private to planner/nlp (docs/collisions.md, "The family").
+// The collision interval source: per collision output (one pair of primitives, a member, of a
+// scenario collision pair active in a phase: PhaseSetup's collisions), its signed distance at the
+// interval's N + 1 sample instants s_m = m / N, with the derivative with respect to the interval's
+// parameters. Private to planner/nlp (docs/collisions.md, "The family").
 //
 // The shapes' poses over the interval are the kinematics source's Taylor polynomials of their
 // frames (no forward kinematics per sample): a frame's 12 outputs (p, R row-major) have Bernstein
-// control points ρ, i.e. the polynomial Σ_m ρ_m b_m(s) in normalised time s ∈ [0, 1], and a shape
+// control points ρ, i.e. the polynomial Σ_k ρ_k b_k(s) in normalised time s ∈ [0, 1], and a shape
 // fixed to the frame at (R_f, p_f) is at R(s) = R_frame(s) R_f, p(s) = p_frame(s) + R_frame(s) p_f.
-// Each member (pair of primitives) is minimised over s by interval_minimum (samples, then a
-// golden-section search in every bracket [s_{i−1}, s_{i+1}] that could hold a lower value, so
-// that the result is the global minimum wherever each bracket holds one well); the output is the
-// least over the members, clipped at the output's ceiling  c = safety distance + margin +
-// kCeilingGap:
-//     d = min(c, min_members min_s distance).
-// The clip makes pruning exact: a member whose swept bounding spheres stay at least c apart over
-// the interval cannot bring d below c, so it is skipped (counted) and d is the same as if it had
-// been searched. The swept sphere of a shape: centred on its origin at s = ½, of radius its
-// farthest point from its origin plus V/2, V the speed bound of interval_collision.hpp (every
-// point of the shape moves at most V per unit s, so at most V/2 from where it is at s = ½); for
-// an obstacle (static) the exact distance from the robot shape's sphere centre to the box or plane
-// minus that radius. Both are lower bounds of the member's distance at every s of the interval.
 //
-// Derivative: at the minimiser s* of the member that attains d, with its closest features held
-// fixed (the envelope theorem, as interval_minimum documents): the pair is evaluated on a dual
-// scalar with 24 directions, the entries of the two frames' poses at s*, and ∂d/∂ρ_{o,m} =
-// ∂d/∂X_o(s*) · b_m(s*), chained through the kinematics' ∂ρ/∂(parameters). A clipped output has a
-// zero derivative. The grid (collocation at knots) evaluates the distance at the knot only: column
-// 0 of ρ at s = 0, column N at s = 1 (the final knot), no search.
+// Column m of the output's ρ is φ(d(s_m)), d the least over the output's members (the family
+// gives each output one member) and φ a C¹ saturation:
+//     φ(d) = d                               d ≤ c,
+//     φ(d) = d − (d − c)² / (2w)            c ≤ d ≤ c + w,
+//     φ(d) = c + w / 2                       d ≥ c + w,
+// c = safety distance + margin + kLinearGap, w = kSaturationWidth. φ is non-decreasing and the
+// identity up to c, above the row's bound (safety distance + margin), so "φ(d) ≥ bound" holds
+// exactly where "d ≥ bound" does; its slope falls to 0 over w instead of at once. Why C¹ and not
+// the former hard clip min(bound + margin + 5 cm, d): a clipped row had a zero gradient, so
+// IPOPT's linear model did not see the pair at all; on the four-pair weight shift the accepted
+// iterates had the swing foot's rows at the clip while the trial points of the same steps put the
+// foot into the other one (docs/collisions.md, "Saturation and pruning"). The saturation keeps
+// pruning exact: a member whose swept bounding spheres stay at least c + w apart has d ≥ c + w at
+// every s, where φ is constant, so it is skipped (counted).
+// The swept sphere of a shape: centred on its origin at s = ½, of radius its farthest point from
+// its origin plus V/2, V the speed bound of interval_collision.hpp (every point of the shape moves
+// at most V per unit s, so at most V/2 from where it is at s = ½); for an obstacle (static) the
+// exact distance from the robot shape's sphere centre to the box or plane minus that radius.
+//
+// Samples instead of the interval's minimum: a row per sample instant is a smooth function of the
+// poses (the instant is fixed), where the searched minimum's minimiser s* jumped across the
+// interval wherever the distance is flat (both feet standing: s* anywhere in [0, 1]) or has two
+// wells, and its gradient, concentrated on the control points near s*, jumped with it. Between
+// the samples the margin covers: d is V-Lipschitz in s, so d(s) ≥ min_m d(s_m) − V/(2N).
+//
+// Derivative: at each s_m, the member evaluated on a dual scalar with 24 directions (the entries
+// of the two frames' poses at s_m, the closest features held fixed), ∂d/∂ρ_{o,k} =
+// ∂d/∂X_o(s_m) · b_k(s_m), chained through the kinematics' ∂ρ/∂(parameters), times φ′(d). The grid
+// (collocation at knots) evaluates the distance at the knot only: columns 0..N−1 at s = 0, column
+// N at s = 1 (the final knot).
 //
 // Margin per output, the largest over its members: the poses' truncation (a point x of a shape,
 // |x| ≤ |p_f| + the shape's radius about its origin, moves by at most |δp| + ‖δR‖_F |x| when the
 // frame's polynomial is off by δ; the distance is 1-Lipschitz in the points) plus the gap between
-// samples, 1.5 · V / (2 · samples): the true minimum is ≥ the sampled minimum − V/(2·samples)
-// (interval_collision.hpp) ≥ the found one − V/(2·samples), and the margin rounds accept a
-// shortfall of a third of the margin, which 1.5 covers.
+// samples, 1.5 · V / (2N): the true minimum is ≥ min_m d(s_m) − V/(2N), and the margin rounds
+// accept a shortfall of a third of the margin, which 1.5 covers.
 #pragma once
 
 #include <algorithm>
@@ -49,18 +60,29 @@
 
 namespace mcpc::planner::detail {
 
-// How far above the safety distance and margin an output is clipped, m (docs/collisions.md).
-inline constexpr double kCeilingGap = 0.05;
-// The golden-section searches' bracket length in normalised time: the value found is then within
-// |f''| · 1e-10 / 8 of the well's bottom.
-inline constexpr double kSearchTolerance = 1e-5;
+// φ is the identity up to the row's bound plus kLinearGap, then saturates over kSaturationWidth,
+// m (see above).
+inline constexpr double kLinearGap = 0.01;
+inline constexpr double kSaturationWidth = 0.02;
+
+// φ(d) and φ′(d) for the linear region's end c.
+struct Saturated {
+  double value = 0.0;
+  double slope = 1.0;
+};
+inline Saturated saturate(double d, double c) {
+  if (d <= c) return {d, 1.0};
+  const double w = kSaturationWidth;
+  if (d >= c + w) return {c + 0.5 * w, 0.0};
+  const double x = d - c;
+  return {d - x * x / (2.0 * w), 1.0 - x / w};
+}
 
 struct CollisionCounts {
-  long members = 0;    // member evaluations asked for (outputs × members, summed over intervals)
-  long pruned = 0;     // of which skipped by the swept spheres: at least the ceiling apart
-  long dominated = 0;  // skipped as not nearer than a member already evaluated (spheres, wells)
-  long searched = 0;   // of which minimised
-  long clipped = 0;    // outputs at their ceiling
+  long members = 0;   // member evaluations asked for (outputs × members, summed over intervals)
+  long pruned = 0;    // of which skipped by the swept spheres: at least c + w apart
+  long searched = 0;  // of which evaluated at the samples
+  long clipped = 0;   // samples where φ is saturated
 };
 
 template <int N>
@@ -75,8 +97,6 @@ class IntervalCollisions {
   IntervalCollisions(std::vector<CollisionOutput> outputs,
                      const DependenceMatrix& kinematics_dependence, bool grid, bool pruning)
       : outputs_(std::move(outputs)), grid_(grid), pruning_(pruning) {
-    search_.s_tolerance = kSearchTolerance;
-    search_.every_bracket = true;
     const Eigen::Index params = kinematics_dependence.cols();
     dependence_ = DependenceMatrix::Constant(output_count(), params, false);
     for (int c = 0; c < output_count(); ++c)
@@ -93,9 +113,9 @@ class IntervalCollisions {
   const CollisionCounts& counts() const { return counts_; }
   void reset_counts() { counts_ = {}; }
 
-  // ρ (outputs × M, every column the output's value; grid: see above) and, with `jacobian`,
-  // ∂ρ/∂P (row c·M + m) from the kinematics' ρ and ∂ρ/∂P. margin: the outputs' current margins
-  // (they set the ceilings).
+  // ρ (outputs × M: column m the output's φ(d) at s_m = m / N; grid: see above) and, with
+  // `jacobian`, ∂ρ/∂P (row c·M + m) from the kinematics' ρ and ∂ρ/∂P. margin: the outputs'
+  // current margins (they set where φ saturates).
   void evaluate(const Eigen::MatrixXd& kin_rho, const Eigen::MatrixXd* kin_jacobian,
                 const Eigen::VectorXd& margin, Eigen::MatrixXd& rho, Eigen::MatrixXd* jacobian) {
     rho.resize(output_count(), M);
@@ -103,26 +123,19 @@ class IntervalCollisions {
       jacobian->setZero(static_cast<Eigen::Index>(output_count()) * M, gradient_.size());
     for (int c = 0; c < output_count(); ++c) {
       const CollisionOutput& out = outputs_[static_cast<std::size_t>(c)];
-      const double ceiling =
-          out.safety_distance + (margin.size() > c ? margin(c) : 0.0) + kCeilingGap;
-      if (grid_) {
-        for (const double s : {0.0, 1.0}) {
-          const Best best = least(out, kin_rho, ceiling, s);
-          const int first = s == 0.0 ? 0 : N, last = s == 0.0 ? N - 1 : N;
-          for (int m = first; m <= last; ++m) rho(c, m) = best.distance;
-          if (jacobian && best.member >= 0) {
-            chain(out.members[static_cast<std::size_t>(best.member)], kin_rho, *kin_jacobian,
-                  best.s);
-            for (int m = first; m <= last; ++m) jacobian->row(c * M + m) = gradient_.transpose();
-          }
-        }
-        continue;
+      const double linear_end =
+          out.safety_distance + (margin.size() > c ? margin(c) : 0.0) + kLinearGap;
+      std::array<Best, M> best;
+      sampled(out, kin_rho, linear_end, best);
+      for (int m = 0; m < M; ++m) {
+        const Best& at = best[static_cast<std::size_t>(m)];
+        const Saturated phi = saturate(at.distance, linear_end);
+        counts_.clipped += phi.slope == 0.0;
+        rho(c, m) = phi.value;
+        if (!jacobian || at.member < 0 || phi.slope == 0.0) continue;
+        chain(out.members[static_cast<std::size_t>(at.member)], kin_rho, *kin_jacobian, at.s);
+        jacobian->row(c * M + m) = phi.slope * gradient_.transpose();
       }
-      const Best best = least(out, kin_rho, ceiling, -1.0);
-      rho.row(c).setConstant(best.distance);
-      if (!jacobian || best.member < 0) continue;
-      chain(out.members[static_cast<std::size_t>(best.member)], kin_rho, *kin_jacobian, best.s);
-      for (int m = 0; m < M; ++m) jacobian->row(c * M + m) = gradient_.transpose();
     }
   }
 
@@ -144,7 +157,7 @@ class IntervalCollisions {
           value += truncation(m.frame_b, m.b, m.p_b);
           speed += speed_bound(m.b, pose(kin_rho, m.frame_b, m.R_b, m.p_b));
         }
-        if (!grid_) value += 1.5 * speed / (2.0 * search_.samples);
+        if (!grid_) value += 1.5 * speed / (2.0 * N);
         margin(c) = std::max(margin(c), value);
       }
   }
@@ -153,7 +166,7 @@ class IntervalCollisions {
   struct Best {
     double distance = 0.0;
     double s = 0.0;
-    int member = -1;  // −1: clipped at the ceiling
+    int member = -1;  // −1: saturated (every member pruned or at least c + w away)
   };
 
   // A shape's pose polynomial (s-coefficients) on frame `first` at (R_f, p_f) in it.
@@ -203,46 +216,44 @@ class IntervalCollisions {
     return local.norm() - ra - rb;
   }
 
-  // The least distance over the members (s < 0: over the interval; else at that s), clipped.
-  Best least(const CollisionOutput& out, const Eigen::MatrixXd& kin_rho, double ceiling,
-             double at) {
-    Best best;
-    best.distance = ceiling;
+  // Per column m, the least distance over the members at its instant (taylor: s_m = m / N; grid:
+  // s = 0 for columns 0..N−1, 1 for column N). A member whose swept spheres stay at least
+  // linear_end + w apart is skipped (φ is saturated there whatever its distance); a column left at
+  // member −1 is saturated.
+  void sampled(const CollisionOutput& out, const Eigen::MatrixXd& kin_rho, double linear_end,
+               std::array<Best, M>& best) {
+    const double saturated = linear_end + kSaturationWidth;
+    for (int m = 0; m < M; ++m) {
+      Best& b = best[static_cast<std::size_t>(m)];
+      b.distance = saturated;
+      b.member = -1;
+      b.s = grid_ ? (m == N ? 1.0 : 0.0) : static_cast<double>(m) / N;
+    }
     for (std::size_t i = 0; i < out.members.size(); ++i) {
-      const CollisionMember& m = out.members[i];
+      const CollisionMember& member = out.members[i];
       ++counts_.members;
-      const Pose A = pose(kin_rho, m.frame_a, m.R_a, m.p_a);
-      const Pose B = m.frame_b >= 0 ? pose(kin_rho, m.frame_b, m.R_b, m.p_b) : fixed(m.R_b, m.p_b);
-      if (at < 0.0 && pruning_) {
-        const double lower = swept_lower_bound(m, A, B);
-        if (lower >= ceiling) {
-          ++counts_.pruned;
-          continue;
-        }
-        if (lower >= best.distance) {
-          ++counts_.dominated;
-          continue;
-        }
+      const Pose A = pose(kin_rho, member.frame_a, member.R_a, member.p_a);
+      const Pose B = member.frame_b >= 0 ? pose(kin_rho, member.frame_b, member.R_b, member.p_b)
+                                         : fixed(member.R_b, member.p_b);
+      if (pruning_ && swept_lower_bound(member, A, B) >= saturated) {
+        ++counts_.pruned;
+        continue;
       }
       ++counts_.searched;
-      double distance = 0.0, s = at;
-      if (at < 0.0) {
-        IntervalMinimumOptions search = search_;
-        if (pruning_) search.stop_above = best.distance;
-        const IntervalMinimum r = interval_minimum(m.a, A, m.b, B, search);
-        distance = r.distance;
-        s = r.s;
-      } else {
-        distance = collision::signed_distance(m.a, A.at(at), m.b, B.at(at)).distance;
-      }
-      if (distance < best.distance) {
-        best.distance = distance;
-        best.s = s;
-        best.member = static_cast<int>(i);
+      for (int m = 0; m < M; ++m) {
+        Best& b = best[static_cast<std::size_t>(m)];
+        if (grid_ && m > 0 && m < N) {  // the same instant as column 0
+          b = best[0];
+          continue;
+        }
+        const double d =
+            collision::signed_distance(member.a, A.at(b.s), member.b, B.at(b.s)).distance;
+        if (d < b.distance) {
+          b.distance = d;
+          b.member = static_cast<int>(i);
+        }
       }
     }
-    counts_.clipped += best.member < 0;
-    return best;
   }
 
   // gradient_ = ∂(member's distance at s)/∂P, the closest features held fixed.
@@ -297,7 +308,6 @@ class IntervalCollisions {
   DependenceMatrix dependence_;
   Eigen::Matrix<double, M, M> from_rho_;
   Eigen::VectorXd gradient_;  // over the parameters
-  IntervalMinimumOptions search_;
   CollisionCounts counts_;
 };
 
