@@ -11,10 +11,13 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <tuple>
+#include <vector>
 
 #include <Eigen/Geometry>
 
 #include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/problem_cache.hpp"
 #include "mcpc/planner/sampler.hpp"
 #include "mcpc/planner/shift.hpp"
 #include "mcpc/planner/state.hpp"
@@ -22,6 +25,8 @@
 #include "mcpc/planner/window.hpp"
 #include "mcpc/planner/window_cut.hpp"
 #include "nlp_test_support.hpp"
+// White box: ProblemShape's parts, to check that re-basing leaves every one of them as it was.
+#include "../../planner/nlp/src/problem_structure.hpp"
 #include "solve_test_support.hpp"
 
 namespace mcpc::planner {
@@ -327,6 +332,105 @@ TEST(Window, ARebasedProblemEvaluatesLikeOneBuiltForItsWindow) {
     if (kept_upper(r) < fresh_upper(r) - 1e-12) ++tightened;
   }
   EXPECT_GT(tightened, 0) << "the first window's margins are kept";
+}
+
+// Every part of two shapes equal (the phases: their rows' structure, bounds and names).
+void expect_same_shape(const ProblemShape& a, const ProblemShape& b) {
+  EXPECT_EQ(a.order, b.order);
+  EXPECT_EQ(a.grid, b.grid);
+  EXPECT_EQ(a.variables, b.variables);
+  EXPECT_EQ(a.small_rows, b.small_rows);
+  EXPECT_EQ(a.small_nonzeros, b.small_nonzeros);
+  EXPECT_EQ(a.rows, b.rows);
+  EXPECT_EQ(a.nonzeros, b.nonzeros);
+  EXPECT_EQ(a.residuals, b.residuals);
+  EXPECT_EQ(a.posture_residual_begin, b.posture_residual_begin);
+  EXPECT_EQ(a.most_locals, b.most_locals);
+  EXPECT_EQ(a.most_residuals, b.most_residuals);
+  EXPECT_EQ(a.small_row_vars, b.small_row_vars);
+  EXPECT_EQ(a.posture_vars, b.posture_vars);
+  EXPECT_EQ(a.schedule, b.schedule);
+  EXPECT_EQ(a.hessian_rows, b.hessian_rows);
+  EXPECT_EQ(a.hessian_columns, b.hessian_columns);
+  EXPECT_EQ(a.posture_hessian_index, b.posture_hessian_index);
+  ASSERT_EQ(a.intervals.size(), b.intervals.size());
+  for (std::size_t v = 0; v < a.intervals.size(); ++v) {
+    const detail::IntervalSetup &x = a.intervals[v], &y = b.intervals[v];
+    EXPECT_TRUE(x.phase == y.phase && x.index == y.index && x.end_knot == y.end_knot &&
+                x.row_begin == y.row_begin && x.jac_begin == y.jac_begin &&
+                x.residual_begin == y.residual_begin && x.locals == y.locals &&
+                x.row_locals == y.row_locals && x.hessian_index == y.hessian_index)
+        << "interval " << v;
+  }
+  ASSERT_EQ(a.phases.size(), b.phases.size());
+  for (std::size_t k = 0; k < a.phases.size(); ++k) {
+    const detail::PhaseSetup &x = a.phases[k], &y = b.phases[k];
+    ASSERT_EQ(x.rows.size(), y.rows.size());
+    ASSERT_EQ(x.terms.size(), y.terms.size());
+    for (std::size_t r = 0; r < x.rows.size(); ++r)
+      EXPECT_TRUE(x.rows[r].family == y.rows[r].family && x.rows[r].record == y.rows[r].record &&
+                  x.rows[r].m == y.rows[r].m && x.rows[r].term_begin == y.rows[r].term_begin &&
+                  x.rows[r].term_count == y.rows[r].term_count &&
+                  x.rows[r].lower == y.rows[r].lower && x.rows[r].upper == y.rows[r].upper &&
+                  x.rows[r].what == y.rows[r].what)
+          << "phase " << k << " row " << r;
+    for (std::size_t t = 0; t < x.terms.size(); ++t)
+      EXPECT_TRUE(x.terms[t].source == y.terms[t].source &&
+                  x.terms[t].output == y.terms[t].output &&
+                  x.terms[t].coefficient == y.terms[t].coefficient)
+          << "phase " << k << " term " << t;
+  }
+}
+
+// The structure apart from the data: the problems of one window shape share one ProblemShape,
+// built by the first (the cache's second problem of the shape, or create() given the shape), and
+// re-basing replaces the data only: the shape is the same object, every part of it as it was. A
+// shape that does not fit (fewer phases, another discretisation) is not shared.
+TEST(Window, ProblemsOfOneShapeShareItsStructureAndRebasingLeavesItUntouched) {
+  const Scenario first = test::moving_window(MCPC_CONFIG_DIR, 0.3, 3),
+                 next = test::moving_window(MCPC_CONFIG_DIR, 0.45, 7),
+                 shorter = test::moving_window(MCPC_CONFIG_DIR, 0.45, 7, 2);
+  ProblemOptions options;
+  options.threads = 2;
+  ProblemCache cache(options);
+  const std::shared_ptr<MotionProblem> a = cache.acquire(first);
+  const std::shared_ptr<MotionProblem> b = cache.acquire(next);  // a is held: a second problem
+  ASSERT_NE(a.get(), b.get());
+  EXPECT_EQ(cache.counts().built, 2);
+  ASSERT_TRUE(a->shape());
+  EXPECT_EQ(a->shape().get(), b->shape().get());
+  EXPECT_EQ(MotionProblem::create(next, options, a->shape())->shape().get(), a->shape().get());
+  EXPECT_NE(MotionProblem::create(shorter, options, a->shape())->shape().get(), a->shape().get());
+  ProblemOptions grid = options;
+  grid.discretisation = Discretisation::grid;
+  EXPECT_NE(MotionProblem::create(next, grid, a->shape())->shape().get(), a->shape().get());
+  // A problem built alone for the same window has a shape equal to the shared one.
+  expect_same_shape(*MotionProblem::create(next, options)->shape(), *a->shape());
+
+  const ProblemShape* address = a->shape().get();
+  const ProblemShape before = *a->shape();  // a deep copy
+  const auto structures = [](MotionProblem& p) {
+    std::vector<int> jr(static_cast<std::size_t>(p.jacobian_nonzeros())), jc(jr.size()),
+        hr(static_cast<std::size_t>(p.hessian_nonzeros())), hc(hr.size());
+    p.jacobian_structure(jr.data(), jc.data());
+    p.hessian_structure(hr.data(), hc.data());
+    return std::make_tuple(jr, jc, hr, hc);
+  };
+  const auto structures_before = structures(*a);
+  const Eigen::VectorXd z_first =
+      perturbed(*a, a->variables(test::standing_guess(first, first.cut.x)), 4);
+  a->update_margins(z_first.data(), true);
+  ASSERT_TRUE(a->rebase(next, true));
+  EXPECT_FALSE(a->rebase(shorter));
+  ASSERT_TRUE(a->rebase(first, false));
+  ASSERT_TRUE(a->rebase(next, false));
+  EXPECT_EQ(a->shape().get(), address);
+  EXPECT_EQ(b->shape().get(), address);
+  expect_same_shape(*a->shape(), before);
+  EXPECT_TRUE(structures(*a) == structures_before);
+  // The data did change: a, re-based onto the next window, evaluates as b, built for it.
+  const Eigen::VectorXd z = perturbed(*b, b->variables(test::standing_guess(next, next.cut.x)), 9);
+  expect_same_problem(*a, *b, z);
 }
 
 // The kick's hand placement has free components (κ = 0 for x, y, yaw): their columns.
@@ -703,6 +807,7 @@ TEST_F(WeightShiftWindowSolves, ADeadlineStopsTheSolveAndSaysSo) {
   EXPECT_EQ(outcome.result.success, outcome.result.status == "Deadline_Feasible");
   EXPECT_LE(outcome.result.iterations, 2);
 }
+
 
 }  // namespace
 }  // namespace mcpc::planner

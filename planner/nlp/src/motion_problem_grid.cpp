@@ -5,7 +5,8 @@
 
 namespace mcpc::planner::detail {
 std::unique_ptr<MotionProblem> make_grid_problem(const Scenario& scenario,
-                                                 const ProblemOptions& options) {
-  return std::make_unique<MotionProblemImpl<3, true>>(scenario, options);
+                                                 const ProblemOptions& options,
+                                                 std::shared_ptr<const ProblemShape> shape) {
+  return std::make_unique<MotionProblemImpl<3, true>>(scenario, options, std::move(shape));
 }
 }  // namespace mcpc::planner::detail

@@ -3,7 +3,8 @@
 
 namespace mcpc::planner::detail {
 std::unique_ptr<MotionProblem> make_taylor_problem_6(const Scenario& scenario,
-                                                     const ProblemOptions& options) {
-  return std::make_unique<MotionProblemImpl<6, false>>(scenario, options);
+                                                     const ProblemOptions& options,
+                                                     std::shared_ptr<const ProblemShape> shape) {
+  return std::make_unique<MotionProblemImpl<6, false>>(scenario, options, std::move(shape));
 }
 }  // namespace mcpc::planner::detail

@@ -15,7 +15,9 @@ std::shared_ptr<MotionProblem> ProblemCache::acquire(const Scenario& scenario) {
       ++counts_.rebased;
       return problem;
     }
-  kept.push_back(MotionProblem::create(scenario, options_));
+  // A new problem of a kept shape shares its shape (built once, immutable).
+  kept.push_back(kept.empty() ? MotionProblem::create(scenario, options_)
+                              : MotionProblem::create(scenario, options_, kept.front()->shape()));
   ++counts_.built;
   return kept.back();
 }

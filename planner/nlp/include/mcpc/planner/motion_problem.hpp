@@ -38,6 +38,10 @@
 
 namespace mcpc::planner {
 
+// What is fixed for a problem's shape (planner/nlp/src/problem_structure.hpp): built once,
+// immutable, shared by the problems of one shape.
+struct ProblemShape;
+
 struct ProblemOptions {
   Discretisation discretisation = Discretisation::taylor;
   int taylor_order = 5;
@@ -121,6 +125,13 @@ class MotionProblem {
   // outlive it. Throws std::invalid_argument naming what is wrong (an unsupported Taylor order, …).
   static std::unique_ptr<MotionProblem> create(const Scenario& scenario,
                                                const ProblemOptions& options);
+  // The same, sharing `shape` (another problem's shape()) when the scenario has it: the
+  // intervals' structure, sparsity and row list are then not built again. A shape that does not
+  // fit (another shape of window, order or discretisation) is not an error: the problem builds
+  // its own.
+  static std::unique_ptr<MotionProblem> create(const Scenario& scenario,
+                                               const ProblemOptions& options,
+                                               std::shared_ptr<const ProblemShape> shape);
 
   virtual const Scenario& scenario() const = 0;
   virtual const ProblemOptions& options() const = 0;
@@ -195,6 +206,12 @@ class MotionProblem {
   // else they restart at zero as in a new problem. Returns false, the problem unchanged, for a
   // scenario of another shape (build a new problem for it). Not during a solve of this problem.
   virtual bool rebase(const Scenario& scenario, bool keep_margins = true) = 0;
+
+  // The problem's shape: what is fixed for it (the variables' and rows' structure, the
+  // intervals' locals, the Jacobian's and Hessian's sparsity), built once by the first problem
+  // of the shape and never changed (rebase() keeps the same object); shared by the problems
+  // created with it.
+  virtual std::shared_ptr<const ProblemShape> shape() const = 0;
 };
 
 }  // namespace mcpc::planner

@@ -3,7 +3,8 @@
 // at its boundary), the same placements and rows — differ only in data (the start state, the
 // remainder, measured placements), so a problem built for one takes the next by
 // MotionProblem::rebase: no rebuild of its structure, evaluators, workspaces or threads, and its
-// truncation margins carried interval by interval (option).
+// truncation margins carried interval by interval (option). The problems of one shape share one
+// ProblemShape (MotionProblem::shape), built by the first.
 //
 // A problem handed out is the caller's until it drops its std::shared_ptr; the cache then hands
 // it out again. A shape whose problems are all held gets one more (two are usual: the executing
