@@ -806,8 +806,68 @@ TEST_F(WeightShiftWindowSolves, ADeadlineStopsTheSolveAndSaysSo) {
       << outcome.result.status;
   EXPECT_EQ(outcome.result.success, outcome.result.status == "Deadline_Feasible");
   EXPECT_LE(outcome.result.iterations, 2);
+  // The iterates were recorded; a feasible stop returns a feasible one.
+  EXPECT_GE(outcome.result.best.recorded, 1);
+  if (outcome.result.success) EXPECT_TRUE(outcome.result.best.found);
 }
 
+constexpr int kCap = 30;
+
+// The iteration cap (like the deadline) returns the round's best feasible iterate, not the last:
+// every iterate IPOPT accepted in its regular mode is recorded (progress' row_violation), and the
+// point returned is the feasible one of lowest cost among them — here an earlier one, IPOPT's
+// last iterate costing more — with its iteration, violation and cost in the result.
+TEST_F(WeightShiftWindowSolves, AnIterationCapReturnsTheBestFeasibleIterateNotTheLast) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  ProblemOptions options;
+  options.discretisation = Discretisation::grid;
+  const auto problem = MotionProblem::create(window.scenario, options);
+  SolveSettings s = settings();
+  s.max_iterations = kCap;
+  struct Seen {
+    int iteration;
+    double cost, violation;
+  };
+  std::vector<Seen> seen;
+  s.progress = [&](const SolveProgress& p) {
+    seen.push_back({p.iteration, p.cost, p.row_violation});
+  };
+  const PlanningOutcome outcome = plan_window(window, *problem, s);
+  const SolveResult& r = outcome.result;
+  const BestIterate& best = r.best;
+  std::printf(
+      "cap %d: %s; %d iterates recorded of %zu; best feasible at %d (cost %.6g, violation "
+      "%.2e), last cost %.6g; returned: %s\n",
+      kCap, r.status.c_str(), best.recorded, seen.size(), best.iteration, best.cost, best.violation,
+      seen.back().cost, best.returned ? "the best" : "the last");
+  EXPECT_EQ(r.status, "Maximum_Iterations_Exceeded");
+  ASSERT_TRUE(best.found);
+  // Every iterate of the regular mode was recorded (no restoration phase here).
+  EXPECT_EQ(best.recorded, static_cast<int>(seen.size()));
+  const Seen* cheapest = nullptr;
+  for (const Seen& e : seen)
+    if (e.violation >= 0.0 && e.violation <= 1e-6 && (!cheapest || e.cost < cheapest->cost))
+      cheapest = &e;
+  ASSERT_NE(cheapest, nullptr);
+  EXPECT_EQ(best.iteration, cheapest->iteration);
+  EXPECT_EQ(best.cost, cheapest->cost);
+  EXPECT_LE(best.violation, 1e-6);
+  // The last iterate is not the best here: the point returned is the earlier one.
+  EXPECT_GT(seen.back().cost, best.cost);
+  EXPECT_TRUE(best.returned);
+  // The point returned is that iterate: its cost, and every row and bound holding there.
+  ASSERT_TRUE(r.solution.valid());
+  double f = 0.0;
+  ASSERT_TRUE(problem->objective(r.solution.z.data(), f));
+  EXPECT_EQ(f, best.cost);
+  EXPECT_EQ(r.cost, best.cost);
+  EXPECT_TRUE(worst_rows(*problem, r.solution.z).empty());
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  EXPECT_LE((r.solution.z - zu).maxCoeff(), 1e-6);
+  EXPECT_LE((zl - r.solution.z).maxCoeff(), 1e-6);
+}
 
 }  // namespace
 }  // namespace mcpc::planner

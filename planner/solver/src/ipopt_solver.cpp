@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -24,6 +25,9 @@ namespace mcpc::planner {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A row holds when its value is within this of its bounds (scaled units): worst_rows' measure.
+constexpr double kFeasibleViolation = 1e-6;
 
 const char* status_name(Ipopt::SolverReturn status) {
   switch (status) {
@@ -86,12 +90,20 @@ class Adapter final : public Ipopt::TNLP {
  public:
   Adapter(MotionProblem& problem, const Eigen::VectorXd& z0, const WarmStart* warm,
           const SolveSettings& settings, int round, Clock::time_point start)
-      : problem_(problem),
-        z0_(z0),
-        warm_(warm),
-        settings_(settings),
-        round_(round),
-        start_(start) {}
+      : problem_(problem), z0_(z0), warm_(warm), settings_(settings), round_(round), start_(start) {
+    // Everything the iterates' records use, allocated here, before IPOPT's first evaluation.
+    const int n = problem.variable_count(), m = problem.constraint_count();
+    f_x_.resize(n);
+    g_x_.resize(n);
+    g_.resize(m);
+    best_z_.resize(n);
+    z_lower_.resize(n);
+    z_upper_.resize(n);
+    g_lower_.resize(m);
+    g_upper_.resize(m);
+    problem.bounds(z_lower_.data(), z_upper_.data(), g_lower_.data(), g_upper_.data());
+    best_.round = round;
+  }
 
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g,
                     Ipopt::Index& nnz_h_lag, IndexStyleEnum& index_style) override {
@@ -126,14 +138,23 @@ class Adapter final : public Ipopt::TNLP {
     }
     return true;
   }
-  bool eval_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
-    return problem_.objective(x, f);
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Number& f) override {
+    if (!problem_.objective(x, f)) return false;
+    std::copy(x, x + n, f_x_.data());
+    f_value_ = f;
+    f_recorded_ = true;
+    return true;
   }
   bool eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number* grad) override {
     return problem_.gradient(x, grad);
   }
-  bool eval_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Number* g) override {
-    return problem_.constraints(x, g);
+  bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool, Ipopt::Index m,
+              Ipopt::Number* g) override {
+    if (!problem_.constraints(x, g)) return false;
+    std::copy(x, x + n, g_x_.data());
+    std::copy(g, g + m, g_.data());
+    g_recorded_ = true;
+    return true;
   }
   bool eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Index, Ipopt::Index,
                   Ipopt::Index* rows, Ipopt::Index* cols, Ipopt::Number* values) override {
@@ -166,8 +187,9 @@ class Adapter final : public Ipopt::TNLP {
                              Ipopt::IpoptCalculatedQuantities* cq) override {
     iterations_ = iter;
     last_violation_ = inf_pr;
+    const double recorded = mode == Ipopt::RegularMode ? record(iter, obj) : -1.0;
     const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
-    if (settings_.progress) settings_.progress({round_, iter, obj, inf_pr, elapsed});
+    if (settings_.progress) settings_.progress({round_, iter, obj, inf_pr, elapsed, recorded});
     if (iter == 0 && warm_ && warm_->valid() && settings_.accept_warm_start &&
         mode == Ipopt::RegularMode && cq && acceptable(*cq)) {
       warm_accepted_ = true;
@@ -189,6 +211,33 @@ class Adapter final : public Ipopt::TNLP {
     return cq.curr_nlp_error() <= settings_.acceptable_tolerance &&
            cq.unscaled_curr_nlp_constraint_violation(Ipopt::NORM_MAX) <=
                settings_.acceptable_violation;
+  }
+  // The current iterate, when the last evaluations of the cost and of the rows were both at one
+  // point whose cost is the callback's: IPOPT calls this after accepting a trial point (its line
+  // search's, or a second-order correction's) and evaluates nothing else before it, so that point
+  // is the accepted iterate (OptimalityErrorConvergenceCheck::CheckConvergence, IPOPT 3.11; a
+  // watchdog's return to a stored iterate re-uses cached values: no match, not recorded). The
+  // callback's cost is IPOPT's unscaled one (obj_scaling_factor undone): equal to ours within
+  // rounding. Records the point as the best when it is feasible and cheaper; returns its
+  // violation (−1: not recorded). Allocates nothing.
+  double record(int iter, double obj) {
+    if (!f_recorded_ || !g_recorded_ || !(f_x_.array() == g_x_.array()).all() ||
+        std::abs(obj - f_value_) > 1e-10 * std::max(1.0, std::abs(f_value_)))
+      return -1.0;
+    double violation = 0.0;
+    for (Eigen::Index r = 0; r < g_.size(); ++r)
+      violation = std::max({violation, g_(r) - g_upper_(r), g_lower_(r) - g_(r)});
+    for (Eigen::Index j = 0; j < f_x_.size(); ++j)
+      violation = std::max({violation, f_x_(j) - z_upper_(j), z_lower_(j) - f_x_(j)});
+    ++best_.recorded;
+    if (violation <= kFeasibleViolation && (!best_.found || f_value_ < best_.cost)) {
+      best_.found = true;
+      best_.iteration = iter;
+      best_.violation = violation;
+      best_.cost = f_value_;
+      best_z_ = f_x_;  // same size: a copy, no allocation
+    }
+    return violation;
   }
   // Feasible, and no relative decrease of stall_decrease since the last one that was.
   bool stalled(int iter, double obj, double inf_pr) {
@@ -222,6 +271,9 @@ class Adapter final : public Ipopt::TNLP {
   double cost_ = 0.0;
   int iterations_ = 0;
   WarmStart solution_;
+  // The round's best feasible iterate (BestIterate), its point in best_z_.
+  BestIterate best_;
+  Eigen::VectorXd best_z_;
 
  private:
   // IPOPT's hessian_approximation=exact with the problem's Hessian (not L-BFGS).
@@ -238,6 +290,12 @@ class Adapter final : public Ipopt::TNLP {
   Clock::time_point start_;
   double reference_cost_ = 0.0;  // the feasible cost of the last significant decrease
   int reference_iteration_ = -1;
+  // The last evaluations of the cost (its point and value) and of the rows (point and values),
+  // and the bounds the records are measured against (the round's: margins are fixed in it).
+  Eigen::VectorXd f_x_, g_x_, g_;
+  double f_value_ = 0.0;
+  bool f_recorded_ = false, g_recorded_ = false;
+  Eigen::VectorXd z_lower_, z_upper_, g_lower_, g_upper_;
 };
 
 void set_options(Ipopt::IpoptApplication& app, const SolveSettings& settings, bool warm) {
@@ -310,7 +368,7 @@ std::vector<Violation> worst_rows(MotionProblem& problem, const Eigen::VectorXd&
   std::map<std::pair<std::string, int>, Violation> by_family;
   for (int r = 0; r < m; ++r) {
     const double amount = std::max(g(r) - gu(r), gl(r) - g(r));
-    if (amount <= 1e-6) continue;
+    if (amount <= kFeasibleViolation) continue;
     const ConstraintInfo info = problem.describe(r);
     Violation& v = by_family[{info.family, info.phase}];
     if (amount > v.amount) v = {info, amount};
@@ -433,6 +491,20 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
                        adapter->last_violation_ <= settings.acceptable_violation;
     // IPOPT's infeasibility is in its own row scaling: a stalled point must meet ours as well.
     const bool deadline = adapter->deadline_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
+    // Stopped by the deadline or the iteration cap: the best feasible iterate recorded in the
+    // round is returned instead of the last, when the last is infeasible or costs more (its
+    // multipliers stay the last iterate's: a warm start's duals, close to it).
+    const bool capped = adapter->status_ == Ipopt::MAXITER_EXCEEDED;
+    result.best = adapter->best_;
+    if ((deadline || capped) && adapter->best_.found && adapter->solution_.valid() &&
+        adapter->solution_.z.size() == adapter->best_z_.size()) {
+      const bool last_feasible = worst_rows(problem, adapter->solution_.z).empty();
+      if (!last_feasible || adapter->best_.cost < adapter->cost_) {
+        adapter->solution_.z = adapter->best_z_;
+        adapter->cost_ = adapter->best_.cost;
+        result.best.returned = true;
+      }
+    }
     const bool accepted = adapter->warm_accepted_ && adapter->status_ == Ipopt::USER_REQUESTED_STOP;
     const bool kept = (stalled || stuck || deadline || accepted) && adapter->solution_.valid() &&
                       worst_rows(problem, adapter->solution_.z).empty();

@@ -26,6 +26,11 @@ struct SolveProgress {
   double cost = 0.0;
   double violation = 0.0;  // IPOPT's primal infeasibility (scaled rows)
   double elapsed_s = 0.0;  // since solve() started
+  // mcpc's own measure at this iterate, when the iterate was recorded (below: its rows' and
+  // variables' largest excess over their bounds, scaled rows, as worst_rows measures it); −1
+  // when it was not (a restoration-phase iterate, or one whose evaluation IPOPT had not asked
+  // for last).
+  double row_violation = -1.0;
 };
 
 // A primal-dual point to start from: the variables, the bound multipliers and the constraint
@@ -58,10 +63,11 @@ struct SolveSettings {
   int stall_iterations = 100;
   double stall_decrease = 0.01;
   int max_margin_rounds = 4;  // solves until the margins settle, at most
-  // Wall time (s, from solve()'s start) after which IPOPT is stopped at its current iterate: the
-  // result says "Deadline_Feasible" (success: every row holds there, optimality not certified)
-  // or "Deadline_Infeasible", and `deadline` is set. 0: none. IPOPT 3.11 hands back the iterate
-  // it stopped at, not the best one seen (docs/windows.md).
+  // Wall time (s, from solve()'s start) after which IPOPT is stopped: the result says
+  // "Deadline_Feasible" (success: every row holds there, optimality not certified) or
+  // "Deadline_Infeasible", and `deadline` is set. 0: none. The point returned is the best
+  // feasible iterate of the round (SolveResult::best), not necessarily the one IPOPT stopped at;
+  // so it is when the iteration cap stops a round (docs/windows.md).
   double deadline_s = 0.0;
   // Measure the margins at the starting point before the first round (capped). false keeps the
   // problem's current margins: a problem of the same shape solved again (a new state, a shift)
@@ -83,6 +89,24 @@ struct SolveSettings {
   // the largest shortfall, whether that is settled (≤ margin_settle), and the rows that fall
   // shortest.
   std::function<void(int, double, bool, const std::vector<MarginShortfall>&)> margin_round;
+};
+
+// The iterates of a round that IPOPT's deadline or iteration cap stopped: IPOPT 3.11's iteration
+// callback hands over no iterate, so the TNLP keeps the point of the last evaluation of the cost
+// and the rows, and at each callback in IPOPT's regular mode, when both were at one point whose
+// cost is the callback's (IPOPT's current, accepted iterate: after a second-order correction the
+// corrected point, never a rejected trial; restoration-phase iterates are not recorded), records
+// its violation by mcpc's own measure. The best is the feasible one (violation ≤ 1e-6, scaled, as
+// worst_rows counts a row as holding) of lowest cost.
+struct BestIterate {
+  int recorded = 0;        // iterates recorded in the round
+  bool found = false;      // one of them was feasible
+  bool returned = false;   // it was returned instead of IPOPT's last iterate (lower cost, or the
+                           // last one infeasible); its multipliers are then the last iterate's
+  int round = -1;          // the margin round it belongs to
+  int iteration = -1;      // IPOPT's iteration counter at it
+  double violation = 0.0;  // its largest bound excess (scaled rows, ≤ 1e-6)
+  double cost = 0.0;       // its cost
 };
 
 // A constraint row at the final point and how far it is outside its bounds (scaled units).
@@ -111,6 +135,8 @@ struct SolveResult {
   // The condensed KKT solver was asked for but the structure did not split as it needs: the
   // rounds from the first such one on were solved with MUMPS (and a message said so on stderr).
   bool fell_back_to_mumps = false;
+  // The last round's best feasible iterate, when its deadline or iteration cap stopped it.
+  BestIterate best;
 };
 
 // What solves of one problem share when it is solved again and again (the preview controller's
