@@ -808,7 +808,9 @@ TEST_F(WeightShiftWindowSolves, ADeadlineStopsTheSolveAndSaysSo) {
   EXPECT_LE(outcome.result.iterations, 2);
   // The iterates were recorded; a feasible stop returns a feasible one.
   EXPECT_GE(outcome.result.best.recorded, 1);
-  if (outcome.result.success) EXPECT_TRUE(outcome.result.best.found);
+  if (outcome.result.success) {
+    EXPECT_TRUE(outcome.result.best.found);
+  }
 }
 
 constexpr int kCap = 30;
