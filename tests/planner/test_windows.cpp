@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include "mcpc/planner/keys.hpp"
 #include "mcpc/planner/plan_window.hpp"
 #include "mcpc/planner/problem_cache.hpp"
 #include "mcpc/planner/sampler.hpp"
@@ -431,6 +432,31 @@ TEST(Window, ProblemsOfOneShapeShareItsStructureAndRebasingLeavesItUntouched) {
   // The data did change: a, re-based onto the next window, evaluates as b, built for it.
   const Eigen::VectorXd z = perturbed(*b, b->variables(test::standing_guess(next, next.cut.x)), 9);
   expect_same_problem(*a, *b, z);
+}
+
+// solve() never throws for a failed solve (its header's promise): a start where the contact
+// distribution is singular (every force share zero: the margins cannot be measured there) ends
+// with a status saying so, before IPOPT starts.
+TEST(Window, ASolveWhoseMarginsCannotBeMeasuredFailsWithAStatusNotAnException) {
+  const Scenario s = test::moving_window(MCPC_CONFIG_DIR, 0.3, 3);
+  ProblemOptions options;
+  options.threads = 1;
+  const auto problem = MotionProblem::create(s, options);
+  Eigen::VectorXd z = problem->variables(test::standing_guess(s, s.cut.x));
+  const std::vector<VariableKey> keys = variable_keys(*problem);
+  int zeroed = 0;
+  for (std::size_t j = 0; j < keys.size(); ++j)
+    if (keys[j].kind == VariableKey::share_start || keys[j].kind == VariableKey::share_end) {
+      z(static_cast<Eigen::Index>(j)) = 0.0;
+      ++zeroed;
+    }
+  ASSERT_GT(zeroed, 0);
+  EXPECT_THROW(problem->update_margins(z.data(), true), std::runtime_error);
+  SolveResult r;
+  EXPECT_NO_THROW(r = solve(*problem, z, SolveSettings{}));
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.status.rfind("Margins_Not_Evaluable", 0), 0u) << r.status;
+  EXPECT_EQ(r.iterations, 0);
 }
 
 // The kick's hand placement has free components (κ = 0 for x, y, yaw): their columns.
