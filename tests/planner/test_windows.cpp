@@ -532,6 +532,11 @@ TEST_F(WeightShiftWindowSolves, PlanAndVerifyFromThePlansOwnState) {
     EXPECT_EQ(window.phase_count, t < boundary() ? 2 : 1);
     const PlanningOutcome outcome = plan_and_verify(window);
     EXPECT_TRUE(outcome.plan.window.active);
+    // The terminal condition: the window ends at rest (its last phase's p6 = p7 = p8, rows held
+    // within 1e-6 each).
+    const Eigen::MatrixXd& last = outcome.plan.phases.back().control_points;
+    EXPECT_LT((last.col(7) - last.col(6)).lpNorm<Eigen::Infinity>(), 1e-5);
+    EXPECT_LT((last.col(8) - last.col(7)).lpNorm<Eigen::Infinity>(), 1e-5);
     EXPECT_EQ(outcome.plan.window.first_phase, window.first_phase);
     EXPECT_DOUBLE_EQ(outcome.plan.window.start_time_s, t);
   }
