@@ -77,7 +77,8 @@ mcpc_add_test(mcpc_verify_tests
   LABELS planner
   TIMEOUT 120)
 
-# `mcpc verify` and `mcpc sample` as programs (exit status, JSON report, CSV header).
+# `mcpc verify`, `mcpc sample` and `mcpc plan` (a window --from a plan with --state) as programs
+# (exit status, JSON report, CSV header).
 if(TARGET mcpc)
   mcpc_add_test(mcpc_plan_command_tests
     SOURCES test_verify_command.cpp

@@ -1,16 +1,19 @@
 // `mcpc verify` and `mcpc sample` as programs: exit status 0 for a plan that holds, 1 on a
 // violation, 2 on bad input; the JSON report; the CSV header; the moving joints' margins apart
-// from the locked ones; a plan made from a relative path used from another directory. The plan
+// from the locked ones; a plan made from a relative path used from another directory; a window
+// planned by `mcpc plan --from --at --state`. The plan
 // stands still on both feet of the shipped stand_both_feet scenario, embedded as plan.json does.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "mcpc/planner/plan.hpp"
 #include "mcpc/planner/sampler.hpp"
@@ -112,6 +115,82 @@ TEST(PlanCommand, StallIterationsEndARoundWhoseFeasibleCostStopsFalling) {
   EXPECT_NE(read_text(dir + "/plan.json").find("Feasible_Cost_Stalled"), std::string::npos);
   EXPECT_EQ(mcpc("plan " + kScenario + " -o " + dir + " --stall-iterations -1", out, err), 2);
   EXPECT_NE(err.find("--stall-iterations"), std::string::npos) << err;
+}
+
+// A CSV's header and rows, split at commas.
+std::vector<std::vector<std::string>> csv_cells(const std::string& text) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::istringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+    rows.push_back(std::move(cells));
+  }
+  return rows;
+}
+
+// `mcpc plan --from PLAN --at T --state STATE.csv`: the weight shift planned whole, a row of its
+// `mcpc sample` (the middle of its single support, the swinging right leg's knee 0.1 rad/s
+// faster: consistent with the stance foot) as the state; the window's plan.json says where it
+// starts, `mcpc verify` passes it, and the first row of its `mcpc sample` is the given state
+// (positions and velocities within 1e-6).
+TEST(PlanCommand, AWindowFromAGivenStatePlansVerifiesAndSamplesFromThatState) {
+  const std::string scenario = MCPC_CONFIG_DIR "/scenarios/weight_shift.yaml";
+  std::string out, err;
+  const std::string whole = path_in_build("plan_cmd_window_whole");
+  const std::string window = path_in_build("plan_cmd_window");
+  ASSERT_EQ(mcpc("plan " + scenario + " -o " + whole + " --quiet", out, err), 0) << out << err;
+  ASSERT_EQ(mcpc("sample " + whole + "/plan.json", out, err), 0) << err;
+  const auto samples = csv_cells(out);
+  ASSERT_GT(samples.size(), 10u);
+  const std::vector<std::string>& header = samples.front();
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  };
+  ASSERT_EQ(column("t_s"), 0);
+  const Plan plan = read_plan(whole + "/plan.json");
+  ASSERT_EQ(plan.phases.size(), 2u);
+  const double t_target = plan.phases[0].duration_s + 0.5 * plan.phases[1].duration_s;
+  std::size_t row = 1;
+  while (row + 1 < samples.size() && std::stod(samples[row][0]) < t_target) ++row;
+  std::vector<std::string> state = samples[row];
+  const int knee = column("v_RLEG_JOINT3");
+  ASSERT_GE(knee, 0);
+  state[static_cast<std::size_t>(knee)] =
+      std::to_string(std::stod(state[static_cast<std::size_t>(knee)]) + 0.1);
+  const std::string state_path = path_in_build("plan_cmd_window_state.csv");
+  {
+    std::ofstream csv(state_path);
+    for (std::size_t c = 0; c < header.size(); ++c) csv << (c ? "," : "") << header[c];
+    csv << "\n";
+    for (std::size_t c = 0; c < state.size(); ++c) csv << (c ? "," : "") << state[c];
+    csv << "\n";
+  }
+  const std::string at = state[0];
+  ASSERT_EQ(mcpc("plan " + scenario + " --from " + whole + "/plan.json --at " + at + " --state " +
+                     state_path + " -o " + window + " --quiet",
+                 out, err),
+            0)
+      << out << err;
+  const nlohmann::json written = nlohmann::json::parse(read_text(window + "/plan.json"));
+  ASSERT_TRUE(written.contains("window")) << written.dump().substr(0, 400);
+  EXPECT_EQ(written["window"]["first_phase"].get<int>(), 1);
+  EXPECT_NEAR(written["window"]["start_time_s"].get<double>(), std::stod(at), 1e-9);
+  EXPECT_EQ(mcpc("verify " + window + "/plan.json", out, err), 0) << out << err;
+  ASSERT_EQ(mcpc("sample " + window + "/plan.json", out, err), 0) << err;
+  const auto window_samples = csv_cells(out);
+  ASSERT_GT(window_samples.size(), 1u);
+  ASSERT_EQ(window_samples.front(), header);
+  int compared = 0;
+  for (std::size_t c = 0; c < header.size(); ++c)
+    if (header[c].rfind("q_", 0) == 0 || header[c].rfind("v_", 0) == 0) {
+      EXPECT_NEAR(std::stod(window_samples[1][c]), std::stod(state[c]), 1e-6) << header[c];
+      ++compared;
+    }
+  EXPECT_GT(compared, 20);
 }
 
 TEST(SampleCommand, PrintsTheDocumentedHeaderAndEveryRow) {
