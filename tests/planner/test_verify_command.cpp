@@ -1,8 +1,8 @@
 // `mcpc verify` and `mcpc sample` as programs: exit status 0 for a plan that holds, 1 on a
 // violation, 2 on bad input; the JSON report; the CSV header; the moving joints' margins apart
 // from the locked ones; a plan made from a relative path used from another directory; a window
-// planned by `mcpc plan --from --at --state`. The plan
-// stands still on both feet of the shipped stand_both_feet scenario, embedded as plan.json does.
+// planned by `mcpc plan --from --at --state`. The static plan stands still on both feet of the
+// shipped stand_both_feet scenario, embedded as plan.json does.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
