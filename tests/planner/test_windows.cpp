@@ -11,10 +11,14 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <tuple>
+#include <vector>
 
 #include <Eigen/Geometry>
 
+#include "mcpc/planner/keys.hpp"
 #include "mcpc/planner/plan_window.hpp"
+#include "mcpc/planner/problem_cache.hpp"
 #include "mcpc/planner/sampler.hpp"
 #include "mcpc/planner/shift.hpp"
 #include "mcpc/planner/state.hpp"
@@ -22,6 +26,8 @@
 #include "mcpc/planner/window.hpp"
 #include "mcpc/planner/window_cut.hpp"
 #include "nlp_test_support.hpp"
+// White box: ProblemShape's parts, to check that re-basing leaves every one of them as it was.
+#include "../../planner/nlp/src/problem_structure.hpp"
 #include "solve_test_support.hpp"
 
 namespace mcpc::planner {
@@ -329,6 +335,130 @@ TEST(Window, ARebasedProblemEvaluatesLikeOneBuiltForItsWindow) {
   EXPECT_GT(tightened, 0) << "the first window's margins are kept";
 }
 
+// Every part of two shapes equal (the phases: their rows' structure, bounds and names).
+void expect_same_shape(const ProblemShape& a, const ProblemShape& b) {
+  EXPECT_EQ(a.order, b.order);
+  EXPECT_EQ(a.grid, b.grid);
+  EXPECT_EQ(a.variables, b.variables);
+  EXPECT_EQ(a.small_rows, b.small_rows);
+  EXPECT_EQ(a.small_nonzeros, b.small_nonzeros);
+  EXPECT_EQ(a.rows, b.rows);
+  EXPECT_EQ(a.nonzeros, b.nonzeros);
+  EXPECT_EQ(a.residuals, b.residuals);
+  EXPECT_EQ(a.posture_residual_begin, b.posture_residual_begin);
+  EXPECT_EQ(a.most_locals, b.most_locals);
+  EXPECT_EQ(a.most_residuals, b.most_residuals);
+  EXPECT_EQ(a.small_row_vars, b.small_row_vars);
+  EXPECT_EQ(a.posture_vars, b.posture_vars);
+  EXPECT_EQ(a.schedule, b.schedule);
+  EXPECT_EQ(a.hessian_rows, b.hessian_rows);
+  EXPECT_EQ(a.hessian_columns, b.hessian_columns);
+  EXPECT_EQ(a.posture_hessian_index, b.posture_hessian_index);
+  ASSERT_EQ(a.intervals.size(), b.intervals.size());
+  for (std::size_t v = 0; v < a.intervals.size(); ++v) {
+    const detail::IntervalSetup &x = a.intervals[v], &y = b.intervals[v];
+    EXPECT_TRUE(x.phase == y.phase && x.index == y.index && x.end_knot == y.end_knot &&
+                x.row_begin == y.row_begin && x.jac_begin == y.jac_begin &&
+                x.residual_begin == y.residual_begin && x.locals == y.locals &&
+                x.row_locals == y.row_locals && x.hessian_index == y.hessian_index)
+        << "interval " << v;
+  }
+  ASSERT_EQ(a.phases.size(), b.phases.size());
+  for (std::size_t k = 0; k < a.phases.size(); ++k) {
+    const detail::PhaseSetup &x = a.phases[k], &y = b.phases[k];
+    ASSERT_EQ(x.rows.size(), y.rows.size());
+    ASSERT_EQ(x.terms.size(), y.terms.size());
+    for (std::size_t r = 0; r < x.rows.size(); ++r)
+      EXPECT_TRUE(x.rows[r].family == y.rows[r].family && x.rows[r].record == y.rows[r].record &&
+                  x.rows[r].m == y.rows[r].m && x.rows[r].term_begin == y.rows[r].term_begin &&
+                  x.rows[r].term_count == y.rows[r].term_count &&
+                  x.rows[r].lower == y.rows[r].lower && x.rows[r].upper == y.rows[r].upper &&
+                  x.rows[r].what == y.rows[r].what)
+          << "phase " << k << " row " << r;
+    for (std::size_t t = 0; t < x.terms.size(); ++t)
+      EXPECT_TRUE(x.terms[t].source == y.terms[t].source &&
+                  x.terms[t].output == y.terms[t].output &&
+                  x.terms[t].coefficient == y.terms[t].coefficient)
+          << "phase " << k << " term " << t;
+  }
+}
+
+// The structure apart from the data: the problems of one window shape share one ProblemShape,
+// built by the first (the cache's second problem of the shape, or create() given the shape), and
+// re-basing replaces the data only: the shape is the same object, every part of it as it was. A
+// shape that does not fit (fewer phases, another discretisation) is not shared.
+TEST(Window, ProblemsOfOneShapeShareItsStructureAndRebasingLeavesItUntouched) {
+  const Scenario first = test::moving_window(MCPC_CONFIG_DIR, 0.3, 3),
+                 next = test::moving_window(MCPC_CONFIG_DIR, 0.45, 7),
+                 shorter = test::moving_window(MCPC_CONFIG_DIR, 0.45, 7, 2);
+  ProblemOptions options;
+  options.threads = 2;
+  ProblemCache cache(options);
+  const std::shared_ptr<MotionProblem> a = cache.acquire(first);
+  const std::shared_ptr<MotionProblem> b = cache.acquire(next);  // a is held: a second problem
+  ASSERT_NE(a.get(), b.get());
+  EXPECT_EQ(cache.counts().built, 2);
+  ASSERT_TRUE(a->shape());
+  EXPECT_EQ(a->shape().get(), b->shape().get());
+  EXPECT_EQ(MotionProblem::create(next, options, a->shape())->shape().get(), a->shape().get());
+  EXPECT_NE(MotionProblem::create(shorter, options, a->shape())->shape().get(), a->shape().get());
+  ProblemOptions grid = options;
+  grid.discretisation = Discretisation::grid;
+  EXPECT_NE(MotionProblem::create(next, grid, a->shape())->shape().get(), a->shape().get());
+  // A problem built alone for the same window has a shape equal to the shared one.
+  expect_same_shape(*MotionProblem::create(next, options)->shape(), *a->shape());
+
+  const ProblemShape* address = a->shape().get();
+  const ProblemShape before = *a->shape();  // a deep copy
+  const auto structures = [](MotionProblem& p) {
+    std::vector<int> jr(static_cast<std::size_t>(p.jacobian_nonzeros())), jc(jr.size()),
+        hr(static_cast<std::size_t>(p.hessian_nonzeros())), hc(hr.size());
+    p.jacobian_structure(jr.data(), jc.data());
+    p.hessian_structure(hr.data(), hc.data());
+    return std::make_tuple(jr, jc, hr, hc);
+  };
+  const auto structures_before = structures(*a);
+  const Eigen::VectorXd z_first =
+      perturbed(*a, a->variables(test::standing_guess(first, first.cut.x)), 4);
+  a->update_margins(z_first.data(), true);
+  ASSERT_TRUE(a->rebase(next, true));
+  EXPECT_FALSE(a->rebase(shorter));
+  ASSERT_TRUE(a->rebase(first, false));
+  ASSERT_TRUE(a->rebase(next, false));
+  EXPECT_EQ(a->shape().get(), address);
+  EXPECT_EQ(b->shape().get(), address);
+  expect_same_shape(*a->shape(), before);
+  EXPECT_TRUE(structures(*a) == structures_before);
+  // The data did change: a, re-based onto the next window, evaluates as b, built for it.
+  const Eigen::VectorXd z = perturbed(*b, b->variables(test::standing_guess(next, next.cut.x)), 9);
+  expect_same_problem(*a, *b, z);
+}
+
+// solve() never throws for a failed solve (its header's promise): a start where the contact
+// distribution is singular (every force share zero: the margins cannot be measured there) ends
+// with a status saying so, before IPOPT starts.
+TEST(Window, ASolveWhoseMarginsCannotBeMeasuredFailsWithAStatusNotAnException) {
+  const Scenario s = test::moving_window(MCPC_CONFIG_DIR, 0.3, 3);
+  ProblemOptions options;
+  options.threads = 1;
+  const auto problem = MotionProblem::create(s, options);
+  Eigen::VectorXd z = problem->variables(test::standing_guess(s, s.cut.x));
+  const std::vector<VariableKey> keys = variable_keys(*problem);
+  int zeroed = 0;
+  for (std::size_t j = 0; j < keys.size(); ++j)
+    if (keys[j].kind == VariableKey::share_start || keys[j].kind == VariableKey::share_end) {
+      z(static_cast<Eigen::Index>(j)) = 0.0;
+      ++zeroed;
+    }
+  ASSERT_GT(zeroed, 0);
+  EXPECT_THROW(problem->update_margins(z.data(), true), std::runtime_error);
+  SolveResult r;
+  EXPECT_NO_THROW(r = solve(*problem, z, SolveSettings{}));
+  EXPECT_FALSE(r.success);
+  EXPECT_EQ(r.status.rfind("Margins_Not_Evaluable", 0), 0u) << r.status;
+  EXPECT_EQ(r.iterations, 0);
+}
+
 // The kick's hand placement has free components (κ = 0 for x, y, yaw): their columns.
 TEST(Window, FreePlacementComponentDerivativesMatchFiniteDifferences) {
   const Scenario s = shipped_scenario("kick_hand_on_table");
@@ -402,6 +532,11 @@ TEST_F(WeightShiftWindowSolves, PlanAndVerifyFromThePlansOwnState) {
     EXPECT_EQ(window.phase_count, t < boundary() ? 2 : 1);
     const PlanningOutcome outcome = plan_and_verify(window);
     EXPECT_TRUE(outcome.plan.window.active);
+    // The terminal condition: the window ends at rest (its last phase's p6 = p7 = p8, rows held
+    // within 1e-6 each).
+    const Eigen::MatrixXd& last = outcome.plan.phases.back().control_points;
+    EXPECT_LT((last.col(7) - last.col(6)).lpNorm<Eigen::Infinity>(), 1e-5);
+    EXPECT_LT((last.col(8) - last.col(7)).lpNorm<Eigen::Infinity>(), 1e-5);
     EXPECT_EQ(outcome.plan.window.first_phase, window.first_phase);
     EXPECT_DOUBLE_EQ(outcome.plan.window.start_time_s, t);
   }
@@ -702,6 +837,69 @@ TEST_F(WeightShiftWindowSolves, ADeadlineStopsTheSolveAndSaysSo) {
       << outcome.result.status;
   EXPECT_EQ(outcome.result.success, outcome.result.status == "Deadline_Feasible");
   EXPECT_LE(outcome.result.iterations, 2);
+  // The iterates were recorded; a feasible stop returns a feasible one.
+  EXPECT_GE(outcome.result.best.recorded, 1);
+  if (outcome.result.success) {
+    EXPECT_TRUE(outcome.result.best.found);
+  }
+}
+
+constexpr int kCap = 30;
+
+// The iteration cap (like the deadline) returns the round's best feasible iterate, not the last:
+// every iterate IPOPT accepted in its regular mode is recorded (progress' row_violation), and the
+// point returned is the feasible one of lowest cost among them — here an earlier one, IPOPT's
+// last iterate costing more — with its iteration, violation and cost in the result.
+TEST_F(WeightShiftWindowSolves, AnIterationCapReturnsTheBestFeasibleIterateNotTheLast) {
+  const Window window = make_window(*full_, offline_->plan, *full_, 0.5 * boundary(), nullptr);
+  ProblemOptions options;
+  options.discretisation = Discretisation::grid;
+  const auto problem = MotionProblem::create(window.scenario, options);
+  SolveSettings s = settings();
+  s.max_iterations = kCap;
+  struct Seen {
+    int iteration;
+    double cost, violation;
+  };
+  std::vector<Seen> seen;
+  s.progress = [&](const SolveProgress& p) {
+    seen.push_back({p.iteration, p.cost, p.row_violation});
+  };
+  const PlanningOutcome outcome = plan_window(window, *problem, s);
+  const SolveResult& r = outcome.result;
+  const BestIterate& best = r.best;
+  std::printf(
+      "cap %d: %s; %d iterates recorded of %zu; best feasible at %d (cost %.6g, violation "
+      "%.2e), last cost %.6g; returned: %s\n",
+      kCap, r.status.c_str(), best.recorded, seen.size(), best.iteration, best.cost, best.violation,
+      seen.back().cost, best.returned ? "the best" : "the last");
+  EXPECT_EQ(r.status, "Maximum_Iterations_Exceeded");
+  ASSERT_TRUE(best.found);
+  // Every iterate of the regular mode was recorded (no restoration phase here).
+  EXPECT_EQ(best.recorded, static_cast<int>(seen.size()));
+  const Seen* cheapest = nullptr;
+  for (const Seen& e : seen)
+    if (e.violation >= 0.0 && e.violation <= 1e-6 && (!cheapest || e.cost < cheapest->cost))
+      cheapest = &e;
+  ASSERT_NE(cheapest, nullptr);
+  EXPECT_EQ(best.iteration, cheapest->iteration);
+  EXPECT_EQ(best.cost, cheapest->cost);
+  EXPECT_LE(best.violation, 1e-6);
+  // The last iterate is not the best here: the point returned is the earlier one.
+  EXPECT_GT(seen.back().cost, best.cost);
+  EXPECT_TRUE(best.returned);
+  // The point returned is that iterate: its cost, and every row and bound holding there.
+  ASSERT_TRUE(r.solution.valid());
+  double f = 0.0;
+  ASSERT_TRUE(problem->objective(r.solution.z.data(), f));
+  EXPECT_EQ(f, best.cost);
+  EXPECT_EQ(r.cost, best.cost);
+  EXPECT_TRUE(worst_rows(*problem, r.solution.z).empty());
+  const int n = problem->variable_count(), m = problem->constraint_count();
+  Eigen::VectorXd zl(n), zu(n), gl(m), gu(m);
+  problem->bounds(zl.data(), zu.data(), gl.data(), gu.data());
+  EXPECT_LE((r.solution.z - zu).maxCoeff(), 1e-6);
+  EXPECT_LE((zl - r.solution.z).maxCoeff(), 1e-6);
 }
 
 }  // namespace
