@@ -111,7 +111,9 @@ void ReferenceSampler::cycle(std::int64_t period_index) noexcept {
           fade_dq_[j] = old_q_[j] - s.x(coordinate[j]);
           fade_dv_[j] = old_v_[j] - s.dx(coordinate[j]);
           fade_dtau_[j] = old_tau_[j] - (s.forces_ok ? s.tau(coordinate[j] - 6) : 0.0);
-          largest = std::max(largest, std::abs(fade_dq_[j]));
+          // The most the fade adds to the position: |Δq| + max h10 · T |Δv| (max h10 = 4/27).
+          largest = std::max(largest, std::abs(fade_dq_[j]) + 4.0 / 27.0 * config_.switch_blend_s *
+                                                                  std::abs(fade_dv_[j]));
         }
         fade_start_s_ = t_now;
         fading_ = true;

@@ -155,10 +155,20 @@ for prefix in ("q_", "cmd_", "q_measured_", "fplan_", "fmeas_", "mismatch_") + (
     assert any(n.startswith(prefix) for n in names), "run.csv has no " + prefix + " column"
 t = [float(x["t_s"]) for x in rows]
 assert t[0] < 0.0 and t[-1] >= r["motion_duration_s"], (t[0], t[-1])
-# The commanded joints are the plan's once the blend is over.
+# The commanded joints are the plan's once the blend is over, but within a switch's fade
+# (switch_blend_s after each change of plan id, docs/controller.md), where they differ by the
+# fading offset, at most the largest the sampler reports (largest_switch_offset_rad).
 joint = next(n[2:] for n in names if n.startswith("q_") and not n.startswith("q_measured_"))
 inside = [x for x in rows if float(x["t_s"]) >= 0.0]
-assert all(float(x["q_" + joint]) == float(x["cmd_" + joint]) for x in inside)
+fade = r.get("switch_blend_s", 0.0)
+switches = [float(b["t_s"]) for a, b in zip(inside, inside[1:]) if a["plan_id"] != b["plan_id"]]
+fading = lambda t: any(s <= t < s + fade + 1e-9 for s in switches)
+exact = [x for x in inside if not fading(float(x["t_s"]))]
+assert exact and all(float(x["q_" + joint]) == float(x["cmd_" + joint]) for x in exact)
+faded = [abs(float(x["q_" + joint]) - float(x["cmd_" + joint])) for x in inside
+         if fading(float(x["t_s"]))]
+assert all(d <= r.get("largest_switch_offset_rad", 0.0) + 1e-9 for d in faded), (
+    max(faded), r.get("largest_switch_offset_rad"))
 # The planned feet carry the robot: at rest at the end the measured normal forces sum to its
 # weight as the plan has it (the planned ones), within 10 %.
 if base:

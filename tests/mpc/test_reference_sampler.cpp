@@ -251,7 +251,7 @@ TEST_F(ReferenceSamplerTest, ASwitchBlendFadesTheOffsetBetweenThePlans) {
     for (std::size_t j = 0; j < joints.size(); ++j) {
       dq[j] = qa[j] - sb.x(b.coordinate_of_joint()[j]);
       dv[j] = va[j] - sb.dx(b.coordinate_of_joint()[j]);
-      largest = std::max(largest, std::abs(dq[j]));
+      largest = std::max(largest, std::abs(dq[j]) + 4.0 / 27.0 * T * std::abs(dv[j]));
       step_without =
           std::max(step_without, std::abs(sb.x(b.coordinate_of_joint()[j]) - port.q(9, j)));
     }

@@ -137,6 +137,52 @@ TEST(Window, TheCutKeepsItsPhasesBoundaryContextAndStart) {
   EXPECT_THROW(cut_scenario(full, request, poses), std::invalid_argument);
 }
 
+// `transitions`: a window covers the rest of its phase and the next N boundaries, extended to
+// the next double support when that ends in a single support. On a walk-like sequence (both feet,
+// left, both, right, both, left, both) of a motionless plan: from a double support (phase 2) two
+// transitions end in the next double support (2..4) and three reach a single support, extended
+// (2..6); from a single support (phase 1) two end in one, extended, so two and three give 1..4.
+TEST(Window, TransitionsSetTheBoundariesTheWindowCovers) {
+  const Scenario full =
+      legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}, {0, 1}, {0}, {0, 1}, {1}, {0, 1}}, 0.5);
+  Plan plan;
+  plan.scenario_name = full.name;
+  plan.scenario_file = full.file;
+  plan.scenario_text = "# built in code\n";
+  plan.robot = full.robot.model.name;
+  plan.robot_file = full.robot.config_path;
+  plan.coordinate_names = coordinate_names(full.robot.model);
+  const Eigen::VectorXd x = test::half_sitting_coordinates(full.robot);
+  for (const Phase& phase : full.phases) {
+    PlanPhase p;
+    p.duration_s = 0.5;
+    p.control_points = x.replicate(1, kControlPointsPerPhase);
+    const std::vector<double> shares(phase.placements.size(), 1.0 / phase.placements.size());
+    p.share_start = p.share_end = shares;
+    plan.phases.push_back(p);
+  }
+  for (const Placement& placement : full.placements) plan.placements.push_back(placement.target);
+  plan.solver.status = "Solve_Succeeded";
+  plan.solver.success = true;
+  const auto covered = [&](double t, int transitions) {
+    WindowOptions options;
+    options.transitions = transitions;
+    const Window w = make_window(full, plan, full, t, nullptr, options);
+    EXPECT_EQ(static_cast<int>(w.scenario.phases.size()), w.phase_count);
+    return std::make_pair(w.first_phase, w.first_phase + w.phase_count - 1);
+  };
+  EXPECT_EQ(covered(1.25, 1), std::make_pair(2, 4));  // a single support is extended
+  EXPECT_EQ(covered(1.25, 2), std::make_pair(2, 4));
+  EXPECT_EQ(covered(1.25, 3), std::make_pair(2, 6));
+  EXPECT_EQ(covered(0.75, 1), std::make_pair(1, 2));
+  EXPECT_EQ(covered(0.75, 2), std::make_pair(1, 4));
+  EXPECT_EQ(covered(0.75, 3), std::make_pair(1, 4));
+  EXPECT_EQ(covered(2.75, 3), std::make_pair(5, 6));  // never past the scenario's end
+  WindowOptions none;
+  none.transitions = 0;
+  EXPECT_THROW(make_window(full, plan, full, 1.25, nullptr, none), std::invalid_argument);
+}
+
 // The controller's room to step: a walk window cut inside its fourth phase with a footstep region
 // frees x and y of the footsteps it makes, within ± the region of their targets, and keeps the
 // placements already made where they are; the problem bounds those variables, and a plan of the

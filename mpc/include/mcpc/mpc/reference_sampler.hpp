@@ -136,12 +136,13 @@ struct SamplerConfig {
 class ReferenceSampler {
  public:
   struct Counters {
-    std::uint64_t cycles = 0;                // cycles run (one reference published each)
-    std::uint64_t skipped_periods = 0;       // periods without a cycle: the sampler's stream gaps
-    std::uint64_t missed_deadlines = 0;      // wake-ups after the following deadline
-    std::uint64_t plan_switches = 0;         // switches to a plan handed over
-    std::uint64_t faded_switches = 0;        // switches whose offset was faded (switch_blend_s > 0)
-    double largest_switch_offset_rad = 0.0;  // the largest |Δq| a faded switch carried
+    std::uint64_t cycles = 0;            // cycles run (one reference published each)
+    std::uint64_t skipped_periods = 0;   // periods without a cycle: the sampler's stream gaps
+    std::uint64_t missed_deadlines = 0;  // wake-ups after the following deadline
+    std::uint64_t plan_switches = 0;     // switches to a plan handed over
+    std::uint64_t faded_switches = 0;    // switches whose offset was faded (switch_blend_s > 0)
+    // The most a faded switch added to a joint's position: max_j |Δq_j| + (4/27) T |Δv_j|.
+    double largest_switch_offset_rad = 0.0;
     std::uint64_t executing_plan_id = 0;
     double motion_time_s = 0.0;  // of the last cycle
     Stage stage = Stage::waiting;
