@@ -83,8 +83,11 @@ void define_options(CLI::App& app, PlanArguments& a) {
   app.add_option("--hessian", a.hessian,
                  "limited-memory (L-BFGS, the paper's), gauss-newton (the cost's, without the "
                  "constraints' curvature) or partitioned-quasi-newton (gauss-newton plus an SR1 "
-                 "block per interval for the constraints' curvature); overrides the scenario's")
-      ->check(CLI::IsMember({"limited-memory", "gauss-newton", "partitioned-quasi-newton"}));
+                 "block per interval for the constraints' curvature) or finite-difference (the "
+                 "Lagrangian's, from differences of its analytic gradient: a slow reference, "
+                 "docs/convergence.md); overrides the scenario's")
+      ->check(CLI::IsMember(
+          {"limited-memory", "gauss-newton", "partitioned-quasi-newton", "finite-difference"}));
   app.add_option("--linear-solver", a.linear_solver,
                  "condensed (mcpc's: the rows' slacks eliminated, the variables' Schur "
                  "complement dense; the default) or mumps (IPOPT's sparse solver)")
@@ -127,6 +130,7 @@ int plan(const PlanArguments& a) {
   if (a.hessian == "limited-memory") settings.hessian = planner::Hessian::limited_memory;
   if (a.hessian == "partitioned-quasi-newton")
     settings.hessian = planner::Hessian::partitioned_quasi_newton;
+  if (a.hessian == "finite-difference") settings.hessian = planner::Hessian::finite_difference;
   settings.linear_solver =
       a.linear_solver == "mumps" ? planner::LinearSolver::mumps : planner::LinearSolver::condensed;
   for (const std::string& option : a.ipopt) settings.options.push_back(solver_option(option));

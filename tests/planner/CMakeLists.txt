@@ -26,6 +26,12 @@ mcpc_add_test(mcpc_collision_family_tests
   LIBS mcpc_ipopt mcpc_verify
   LABELS planner
   TIMEOUT 900)
+# The finite-difference Hessian of the Lagrangian (a reference): against central differences.
+mcpc_add_test(mcpc_hessian_tests
+  SOURCES test_finite_difference_hessian.cpp
+  LIBS mcpc_planner
+  LABELS planner
+  TIMEOUT 300)
 # Windows of the preview controller: their derivatives, the weight shift's windows planned warm
 # and cold and verified (docs/windows.md; the WeightShiftWindowSolves tests, like every *Solves*
 # test, are left out of the sanitizer stage).

@@ -604,6 +604,8 @@ TEST(ScenarioErrors, SettingsOutOfRange) {
   EXPECT_THAT(error_of(kBase + "hessian: exact\n"),
               HasSubstr(":10: hessian: unknown hessian 'exact', expected limited-memory, "
                         "gauss-newton or partitioned-quasi-newton"));
+  EXPECT_THAT(error_of(kBase + "hessian: finite-difference\n"),
+              HasSubstr(":10: hessian: hessian finite-difference is a measurement tool"));
   EXPECT_THAT(error_of(kBase + "ipopt:\n  hessian_approximation: exact\n"),
               HasSubstr(":11: ipopt.hessian_approximation: set the Hessian with the scenario's "
                         "`hessian`"));

@@ -711,6 +711,11 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       scenario.hessian = Hessian::gauss_newton;
     } else if (value == "partitioned-quasi-newton") {
       scenario.hessian = Hessian::partitioned_quasi_newton;
+    } else if (value == "finite-difference") {
+      hessian->fail(
+          "hessian finite-difference is a measurement tool (tens to hundreds of Jacobian "
+          "evaluations per iteration), not a scenario's Hessian: use `mcpc plan --hessian "
+          "finite-difference`");
     } else {
       hessian->fail("unknown hessian '" + value +
                     "', expected limited-memory, gauss-newton or partitioned-quasi-newton");
@@ -756,6 +761,8 @@ const char* hessian_name(Hessian hessian) {
       return "gauss-newton";
     case Hessian::partitioned_quasi_newton:
       return "partitioned-quasi-newton";
+    case Hessian::finite_difference:
+      return "finite-difference";
   }
   return "?";
 }

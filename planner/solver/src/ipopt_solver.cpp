@@ -1,6 +1,7 @@
 #include "mcpc/planner/ipopt_solver.hpp"
 
 #include "mcpc/planner/condensed_kkt.hpp"
+#include "mcpc/planner/finite_difference_hessian.hpp"
 
 #include <coin/IpIpoptApplication.hpp>
 #include <coin/IpIpoptCalculatedQuantities.hpp>
@@ -14,6 +15,7 @@
 #include <climits>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <tuple>
@@ -145,6 +147,7 @@ class Adapter final : public Ipopt::TNLP {
   }
   // Gauss–Newton: the cost's Hessian times obj_factor, the multipliers' part left out.
   // Partitioned quasi-Newton: that plus the intervals' SR1 blocks for the multipliers' part.
+  // Finite differences: the whole Lagrangian's, from differences of its analytic gradient.
   bool eval_h(Ipopt::Index, const Ipopt::Number* x, bool, Ipopt::Number obj_factor, Ipopt::Index,
               const Ipopt::Number* lambda, bool, Ipopt::Index nele_hess, Ipopt::Index* rows,
               Ipopt::Index* cols, Ipopt::Number* values) override {
@@ -155,6 +158,8 @@ class Adapter final : public Ipopt::TNLP {
     }
     if (settings_.hessian == Hessian::partitioned_quasi_newton)
       return problem_.lagrangian_hessian(x, obj_factor, lambda, values);
+    if (settings_.hessian == Hessian::finite_difference)
+      return finite_difference_->evaluate(x, obj_factor, lambda, values);
     if (!problem_.hessian(x, values)) return false;
     for (Ipopt::Index k = 0; k < nele_hess; ++k) values[k] *= obj_factor;
     return true;
@@ -222,12 +227,14 @@ class Adapter final : public Ipopt::TNLP {
   double cost_ = 0.0;
   int iterations_ = 0;
   WarmStart solution_;
+  FiniteDifferenceHessian* finite_difference_ = nullptr;  // with Hessian::finite_difference
 
  private:
   // IPOPT's hessian_approximation=exact with the problem's Hessian (not L-BFGS).
   bool exact_interface() const {
     return settings_.hessian == Hessian::gauss_newton ||
-           settings_.hessian == Hessian::partitioned_quasi_newton;
+           settings_.hessian == Hessian::partitioned_quasi_newton ||
+           settings_.hessian == Hessian::finite_difference;
   }
 
   MotionProblem& problem_;
@@ -397,6 +404,17 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     if (session) session->impl_->app = app;
   }
   kkt::AnalysisCache* analyses = session ? &session->impl_->kkt : nullptr;
+  // The structure's colouring, once per solve (its rounds share it).
+  std::unique_ptr<FiniteDifferenceHessian> finite_difference;
+  if (settings.hessian == Hessian::finite_difference) {
+    finite_difference = std::make_unique<FiniteDifferenceHessian>(problem);
+    if (settings.print_level > 0 || settings.progress)
+      std::fprintf(stderr,
+                   "mcpc: finite-difference Hessian: %d gradient evaluations per Hessian (%d "
+                   "colours of %d dense variables)\n",
+                   finite_difference->colours(), finite_difference->dense_colours(),
+                   finite_difference->dense_variables());
+  }
   for (int round = 0; round < std::max(1, settings.max_margin_rounds); ++round) {
     // A kept application's options set afresh: it must not carry a warm start's options into a
     // cold solve.
@@ -404,6 +422,7 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
     set_options(*app, effective, current.valid());
     Ipopt::SmartPtr<Adapter> adapter =
         new Adapter(problem, z0, current.valid() ? &current : nullptr, settings, round, start);
+    adapter->finite_difference_ = finite_difference.get();
     bool unsupported = false;
     {
       const kkt::PrimalBlock primal(free_variables(problem), problem.threads(), analyses);

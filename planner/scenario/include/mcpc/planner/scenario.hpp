@@ -29,8 +29,12 @@ enum class Discretisation { taylor, grid };
 // The Hessian IPOPT works with: L-BFGS (the paper's), the Gauss–Newton Hessian of the cost
 // (MotionProblem::hessian; the constraints' curvature left out), or that plus a partitioned
 // quasi-Newton (SR1) block per interval for the constraints' curvature
-// (MotionProblem::lagrangian_hessian, docs/convergence.md).
-enum class Hessian { limited_memory, gauss_newton, partitioned_quasi_newton };
+// (MotionProblem::lagrangian_hessian, docs/convergence.md), or the Lagrangian's Hessian by
+// finite differences of its analytic gradient (FiniteDifferenceHessian: a reference and
+// measurement tool, tens to hundreds of Jacobian evaluations per iteration; `mcpc plan --hessian`
+// and SolveSettings only, not a scenario's `hessian`, which the preview controller also plans
+// with).
+enum class Hessian { limited_memory, gauss_newton, partitioned_quasi_newton, finite_difference };
 
 // The scenario's and `mcpc plan --hessian`'s spelling of each.
 const char* hessian_name(Hessian hessian);
