@@ -85,9 +85,10 @@ void define_options(CLI::App& app, PlanArguments& a) {
                  "constraints' curvature) or partitioned-quasi-newton (gauss-newton plus an SR1 "
                  "block per interval for the constraints' curvature) or finite-difference (the "
                  "Lagrangian's, from differences of its analytic gradient: a slow reference, "
-                 "docs/convergence.md); overrides the scenario's")
-      ->check(CLI::IsMember(
-          {"limited-memory", "gauss-newton", "partitioned-quasi-newton", "finite-difference"}));
+                 "docs/convergence.md) or finite-difference-constraints (gauss-newton for the "
+                 "cost, differences for the constraints' curvature); overrides the scenario's")
+      ->check(CLI::IsMember({"limited-memory", "gauss-newton", "partitioned-quasi-newton",
+                             "finite-difference", "finite-difference-constraints"}));
   app.add_option("--linear-solver", a.linear_solver,
                  "condensed (mcpc's: the rows' slacks eliminated, the variables' Schur "
                  "complement dense; the default) or mumps (IPOPT's sparse solver)")
@@ -131,6 +132,8 @@ int plan(const PlanArguments& a) {
   if (a.hessian == "partitioned-quasi-newton")
     settings.hessian = planner::Hessian::partitioned_quasi_newton;
   if (a.hessian == "finite-difference") settings.hessian = planner::Hessian::finite_difference;
+  if (a.hessian == "finite-difference-constraints")
+    settings.hessian = planner::Hessian::finite_difference_constraints;
   settings.linear_solver =
       a.linear_solver == "mumps" ? planner::LinearSolver::mumps : planner::LinearSolver::condensed;
   for (const std::string& option : a.ipopt) settings.options.push_back(solver_option(option));

@@ -48,7 +48,10 @@ Reference central_differences(FiniteDifferenceHessian& fd, const Eigen::VectorXd
   return out;
 }
 
-void expect_matches_central_differences(Discretisation discretisation) {
+// gauss_newton_cost: the Hessian is σ H_GN + the constraints' part by differences, and so is the
+// reference (σ H_GN from MotionProblem::hessian, checked against its residuals elsewhere).
+void expect_matches_central_differences(Discretisation discretisation,
+                                        bool gauss_newton_cost = false) {
   const Scenario s = legs_scenario(MCPC_CONFIG_DIR, {{0, 1}, {1}});
   ProblemOptions options;
   options.discretisation = discretisation;
@@ -64,13 +67,19 @@ void expect_matches_central_differences(Discretisation discretisation) {
   for (int i = 0; i < m; ++i) lambda(i) = uniform(random);
   const double sigma = 0.7;
 
-  FiniteDifferenceHessian fd(*problem);
+  FiniteDifferenceHessian fd(*problem, gauss_newton_cost);
   std::vector<int> rows(static_cast<std::size_t>(problem->hessian_nonzeros())), cols(rows.size());
   problem->hessian_structure(rows.data(), cols.data());
   Eigen::VectorXd values(rows.size());
   ASSERT_TRUE(fd.evaluate(z.data(), sigma, lambda.data(), values.data()));
   const test::DenseMatrix coloured = test::dense(rows, cols, values, n, n);
-  const Reference ref = central_differences(fd, z, sigma, lambda);
+  Reference ref = central_differences(fd, z, gauss_newton_cost ? 0.0 : sigma, lambda);
+  if (gauss_newton_cost) {
+    Eigen::VectorXd gauss_newton(rows.size());
+    ASSERT_TRUE(problem->hessian(z.data(), gauss_newton.data()));
+    const Eigen::MatrixXd H = test::dense(rows, cols, gauss_newton, n, n).values;
+    ref.H += sigma * Eigen::MatrixXd(H.selfadjointView<Eigen::Lower>());
+  }
 
   // Forward differences of an exact gradient with h = √ε max(1, |z_j|): truncation h/2 |∇³L| and
   // rounding about ε |∇L| / h, both √ε times the derivatives' scale; the reference is far more
@@ -117,6 +126,10 @@ TEST(FiniteDifferenceHessian, TaylorHessianMatchesCentralDifferencesOfTheLagrang
 
 TEST(FiniteDifferenceHessian, GridHessianMatchesCentralDifferencesOfTheLagrangianGradient) {
   expect_matches_central_differences(Discretisation::grid);
+}
+
+TEST(FiniteDifferenceHessian, GaussNewtonCostPlusTheConstraintsHessianMatchesCentralDifferences) {
+  expect_matches_central_differences(Discretisation::taylor, true);
 }
 
 // The colouring's point: on the walk (9 phases), far fewer gradient evaluations than variables:

@@ -57,8 +57,8 @@ Colouring colour(const std::vector<std::vector<int>>& adjacent, const std::vecto
 
 }  // namespace
 
-FiniteDifferenceHessian::FiniteDifferenceHessian(MotionProblem& problem)
-    : problem_(problem), n_(problem.variable_count()) {
+FiniteDifferenceHessian::FiniteDifferenceHessian(MotionProblem& problem, bool gauss_newton_cost)
+    : problem_(problem), gauss_newton_cost_(gauss_newton_cost), n_(problem.variable_count()) {
   const int nh = problem.hessian_nonzeros();
   std::vector<int> rows(static_cast<std::size_t>(nh)), cols(static_cast<std::size_t>(nh));
   problem.hessian_structure(rows.data(), cols.data());
@@ -130,6 +130,7 @@ FiniteDifferenceHessian::FiniteDifferenceHessian(MotionProblem& problem)
   perturbed_.setZero(n_);
   point_.setZero(n_);
   step_.setZero(n_);
+  if (gauss_newton_cost_) cost_hessian_.setZero(nh);
 }
 
 bool FiniteDifferenceHessian::lagrangian_gradient(const double* z, double obj_factor,
@@ -149,8 +150,14 @@ bool FiniteDifferenceHessian::evaluate(const double* z, double obj_factor, const
     seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return ok;
   };
-  std::fill(values, values + problem_.hessian_nonzeros(), 0.0);
-  if (!lagrangian_gradient(z, obj_factor, lambda, base_.data())) return done(false);
+  const int nh = problem_.hessian_nonzeros();
+  std::fill(values, values + nh, 0.0);
+  const double differenced = gauss_newton_cost_ ? 0.0 : obj_factor;  // σ of the differences
+  if (gauss_newton_cost_) {
+    if (!problem_.hessian(z, cost_hessian_.data())) return done(false);
+    for (int e = 0; e < nh; ++e) values[e] = obj_factor * cost_hessian_(e);
+  }
+  if (!lagrangian_gradient(z, differenced, lambda, base_.data())) return done(false);
   point_ = Eigen::Map<const Eigen::VectorXd>(z, n_);
   const double root_eps = std::sqrt(std::numeric_limits<double>::epsilon());
   for (const Group& group : groups_) {
@@ -159,7 +166,7 @@ bool FiniteDifferenceHessian::evaluate(const double* z, double obj_factor, const
       point_(j) = zj + root_eps * std::max(1.0, std::abs(zj));
       step_(j) = point_(j) - zj;  // the step as represented
     }
-    const bool ok = lagrangian_gradient(point_.data(), obj_factor, lambda, perturbed_.data());
+    const bool ok = lagrangian_gradient(point_.data(), differenced, lambda, perturbed_.data());
     for (const int j : group.columns) point_(j) = z[j];
     if (!ok) return done(false);
     for (const Pick& p : group.picks)

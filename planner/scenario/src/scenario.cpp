@@ -711,11 +711,12 @@ Scenario read(const Node& root, const std::string& text, const std::string& file
       scenario.hessian = Hessian::gauss_newton;
     } else if (value == "partitioned-quasi-newton") {
       scenario.hessian = Hessian::partitioned_quasi_newton;
-    } else if (value == "finite-difference") {
+    } else if (value == "finite-difference" || value == "finite-difference-constraints") {
       hessian->fail(
-          "hessian finite-difference is a measurement tool (tens to hundreds of Jacobian "
-          "evaluations per iteration), not a scenario's Hessian: use `mcpc plan --hessian "
-          "finite-difference`");
+          "hessian " + value +
+          " is a measurement tool (tens to hundreds of Jacobian evaluations per iteration), not "
+          "a scenario's Hessian: use `mcpc plan --hessian " +
+          value + "`");
     } else {
       hessian->fail("unknown hessian '" + value +
                     "', expected limited-memory, gauss-newton or partitioned-quasi-newton");
@@ -763,6 +764,8 @@ const char* hessian_name(Hessian hessian) {
       return "partitioned-quasi-newton";
     case Hessian::finite_difference:
       return "finite-difference";
+    case Hessian::finite_difference_constraints:
+      return "finite-difference-constraints";
   }
   return "?";
 }

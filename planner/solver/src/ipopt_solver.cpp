@@ -158,8 +158,7 @@ class Adapter final : public Ipopt::TNLP {
     }
     if (settings_.hessian == Hessian::partitioned_quasi_newton)
       return problem_.lagrangian_hessian(x, obj_factor, lambda, values);
-    if (settings_.hessian == Hessian::finite_difference)
-      return finite_difference_->evaluate(x, obj_factor, lambda, values);
+    if (finite_difference_) return finite_difference_->evaluate(x, obj_factor, lambda, values);
     if (!problem_.hessian(x, values)) return false;
     for (Ipopt::Index k = 0; k < nele_hess; ++k) values[k] *= obj_factor;
     return true;
@@ -227,14 +226,15 @@ class Adapter final : public Ipopt::TNLP {
   double cost_ = 0.0;
   int iterations_ = 0;
   WarmStart solution_;
-  FiniteDifferenceHessian* finite_difference_ = nullptr;  // with Hessian::finite_difference
+  FiniteDifferenceHessian* finite_difference_ = nullptr;  // with Hessian::finite_difference*
 
  private:
   // IPOPT's hessian_approximation=exact with the problem's Hessian (not L-BFGS).
   bool exact_interface() const {
     return settings_.hessian == Hessian::gauss_newton ||
            settings_.hessian == Hessian::partitioned_quasi_newton ||
-           settings_.hessian == Hessian::finite_difference;
+           settings_.hessian == Hessian::finite_difference ||
+           settings_.hessian == Hessian::finite_difference_constraints;
   }
 
   MotionProblem& problem_;
@@ -406,8 +406,10 @@ SolveResult solve(MotionProblem& problem, const Eigen::VectorXd& z0, const Solve
   kkt::AnalysisCache* analyses = session ? &session->impl_->kkt : nullptr;
   // The structure's colouring, once per solve (its rounds share it).
   std::unique_ptr<FiniteDifferenceHessian> finite_difference;
-  if (settings.hessian == Hessian::finite_difference) {
-    finite_difference = std::make_unique<FiniteDifferenceHessian>(problem);
+  if (settings.hessian == Hessian::finite_difference ||
+      settings.hessian == Hessian::finite_difference_constraints) {
+    finite_difference = std::make_unique<FiniteDifferenceHessian>(
+        problem, settings.hessian == Hessian::finite_difference_constraints);
     if (settings.print_level > 0 || settings.progress)
       std::fprintf(stderr,
                    "mcpc: finite-difference Hessian: %d gradient evaluations per Hessian (%d "

@@ -35,8 +35,10 @@ namespace mcpc::planner {
 class FiniteDifferenceHessian {
  public:
   // Colours the problem's Hessian structure (hessian_structure(): the lower triangle). The
-  // problem must outlive this object and keep its structure.
-  explicit FiniteDifferenceHessian(MotionProblem& problem);
+  // problem must outlive this object and keep its structure. With gauss_newton_cost, the cost's
+  // part is its Gauss–Newton Hessian (MotionProblem::hessian) and only the constraints' part
+  // Σ λ_i ∇²g_i comes from differences (of J(z)ᵀλ): what the constraints' curvature alone buys.
+  explicit FiniteDifferenceHessian(MotionProblem& problem, bool gauss_newton_cost = false);
 
   // σ ∇²f + Σ_i λ_i ∇²g_i at z, in the problem's Hessian structure (hessian_nonzeros() values).
   // lambda: one multiplier per row (IPOPT's, for the scaled rows the problem returns). false
@@ -70,11 +72,12 @@ class FiniteDifferenceHessian {
   };
 
   MotionProblem& problem_;
+  bool gauss_newton_cost_ = false;
   int n_ = 0;
   std::vector<int> jac_rows_, jac_cols_;
   std::vector<Group> groups_;
   int dense_count_ = 0, dense_colours_ = 0;
-  Eigen::VectorXd jac_values_, base_, perturbed_, point_, step_;
+  Eigen::VectorXd jac_values_, base_, perturbed_, point_, step_, cost_hessian_;
   long evaluations_ = 0;
   double seconds_ = 0.0;
 };

@@ -31,10 +31,17 @@ enum class Discretisation { taylor, grid };
 // quasi-Newton (SR1) block per interval for the constraints' curvature
 // (MotionProblem::lagrangian_hessian, docs/convergence.md), or the Lagrangian's Hessian by
 // finite differences of its analytic gradient (FiniteDifferenceHessian: a reference and
-// measurement tool, tens to hundreds of Jacobian evaluations per iteration; `mcpc plan --hessian`
-// and SolveSettings only, not a scenario's `hessian`, which the preview controller also plans
-// with).
-enum class Hessian { limited_memory, gauss_newton, partitioned_quasi_newton, finite_difference };
+// measurement tool, tens to hundreds of Jacobian evaluations per iteration), or Gauss–Newton for
+// the cost plus finite differences for the constraints' curvature alone. These two: `mcpc plan
+// --hessian` and SolveSettings only, not a scenario's `hessian` (the preview controller's solver
+// plans with a scenario's too).
+enum class Hessian {
+  limited_memory,
+  gauss_newton,
+  partitioned_quasi_newton,
+  finite_difference,
+  finite_difference_constraints
+};
 
 // The scenario's and `mcpc plan --hessian`'s spelling of each.
 const char* hessian_name(Hessian hessian);
