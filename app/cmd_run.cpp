@@ -41,6 +41,7 @@
 #include "mcpc/hardware/backends.hpp"
 #include "mcpc/mpc/preview_controller.hpp"
 #include "mcpc/mpc/run_session.hpp"
+#include "mcpc/mpc/solution_file.hpp"
 #include "mcpc/mpc/status_publisher.hpp"
 #include "mcpc/planner/ipopt_solver.hpp"
 #include "mcpc/planner/plan.hpp"
@@ -97,42 +98,15 @@ struct RunArguments {
 };
 
 // The offline solve's primal-dual solution, which the preview controller's first window is
-// shifted from: written beside plan.json as solution.json, read back with --solution so that a
-// closed loop can run from a plan planned before (without it the first window starts cold).
-void write_solution(const planner::WarmStart& w, const fs::path& path) {
-  const auto list = [](const Eigen::VectorXd& v) {
-    return std::vector<double>(v.data(), v.data() + v.size());
-  };
-  const nlohmann::json j = {{"z", list(w.z)},
-                            {"z_lower", list(w.z_lower)},
-                            {"z_upper", list(w.z_upper)},
-                            {"lambda", list(w.lambda)}};
-  std::ofstream out(path);
-  out << j.dump() << "\n";
-  if (!out) throw std::runtime_error(path.string() + ": cannot write the solution");
-}
-
+// shifted from: written beside plan.json as solution.json (mpc/solution_file.hpp), read back with
+// --solution so that a closed loop can run from a plan planned before (without it the first
+// window starts cold).
 planner::WarmStart read_solution(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("--solution " + path + ": cannot read it");
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-  planner::WarmStart w;
-  const auto vector = [&](const char* key) {
-    if (j.is_discarded() || !j.contains(key) || !j[key].is_array())
-      throw std::runtime_error("--solution " + path + ": not a solution.json (no list '" + key +
-                               "')");
-    const std::vector<double> v = j[key].get<std::vector<double>>();
-    return Eigen::VectorXd(
-        Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
-  };
-  w.z = vector("z");
-  w.z_lower = vector("z_lower");
-  w.z_upper = vector("z_upper");
-  w.lambda = vector("lambda");
-  if (w.z_lower.size() != w.z.size() || w.z_upper.size() != w.z.size())
-    throw std::runtime_error("--solution " + path + ": its bound multipliers do not match its " +
-                             std::to_string(w.z.size()) + " variables");
-  return w;
+  try {
+    return mpc::read_solution_file(path);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("--solution ") + e.what());
+  }
 }
 
 // N@T[:+x|-x|+y|-y]: N newtons for 0.1 s at motion time T, +x (forward) by default.
@@ -346,7 +320,7 @@ planner::Plan make_plan(const RunArguments& a, planner::Scenario& scenario, cons
     throw std::runtime_error("the verifier rejected the plan (" + (out / "plan.json").string() +
                              "); nothing was streamed");
   solution = outcome.result.solution;
-  if (solution.valid()) write_solution(solution, out / "solution.json");
+  if (solution.valid()) mpc::write_solution_file(solution, (out / "solution.json").string());
   return outcome.plan;
 }
 
