@@ -89,8 +89,8 @@ struct RunArguments {
   double lookahead_s = 0.5;
   double replan_deadline_s = 0.4;
   double footstep_region_m = 0.0;
-  double joint_error_gain = 0.0;
-  double switch_blend_s = 0.1;  // preview: the sampler's fade of the offset at a window switch
+  double joint_error_gain = 1.0;  // preview: the prediction (with the switch blend)
+  double switch_blend_s = 0.1;    // preview: the sampler's fade of the offset at a window switch
   std::string window_solver = "ipopt";  // preview: the warm windows' solver
   std::string windows_dir;              // debug: every accepted window's plan.json, verified
   std::string inject_fault;             // test hook: FaultInjection
@@ -733,8 +733,8 @@ Action setup_run(CLI::App& cli) {
       ->check(CLI::Range(0.0, 0.5))
       ->capture_default_str();
   cli.add_option("--joint-feedback", o->joint_error_gain,
-                 "preview: share of the measured joint error a window starts from (0: from the "
-                 "reference joints and the measured base; 1: the measured joints)")
+                 "preview: share of the measured joint error a window starts from (1: the measured "
+                 "joints; 0: the reference joints and the measured base)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cli.add_option("--switch-blend", o->switch_blend_s,

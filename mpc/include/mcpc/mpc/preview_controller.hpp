@@ -53,8 +53,8 @@ struct ControllerConfig {
   // issue's prediction. On position-servoed joints the error is mostly the PD servos' lag, and a
   // window started from it steps the reference by it at the switch: on the mock robot, 0.02 rad
   // in one 5 ms period on top of the motion tripped the servo layer's step-rate limit
-  // (docs/controller.md). `mcpc run` uses 0: windows start from the reference joints and the
-  // measured base.
+  // (docs/controller.md). The reference sampler's switch blend (SamplerConfig::switch_blend_s)
+  // fades that step out; `mcpc run` uses 1 with a 0.1 s blend.
   double joint_error_gain = 1.0;
   // The executing plan's state at t + δ made consistent with its contacts before the measured
   // error is added (project_onto_contacts): a plan's stance soles move inside their tolerance ε
